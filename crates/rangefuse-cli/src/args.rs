@@ -27,8 +27,72 @@ pub enum Command {
     /// Reconstruct one mesh from the range maps (weighted MLS surface + Marching Cubes).
     Reconstruct(ReconstructArgs),
     /// Per-sample weights of each range map (border, geodesic distance, sampling
-    /// quality), written as one PLY per range map with named properties and colours.
+    /// quality, misalignment), written as one PLY per range map with named properties
+    /// and colours.
     Weights(WeightsArgs),
+    /// Move each range map by a small seeded rigid motion and write the misaligned
+    /// poses (.aln or .conf), for testing how a reconstruction copes with
+    /// registration errors.
+    Perturb(PerturbArgs),
+}
+
+/// Parameters of the misalignment measure (unset: the library's defaults).
+#[derive(Debug, Args)]
+pub struct MisalignArgs {
+    /// Fraction of the samples projected by the misalignment measure [default: 0.1].
+    #[arg(long)]
+    pub misalign_fraction: Option<f64>,
+    /// Seed of the measure's random subset [default: 0].
+    #[arg(long)]
+    pub misalign_seed: Option<u64>,
+    /// Neighbourhood size n of the measure's MLS projection [default: 32].
+    #[arg(long)]
+    pub misalign_neighbors: Option<usize>,
+    /// Spreading sweeps k of the measure [default: 3].
+    #[arg(long)]
+    pub misalign_iterations: Option<usize>,
+}
+
+impl MisalignArgs {
+    /// The library's parameters.
+    pub fn params(&self) -> rangefuse::weights::MisalignParams {
+        let mut p = rangefuse::weights::MisalignParams::default();
+        if let Some(v) = self.misalign_fraction {
+            p.fraction = v;
+        }
+        if let Some(v) = self.misalign_seed {
+            p.seed = v;
+        }
+        if let Some(v) = self.misalign_neighbors {
+            p.neighbors = v;
+        }
+        if let Some(v) = self.misalign_iterations {
+            p.iterations = v;
+        }
+        p
+    }
+}
+
+/// Arguments of `rangefuse perturb`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct PerturbArgs {
+    /// PLY files, Stanford .conf or MeshLab .aln files.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output alignment file: .aln (MeshLab) or .conf (Stanford), naming the input
+    /// scan files with their perturbed poses.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Rotation of each range map about its centroid, degrees.
+    #[arg(long)]
+    pub rotation: f64,
+    /// Translation of each range map, world units.
+    #[arg(long)]
+    pub translation: f64,
+    /// Seed of the axes and directions.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
 }
 
 /// MLS operator.
@@ -85,6 +149,18 @@ pub struct ReconstructArgs {
     /// undefined [default: 0.2].
     #[arg(long)]
     pub support: Option<f64>,
+    /// Widen the MLS support where range maps disagree (misalignment measure).
+    #[arg(long)]
+    pub adaptive: bool,
+    /// Adaptive support: radius per unit of misalignment [default: 8].
+    #[arg(long, requires = "adaptive")]
+    pub kappa: Option<f64>,
+    /// Adaptive support: largest radius, in multiples of h [default: 3].
+    #[arg(long, requires = "adaptive")]
+    pub max_support: Option<f64>,
+    /// Misalignment measure parameters.
+    #[command(flatten)]
+    pub misalign: MisalignArgs,
 }
 
 /// Attribute shown by the vertex colours of `rangefuse weights`.
@@ -98,6 +174,8 @@ pub enum ColorArg {
     Border,
     /// Final sample weight.
     Weight,
+    /// Misalignment measure.
+    Misalignment,
 }
 
 /// How borders are found.
@@ -171,6 +249,12 @@ pub struct WeightsArgs {
     /// Ignore the scanner's per-sample confidence.
     #[arg(long)]
     pub no_confidence: bool,
+    /// Skip the misalignment measure (global, over all range maps).
+    #[arg(long)]
+    pub no_misalignment: bool,
+    /// Misalignment measure parameters.
+    #[command(flatten)]
+    pub misalign: MisalignArgs,
 }
 
 /// Arguments of `rangefuse info`.

@@ -4,6 +4,7 @@
 pub mod args;
 pub mod info;
 pub mod inputs;
+pub mod perturb;
 pub mod progress;
 pub mod reconstruct;
 pub mod report;
@@ -77,5 +78,6 @@ fn dispatch(cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Resu
         Command::Info(a) => info::run(a, cli, out, err),
         Command::Weights(a) => weights::run(a, cli, out, err),
         Command::Reconstruct(a) => reconstruct::run(a, cli, out, err),
+        Command::Perturb(a) => perturb::run(a, cli, out, err),
     }
 }

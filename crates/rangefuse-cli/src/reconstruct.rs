@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::Result;
 use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mls::OperatorKind;
-use rangefuse::pipeline::{reconstruct, ReconstructParams, VoxelSize, WeightUse};
+use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
 
 use crate::args::{Cli, OperatorArg, ReconstructArgs, WeightUseArg};
 use crate::progress::Bars;
@@ -39,6 +39,19 @@ pub fn params(a: &ReconstructArgs) -> ReconstructParams {
     }
     if let Some(s) = a.support {
         p.support_fraction = s;
+    }
+    if a.adaptive {
+        let mut ad = AdaptiveSupport {
+            measure: a.misalign.params(),
+            ..Default::default()
+        };
+        if let Some(k) = a.kappa {
+            ad.kappa = k;
+        }
+        if let Some(m) = a.max_support {
+            ad.max_factor = m;
+        }
+        p.adaptive = Some(ad);
     }
     p
 }
@@ -91,6 +104,15 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         thousands(report.corners),
         thousands(report.undefined_corners)
     )?;
+    if params.adaptive.is_some() {
+        writeln!(
+            out,
+            "adaptive support: {} samples widened, largest radius {:.6} ({:.2} h)",
+            thousands(report.widened),
+            report.h_max,
+            report.h_max / report.h.max(f64::MIN_POSITIVE)
+        )?;
+    }
     if !cli.quiet {
         timings.print(err)?;
         if let Some(m) = peak_memory_mib() {

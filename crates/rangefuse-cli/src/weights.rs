@@ -6,7 +6,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use rangefuse::io::weights_ply::{write_weights_ply, ColorBy};
-use rangefuse::weights::{compute_weights, BorderMode, DensityMode, WeightParams};
+use rangefuse::weights::{
+    attach_misalignment, compute_weights, BorderMode, DensityMode, WeightParams,
+};
 use rangefuse::Progress;
 
 use crate::args::{BorderArg, Cli, ColorArg, DensityArg, WeightsArgs};
@@ -59,19 +61,33 @@ pub fn params(a: &WeightsArgs) -> WeightParams {
 pub fn run(a: &WeightsArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     let params = params(a);
     params.validate()?;
+    let misalign = a.misalign.params();
+    misalign.validate()?;
+    if a.no_misalignment && matches!(a.color, ColorArg::Misalignment) {
+        anyhow::bail!("--color misalignment needs the measure: drop --no-misalignment");
+    }
     let color = match a.color {
         ColorArg::Geodesic => ColorBy::Geodesic,
         ColorArg::Sampling => ColorBy::Sampling,
         ColorArg::Border => ColorBy::Border,
         ColorArg::Weight => ColorBy::Weight,
+        ColorArg::Misalignment => ColorBy::Misalignment,
     };
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     let set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
     let t = Instant::now();
-    let weights = compute_weights(&set, &params, &bars);
+    let mut weights = compute_weights(&set, &params, &bars);
     let weights_wall = t.elapsed().as_secs_f64();
     timings.push("weights", t.elapsed());
+    let measure = if a.no_misalignment {
+        None
+    } else {
+        let t = Instant::now();
+        let m = attach_misalignment(&set, &mut weights, &misalign, &bars)?;
+        timings.push("misalignment", t.elapsed());
+        Some(m)
+    };
 
     std::fs::create_dir_all(&a.output)
         .with_context(|| format!("{}: cannot create the output folder", a.output.display()))?;
@@ -132,6 +148,24 @@ pub fn run(a: &WeightsArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
         set.range_maps.len(),
         a.output.display()
     )?;
+    if let Some(m) = measure {
+        let mut all = m.flat();
+        all.sort_by(|a, b| a.total_cmp(b));
+        let at = |q: f64| {
+            all.get(((all.len().max(1) - 1) as f64 * q) as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        writeln!(
+            out,
+            "misalignment (world units): median {:.6}, p90 {:.6}, max {:.6}; {} samples projected in {:.3} s",
+            at(0.5),
+            at(0.9),
+            at(1.0),
+            thousands(m.measured),
+            m.seconds
+        )?;
+    }
     if !cli.quiet {
         timings.print(err)?;
     }

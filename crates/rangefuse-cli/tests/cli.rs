@@ -130,6 +130,15 @@ fn weights_writes_one_ply_per_range_map_with_the_table() {
     assert_eq!(names, ["bun000.ply", "top2.ply"]);
     let d = rangefuse::io::ply::read_ply(&out_dir.join("bun000.ply")).unwrap();
     assert_eq!(d.points.len(), 40_256);
+    // The misalignment measure is written per sample and summarised.
+    let bytes = std::fs::read(out_dir.join("bun000.ply")).unwrap();
+    let head = String::from_utf8_lossy(&bytes[..2048]);
+    let header = &head[..head.find("end_header").unwrap()];
+    assert!(
+        header.contains("property float weight\nproperty float misalignment\n"),
+        "{header}"
+    );
+    assert!(out.contains("misalignment (world units): median"), "{out}");
     // Points-only flag, negative numbers refused with one line and nothing written.
     let bad = dir.path().join("bad");
     let (code, _, err) = run(&[
@@ -230,4 +239,128 @@ fn reconstruct_writes_a_mesh_with_normals_and_quality() {
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("parameter smoothing = -1"), "{err}");
+}
+
+#[test]
+fn perturb_writes_poses_that_load_where_the_library_puts_them() {
+    use rangefuse::scan::{perturb, Perturbation};
+    let dir = tempfile::tempdir().unwrap();
+    let conf = repo().join("data/bunny/bun.conf");
+    for name in ["p.aln", "p.conf"] {
+        let out = dir.path().join(name);
+        let (code, stdout, err) = run(&[
+            "perturb",
+            conf.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--rotation",
+            "0.2",
+            "--translation",
+            "0.0003",
+            "--seed",
+            "4",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(stdout.contains("10 poses written"), "{stdout}");
+        let opts = rangefuse::LoadOptions::default();
+        let moved =
+            rangefuse::load(std::slice::from_ref(&out), &opts, &rangefuse::NoProgress).unwrap();
+        let mut want =
+            rangefuse::load(std::slice::from_ref(&conf), &opts, &rangefuse::NoProgress).unwrap();
+        perturb(
+            &mut want,
+            &Perturbation {
+                rotation_deg: 0.2,
+                translation: 0.0003,
+                seed: 4,
+            },
+        );
+        assert_eq!(moved.num_samples(), want.num_samples());
+        let mut worst = 0.0f64;
+        for (a, b) in moved.range_maps.iter().zip(&want.range_maps) {
+            for (p, q) in a.points.iter().zip(&b.points) {
+                let (wp, wq) = (moved.to_world(*p), want.to_world(*q));
+                worst = worst.max((0..3).map(|k| (wp[k] - wq[k]).abs()).fold(0.0, f64::max));
+            }
+        }
+        println!("{name}: largest difference {worst:e}");
+        assert!(worst < 1e-6, "{name}: {worst}");
+    }
+    // Bad output name, bad angle: one line, exit 1, nothing written.
+    let bad = dir.path().join("p.txt");
+    let (code, _, err) = run(&[
+        "perturb",
+        conf.to_str().unwrap(),
+        "-o",
+        bad.to_str().unwrap(),
+        "--rotation",
+        "0.2",
+        "--translation",
+        "0.001",
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("must end in .aln or .conf") && err.lines().count() == 1,
+        "{err}"
+    );
+    let bad = dir.path().join("q.aln");
+    let (code, _, err) = run(&[
+        "perturb",
+        conf.to_str().unwrap(),
+        "-o",
+        bad.to_str().unwrap(),
+        "--rotation",
+        "400",
+        "--translation",
+        "0.001",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("rotation 400 degrees"), "{err}");
+    assert!(!bad.exists());
+}
+
+#[test]
+fn reconstruct_adaptive_reports_the_widened_samples() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.ply");
+    let a = repo().join("data/bunny/bun000.ply");
+    let b = repo().join("data/bunny/bun045.ply");
+    let (code, stdout, err) = run(&[
+        "reconstruct",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--voxel",
+        "0.001",
+        "--adaptive",
+        "--kappa",
+        "4",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("adaptive support:"), "{stdout}");
+    assert!(err.contains("misalignment"), "{err}");
+    let d = rangefuse::io::ply::read_ply(&out).unwrap();
+    assert!(d.faces.len() > 5_000);
+    let (code, _, err) = run(&[
+        "reconstruct",
+        a.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--adaptive",
+        "--kappa",
+        "-1",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("parameter kappa = -1"), "{err}");
+    // --kappa without --adaptive is a usage error.
+    let (code, _, _) = run(&[
+        "reconstruct",
+        a.to_str().unwrap(),
+        "-o",
+        "x.ply",
+        "--kappa",
+        "4",
+    ]);
+    assert_eq!(code, 2);
 }

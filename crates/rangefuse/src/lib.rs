@@ -23,6 +23,7 @@ pub mod normals;
 pub mod parallel;
 pub mod pipeline;
 pub mod progress;
+pub mod random;
 pub mod scan;
 pub mod spatial;
 pub mod weights;

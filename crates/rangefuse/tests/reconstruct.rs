@@ -317,3 +317,80 @@ fn two_shifted_planes_merge_smoothly_with_weights() {
         }
     }
 }
+
+/// Issue 5, synthetic acceptance: two overlapping planes shifted by delta. The
+/// misalignment measure is high in the overlap and low away from it; with the default
+/// weights in both runs, the adaptive support flattens the transition between the
+/// sheets (largest height change over any x-window of width h).
+#[test]
+fn adaptive_support_flattens_the_step_between_shifted_planes() {
+    use rangefuse::pipeline::AdaptiveSupport;
+    use rangefuse::weights::{misalignment, MisalignParams};
+    let s = 0.01f32;
+    let delta = 0.01f32;
+    let set = with_normals(ScanSet {
+        range_maps: vec![
+            sheet("left", 0.0, 1.0, 0.0, s),
+            sheet("right", 0.6, 1.6, delta, s),
+        ],
+        ..Default::default()
+    });
+    let m = misalignment(&set, s as f64, &MisalignParams::default(), &NoProgress).unwrap();
+    let (mut inside, mut outside) = (Vec::new(), Vec::new());
+    for (rm, vals) in set.range_maps.iter().zip(&m.values) {
+        assert_eq!(vals.len(), rm.len());
+        for (p, v) in rm.points.iter().zip(vals) {
+            assert!(v.is_finite() && *v >= 0.0);
+            if (0.65..=0.95).contains(&p[0]) {
+                inside.push(*v);
+            } else if p[0] < 0.45 || p[0] > 1.15 {
+                outside.push(*v);
+            }
+        }
+    }
+    let mean = |v: &[f32]| v.iter().map(|x| *x as f64).sum::<f64>() / v.len() as f64;
+    let (mi, mo) = (mean(&inside), mean(&outside));
+    println!(
+        "misalignment: overlap mean {:.4} delta, away mean {:.2e} delta ({} measured, {} spread, {} leaf, {} nearest, {:.3} s)",
+        mi / delta as f64,
+        mo / delta as f64,
+        m.measured,
+        m.spread,
+        m.from_leaf,
+        m.from_nearest,
+        m.seconds
+    );
+    assert!(mi >= 5.0 * mo, "overlap {mi} vs away {mo}");
+    assert!(mi > 0.2 * delta as f64, "overlap measure {mi} too small");
+
+    let mut out = Vec::new();
+    for adaptive in [None, Some(AdaptiveSupport::default())] {
+        let p = ReconstructParams {
+            adaptive: adaptive.clone(),
+            ..Default::default()
+        };
+        let (mesh, rep) = reconstruct(&set, &p, &NoProgress).unwrap();
+        let prof = profile(&mesh, 0.25, 0.2, 1.4, s / 2.0);
+        let (step, monotone) = steepest(&prof, rep.h as f32, 0.02 * delta);
+        println!(
+            "{}: steepest change over h = {:.3} delta, monotone {monotone}, z(0.8) = {:.3} delta, h_max {:.2} h, {} samples widened",
+            if adaptive.is_some() { "adaptive" } else { "fixed" },
+            step / delta,
+            z_at(&prof, 0.8) / delta,
+            rep.h_max / rep.h,
+            rep.widened
+        );
+        assert!(mesh.vertices.iter().flatten().all(|v| v.is_finite()));
+        out.push(step);
+    }
+    let (fixed, adaptive) = (out[0], out[1]);
+    assert!(
+        adaptive <= 0.7 * fixed,
+        "adaptive {adaptive} not 30% below fixed {fixed}"
+    );
+    assert!(
+        adaptive <= delta / 5.0,
+        "adaptive step {} delta",
+        adaptive / delta
+    );
+}

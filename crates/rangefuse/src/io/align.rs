@@ -310,6 +310,20 @@ pub fn aln_text(scans: &[(String, Transform)]) -> String {
     s
 }
 
+/// Writes a Stanford `.conf` for the given scans (rigid transforms; the quaternion
+/// convention of [`Transform::from_conf`]).
+pub fn conf_text(scans: &[(String, Transform)]) -> String {
+    let mut s = String::new();
+    for (name, t) in scans {
+        let (tr, q) = t.to_conf();
+        s.push_str(&format!(
+            "bmesh {name} {} {} {} {} {} {} {}\n",
+            tr[0], tr[1], tr[2], q[0], q[1], q[2], q[3]
+        ));
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

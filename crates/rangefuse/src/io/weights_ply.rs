@@ -20,6 +20,8 @@ pub enum ColorBy {
     Border,
     /// Final sample weight.
     Weight,
+    /// The misalignment measure (when computed).
+    Misalignment,
 }
 
 impl ColorBy {
@@ -30,12 +32,14 @@ impl ColorBy {
             "sampling" => Some(ColorBy::Sampling),
             "border" => Some(ColorBy::Border),
             "weight" => Some(ColorBy::Weight),
+            "misalignment" => Some(ColorBy::Misalignment),
             _ => None,
         }
     }
 }
 
-/// Names of the float vertex properties written, in order.
+/// Names of the float vertex properties written, in order (then `misalignment` when
+/// the weights carry it).
 pub const WEIGHT_PROPERTIES: [&str; 7] = [
     "border_probability",
     "is_border",
@@ -72,6 +76,8 @@ pub fn write_weights_ply(
         ColorBy::Sampling => &w.sampling_quality,
         ColorBy::Border => &w.border_probability,
         ColorBy::Weight => &w.weight,
+        ColorBy::Misalignment if !w.misalignment.is_empty() => &w.misalignment,
+        ColorBy::Misalignment => &w.weight,
     };
     let (lo, hi) = match color {
         ColorBy::Border => (0.0, 1.0),
@@ -98,6 +104,9 @@ pub fn write_weights_ply(
         &w.weight,
     ];
     out.scalars = WEIGHT_PROPERTIES.iter().copied().zip(cols).collect();
+    if w.misalignment.len() == rm.len() {
+        out.scalars.push(("misalignment", &w.misalignment));
+    }
     out.colors = Some(&colors);
     out.comments.push(format!(
         "range map {}: per-sample weights; colours show {color:?} from {lo} to {hi}",

@@ -53,7 +53,7 @@ impl MlsOperator for Imls<'_> {
             q[1] - d * normal[1],
             q[2] - d * normal[2],
         ];
-        let at_foot = if d.abs() < 1e-3 * s.h_max as f64 {
+        let at_foot = if d.abs() < 1e-3 * s.h_min as f64 {
             nb
         } else {
             neighborhood(s, foot)

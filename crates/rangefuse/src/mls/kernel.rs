@@ -1,5 +1,9 @@
 //! The weighted Gaussian kernel of the MLS surface (DESIGN.md section 5):
-//! `phi_i(p) = w_i * exp(-|p - x_i|^2 / h_i^2)`, cut off at `3 h_i`.
+//! `phi_i(p) = w_i * exp(-|p - x_i|^2 / h_i^2)`, cut off at `3 h_i`; with per-sample
+//! radii (adaptive support) also scaled by `(h_min / h_i)^2`, so that every sample's
+//! kernel carries the same total weight over the surface whatever its width. Measured
+//! on the perturbed real bunny (`bench/results/misalignment-2026-12-13.md`), without
+//! that scaling the widened samples pulled the surface toward their own sheet.
 
 use super::samples::MlsSamples;
 
@@ -25,13 +29,7 @@ pub struct Neighborhood {
 
 /// The kernel neighbourhood of `p`.
 pub fn neighborhood(s: &MlsSamples, p: [f64; 3]) -> Neighborhood {
-    let q = [p[0] as f32, p[1] as f32, p[2] as f32];
-    let found: Vec<u32> = s
-        .tree
-        .within_unsorted(&q, CUTOFF * s.h_max)
-        .iter()
-        .map(|n| n.index)
-        .collect();
+    let found = candidates(s, p, 0.0);
     neighborhood_among(s, p, &found)
 }
 
@@ -39,11 +37,14 @@ pub fn neighborhood(s: &MlsSamples, p: [f64; 3]) -> Neighborhood {
 /// `q`: one tree query serves an iteration that moves the point by up to `reach`.
 pub fn candidates(s: &MlsSamples, q: [f64; 3], reach: f64) -> Vec<u32> {
     let c = [q[0] as f32, q[1] as f32, q[2] as f32];
-    s.tree
-        .within_unsorted(&c, CUTOFF * s.h_max + reach as f32)
-        .iter()
-        .map(|n| n.index)
-        .collect()
+    let mut out = Vec::new();
+    for class in &s.classes {
+        let found = class
+            .tree
+            .within_unsorted(&c, CUTOFF * class.h_max + reach as f32);
+        out.extend(found.iter().map(|n| class.sample(n.index)));
+    }
+    out
 }
 
 /// The kernel neighbourhood of `p` among `found` (which must hold every sample whose
@@ -70,7 +71,15 @@ pub fn neighborhood_among(s: &MlsSamples, p: [f64; 3], found: &[u32]) -> Neighbo
         // exp in f32: 2x faster than f64, 1e-7 relative error, far below the noise.
         let g = ((-d2 / (h * h)) as f32).exp() as f64;
         nb.coverage += g;
-        let phi = s.weights[i] as f64 * g;
+        // A sample's kernel integrates to pi h_i^2 over its surface: scaled by
+        // (h_min / h_i)^2, a sample with a widened support spreads the same influence
+        // over a larger area instead of outweighing its neighbours (1 with one radius).
+        let mass = if s.classes.len() > 1 || s.h_max > s.h_min {
+            (s.h_min as f64 / h).powi(2)
+        } else {
+            1.0
+        };
+        let phi = s.weights[i] as f64 * g * mass;
         nb.index.push(f);
         nb.phi.push(phi);
         nb.sum += phi;

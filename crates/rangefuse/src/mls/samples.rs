@@ -17,9 +17,39 @@ pub struct MlsSamples {
     pub radii: Vec<f32>,
     /// Largest radius.
     pub h_max: f32,
-    /// Index over `points`.
-    pub tree: KdTree,
+    /// Smallest radius.
+    pub h_min: f32,
+    /// Indexes over `points`, one per class of similar radii.
+    pub classes: Vec<RadiusClass>,
 }
+
+/// The samples whose radii lie within a factor [`CLASS_RATIO`] of each other, indexed
+/// together. A neighbourhood query searches each class out to the reach of its own
+/// largest kernel, so that a few samples with a wide support (the adaptive support of
+/// misaligned regions) do not widen the search for every point.
+pub struct RadiusClass {
+    /// Largest radius in the class.
+    pub h_max: f32,
+    /// Index over the class's samples.
+    pub tree: KdTree,
+    /// Sample index (into [`MlsSamples::points`]) of each indexed point; `None` when the
+    /// class holds every sample in order.
+    pub index: Option<Vec<u32>>,
+}
+
+impl RadiusClass {
+    /// The sample index of the class's `k`-th point.
+    #[inline]
+    pub fn sample(&self, k: u32) -> u32 {
+        match &self.index {
+            Some(ix) => ix[k as usize],
+            None => k,
+        }
+    }
+}
+
+/// Radii within this factor of each other share a class.
+pub const CLASS_RATIO: f32 = 1.5;
 
 impl MlsSamples {
     /// Samples from explicit arrays (each `#P` long). Samples with a non-finite
@@ -50,37 +80,63 @@ impl MlsSamples {
         let weights: Vec<f32> = keep.iter().map(|&i| weights[i]).collect();
         let radii: Vec<f32> = keep.iter().map(|&i| radii[i]).collect();
         let h_max = radii.iter().cloned().fold(0.0, f32::max);
-        let tree = KdTree::new(&points);
+        let h_min = radii.iter().cloned().fold(f32::INFINITY, f32::min);
+        let classes = classify(&points, &radii, h_min, h_max);
         MlsSamples {
             points,
             normals,
             weights,
             radii,
             h_max,
-            tree,
+            h_min: if h_min.is_finite() { h_min } else { 0.0 },
+            classes,
         }
     }
 
     /// All samples of `set` (which must have normals), with per-range-map weights
-    /// (`weights[r]` has one value per sample of range map `r`; `None` = all 1) and one
-    /// support radius `h`.
-    pub fn from_scan_set(set: &ScanSet, weights: Option<&[Vec<f32>]>, h: f32) -> Self {
+    /// (`weights[r]` has one value per sample of range map `r`; `None` = all 1) and
+    /// support radii (`radii[r]` likewise; `None` = `h` for every sample).
+    pub fn from_scan_set(
+        set: &ScanSet,
+        weights: Option<&[Vec<f32>]>,
+        radii: Option<&[Vec<f32>]>,
+        h: f32,
+    ) -> Self {
         let mut p = Vec::with_capacity(set.num_samples());
         let mut n = Vec::with_capacity(set.num_samples());
         let mut w = Vec::with_capacity(set.num_samples());
-        for (r, rm) in set.range_maps.iter().enumerate() {
+        let mut r = Vec::with_capacity(set.num_samples());
+        for (m, rm) in set.range_maps.iter().enumerate() {
             if !rm.has_normals() {
                 continue;
             }
             p.extend_from_slice(&rm.points);
             n.extend_from_slice(&rm.normals);
             match weights {
-                Some(ws) => w.extend_from_slice(&ws[r]),
+                Some(ws) => w.extend_from_slice(&ws[m]),
                 None => w.extend(std::iter::repeat_n(1.0f32, rm.len())),
             }
+            match radii {
+                Some(rs) => r.extend_from_slice(&rs[m]),
+                None => r.extend(std::iter::repeat_n(h, rm.len())),
+            }
         }
-        let radii = vec![h; p.len()];
-        Self::new(&p, &n, &w, &radii)
+        Self::new(&p, &n, &w, &r)
+    }
+
+    /// Replaces the support radii (one per sample, in the order of [`Self::points`]).
+    pub fn with_radii(self, radii: Vec<f32>) -> Self {
+        assert_eq!(radii.len(), self.points.len(), "one radius per sample");
+        let h_max = radii.iter().cloned().fold(0.0, f32::max);
+        let h_min = radii.iter().cloned().fold(f32::INFINITY, f32::min);
+        let classes = classify(&self.points, &radii, h_min, h_max);
+        MlsSamples {
+            radii,
+            h_max,
+            h_min: if h_min.is_finite() { h_min } else { 0.0 },
+            classes,
+            ..self
+        }
     }
 
     /// Number of samples.
@@ -92,4 +148,34 @@ impl MlsSamples {
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }
+}
+
+/// Splits the samples into classes of radii within [`CLASS_RATIO`] of each other.
+fn classify(points: &[[f32; 3]], radii: &[f32], h_min: f32, h_max: f32) -> Vec<RadiusClass> {
+    if points.is_empty() || h_max <= CLASS_RATIO * h_min {
+        return vec![RadiusClass {
+            h_max,
+            tree: KdTree::new(points),
+            index: None,
+        }];
+    }
+    let class_of = |r: f32| ((r / h_min).ln() / CLASS_RATIO.ln()).floor().max(0.0) as usize;
+    let count = class_of(h_max) + 1;
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); count];
+    for (i, &r) in radii.iter().enumerate() {
+        members[class_of(r).min(count - 1)].push(i as u32);
+    }
+    members
+        .into_iter()
+        .filter(|m| !m.is_empty())
+        .map(|m| {
+            let pts: Vec<[f32; 3]> = m.iter().map(|&i| points[i as usize]).collect();
+            let h = m.iter().map(|&i| radii[i as usize]).fold(0.0, f32::max);
+            RadiusClass {
+                h_max: h,
+                tree: KdTree::new(&pts),
+                index: Some(m),
+            }
+        })
+        .collect()
 }

@@ -75,12 +75,12 @@ impl<'a> Surfel<'a> {
     pub fn project(&self, q: [f64; 3]) -> Option<([f64; 3], [f64; 3], f64)> {
         let s = self.samples;
         let c = self.params.c;
-        let tol = self.params.tolerance * s.h_max as f64;
+        let tol = self.params.tolerance * s.h_min as f64;
         let mut p = q;
         let mut first_sum = None;
         // One tree query for all iterations while the point stays within `reach` of
         // where the candidates were gathered; a new query when it moves farther.
-        let reach = 0.75 * s.h_max as f64;
+        let reach = 0.75 * s.h_min as f64;
         let mut centre = q;
         let mut cand = candidates(s, centre, reach);
         for it in 0..=self.params.max_iterations {

@@ -3,5 +3,6 @@
 pub mod reconstruct;
 
 pub use reconstruct::{
-    reconstruct, ReconstructError, ReconstructParams, ReconstructReport, VoxelSize, WeightUse,
+    reconstruct, AdaptiveSupport, ReconstructError, ReconstructParams, ReconstructReport,
+    VoxelSize, WeightUse,
 };

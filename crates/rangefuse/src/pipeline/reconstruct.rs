@@ -16,7 +16,10 @@ use crate::parallel;
 use crate::progress::Progress;
 use crate::scan::ScanSet;
 use crate::spatial::BrickGrid;
-use crate::weights::{compute_weights, ParamError, WeightParams};
+use crate::weights::{
+    adaptive_radii, compute_weights, misalignment, scan_set_spacing, MisalignParams, ParamError,
+    WeightParams,
+};
 
 /// How the cell size is given.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,6 +45,33 @@ pub enum WeightUse {
     All,
 }
 
+/// Locally adaptive MLS support (DESIGN.md section 4): per-sample radii
+/// `h_i = clamp(kappa * m_i, h, max_factor * h)` from the misalignment measure `m_i`,
+/// wide where range maps disagree so that one surface passes through both sheets.
+#[derive(Debug, Clone)]
+pub struct AdaptiveSupport {
+    /// Radius per unit of misalignment. Default 8: two sheets shifted by 2/3 h (the
+    /// measure is then about h/3) get the largest support, and the step between them
+    /// flattens by 38% (test `adaptive_support_flattens_the_step_between_shifted_planes`).
+    /// On noisy real scans, whose measure is about the noise even where they agree,
+    /// a smaller value widens less: see `bench/results/misalignment-2026-12-13.md`.
+    pub kappa: f64,
+    /// Largest radius, in multiples of h. Default 3.
+    pub max_factor: f64,
+    /// The misalignment measure.
+    pub measure: MisalignParams,
+}
+
+impl Default for AdaptiveSupport {
+    fn default() -> Self {
+        AdaptiveSupport {
+            kappa: 8.0,
+            max_factor: 3.0,
+            measure: MisalignParams::default(),
+        }
+    }
+}
+
 /// Parameters of [`reconstruct`].
 #[derive(Debug, Clone)]
 pub struct ReconstructParams {
@@ -64,6 +94,8 @@ pub struct ReconstructParams {
     pub min_quality: Option<f32>,
     /// Refuse grids with more active cells than this (memory guard). Default 2e8.
     pub max_cells: usize,
+    /// Locally adaptive support; `None` (the default) keeps one radius h everywhere.
+    pub adaptive: Option<AdaptiveSupport>,
 }
 
 impl Default for ReconstructParams {
@@ -78,6 +110,7 @@ impl Default for ReconstructParams {
             support_fraction: 0.2,
             min_quality: None,
             max_cells: 200_000_000,
+            adaptive: None,
         }
     }
 }
@@ -124,6 +157,10 @@ pub struct ReconstructReport {
     pub corners: usize,
     /// Corners where the surface is undefined.
     pub undefined_corners: usize,
+    /// Largest support radius used, world units (h without adaptive support).
+    pub h_max: f64,
+    /// Samples whose radius is larger than h (adaptive support).
+    pub widened: usize,
     /// Wall time of each stage, seconds.
     pub stages: Vec<(String, f64)>,
 }
@@ -190,6 +227,21 @@ impl ReconstructParams {
             (0.0..=1.0).contains(&self.surfel.c),
             "must be between 0 and 1",
         )?;
+        if let Some(a) = &self.adaptive {
+            check(
+                "kappa",
+                a.kappa,
+                a.kappa.is_finite() && a.kappa > 0.0,
+                "must be a finite number > 0",
+            )?;
+            check(
+                "max_support",
+                a.max_factor,
+                a.max_factor.is_finite() && (1.0..=16.0).contains(&a.max_factor),
+                "must be between 1 and 16 (multiples of h)",
+            )?;
+            a.measure.validate()?;
+        }
         Ok(())
     }
 }
@@ -206,9 +258,7 @@ pub fn reconstruct(
     let stage = report_stage;
     let t = Instant::now();
     let ws = compute_weights(set, &params.weight_params, progress);
-    let mut spacings: Vec<f64> = ws.iter().map(|w| w.spacing).filter(|s| *s > 0.0).collect();
-    spacings.sort_by(|a, b| a.total_cmp(b));
-    let spacing = spacings.get(spacings.len() / 2).copied().unwrap_or(0.0);
+    let spacing = scan_set_spacing(&ws);
     let per_map: Option<Vec<Vec<f32>>> = match params.weights {
         WeightUse::None => None,
         WeightUse::Geodesic => Some(ws.iter().map(|w| w.geodesic_weight.clone()).collect()),
@@ -221,8 +271,24 @@ pub fn reconstruct(
         return Err(ReconstructError::NoSamples);
     }
     let h = params.smoothing * spacing;
+    let mut stages = vec![s1];
+    let radii = match &params.adaptive {
+        Some(a) => {
+            let t = Instant::now();
+            let m = misalignment(set, spacing, &a.measure, progress)?;
+            let r: Vec<Vec<f32>> = m
+                .values
+                .iter()
+                .map(|v| adaptive_radii(v, a.kappa, h, a.max_factor * h))
+                .collect();
+            stages.push(stage("misalignment", t));
+            Some(r)
+        }
+        None => None,
+    };
     let t = Instant::now();
-    let samples = MlsSamples::from_scan_set(set, per_map.as_deref(), h as f32);
+    let samples = MlsSamples::from_scan_set(set, per_map.as_deref(), radii.as_deref(), h as f32);
+    drop(radii);
     if samples.is_empty() {
         return Err(ReconstructError::NoSamples);
     }
@@ -255,7 +321,22 @@ pub fn reconstruct(
         });
     }
     let origin = [0, 1, 2].map(|a| bounds.min[a] - 2.0 * voxel);
-    let grid = BrickGrid::around_points(&samples.points, origin, voxel, dilate);
+    let grid = if samples.h_max as f64 > 1.0001 * h {
+        // Where the support is wider the surface may lie farther from the samples
+        // (between misaligned sheets): reach farther there.
+        let per: Vec<i32> = samples
+            .radii
+            .iter()
+            .map(|&r| {
+                (((r as f64 - h).max(0.0) + spacing) / voxel)
+                    .ceil()
+                    .clamp(1.0, 8.0) as i32
+            })
+            .collect();
+        BrickGrid::around_points_dilated(&samples.points, origin, voxel, &per)
+    } else {
+        BrickGrid::around_points(&samples.points, origin, voxel, dilate)
+    };
     let cells = grid.cells();
     let corners = grid.corners();
     let s2 = stage("grid", t);
@@ -346,7 +427,14 @@ pub fn reconstruct(
     report.cells = cells.len();
     report.corners = corners.len();
     report.undefined_corners = undefined;
-    report.stages = vec![s1, s2, s3, s4];
+    report.h_max = samples.h_max as f64;
+    report.widened = samples
+        .radii
+        .iter()
+        .filter(|&&r| r as f64 > 1.0001 * h)
+        .count();
+    stages.extend([s2, s3, s4]);
+    report.stages = stages;
     Ok((mesh, report))
 }
 

@@ -110,6 +110,20 @@ impl Transform {
         Self::from_rotation_translation(rt, t)
     }
 
+    /// The inverse of [`Self::from_conf`]: translation and quaternion `(qx, qy, qz, qw)`
+    /// of a `.conf` line giving this pose. The rotation part must be orthonormal
+    /// (a rigid transform); the quaternion is the nearest one otherwise.
+    pub fn to_conf(&self) -> ([f64; 3], [f64; 4]) {
+        // from_conf stores R(q)^T, so R(q) is the transpose of our rotation.
+        let m = &self.m;
+        let r = [
+            [m[0][0], m[1][0], m[2][0]],
+            [m[0][1], m[1][1], m[2][1]],
+            [m[0][2], m[1][2], m[2][2]],
+        ];
+        (self.translation(), matrix_quaternion(r))
+    }
+
     /// `self * other`: first `other`, then `self`.
     pub fn compose(&self, other: &Transform) -> Transform {
         let mut m = [[0.0; 4]; 4];
@@ -283,6 +297,73 @@ mod tests {
         match k.check_rigid() {
             Ok(RigidCheck::NotRigid(msg)) => assert!(msg.contains("2.000000"), "{msg}"),
             other => panic!("{other:?}"),
+        }
+    }
+}
+
+/// The unit quaternion `(x, y, z, w)` of a rotation matrix (row-major), in the
+/// convention of [`Transform::quaternion_matrix`] (Shepperd's method: the largest of the
+/// four diagonal combinations is the pivot, which keeps it stable near 180 degrees).
+pub fn matrix_quaternion(r: [[f64; 3]; 3]) -> [f64; 4] {
+    let tr = r[0][0] + r[1][1] + r[2][2];
+    let q = if tr > r[0][0].max(r[1][1]).max(r[2][2]) {
+        let s = 2.0 * (1.0 + tr).sqrt();
+        [
+            (r[2][1] - r[1][2]) / s,
+            (r[0][2] - r[2][0]) / s,
+            (r[1][0] - r[0][1]) / s,
+            0.25 * s,
+        ]
+    } else if r[0][0] >= r[1][1] && r[0][0] >= r[2][2] {
+        let s = 2.0 * (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt();
+        [
+            0.25 * s,
+            (r[0][1] + r[1][0]) / s,
+            (r[0][2] + r[2][0]) / s,
+            (r[2][1] - r[1][2]) / s,
+        ]
+    } else if r[1][1] >= r[2][2] {
+        let s = 2.0 * (1.0 - r[0][0] + r[1][1] - r[2][2]).sqrt();
+        [
+            (r[0][1] + r[1][0]) / s,
+            0.25 * s,
+            (r[1][2] + r[2][1]) / s,
+            (r[0][2] - r[2][0]) / s,
+        ]
+    } else {
+        let s = 2.0 * (1.0 - r[0][0] - r[1][1] + r[2][2]).sqrt();
+        [
+            (r[0][2] + r[2][0]) / s,
+            (r[1][2] + r[2][1]) / s,
+            0.25 * s,
+            (r[1][0] - r[0][1]) / s,
+        ]
+    };
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    q.map(|v| v / n)
+}
+
+#[cfg(test)]
+mod conf_tests {
+    use super::*;
+
+    #[test]
+    fn conf_pose_round_trips() {
+        for q in [
+            [0.0, 0.0, 0.0, 1.0],
+            [0.1, -0.3, 0.2, 0.9],
+            [0.7, 0.7, 0.1, 0.01],
+            [0.0, 0.0, 1.0, 0.0],
+            [-0.2, 0.9, -0.3, 0.1],
+        ] {
+            let t = Transform::from_conf([1.0, -2.0, 0.5], q);
+            let (tt, qq) = t.to_conf();
+            let back = Transform::from_conf(tt, qq);
+            for i in 0..3 {
+                for j in 0..4 {
+                    assert!((back.m[i][j] - t.m[i][j]).abs() < 1e-12, "{q:?}");
+                }
+            }
         }
     }
 }

@@ -79,6 +79,38 @@ impl BrickGrid {
         out
     }
 
+    /// Like [`Self::around_points`], with a dilation per point (`dilate[i]` cells
+    /// around point `i`): wider where the surface may lie farther from the samples
+    /// (between misaligned sheets, whose samples have wider supports).
+    pub fn around_points_dilated(
+        points: &[[f32; 3]],
+        origin: [f64; 3],
+        voxel: f64,
+        dilate: &[i32],
+    ) -> Self {
+        assert_eq!(points.len(), dilate.len(), "one dilation per point");
+        let probe = BrickGrid::new(origin, voxel);
+        let mut seeds: HashMap<[i32; 3], i32, LatticeBuildHasher> = HashMap::default();
+        for (p, &d) in points.iter().zip(dilate) {
+            let e = seeds.entry(probe.cell_of(p.map(f64::from))).or_insert(0);
+            *e = (*e).max(d);
+        }
+        let mut seeds: Vec<([i32; 3], i32)> = seeds.into_iter().collect();
+        seeds.sort_unstable();
+        let mut out = BrickGrid::new(origin, voxel);
+        for (c, d) in seeds {
+            let d = d.max(0);
+            for dz in -d..=d {
+                for dy in -d..=d {
+                    for dx in -d..=d {
+                        out.insert([c[0] + dx, c[1] + dy, c[2] + dz]);
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// Number of bricks holding an active cell.
     pub fn num_bricks(&self) -> usize {
         self.bricks.len()
@@ -148,5 +180,16 @@ mod tests {
         assert_eq!(around.num_cells(), 27);
         assert_eq!(around.corners().len(), 64);
         assert_eq!(around.cell_of([-0.2, 0.0, 3.9]), [-1, 0, 3]);
+    }
+
+    #[test]
+    fn per_point_dilation_takes_the_widest_in_a_cell() {
+        let pts = [[0.5f32, 0.5, 0.5], [0.6, 0.5, 0.5], [10.5, 0.5, 0.5]];
+        let g = BrickGrid::around_points_dilated(&pts, [0.0; 3], 1.0, &[1, 2, 0]);
+        assert_eq!(g.num_cells(), 125 + 1);
+        assert!(g.contains([-2, 2, -2]) && g.contains([10, 0, 0]) && !g.contains([11, 0, 0]));
+        let same = BrickGrid::around_points_dilated(&pts, [0.0; 3], 1.0, &[1, 1, 1]);
+        let plain = BrickGrid::around_points(&pts, [0.0; 3], 1.0, 1);
+        assert_eq!(same.cells(), plain.cells());
     }
 }

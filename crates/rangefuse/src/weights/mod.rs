@@ -7,6 +7,7 @@ pub mod border_points;
 pub mod border_topology;
 pub mod density;
 pub mod geodesic;
+pub mod misalignment;
 
 use std::time::Instant;
 
@@ -20,6 +21,7 @@ pub use border_points::PointBorderParams;
 pub use border_topology::TopologyBorderParams;
 pub use density::DensityMode;
 pub use geodesic::{geodesic_distance, geodesic_weight, smoothstep};
+pub use misalignment::{adaptive_radii, misalignment, MisalignParams, Misalignment};
 
 /// Parameters of the weights. Lengths are multiples of the sample spacing unless
 /// stated otherwise.
@@ -189,6 +191,9 @@ pub struct Weights {
     pub density_weight: Vec<f32>,
     /// Final sample weight `geodesic_weight * density_weight * confidence`.
     pub weight: Vec<f32>,
+    /// The global misalignment measure (world units), empty unless computed
+    /// ([`attach_misalignment`]).
+    pub misalignment: Vec<f32>,
     /// Median nearest-neighbour spacing of the range map, world units.
     pub spacing: f64,
     /// Blend distance used, world units.
@@ -285,6 +290,7 @@ fn finish(rm: &RangeMap, prep: &Prepared, global_spacing: f64, params: &WeightPa
         geodesic_weight,
         density_weight: Vec::new(),
         weight: Vec::new(),
+        misalignment: Vec::new(),
         sampling_quality,
         spacing: prep.spacing,
         blend,
@@ -341,6 +347,29 @@ pub fn compute_weights(
             .collect();
     }
     out
+}
+
+/// The scan set's spacing as the weights saw it: the median of the per-range-map
+/// spacings (0 when no range map has two distinct samples).
+pub fn scan_set_spacing(ws: &[Weights]) -> f64 {
+    let mut s: Vec<f64> = ws.iter().map(|w| w.spacing).filter(|s| *s > 0.0).collect();
+    s.sort_by(|a, b| a.total_cmp(b));
+    s.get(s.len() / 2).copied().unwrap_or(0.0)
+}
+
+/// Computes the global misalignment measure of `set` and stores it in each range map's
+/// weights (`ws` from [`compute_weights`] on the same set).
+pub fn attach_misalignment(
+    set: &ScanSet,
+    ws: &mut [Weights],
+    params: &MisalignParams,
+    progress: &dyn Progress,
+) -> Result<Misalignment, ParamError> {
+    let m = misalignment(set, scan_set_spacing(ws), params, progress)?;
+    for (w, v) in ws.iter_mut().zip(&m.values) {
+        w.misalignment = v.clone();
+    }
+    Ok(m)
 }
 
 /// Divides the density measure by its median over all samples of the set, so that a

@@ -1,0 +1,88 @@
+//! `rangefuse perturb`: the inputs' poses, each composed with a small seeded rigid
+//! motion, written as a MeshLab `.aln` or a Stanford `.conf` naming the same scan files.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use rangefuse::io::{aln_text, conf_text, AtomicFile};
+use rangefuse::scan::{perturb, Perturbation};
+
+use crate::args::{Cli, PerturbArgs};
+use crate::progress::Bars;
+use crate::report::Timings;
+
+/// How the output names a scan file: relative to the output's folder when the file
+/// lies below it, else absolute.
+fn name_for(scan: &Path, out_dir: &Path) -> String {
+    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let (s, d) = (abs(scan), abs(out_dir));
+    s.strip_prefix(&d)
+        .map(Path::to_path_buf)
+        .unwrap_or(s)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Runs `rangefuse perturb`.
+pub fn run(a: &PerturbArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    let motion = Perturbation {
+        rotation_deg: a.rotation,
+        translation: a.translation,
+        seed: a.seed,
+    };
+    motion.validate().map_err(anyhow::Error::msg)?;
+    let ext = a
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let conf = match ext.as_deref() {
+        Some("aln") => false,
+        Some("conf") => true,
+        _ => bail!(
+            "{}: the output must end in .aln or .conf",
+            a.output.display()
+        ),
+    };
+    let bars = Bars::new(cli.quiet);
+    let mut timings = Timings::default();
+    let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, false)?;
+    let motions = perturb(&mut set, &motion);
+    let out_dir: PathBuf = match a.output.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let mut scans = Vec::with_capacity(set.range_maps.len());
+    for rm in &set.range_maps {
+        let Some(path) = &rm.path else {
+            bail!("range map {} has no file to name in the output", rm.name);
+        };
+        scans.push((name_for(path, &out_dir), rm.transform));
+    }
+    let text = if conf {
+        conf_text(&scans)
+    } else {
+        aln_text(&scans)
+    };
+    let mut f = AtomicFile::create(&a.output)?;
+    f.write_all(text.as_bytes())?;
+    f.commit()
+        .with_context(|| format!("{}: cannot write", a.output.display()))?;
+    for (rm, m) in set.range_maps.iter().zip(&motions) {
+        let t = m.translation();
+        writeln!(
+            out,
+            "{:<16} rotated {} deg, moved by {} (motion translation {:.6} {:.6} {:.6})",
+            rm.name, a.rotation, a.translation, t[0], t[1], t[2]
+        )?;
+    }
+    writeln!(
+        out,
+        "{} poses written to {} (seed {})",
+        set.range_maps.len(),
+        a.output.display(),
+        a.seed
+    )?;
+    Ok(())
+}
