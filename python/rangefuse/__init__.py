@@ -38,6 +38,7 @@ from rangefuse._rangefuse import (
     __version__,
     compute_weights,
     load,
+    perturb,
     reconstruct,
 )
 
@@ -58,5 +59,6 @@ __all__ = [
     "__version__",
     "compute_weights",
     "load",
+    "perturb",
     "reconstruct",
 ]

@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``rangefuse._rangefuse`` (re-exported by ``rangefuse``)."""
 
 import os
-from typing import Iterator, Literal, Sequence, TypedDict, Union, final
+from typing import Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,6 +11,7 @@ __all__ = [
     "load",
     "compute_weights",
     "reconstruct",
+    "perturb",
     "Mesh",
     "ScanSet",
     "RangeMap",
@@ -67,6 +68,7 @@ class _RangeMapWeights(TypedDict):
     sampling_quality: NDArray[np.float32]
     density_weight: NDArray[np.float32]
     weight: NDArray[np.float32]
+    misalignment: NotRequired[NDArray[np.float32]]
     spacing: float
     blend: float
     topological_border: bool
@@ -87,6 +89,11 @@ def compute_weights(
     density: Literal["paper", "area", "none"] = "area",
     density_h: Union[float, None] = None,
     use_confidence: bool = True,
+    misalignment: bool = True,
+    misalign_fraction: Union[float, None] = None,
+    misalign_seed: Union[int, None] = None,
+    misalign_neighbors: Union[int, None] = None,
+    misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
 ) -> list[_RangeMapWeights]:
     """Per-sample weights of every range map (border, geodesic distance, sampling quality).
@@ -94,7 +101,9 @@ def compute_weights(
     Lengths are in sample spacings unless named ``_world``. Unset parameters take the
     library's defaults (k 16, epsilon 2, border_threshold 0.5, depth_jump 4, blend 8,
     floor 1e-3, density_h 2). Returns one dict per range map, in order; ``geodesic`` is
-    +inf where a range map has no border. The GIL is released while computing.
+    +inf where a range map has no border. With ``misalignment`` (the default) each dict
+    also holds the global misalignment measure (world units) of its samples (fraction
+    0.1, seed 0, neighbors 32, iterations 3). The GIL is released while computing.
 
     Raises ``ParameterError`` for out-of-range parameters.
     """
@@ -129,13 +138,28 @@ def reconstruct(
     weights: Literal["all", "geodesic", "sampling", "none"] = "all",
     min_quality: Union[float, None] = None,
     support: Union[float, None] = None,
+    adaptive: bool = False,
+    kappa: Union[float, None] = None,
+    max_support: Union[float, None] = None,
+    misalign_fraction: Union[float, None] = None,
+    misalign_seed: Union[int, None] = None,
+    misalign_neighbors: Union[int, None] = None,
+    misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
 ) -> Mesh:
     """One mesh from the range maps through the weighted MLS surface and Marching Cubes.
 
     ``voxel`` (world units, default one median sample spacing) or ``resolution`` (cells
-    along the longest side); ``smoothing``: support h in sample spacings (1.5).
-    Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
+    along the longest side); ``smoothing``: support h in sample spacings (1.5);
+    ``adaptive``: per-sample radii ``clamp(kappa * m, h, max_support * h)`` from the
+    misalignment measure m (kappa 6, max_support 2). Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
+    """
+
+def perturb(
+    scanset: ScanSet, *, rotation: float, translation: float, seed: int = 0
+) -> ScanSet:
+    """A copy with every range map moved by ``rotation`` degrees about its centroid and
+    ``translation`` world units (axis and direction seeded). Raises ``ParameterError``.
     """
 
 @final

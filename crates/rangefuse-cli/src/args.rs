@@ -152,10 +152,10 @@ pub struct ReconstructArgs {
     /// Widen the MLS support where range maps disagree (misalignment measure).
     #[arg(long)]
     pub adaptive: bool,
-    /// Adaptive support: radius per unit of misalignment [default: 8].
+    /// Adaptive support: radius per unit of misalignment [default: 6].
     #[arg(long, requires = "adaptive")]
     pub kappa: Option<f64>,
-    /// Adaptive support: largest radius, in multiples of h [default: 3].
+    /// Adaptive support: largest radius, in multiples of h [default: 2].
     #[arg(long, requires = "adaptive")]
     pub max_support: Option<f64>,
     /// Misalignment measure parameters.

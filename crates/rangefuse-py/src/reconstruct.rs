@@ -9,7 +9,8 @@ use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mesh::TriMesh;
 use rangefuse::mls::OperatorKind;
 use rangefuse::pipeline::{
-    reconstruct as core_reconstruct, ReconstructError, ReconstructParams, VoxelSize, WeightUse,
+    reconstruct as core_reconstruct, AdaptiveSupport, ReconstructError, ReconstructParams,
+    VoxelSize, WeightUse,
 };
 use rangefuse::NoProgress;
 
@@ -107,11 +108,16 @@ impl PyMesh {
 /// along the longest side); `smoothing` (support h in spacings, 1.5); `operator`
 /// (`"surfel"` or `"imls"`); `weights` (`"all"`, `"geodesic"`, `"sampling"`,
 /// `"none"`); `min_quality` (drop triangles with a vertex below it); `support`
-/// (coverage fraction below which the surface is undefined, 0.2); `threads`.
+/// (coverage fraction below which the surface is undefined, 0.2); `adaptive` (False:
+/// widen the support where range maps disagree, DESIGN.md section 4) with `kappa` (6)
+/// and `max_support` (2, multiples of h) and the measure's `misalign_fraction`,
+/// `misalign_seed`, `misalign_neighbors`, `misalign_iterations`; `threads`.
 /// Raises `ParameterError` for out-of-range parameters.
 #[pyfunction]
 #[pyo3(signature = (scanset, *, voxel = None, resolution = None, smoothing = None, operator = "surfel",
-    weights = "all", min_quality = None, support = None, threads = None))]
+    weights = "all", min_quality = None, support = None, adaptive = false, kappa = None,
+    max_support = None, misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
+    misalign_iterations = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct(
     py: Python<'_>,
@@ -123,6 +129,13 @@ pub fn reconstruct(
     weights: &str,
     min_quality: Option<f32>,
     support: Option<f64>,
+    adaptive: bool,
+    kappa: Option<f64>,
+    max_support: Option<f64>,
+    misalign_fraction: Option<f64>,
+    misalign_seed: Option<u64>,
+    misalign_neighbors: Option<usize>,
+    misalign_iterations: Option<usize>,
     threads: Option<usize>,
 ) -> PyResult<PyMesh> {
     let mut p = ReconstructParams {
@@ -163,6 +176,30 @@ pub fn reconstruct(
     }
     if let Some(s) = support {
         p.support_fraction = s;
+    }
+    if !adaptive && (kappa.is_some() || max_support.is_some()) {
+        return Err(errors::parameter_message(
+            py,
+            "kappa and max_support need adaptive=True".into(),
+        ));
+    }
+    if adaptive {
+        let mut a = AdaptiveSupport {
+            measure: crate::weights::misalign_params(
+                misalign_fraction,
+                misalign_seed,
+                misalign_neighbors,
+                misalign_iterations,
+            ),
+            ..Default::default()
+        };
+        if let Some(k) = kappa {
+            a.kappa = k;
+        }
+        if let Some(m) = max_support {
+            a.max_factor = m;
+        }
+        p.adaptive = Some(a);
     }
     p.validate().map_err(|e| errors::parameter_error(py, &e))?;
     let set = Arc::clone(scanset.inner());

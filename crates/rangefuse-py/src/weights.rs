@@ -4,7 +4,10 @@ use std::sync::Arc;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rangefuse::weights::{compute_weights as core_compute, BorderMode, DensityMode, WeightParams};
+use rangefuse::weights::{
+    attach_misalignment, compute_weights as core_compute, BorderMode, DensityMode, MisalignParams,
+    WeightParams,
+};
 use rangefuse::NoProgress;
 
 use crate::arrays;
@@ -19,18 +22,23 @@ use crate::scan_set::PyScanSet;
 /// `border_threshold` (0.5), `coherence` (True), `depth_jump` (4, spacings), `blend`
 /// (8, spacings) or `blend_world` (world units), `floor` (1e-3), `density`
 /// (`"area"` default, `"paper"`, `"none"`), `density_h` (2, spacings), `use_confidence`
-/// (True), `threads`.
+/// (True), `misalignment` (True: also the global misalignment measure, over all range
+/// maps), `misalign_fraction` (0.1), `misalign_seed` (0), `misalign_neighbors` (32),
+/// `misalign_iterations` (3), `threads`.
 ///
 /// Returns one dict per range map, in order, with float32 arrays of shape `(n,)`:
 /// `border_probability`, `geodesic` (world units, +inf when the range map has no
 /// border), `geodesic_weight`, `sampling_quality`, `density_weight`, `weight`; a bool
-/// array `is_border`; floats `spacing` and `blend` (world units); bool
+/// array `is_border`; `misalignment` (world units; absent with `misalignment=False`);
+/// floats `spacing` and `blend` (world units); bool
 /// `topological_border`; and `timings`, a dict of seconds (`graph`, `geodesic`,
 /// `sampling`). Raises `ParameterError` for out-of-range parameters.
 #[pyfunction]
 #[pyo3(signature = (scanset, *, k = None, epsilon = None, border = "auto", border_threshold = None,
     coherence = true, depth_jump = None, blend = None, blend_world = None, floor = None,
-    density = "area", density_h = None, use_confidence = true, threads = None))]
+    density = "area", density_h = None, use_confidence = true, misalignment = true,
+    misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
+    misalign_iterations = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn compute_weights<'py>(
     py: Python<'py>,
@@ -47,8 +55,20 @@ pub fn compute_weights<'py>(
     density: &str,
     density_h: Option<f32>,
     use_confidence: bool,
+    misalignment: bool,
+    misalign_fraction: Option<f64>,
+    misalign_seed: Option<u64>,
+    misalign_neighbors: Option<usize>,
+    misalign_iterations: Option<usize>,
     threads: Option<usize>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let mp = misalign_params(
+        misalign_fraction,
+        misalign_seed,
+        misalign_neighbors,
+        misalign_iterations,
+    );
+    mp.validate().map_err(|e| errors::parameter_error(py, &e))?;
     let mut p = WeightParams {
         border: BorderMode::parse(border).ok_or_else(|| {
             errors::parameter_message(
@@ -91,7 +111,14 @@ pub fn compute_weights<'py>(
     p.validate().map_err(|e| errors::parameter_error(py, &e))?;
     let set = Arc::clone(scanset.inner());
     let weights = py.detach(move || {
-        let run = || core_compute(&set, &p, &NoProgress);
+        let run = || {
+            let mut ws = core_compute(&set, &p, &NoProgress);
+            if misalignment {
+                // Validated above: the measure cannot fail here.
+                let _ = attach_misalignment(&set, &mut ws, &mp, &NoProgress);
+            }
+            ws
+        };
         match threads {
             Some(n) => rangefuse::parallel::with_threads(n, run),
             None => run(),
@@ -111,6 +138,9 @@ pub fn compute_weights<'py>(
             d.set_item("sampling_quality", arrays::vector(py, &w.sampling_quality))?;
             d.set_item("density_weight", arrays::vector(py, &w.density_weight))?;
             d.set_item("weight", arrays::vector(py, &w.weight))?;
+            if misalignment {
+                d.set_item("misalignment", arrays::vector(py, &w.misalignment))?;
+            }
             d.set_item("spacing", w.spacing)?;
             d.set_item("blend", w.blend)?;
             d.set_item("topological_border", w.topological_border)?;
@@ -122,4 +152,27 @@ pub fn compute_weights<'py>(
             Ok(d)
         })
         .collect()
+}
+
+/// The misalignment measure's parameters from the keywords (unset: the defaults).
+pub fn misalign_params(
+    fraction: Option<f64>,
+    seed: Option<u64>,
+    neighbors: Option<usize>,
+    iterations: Option<usize>,
+) -> MisalignParams {
+    let mut p = MisalignParams::default();
+    if let Some(v) = fraction {
+        p.fraction = v;
+    }
+    if let Some(v) = seed {
+        p.seed = v;
+    }
+    if let Some(v) = neighbors {
+        p.neighbors = v;
+    }
+    if let Some(v) = iterations {
+        p.iterations = v;
+    }
+    p
 }

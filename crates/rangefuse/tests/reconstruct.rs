@@ -364,7 +364,14 @@ fn adaptive_support_flattens_the_step_between_shifted_planes() {
     assert!(mi > 0.2 * delta as f64, "overlap measure {mi} too small");
 
     let mut out = Vec::new();
-    for adaptive in [None, Some(AdaptiveSupport::default())] {
+    // Noise-free sheets: the measure is exactly about delta/2 in the overlap and 0 away,
+    // so a larger kappa than the default (chosen on noisy real scans) is safe here.
+    let wide = AdaptiveSupport {
+        kappa: 8.0,
+        max_factor: 3.0,
+        ..Default::default()
+    };
+    for adaptive in [None, Some(wide)] {
         let p = ReconstructParams {
             adaptive: adaptive.clone(),
             ..Default::default()

@@ -50,13 +50,13 @@ pub enum WeightUse {
 /// wide where range maps disagree so that one surface passes through both sheets.
 #[derive(Debug, Clone)]
 pub struct AdaptiveSupport {
-    /// Radius per unit of misalignment. Default 8: two sheets shifted by 2/3 h (the
-    /// measure is then about h/3) get the largest support, and the step between them
-    /// flattens by 38% (test `adaptive_support_flattens_the_step_between_shifted_planes`).
-    /// On noisy real scans, whose measure is about the noise even where they agree,
-    /// a smaller value widens less: see `bench/results/misalignment-2026-12-13.md`.
+    /// Radius per unit of misalignment. Default 6, with `max_factor` 2: chosen on the
+    /// real bunny scans perturbed by 0.2 degrees and 0.3 mm, whose measure is about the
+    /// scanner noise (median 0.13 mm) even where they agree, so that a larger kappa
+    /// widens most of the surface and smooths it (`bench/results/misalignment-2026-12-13.md`).
+    /// Noise-free synthetic sheets take a larger value (the two-plane test uses 8 and 3).
     pub kappa: f64,
-    /// Largest radius, in multiples of h. Default 3.
+    /// Largest radius, in multiples of h. Default 2.
     pub max_factor: f64,
     /// The misalignment measure.
     pub measure: MisalignParams,
@@ -65,8 +65,8 @@ pub struct AdaptiveSupport {
 impl Default for AdaptiveSupport {
     fn default() -> Self {
         AdaptiveSupport {
-            kappa: 8.0,
-            max_factor: 3.0,
+            kappa: 6.0,
+            max_factor: 2.0,
             measure: MisalignParams::default(),
         }
     }
