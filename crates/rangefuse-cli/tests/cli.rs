@@ -364,3 +364,49 @@ fn reconstruct_adaptive_reports_the_widened_samples() {
     ]);
     assert_eq!(code, 2);
 }
+
+/// Issue 9, point 4: the same bytes for 1, 2 and 4 threads and across runs, for the
+/// mesh and for the weights.
+#[test]
+fn outputs_are_byte_identical_for_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = repo().join("data/bunny/bun000.ply");
+    let b = repo().join("data/bunny/bun045.ply");
+    let mut meshes = Vec::new();
+    let mut weights = Vec::new();
+    for (run_no, threads) in ["1", "2", "4", "2"].iter().enumerate() {
+        let out = dir.path().join(format!("m{run_no}.ply"));
+        let (code, _, err) = run(&[
+            "reconstruct",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--voxel",
+            "0.0015",
+            "--adaptive",
+            "--threads",
+            threads,
+            "-q",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        meshes.push(std::fs::read(&out).unwrap());
+        let wdir = dir.path().join(format!("w{run_no}"));
+        let (code, _, err) = run(&[
+            "weights",
+            a.to_str().unwrap(),
+            "-o",
+            wdir.to_str().unwrap(),
+            "--threads",
+            threads,
+            "-q",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        weights.push(std::fs::read(wdir.join("bun000.ply")).unwrap());
+    }
+    assert!(meshes[0].len() > 10_000);
+    for k in 1..meshes.len() {
+        assert!(meshes[k] == meshes[0], "mesh of run {k} differs");
+        assert!(weights[k] == weights[0], "weights of run {k} differ");
+    }
+}

@@ -7,8 +7,10 @@ use crate::parallel;
 use crate::spatial::KdTree;
 
 /// `#P by 3` unoriented unit normals of `points` from their `k` nearest samples
-/// (including the sample itself), in parallel. Samples whose neighbourhood is
-/// degenerate (fewer than 3 distinct points) get `[0, 0, 1]`.
+/// (including the sample itself), in parallel. Samples whose neighbourhood does not
+/// span a plane (fewer than 3 samples, all identical, or collinear: the middle
+/// eigenvalue below 1e-8 of the largest) get `[0, 0, 0]`, "no normal": the MLS surface
+/// leaves them out rather than trust an arbitrary direction.
 pub fn pca_normals(points: &[[f32; 3]], tree: &KdTree, k: usize) -> Vec<[f32; 3]> {
     parallel::map_indexed(points.len(), |i| pca_normal(points, tree, k, i))
 }
@@ -46,8 +48,8 @@ fn pca_normal(points: &[[f32; 3]], tree: &KdTree, k: usize, i: usize) -> [f32; 3
             }
         }
         let (vals, vecs) = symmetric_eigen3(cov);
-        if nb.len() < 3 || vals[1] <= 1e-30 {
-            return [0.0, 0.0, 1.0];
+        if nb.len() < 3 || !(vals[1] > 1e-8 * vals[2]) || !(vals[2] > 0.0) {
+            return [0.0; 3];
         }
         let v = vecs[0];
         [v[0] as f32, v[1] as f32, v[2] as f32]
