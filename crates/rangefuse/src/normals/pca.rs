@@ -48,7 +48,8 @@ fn pca_normal(points: &[[f32; 3]], tree: &KdTree, k: usize, i: usize) -> [f32; 3
             }
         }
         let (vals, vecs) = symmetric_eigen3(cov);
-        if nb.len() < 3 || !(vals[1] > 1e-8 * vals[2]) || !(vals[2] > 0.0) {
+        let spans_plane = vals[2] > 0.0 && vals[1] > 1e-8 * vals[2];
+        if nb.len() < 3 || !spans_plane {
             return [0.0; 3];
         }
         let v = vecs[0];
