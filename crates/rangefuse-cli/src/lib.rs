@@ -8,6 +8,7 @@ pub mod perturb;
 pub mod progress;
 pub mod reconstruct;
 pub mod report;
+pub mod signals;
 pub mod weights;
 
 use std::ffi::OsString;
@@ -25,8 +26,10 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let mut out = std::io::stdout().lock();
-    let mut err = std::io::stderr().lock();
+    signals::install();
+    // Unlocked handles: the signal handler's thread must be able to write its line.
+    let mut out = std::io::stdout();
+    let mut err = std::io::stderr();
     run_with(args, &mut out, &mut err)
 }
 

@@ -410,3 +410,41 @@ fn outputs_are_byte_identical_for_any_thread_count() {
         assert!(weights[k] == weights[0], "weights of run {k} differ");
     }
 }
+
+/// Issue 9, point 5: a run killed by SIGTERM or SIGINT exits non-zero with one line
+/// and leaves neither the output nor a temporary.
+#[cfg(unix)]
+#[test]
+fn a_killed_run_leaves_no_output_and_no_temporary() {
+    use std::process::{Command, Stdio};
+    let conf = repo().join("data/bunny/bun.conf");
+    for signal in ["TERM", "INT"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("m.ply");
+        let child = Command::new(env!("CARGO_BIN_EXE_rangefuse"))
+            .args([
+                "reconstruct",
+                conf.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "-q",
+            ])
+            .stderr(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Mid-way: loading and weights are done, the field is being evaluated.
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let killed = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let res = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&res.stderr);
+        assert_eq!(res.status.code(), Some(130), "SIG{signal}: {err}");
+        assert!(err.contains("error: interrupted"), "{err}");
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert!(left.is_empty(), "SIG{signal}: left {left:?}");
+    }
+}

@@ -4,14 +4,55 @@
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use super::error::WriteError;
+
+/// Temporaries of the [`AtomicFile`]s being written, for [`remove_unfinished`].
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A registered temporary; unregisters it when dropped (after a commit, or when the
+/// output is abandoned and `tempfile` removes the file).
+struct Registered(PathBuf);
+
+impl Registered {
+    fn new(tmp: &Path) -> Self {
+        live().push(tmp.to_path_buf());
+        Registered(tmp.to_path_buf())
+    }
+}
+
+impl Drop for Registered {
+    fn drop(&mut self) {
+        let mut l = live();
+        if let Some(i) = l.iter().position(|p| *p == self.0) {
+            l.swap_remove(i);
+        }
+    }
+}
+
+/// Removes the temporaries of every output still being written and returns how many
+/// there were. For signal handlers: a process about to exit on SIGINT or SIGTERM calls
+/// this so that it leaves no `.partial` files behind (destructors do not run then).
+pub fn remove_unfinished() -> usize {
+    let mut l = live();
+    let n = l.len();
+    for p in l.drain(..) {
+        let _ = std::fs::remove_file(p);
+    }
+    n
+}
 
 /// A file being written: bytes go to a hidden temporary file beside `path`; `commit`
 /// renames it over `path`. Dropping it without `commit` removes the temporary.
 pub struct AtomicFile {
     path: PathBuf,
     writer: BufWriter<tempfile::NamedTempFile>,
+    _live: Registered,
 }
 
 impl AtomicFile {
@@ -41,6 +82,7 @@ impl AtomicFile {
         })?;
         Ok(AtomicFile {
             path: path.to_path_buf(),
+            _live: Registered::new(tmp.path()),
             writer: BufWriter::with_capacity(1 << 20, tmp),
         })
     }
