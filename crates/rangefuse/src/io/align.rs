@@ -108,7 +108,12 @@ fn conf_pose(
 /// `bmesh <file> tx ty tz qx qy qz qw` lines (see [`Transform::from_conf`] for the
 /// convention). `mesh` lines (non-range meshes) are skipped with a warning.
 pub fn read_conf(path: &Path) -> Result<Alignment, LoadError> {
-    let text = read_text(path)?;
+    parse_conf(&read_text(path)?, path)
+}
+
+/// [`read_conf`] of text already in memory (`path` names it in errors and resolves
+/// relative file names).
+pub fn parse_conf(text: &str, path: &Path) -> Result<Alignment, LoadError> {
     let mut out = Alignment::default();
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
@@ -160,7 +165,12 @@ pub fn read_conf(path: &Path) -> Result<Alignment, LoadError> {
 /// Parses a MeshLab `.aln`: the number of meshes; per mesh its file name, `#` lines
 /// (one may carry `W: <weight>`) and a row-major 4x4 matrix; a final `0`.
 pub fn read_aln(path: &Path) -> Result<Alignment, LoadError> {
-    let text = read_text(path)?;
+    parse_aln(&read_text(path)?, path)
+}
+
+/// [`read_aln`] of text already in memory (`path` names it in errors and resolves
+/// relative file names).
+pub fn parse_aln(text: &str, path: &Path) -> Result<Alignment, LoadError> {
     let lines: Vec<(usize, &str)> = text
         .lines()
         .enumerate()
@@ -270,7 +280,12 @@ pub fn read_aln(path: &Path) -> Result<Alignment, LoadError> {
 
 /// Parses an `.xf` file: a row-major 4x4 matrix.
 pub fn read_xf(path: &Path) -> Result<Transform, LoadError> {
-    let text = read_text(path)?;
+    parse_xf(&read_text(path)?, path)
+}
+
+/// [`read_xf`] of text already in memory (`path` names it in errors and resolves
+/// relative file names).
+pub fn parse_xf(text: &str, path: &Path) -> Result<Transform, LoadError> {
     let mut vals = Vec::with_capacity(16);
     for (i, l) in text.lines().enumerate() {
         for w in l.split_whitespace() {

@@ -8,7 +8,10 @@ pub mod load;
 pub mod ply;
 pub mod weights_ply;
 
-pub use align::{aln_text, conf_text, read_aln, read_conf, read_xf, AlignedScan, Alignment};
+pub use align::{
+    aln_text, conf_text, parse_aln, parse_conf, parse_xf, read_aln, read_conf, read_xf, AlignedScan,
+    Alignment,
+};
 pub use atomic::AtomicFile;
 pub use error::{LoadError, WriteError};
 pub use load::{load, LoadOptions};
