@@ -29,7 +29,7 @@ pub struct Alignment {
     pub warnings: Vec<String>,
 }
 
-fn read_text(path: &Path) -> Result<String, LoadError> {
+pub(crate) fn read_text(path: &Path) -> Result<String, LoadError> {
     let bytes = std::fs::read(path).map_err(|source| LoadError::Read {
         path: path.to_path_buf(),
         source,
@@ -43,7 +43,7 @@ fn read_text(path: &Path) -> Result<String, LoadError> {
     })
 }
 
-fn resolve(list: &Path, name: &str) -> PathBuf {
+pub(crate) fn resolve(list: &Path, name: &str) -> PathBuf {
     let p = Path::new(name);
     if p.is_absolute() {
         p.to_path_buf()

@@ -57,8 +57,8 @@ pub enum LoadError {
         /// Samples dropped for non-finite coordinates.
         dropped: usize,
     },
-    /// The input's kind is not known by its extension.
-    #[error("{path}: unsupported input (expected .ply, .conf or .aln)")]
+    /// The input's kind is known neither by its extension nor by its content.
+    #[error("{path}: unsupported input (expected .ply, .e57, .ptx, .las, .laz, .xyz, .pts, .conf, .aln or .mlp)")]
     Unsupported {
         /// The file.
         path: PathBuf,

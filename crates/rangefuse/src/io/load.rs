@@ -1,15 +1,22 @@
 //! The one entry point that turns input paths into a [`ScanSet`].
 //!
-//! Inputs: PLY files (already aligned, or with a sibling `.xf` holding their
-//! transform), Stanford `.conf` files, MeshLab `.aln` files, in any mix. Every named file
-//! is checked to exist before anything is read, so a campaign with a missing scan fails
-//! at once, naming the first missing file. Files are read in parallel.
+//! Inputs, in any mix: scan files (PLY, E57, PTX, LAS/LAZ, XYZ/PTS; already aligned,
+//! or with a sibling `.xf` holding their transform) and alignment files naming scan
+//! files with their transforms (Stanford `.conf`, MeshLab `.aln` and `.mlp`). Each
+//! file's kind comes from its extension, checked against its first bytes
+//! ([`super::kind::detect`]). A file may hold several scans (E57, PTX, PTS): each is a
+//! range map, placed by its own pose in the file and then by the transform of the
+//! alignment file or `.xf`. Every named file is checked to exist before anything is
+//! read, so a campaign with a missing scan fails at once, naming the first missing
+//! file. Files are read in parallel, and so are the scans of one E57 or PTX file.
 
 use std::path::{Path, PathBuf};
 
 use super::align::{read_aln, read_conf, read_xf};
 use super::error::LoadError;
+use super::kind::{detect, InputKind};
 use super::ply::{read_ply, PlyData};
+use super::raw_scan::RawScan;
 use crate::parallel;
 use crate::progress::Progress;
 use crate::scan::{
@@ -24,10 +31,11 @@ pub struct LoadOptions {
     pub origin: Option<[f64; 3]>,
 }
 
-/// One scan to read and how to place it.
+/// One scan file to read and how to place it.
 #[derive(Debug, Clone)]
 struct ScanSpec {
     path: PathBuf,
+    kind: InputKind,
     transform: Transform,
     /// Where the transform came from, for messages: (file, "line N").
     transform_from: Option<(PathBuf, String)>,
@@ -71,17 +79,37 @@ pub fn load(
     // Read and place each scan in the world frame (f64, non-finite samples dropped),
     // scans in parallel.
     progress.start("reading scans", specs.len() as u64);
-    let read: Vec<Result<Placed, LoadError>> = parallel::map_slice(&specs, |s| {
-        let r = read_ply(&s.path).and_then(|data| place(s, data));
+    type Outcome = Result<Placed, Vec<String>>;
+    let read: Vec<Result<Vec<Outcome>, LoadError>> = parallel::map_slice(&specs, |s| {
+        let r = read_scans(s).and_then(|scans| {
+            let many = scans.len() > 1;
+            scans
+                .into_iter()
+                .map(|raw| place(s, raw, many))
+                .collect::<Result<Vec<_>, _>>()
+        });
         progress.advance(1);
         r
     });
     progress.finish();
     let mut placed = Vec::with_capacity(specs.len());
     for r in read {
-        let p = r?;
-        warnings.extend(p.warnings.iter().cloned());
-        placed.push(p);
+        for p in r? {
+            match p {
+                Ok(p) => {
+                    warnings.extend(p.warnings.iter().cloned());
+                    placed.push(p);
+                }
+                Err(w) => warnings.extend(w),
+            }
+        }
+    }
+    if placed.is_empty() {
+        // Every scan of every file was empty.
+        return Err(LoadError::Empty {
+            path: specs[0].path.clone(),
+            dropped: 0,
+        });
     }
     let origin = match opts.origin {
         Some(o) => o,
@@ -112,12 +140,6 @@ pub fn load(
     Ok(set)
 }
 
-fn ext_of(p: &Path) -> String {
-    p.extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default()
-}
-
 fn resolve_inputs(
     inputs: &[PathBuf],
     warnings: &mut Vec<String>,
@@ -133,76 +155,95 @@ fn resolve_inputs(
                 source,
             });
         }
-        match ext_of(input).as_str() {
-            "conf" | "aln" => {
-                let a = if ext_of(input) == "conf" {
-                    read_conf(input)?
-                } else {
-                    read_aln(input)?
-                };
-                warnings.extend(a.warnings);
-                for s in a.scans {
-                    if !s.path.is_file() {
-                        return Err(LoadError::MissingFile {
-                            list: input.clone(),
-                            line: s.line,
-                            missing: s.path,
-                        });
-                    }
-                    if let Some(w) = s.weight {
-                        if w != 1.0 {
-                            warnings.push(format!(
-                                "{}: line {}: mesh weight {w} is not used yet",
-                                input.display(),
-                                s.line
-                            ));
-                        }
-                    }
-                    specs.push(ScanSpec {
-                        path: s.path,
-                        transform: s.transform,
-                        transform_from: Some((input.clone(), format!("line {}", s.line))),
-                    });
-                }
-            }
-            "ply" => {
-                let xf = input.with_extension("xf");
-                let (transform, from) = if xf.is_file() {
-                    (read_xf(&xf)?, Some((xf, "matrix".to_string())))
-                } else {
-                    (Transform::identity(), None)
-                };
-                specs.push(ScanSpec {
-                    path: input.clone(),
-                    transform,
-                    transform_from: from,
+        let kind = detect(input, warnings)?;
+        if !kind.is_list() {
+            specs.push(scan_spec(input, kind, warnings)?);
+            continue;
+        }
+        let a = match kind {
+            InputKind::Conf => read_conf(input)?,
+            InputKind::Aln => read_aln(input)?,
+            _ => super::mlp::read_mlp(input)?,
+        };
+        warnings.extend(a.warnings);
+        for s in a.scans {
+            if !s.path.is_file() {
+                return Err(LoadError::MissingFile {
+                    list: input.clone(),
+                    line: s.line,
+                    missing: s.path,
                 });
             }
-            _ => {
-                return Err(LoadError::Unsupported {
-                    path: input.clone(),
-                })
+            if let Some(w) = s.weight {
+                if w != 1.0 {
+                    warnings.push(format!(
+                        "{}: line {}: mesh weight {w} is not used yet",
+                        input.display(),
+                        s.line
+                    ));
+                }
             }
+            let scan_kind = detect(&s.path, warnings)?;
+            if scan_kind.is_list() {
+                return Err(LoadError::format(
+                    input,
+                    format!("line {}", s.line),
+                    format!(
+                        "{} is a {} (an alignment file), not a scan",
+                        s.path.display(),
+                        scan_kind.name()
+                    ),
+                ));
+            }
+            specs.push(ScanSpec {
+                path: s.path,
+                kind: scan_kind,
+                transform: s.transform,
+                transform_from: Some((input.clone(), format!("line {}", s.line))),
+            });
         }
     }
     Ok(specs)
 }
 
-/// A scan read and placed in the world frame, before the origin is known.
-struct Placed {
-    /// Everything but the points.
-    range_map: RangeMap,
-    /// `#P by 3` world-frame points (f64).
-    world: Vec<[f64; 3]>,
-    /// Problems found in this scan.
-    warnings: Vec<String>,
+/// A scan file given by itself: placed by a sibling `.xf` when there is one.
+fn scan_spec(
+    input: &Path,
+    kind: InputKind,
+    _warnings: &mut [String],
+) -> Result<ScanSpec, LoadError> {
+    let xf = input.with_extension("xf");
+    let (transform, from) = if xf.is_file() {
+        (read_xf(&xf)?, Some((xf, "matrix".to_string())))
+    } else {
+        (Transform::identity(), None)
+    };
+    Ok(ScanSpec {
+        path: input.to_path_buf(),
+        kind,
+        transform,
+        transform_from: from,
+    })
 }
 
-/// Applies the transform and drops non-finite samples.
-fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
-    let mut warnings = Vec::new();
-    let warnings = &mut warnings;
+/// Reads the scans of one file with the reader of its kind.
+fn read_scans(spec: &ScanSpec) -> Result<Vec<RawScan>, LoadError> {
     let path = &spec.path;
+    match spec.kind {
+        InputKind::Ply => read_ply(path).map(|d| vec![from_ply(path, d)]),
+        InputKind::E57 => super::e57::read_e57(path),
+        InputKind::Ptx => super::ptx::read_ptx(path),
+        InputKind::Las => super::las::read_las(path).map(|s| vec![s]),
+        InputKind::Xyz | InputKind::Pts => super::xyz::read_xyz(path),
+        InputKind::Conf | InputKind::Aln | InputKind::Mlp => {
+            Err(LoadError::Unsupported { path: path.clone() })
+        }
+    }
+}
+
+/// A PLY file's content as a scan; its header oddities become warnings.
+fn from_ply(path: &Path, data: PlyData) -> RawScan {
+    let mut warnings = Vec::new();
     if let Some((line, text)) = data.unknown_header_lines.first() {
         warnings.push(format!(
             "{}: header line {line}: skipped {} unknown header line(s) (first: '{text}')",
@@ -217,6 +258,92 @@ fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
             data.degenerate_faces
         ));
     }
+    // A range grid without a known scanner: the scan frame's scanner looks down -z
+    // (Stanford / Cyberware convention, checked on the real scans), so the direction
+    // toward it is the scan frame's +z.
+    let viewpoint = data
+        .grid
+        .as_ref()
+        .map(|_| Viewpoint::Direction([0.0, 0.0, 1.0]));
+    RawScan {
+        name: None,
+        points: data.points,
+        normals: data.normals,
+        attributes: data.attributes,
+        faces: data.faces,
+        grid: data.grid,
+        pose: Transform::identity(),
+        pose_location: "transform".into(),
+        viewpoint,
+        warnings,
+    }
+}
+
+/// Keeps letters, digits, `-`, `_` and `.` of a scan name (range map names become
+/// file names, for example in `rangefuse weights`).
+fn clean_name(s: &str) -> String {
+    let c: String = s
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if c.is_empty() {
+        "scan".into()
+    } else {
+        c
+    }
+}
+
+/// A scan read and placed in the world frame, before the origin is known.
+struct Placed {
+    /// Everything but the points.
+    range_map: RangeMap,
+    /// `#P by 3` world-frame points (f64).
+    world: Vec<[f64; 3]>,
+    /// Problems found in this scan.
+    warnings: Vec<String>,
+}
+
+/// Applies the file's pose and then the spec's transform, drops non-finite samples,
+/// names the range map (`stem`, or `stem-scan` when the file holds several scans).
+/// `Ok(Err(warnings))` when the scan is skipped (an empty scan among several).
+fn place(
+    spec: &ScanSpec,
+    mut data: RawScan,
+    many: bool,
+) -> Result<Result<Placed, Vec<String>>, LoadError> {
+    let mut warnings = std::mem::take(&mut data.warnings);
+    let path = &spec.path;
+    let pose = &data.pose;
+    if !pose.is_identity() {
+        match pose.check_rigid() {
+            Ok(RigidCheck::Rigid) => {}
+            Ok(RigidCheck::NotRigid(msg)) => {
+                warnings.push(format!("{}: {}: {msg}", path.display(), data.pose_location))
+            }
+            Err(message) => {
+                return Err(LoadError::Transform {
+                    path: path.clone(),
+                    location: data.pose_location.clone(),
+                    message,
+                })
+            }
+        }
+    }
+    let t = spec.transform.compose(pose);
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match (&data.name, many) {
+        (Some(n), _) => format!("{stem}-{}", clean_name(n)),
+        (None, _) => stem,
+    };
     let n = data.points.len();
     let keep: Vec<bool> = data
         .points
@@ -225,6 +352,15 @@ fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
         .collect();
     let dropped = keep.iter().filter(|k| !**k).count();
     if n - dropped == 0 {
+        if many {
+            // One empty scan of several (all cells invalid) is not worth failing for.
+            warnings.push(format!(
+                "{}: scan '{}' has no valid samples; skipped",
+                path.display(),
+                data.name.as_deref().unwrap_or("")
+            ));
+            return Ok(Err(warnings));
+        }
         return Err(LoadError::Empty {
             path: path.clone(),
             dropped,
@@ -239,13 +375,15 @@ fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
         }
     }
     let pick = |v: &[f32]| -> Vec<f32> {
+        if dropped == 0 {
+            return v.to_vec();
+        }
         v.iter()
             .zip(&keep)
             .filter(|(_, k)| **k)
             .map(|(x, _)| *x)
             .collect()
     };
-    let t = &spec.transform;
     let world: Vec<[f64; 3]> = data
         .points
         .iter()
@@ -276,7 +414,7 @@ fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
     }
     // Indices need remapping only when samples were dropped (the rare case).
     let (faces, grid) = if dropped == 0 {
-        (data.faces, data.grid)
+        (std::mem::take(&mut data.faces), data.grid.take())
     } else {
         let faces: Vec<[u32; 3]> = data
             .faces
@@ -284,7 +422,7 @@ fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
             .map(|f| f.map(|i| remap[i as usize]))
             .filter(|f| f.iter().all(|&i| i != u32::MAX))
             .collect();
-        let grid = data.grid.map(|mut g| {
+        let grid = data.grid.take().map(|mut g| {
             for c in g.cells.iter_mut() {
                 if *c != crate::scan::Grid::HOLE {
                     *c = remap[*c as usize];
@@ -300,19 +438,18 @@ fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
             path.display()
         ));
     }
-    // A range grid without a known scanner: the scan frame's scanner looks down -z
-    // (Stanford / Cyberware convention, checked on the real scans), so the direction
-    // toward it is the scan frame's +z, in the world frame.
-    let viewpoint = grid.as_ref().map(|_| {
-        let d = t.apply_vector([0.0, 0.0, 1.0]);
-        let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        Viewpoint::Direction(d.map(|v| v / l))
+    // The scanner, from the scan frame to the world frame (the origin is subtracted
+    // later, with the points).
+    let viewpoint = data.viewpoint.and_then(|vp| match vp {
+        Viewpoint::Position(c) => Some(Viewpoint::Position(t.apply_point(c))),
+        Viewpoint::Direction(d) => {
+            let d = t.apply_vector(d);
+            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            (l > 0.0 && l.is_finite()).then(|| Viewpoint::Direction(d.map(|v| v / l)))
+        }
     });
     let rm = RangeMap {
-        name: path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
+        name,
         path: Some(path.clone()),
         points: Vec::new(),
         normals,
@@ -324,13 +461,13 @@ fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
             .iter()
             .map(|(k, v)| (k.clone(), pick(v)))
             .collect(),
-        transform: *t,
+        transform: t,
         viewpoint,
         dropped_nonfinite: dropped,
     };
-    Ok(Placed {
+    Ok(Ok(Placed {
         range_map: rm,
         world,
-        warnings: std::mem::take(warnings),
-    })
+        warnings,
+    }))
 }

@@ -1,14 +1,30 @@
-//! Reading and writing scans: PLY, alignment files, atomic outputs, the `load` entry
-//! point.
+//! Reading and writing scans: the `load` entry point, one reader per format (PLY, E57,
+//! PTX, LAS/LAZ, XYZ/PTS), alignment files (`.conf`, `.aln`, `.xf`, MeshLab `.mlp`),
+//! atomic outputs.
 
 pub mod align;
+mod ascii;
 pub mod atomic;
+pub mod e57;
 pub mod error;
+pub mod kind;
+pub mod las;
 pub mod load;
+pub mod mlp;
 pub mod ply;
+pub mod ptx;
+pub mod raw_scan;
 pub mod weights_ply;
+pub mod xyz;
 
+pub use self::e57::{read_e57, write_e57, E57Scan};
+pub use self::las::{read_las, write_las};
 pub use align::{read_aln, read_conf, read_xf, AlignedScan, Alignment};
 pub use atomic::AtomicFile;
 pub use error::{LoadError, WriteError};
+pub use kind::{detect, InputKind};
 pub use load::{load, LoadOptions};
+pub use mlp::read_mlp;
+pub use ptx::read_ptx;
+pub use raw_scan::RawScan;
+pub use xyz::read_xyz;

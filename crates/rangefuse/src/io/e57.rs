@@ -1,0 +1,505 @@
+//! ASTM E57: every scan (`data3D` entry) of a file, with its pose, its grid and its
+//! intensity. The one file that uses the `e57` crate (pure Rust, no unsafe code).
+//!
+//! - **Pose.** Each scan's points are in its local (scanner) frame; its `pose`
+//!   (unit quaternion `w x y z`, translation) maps them to the file frame:
+//!   `p_file = R(q) p + t`. It is returned as [`RawScan::pose`], applied by
+//!   [`super::load`] in f64 (after any alignment file's transform), and checked there
+//!   like every transform. The scanner sits at the local origin, which orients normals.
+//! - **Coordinates.** Cartesian when the scan has them, else spherical (range, azimuth,
+//!   elevation: `x = r cos(el) cos(az)`, `y = r cos(el) sin(az)`, `z = r sin(el)`).
+//!   Points whose invalid state is 1 (a direction only) or 2 (no measurement) are not
+//!   samples.
+//! - **Grid.** When the scan has `rowIndex` and `columnIndex`, the raster spans the
+//!   rows and columns of its samples (`width` = columns); cells without a valid sample
+//!   are holes. Should two samples claim the same cell (several returns), the first
+//!   keeps it and a warning says so; a raster more than 64 times larger than the scan
+//!   is not made (warning), the scan stays a set of points.
+//! - **Intensity** is normalised to 0..1 by the scan's `intensityLimits` (else the
+//!   limits of its record type, else the range of the data), kept as `intensity` and
+//!   used as the scanner's `confidence` (so weights favour strong returns; `weights
+//!   --no-confidence` turns that off). A sample whose intensity is flagged invalid gets
+//!   NaN, which the weights read as "no confidence known". Colours and images are
+//!   ignored.
+//!
+//! Scans are read in parallel, each with its own reader of the file. The crate is
+//! kept from panicking the process: a panic inside it becomes a [`LoadError::Format`].
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+
+use e57::{
+    E57Reader, E57Writer, PointCloud, Quaternion, Record, RecordDataType, RecordName, RecordValue,
+    Translation,
+};
+
+use super::error::{LoadError, WriteError};
+use super::raw_scan::RawScan;
+use crate::parallel;
+use crate::scan::{Grid, Transform, Viewpoint};
+
+/// Reads every scan of an E57 file, in file order.
+pub fn read_e57(path: &Path) -> Result<Vec<RawScan>, LoadError> {
+    let pcs = guarded(path, "file", || {
+        E57Reader::from_file(path).map(|r| r.pointclouds())
+    })?;
+    if pcs.is_empty() {
+        return Err(LoadError::format(path, "data3D", "the file holds no scan"));
+    }
+    let many = pcs.len() > 1;
+    let idx: Vec<usize> = (0..pcs.len()).collect();
+    let scans = parallel::map_slice(&idx, |&i| read_scan(path, i, &pcs[i]));
+    let mut out = Vec::with_capacity(scans.len());
+    for (i, s) in scans.into_iter().enumerate() {
+        let mut s = s?;
+        if many || pcs[i].name.is_some() {
+            s.name = Some(pcs[i].name.clone().unwrap_or_else(|| format!("{i}")));
+        }
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// Runs a call into the crate, turning its error, or a panic, into a format error at
+/// `location`.
+fn guarded<T>(
+    path: &Path,
+    location: &str,
+    f: impl FnOnce() -> e57::Result<T>,
+) -> Result<T, LoadError> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(crate_error(path, location, &e)),
+        Err(_) => Err(LoadError::format(
+            path,
+            location,
+            "the E57 reader failed on this file (malformed data)",
+        )),
+    }
+}
+
+fn crate_error(path: &Path, location: &str, e: &e57::Error) -> LoadError {
+    if let e57::Error::Read {
+        source: Some(s), ..
+    } = e
+    {
+        if let Some(io) = s.downcast_ref::<std::io::Error>() {
+            if io.kind() != std::io::ErrorKind::UnexpectedEof {
+                return LoadError::Read {
+                    path: path.to_path_buf(),
+                    source: std::io::Error::new(io.kind(), io.to_string()),
+                };
+            }
+        }
+    }
+    let msg = e.to_string().replace(['\n', '\r'], " ");
+    LoadError::format(path, location, msg)
+}
+
+/// Positions of the fields of a scan's records.
+struct Fields {
+    cartesian: Option<[usize; 3]>,
+    cartesian_invalid: Option<usize>,
+    spherical: Option<[usize; 3]>,
+    spherical_invalid: Option<usize>,
+    intensity: Option<usize>,
+    intensity_invalid: Option<usize>,
+    row: Option<usize>,
+    column: Option<usize>,
+}
+
+impl Fields {
+    fn of(proto: &[Record]) -> Self {
+        let f = |n: RecordName| proto.iter().position(|r| r.name == n);
+        let three = |a, b, c| match (f(a), f(b), f(c)) {
+            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+            _ => None,
+        };
+        Fields {
+            cartesian: three(
+                RecordName::CartesianX,
+                RecordName::CartesianY,
+                RecordName::CartesianZ,
+            ),
+            cartesian_invalid: f(RecordName::CartesianInvalidState),
+            spherical: three(
+                RecordName::SphericalRange,
+                RecordName::SphericalAzimuth,
+                RecordName::SphericalElevation,
+            ),
+            spherical_invalid: f(RecordName::SphericalInvalidState),
+            intensity: f(RecordName::Intensity),
+            intensity_invalid: f(RecordName::IsIntensityInvalid),
+            row: f(RecordName::RowIndex),
+            column: f(RecordName::ColumnIndex),
+        }
+    }
+}
+
+fn read_scan(path: &Path, i: usize, pc: &PointCloud) -> Result<RawScan, LoadError> {
+    let location = match &pc.name {
+        Some(n) => format!("data3D {i} ('{n}')"),
+        None => format!("data3D {i}"),
+    };
+    let fields = Fields::of(&pc.prototype);
+    if fields.cartesian.is_none() && fields.spherical.is_none() {
+        return Err(LoadError::format(
+            path,
+            &location,
+            "the scan has neither cartesian nor spherical coordinates",
+        ));
+    }
+    let n = usize::try_from(pc.records).unwrap_or(usize::MAX);
+    let reserve = n.min(1 << 26);
+    let mut points: Vec<[f64; 3]> = Vec::with_capacity(reserve);
+    let mut intensity: Vec<f32> = Vec::new();
+    let mut cells: Vec<[i64; 2]> = Vec::new();
+    let gridded = fields.row.is_some() && fields.column.is_some();
+    if fields.intensity.is_some() {
+        intensity.reserve(reserve);
+    }
+    if gridded {
+        cells.reserve(reserve);
+    }
+    let proto = &pc.prototype;
+    guarded(path, &location, || {
+        let mut reader = E57Reader::from_file(path)?;
+        for values in reader.pointcloud_raw(pc)? {
+            let v = values?;
+            let num = |k: usize| v[k].to_f64(&proto[k].data_type);
+            let int = |k: Option<usize>| match k {
+                Some(k) => v[k].to_i64(&proto[k].data_type),
+                None => Ok(0),
+            };
+            let p = match (fields.cartesian, fields.spherical) {
+                (Some(c), _) if int(fields.cartesian_invalid)? == 0 => {
+                    [num(c[0])?, num(c[1])?, num(c[2])?]
+                }
+                (_, Some(s)) if int(fields.spherical_invalid)? == 0 => {
+                    let (r, az, el) = (num(s[0])?, num(s[1])?, num(s[2])?);
+                    let (se, ce) = el.sin_cos();
+                    let (sa, ca) = az.sin_cos();
+                    [r * ce * ca, r * ce * sa, r * se]
+                }
+                _ => continue,
+            };
+            points.push(p);
+            if let Some(k) = fields.intensity {
+                intensity.push(if int(fields.intensity_invalid)? == 0 {
+                    num(k)? as f32
+                } else {
+                    f32::NAN
+                });
+            }
+            if let (Some(r), Some(c)) = (fields.row, fields.column) {
+                cells.push([int(Some(r))?, int(Some(c))?]);
+            }
+        }
+        Ok(())
+    })?;
+
+    let mut scan = RawScan::from_points(points);
+    scan.viewpoint = Some(Viewpoint::Position([0.0; 3]));
+    if let Some(t) = &pc.transform {
+        let q = &t.rotation;
+        let r = Transform::quaternion_matrix([q.x, q.y, q.z, q.w]);
+        let tr = &t.translation;
+        scan.pose = Transform::from_rotation_translation(r, [tr.x, tr.y, tr.z]);
+        let norm = (q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z).sqrt();
+        if !(norm > 1e-12) || ![tr.x, tr.y, tr.z].iter().all(|v| v.is_finite()) {
+            return Err(LoadError::Transform {
+                path: path.to_path_buf(),
+                location: format!("{location} pose"),
+                message: "the pose's quaternion is zero or not finite".into(),
+            });
+        }
+        if (norm - 1.0).abs() > 1e-3 {
+            scan.warnings.push(format!(
+                "{}: {location} pose: quaternion has norm {norm:.6}, normalised",
+                path.display()
+            ));
+        }
+    }
+    scan.pose_location = format!("{location} pose");
+    if let Some(k) = fields.intensity {
+        normalise_intensity(&mut intensity, pc, &proto[k].data_type);
+        scan.attributes = vec![
+            ("intensity".into(), intensity.clone()),
+            ("confidence".into(), intensity),
+        ];
+    }
+    if gridded && !scan.is_empty() {
+        scan.grid = make_grid(&cells, path, &location, &mut scan.warnings);
+    }
+    Ok(scan)
+}
+
+/// Maps intensities to 0..1 (see the module docs for which limits).
+fn normalise_intensity(v: &mut [f32], pc: &PointCloud, dt: &RecordDataType) {
+    let value = |r: &Option<RecordValue>| -> Option<f64> {
+        match r.as_ref()? {
+            RecordValue::Single(s) => Some(*s as f64),
+            RecordValue::Double(d) => Some(*d),
+            RecordValue::Integer(i) => Some(*i as f64),
+            RecordValue::ScaledInteger(i) => match dt {
+                RecordDataType::ScaledInteger { scale, offset, .. } => {
+                    Some(*i as f64 * scale + offset)
+                }
+                _ => None,
+            },
+        }
+    };
+    let from_limits = pc
+        .intensity_limits
+        .as_ref()
+        .and_then(|l| Some((value(&l.intensity_min)?, value(&l.intensity_max)?)));
+    let from_type = match *dt {
+        RecordDataType::Single {
+            min: Some(a),
+            max: Some(b),
+        } => Some((a as f64, b as f64)),
+        RecordDataType::Double {
+            min: Some(a),
+            max: Some(b),
+        } => Some((a, b)),
+        RecordDataType::ScaledInteger {
+            min,
+            max,
+            scale,
+            offset,
+        } => Some((min as f64 * scale + offset, max as f64 * scale + offset)),
+        RecordDataType::Integer { min, max } => Some((min as f64, max as f64)),
+        _ => None,
+    };
+    let from_data = || {
+        let (lo, hi) = v
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold((f64::MAX, f64::MIN), |(a, b), &x| {
+                (a.min(x as f64), b.max(x as f64))
+            });
+        (lo <= hi).then_some((lo, hi))
+    };
+    let usable = |r: Option<(f64, f64)>| r.filter(|(a, b)| a.is_finite() && b.is_finite() && b > a);
+    let Some((lo, hi)) = usable(from_limits)
+        .or(usable(from_type))
+        .or_else(|| usable(from_data()))
+    else {
+        // All intensities equal (or none valid): every sample counts the same.
+        v.iter_mut()
+            .filter(|x| x.is_finite())
+            .for_each(|x| *x = 1.0);
+        return;
+    };
+    let inv = 1.0 / (hi - lo);
+    for x in v.iter_mut() {
+        if x.is_finite() {
+            *x = ((*x as f64 - lo) * inv).clamp(0.0, 1.0) as f32;
+        }
+    }
+}
+
+/// The raster of a scan's `(row, column)` indices (one per sample).
+fn make_grid(
+    cells: &[[i64; 2]],
+    path: &Path,
+    location: &str,
+    warnings: &mut Vec<String>,
+) -> Option<Grid> {
+    let (mut r0, mut r1, mut c0, mut c1) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
+    for &[r, c] in cells {
+        r0 = r0.min(r);
+        r1 = r1.max(r);
+        c0 = c0.min(c);
+        c1 = c1.max(c);
+    }
+    let width = (c1 as i128 - c0 as i128 + 1) as u128;
+    let height = (r1 as i128 - r0 as i128 + 1) as u128;
+    let area = width * height;
+    if area > 64 * cells.len() as u128 + (1 << 20) || area >= u32::MAX as u128 {
+        warnings.push(format!(
+            "{}: {location}: row and column indices span {height} x {width} cells for {} samples; the grid is not used",
+            path.display(),
+            cells.len()
+        ));
+        return None;
+    }
+    let (width, height) = (width as usize, height as usize);
+    let mut grid = vec![Grid::HOLE; width * height];
+    let mut shared = 0usize;
+    for (i, &[r, c]) in cells.iter().enumerate() {
+        let k = (r - r0) as usize * width + (c - c0) as usize;
+        if grid[k] == Grid::HOLE {
+            grid[k] = i as u32;
+        } else {
+            shared += 1;
+        }
+    }
+    if shared > 0 {
+        warnings.push(format!(
+            "{}: {location}: {shared} samples share a grid cell with another (several returns); the first keeps the cell",
+            path.display()
+        ));
+    }
+    Some(Grid {
+        width,
+        height,
+        cells: grid,
+    })
+}
+
+/// One scan to write with [`write_e57`].
+#[derive(Debug, Clone, Default)]
+pub struct E57Scan {
+    /// Scan name.
+    pub name: String,
+    /// `#P by 3` positions in the scan frame (metres).
+    pub points: Vec<[f64; 3]>,
+    /// `#P` intensities in 0..1, or empty.
+    pub intensity: Vec<f32>,
+    /// `#P` `(row, column)` grid indices, or empty.
+    pub row_column: Vec<[u32; 2]>,
+    /// Unit quaternion `(x, y, z, w)` of the pose.
+    pub rotation: [f64; 4],
+    /// Translation of the pose.
+    pub translation: [f64; 3],
+    /// `Some(step)`: store coordinates as integers of `step` metres (scaled integers,
+    /// as many scanners export); `None`: as doubles.
+    pub step: Option<f64>,
+}
+
+/// Writes scans to an E57 file (cartesian coordinates as doubles), for tests, examples
+/// and export. Written to a temporary name and renamed when complete.
+pub fn write_e57(path: &Path, scans: &[E57Scan]) -> Result<(), WriteError> {
+    let io = |source: std::io::Error| WriteError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let invalid = |message: String| WriteError::Invalid {
+        path: path.to_path_buf(),
+        message,
+    };
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let tmp = tempfile::Builder::new()
+        .prefix(".rangefuse-")
+        .suffix(".e57.part")
+        .tempfile_in(dir)
+        .map_err(io)?;
+    // The writer needs Read + Write + Seek: a second handle on the temporary file.
+    let file = tmp.reopen().map_err(io)?;
+    let e = |e: e57::Error| invalid(e.to_string());
+    let mut w = E57Writer::new(file, "rangefuse").map_err(e)?;
+    for (s_i, s) in scans.iter().enumerate() {
+        let n = s.points.len();
+        if (!s.intensity.is_empty() && s.intensity.len() != n)
+            || (!s.row_column.is_empty() && s.row_column.len() != n)
+        {
+            return Err(invalid(format!(
+                "scan {s_i}: attribute lengths differ from the {n} points"
+            )));
+        }
+        let coord = |k: usize| match s.step {
+            Some(step) => {
+                let (lo, hi) = s
+                    .points
+                    .iter()
+                    .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p[k]), b.max(p[k])));
+                RecordDataType::ScaledInteger {
+                    min: (lo / step).floor() as i64 - 1,
+                    max: (hi / step).ceil() as i64 + 1,
+                    scale: step,
+                    offset: 0.0,
+                }
+            }
+            None => RecordDataType::Double {
+                min: None,
+                max: None,
+            },
+        };
+        let mut proto = vec![
+            Record {
+                name: RecordName::CartesianX,
+                data_type: coord(0),
+            },
+            Record {
+                name: RecordName::CartesianY,
+                data_type: coord(1),
+            },
+            Record {
+                name: RecordName::CartesianZ,
+                data_type: coord(2),
+            },
+        ];
+        if !s.intensity.is_empty() {
+            proto.push(Record {
+                name: RecordName::Intensity,
+                data_type: RecordDataType::Single {
+                    min: Some(0.0),
+                    max: Some(1.0),
+                },
+            });
+        }
+        if !s.row_column.is_empty() {
+            let rmax = s.row_column.iter().map(|v| v[0]).max().unwrap_or(0) as i64;
+            let cmax = s.row_column.iter().map(|v| v[1]).max().unwrap_or(0) as i64;
+            proto.push(Record {
+                name: RecordName::RowIndex,
+                data_type: RecordDataType::Integer {
+                    min: 0,
+                    max: rmax.max(1),
+                },
+            });
+            proto.push(Record {
+                name: RecordName::ColumnIndex,
+                data_type: RecordDataType::Integer {
+                    min: 0,
+                    max: cmax.max(1),
+                },
+            });
+        }
+        let mut pc = w
+            .add_pointcloud(&format!("rangefuse-scan-{s_i}"), proto)
+            .map_err(e)?;
+        pc.set_name(Some(s.name.clone()));
+        let q = s.rotation;
+        pc.set_transform(Some(e57::Transform {
+            rotation: Quaternion {
+                x: q[0],
+                y: q[1],
+                z: q[2],
+                w: q[3],
+            },
+            translation: Translation {
+                x: s.translation[0],
+                y: s.translation[1],
+                z: s.translation[2],
+            },
+        }));
+        for i in 0..n {
+            let p = s.points[i];
+            let mut v: Vec<RecordValue> = match s.step {
+                Some(step) => p
+                    .iter()
+                    .map(|x| RecordValue::ScaledInteger((x / step).round() as i64))
+                    .collect(),
+                None => p.iter().map(|x| RecordValue::Double(*x)).collect(),
+            };
+            if !s.intensity.is_empty() {
+                v.push(RecordValue::Single(s.intensity[i].clamp(0.0, 1.0)));
+            }
+            if !s.row_column.is_empty() {
+                v.push(RecordValue::Integer(s.row_column[i][0] as i64));
+                v.push(RecordValue::Integer(s.row_column[i][1] as i64));
+            }
+            pc.add_point(v).map_err(e)?;
+        }
+        pc.finalize().map_err(e)?;
+    }
+    w.finalize().map_err(e)?;
+    drop(w);
+    tmp.persist(path).map_err(|p| io(p.error))?;
+    Ok(())
+}
