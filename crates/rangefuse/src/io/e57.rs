@@ -84,7 +84,8 @@ fn crate_error(path: &Path, location: &str, e: &e57::Error) -> LoadError {
     } = e
     {
         if let Some(io) = s.downcast_ref::<std::io::Error>() {
-            if io.kind() != std::io::ErrorKind::UnexpectedEof {
+            // The operating system's refusals are read errors; the rest is the content.
+            if io.raw_os_error().is_some() {
                 return LoadError::Read {
                     path: path.to_path_buf(),
                     source: std::io::Error::new(io.kind(), io.to_string()),
@@ -229,7 +230,12 @@ fn read_scan(path: &Path, i: usize, pc: &PointCloud) -> Result<RawScan, LoadErro
         ];
     }
     if gridded && !scan.is_empty() {
-        scan.grid = make_grid(&cells, path, &location, &mut scan.warnings);
+        let bounds = pc
+            .index_bounds
+            .as_ref()
+            .map(|b| [b.row_max.unwrap_or(0), b.column_max.unwrap_or(0)])
+            .unwrap_or([0, 0]);
+        scan.grid = make_grid(&cells, bounds, path, &location, &mut scan.warnings);
     }
     Ok(scan)
 }
@@ -299,14 +305,18 @@ fn normalise_intensity(v: &mut [f32], pc: &PointCloud, dt: &RecordDataType) {
     }
 }
 
-/// The raster of a scan's `(row, column)` indices (one per sample).
+/// The raster of a scan's `(row, column)` indices (one per sample). Indices are
+/// zero-based: the raster starts at row and column 0 (unless an index is negative) and
+/// reaches the largest index of the samples or of the scan's `indexBounds`
+/// (`max_index`, row then column), so that its edge is the scanner's.
 fn make_grid(
     cells: &[[i64; 2]],
+    max_index: [i64; 2],
     path: &Path,
     location: &str,
     warnings: &mut Vec<String>,
 ) -> Option<Grid> {
-    let (mut r0, mut r1, mut c0, mut c1) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
+    let (mut r0, mut r1, mut c0, mut c1) = (0, max_index[0], 0, max_index[1]);
     for &[r, c] in cells {
         r0 = r0.min(r);
         r1 = r1.max(r);
@@ -363,6 +373,9 @@ pub struct E57Scan {
     pub rotation: [f64; 4],
     /// Translation of the pose.
     pub translation: [f64; 3],
+    /// `(rows, columns)` of the scanner's raster, written as the scan's index bounds;
+    /// `None`: the bounds of `row_column`.
+    pub grid_size: Option<[u32; 2]>,
     /// `Some(step)`: store coordinates as integers of `step` metres (scaled integers,
     /// as many scanners export); `None`: as doubles.
     pub step: Option<f64>,
@@ -495,6 +508,16 @@ pub fn write_e57(path: &Path, scans: &[E57Scan]) -> Result<(), WriteError> {
                 v.push(RecordValue::Integer(s.row_column[i][1] as i64));
             }
             pc.add_point(v).map_err(e)?;
+        }
+        if let Some([rows, cols]) = s.grid_size {
+            pc.set_index_bounds(Some(e57::IndexBounds {
+                row_min: Some(0),
+                row_max: Some(rows as i64 - 1),
+                column_min: Some(0),
+                column_max: Some(cols as i64 - 1),
+                return_min: None,
+                return_max: None,
+            }));
         }
         pc.finalize().map_err(e)?;
     }

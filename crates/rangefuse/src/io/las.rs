@@ -21,7 +21,8 @@ use super::raw_scan::RawScan;
 pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
     let fail = |location: &str, e: las::Error| {
         if let las::Error::Io(io) = &e {
-            if io.kind() != std::io::ErrorKind::UnexpectedEof {
+            // The operating system's refusals are read errors; the rest is the content.
+            if io.raw_os_error().is_some() {
                 return LoadError::Read {
                     path: path.to_path_buf(),
                     source: std::io::Error::new(io.kind(), io.to_string()),
