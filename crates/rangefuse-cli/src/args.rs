@@ -57,7 +57,8 @@ pub enum WeightUseArg {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct ReconstructArgs {
-    /// PLY files, Stanford .conf or MeshLab .aln files.
+    /// Scan files (PLY, E57, PTX, LAS/LAZ, XYZ/PTS) and alignment files (.conf, .aln,
+    /// .mlp).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output mesh (binary PLY with normals and quality).
@@ -126,7 +127,8 @@ pub enum DensityArg {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct WeightsArgs {
-    /// PLY files, Stanford .conf or MeshLab .aln files.
+    /// Scan files (PLY, E57, PTX, LAS/LAZ, XYZ/PTS) and alignment files (.conf, .aln,
+    /// .mlp).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output folder (created when missing): one <range map>.ply each.
@@ -176,7 +178,8 @@ pub struct WeightsArgs {
 /// Arguments of `rangefuse info`.
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// PLY files, Stanford .conf or MeshLab .aln files (mixed freely).
+    /// Scan files (PLY, E57, PTX, LAS/LAZ, XYZ/PTS) and alignment files (.conf, .aln,
+    /// .mlp), mixed freely.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Skip the median neighbour spacing (faster on very large sets).
