@@ -37,9 +37,12 @@ def load(
     normals: bool = True,
     threads: Union[int, None] = None,
 ) -> ScanSet:
-    """Loads range maps from PLY files and ``.conf`` / ``.aln`` alignment files.
+    """Loads range maps from scan files (PLY, E57, PTX, LAS/LAZ, XYZ/PTS) and
+    alignment files (``.conf``, ``.aln``, MeshLab ``.mlp``).
 
-    ``path_or_paths``: one path or a sequence of paths, in any mix of kinds.
+    ``path_or_paths``: one path or a sequence of paths, in any mix of kinds. A file's
+    kind comes from its extension, checked against its content. Files holding several
+    scans (E57, PTX, PTS) give one range map per scan, placed by its pose.
     ``origin``: world position subtracted from every stored coordinate (default:
     chosen from the data, zero unless it lies far from zero).
     ``normals``: give every range map unit normals (from the file, the grid, the faces,
@@ -238,10 +241,11 @@ class EmptyScanError(RangefuseError, ValueError):
     """A range map has no usable sample (none at all, or all NaN or infinite)."""
 
 class UnsupportedInputError(RangefuseError, ValueError):
-    """An input's kind is not known by its extension, or no input was given."""
+    """An input's kind is known neither by its extension nor by its content, or no
+    input was given."""
 
 class MissingScanError(RangefuseError, FileNotFoundError):
-    """An alignment file (.conf, .aln) names a scan that does not exist."""
+    """An alignment file (.conf, .aln, .mlp) names a scan that does not exist."""
 
 class ScanReadError(RangefuseError, OSError):
     """A file could not be opened or read; ``errno`` is set when the OS gave one."""

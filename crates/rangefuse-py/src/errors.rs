@@ -115,14 +115,14 @@ pub static EMPTY_SCAN_ERROR: ExceptionClass = ExceptionClass::new(
 /// `LoadError::Unsupported` and `LoadError::NoInput`.
 pub static UNSUPPORTED_INPUT_ERROR: ExceptionClass = ExceptionClass::new(
     "UnsupportedInputError",
-    "An input's kind is not known by its extension (expected .ply, .conf or .aln), or no \
-     input was given.",
+    "An input's kind is known neither by its extension nor by its content (expected .ply, \
+     .e57, .ptx, .las, .laz, .xyz, .pts, .conf, .aln or .mlp), or no input was given.",
     with_base::<PyValueError>,
 );
 /// `LoadError::MissingFile`: an alignment file names a scan that does not exist.
 pub static MISSING_SCAN_ERROR: ExceptionClass = ExceptionClass::new(
     "MissingScanError",
-    "An alignment file (.conf, .aln) names a scan that does not exist. The message names \
+    "An alignment file (.conf, .aln, .mlp) names a scan that does not exist. The message names \
      the alignment file, its line and the missing file.",
     with_base::<PyFileNotFoundError>,
 );

@@ -11,8 +11,10 @@ use rangefuse::{LoadError, LoadOptions, NoProgress, ScanSet};
 use crate::errors;
 use crate::scan_set::PyScanSet;
 
-/// Loads range maps from PLY files, Stanford `.conf` and MeshLab `.aln` alignment files,
-/// in any mix, and (by default) gives every range map unit normals.
+/// Loads range maps from scan files (PLY, E57, PTX, LAS/LAZ, XYZ/PTS) and alignment
+/// files (Stanford `.conf`, MeshLab `.aln` and `.mlp`), in any mix, and (by default)
+/// gives every range map unit normals. Files holding several scans (E57, PTX, PTS)
+/// give one range map per scan, placed by its pose.
 ///
 /// `path_or_paths` is one path (`str` or `os.PathLike`) or a sequence of them.
 /// `origin` is the world position subtracted from every stored coordinate (default:

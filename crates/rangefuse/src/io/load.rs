@@ -345,12 +345,14 @@ fn place(
         (None, _) => stem,
     };
     let n = data.points.len();
-    let keep: Vec<bool> = data
-        .points
-        .iter()
-        .map(|p| p.iter().all(|v| v.is_finite()))
-        .collect();
-    let dropped = keep.iter().filter(|k| !**k).count();
+    let finite = |p: &[f64; 3]| p.iter().all(|v| v.is_finite());
+    // `keep` only when some sample is dropped (the rare case): the common path moves
+    // the arrays without copying them.
+    let keep: Option<Vec<bool>> =
+        (!data.points.iter().all(finite)).then(|| data.points.iter().map(finite).collect());
+    let dropped = keep
+        .as_ref()
+        .map_or(0, |k| k.iter().filter(|k| !**k).count());
     if n - dropped == 0 {
         if many {
             // One empty scan of several (all cells invalid) is not worth failing for.
@@ -366,40 +368,46 @@ fn place(
             dropped,
         });
     }
-    let mut remap = vec![u32::MAX; n];
-    let mut next = 0u32;
-    for i in 0..n {
-        if keep[i] {
-            remap[i] = next;
-            next += 1;
+    let select = |v: Vec<f32>| -> Vec<f32> {
+        match &keep {
+            None => v,
+            Some(keep) => v
+                .into_iter()
+                .zip(keep)
+                .filter(|(_, k)| **k)
+                .map(|(x, _)| x)
+                .collect(),
+        }
+    };
+    let mut world = std::mem::take(&mut data.points);
+    if let Some(keep) = &keep {
+        let mut i = 0;
+        world.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+    }
+    if !t.is_identity() {
+        for p in world.iter_mut() {
+            *p = t.apply_point(*p);
         }
     }
-    let pick = |v: &[f32]| -> Vec<f32> {
-        if dropped == 0 {
-            return v.to_vec();
-        }
-        v.iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(x, _)| *x)
-            .collect()
-    };
-    let world: Vec<[f64; 3]> = data
-        .points
-        .iter()
-        .zip(&keep)
-        .filter(|(_, k)| **k)
-        .map(|(p, _)| t.apply_point(*p))
-        .collect();
 
     let mut normals = Vec::new();
     let mut normal_source = NormalSource::None;
-    if let Some(ns) = &data.normals {
+    if let Some(ns) = data.normals.take() {
+        let ns = match &keep {
+            None => ns,
+            Some(keep) => ns
+                .into_iter()
+                .zip(keep)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| v)
+                .collect(),
+        };
         let rotated: Vec<Option<[f32; 3]>> = ns
             .iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(v, _)| crate::normals::normalize(t.apply_vector(v.map(f64::from))))
+            .map(|v| crate::normals::normalize(t.apply_vector(v.map(f64::from))))
             .collect();
         let bad = rotated.iter().filter(|v| v.is_none()).count();
         if bad == 0 {
@@ -412,25 +420,34 @@ fn place(
             ));
         }
     }
-    // Indices need remapping only when samples were dropped (the rare case).
-    let (faces, grid) = if dropped == 0 {
-        (std::mem::take(&mut data.faces), data.grid.take())
-    } else {
-        let faces: Vec<[u32; 3]> = data
-            .faces
-            .iter()
-            .map(|f| f.map(|i| remap[i as usize]))
-            .filter(|f| f.iter().all(|&i| i != u32::MAX))
-            .collect();
-        let grid = data.grid.take().map(|mut g| {
-            for c in g.cells.iter_mut() {
-                if *c != crate::scan::Grid::HOLE {
-                    *c = remap[*c as usize];
+    // Indices need remapping only when samples were dropped.
+    let (faces, grid) = match &keep {
+        None => (std::mem::take(&mut data.faces), data.grid.take()),
+        Some(keep) => {
+            let mut remap = vec![u32::MAX; n];
+            let mut next = 0u32;
+            for i in 0..n {
+                if keep[i] {
+                    remap[i] = next;
+                    next += 1;
                 }
             }
-            g
-        });
-        (faces, grid)
+            let faces: Vec<[u32; 3]> = data
+                .faces
+                .iter()
+                .map(|f| f.map(|i| remap[i as usize]))
+                .filter(|f| f.iter().all(|&i| i != u32::MAX))
+                .collect();
+            let grid = data.grid.take().map(|mut g| {
+                for c in g.cells.iter_mut() {
+                    if *c != crate::scan::Grid::HOLE {
+                        *c = remap[*c as usize];
+                    }
+                }
+                g
+            });
+            (faces, grid)
+        }
     };
     if dropped > 0 {
         warnings.push(format!(
@@ -456,10 +473,9 @@ fn place(
         normal_source,
         grid,
         faces,
-        attributes: data
-            .attributes
-            .iter()
-            .map(|(k, v)| (k.clone(), pick(v)))
+        attributes: std::mem::take(&mut data.attributes)
+            .into_iter()
+            .map(|(k, v)| (k, select(v)))
             .collect(),
         transform: t,
         viewpoint,

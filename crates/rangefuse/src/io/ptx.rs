@@ -97,7 +97,7 @@ fn split_blocks(bytes: &[u8], path: &Path) -> Result<Vec<Block>, LoadError> {
             } else {
                 lines
                     .next_nonblank()
-                    .ok_or_else(|| err(lines.line(), format!("file ends before the {what}")))?
+                    .ok_or_else(|| err(lines.line() + 1, format!("file ends before the {what}")))?
             };
             let s = String::from_utf8_lossy(text);
             dims[k] = s.trim().parse::<usize>().map_err(|_| {
@@ -113,7 +113,7 @@ fn split_blocks(bytes: &[u8], path: &Path) -> Result<Vec<Block>, LoadError> {
             let want = if k < 4 { 3 } else { 4 };
             let (line, text) = lines
                 .next()
-                .ok_or_else(|| err(lines.line(), "file ends inside a PTX header".into()))?;
+                .ok_or_else(|| err(lines.line() + 1, "file ends inside a PTX header".into()))?;
             if k == 4 {
                 matrix_line = line;
             }
