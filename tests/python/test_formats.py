@@ -44,11 +44,15 @@ def grid_points(cols: int, rows: int) -> list[Optional[tuple[float, float, float
     return out
 
 
+def nums(v) -> str:
+    return " ".join(repr(float(x)) for x in v)
+
+
 def ptx_block(cols: int, rows: int, m: np.ndarray, pts) -> str:
     """One PTX scan: the header (row-vector matrix: the transpose of ``m``) and its cells."""
-    lines = [str(cols), str(rows), " ".join(map(repr, m[:3, 3]))]
-    lines += [" ".join(map(repr, m[:3, c])) for c in range(3)]
-    lines += [" ".join(map(repr, m[:, c])) for c in range(4)]
+    lines = [str(cols), str(rows), nums(m[:3, 3])]
+    lines += [nums(m[:3, c]) for c in range(3)]
+    lines += [nums(m[:, c]) for c in range(4)]
     for p in pts:
         lines.append("0 0 0 0.5" if p is None else f"{p[0]!r} {p[1]!r} {p[2]!r} 0.25")
     return "\n".join(lines) + "\n"
@@ -128,7 +132,7 @@ def test_xyz_pts_las_and_mlp(tmp_path, ply):
     # A MeshLab project placing a PLY and the LAS file.
     ply(tmp_path / "local.ply", pts.tolist())
     m = rot_z(0.7, [0.1, 0.2, 0.3])
-    rows = "\n".join(" ".join(map(repr, r)) for r in m)
+    rows = "\n".join(nums(r) for r in m)
     mlp = tmp_path / "project.mlp"
     mlp.write_text(
         "<!DOCTYPE MeshLabDocument>\n<MeshLabProject>\n <MeshGroup>\n"
