@@ -17,8 +17,8 @@
 //!   is not made (warning), the scan stays a set of points.
 //! - **Intensity** is normalised to 0..1 by the scan's `intensityLimits` (else the
 //!   limits of its record type, else the range of the data), kept as `intensity` and
-//!   used as the scanner's `confidence` (so weights favour strong returns; `weights
-//!   --no-confidence` turns that off). A sample whose intensity is flagged invalid gets
+//!   used as the scanner's `confidence` (so weights favour strong returns;
+//!   `rangefuse weights --no-confidence` leaves it out). A sample whose intensity is flagged invalid gets
 //!   NaN, which the weights read as "no confidence known". Colours and images are
 //!   ignored.
 //!
