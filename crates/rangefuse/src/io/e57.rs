@@ -163,21 +163,44 @@ fn read_scan(path: &Path, i: usize, pc: &PointCloud) -> Result<RawScan, LoadErro
         cells.reserve(reserve);
     }
     let proto = &pc.prototype;
+    // Each field's scale and offset, looked up once (not per value).
+    let scaled: Vec<(f64, f64)> = proto
+        .iter()
+        .map(|r| match r.data_type {
+            RecordDataType::ScaledInteger { scale, offset, .. } => (scale, offset),
+            _ => (1.0, 0.0),
+        })
+        .collect();
+    let num = |v: &[RecordValue], k: usize| -> f64 {
+        match v[k] {
+            RecordValue::Single(x) => x as f64,
+            RecordValue::Double(x) => x,
+            RecordValue::ScaledInteger(i) => i as f64 * scaled[k].0 + scaled[k].1,
+            RecordValue::Integer(i) => i as f64,
+        }
+    };
+    // Invalid states and indices are integers; some writers store them as numbers of
+    // other types (the crate's `to_i64` accepts them the same way).
+    let int = |v: &[RecordValue], k: Option<usize>| -> i64 {
+        match k {
+            None => 0,
+            Some(k) => match v[k] {
+                RecordValue::Integer(i) => i,
+                _ => num(v, k) as i64,
+            },
+        }
+    };
     guarded(path, &location, || {
         let mut reader = E57Reader::from_file(path)?;
         for values in reader.pointcloud_raw(pc)? {
             let v = values?;
-            let num = |k: usize| v[k].to_f64(&proto[k].data_type);
-            let int = |k: Option<usize>| match k {
-                Some(k) => v[k].to_i64(&proto[k].data_type),
-                None => Ok(0),
-            };
+            let v = v.as_slice();
             let p = match (fields.cartesian, fields.spherical) {
-                (Some(c), _) if int(fields.cartesian_invalid)? == 0 => {
-                    [num(c[0])?, num(c[1])?, num(c[2])?]
+                (Some(c), _) if int(v, fields.cartesian_invalid) == 0 => {
+                    [num(v, c[0]), num(v, c[1]), num(v, c[2])]
                 }
-                (_, Some(s)) if int(fields.spherical_invalid)? == 0 => {
-                    let (r, az, el) = (num(s[0])?, num(s[1])?, num(s[2])?);
+                (_, Some(s)) if int(v, fields.spherical_invalid) == 0 => {
+                    let (r, az, el) = (num(v, s[0]), num(v, s[1]), num(v, s[2]));
                     let (se, ce) = el.sin_cos();
                     let (sa, ca) = az.sin_cos();
                     [r * ce * ca, r * ce * sa, r * se]
@@ -186,14 +209,14 @@ fn read_scan(path: &Path, i: usize, pc: &PointCloud) -> Result<RawScan, LoadErro
             };
             points.push(p);
             if let Some(k) = fields.intensity {
-                intensity.push(if int(fields.intensity_invalid)? == 0 {
-                    num(k)? as f32
+                intensity.push(if int(v, fields.intensity_invalid) == 0 {
+                    num(v, k) as f32
                 } else {
                     f32::NAN
                 });
             }
             if let (Some(r), Some(c)) = (fields.row, fields.column) {
-                cells.push([int(Some(r))?, int(Some(c))?]);
+                cells.push([int(v, Some(r)), int(v, Some(c))]);
             }
         }
         Ok(())
