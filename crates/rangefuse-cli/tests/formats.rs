@@ -31,7 +31,7 @@ const ROWS: usize = 40;
 /// A scanner at `eye` (world) looking at [`CENTER`]: its scan-to-world pose
 /// (quaternion `x y z w`, translation) and its `COLS x ROWS` raster of the sphere in
 /// the scan frame, column-major, `None` where a ray misses.
-fn station(eye: [f64; 3]) -> ([f64; 4], [f64; 3], Vec<Option<[f64; 3]>>) {
+fn station(eye: [f64; 3]) -> Station {
     let d: Vec<f64> = (0..3).map(|i| CENTER[i] - eye[i]).collect();
     let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     // Rotation taking +z to the viewing direction (about the axis z x d).
@@ -63,7 +63,10 @@ fn station(eye: [f64; 3]) -> ([f64; 4], [f64; 3], Vec<Option<[f64; 3]>>) {
     (q, eye, cells)
 }
 
-fn stations() -> Vec<([f64; 4], [f64; 3], Vec<Option<[f64; 3]>>)> {
+/// A scanner's pose (quaternion, translation) and raster.
+type Station = ([f64; 4], [f64; 3], Vec<Option<[f64; 3]>>);
+
+fn stations() -> Vec<Station> {
     vec![station([0.0, 0.0, 0.0]), station([1.2, 0.1, -0.6])]
 }
 
@@ -216,7 +219,7 @@ fn info_and_reconstruct_work_on_every_format() {
         args.extend(["-o", mesh.to_str().unwrap()]);
         let (code, out, err) = run(&args);
         assert_eq!(code, 0, "{fmt}: {err}");
-        assert!(out.contains(&format!("of 2 range maps")), "{fmt}: {out}");
+        assert!(out.contains("of 2 range maps"), "{fmt}: {out}");
         let m = read_ply(&mesh).unwrap();
         assert!(m.faces.len() > 500, "{fmt}: {} triangles", m.faces.len());
         // The mesh lies on the sphere.

@@ -79,8 +79,12 @@ fn main() -> ExitCode {
                     assert_eq!(n, f.samples, "{}", f.path.display());
                 });
                 let load_t = median(runs, || {
-                    let set = load(&[f.path.clone()], &LoadOptions::default(), &NoProgress)
-                        .expect("load");
+                    let set = load(
+                        std::slice::from_ref(&f.path),
+                        &LoadOptions::default(),
+                        &NoProgress,
+                    )
+                    .expect("load");
                     assert_eq!(set.num_samples(), f.samples);
                 });
                 (read, load_t)

@@ -4,7 +4,7 @@
 //!
 //! Every file is written by the test itself, into a temporary folder.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use rangefuse::io::ply::{write_points, Positions};
 use rangefuse::io::{e57::E57Scan, las::write_las, mlp::mlp_text, ptx::ptx_text, write_e57};
@@ -40,8 +40,8 @@ fn sphere_scan(cols: usize, rows: usize) -> Vec<Option<[f64; 3]>> {
 /// [`sphere_scan`] at [`CENTER`] in the world.
 fn poses() -> [([f64; 4], [f64; 3]); 2] {
     let q1 = {
-        let (h, a) = (0.35f64, [0.2, 0.9, -0.3]);
-        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2] as f64).sqrt();
+        let (h, a): (f64, [f64; 3]) = (0.35, [0.2, 0.9, -0.3]);
+        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
         [
             h.sin() * a[0] / n,
             h.sin() * a[1] / n,
@@ -321,7 +321,7 @@ fn lying_extensions_are_sniffed_and_an_aln_may_name_any_scan_format() {
     );
 }
 
-fn one_line_format_error(p: &PathBuf) -> String {
+fn one_line_format_error(p: &Path) -> String {
     match load_one(p) {
         Err(e @ LoadError::Format { .. }) => {
             let s = e.to_string();

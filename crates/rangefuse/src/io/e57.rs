@@ -230,7 +230,7 @@ fn read_scan(path: &Path, i: usize, pc: &PointCloud) -> Result<RawScan, LoadErro
         let tr = &t.translation;
         scan.pose = Transform::from_rotation_translation(r, [tr.x, tr.y, tr.z]);
         let norm = (q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z).sqrt();
-        if !(norm > 1e-12) || ![tr.x, tr.y, tr.z].iter().all(|v| v.is_finite()) {
+        if norm.is_nan() || norm <= 1e-12 || ![tr.x, tr.y, tr.z].iter().all(|v| v.is_finite()) {
             return Err(LoadError::Transform {
                 path: path.to_path_buf(),
                 location: format!("{location} pose"),

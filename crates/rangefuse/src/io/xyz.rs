@@ -275,11 +275,7 @@ pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<Vec<RawScan>, LoadError> {
 
 impl Block {
     fn len(&self) -> usize {
-        if self.width == 0 {
-            0
-        } else {
-            self.rows.len() / self.width
-        }
+        self.rows.len().checked_div(self.width).unwrap_or(0)
     }
 }
 
