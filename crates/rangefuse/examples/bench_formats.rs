@@ -22,7 +22,9 @@
 //! column is the share of the machine's CPU time that other processes used while the
 //! figures of that row were taken (from `/proc/stat`): the machine is shared, and
 //! figures taken with other load well above 0 % understate the speed, 2-thread ones
-//! most.
+//! most. The "per CPU-s" columns divide by the CPU time this process used instead
+//! (all its threads), which other processes do not inflate: at 1 thread it is what one
+//! free core gives.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -64,8 +66,8 @@ fn main() -> ExitCode {
     );
     let scans = campaign(points);
     let files = write_files(&dir, &scans);
-    println!("| file | samples | MB | threads | reader, ms | reader, Msamples/s | load, ms | load, Msamples/s | other load |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| file | samples | MB | threads | reader, ms | reader, Msamples/s | reader, Msamples per CPU-s | load, ms | load, Msamples/s | load, Msamples per CPU-s | other load |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for f in files
         .iter()
         .filter(|f| only.as_ref().is_none_or(|w| f.label.contains(w.as_str())))
@@ -74,11 +76,11 @@ fn main() -> ExitCode {
         for threads in [1usize, 2] {
             let before = CpuSnapshot::take();
             let (read, load_t) = parallel::with_threads(threads, || {
-                let read = median(runs, || {
+                let read = timed(runs, || {
                     let n = (f.read)(&f.path);
                     assert_eq!(n, f.samples, "{}", f.path.display());
                 });
-                let load_t = median(runs, || {
+                let load_t = timed(runs, || {
                     let set = load(
                         std::slice::from_ref(&f.path),
                         &LoadOptions::default(),
@@ -96,14 +98,21 @@ fn main() -> ExitCode {
                 _ => "-".to_string(),
             };
             let rate = |d: Duration| f.samples as f64 / d.as_secs_f64() / 1e6;
+            let cpu_rate = |c: Option<f64>| {
+                c.map_or("-".to_string(), |c| {
+                    format!("{:.1}", f.samples as f64 / c / 1e6)
+                })
+            };
             println!(
-                "| {} | {} | {mb:.0} | {threads} | {:.0} | {:.1} | {:.0} | {:.1} | {others} |",
+                "| {} | {} | {mb:.0} | {threads} | {:.0} | {:.1} | {} | {:.0} | {:.1} | {} | {others} |",
                 f.label,
                 f.samples,
-                read.as_secs_f64() * 1e3,
-                rate(read),
-                load_t.as_secs_f64() * 1e3,
-                rate(load_t),
+                read.0.as_secs_f64() * 1e3,
+                rate(read.0),
+                cpu_rate(read.1),
+                load_t.0.as_secs_f64() * 1e3,
+                rate(load_t.0),
+                cpu_rate(load_t.1),
             );
         }
     }
@@ -154,9 +163,11 @@ impl CpuSnapshot {
     }
 }
 
-/// Median wall time of `runs` calls after one warm-up call.
-fn median(runs: usize, mut f: impl FnMut()) -> Duration {
+/// Median wall time of `runs` calls after one warm-up call, and the mean CPU time of
+/// this process per call (seconds, all threads; `None` below the clock's resolution).
+fn timed(runs: usize, mut f: impl FnMut()) -> (Duration, Option<f64>) {
     f();
+    let before = CpuSnapshot::take();
     let mut t: Vec<Duration> = (0..runs)
         .map(|_| {
             let s = Instant::now();
@@ -164,8 +175,19 @@ fn median(runs: usize, mut f: impl FnMut()) -> Duration {
             s.elapsed()
         })
         .collect();
+    let cpu = match (before, CpuSnapshot::take()) {
+        (Some(a), Some(b)) if b.own > a.own + 20 => {
+            Some((b.own - a.own) as f64 / ticks_per_second() / runs as f64)
+        }
+        _ => None,
+    };
     t.sort();
-    t[t.len() / 2]
+    (t[t.len() / 2], cpu)
+}
+
+/// The kernel's clock ticks per second for `/proc` CPU times (USER_HZ, 100 on Linux).
+fn ticks_per_second() -> f64 {
+    100.0
 }
 
 /// 4 gridded scans of a wavy surface, `total` samples in all, each with a pose.

@@ -6,6 +6,7 @@ pub mod align;
 mod ascii;
 pub mod atomic;
 pub mod e57;
+mod e57_vector;
 pub mod error;
 pub mod kind;
 pub mod las;
