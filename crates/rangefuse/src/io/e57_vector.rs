@@ -81,13 +81,20 @@ impl LogicalFile {
         }
         let data = page - 4;
         let pages = physical.len() / page;
+        // Checksums in parallel, 1024 pages per task; stored big-endian (as the
+        // reference implementation writes them).
+        let per = 1024;
+        let bad: Vec<Option<usize>> = crate::parallel::map_indexed(pages.div_ceil(per), |t| {
+            (t * per..((t + 1) * per).min(pages)).find(|&k| {
+                let p = &physical[k * page..(k + 1) * page];
+                let want = u32::from_be_bytes([p[data], p[data + 1], p[data + 2], p[data + 3]]);
+                crc32c(&p[..data]) != want
+            })
+        });
+        if let Some(k) = bad.into_iter().flatten().next() {
+            return Err(format!("page {k}: checksum mismatch"));
+        }
         for k in 0..pages {
-            let p = &physical[k * page..(k + 1) * page];
-            // Stored big-endian (as the reference implementation does).
-            let want = u32::from_be_bytes([p[data], p[data + 1], p[data + 2], p[data + 3]]);
-            if crc32c(&p[..data]) != want {
-                return Err(format!("page {k}: checksum mismatch"));
-            }
             physical.copy_within(k * page..k * page + data, k * data);
         }
         physical.truncate(pages * data);
