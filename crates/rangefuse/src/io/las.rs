@@ -40,20 +40,36 @@ pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
     let run = || -> Result<RawScan, LoadError> {
         let mut reader = Reader::from_path(path).map_err(|e| fail("header", e))?;
         let n = reader.header().number_of_points();
-        let data = reader.read_all().map_err(|e| fail("point records", e))?;
-        if (data.len() as u64) < n {
+        // In blocks of records into one reused buffer: the whole file's records at once
+        // would be one more array as large as the file to allocate and fault in.
+        const BLOCK: u64 = 1 << 20;
+        let cap = usize::try_from(n).unwrap_or(usize::MAX).min(1 << 28);
+        let mut points: Vec<[f64; 3]> = Vec::with_capacity(cap);
+        let mut intensity: Vec<f32> = Vec::with_capacity(cap);
+        let mut block = las::PointDataBuilder::new()
+            .for_header(reader.header())
+            .build();
+        loop {
+            let got = reader
+                .fill_points(BLOCK, &mut block)
+                .map_err(|e| fail("point records", e))?;
+            if got == 0 {
+                break;
+            }
+            let (x, y, z) = (block.x(), block.y(), block.z());
+            points.extend(x.zip(y).zip(z).map(|((x, y), z)| [x, y, z]));
+            intensity.extend(block.intensity().map(|i| i as f32));
+        }
+        if (points.len() as u64) < n {
             return Err(LoadError::format(
                 path,
                 "point records",
                 format!(
                     "the header announces {n} points but the file holds {} (truncated)",
-                    data.len()
+                    points.len()
                 ),
             ));
         }
-        let (x, y, z) = (data.x(), data.y(), data.z());
-        let points: Vec<[f64; 3]> = x.zip(y).zip(z).map(|((x, y), z)| [x, y, z]).collect();
-        let intensity: Vec<f32> = data.intensity().map(|i| i as f32).collect();
         let mut scan = RawScan::from_points(points);
         if intensity.iter().any(|&i| i != 0.0) {
             scan.attributes.push(("intensity".into(), intensity));

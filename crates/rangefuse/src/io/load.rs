@@ -114,9 +114,13 @@ pub fn load(
     let origin = match opts.origin {
         Some(o) => o,
         None => {
-            let b = placed
-                .iter()
-                .filter_map(|p| Aabb::of_f64(&p.world))
+            // Bounds of blocks of samples in parallel (one large scan is common).
+            const BLOCK: usize = 1 << 16;
+            let blocks: Vec<&[[f64; 3]]> =
+                placed.iter().flat_map(|p| p.world.chunks(BLOCK)).collect();
+            let b = parallel::map_slice(&blocks, |w| Aabb::of_f64(w))
+                .into_iter()
+                .flatten()
                 .reduce(|a, b| a.union(&b))
                 .expect("non-empty scans");
             choose_origin(&b)
@@ -125,11 +129,9 @@ pub fn load(
     let mut set = ScanSet::with_origin(origin);
     parallel::for_each_mut(&mut placed, |p| {
         let rm = &mut p.range_map;
-        rm.points = p
-            .world
-            .iter()
-            .map(|q| [0, 1, 2].map(|i| (q[i] - origin[i]) as f32))
-            .collect();
+        // In parallel within the range map too: one large scan (a LAS tile, an E57
+        // station) is the common case of these formats.
+        rm.points = parallel::map_slice(&p.world, |q| [0, 1, 2].map(|i| (q[i] - origin[i]) as f32));
         if let Some(Viewpoint::Position(c)) = rm.viewpoint {
             rm.viewpoint = Some(Viewpoint::Position([0, 1, 2].map(|i| c[i] - origin[i])));
         }
@@ -388,9 +390,7 @@ fn place(
         });
     }
     if !t.is_identity() {
-        for p in world.iter_mut() {
-            *p = t.apply_point(*p);
-        }
+        parallel::for_each_mut(&mut world, |p| *p = t.apply_point(*p));
     }
 
     let mut normals = Vec::new();
