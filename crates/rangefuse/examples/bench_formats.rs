@@ -15,6 +15,10 @@
 //!   them (LASzip decompression is far slower per sample);
 //! - PTX and XYZ (ascii) of a tenth of them.
 //!
+//! The scaled E57 is also read with the `e57` crate's own record reader, for
+//! comparison with the column decoder rangefuse uses (`io/e57_vector.rs`); its `load`
+//! column is the default decoder's again.
+//!
 //! Two figures per file: the reader alone (`read_e57`, `read_las`, ... : file to scans
 //! in their own frames) and `rangefuse::load` (file to a placed `ScanSet`: poses, origin,
 //! f32 storage). Each is the median of `--runs` runs (default 5) after one warm-up
@@ -30,7 +34,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use rangefuse::io::e57::E57Scan;
+use rangefuse::io::e57::{read_e57_with, Decoder, E57Scan};
 use rangefuse::io::ptx::ptx_text;
 use rangefuse::io::{read_e57, read_las, read_ptx, read_xyz, write_e57, write_las};
 use rangefuse::{load, parallel, LoadOptions, NoProgress, Transform};
@@ -241,6 +245,18 @@ fn write_files(dir: &Path, scans: &[E57Scan]) -> Vec<BenchFile> {
         path: e57,
         samples: total,
         read: |p| read_e57(p).expect("E57").iter().map(|s| s.len()).sum(),
+    });
+    out.push(BenchFile {
+        label: "same E57, points decoded by the e57 crate's record reader",
+        path: dir.join("campaign-scaled.e57"),
+        samples: total,
+        read: |p| {
+            read_e57_with(p, Decoder::Crate)
+                .expect("E57")
+                .iter()
+                .map(|s| s.len())
+                .sum()
+        },
     });
     let plain: Vec<E57Scan> = scans
         .iter()

@@ -24,8 +24,9 @@
 //!
 //! The crate reads the file's XML (scans, prototypes, poses, limits). The points are
 //! decoded by [`super::e57_vector`] from the file read once, its page checksums
-//! verified (about 8 times faster than the crate's record reader, which tops out near
-//! 7 million records per second and core); a scan it cannot decode is read again with
+//! verified: about twice as fast as the crate's record reader (which allocates every
+//! record) in `bench_formats`, where first touching the output arrays is most of the
+//! rest; a scan it cannot decode is read again with
 //! the crate's reader, which then reports what is wrong. Scans are decoded in
 //! parallel. The crate is kept from panicking the process: a panic inside it becomes
 //! a [`LoadError::Format`].
@@ -49,17 +50,18 @@ pub fn read_e57(path: &Path) -> Result<Vec<RawScan>, LoadError> {
     read_e57_with(path, Decoder::Fast)
 }
 
-/// Which code decodes the points of the scans.
+/// Which code decodes the points of the scans (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Decoder {
+pub enum Decoder {
     /// [`super::e57_vector`], falling back to the crate for a scan it cannot decode.
     Fast,
-    /// The crate's record reader: the reference the tests compare the fast one with.
-    #[allow(dead_code)]
+    /// The crate's record reader: the reference the tests compare the fast one with
+    /// (several times slower).
     Crate,
 }
 
-pub(crate) fn read_e57_with(path: &Path, decoder: Decoder) -> Result<Vec<RawScan>, LoadError> {
+/// [`read_e57`] with a choice of decoder.
+pub fn read_e57_with(path: &Path, decoder: Decoder) -> Result<Vec<RawScan>, LoadError> {
     let (pcs, page_size) = guarded(path, "file", || {
         E57Reader::from_file(path).map(|r| (r.pointclouds(), r.header().page_size))
     })?;
@@ -169,7 +171,9 @@ impl Fields {
 struct Collected {
     points: Vec<[f64; 3]>,
     intensity: Vec<f32>,
-    cells: Vec<[i64; 2]>,
+    /// `(row, column)` of each sample; indices beyond `i32` saturate (and then make
+    /// a raster too large to use).
+    cells: Vec<[i32; 2]>,
 }
 
 impl Collected {
@@ -197,7 +201,8 @@ impl Collected {
             });
         }
         if let (Some(r), Some(c)) = (f.row, f.column) {
-            self.cells.push([int(Some(r)), int(Some(c))]);
+            let clamp = |v: i64| v.clamp(i32::MIN as i64, i32::MAX as i64) as i32;
+            self.cells.push([clamp(int(Some(r))), clamp(int(Some(c)))]);
         }
     }
 }
@@ -423,7 +428,7 @@ fn normalise_intensity(v: &mut [f32], pc: &PointCloud, dt: &RecordDataType) {
 /// reaches the largest index of the samples or of the scan's `indexBounds`
 /// (`max_index`, row then column), so that its edge is the scanner's.
 fn make_grid(
-    cells: &[[i64; 2]],
+    cells: &[[i32; 2]],
     max_index: [i64; 2],
     path: &Path,
     location: &str,
@@ -431,6 +436,7 @@ fn make_grid(
 ) -> Option<Grid> {
     let (mut r0, mut r1, mut c0, mut c1) = (0, max_index[0], 0, max_index[1]);
     for &[r, c] in cells {
+        let (r, c) = (r as i64, c as i64);
         r0 = r0.min(r);
         r1 = r1.max(r);
         c0 = c0.min(c);
@@ -451,7 +457,7 @@ fn make_grid(
     let mut grid = vec![Grid::HOLE; width * height];
     let mut shared = 0usize;
     for (i, &[r, c]) in cells.iter().enumerate() {
-        let k = (r - r0) as usize * width + (c - c0) as usize;
+        let k = (r as i64 - r0) as usize * width + (c as i64 - c0) as usize;
         if grid[k] == Grid::HOLE {
             grid[k] = i as u32;
         } else {

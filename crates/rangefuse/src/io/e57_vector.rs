@@ -4,8 +4,9 @@
 //! Why: the `e57` crate ([`super::e57`]), which reads everything else of an E57 file
 //! (the XML, the scans' prototypes, poses and limits), decodes every value into a queue
 //! of tagged values and every record into a freshly allocated vector. That caps its
-//! reading at about 7 million records per second and core, a third of the 20 million
-//! this project asks for. The records themselves are simple: each field is a
+//! reading at about 8 million records per second and core (`bench_formats`), well
+//! under the 20 million this project asks for. The records themselves are simple: each
+//! field is a
 //! bytestream of little-endian bit-packed values of one fixed width, split into data
 //! packets. This module unpacks each bytestream of a packet with 64-bit loads into a
 //! column of f64, then hands out records.
