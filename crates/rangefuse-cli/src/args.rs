@@ -121,7 +121,8 @@ pub enum WeightUseArg {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct ReconstructArgs {
-    /// PLY files, Stanford .conf or MeshLab .aln files.
+    /// Scan files (PLY, E57, PTX, LAS/LAZ, XYZ/PTS) and alignment files (.conf, .aln,
+    /// .mlp).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output mesh (binary PLY with normals and quality).
@@ -204,7 +205,8 @@ pub enum DensityArg {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct WeightsArgs {
-    /// PLY files, Stanford .conf or MeshLab .aln files.
+    /// Scan files (PLY, E57, PTX, LAS/LAZ, XYZ/PTS) and alignment files (.conf, .aln,
+    /// .mlp).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output folder (created when missing): one <range map>.ply each.
@@ -260,7 +262,8 @@ pub struct WeightsArgs {
 /// Arguments of `rangefuse info`.
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// PLY files, Stanford .conf or MeshLab .aln files (mixed freely).
+    /// Scan files (PLY, E57, PTX, LAS/LAZ, XYZ/PTS) and alignment files (.conf, .aln,
+    /// .mlp), mixed freely.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Skip the median neighbour spacing (faster on very large sets).
