@@ -754,7 +754,8 @@ mod tests {
         assert_eq!(a[0].len(), 30_011 - 30_011usize.div_ceil(17));
         same(&a, &b);
         // The fast decoder did the work (no fallback): it decodes every record.
-        for file in [&odd] {
+        {
+            let file = &odd;
             let r = E57Reader::from_file(file).unwrap();
             let (pcs, page) = (r.pointclouds(), r.header().page_size);
             let logical = LogicalFile::new(std::fs::read(file).unwrap(), page).unwrap();

@@ -74,7 +74,7 @@ impl LogicalFile {
     /// From the file's bytes (`physical`, consumed) and its page size.
     pub(crate) fn new(mut physical: Vec<u8>, page_size: u64) -> Result<Self, String> {
         let page = usize::try_from(page_size).map_err(|_| "page size too large".to_string())?;
-        if page <= 4 || physical.len() % page != 0 {
+        if page <= 4 || !physical.len().is_multiple_of(page) {
             return Err(format!(
                 "file size {} is not a multiple of the page size {page}",
                 physical.len()
