@@ -3,8 +3,8 @@
 //! of their own range map (Fiorin, Cignoni, Scopigno 2008).
 //!
 //! This crate is the core library; the `rangefuse` binary and the Python package are
-//! thin layers over it. Start with [`load()`], which turns PLY / `.conf` / `.aln`
-//! inputs into a [`ScanSet`], then [`normals::estimate_all`], [`weights::compute_weights`]
+//! thin layers over it. Start with [`load()`], which turns scan files (PLY, E57, PTX,
+//! LAS/LAZ, XYZ/PTS) and alignment files (`.conf`, `.aln`, `.mlp`) into a [`ScanSet`], then [`normals::estimate_all`], [`weights::compute_weights`]
 //! and [`pipeline::reconstruct()`], which returns a [`mesh::TriMesh`].
 
 #![warn(missing_docs)]
