@@ -172,6 +172,14 @@ pub fn lattice_point(field: &CornerField, ijk: [i32; 3]) -> [f64; 3] {
 /// assert_eq!((mesh.num_vertices(), mesh.num_faces()), (3, 1));
 /// ```
 pub fn marching_cubes(field: &CornerField, cells: &[[i32; 3]]) -> TriMesh {
+    marching_cubes_keyed(field, cells).0
+}
+
+/// [`marching_cubes`], with the global id of each vertex (`#V`, increasing): the
+/// lattice edge (or point) it lies on. Meshes of disjoint sets of cells of one lattice
+/// weld into the mesh of their union by these ids (the tiled path,
+/// [`crate::pipeline::tiles`]).
+pub fn marching_cubes_keyed(field: &CornerField, cells: &[[i32; 3]]) -> (TriMesh, Vec<VertexKey>) {
     let mut cells = cells.to_vec();
     cells.sort_unstable();
     cells.dedup();
@@ -187,12 +195,14 @@ pub fn marching_cubes(field: &CornerField, cells: &[[i32; 3]]) -> TriMesh {
     vertices.sort_by_key(|v| v.0);
     vertices.dedup_by_key(|v| v.0);
     let faces = parallel::map_slice(&parts, |p| p.faces_in(&vertices)).concat();
-    TriMesh {
+    let keys = vertices.iter().map(|v| v.0).collect();
+    let mesh = TriMesh {
         vertices: vertices.into_iter().map(|v| v.1).collect(),
         faces,
         normals: Vec::new(),
         quality: Vec::new(),
-    }
+    };
+    (mesh, keys)
 }
 
 /// Cells per parallel task; fixed, so that nothing depends on the thread count.
@@ -200,8 +210,8 @@ const CELLS_PER_TASK: usize = 2048;
 
 /// Global vertex id: a lattice point and a kind, packed so that integer order is
 /// (i, j, k, kind). Kinds 0, 1, 2: the crossing on the edge from the point along x, y,
-/// z; kind [`AT_POINT`]: the lattice point itself.
-type VertexKey = u128;
+/// z; kind 3: the lattice point itself.
+pub type VertexKey = u128;
 
 /// Kind of a vertex that sits exactly on its lattice point.
 const AT_POINT: u32 = 3;

@@ -5,5 +5,6 @@ pub mod marching_cubes;
 pub mod tables;
 
 pub use marching_cubes::{
-    lattice_point, marching_cubes, CornerField, CornerValues, LatticeBuildHasher, LatticeHasher,
+    lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues, LatticeBuildHasher, LatticeHasher,
+    VertexKey,
 };

@@ -33,12 +33,18 @@ struct ScanSpec {
     transform_from: Option<(PathBuf, String)>,
 }
 
-/// Loads the range maps named by `inputs`.
-pub fn load(
-    inputs: &[PathBuf],
-    opts: &LoadOptions,
-    progress: &dyn Progress,
-) -> Result<ScanSet, LoadError> {
+/// The scans named by `inputs`, checked (every file exists, every transform is a
+/// valid rigid motion) but not read: for reading one at a time when the whole set does
+/// not fit in memory (the out-of-core path, [`crate::pipeline::out_of_core`]).
+#[derive(Debug, Clone)]
+pub struct ScanList {
+    specs: Vec<ScanSpec>,
+    /// Problems found in the lists and transforms.
+    pub warnings: Vec<String>,
+}
+
+/// Resolves `inputs` into a [`ScanList`].
+pub fn scan_list(inputs: &[PathBuf]) -> Result<ScanList, LoadError> {
     if inputs.is_empty() {
         return Err(LoadError::NoInput);
     }
@@ -67,6 +73,56 @@ pub fn load(
             }
         }
     }
+    Ok(ScanList { specs, warnings })
+}
+
+impl ScanList {
+    /// Number of scans.
+    pub fn len(&self) -> usize {
+        self.specs.len()
+    }
+
+    /// True when there is no scan.
+    pub fn is_empty(&self) -> bool {
+        self.specs.is_empty()
+    }
+
+    /// The PLY file of scan `i`.
+    pub fn path(&self, i: usize) -> &Path {
+        &self.specs[i].path
+    }
+
+    /// Reads scan `i` and returns its world-frame bounds.
+    pub fn world_bounds(&self, i: usize) -> Result<Aabb, LoadError> {
+        let s = &self.specs[i];
+        let p = read_ply(&s.path).and_then(|data| place(s, data))?;
+        Ok(Aabb::of_f64(&p.world).expect("place keeps at least one sample"))
+    }
+
+    /// Reads scan `i` into the frame whose zero is world point `origin` (as [`load`]
+    /// would with that origin), with the problems found in it.
+    pub fn read(&self, i: usize, origin: [f64; 3]) -> Result<(RangeMap, Vec<String>), LoadError> {
+        let s = &self.specs[i];
+        let mut p = read_ply(&s.path).and_then(|data| place(s, data))?;
+        to_frame(&mut p, origin);
+        Ok((p.range_map, p.warnings))
+    }
+}
+
+/// The world origin [`load`] picks for scans of world bounds `b`.
+pub fn origin_for(b: &Aabb) -> [f64; 3] {
+    choose_origin(b)
+}
+
+/// Loads the range maps named by `inputs`.
+pub fn load(
+    inputs: &[PathBuf],
+    opts: &LoadOptions,
+    progress: &dyn Progress,
+) -> Result<ScanSet, LoadError> {
+    let list = scan_list(inputs)?;
+    let specs = list.specs;
+    let mut warnings = list.warnings;
 
     // Read and place each scan in the world frame (f64, non-finite samples dropped),
     // scans in parallel.
@@ -95,21 +151,24 @@ pub fn load(
         }
     };
     let mut set = ScanSet::with_origin(origin);
-    parallel::for_each_mut(&mut placed, |p| {
-        let rm = &mut p.range_map;
-        rm.points = p
-            .world
-            .iter()
-            .map(|q| [0, 1, 2].map(|i| (q[i] - origin[i]) as f32))
-            .collect();
-        if let Some(Viewpoint::Position(c)) = rm.viewpoint {
-            rm.viewpoint = Some(Viewpoint::Position([0, 1, 2].map(|i| c[i] - origin[i])));
-        }
-        p.world = Vec::new();
-    });
+    parallel::for_each_mut(&mut placed, |p| to_frame(p, origin));
     set.range_maps = placed.into_iter().map(|p| p.range_map).collect();
     set.warnings = warnings;
     Ok(set)
+}
+
+/// Moves a placed scan's points (and viewpoint) into the frame of `origin`.
+fn to_frame(p: &mut Placed, origin: [f64; 3]) {
+    let rm = &mut p.range_map;
+    rm.points = p
+        .world
+        .iter()
+        .map(|q| [0, 1, 2].map(|i| (q[i] - origin[i]) as f32))
+        .collect();
+    if let Some(Viewpoint::Position(c)) = rm.viewpoint {
+        rm.viewpoint = Some(Viewpoint::Position([0, 1, 2].map(|i| c[i] - origin[i])));
+    }
+    p.world = Vec::new();
 }
 
 fn ext_of(p: &Path) -> String {

@@ -11,4 +11,4 @@ pub mod weights_ply;
 pub use align::{aln_text, conf_text, read_aln, read_conf, read_xf, AlignedScan, Alignment};
 pub use atomic::AtomicFile;
 pub use error::{LoadError, WriteError};
-pub use load::{load, LoadOptions};
+pub use load::{load, origin_for, scan_list, LoadOptions, ScanList};

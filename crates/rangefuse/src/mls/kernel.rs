@@ -35,6 +35,11 @@ pub fn neighborhood(s: &MlsSamples, p: [f64; 3]) -> Neighborhood {
 
 /// Candidate samples for the kernel neighbourhoods of every point within `reach` of
 /// `q`: one tree query serves an iteration that moves the point by up to `reach`.
+///
+/// Sorted by sample index, so that the kernel sums over them ([`neighborhood_among`])
+/// run in sample order, not in the tree's: a subset of the samples that keeps their
+/// order (a tile with its halo, [`crate::pipeline::tiles`]) then gives bit-identical
+/// sums wherever it holds every sample within reach.
 pub fn candidates(s: &MlsSamples, q: [f64; 3], reach: f64) -> Vec<u32> {
     let c = [q[0] as f32, q[1] as f32, q[2] as f32];
     let mut out = Vec::new();
@@ -44,6 +49,7 @@ pub fn candidates(s: &MlsSamples, q: [f64; 3], reach: f64) -> Vec<u32> {
             .within_unsorted(&c, CUTOFF * class.h_max + reach as f32);
         out.extend(found.iter().map(|n| class.sample(n.index)));
     }
+    out.sort_unstable();
     out
 }
 

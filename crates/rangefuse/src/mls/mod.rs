@@ -40,7 +40,7 @@ pub enum OperatorKind {
 }
 
 /// Where the surface is defined.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SupportParams {
     /// Smallest unweighted kernel coverage. Default: see [`SupportParams::for_spacing`].
     pub min_weight_sum: f64,

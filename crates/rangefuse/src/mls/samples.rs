@@ -79,6 +79,18 @@ impl MlsSamples {
             .collect();
         let weights: Vec<f32> = keep.iter().map(|&i| weights[i]).collect();
         let radii: Vec<f32> = keep.iter().map(|&i| radii[i]).collect();
+        Self::from_normalized(points, normals, weights, radii)
+    }
+
+    /// Samples from arrays that already passed the checks of [`Self::new`] (finite,
+    /// unit normals, weights and radii > 0), taken as they are: the normals are not
+    /// normalised again, so a subset of a set's samples keeps their exact bits.
+    pub fn from_normalized(
+        points: Vec<[f32; 3]>,
+        normals: Vec<[f32; 3]>,
+        weights: Vec<f32>,
+        radii: Vec<f32>,
+    ) -> Self {
         let h_max = radii.iter().cloned().fold(0.0, f32::max);
         let h_min = radii.iter().cloned().fold(f32::INFINITY, f32::min);
         let classes = classify(&points, &radii, h_min, h_max);
@@ -122,6 +134,35 @@ impl MlsSamples {
             }
         }
         Self::new(&p, &n, &w, &r)
+    }
+
+    /// The samples `index` (`#S` indices into these samples, in increasing order so
+    /// that the subset keeps the set's order), bit for bit, with the set's smallest and
+    /// largest radius (which the kernel and the radius classes depend on).
+    pub fn subset(&self, index: &[u32]) -> Self {
+        let pick = |v: &Vec<[f32; 3]>| index.iter().map(|&i| v[i as usize]).collect();
+        let sub = Self::from_normalized(
+            pick(&self.points),
+            pick(&self.normals),
+            index.iter().map(|&i| self.weights[i as usize]).collect(),
+            index.iter().map(|&i| self.radii[i as usize]).collect(),
+        );
+        sub.with_radius_range(self.h_min, self.h_max)
+    }
+
+    /// The same samples with `h_min` and `h_max` set to those of a larger set they
+    /// were taken from (so that a tile's kernel is the whole set's).
+    pub fn with_radius_range(self, h_min: f32, h_max: f32) -> Self {
+        if self.points.is_empty() || (self.h_min == h_min && self.h_max == h_max) {
+            return self;
+        }
+        let classes = classify(&self.points, &self.radii, h_min, h_max);
+        MlsSamples {
+            h_min,
+            h_max,
+            classes,
+            ..self
+        }
     }
 
     /// Replaces the support radii (one per sample, in the order of [`Self::points`]).

@@ -24,7 +24,7 @@ use super::samples::MlsSamples;
 use super::{Evaluation, MlsOperator, SupportParams};
 
 /// Parameters of the surfel projection.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfelParams {
     /// Weight `c` of the tangential part of the ellipsoidal distance (0: distance to
     /// the surfel's plane; 1: Euclidean). Default 0.5 (no curvature bias, see the
@@ -40,6 +40,12 @@ pub struct SurfelParams {
     /// when `far >= 2 v` (only edges with a sign change are interpolated). The returned
     /// distance is then the first step's. Default infinity (always project fully).
     pub far: f64,
+    /// The point is undefined when an iterate moves farther than this from where the
+    /// projection started (world units). It bounds the region whose samples can change
+    /// the result to `3 h_max + max_travel` around the point, which is what lets a tile
+    /// with a halo of that size compute the same value as the whole set
+    /// ([`crate::pipeline::tiles`]). Default infinity.
+    pub max_travel: f64,
 }
 
 impl Default for SurfelParams {
@@ -49,6 +55,7 @@ impl Default for SurfelParams {
             tolerance: 1e-3,
             max_iterations: 8,
             far: f64::INFINITY,
+            max_travel: f64::INFINITY,
         }
     }
 }
@@ -84,6 +91,11 @@ impl<'a> Surfel<'a> {
         let mut centre = q;
         let mut cand = candidates(s, centre, reach);
         for it in 0..=self.params.max_iterations {
+            let travelled =
+                ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+            if travelled > self.params.max_travel {
+                return None;
+            }
             let moved = ((p[0] - centre[0]).powi(2)
                 + (p[1] - centre[1]).powi(2)
                 + (p[2] - centre[2]).powi(2))

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use thiserror::Error;
 
-use crate::extract::{marching_cubes, CornerField};
+use crate::extract::{marching_cubes_keyed, CornerField, VertexKey};
 use crate::mesh::TriMesh;
 use crate::mls::{
     Imls, MlsOperator, MlsSamples, OperatorKind, SupportParams, Surfel, SurfelParams,
@@ -136,6 +136,17 @@ pub enum ReconstructError {
         /// A voxel that fits.
         suggested: f64,
     },
+    /// The tiled path cannot fit one tile in the memory limit.
+    #[error("the memory limit of {limit} bytes is too small: the smallest tiles need about {needed} bytes each; raise --memory-limit or use a coarser --voxel")]
+    MemoryLimit {
+        /// The limit, bytes.
+        limit: u64,
+        /// Estimated bytes of the largest tile at the smallest tile size.
+        needed: u64,
+    },
+    /// An option the chosen path does not support.
+    #[error("{0}")]
+    Unsupported(&'static str),
 }
 
 /// What a reconstruction did, for reports.
@@ -253,9 +264,90 @@ pub fn reconstruct(
     params: &ReconstructParams,
     progress: &dyn Progress,
 ) -> Result<(TriMesh, ReconstructReport), ReconstructError> {
+    let prep = prepare(set, params, progress)?;
+    let Prepared {
+        samples,
+        spacing,
+        h,
+        dilate,
+        setup,
+        mut stages,
+    } = prep;
+    let t = Instant::now();
+    let (origin, voxel) = (setup.origin, setup.voxel);
+    let grid = if samples.h_max as f64 > 1.0001 * h {
+        // Where the support is wider the surface may lie farther from the samples
+        // (between misaligned sheets): reach farther there.
+        let per: Vec<i32> = samples
+            .radii
+            .iter()
+            .map(|&r| {
+                (((r as f64 - h).max(0.0) + spacing) / voxel)
+                    .ceil()
+                    .clamp(1.0, 8.0) as i32
+            })
+            .collect();
+        BrickGrid::around_points_dilated(&samples.points, origin, voxel, &per)
+    } else {
+        BrickGrid::around_points(&samples.points, origin, voxel, dilate)
+    };
+    let cells = grid.cells();
+    let corners = grid.corners();
+    stages.push(report_stage("grid", t));
+
+    let ex = setup.extract(&samples, &cells, &corners, progress);
+    stages.push(("field".to_string(), ex.seconds.0));
+    let t = Instant::now();
+    let mut mesh = ex.mesh;
+    fill_missing_normals(&mut mesh);
+    if let Some(q) = params.min_quality {
+        trim_by_quality(&mut mesh, q);
+    }
+    stages.push(("extraction".to_string(), ex.seconds.1 + t.elapsed().as_secs_f64()));
+    let report = ReconstructReport {
+        spacing,
+        voxel,
+        h,
+        samples: samples.len(),
+        bricks: grid.num_bricks(),
+        cells: cells.len(),
+        corners: corners.len(),
+        undefined_corners: ex.undefined,
+        h_max: samples.h_max as f64,
+        widened: samples
+            .radii
+            .iter()
+            .filter(|&&r| r as f64 > 1.0001 * h)
+            .count(),
+        stages,
+    };
+    Ok((mesh, report))
+}
+
+/// The weighted samples and the lattice set-up, shared by the in-core and the tiled
+/// paths.
+pub(crate) struct Prepared {
+    /// Every usable sample, in scan set order (range map, then sample).
+    pub samples: MlsSamples,
+    /// Median sample spacing, world units.
+    pub spacing: f64,
+    /// Support radius h, world units.
+    pub h: f64,
+    /// Cells of dilation around the cells holding samples.
+    pub dilate: i32,
+    /// Lattice and operator.
+    pub setup: FieldSetup,
+    /// Stages so far.
+    pub stages: Vec<(String, f64)>,
+}
+
+/// Weights, samples, voxel and lattice origin, operator parameters.
+pub(crate) fn prepare(
+    set: &ScanSet,
+    params: &ReconstructParams,
+    progress: &dyn Progress,
+) -> Result<Prepared, ReconstructError> {
     params.validate()?;
-    let mut report = ReconstructReport::default();
-    let stage = report_stage;
     let t = Instant::now();
     let ws = compute_weights(set, &params.weight_params, progress);
     let spacing = scan_set_spacing(&ws);
@@ -266,12 +358,11 @@ pub fn reconstruct(
         WeightUse::All => Some(ws.iter().map(|w| w.weight.clone()).collect()),
     };
     drop(ws);
-    let s1 = stage("weights", t);
+    let mut stages = vec![report_stage("weights", t)];
     if spacing <= 0.0 {
         return Err(ReconstructError::NoSamples);
     }
     let h = params.smoothing * spacing;
-    let mut stages = vec![s1];
     let radii = match &params.adaptive {
         Some(a) => {
             let t = Instant::now();
@@ -281,7 +372,7 @@ pub fn reconstruct(
                 .iter()
                 .map(|v| adaptive_radii(v, a.kappa, h, a.max_factor * h))
                 .collect();
-            stages.push(stage("misalignment", t));
+            stages.push(report_stage("misalignment", t));
             Some(r)
         }
         None => None,
@@ -321,121 +412,148 @@ pub fn reconstruct(
         });
     }
     let origin = [0, 1, 2].map(|a| bounds.min[a] - 2.0 * voxel);
-    let grid = if samples.h_max as f64 > 1.0001 * h {
-        // Where the support is wider the surface may lie farther from the samples
-        // (between misaligned sheets): reach farther there.
-        let per: Vec<i32> = samples
-            .radii
-            .iter()
-            .map(|&r| {
-                (((r as f64 - h).max(0.0) + spacing) / voxel)
-                    .ceil()
-                    .clamp(1.0, 8.0) as i32
-            })
-            .collect();
-        BrickGrid::around_points_dilated(&samples.points, origin, voxel, &per)
-    } else {
-        BrickGrid::around_points(&samples.points, origin, voxel, dilate)
+    // Corners farther than two cells from the surface only need their sign. An iterate
+    // that wanders farther than that plus 3 h from its corner has lost the surface;
+    // the bound also fixes the halo a tile needs.
+    let far = params.surfel.far.min(2.0 * voxel);
+    let surfel = SurfelParams {
+        far,
+        max_travel: params.surfel.max_travel.min(far + 3.0 * samples.h_max as f64),
+        ..params.surfel
     };
-    let cells = grid.cells();
-    let corners = grid.corners();
-    let s2 = stage("grid", t);
-
-    let support = SupportParams::for_spacing(spacing, h, params.support_fraction);
-    let imls;
-    let surfel;
-    let op: &dyn MlsOperator = match params.operator {
-        OperatorKind::Imls => {
-            imls = Imls::new(&samples, support);
-            &imls
-        }
-        OperatorKind::Surfel => {
-            // Corners farther than two cells from the surface only need their sign.
-            let sp = SurfelParams {
-                far: params.surfel.far.min(2.0 * voxel),
-                ..params.surfel
-            };
-            surfel = Surfel::new(&samples, support, sp);
-            &surfel
-        }
+    let setup = FieldSetup {
+        origin,
+        voxel,
+        support: SupportParams::for_spacing(spacing, h, params.support_fraction),
+        operator: params.operator,
+        surfel,
     };
-    let t = Instant::now();
-    progress.start("field", corners.len() as u64);
-    let chunk = 4096;
-    let chunks: Vec<usize> = (0..corners.len().div_ceil(chunk)).collect();
-    let values: Vec<Vec<Option<f32>>> = parallel::map_slice(&chunks, |&c| {
-        let part = &corners[c * chunk..((c + 1) * chunk).min(corners.len())];
-        let v = part
-            .iter()
-            .map(|k| {
-                op.evaluate(lattice_at(origin, voxel, *k))
-                    .map(|e| e.distance as f32)
-            })
-            .collect();
-        progress.advance(part.len() as u64);
-        v
-    });
-    progress.finish();
-    let mut field = CornerField::new(origin, voxel);
-    field.values.reserve(corners.len());
-    let mut undefined = 0;
-    for (k, v) in corners.iter().zip(values.into_iter().flatten()) {
-        match v {
-            Some(d) if d.is_finite() => {
-                field.values.insert(*k, d);
-            }
-            _ => undefined += 1,
-        }
-    }
-    let s3 = stage("field", t);
+    stages.push(report_stage("samples", t));
+    Ok(Prepared {
+        samples,
+        spacing,
+        h,
+        dilate,
+        setup,
+        stages,
+    })
+}
 
-    let t = Instant::now();
-    let mut mesh = marching_cubes(&field, &cells);
-    drop(field);
-    // Normals and quality from the field at the vertices: the MLS vector field
-    // n(v) = normalize(sum phi_i n_i) (the vertices lie on the surface, where n(p*) is
-    // the operator's normal) and the sum of kernel weights phi_i.
-    let at_vertices = parallel::map_slice(&mesh.vertices, |v| {
-        let nb = crate::mls::neighborhood(&samples, [v[0] as f64, v[1] as f64, v[2] as f64]);
-        let mut n = [0.0f64; 3];
-        for (&i, &phi) in nb.index.iter().zip(&nb.phi) {
-            let ni = samples.normals[i as usize];
-            for a in 0..3 {
-                n[a] += phi * ni[a] as f64;
+/// The lattice and the MLS operator: everything that decides the field's value at a
+/// lattice corner besides the samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldSetup {
+    /// World position (scan set frame) of lattice point (0, 0, 0).
+    pub origin: [f64; 3],
+    /// Cell edge, world units.
+    pub voxel: f64,
+    /// Where the surface is defined.
+    pub support: SupportParams,
+    /// Which operator.
+    pub operator: OperatorKind,
+    /// Surfel projection parameters (with `far` and `max_travel` set for the lattice).
+    pub surfel: SurfelParams,
+}
+
+/// The mesh of some cells, from [`FieldSetup::extract`].
+pub struct Extracted {
+    /// Mesh with per-vertex normals and quality from the field (zero normals where no
+    /// sample reaches).
+    pub mesh: TriMesh,
+    /// `#V` global vertex ids.
+    pub keys: Vec<VertexKey>,
+    /// Corners where the surface is undefined.
+    pub undefined: usize,
+    /// Seconds of the field and of the extraction.
+    pub seconds: (f64, f64),
+}
+
+impl FieldSetup {
+    /// Evaluates the field at `corners` (`#K by 3` lattice points, those of `cells`)
+    /// over `samples`, and extracts the zero set over `cells` with normals and quality
+    /// at the vertices.
+    pub fn extract(
+        &self,
+        samples: &MlsSamples,
+        cells: &[[i32; 3]],
+        corners: &[[i32; 3]],
+        progress: &dyn Progress,
+    ) -> Extracted {
+        let (origin, voxel) = (self.origin, self.voxel);
+        let imls;
+        let surfel;
+        let op: &dyn MlsOperator = match self.operator {
+            OperatorKind::Imls => {
+                imls = Imls::new(samples, self.support);
+                &imls
             }
-        }
-        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        let normal = if l > 0.0 {
-            n.map(|x| (x / l) as f32)
-        } else {
-            [0.0; 3]
+            OperatorKind::Surfel => {
+                surfel = Surfel::new(samples, self.support, self.surfel);
+                &surfel
+            }
         };
-        (normal, nb.sum as f32)
-    });
-    mesh.normals = at_vertices.iter().map(|e| e.0).collect();
-    mesh.quality = at_vertices.iter().map(|e| e.1).collect();
-    fill_missing_normals(&mut mesh);
-    if let Some(q) = params.min_quality {
-        trim_by_quality(&mut mesh, q);
+        let t = Instant::now();
+        progress.start("field", corners.len() as u64);
+        let chunk = 4096;
+        let chunks: Vec<usize> = (0..corners.len().div_ceil(chunk)).collect();
+        let values: Vec<Vec<Option<f32>>> = parallel::map_slice(&chunks, |&c| {
+            let part = &corners[c * chunk..((c + 1) * chunk).min(corners.len())];
+            let v = part
+                .iter()
+                .map(|k| {
+                    op.evaluate(lattice_at(origin, voxel, *k))
+                        .map(|e| e.distance as f32)
+                })
+                .collect();
+            progress.advance(part.len() as u64);
+            v
+        });
+        progress.finish();
+        let mut field = CornerField::new(origin, voxel);
+        field.values.reserve(corners.len());
+        let mut undefined = 0;
+        for (k, v) in corners.iter().zip(values.into_iter().flatten()) {
+            match v {
+                Some(d) if d.is_finite() => {
+                    field.values.insert(*k, d);
+                }
+                _ => undefined += 1,
+            }
+        }
+        let t_field = t.elapsed().as_secs_f64();
+
+        let t = Instant::now();
+        let (mut mesh, keys) = marching_cubes_keyed(&field, cells);
+        drop(field);
+        // Normals and quality from the field at the vertices: the MLS vector field
+        // n(v) = normalize(sum phi_i n_i) (the vertices lie on the surface, where n(p*) is
+        // the operator's normal) and the sum of kernel weights phi_i.
+        let at_vertices = parallel::map_slice(&mesh.vertices, |v| {
+            let nb = crate::mls::neighborhood(samples, [v[0] as f64, v[1] as f64, v[2] as f64]);
+            let mut n = [0.0f64; 3];
+            for (&i, &phi) in nb.index.iter().zip(&nb.phi) {
+                let ni = samples.normals[i as usize];
+                for a in 0..3 {
+                    n[a] += phi * ni[a] as f64;
+                }
+            }
+            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            let normal = if l > 0.0 {
+                n.map(|x| (x / l) as f32)
+            } else {
+                [0.0; 3]
+            };
+            (normal, nb.sum as f32)
+        });
+        mesh.normals = at_vertices.iter().map(|e| e.0).collect();
+        mesh.quality = at_vertices.iter().map(|e| e.1).collect();
+        Extracted {
+            mesh,
+            keys,
+            undefined,
+            seconds: (t_field, t.elapsed().as_secs_f64()),
+        }
     }
-    let s4 = stage("extraction", t);
-    report.spacing = spacing;
-    report.voxel = voxel;
-    report.h = h;
-    report.samples = samples.len();
-    report.bricks = grid.num_bricks();
-    report.cells = cells.len();
-    report.corners = corners.len();
-    report.undefined_corners = undefined;
-    report.h_max = samples.h_max as f64;
-    report.widened = samples
-        .radii
-        .iter()
-        .filter(|&&r| r as f64 > 1.0001 * h)
-        .count();
-    stages.extend([s2, s3, s4]);
-    report.stages = stages;
-    Ok((mesh, report))
 }
 
 fn report_stage(name: &str, t: Instant) -> (String, f64) {
@@ -447,7 +565,7 @@ fn lattice_at(origin: [f64; 3], voxel: f64, k: [i32; 3]) -> [f64; 3] {
 }
 
 /// Vertices the field gave no normal to get the area-weighted normal of their faces.
-fn fill_missing_normals(mesh: &mut TriMesh) {
+pub(crate) fn fill_missing_normals(mesh: &mut TriMesh) {
     if !mesh.normals.contains(&[0.0; 3]) {
         return;
     }

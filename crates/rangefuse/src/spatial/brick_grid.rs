@@ -144,20 +144,30 @@ impl BrickGrid {
     /// The corners of the active cells, each once, sorted: the points where the field
     /// is evaluated (shared between neighbouring cells and bricks).
     pub fn corners(&self) -> Vec<[i32; 3]> {
-        let mut c: Vec<[i32; 3]> = Vec::with_capacity(self.num_cells() * 2);
-        for cell in self.cells() {
-            for k in 0..8 {
-                c.push([
-                    cell[0] + (k & 1),
-                    cell[1] + ((k >> 1) & 1),
-                    cell[2] + ((k >> 2) & 1),
-                ]);
-            }
-        }
-        c.sort_unstable_by_key(|k| (k[2], k[1], k[0]));
-        c.dedup();
-        c
+        corners_of_cells(&self.cells())
     }
+
+    /// Keeps the bricks whose coordinate passes `keep` (a tile's own bricks).
+    pub fn retain_bricks(&mut self, mut keep: impl FnMut(&[i32; 3]) -> bool) {
+        self.bricks.retain(|b, _| keep(b));
+    }
+}
+
+/// The corners of `cells` (`#C by 3`), each once, sorted by (z, y, x).
+pub fn corners_of_cells(cells: &[[i32; 3]]) -> Vec<[i32; 3]> {
+    let mut c: Vec<[i32; 3]> = Vec::with_capacity(cells.len() * 2);
+    for cell in cells {
+        for k in 0..8 {
+            c.push([
+                cell[0] + (k & 1),
+                cell[1] + ((k >> 1) & 1),
+                cell[2] + ((k >> 2) & 1),
+            ]);
+        }
+    }
+    c.sort_unstable_by_key(|k| (k[2], k[1], k[0]));
+    c.dedup();
+    c
 }
 
 #[cfg(test)]

@@ -1,0 +1,464 @@
+//! Tiled reconstruction (DESIGN.md section 7): the bricks of the sparse grid are grouped
+//! into cubic tiles of `tile_bricks`^3 bricks; each tile is reconstructed from the
+//! samples inside its own region grown by a halo, and emits the triangles of the cells
+//! it owns; the tiles' meshes are welded by global lattice edge id.
+//!
+//! Why the seams weld exactly: the value at a lattice corner depends only on the
+//! samples within the halo of the corner (the kernel cutoff `3 h` around every point
+//! where the operator forms a neighbourhood: the corner, every iterate of the surfel
+//! projection, which [`SurfelParams::max_travel`] keeps within a fixed distance of the
+//! corner, or the IMLS foot point, at most `3 h` away), and the kernel sums run over the
+//! candidates in global sample order ([`crate::mls::candidates`] sorts them), so a tile
+//! that holds every sample of that halo computes the same bits as any other tile or as
+//! the in-core path ([`super::reconstruct()`]). The active cells are the same too: a
+//! cell is active when a sample lies within `dilate` cells, which the halo covers.
+//!
+//! The tile size is chosen from a memory budget: per-brick sample counts give, for each
+//! candidate tile size, the number of samples (with halo) and of cells of the largest
+//! tile, and the largest tile size whose estimate fits is taken.
+//!
+//! Adaptive support is not supported here yet (its misalignment measure is global).
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use super::reconstruct::{fill_missing_normals, prepare, trim_by_quality, FieldSetup};
+use super::{ReconstructError, ReconstructParams};
+use crate::extract::{LatticeBuildHasher, VertexKey};
+use crate::mesh::TriMesh;
+use crate::mls::{MlsSamples, OperatorKind, CUTOFF};
+use crate::progress::Progress;
+use crate::scan::ScanSet;
+use crate::spatial::brick_grid::{corners_of_cells, BRICK};
+use crate::spatial::BrickGrid;
+
+/// Parameters of the tiled path.
+#[derive(Debug, Clone)]
+pub struct TileParams {
+    /// Memory budget of one tile's reconstruction, bytes. Default 2 GB.
+    pub memory_limit: u64,
+    /// Tile edge in bricks; `None` (the default) chooses it from `memory_limit`.
+    pub tile_bricks: Option<i32>,
+}
+
+impl Default for TileParams {
+    fn default() -> Self {
+        TileParams {
+            memory_limit: 2_000_000_000,
+            tile_bricks: None,
+        }
+    }
+}
+
+/// Estimated bytes per sample held by a tile: positions, normals, weights and radii
+/// (32 bytes), the k-d tree (about 24) and the selection buffers. Checked against the
+/// measured peak resident memory in `bench/results/tiles-2026-12-13.md`.
+pub const BYTES_PER_SAMPLE: u64 = 80;
+/// Estimated bytes per active cell: the cell list, about 1.2 corners each (key, value,
+/// hash map slot) and the Marching Cubes buffers.
+pub const BYTES_PER_CELL: u64 = 110;
+
+/// One tile of a plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TileSpec {
+    /// Tile coordinate: the tile owns bricks `key * tile_bricks .. (key + 1) * tile_bricks`.
+    pub key: [i32; 3],
+    /// Estimated samples within the tile's region grown by the halo.
+    pub samples: u64,
+    /// Estimated samples inside the tile's own region.
+    pub own_samples: u64,
+}
+
+/// How the work is split: the lattice, the operator set-up, the tiles.
+#[derive(Debug, Clone)]
+pub struct TilePlan {
+    /// The field and lattice set-up shared by every tile.
+    pub setup: FieldSetup,
+    /// Cell dilation around the samples (cells).
+    pub dilate: i32,
+    /// Tile edge in bricks.
+    pub tile_bricks: i32,
+    /// Halo around a tile's region, world units.
+    pub halo: f64,
+    /// Tiles, sorted by key.
+    pub tiles: Vec<TileSpec>,
+    /// Estimated bytes of the largest tile.
+    pub estimated_bytes: u64,
+    /// Triangles with a vertex of quality below this are dropped at the merge.
+    pub min_quality: Option<f32>,
+}
+
+/// The halo a tile needs around its region (world units): the farthest a sample can
+/// be from a corner of the region and still change the corner's value, the mesh
+/// vertices' normals, or whether a cell is active, plus one cell against rounding.
+pub fn halo(setup: &FieldSetup, h_max: f64, dilate: i32) -> f64 {
+    let kernel = CUTOFF as f64 * h_max;
+    let travel = match setup.operator {
+        OperatorKind::Surfel => setup.surfel.max_travel,
+        // The foot point q - d n, |d| <= 3 h (d is a weighted mean of (q - x_i) . n_i).
+        OperatorKind::Imls => kernel,
+    };
+    let active = f64::from(dilate + 1) * setup.voxel;
+    (kernel + travel).max(active) + setup.voxel
+}
+
+impl TilePlan {
+    /// Edge of a tile, world units.
+    pub fn tile_size(&self) -> f64 {
+        f64::from(self.tile_bricks * BRICK) * self.setup.voxel
+    }
+
+    /// The world box `(min, max)` of the cells tile `key` owns.
+    pub fn region(&self, key: [i32; 3]) -> ([f64; 3], [f64; 3]) {
+        let s = self.tile_size();
+        let lo = [0, 1, 2].map(|a| self.setup.origin[a] + s * f64::from(key[a]));
+        (lo, lo.map(|v| v + s))
+    }
+
+    /// Calls `f` with every tile (key, not necessarily in the plan) whose region grown
+    /// by `margin` holds `p`.
+    pub fn tiles_near(&self, p: [f32; 3], margin: f64, mut f: impl FnMut([i32; 3])) {
+        let s = self.tile_size();
+        let range = |a: usize| {
+            let x = (f64::from(p[a]) - self.setup.origin[a]) / s;
+            let m = margin / s;
+            ((x - m).floor() as i32, (x + m).floor() as i32)
+        };
+        let (r0, r1, r2) = (range(0), range(1), range(2));
+        for k in r2.0..=r2.1 {
+            for j in r1.0..=r1.1 {
+                for i in r0.0..=r0.1 {
+                    f([i, j, k]);
+                }
+            }
+        }
+    }
+
+    /// True when `p` lies in tile `key`'s region grown by the halo.
+    pub fn in_halo(&self, key: [i32; 3], p: [f32; 3]) -> bool {
+        let (lo, hi) = self.region(key);
+        (0..3).all(|a| {
+            let x = f64::from(p[a]);
+            x >= lo[a] - self.halo && x <= hi[a] + self.halo
+        })
+    }
+}
+
+/// Chooses the tiles for samples at `points` (`#P by 3`): the largest tile edge whose
+/// largest tile fits `params.memory_limit` (or `params.tile_bricks` when set).
+pub fn plan_tiles(
+    points: &[[f32; 3]],
+    setup: FieldSetup,
+    dilate: i32,
+    h_max: f64,
+    params: &TileParams,
+    min_quality: Option<f32>,
+) -> Result<TilePlan, ReconstructError> {
+    let halo = halo(&setup, h_max, dilate);
+    // Samples per brick, the only pass over the samples.
+    let probe = BrickGrid::new(setup.origin, setup.voxel);
+    let mut hist: HashMap<[i32; 3], u64, LatticeBuildHasher> = HashMap::default();
+    for p in points {
+        let c = probe.cell_of(p.map(f64::from));
+        *hist.entry(c.map(|v| v.div_euclid(BRICK))).or_insert(0) += 1;
+    }
+    let mut bricks: Vec<([i32; 3], u64)> = hist.into_iter().collect();
+    bricks.sort_unstable();
+    let brick = f64::from(BRICK) * setup.voxel;
+    // Cells per sample: what the in-core guard assumes (area / voxel^2 x band width).
+    let spacing_cells = 1.0f64; // samples are about one spacing apart; voxel >= spacing / 8
+    let cells_per_sample = spacing_cells.max(1.0) * f64::from(2 * dilate + 1);
+    let candidates: Vec<i32> = match params.tile_bricks {
+        Some(t) => vec![t.max(1)],
+        None => vec![64, 48, 32, 24, 16, 12, 8, 6, 4, 3, 2, 1],
+    };
+    let mut smallest = u64::MAX;
+    for t in candidates {
+        let plan_for = |t: i32| {
+            let mut plan = TilePlan {
+                setup: setup.clone(),
+                dilate,
+                tile_bricks: t,
+                halo,
+                tiles: Vec::new(),
+                estimated_bytes: 0,
+                min_quality,
+            };
+            let mut tiles: HashMap<[i32; 3], TileSpec, LatticeBuildHasher> = HashMap::default();
+            let hb = (halo / brick).ceil() as i32;
+            for &(b, n) in &bricks {
+                // Owned: the tiles of this brick and of the bricks next to it (the
+                // dilation reaches at most one brick).
+                let own = b.map(|v| v.div_euclid(t));
+                for dz in -1..=1 {
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            let k = [b[0] + dx, b[1] + dy, b[2] + dz].map(|v| v.div_euclid(t));
+                            tiles.entry(k).or_insert(TileSpec {
+                                key: k,
+                                samples: 0,
+                                own_samples: 0,
+                            });
+                        }
+                    }
+                }
+                tiles.get_mut(&own).expect("inserted").own_samples += n;
+                let lo = b.map(|v| (v - hb).div_euclid(t));
+                let hi = b.map(|v| (v + hb).div_euclid(t));
+                for k in lo[2]..=hi[2] {
+                    for j in lo[1]..=hi[1] {
+                        for i in lo[0]..=hi[0] {
+                            if let Some(s) = tiles.get_mut(&[i, j, k]) {
+                                s.samples += n;
+                            }
+                        }
+                    }
+                }
+            }
+            let mut tiles: Vec<TileSpec> = tiles.into_values().collect();
+            tiles.sort_unstable_by_key(|s| s.key);
+            plan.estimated_bytes = tiles
+                .iter()
+                .map(|s| {
+                    s.samples * BYTES_PER_SAMPLE
+                        + (s.own_samples as f64 * cells_per_sample) as u64 * BYTES_PER_CELL
+                })
+                .max()
+                .unwrap_or(0);
+            plan.tiles = tiles;
+            plan
+        };
+        let plan = plan_for(t);
+        if plan.estimated_bytes <= params.memory_limit || params.tile_bricks.is_some() {
+            return Ok(plan);
+        }
+        smallest = smallest.min(plan.estimated_bytes);
+    }
+    Err(ReconstructError::MemoryLimit {
+        limit: params.memory_limit,
+        needed: smallest,
+    })
+}
+
+/// One tile's part of the mesh: the triangles of the cells it owns, on vertices named
+/// by their global lattice edge id.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TileMesh {
+    /// `#V` global vertex ids, sorted.
+    pub keys: Vec<VertexKey>,
+    /// The mesh; `faces` index `keys` / `vertices`.
+    pub mesh: TriMesh,
+    /// Corners evaluated and corners where the field is undefined.
+    pub corners: usize,
+    /// Corners without a value.
+    pub undefined_corners: usize,
+    /// Active cells owned.
+    pub cells: usize,
+}
+
+/// Reconstructs tile `key` of `plan` from `samples`, which must hold every sample in
+/// the tile's region grown by the halo, in global sample order.
+pub fn reconstruct_tile(
+    plan: &TilePlan,
+    key: [i32; 3],
+    samples: &MlsSamples,
+    progress: &dyn Progress,
+) -> TileMesh {
+    if samples.is_empty() {
+        return TileMesh::default();
+    }
+    let setup = &plan.setup;
+    let mut grid = BrickGrid::around_points(&samples.points, setup.origin, setup.voxel, plan.dilate);
+    let t = plan.tile_bricks;
+    grid.retain_bricks(|b| b.map(|v| v.div_euclid(t)) == key);
+    let cells = grid.cells();
+    let corners = corners_of_cells(&cells);
+    let ex = setup.extract(samples, &cells, &corners, progress);
+    TileMesh {
+        keys: ex.keys,
+        mesh: ex.mesh,
+        corners: corners.len(),
+        undefined_corners: ex.undefined,
+        cells: cells.len(),
+    }
+}
+
+/// What welding the tiles found.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct MergeReport {
+    /// Vertices of the welded mesh.
+    pub vertices: usize,
+    /// Vertices found in more than one tile (on seams).
+    pub seam_vertices: usize,
+    /// Seam vertices whose position, normal or quality differed between tiles (0 when
+    /// the tiles are consistent; the first tile's copy is kept).
+    pub mismatched: usize,
+}
+
+/// Welds tile meshes by global vertex id into one mesh, vertices in id order (as
+/// [`crate::extract::marching_cubes`] numbers them), faces tile after tile. Then fills
+/// missing normals and drops triangles below `min_quality`, as the in-core path does.
+pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, MergeReport) {
+    let mut all: Vec<(VertexKey, u32, u32)> = Vec::new();
+    for (t, m) in tiles.iter().enumerate() {
+        all.extend(m.keys.iter().enumerate().map(|(i, &k)| (k, t as u32, i as u32)));
+    }
+    all.sort_unstable();
+    let mut report = MergeReport::default();
+    let mut mesh = TriMesh::default();
+    let mut local: Vec<Vec<u32>> = tiles.iter().map(|m| vec![0; m.keys.len()]).collect();
+    let mut i = 0;
+    while i < all.len() {
+        let (k, t0, v0) = all[i];
+        let first = &tiles[t0 as usize].mesh;
+        let id = mesh.vertices.len() as u32;
+        let bits = |m: &TriMesh, v: u32| {
+            let v = v as usize;
+            (
+                m.vertices[v].map(f32::to_bits),
+                m.normals[v].map(f32::to_bits),
+                m.quality[v].to_bits(),
+            )
+        };
+        mesh.vertices.push(first.vertices[v0 as usize]);
+        mesh.normals.push(first.normals[v0 as usize]);
+        mesh.quality.push(first.quality[v0 as usize]);
+        let mut j = i;
+        while j < all.len() && all[j].0 == k {
+            let (_, t, v) = all[j];
+            local[t as usize][v as usize] = id;
+            if j > i {
+                if bits(&tiles[t as usize].mesh, v) != bits(first, v0) {
+                    report.mismatched += 1;
+                }
+            }
+            j += 1;
+        }
+        if j - i > 1 {
+            report.seam_vertices += 1;
+        }
+        i = j;
+    }
+    for (t, m) in tiles.iter().enumerate() {
+        let map = &local[t];
+        mesh.faces
+            .extend(m.mesh.faces.iter().map(|f| f.map(|v| map[v as usize])));
+    }
+    report.vertices = mesh.vertices.len();
+    fill_missing_normals(&mut mesh);
+    if let Some(q) = min_quality {
+        trim_by_quality(&mut mesh, q);
+    }
+    (mesh, report)
+}
+
+/// What a tiled reconstruction did.
+#[derive(Debug, Clone, Default)]
+pub struct TiledReport {
+    /// Tiles in the plan.
+    pub tiles: usize,
+    /// Tiles that produced at least one triangle.
+    pub tiles_with_faces: usize,
+    /// Tile edge in bricks.
+    pub tile_bricks: i32,
+    /// Halo, world units.
+    pub halo: f64,
+    /// Estimated bytes of the largest tile.
+    pub estimated_bytes: u64,
+    /// Most samples a tile held (with halo).
+    pub max_tile_samples: usize,
+    /// Corners evaluated over all tiles.
+    pub corners: usize,
+    /// Corners without a value.
+    pub undefined_corners: usize,
+    /// Active cells.
+    pub cells: usize,
+    /// The weld.
+    pub merge: MergeReport,
+    /// Median sample spacing, voxel and h (world units), samples used.
+    pub spacing: f64,
+    /// Voxel.
+    pub voxel: f64,
+    /// Support radius.
+    pub h: f64,
+    /// Samples used.
+    pub samples: usize,
+    /// Wall time of each stage, seconds.
+    pub stages: Vec<(String, f64)>,
+}
+
+/// Reconstructs `set` tile by tile, with the samples in memory (the tiles bound the
+/// memory of the grid, the field and the mesh buffers, not of the samples). The result
+/// is the mesh of [`super::reconstruct()`] with the same parameters: the same vertices
+/// in the same order and the same faces up to their order.
+pub fn reconstruct_tiled(
+    set: &ScanSet,
+    params: &ReconstructParams,
+    tiles: &TileParams,
+    progress: &dyn Progress,
+) -> Result<(TriMesh, TiledReport), ReconstructError> {
+    if params.adaptive.is_some() {
+        return Err(ReconstructError::Unsupported(
+            "adaptive support is not available in the tiled path yet; run without --memory-limit or without --adaptive",
+        ));
+    }
+    let prep = prepare(set, params, progress)?;
+    let mut stages = prep.stages.clone();
+    let t = Instant::now();
+    let plan = plan_tiles(
+        &prep.samples.points,
+        prep.setup.clone(),
+        prep.dilate,
+        prep.samples.h_max as f64,
+        tiles,
+        params.min_quality,
+    )?;
+    // The samples of each tile's halo region, in global order.
+    let mut members: HashMap<[i32; 3], Vec<u32>, LatticeBuildHasher> = HashMap::default();
+    for s in &plan.tiles {
+        members.insert(s.key, Vec::new());
+    }
+    for (i, p) in prep.samples.points.iter().enumerate() {
+        plan.tiles_near(*p, plan.halo, |k| {
+            if let Some(m) = members.get_mut(&k) {
+                if plan.in_halo(k, *p) {
+                    m.push(i as u32);
+                }
+            }
+        });
+    }
+    stages.push(("plan".to_string(), t.elapsed().as_secs_f64()));
+    let t = Instant::now();
+    let mut report = TiledReport {
+        tiles: plan.tiles.len(),
+        tile_bricks: plan.tile_bricks,
+        halo: plan.halo,
+        estimated_bytes: plan.estimated_bytes,
+        spacing: prep.spacing,
+        voxel: plan.setup.voxel,
+        h: prep.h,
+        samples: prep.samples.len(),
+        ..Default::default()
+    };
+    let mut parts = Vec::with_capacity(plan.tiles.len());
+    for s in &plan.tiles {
+        let idx = members.remove(&s.key).unwrap_or_default();
+        report.max_tile_samples = report.max_tile_samples.max(idx.len());
+        let sub = prep.samples.subset(&idx);
+        let part = reconstruct_tile(&plan, s.key, &sub, progress);
+        report.corners += part.corners;
+        report.undefined_corners += part.undefined_corners;
+        report.cells += part.cells;
+        if !part.mesh.faces.is_empty() {
+            report.tiles_with_faces += 1;
+        }
+        parts.push(part);
+    }
+    stages.push(("tiles".to_string(), t.elapsed().as_secs_f64()));
+    let t = Instant::now();
+    let (mesh, merge) = merge_tiles(&parts, plan.min_quality);
+    report.merge = merge;
+    stages.push(("merge".to_string(), t.elapsed().as_secs_f64()));
+    report.stages = stages;
+    Ok((mesh, report))
+}

@@ -1,0 +1,113 @@
+//! The tiled path on the real bunny: with a memory limit that forces many tiles it gives
+//! the in-core mesh (issue 7's first acceptance point).
+
+mod common;
+
+use std::collections::HashMap;
+
+use rangefuse::mesh::TriMesh;
+use rangefuse::normals::{estimate_all, NormalParams};
+use rangefuse::pipeline::{
+    reconstruct, reconstruct_tiled, ReconstructParams, TileParams, VoxelSize,
+};
+use rangefuse::{load, LoadOptions, NoProgress};
+
+/// Undirected edges used by one triangle only, as sorted vertex pairs.
+fn boundary_edges(m: &TriMesh) -> Vec<[u32; 2]> {
+    let mut uses: HashMap<[u32; 2], usize> = HashMap::new();
+    for f in &m.faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *uses.entry([a.min(b), a.max(b)]).or_default() += 1;
+        }
+    }
+    let mut out: Vec<[u32; 2]> = uses.into_iter().filter(|e| e.1 == 1).map(|e| e.0).collect();
+    out.sort_unstable();
+    out
+}
+
+/// Faces rotated to start at their least index (keeps the winding), sorted.
+fn sorted_faces(m: &TriMesh) -> Vec<[u32; 3]> {
+    let mut f: Vec<[u32; 3]> = m
+        .faces
+        .iter()
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    f.sort_unstable();
+    f
+}
+
+#[test]
+fn tiled_bunny_is_the_in_core_bunny() {
+    let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    // A coarser voxel than the default keeps the test short; the seams do not care.
+    let params = ReconstructParams {
+        voxel: VoxelSize::Spacings(2.0),
+        ..Default::default()
+    };
+    let (a, ra) = reconstruct(&set, &params, &NoProgress).unwrap();
+    let tiles = TileParams {
+        memory_limit: 6_000_000,
+        tile_bricks: None,
+    };
+    let (b, rb) = reconstruct_tiled(&set, &params, &tiles, &NoProgress).unwrap();
+    println!(
+        "in-core: {} vertices, {} faces, {} corners; tiled: {} tiles ({} with faces) of {} bricks, halo {:.5}, largest {} samples, estimate {} bytes, {} corners, {} seam vertices, {} mismatched",
+        a.num_vertices(),
+        a.num_faces(),
+        ra.corners,
+        rb.tiles,
+        rb.tiles_with_faces,
+        rb.tile_bricks,
+        rb.halo,
+        rb.max_tile_samples,
+        rb.estimated_bytes,
+        rb.corners,
+        rb.merge.seam_vertices,
+        rb.merge.mismatched
+    );
+    assert!(rb.tiles_with_faces >= 8, "{} tiles", rb.tiles_with_faces);
+    assert!(rb.merge.seam_vertices > 1000);
+    assert_eq!(rb.merge.mismatched, 0);
+    assert!(a.num_faces() > 100_000);
+    assert_eq!(a.num_vertices(), b.num_vertices());
+    let mut worst = 0.0f64;
+    for (p, q) in a.vertices.iter().zip(&b.vertices) {
+        for k in 0..3 {
+            let d = (p[k] as f64 - q[k] as f64).abs() / (p[k].abs().max(1e-3) as f64);
+            worst = worst.max(d);
+        }
+    }
+    assert!(worst <= 1e-6, "worst relative difference {worst}");
+    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
+    assert_eq!(a.normals, b.normals);
+    assert_eq!(a.quality, b.quality);
+    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    let (ea, eb) = (boundary_edges(&a), boundary_edges(&b));
+    println!("boundary edges: {} in-core, {} tiled", ea.len(), eb.len());
+    assert_eq!(ea, eb);
+}
+
+#[test]
+fn tiled_path_refuses_adaptive_support_and_tiny_limits() {
+    let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
+    set.range_maps.truncate(1);
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    let adaptive = ReconstructParams {
+        adaptive: Some(Default::default()),
+        ..Default::default()
+    };
+    let e = reconstruct_tiled(&set, &adaptive, &TileParams::default(), &NoProgress).unwrap_err();
+    assert!(e.to_string().contains("adaptive"), "{e}");
+    let tiny = TileParams {
+        memory_limit: 1000,
+        tile_bricks: None,
+    };
+    let e = reconstruct_tiled(&set, &ReconstructParams::default(), &tiny, &NoProgress).unwrap_err();
+    assert!(e.to_string().contains("memory limit"), "{e}");
+    assert!(!e.to_string().contains('\n'));
+}
