@@ -8,7 +8,8 @@ use std::collections::HashMap;
 use rangefuse::mesh::TriMesh;
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
-    reconstruct, reconstruct_tiled, ReconstructParams, TileParams, VoxelSize,
+    reconstruct, reconstruct_out_of_core, reconstruct_tiled, OutOfCoreParams, ReconstructParams,
+    TileParams, VoxelSize, WorkDir,
 };
 use rangefuse::{load, LoadOptions, NoProgress};
 
@@ -90,6 +91,49 @@ fn tiled_bunny_is_the_in_core_bunny() {
     let (ea, eb) = (boundary_edges(&a), boundary_edges(&b));
     println!("boundary edges: {} in-core, {} tiled", ea.len(), eb.len());
     assert_eq!(ea, eb);
+
+    // Out of core: streamed range map by range map into tile files, then restarted.
+    let dir = tempfile::tempdir().unwrap();
+    let work = WorkDir::new(&dir.path().join("work"));
+    let out = dir.path().join("bunny.ply");
+    let ooc = OutOfCoreParams {
+        reconstruct: params.clone(),
+        tiles: tiles.clone(),
+        ..Default::default()
+    };
+    let inputs = [common::demo_conf()];
+    let (c, rc) = reconstruct_out_of_core(&inputs, &ooc, &work, &out, &NoProgress).unwrap();
+    println!(
+        "out of core: {} tiles, {} run, largest {} samples, {} vertices, {} faces",
+        rc.plan.stored.plan.tiles.len(),
+        rc.tiles_run,
+        rc.max_tile_samples,
+        c.num_vertices(),
+        c.num_faces()
+    );
+    assert!(!rc.plan.reused);
+    assert_eq!(rc.tiles_reused, 0);
+    assert_eq!(rc.plan.stored.plan.tiles.len(), rb.tiles);
+    assert_eq!(rc.merge.mismatched, 0);
+    assert_eq!(c.vertices, a.vertices);
+    assert_eq!(c.normals, a.normals);
+    assert_eq!(sorted_faces(&c), sorted_faces(&a));
+    let written = rangefuse::io::ply::read_ply(&out).unwrap();
+    assert_eq!(written.points.len(), a.num_vertices());
+    assert_eq!(written.faces.len(), a.num_faces());
+    // A run that stopped after some tiles: three tiles' meshes are gone.
+    let with_faces: Vec<usize> = (0..rc.plan.stored.plan.tiles.len())
+        .filter(|&i| std::fs::metadata(work.mesh(i)).unwrap().len() > 100)
+        .take(3)
+        .collect();
+    for &i in &with_faces {
+        std::fs::remove_file(work.mesh(i)).unwrap();
+    }
+    let (d, rd) = reconstruct_out_of_core(&inputs, &ooc, &work, &out, &NoProgress).unwrap();
+    assert!(rd.plan.reused);
+    assert_eq!(rd.tiles_run, 3);
+    assert_eq!(rd.tiles_reused, rc.plan.stored.plan.tiles.len() - 3);
+    assert_eq!(d, c);
 }
 
 #[test]

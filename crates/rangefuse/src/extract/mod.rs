@@ -5,6 +5,6 @@ pub mod marching_cubes;
 pub mod tables;
 
 pub use marching_cubes::{
-    lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues, LatticeBuildHasher, LatticeHasher,
-    VertexKey,
+    lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues,
+    LatticeBuildHasher, LatticeHasher, VertexKey,
 };

@@ -8,7 +8,7 @@ pub mod surfel;
 
 pub use imls::Imls;
 pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUTOFF};
-pub use samples::{MlsSamples, RadiusClass, CLASS_RATIO};
+pub use samples::{usable_samples, MlsSamples, RadiusClass, CLASS_RATIO};
 pub use surfel::{Surfel, SurfelParams};
 
 /// What an operator says at a point.

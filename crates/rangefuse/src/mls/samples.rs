@@ -55,30 +55,7 @@ impl MlsSamples {
     /// Samples from explicit arrays (each `#P` long). Samples with a non-finite
     /// position, normal or weight, a zero normal, or a weight <= 0 are left out.
     pub fn new(points: &[[f32; 3]], normals: &[[f32; 3]], weights: &[f32], radii: &[f32]) -> Self {
-        let keep: Vec<usize> = (0..points.len())
-            .filter(|&i| {
-                let n = normals[i];
-                let l = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
-                points[i].iter().all(|v| v.is_finite())
-                    && l.is_finite()
-                    && l > 1e-12
-                    && weights[i].is_finite()
-                    && weights[i] > 0.0
-                    && radii[i].is_finite()
-                    && radii[i] > 0.0
-            })
-            .collect();
-        let points: Vec<[f32; 3]> = keep.iter().map(|&i| points[i]).collect();
-        let normals: Vec<[f32; 3]> = keep
-            .iter()
-            .map(|&i| {
-                let n = normals[i];
-                let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                [n[0] / l, n[1] / l, n[2] / l]
-            })
-            .collect();
-        let weights: Vec<f32> = keep.iter().map(|&i| weights[i]).collect();
-        let radii: Vec<f32> = keep.iter().map(|&i| radii[i]).collect();
+        let (points, normals, weights, radii) = usable_samples(points, normals, weights, radii);
         Self::from_normalized(points, normals, weights, radii)
     }
 
@@ -189,6 +166,44 @@ impl MlsSamples {
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }
+}
+
+/// The samples [`MlsSamples::new`] keeps, in order, with unit normals: those with a
+/// finite position, normal and weight, a non-zero normal, a weight > 0 and a radius > 0.
+/// Each sample is judged alone, so the samples of a set can be filtered range map by
+/// range map (the out-of-core path) with the same result.
+#[allow(clippy::type_complexity)]
+pub fn usable_samples(
+    points: &[[f32; 3]],
+    normals: &[[f32; 3]],
+    weights: &[f32],
+    radii: &[f32],
+) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>, Vec<f32>) {
+    let keep: Vec<usize> = (0..points.len())
+        .filter(|&i| {
+            let n = normals[i];
+            let l = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+            points[i].iter().all(|v| v.is_finite())
+                && l.is_finite()
+                && l > 1e-12
+                && weights[i].is_finite()
+                && weights[i] > 0.0
+                && radii[i].is_finite()
+                && radii[i] > 0.0
+        })
+        .collect();
+    let points: Vec<[f32; 3]> = keep.iter().map(|&i| points[i]).collect();
+    let normals: Vec<[f32; 3]> = keep
+        .iter()
+        .map(|&i| {
+            let n = normals[i];
+            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            [n[0] / l, n[1] / l, n[2] / l]
+        })
+        .collect();
+    let weights: Vec<f32> = keep.iter().map(|&i| weights[i]).collect();
+    let radii: Vec<f32> = keep.iter().map(|&i| radii[i]).collect();
+    (points, normals, weights, radii)
 }
 
 /// Splits the samples into classes of radii within [`CLASS_RATIO`] of each other.

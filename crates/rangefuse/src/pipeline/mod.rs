@@ -1,13 +1,18 @@
 //! Multi-stage workflows over the library's stages.
 
+pub mod out_of_core;
 pub mod reconstruct;
 pub mod tiles;
 
+pub use out_of_core::{
+    merge, plan, read_plan, reconstruct_out_of_core, run_tile, OutOfCoreError, OutOfCoreParams,
+    OutOfCoreReport, PlanSummary, StoredPlan, TileOutcome, WorkDir,
+};
 pub use reconstruct::{
-    reconstruct, AdaptiveSupport, ReconstructError, ReconstructParams, ReconstructReport,
-    VoxelSize, WeightUse, FieldSetup, Extracted,
+    reconstruct, AdaptiveSupport, Extracted, FieldSetup, ReconstructError, ReconstructParams,
+    ReconstructReport, VoxelSize, WeightUse,
 };
 pub use tiles::{
-    merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, MergeReport, TileMesh, TileParams,
-    TilePlan, TileSpec, TiledReport,
+    merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, BrickCounts, MergeReport,
+    TileMesh, TileParams, TilePlan, TileSpec, TiledReport,
 };

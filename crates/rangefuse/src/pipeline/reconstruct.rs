@@ -303,7 +303,10 @@ pub fn reconstruct(
     if let Some(q) = params.min_quality {
         trim_by_quality(&mut mesh, q);
     }
-    stages.push(("extraction".to_string(), ex.seconds.1 + t.elapsed().as_secs_f64()));
+    stages.push((
+        "extraction".to_string(),
+        ex.seconds.1 + t.elapsed().as_secs_f64(),
+    ));
     let report = ReconstructReport {
         spacing,
         voxel,
@@ -384,6 +387,36 @@ pub(crate) fn prepare(
         return Err(ReconstructError::NoSamples);
     }
     let bounds = crate::scan::Aabb::of_f32(&samples.points).expect("samples");
+    let (setup, dilate) = lattice_setup(
+        params,
+        spacing,
+        samples.h_max as f64,
+        &bounds,
+        samples.len(),
+    )?;
+    stages.push(report_stage("samples", t));
+    Ok(Prepared {
+        samples,
+        spacing,
+        h,
+        dilate,
+        setup,
+        stages,
+    })
+}
+
+/// The lattice over samples of bounds `bounds` (`count` of them, largest radius
+/// `h_max`) and the operator set-up: voxel, cell dilation, origin, support thresholds,
+/// surfel bounds. Shared by the in-core, tiled and out-of-core paths so that they
+/// agree to the bit.
+pub(crate) fn lattice_setup(
+    params: &ReconstructParams,
+    spacing: f64,
+    h_max: f64,
+    bounds: &crate::scan::Aabb,
+    count: usize,
+) -> Result<(FieldSetup, i32), ReconstructError> {
+    let h = params.smoothing * spacing;
     let voxel = match params.voxel {
         VoxelSize::Spacings(v) => v * spacing,
         VoxelSize::World(v) => v,
@@ -397,7 +430,7 @@ pub(crate) fn prepare(
     // (2 dilate + 1) cells.
     let estimate = |v: f64| {
         let d = (spacing / v).ceil().clamp(1.0, 8.0);
-        samples.len() as f64 * (spacing / v).max(1.0).powi(2) * (2.0 * d + 1.0)
+        count as f64 * (spacing / v).max(1.0).powi(2) * (2.0 * d + 1.0)
     };
     if estimate(voxel) > params.max_cells as f64 {
         let mut suggested = voxel;
@@ -418,7 +451,7 @@ pub(crate) fn prepare(
     let far = params.surfel.far.min(2.0 * voxel);
     let surfel = SurfelParams {
         far,
-        max_travel: params.surfel.max_travel.min(far + 3.0 * samples.h_max as f64),
+        max_travel: params.surfel.max_travel.min(far + 3.0 * h_max),
         ..params.surfel
     };
     let setup = FieldSetup {
@@ -428,15 +461,7 @@ pub(crate) fn prepare(
         operator: params.operator,
         surfel,
     };
-    stages.push(report_stage("samples", t));
-    Ok(Prepared {
-        samples,
-        spacing,
-        h,
-        dilate,
-        setup,
-        stages,
-    })
+    Ok((setup, dilate))
 }
 
 /// The lattice and the MLS operator: everything that decides the field's value at a

@@ -144,10 +144,46 @@ impl TilePlan {
     }
 }
 
-/// Chooses the tiles for samples at `points` (`#P by 3`): the largest tile edge whose
-/// largest tile fits `params.memory_limit` (or `params.tile_bricks` when set).
+/// Samples per brick of a lattice, gathered batch by batch.
+#[derive(Debug, Clone)]
+pub struct BrickCounts {
+    probe: BrickGrid,
+    counts: HashMap<[i32; 3], u64, LatticeBuildHasher>,
+}
+
+impl BrickCounts {
+    /// No sample yet, on the lattice `origin + voxel * ijk`.
+    pub fn new(origin: [f64; 3], voxel: f64) -> Self {
+        BrickCounts {
+            probe: BrickGrid::new(origin, voxel),
+            counts: HashMap::default(),
+        }
+    }
+
+    /// Counts `points` (`#P by 3`).
+    pub fn add(&mut self, points: &[[f32; 3]]) {
+        for p in points {
+            let c = self.probe.cell_of(p.map(f64::from));
+            *self
+                .counts
+                .entry(c.map(|v| v.div_euclid(BRICK)))
+                .or_insert(0) += 1;
+        }
+    }
+
+    /// (brick, samples) pairs, sorted by brick.
+    pub fn sorted(&self) -> Vec<([i32; 3], u64)> {
+        let mut b: Vec<([i32; 3], u64)> = self.counts.iter().map(|(k, v)| (*k, *v)).collect();
+        b.sort_unstable();
+        b
+    }
+}
+
+/// Chooses the tiles for samples counted per brick (`bricks`, from [`BrickCounts`]):
+/// the largest tile edge whose largest tile fits `params.memory_limit` (or
+/// `params.tile_bricks` when set).
 pub fn plan_tiles(
-    points: &[[f32; 3]],
+    bricks: &[([i32; 3], u64)],
     setup: FieldSetup,
     dilate: i32,
     h_max: f64,
@@ -155,19 +191,11 @@ pub fn plan_tiles(
     min_quality: Option<f32>,
 ) -> Result<TilePlan, ReconstructError> {
     let halo = halo(&setup, h_max, dilate);
-    // Samples per brick, the only pass over the samples.
-    let probe = BrickGrid::new(setup.origin, setup.voxel);
-    let mut hist: HashMap<[i32; 3], u64, LatticeBuildHasher> = HashMap::default();
-    for p in points {
-        let c = probe.cell_of(p.map(f64::from));
-        *hist.entry(c.map(|v| v.div_euclid(BRICK))).or_insert(0) += 1;
-    }
-    let mut bricks: Vec<([i32; 3], u64)> = hist.into_iter().collect();
-    bricks.sort_unstable();
     let brick = f64::from(BRICK) * setup.voxel;
     // Cells per sample: what the in-core guard assumes (area / voxel^2 x band width).
-    let spacing_cells = 1.0f64; // samples are about one spacing apart; voxel >= spacing / 8
-    let cells_per_sample = spacing_cells.max(1.0) * f64::from(2 * dilate + 1);
+    // Cells per sample, as the in-core guard assumes (area / voxel^2 x band width, with
+    // dilate about spacing / voxel).
+    let cells_per_sample = f64::from(dilate).powi(2) * f64::from(2 * dilate + 1);
     let candidates: Vec<i32> = match params.tile_bricks {
         Some(t) => vec![t.max(1)],
         None => vec![64, 48, 32, 24, 16, 12, 8, 6, 4, 3, 2, 1],
@@ -186,7 +214,7 @@ pub fn plan_tiles(
             };
             let mut tiles: HashMap<[i32; 3], TileSpec, LatticeBuildHasher> = HashMap::default();
             let hb = (halo / brick).ceil() as i32;
-            for &(b, n) in &bricks {
+            for &(b, n) in bricks {
                 // Owned: the tiles of this brick and of the bricks next to it (the
                 // dilation reaches at most one brick).
                 let own = b.map(|v| v.div_euclid(t));
@@ -268,7 +296,8 @@ pub fn reconstruct_tile(
         return TileMesh::default();
     }
     let setup = &plan.setup;
-    let mut grid = BrickGrid::around_points(&samples.points, setup.origin, setup.voxel, plan.dilate);
+    let mut grid =
+        BrickGrid::around_points(&samples.points, setup.origin, setup.voxel, plan.dilate);
     let t = plan.tile_bricks;
     grid.retain_bricks(|b| b.map(|v| v.div_euclid(t)) == key);
     let cells = grid.cells();
@@ -301,7 +330,12 @@ pub struct MergeReport {
 pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, MergeReport) {
     let mut all: Vec<(VertexKey, u32, u32)> = Vec::new();
     for (t, m) in tiles.iter().enumerate() {
-        all.extend(m.keys.iter().enumerate().map(|(i, &k)| (k, t as u32, i as u32)));
+        all.extend(
+            m.keys
+                .iter()
+                .enumerate()
+                .map(|(i, &k)| (k, t as u32, i as u32)),
+        );
     }
     all.sort_unstable();
     let mut report = MergeReport::default();
@@ -405,8 +439,10 @@ pub fn reconstruct_tiled(
     let prep = prepare(set, params, progress)?;
     let mut stages = prep.stages.clone();
     let t = Instant::now();
+    let mut counts = BrickCounts::new(prep.setup.origin, prep.setup.voxel);
+    counts.add(&prep.samples.points);
     let plan = plan_tiles(
-        &prep.samples.points,
+        &counts.sorted(),
         prep.setup.clone(),
         prep.dilate,
         prep.samples.h_max as f64,

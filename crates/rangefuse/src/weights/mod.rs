@@ -330,23 +330,75 @@ pub fn compute_weights(
     progress.finish();
     normalize_density(&mut out, params.density, params.density_clamp);
     for (w, rm) in out.iter_mut().zip(&set.range_maps) {
-        let conf = if params.use_confidence {
-            rm.confidence()
-        } else {
-            None
-        };
-        w.weight = (0..rm.len())
-            .map(|i| {
-                let c = conf
-                    .map(|c| c[i])
-                    .filter(|c| c.is_finite())
-                    .map(|c| c.max(0.0))
-                    .unwrap_or(1.0);
-                w.geodesic_weight[i] * w.density_weight[i] * c
-            })
-            .collect();
+        let conf = confidence_factors(rm, params);
+        w.weight = combine(&w.geodesic_weight, &w.density_weight, &conf);
     }
     out
+}
+
+/// The weights of one range map alone, given the scan set's spacing (used only by the
+/// paper's sampling quality, [`DensityMode::Paper`]): everything but `density_weight`
+/// and `weight`, which need the median density over the whole set
+/// ([`density_median`], [`density_weight`], [`combine`]). [`compute_weights`] is this
+/// for every range map followed by those steps; the out-of-core path runs it range map
+/// by range map.
+pub fn map_weights(rm: &RangeMap, set_spacing: f64, params: &WeightParams) -> Weights {
+    let p = prepare(rm, params);
+    finish(rm, &p, set_spacing, params)
+}
+
+/// The median nearest-neighbour spacing of one range map, as [`map_weights`] finds it.
+pub fn map_spacing(rm: &RangeMap, params: &WeightParams) -> f64 {
+    prepare(rm, params).spacing
+}
+
+/// The median of the positive, finite density measures in `values` (1 when there is
+/// none or for [`DensityMode::None`]): what the density weights are divided by.
+pub fn density_median(mut values: Vec<f32>, mode: DensityMode) -> f32 {
+    values.retain(|v| *v > 0.0 && v.is_finite());
+    if mode == DensityMode::None || values.is_empty() {
+        return 1.0;
+    }
+    let mid = values.len() / 2;
+    values.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    values[mid]
+}
+
+/// The density weight of a sample of density measure `q`, for the set's median `med`.
+pub fn density_weight(q: f32, med: f32, mode: DensityMode, clamp: f32) -> f32 {
+    if mode == DensityMode::None {
+        1.0
+    } else {
+        (q / med).clamp(1.0 / clamp, clamp)
+    }
+}
+
+/// The scanner confidence factor of each sample of `rm` (`#P`; 1 without confidence or
+/// when `params.use_confidence` is off; negative values count as 0).
+pub fn confidence_factors(rm: &RangeMap, params: &WeightParams) -> Vec<f32> {
+    let conf = if params.use_confidence {
+        rm.confidence()
+    } else {
+        None
+    };
+    (0..rm.len())
+        .map(|i| {
+            conf.map(|c| c[i])
+                .filter(|c| c.is_finite())
+                .map(|c| c.max(0.0))
+                .unwrap_or(1.0)
+        })
+        .collect()
+}
+
+/// The final weights `geodesic * density * confidence` (each `#P`).
+pub fn combine(geodesic: &[f32], density: &[f32], confidence: &[f32]) -> Vec<f32> {
+    geodesic
+        .iter()
+        .zip(density)
+        .zip(confidence)
+        .map(|((g, d), c)| g * d * c)
+        .collect()
 }
 
 /// The scan set's spacing as the weights saw it: the median of the per-range-map
@@ -375,29 +427,16 @@ pub fn attach_misalignment(
 /// Divides the density measure by its median over all samples of the set, so that a
 /// typical sample has density weight 1.
 fn normalize_density(ws: &mut [Weights], mode: DensityMode, clamp: f32) {
-    let mut all: Vec<f32> = ws
+    let all: Vec<f32> = ws
         .iter()
         .flat_map(|w| w.sampling_quality.iter().copied())
-        .filter(|v| *v > 0.0 && v.is_finite())
         .collect();
-    let med = if mode == DensityMode::None || all.is_empty() {
-        1.0
-    } else {
-        let mid = all.len() / 2;
-        all.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-        all[mid]
-    };
+    let med = density_median(all, mode);
     for w in ws {
         w.density_weight = w
             .sampling_quality
             .iter()
-            .map(|&q| {
-                if mode == DensityMode::None {
-                    1.0
-                } else {
-                    (q / med).clamp(1.0 / clamp, clamp)
-                }
-            })
+            .map(|&q| density_weight(q, med, mode, clamp))
             .collect();
     }
 }
