@@ -26,6 +26,14 @@ pub enum Command {
     Info(InfoArgs),
     /// Reconstruct one mesh from the range maps (weighted MLS surface + Marching Cubes).
     Reconstruct(ReconstructArgs),
+    /// Tiled reconstruction, step 1: stream the range maps into the tile files of a
+    /// work folder and write its plan.txt (for running the tiles on any scheduler).
+    Plan(PlanArgs),
+    /// Tiled reconstruction, step 2: reconstruct one tile of a plan (idempotent: a
+    /// finished tile is reused).
+    Tile(TileArgs),
+    /// Tiled reconstruction, step 3: weld the finished tiles of a plan into one mesh.
+    Merge(MergeArgs),
     /// Per-sample weights of each range map (border, geodesic distance, sampling
     /// quality, misalignment), written as one PLY per range map with named properties
     /// and colours.
@@ -127,6 +135,97 @@ pub struct ReconstructArgs {
     /// Output mesh (binary PLY with normals and quality).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Work in tiles within this memory budget (e.g. 2GB, 512MB): the range maps are
+    /// streamed one at a time into tile files, each tile is reconstructed alone, and
+    /// the tiles are welded (same mesh as without). Without it the whole set is held
+    /// in memory.
+    #[arg(long, value_parser = parse_size)]
+    pub memory_limit: Option<u64>,
+    /// Work folder of the tiled path (tile files, finished tiles); a rerun with the
+    /// same arguments reuses what it holds [default: a temporary folder, removed at the
+    /// end].
+    #[arg(long, requires = "memory_limit")]
+    pub work_dir: Option<PathBuf>,
+    /// Reconstruction parameters.
+    #[command(flatten)]
+    pub params: ParamArgs,
+}
+
+/// Arguments of `rangefuse plan`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct PlanArgs {
+    /// PLY files, Stanford .conf or MeshLab .aln files.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Work folder (created when missing; shared storage when tiles run on other
+    /// machines): gets plan.txt and the tiles' sample files.
+    #[arg(short, long)]
+    pub work_dir: PathBuf,
+    /// Memory budget of one tile (e.g. 2GB, 512MB).
+    #[arg(long, value_parser = parse_size, default_value = "2GB")]
+    pub memory_limit: u64,
+    /// Reconstruction parameters.
+    #[command(flatten)]
+    pub params: ParamArgs,
+}
+
+/// Arguments of `rangefuse tile`.
+#[derive(Debug, Args)]
+pub struct TileArgs {
+    /// The plan: a work folder's plan.txt, or the folder.
+    pub plan: PathBuf,
+    /// Tile index, 0 to the plan's tile count - 1.
+    pub index: usize,
+}
+
+/// Arguments of `rangefuse merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The plan: a work folder's plan.txt, or the folder.
+    pub plan: PathBuf,
+    /// Output mesh (binary PLY with normals and quality).
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+/// A byte count: a number with an optional unit B, KB, MB, GB, TB (powers of 1000) or
+/// KiB, MiB, GiB, TiB (powers of 1024), case-insensitive: `2GB`, `512MiB`, `1.5G`.
+pub fn parse_size(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let v: f64 = num
+        .parse()
+        .map_err(|_| format!("'{s}' is not a size (examples: 2GB, 512MB, 1.5GiB)"))?;
+    let scale = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "k" | "kb" => 1e3,
+        "m" | "mb" => 1e6,
+        "g" | "gb" => 1e9,
+        "t" | "tb" => 1e12,
+        "kib" => 1024.0,
+        "mib" => 1024.0 * 1024.0,
+        "gib" => 1024.0 * 1024.0 * 1024.0,
+        "tib" => 1024.0f64.powi(4),
+        u => {
+            return Err(format!(
+                "unknown size unit '{u}' (use B, KB, MB, GB, TB, KiB, MiB, GiB)"
+            ))
+        }
+    };
+    let bytes = v * scale;
+    if !(1.0..1.8e19).contains(&bytes) {
+        return Err(format!("'{s}' is out of range"));
+    }
+    Ok(bytes as u64)
+}
+
+/// Parameters of the reconstruction, shared by `reconstruct` and `plan`.
+#[derive(Debug, Args)]
+pub struct ParamArgs {
     /// Cell size in world units [default: the median sample spacing].
     #[arg(long, conflicts_with = "resolution")]
     pub voxel: Option<f64>,

@@ -8,6 +8,7 @@ pub mod perturb;
 pub mod progress;
 pub mod reconstruct;
 pub mod report;
+pub mod tiles;
 pub mod weights;
 
 use std::ffi::OsString;
@@ -79,5 +80,8 @@ fn dispatch(cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Resu
         Command::Weights(a) => weights::run(a, cli, out, err),
         Command::Reconstruct(a) => reconstruct::run(a, cli, out, err),
         Command::Perturb(a) => perturb::run(a, cli, out, err),
+        Command::Plan(a) => tiles::run_plan(a, cli, out, err),
+        Command::Tile(a) => tiles::run_tile(a, cli, out, err),
+        Command::Merge(a) => tiles::run_merge(a, cli, out, err),
     }
 }

@@ -8,12 +8,12 @@ use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mls::OperatorKind;
 use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
 
-use crate::args::{Cli, OperatorArg, ReconstructArgs, WeightUseArg};
+use crate::args::{Cli, OperatorArg, ParamArgs, ReconstructArgs, WeightUseArg};
 use crate::progress::Bars;
 use crate::report::{peak_memory_mib, thousands, Timings};
 
 /// The library's parameters from the flags.
-pub fn params(a: &ReconstructArgs) -> ReconstructParams {
+pub fn params(a: &ParamArgs) -> ReconstructParams {
     let mut p = ReconstructParams {
         operator: match a.operator {
             OperatorArg::Surfel => OperatorKind::Surfel,
@@ -58,8 +58,11 @@ pub fn params(a: &ReconstructArgs) -> ReconstructParams {
 
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
-    let params = params(a);
+    let params = params(&a.params);
     params.validate()?;
+    if let Some(limit) = a.memory_limit {
+        return crate::tiles::run_reconstruct(a, params, limit, cli, out, err);
+    }
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     let set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;

@@ -246,8 +246,11 @@ fn f32_at(b: &[u8], k: usize) -> f32 {
     f32::from_le_bytes([b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]])
 }
 
+/// Samples as arrays: points, normals, weights, radii.
+type SampleArrays = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>, Vec<f32>);
+
 /// Samples stored as 8 f32 per record (point, normal, weight, radius).
-fn decode_samples(b: &[u8]) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>, Vec<f32>) {
+fn decode_samples(b: &[u8]) -> SampleArrays {
     let n = b.len() / RECORD;
     let (mut p, mut nn, mut w, mut r) = (
         Vec::with_capacity(n),

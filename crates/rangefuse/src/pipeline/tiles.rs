@@ -361,10 +361,8 @@ pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, Me
         while j < all.len() && all[j].0 == k {
             let (_, t, v) = all[j];
             local[t as usize][v as usize] = id;
-            if j > i {
-                if bits(&tiles[t as usize].mesh, v) != bits(first, v0) {
-                    report.mismatched += 1;
-                }
+            if j > i && bits(&tiles[t as usize].mesh, v) != bits(first, v0) {
+                report.mismatched += 1;
             }
             j += 1;
         }

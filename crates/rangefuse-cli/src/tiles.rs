@@ -1,0 +1,197 @@
+//! The tiled path: `rangefuse reconstruct --memory-limit`, `rangefuse plan`,
+//! `rangefuse tile`, `rangefuse merge`.
+
+use std::io::Write;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use rangefuse::pipeline::{
+    merge, plan, read_plan, reconstruct_out_of_core, run_tile as library_tile, OutOfCoreParams,
+    PlanSummary, ReconstructParams, TileParams, WorkDir,
+};
+
+use crate::args::{Cli, MergeArgs, PlanArgs, ReconstructArgs, TileArgs};
+use crate::progress::Bars;
+use crate::report::{peak_memory_mib, thousands, Timings};
+
+fn mib(bytes: u64) -> f64 {
+    bytes as f64 / (1024.0 * 1024.0)
+}
+
+/// The work folder of a plan argument: the folder itself, or the folder of plan.txt.
+fn work_of(plan: &Path) -> WorkDir {
+    if plan.is_dir() {
+        WorkDir::new(plan)
+    } else {
+        WorkDir::new(plan.parent().unwrap_or(Path::new(".")))
+    }
+}
+
+fn ooc_params(params: ReconstructParams, limit: u64) -> OutOfCoreParams {
+    OutOfCoreParams {
+        reconstruct: params,
+        tiles: TileParams {
+            memory_limit: limit,
+            tile_bricks: None,
+        },
+        ..Default::default()
+    }
+}
+
+fn print_plan(s: &PlanSummary, limit: u64, out: &mut dyn Write) -> Result<()> {
+    let p = &s.stored.plan;
+    writeln!(
+        out,
+        "plan: {} tiles of {}^3 bricks ({:.6} world units), halo {:.6}; {} samples of {} range maps; largest tile about {:.0} MiB (limit {:.0} MiB){}",
+        thousands(p.tiles.len()),
+        p.tile_bricks,
+        p.tile_size(),
+        p.halo,
+        thousands(s.stored.samples as usize),
+        s.stored.range_maps,
+        mib(p.estimated_bytes),
+        mib(limit),
+        if s.reused { "; reused the existing plan" } else { "" }
+    )?;
+    Ok(())
+}
+
+fn print_footer(cli: &Cli, timings: &Timings, err: &mut dyn Write) -> Result<()> {
+    if !cli.quiet {
+        timings.print(err)?;
+        if let Some(m) = peak_memory_mib() {
+            writeln!(err, "peak memory {m:.0} MiB")?;
+        }
+    }
+    Ok(())
+}
+
+/// `rangefuse reconstruct --memory-limit`: plan, every tile, merge, in a work folder
+/// (the given one, kept; or a temporary one, removed at the end).
+pub fn run_reconstruct(
+    a: &ReconstructArgs,
+    params: ReconstructParams,
+    limit: u64,
+    cli: &Cli,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<()> {
+    let bars = Bars::new(cli.quiet);
+    let temporary = a.work_dir.is_none();
+    let root = match &a.work_dir {
+        Some(d) => d.clone(),
+        None => {
+            let nanos = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.subsec_nanos())
+                .unwrap_or(0);
+            std::env::temp_dir().join(format!("rangefuse-work-{}-{nanos}", std::process::id()))
+        }
+    };
+    let work = WorkDir::new(&root);
+    let p = ooc_params(params, limit);
+    let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, &bars);
+    if temporary {
+        let _ = std::fs::remove_dir_all(&root);
+    }
+    let (mesh, r) = result?;
+    if !cli.quiet {
+        for w in &r.plan.warnings {
+            writeln!(err, "warning: {w}")?;
+        }
+    }
+    let mut timings = Timings::default();
+    for (name, s) in &r.stages {
+        timings.push(name, Duration::from_secs_f64(*s));
+    }
+    writeln!(
+        out,
+        "{}: {} vertices, {} triangles from {} samples of {} range maps",
+        a.output.display(),
+        thousands(mesh.num_vertices()),
+        thousands(mesh.num_faces()),
+        thousands(r.plan.stored.samples as usize),
+        r.plan.stored.range_maps
+    )?;
+    print_plan(&r.plan, limit, out)?;
+    writeln!(
+        out,
+        "tiles: {} reconstructed, {} reused from an earlier run; largest tile {} samples; {} seam vertices welded",
+        thousands(r.tiles_run),
+        thousands(r.tiles_reused),
+        thousands(r.max_tile_samples),
+        thousands(r.merge.seam_vertices)
+    )?;
+    print_footer(cli, &timings, err)
+}
+
+/// `rangefuse plan`.
+pub fn run_plan(a: &PlanArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    let params = crate::reconstruct::params(&a.params);
+    params.validate()?;
+    let bars = Bars::new(cli.quiet);
+    let work = WorkDir::new(&a.work_dir);
+    let s = plan(&a.inputs, &ooc_params(params, a.memory_limit), &work, &bars)?;
+    if !cli.quiet {
+        for w in &s.warnings {
+            writeln!(err, "warning: {w}")?;
+        }
+    }
+    writeln!(out, "{}", work.plan().display())?;
+    print_plan(&s, a.memory_limit, out)?;
+    let mut timings = Timings::default();
+    for (name, t) in &s.stages {
+        timings.push(name, Duration::from_secs_f64(*t));
+    }
+    print_footer(cli, &timings, err)
+}
+
+/// `rangefuse tile`.
+pub fn run_tile(a: &TileArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    let bars = Bars::new(cli.quiet);
+    let work = work_of(&a.plan);
+    let stored = read_plan(&work)?;
+    let t = Instant::now();
+    let o = library_tile(&work, &stored, a.index, &bars)?;
+    let count = stored.plan.tiles.len();
+    if o.reused {
+        writeln!(
+            out,
+            "tile {} of {count}: reused ({} triangles, done before)",
+            a.index,
+            thousands(o.faces)
+        )?;
+    } else {
+        writeln!(
+            out,
+            "tile {} of {count}: {} triangles from {} samples",
+            a.index,
+            thousands(o.faces),
+            thousands(o.samples)
+        )?;
+    }
+    let mut timings = Timings::default();
+    timings.push("tile", t.elapsed());
+    print_footer(cli, &timings, err)
+}
+
+/// `rangefuse merge`.
+pub fn run_merge(a: &MergeArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    let work = work_of(&a.plan);
+    let stored = read_plan(&work)?;
+    let t = Instant::now();
+    let (mesh, r) = merge(&work, &stored, &a.output)?;
+    writeln!(
+        out,
+        "{}: {} vertices, {} triangles from {} tiles ({} seam vertices welded)",
+        a.output.display(),
+        thousands(mesh.num_vertices()),
+        thousands(mesh.num_faces()),
+        thousands(stored.plan.tiles.len()),
+        thousands(r.seam_vertices)
+    )?;
+    let mut timings = Timings::default();
+    timings.push("merge", t.elapsed());
+    print_footer(cli, &timings, err)
+}

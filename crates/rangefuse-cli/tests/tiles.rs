@@ -1,0 +1,253 @@
+//! The tiled path through the command line: `reconstruct --memory-limit`, `plan`,
+//! `tile`, `merge`, a run killed and restarted, and the errors.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+fn repo() -> PathBuf {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    p.canonicalize().unwrap_or(p)
+}
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let mut out = Vec::new();
+    let mut err = Vec::new();
+    let mut all = vec!["rangefuse"];
+    all.extend_from_slice(args);
+    let code = rangefuse_cli::run_with(all, &mut out, &mut err);
+    (
+        code,
+        String::from_utf8(out).unwrap(),
+        String::from_utf8(err).unwrap(),
+    )
+}
+
+/// Two bunny scans (taken as aligned, which they are not: it does not matter here).
+fn scans() -> Vec<String> {
+    ["bun000.ply", "bun045.ply"]
+        .iter()
+        .map(|f| {
+            repo()
+                .join("data/bunny")
+                .join(f)
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect()
+}
+
+/// Positions and faces (rotated to their least index, sorted) of a PLY mesh.
+fn mesh_of(p: &Path) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
+    let d = rangefuse::io::ply::read_ply(p).unwrap();
+    let v = d
+        .points
+        .iter()
+        .map(|x| x.map(|c| (c as f32).to_bits()))
+        .collect();
+    let mut f: Vec<[u32; 3]> = d
+        .faces
+        .iter()
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    f.sort_unstable();
+    (v, f)
+}
+
+fn tiles_in(out: &str) -> usize {
+    let l = out.lines().find(|l| l.starts_with("plan: ")).unwrap();
+    l["plan: ".len()..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .replace(',', "")
+        .parse()
+        .unwrap()
+}
+
+const VOXEL: &str = "0.001";
+const LIMIT: &str = "3MB";
+
+#[test]
+fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scans();
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let mut base: Vec<&str> = vec!["reconstruct", "--voxel", VOXEL, "--threads", "2", "-q"];
+    base.extend(s.iter().map(|x| x.as_str()));
+
+    let incore = path("incore.ply");
+    let mut a = base.clone();
+    a.extend(["-o", &incore]);
+    let (code, _, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let reference = mesh_of(Path::new(&incore));
+    assert!(reference.1.len() > 10_000);
+
+    // --memory-limit with a temporary work folder.
+    let tiled = path("tiled.ply");
+    let mut a = base.clone();
+    a.extend(["-o", &tiled, "--memory-limit", LIMIT]);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let tiles = tiles_in(&out);
+    assert!(tiles >= 8, "{out}");
+    assert!(out.contains("0 reused from an earlier run"), "{out}");
+    assert_eq!(mesh_of(Path::new(&tiled)), reference);
+
+    // plan / tile / merge, as a scheduler would run them.
+    let work = path("work");
+    let mut a = vec![
+        "plan",
+        "-w",
+        &work,
+        "--voxel",
+        VOXEL,
+        "--memory-limit",
+        LIMIT,
+        "-q",
+    ];
+    a.extend(s.iter().map(|x| x.as_str()));
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(tiles_in(&out), tiles);
+    let plan = format!("{work}/plan.txt");
+    // Tiles in reverse order, one twice.
+    for i in (0..tiles).rev() {
+        let (code, out, err) = run(&["tile", &plan, &i.to_string(), "-q"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.starts_with(&format!("tile {i} of {tiles}: ")), "{out}");
+    }
+    let (code, out, _) = run(&["tile", &work, "0", "-q"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("reused"), "{out}");
+    let merged = path("merged.ply");
+    let (code, out, err) = run(&["merge", &plan, "-o", &merged, "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("seam vertices welded"), "{out}");
+    assert_eq!(mesh_of(Path::new(&merged)), reference);
+    // The same plan again: reused.
+    let (code, out, _) = run(&a);
+    assert_eq!(code, 0);
+    assert!(out.contains("reused the existing plan"), "{out}");
+
+    // Killed after the first tiles, then restarted with the same arguments.
+    let work2 = path("work2");
+    let killed = path("killed.ply");
+    let mut a = base.clone();
+    a.extend(["-o", &killed, "--memory-limit", LIMIT, "--work-dir", &work2]);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rangefuse"))
+        .args(&a)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let meshes = Path::new(&work2).join("meshes");
+    let start = Instant::now();
+    let done = |d: &Path| {
+        std::fs::read_dir(d)
+            .map(|r| {
+                r.filter(|e| {
+                    e.as_ref()
+                        .map(|e| e.path().extension().is_some_and(|x| x == "mesh"))
+                        .unwrap_or(false)
+                })
+                .count()
+            })
+            .unwrap_or(0)
+    };
+    while done(&meshes) < 3 && start.elapsed() < Duration::from_secs(120) {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().ok(); // SIGKILL
+    child.wait().unwrap();
+    let finished = done(&meshes);
+    assert!(finished >= 3, "{finished} tiles finished before the kill");
+    assert!(!Path::new(&killed).exists() || finished == tiles);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    println!("killed after {finished} of {tiles} tiles; restart: {out}");
+    assert!(out.contains("reused the existing plan"), "{out}");
+    let reused: usize = out
+        .split(" reused from an earlier run")
+        .next()
+        .and_then(|h| h.rsplit(", ").next())
+        .unwrap()
+        .replace(',', "")
+        .parse()
+        .unwrap();
+    assert!(reused >= finished.min(tiles) && reused >= 3, "{out}");
+    assert_eq!(mesh_of(Path::new(&killed)), reference);
+}
+
+#[test]
+fn tiled_commands_reject_bad_input_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scans();
+    let out_ply = dir.path().join("x.ply");
+    let o = out_ply.to_str().unwrap();
+    // A size that is not one: usage error.
+    let (code, _, err) = run(&["reconstruct", &s[0], "-o", o, "--memory-limit", "2XB"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown size unit 'xb'"), "{err}");
+    // No plan in the folder.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let (code, _, err) = run(&["tile", empty.to_str().unwrap(), "0", "-q"]);
+    assert_eq!(code, 1);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("plan.txt"), "{err}");
+    // A plan, then a tile out of range and a merge before the tiles ran.
+    let work = dir.path().join("w");
+    let w = work.to_str().unwrap();
+    let (code, out, err) = run(&[
+        "plan",
+        "-w",
+        w,
+        "--voxel",
+        VOXEL,
+        "--memory-limit",
+        LIMIT,
+        &s[0],
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let tiles = tiles_in(&out);
+    let (code, _, err) = run(&["tile", w, &tiles.to_string(), "-q"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains(&format!("tile {tiles} does not exist")),
+        "{err}"
+    );
+    let (code, _, err) = run(&["merge", w, "-o", o, "-q"]);
+    assert_eq!(code, 1);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("tile 0 is not done"), "{err}");
+    assert!(!out_ply.exists());
+    // Adaptive support is refused in the tiled path.
+    let (code, _, err) = run(&[
+        "reconstruct",
+        &s[0],
+        "-o",
+        o,
+        "--memory-limit",
+        "1GB",
+        "--adaptive",
+        "-q",
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("adaptive support is not available in the tiled path"),
+        "{err}"
+    );
+    // A plan file that is not one.
+    std::fs::write(work.join("plan.txt"), "hello\n").unwrap();
+    let (code, _, err) = run(&["tile", w, "0", "-q"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("not a rangefuse plan"), "{err}");
+}
