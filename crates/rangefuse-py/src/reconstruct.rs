@@ -218,9 +218,11 @@ pub fn reconstruct(
         }),
         Err(ReconstructError::Param(e)) => Err(errors::parameter_error(py, &e)),
         // The grid would not fit: a voxel too small for the data, a parameter problem.
-        Err(e @ ReconstructError::TooManyCells { .. }) => {
+        Err(e @ (ReconstructError::TooManyCells { .. } | ReconstructError::MemoryLimit { .. })) => {
             Err(errors::parameter_message(py, e.to_string()))
         }
-        Err(e @ ReconstructError::NoSamples) => Err(errors::RangefuseError::new_err(e.to_string())),
+        Err(e @ (ReconstructError::NoSamples | ReconstructError::Unsupported(_))) => {
+            Err(errors::RangefuseError::new_err(e.to_string()))
+        }
     }
 }

@@ -17,6 +17,9 @@ pub enum Error {
     /// A reconstruction could not run.
     #[error(transparent)]
     Reconstruct(#[from] crate::pipeline::ReconstructError),
+    /// An out-of-core step (plan, tile, merge) failed.
+    #[error(transparent)]
+    OutOfCore(#[from] crate::pipeline::OutOfCoreError),
     /// A surface comparison could not run.
     #[error(transparent)]
     Metrics(#[from] crate::metrics::MetricsError),
