@@ -68,7 +68,7 @@ fn tiles_in(out: &str) -> usize {
 }
 
 const VOXEL: &str = "0.001";
-const LIMIT: &str = "3MB";
+const LIMIT: &str = "6MB";
 
 #[test]
 fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {

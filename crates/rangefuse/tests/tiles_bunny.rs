@@ -52,7 +52,7 @@ fn tiled_bunny_is_the_in_core_bunny() {
     };
     let (a, ra) = reconstruct(&set, &params, &NoProgress).unwrap();
     let tiles = TileParams {
-        memory_limit: 6_000_000,
+        memory_limit: 12_000_000,
         tile_bricks: None,
     };
     let (b, rb) = reconstruct_tiled(&set, &params, &tiles, &NoProgress).unwrap();

@@ -455,6 +455,7 @@ pub fn plan(
     }
     let tile_plan = plan_tiles(
         &counts.sorted(),
+        spacing,
         setup,
         dilate,
         h_max as f64,

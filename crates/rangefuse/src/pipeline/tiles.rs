@@ -54,9 +54,10 @@ impl Default for TileParams {
 /// (32 bytes), the k-d tree (about 24) and the selection buffers. Checked against the
 /// measured peak resident memory in `bench/results/tiles-2026-12-13.md`.
 pub const BYTES_PER_SAMPLE: u64 = 80;
-/// Estimated bytes per active cell: the cell list, about 1.2 corners each (key, value,
-/// hash map slot) and the Marching Cubes buffers.
-pub const BYTES_PER_CELL: u64 = 110;
+/// Estimated bytes per active cell: the cell list, about two corners each in a thin
+/// band (key, value, hash map slot with its slack), the Marching Cubes buffers (about
+/// one vertex per cell: key, position, normal, quality) and the triangles.
+pub const BYTES_PER_CELL: u64 = 250;
 
 /// One tile of a plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -179,11 +180,14 @@ impl BrickCounts {
     }
 }
 
-/// Chooses the tiles for samples counted per brick (`bricks`, from [`BrickCounts`]):
+/// Chooses the tiles for samples counted per brick (`bricks`, from [`BrickCounts`];
+/// `spacing` the median sample spacing, world units):
 /// the largest tile edge whose largest tile fits `params.memory_limit` (or
 /// `params.tile_bricks` when set).
+#[allow(clippy::too_many_arguments)]
 pub fn plan_tiles(
     bricks: &[([i32; 3], u64)],
+    spacing: f64,
     setup: FieldSetup,
     dilate: i32,
     h_max: f64,
@@ -193,9 +197,9 @@ pub fn plan_tiles(
     let halo = halo(&setup, h_max, dilate);
     let brick = f64::from(BRICK) * setup.voxel;
     // Cells per sample: what the in-core guard assumes (area / voxel^2 x band width).
-    // Cells per sample, as the in-core guard assumes (area / voxel^2 x band width, with
-    // dilate about spacing / voxel).
-    let cells_per_sample = f64::from(dilate).powi(2) * f64::from(2 * dilate + 1);
+    // Cells per sample, as the in-core guard assumes (area / voxel^2 x band width, each
+    // sample covering about spacing^2).
+    let cells_per_sample = (spacing / setup.voxel).max(1.0).powi(2) * f64::from(2 * dilate + 1);
     let candidates: Vec<i32> = match params.tile_bricks {
         Some(t) => vec![t.max(1)],
         None => vec![64, 48, 32, 24, 16, 12, 8, 6, 4, 3, 2, 1],
@@ -441,6 +445,7 @@ pub fn reconstruct_tiled(
     counts.add(&prep.samples.points);
     let plan = plan_tiles(
         &counts.sorted(),
+        prep.spacing,
         prep.setup.clone(),
         prep.dilate,
         prep.samples.h_max as f64,
