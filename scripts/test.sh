@@ -23,7 +23,7 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest mypy plyfile
+.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest mypy plyfile "dask[distributed]"
 # `pip install .` builds the wheel with maturin (PEP 517) and installs it, replacing any
 # previous build, so the tests see exactly this checkout.
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .

@@ -976,3 +976,109 @@ pub fn reconstruct_out_of_core(
         },
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup() -> FieldSetup {
+        FieldSetup {
+            origin: [-0.1 / 3.0, 1e-17, 12345.678_901_234_5],
+            voxel: 0.000_548_999_1,
+            support: SupportParams {
+                min_weight_sum: 1.0 / 7.0,
+                max_nearest: 2.0f64.sqrt(),
+            },
+            operator: OperatorKind::Surfel,
+            surfel: SurfelParams {
+                far: 0.001,
+                max_travel: 0.003_3,
+                ..Default::default()
+            },
+        }
+    }
+
+    #[test]
+    fn plan_file_round_trips_every_bit() {
+        let dir = tempfile::tempdir().unwrap();
+        let work = WorkDir::new(dir.path());
+        let stored = StoredPlan {
+            fingerprint: 0xdead_beef_0123_4567,
+            scan_origin: [1e6, -2.5, 0.0],
+            spacing: 0.000_499_1,
+            h: 1.5 * 0.000_499_1,
+            h_min: 0.000_748_65,
+            h_max: 0.000_748_65,
+            samples: 362_272,
+            range_maps: 10,
+            plan: TilePlan {
+                setup: setup(),
+                dilate: 2,
+                tile_bricks: 3,
+                halo: 0.008_24,
+                tiles: vec![
+                    TileSpec {
+                        key: [-1, 0, 7],
+                        samples: 100,
+                        own_samples: 40,
+                    },
+                    TileSpec {
+                        key: [2, -3, 0],
+                        samples: 5,
+                        own_samples: 0,
+                    },
+                ],
+                estimated_bytes: 123_456_789,
+                min_quality: Some(0.25),
+            },
+        };
+        write_plan(&work, &stored).unwrap();
+        let back = read_plan(&work).unwrap();
+        assert_eq!(back.plan.setup, stored.plan.setup);
+        assert_eq!(back.plan.tiles, stored.plan.tiles);
+        assert_eq!(
+            (back.fingerprint, back.scan_origin, back.spacing, back.h),
+            (
+                stored.fingerprint,
+                stored.scan_origin,
+                stored.spacing,
+                stored.h
+            )
+        );
+        assert_eq!((back.h_min, back.h_max), (stored.h_min, stored.h_max));
+        assert_eq!(
+            (back.plan.dilate, back.plan.tile_bricks, back.plan.halo),
+            (2, 3, 0.008_24)
+        );
+        assert_eq!(back.plan.min_quality, Some(0.25));
+        // A damaged plan names the line.
+        let text = std::fs::read_to_string(work.plan()).unwrap();
+        std::fs::write(work.plan(), text.replace("voxel 0.", "voxel x0.")).unwrap();
+        let e = read_plan(&work).unwrap_err().to_string();
+        assert!(e.contains("line") && e.contains("voxel: 'x0."), "{e}");
+    }
+
+    #[test]
+    fn tile_mesh_round_trips_and_truncation_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = TileMesh {
+            keys: vec![3, 1 << 100, u128::MAX],
+            mesh: TriMesh {
+                vertices: vec![[0.5, -1.0, 2.0], [f32::MIN_POSITIVE, 0.0, -0.0], [1.0; 3]],
+                faces: vec![[0, 1, 2]],
+                normals: vec![[0.0, 0.0, 1.0]; 3],
+                quality: vec![1.5, 2.5, 0.0],
+            },
+            corners: 27,
+            undefined_corners: 2,
+            cells: 8,
+        };
+        let path = dir.path().join("t.mesh");
+        std::fs::write(&path, encode_tile(&m)).unwrap();
+        assert_eq!(decode_tile(&path).unwrap(), m);
+        let b = encode_tile(&m);
+        std::fs::write(&path, &b[..b.len() - 1]).unwrap();
+        let e = decode_tile(&path).unwrap_err().to_string();
+        assert!(e.contains("truncated") && e.contains("t.mesh"), "{e}");
+    }
+}

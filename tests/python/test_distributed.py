@@ -1,0 +1,71 @@
+"""rangefuse.distributed: the tiled reconstruction as Dask tasks on a LocalCluster of two
+worker processes gives the command line's mesh, byte for byte, and reuses finished
+tiles on a rerun. Skipped when dask.distributed or the rangefuse command is missing."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+dd = pytest.importorskip("dask.distributed")
+
+from rangefuse.distributed import find_executable, reconstruct  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+SCANS = [REPO / "data" / "bunny" / "bun000.ply", REPO / "data" / "bunny" / "bun045.ply"]
+
+
+def _exe() -> str:
+    """The rangefuse command: $RANGEFUSE_EXE, the one `cargo test` built, or PATH's."""
+    for c in (
+        os.environ.get("RANGEFUSE_EXE"),
+        REPO / "target" / "debug" / "rangefuse",
+        REPO / "target" / "release" / "rangefuse",
+        shutil.which("rangefuse"),
+    ):
+        if c and Path(c).is_file():
+            return str(c)
+    pytest.skip("the rangefuse command is not built (cargo build -p rangefuse-cli)")
+
+
+def test_dask_run_gives_the_command_line_mesh_and_reuses_tiles(tmp_path: Path) -> None:
+    exe = _exe()
+    for s in SCANS:
+        if not s.is_file():
+            pytest.skip(f"{s} not found")
+    cli = tmp_path / "cli.ply"
+    subprocess.run(
+        [exe, "reconstruct", *map(str, SCANS), "-o", str(cli), "--voxel", "0.001",
+         "--memory-limit", "6MB", "-q", "--threads", "2"],
+        check=True,
+    )
+    out = tmp_path / "dask.ply"
+    work = tmp_path / "work"
+    with dd.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster, dd.Client(cluster) as client:
+        info = reconstruct(SCANS, out, client, work_dir=work, memory_limit="6MB",
+                           voxel=0.001, executable=exe)
+        assert info["tiles"] >= 8
+        assert info["reused"] == 0
+        assert out.read_bytes() == cli.read_bytes()
+        # Two tiles lost (a worker died): the rerun redoes only those.
+        (work / "meshes" / "000001.mesh").unlink()
+        (work / "meshes" / "000003.mesh").unlink()
+        out.unlink()
+        again = reconstruct(SCANS, out, client, work_dir=work, memory_limit="6MB",
+                            voxel=0.001, executable=exe)
+        assert again["reused"] == info["tiles"] - 2
+        assert out.read_bytes() == cli.read_bytes()
+        with pytest.raises(RuntimeError, match="unknown size unit"):
+            reconstruct(SCANS, tmp_path / "x.ply", client, work_dir=tmp_path / "w2",
+                        memory_limit="2XB", executable=exe)
+
+
+def test_missing_executable_is_one_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        find_executable(tmp_path / "no-such-rangefuse")
