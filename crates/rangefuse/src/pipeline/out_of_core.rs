@@ -983,7 +983,7 @@ mod tests {
 
     fn setup() -> FieldSetup {
         FieldSetup {
-            origin: [-0.1 / 3.0, 1e-17, 12345.678_901_234_5],
+            origin: [-0.1 / 3.0, 1e-17, 12_345.678_901_234_5],
             voxel: 0.000_548_999_1,
             support: SupportParams {
                 min_weight_sum: 1.0 / 7.0,
