@@ -41,12 +41,18 @@ struct ScanSpec {
     transform_from: Option<(PathBuf, String)>,
 }
 
-/// Loads the range maps named by `inputs`.
-pub fn load(
-    inputs: &[PathBuf],
-    opts: &LoadOptions,
-    progress: &dyn Progress,
-) -> Result<ScanSet, LoadError> {
+/// The scans named by `inputs`, checked (every file exists, every transform is a
+/// valid rigid motion) but not read: for reading one at a time when the whole set does
+/// not fit in memory (the out-of-core path, [`crate::pipeline::out_of_core`]).
+#[derive(Debug, Clone)]
+pub struct ScanList {
+    specs: Vec<ScanSpec>,
+    /// Problems found in the lists and transforms.
+    pub warnings: Vec<String>,
+}
+
+/// Resolves `inputs` into a [`ScanList`].
+pub fn scan_list(inputs: &[PathBuf]) -> Result<ScanList, LoadError> {
     if inputs.is_empty() {
         return Err(LoadError::NoInput);
     }
@@ -75,6 +81,77 @@ pub fn load(
             }
         }
     }
+    Ok(ScanList { specs, warnings })
+}
+
+impl ScanList {
+    /// Number of scans.
+    pub fn len(&self) -> usize {
+        self.specs.len()
+    }
+
+    /// True when there is no scan.
+    pub fn is_empty(&self) -> bool {
+        self.specs.is_empty()
+    }
+
+    /// The file of scan `i`.
+    pub fn path(&self, i: usize) -> &Path {
+        &self.specs[i].path
+    }
+
+    /// Reads and places scan `i`: a file of exactly one non-empty scan.
+    fn read_one(&self, i: usize) -> Result<Placed, LoadError> {
+        let s = &self.specs[i];
+        let mut scans = read_scans(s)?;
+        if scans.len() != 1 {
+            return Err(LoadError::format(
+                &s.path,
+                "scans",
+                format!(
+                    "holds {} scans; reading one range map at a time needs files of one scan (split the file, or reconstruct without a memory limit)",
+                    scans.len()
+                ),
+            ));
+        }
+        match place(s, scans.pop().expect("one scan"), false)? {
+            Ok(p) => Ok(p),
+            Err(_) => Err(LoadError::Empty {
+                path: s.path.clone(),
+                dropped: 0,
+            }),
+        }
+    }
+
+    /// Reads scan `i` and returns its world-frame bounds.
+    pub fn world_bounds(&self, i: usize) -> Result<Aabb, LoadError> {
+        let p = self.read_one(i)?;
+        Ok(Aabb::of_f64(&p.world).expect("place keeps at least one sample"))
+    }
+
+    /// Reads scan `i` into the frame whose zero is world point `origin` (as [`load`]
+    /// would with that origin), with the problems found in it.
+    pub fn read(&self, i: usize, origin: [f64; 3]) -> Result<(RangeMap, Vec<String>), LoadError> {
+        let mut p = self.read_one(i)?;
+        to_frame(&mut p, origin);
+        Ok((p.range_map, p.warnings))
+    }
+}
+
+/// The world origin [`load`] picks for scans of world bounds `b`.
+pub fn origin_for(b: &Aabb) -> [f64; 3] {
+    choose_origin(b)
+}
+
+/// Loads the range maps named by `inputs`.
+pub fn load(
+    inputs: &[PathBuf],
+    opts: &LoadOptions,
+    progress: &dyn Progress,
+) -> Result<ScanSet, LoadError> {
+    let list = scan_list(inputs)?;
+    let specs = list.specs;
+    let mut warnings = list.warnings;
 
     // Read and place each scan in the world frame (f64, non-finite samples dropped),
     // scans in parallel.
@@ -127,19 +204,22 @@ pub fn load(
         }
     };
     let mut set = ScanSet::with_origin(origin);
-    parallel::for_each_mut(&mut placed, |p| {
-        let rm = &mut p.range_map;
-        // In parallel within the range map too: one large scan (a LAS tile, an E57
-        // station) is the common case of these formats.
-        rm.points = parallel::map_slice(&p.world, |q| [0, 1, 2].map(|i| (q[i] - origin[i]) as f32));
-        if let Some(Viewpoint::Position(c)) = rm.viewpoint {
-            rm.viewpoint = Some(Viewpoint::Position([0, 1, 2].map(|i| c[i] - origin[i])));
-        }
-        p.world = Vec::new();
-    });
+    parallel::for_each_mut(&mut placed, |p| to_frame(p, origin));
     set.range_maps = placed.into_iter().map(|p| p.range_map).collect();
     set.warnings = warnings;
     Ok(set)
+}
+
+/// Moves a placed scan's points (and viewpoint) into the frame of `origin`, in
+/// parallel within the range map too: one large scan (a LAS tile, an E57 station) is
+/// the common case of some formats.
+fn to_frame(p: &mut Placed, origin: [f64; 3]) {
+    let rm = &mut p.range_map;
+    rm.points = parallel::map_slice(&p.world, |q| [0, 1, 2].map(|i| (q[i] - origin[i]) as f32));
+    if let Some(Viewpoint::Position(c)) = rm.viewpoint {
+        rm.viewpoint = Some(Viewpoint::Position([0, 1, 2].map(|i| c[i] - origin[i])));
+    }
+    p.world = Vec::new();
 }
 
 fn resolve_inputs(

@@ -27,7 +27,7 @@ pub use align::{
 pub use atomic::AtomicFile;
 pub use error::{LoadError, WriteError};
 pub use kind::{detect, InputKind};
-pub use load::{load, LoadOptions};
+pub use load::{load, origin_for, scan_list, LoadOptions, ScanList};
 pub use mlp::read_mlp;
 pub use ptx::read_ptx;
 pub use raw_scan::RawScan;

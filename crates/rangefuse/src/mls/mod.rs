@@ -8,7 +8,7 @@ pub mod surfel;
 
 pub use imls::Imls;
 pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUTOFF};
-pub use samples::{MlsSamples, RadiusClass, CLASS_RATIO};
+pub use samples::{usable_samples, MlsSamples, RadiusClass, CLASS_RATIO};
 pub use surfel::{Surfel, SurfelParams};
 
 /// What an operator says at a point.
@@ -40,7 +40,7 @@ pub enum OperatorKind {
 }
 
 /// Where the surface is defined.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SupportParams {
     /// Smallest unweighted kernel coverage. Default: see [`SupportParams::for_spacing`].
     pub min_weight_sum: f64,

@@ -55,30 +55,19 @@ impl MlsSamples {
     /// Samples from explicit arrays (each `#P` long). Samples with a non-finite
     /// position, normal or weight, a zero normal, or a weight <= 0 are left out.
     pub fn new(points: &[[f32; 3]], normals: &[[f32; 3]], weights: &[f32], radii: &[f32]) -> Self {
-        let keep: Vec<usize> = (0..points.len())
-            .filter(|&i| {
-                let n = normals[i];
-                let l = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
-                points[i].iter().all(|v| v.is_finite())
-                    && l.is_finite()
-                    && l > 1e-12
-                    && weights[i].is_finite()
-                    && weights[i] > 0.0
-                    && radii[i].is_finite()
-                    && radii[i] > 0.0
-            })
-            .collect();
-        let points: Vec<[f32; 3]> = keep.iter().map(|&i| points[i]).collect();
-        let normals: Vec<[f32; 3]> = keep
-            .iter()
-            .map(|&i| {
-                let n = normals[i];
-                let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                [n[0] / l, n[1] / l, n[2] / l]
-            })
-            .collect();
-        let weights: Vec<f32> = keep.iter().map(|&i| weights[i]).collect();
-        let radii: Vec<f32> = keep.iter().map(|&i| radii[i]).collect();
+        let (points, normals, weights, radii) = usable_samples(points, normals, weights, radii);
+        Self::from_normalized(points, normals, weights, radii)
+    }
+
+    /// Samples from arrays that already passed the checks of [`Self::new`] (finite,
+    /// unit normals, weights and radii > 0), taken as they are: the normals are not
+    /// normalised again, so a subset of a set's samples keeps their exact bits.
+    pub fn from_normalized(
+        points: Vec<[f32; 3]>,
+        normals: Vec<[f32; 3]>,
+        weights: Vec<f32>,
+        radii: Vec<f32>,
+    ) -> Self {
         let h_max = radii.iter().cloned().fold(0.0, f32::max);
         let h_min = radii.iter().cloned().fold(f32::INFINITY, f32::min);
         let classes = classify(&points, &radii, h_min, h_max);
@@ -124,6 +113,35 @@ impl MlsSamples {
         Self::new(&p, &n, &w, &r)
     }
 
+    /// The samples `index` (`#S` indices into these samples, in increasing order so
+    /// that the subset keeps the set's order), bit for bit, with the set's smallest and
+    /// largest radius (which the kernel and the radius classes depend on).
+    pub fn subset(&self, index: &[u32]) -> Self {
+        let pick = |v: &Vec<[f32; 3]>| index.iter().map(|&i| v[i as usize]).collect();
+        let sub = Self::from_normalized(
+            pick(&self.points),
+            pick(&self.normals),
+            index.iter().map(|&i| self.weights[i as usize]).collect(),
+            index.iter().map(|&i| self.radii[i as usize]).collect(),
+        );
+        sub.with_radius_range(self.h_min, self.h_max)
+    }
+
+    /// The same samples with `h_min` and `h_max` set to those of a larger set they
+    /// were taken from (so that a tile's kernel is the whole set's).
+    pub fn with_radius_range(self, h_min: f32, h_max: f32) -> Self {
+        if self.points.is_empty() || (self.h_min == h_min && self.h_max == h_max) {
+            return self;
+        }
+        let classes = classify(&self.points, &self.radii, h_min, h_max);
+        MlsSamples {
+            h_min,
+            h_max,
+            classes,
+            ..self
+        }
+    }
+
     /// Replaces the support radii (one per sample, in the order of [`Self::points`]).
     pub fn with_radii(self, radii: Vec<f32>) -> Self {
         assert_eq!(radii.len(), self.points.len(), "one radius per sample");
@@ -148,6 +166,44 @@ impl MlsSamples {
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }
+}
+
+/// The samples [`MlsSamples::new`] keeps, in order, with unit normals: those with a
+/// finite position, normal and weight, a non-zero normal, a weight > 0 and a radius > 0.
+/// Each sample is judged alone, so the samples of a set can be filtered range map by
+/// range map (the out-of-core path) with the same result.
+#[allow(clippy::type_complexity)]
+pub fn usable_samples(
+    points: &[[f32; 3]],
+    normals: &[[f32; 3]],
+    weights: &[f32],
+    radii: &[f32],
+) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>, Vec<f32>) {
+    let keep: Vec<usize> = (0..points.len())
+        .filter(|&i| {
+            let n = normals[i];
+            let l = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+            points[i].iter().all(|v| v.is_finite())
+                && l.is_finite()
+                && l > 1e-12
+                && weights[i].is_finite()
+                && weights[i] > 0.0
+                && radii[i].is_finite()
+                && radii[i] > 0.0
+        })
+        .collect();
+    let points: Vec<[f32; 3]> = keep.iter().map(|&i| points[i]).collect();
+    let normals: Vec<[f32; 3]> = keep
+        .iter()
+        .map(|&i| {
+            let n = normals[i];
+            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            [n[0] / l, n[1] / l, n[2] / l]
+        })
+        .collect();
+    let weights: Vec<f32> = keep.iter().map(|&i| weights[i]).collect();
+    let radii: Vec<f32> = keep.iter().map(|&i| radii[i]).collect();
+    (points, normals, weights, radii)
 }
 
 /// Splits the samples into classes of radii within [`CLASS_RATIO`] of each other.
