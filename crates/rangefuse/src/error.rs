@@ -20,6 +20,9 @@ pub enum Error {
     /// A surface comparison could not run.
     #[error(transparent)]
     Metrics(#[from] crate::metrics::MetricsError),
+    /// A simulation could not run.
+    #[error(transparent)]
+    Simulate(#[from] crate::simulate::SimulateError),
     /// A weight parameter is out of range.
     #[error(transparent)]
     WeightParam(#[from] crate::weights::ParamError),

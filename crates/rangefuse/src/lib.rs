@@ -23,7 +23,9 @@ pub mod normals;
 pub mod parallel;
 pub mod pipeline;
 pub mod progress;
+pub mod random;
 pub mod scan;
+pub mod simulate;
 pub mod spatial;
 pub mod weights;
 

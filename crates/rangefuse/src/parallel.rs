@@ -19,6 +19,16 @@ pub fn current_threads() -> usize {
     rayon::current_num_threads()
 }
 
+/// Runs `a` and `b`, possibly in parallel, and returns both results (divide and
+/// conquer: each half writes only its own data, so the result does not depend on the
+/// number of threads).
+pub fn join<A: Send, B: Send>(
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    rayon::join(a, b)
+}
+
 /// `(0..n).map(f)` evaluated in parallel, results in index order.
 pub fn map_indexed<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
     (0..n).into_par_iter().map(f).collect()

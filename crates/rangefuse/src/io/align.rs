@@ -296,6 +296,21 @@ pub fn read_xf(path: &Path) -> Result<Transform, LoadError> {
     Ok(Transform::from_row_major(&arr))
 }
 
+/// The text of a Stanford `.conf` with one `bmesh <name> tx ty tz qx qy qz qw` line per
+/// scan, such that [`read_conf`] gives back each transform (see
+/// [`Transform::to_conf`]). Numbers are written in full precision.
+pub fn conf_text(scans: &[(String, Transform)]) -> String {
+    let mut s = String::new();
+    for (name, t) in scans {
+        let (p, q) = t.to_conf();
+        s.push_str(&format!(
+            "bmesh {name} {:?} {:?} {:?} {:?} {:?} {:?} {:?}\n",
+            p[0], p[1], p[2], q[0], q[1], q[2], q[3]
+        ));
+    }
+    s
+}
+
 /// Writes a MeshLab `.aln` for the given scans (file names relative to the `.aln`'s
 /// folder when possible).
 pub fn aln_text(scans: &[(String, Transform)]) -> String {

@@ -63,6 +63,12 @@ pub enum LoadError {
         /// The file.
         path: PathBuf,
     },
+    /// A mesh file's kind is not known by its extension.
+    #[error("{path}: unsupported mesh (expected .ply, .off or .obj)")]
+    UnsupportedMesh {
+        /// The file.
+        path: PathBuf,
+    },
     /// No input was given.
     #[error("no input files given")]
     NoInput,

@@ -217,6 +217,7 @@ fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
             data.degenerate_faces
         ));
     }
+    let camera = data.viewpoint;
     let n = data.points.len();
     let keep: Vec<bool> = data
         .points
@@ -300,14 +301,18 @@ fn place(spec: &ScanSpec, data: PlyData) -> Result<Placed, LoadError> {
             path.display()
         ));
     }
-    // A range grid without a known scanner: the scan frame's scanner looks down -z
-    // (Stanford / Cyberware convention, checked on the real scans), so the direction
-    // toward it is the scan frame's +z, in the world frame.
-    let viewpoint = grid.as_ref().map(|_| {
-        let d = t.apply_vector([0.0, 0.0, 1.0]);
-        let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        Viewpoint::Direction(d.map(|v| v / l))
-    });
+    // The scanner's position when the file has a camera element. Else, for a range
+    // grid: the scan frame's scanner looks down -z (Stanford / Cyberware convention,
+    // checked on the real scans), so the direction toward it is the scan frame's +z, in
+    // the world frame.
+    let viewpoint = match camera {
+        Some(c) => Some(Viewpoint::Position(t.apply_point(c))),
+        None => grid.as_ref().map(|_| {
+            let d = t.apply_vector([0.0, 0.0, 1.0]);
+            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            Viewpoint::Direction(d.map(|v| v / l))
+        }),
+    };
     let rm = RangeMap {
         name: path
             .file_stem()

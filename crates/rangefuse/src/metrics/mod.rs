@@ -19,7 +19,7 @@ pub use point_triangle::{
     closest_point_segment, closest_point_triangle, point_triangle_distance,
     point_triangle_distance_squared, TriangleClosest,
 };
-pub use sampling::{referenced_vertices, sample_surface};
+pub use sampling::{referenced_vertices, sample_surface, sample_surface_with_faces};
 pub use stats::{percentile, DistanceStats};
 pub use surface::{MeshView, Position, Surface};
 pub use surface_compare::{compare, compare_points, CompareParams, Comparer, Comparison};

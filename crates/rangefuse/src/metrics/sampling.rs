@@ -4,29 +4,14 @@
 use super::surface::{validate, Surface};
 use super::MetricsError;
 use crate::parallel;
-
-/// The splitmix64 output for counter `n` of stream `seed` (Steele, Lea, Flood, "Fast
-/// splittable pseudorandom number generators", OOPSLA 2014): a counter-based draw, so
-/// that sample `j` is the same whichever thread computes it.
-fn splitmix(seed: u64, n: u64) -> u64 {
-    let mut z = seed
-        .wrapping_mul(0xd1b54a32d192ed03)
-        .wrapping_add(n.wrapping_add(1).wrapping_mul(0x9e3779b97f4a7c15));
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-    z ^ (z >> 31)
-}
-
-/// Uniform in [0, 1) with 53 random bits.
-fn unit(seed: u64, n: u64) -> f64 {
-    (splitmix(seed, n) >> 11) as f64 / (1u64 << 53) as f64
-}
+use crate::random::unit;
 
 /// `count` points (`count by 3`, world units) drawn uniformly from the area of
 /// `surface`: a triangle is picked with probability proportional to its area, then a
 /// point uniformly inside it by `(1 - sqrt r1) a + sqrt r1 (1 - r2) b + sqrt r1 r2 c`
 /// (Osada, Funkhouser, Chazelle, Dobkin, "Shape distributions", ACM TOG 2002,
-/// section 4.2). Point `j` depends only on `seed` and `j`. Empty when the surface has
+/// section 4.2). Point `j` depends only on `seed` and `j` (counter-based draws of
+/// [`crate::random`]). Empty when the surface has
 /// no area (no faces, or only degenerate ones).
 ///
 /// # Errors
@@ -36,6 +21,22 @@ pub fn sample_surface<S: Surface + ?Sized>(
     count: usize,
     seed: u64,
 ) -> Result<Vec<[f64; 3]>, MetricsError> {
+    Ok(sample_surface_with_faces(surface, count, seed)?
+        .into_iter()
+        .map(|(p, _)| p)
+        .collect())
+}
+
+/// [`sample_surface`] with, for each point, the index of the face it lies on (in the
+/// surface's face array): the same points for the same `seed`.
+///
+/// # Errors
+/// As [`sample_surface`].
+pub fn sample_surface_with_faces<S: Surface + ?Sized>(
+    surface: &S,
+    count: usize,
+    seed: u64,
+) -> Result<Vec<([f64; 3], u32)>, MetricsError> {
     validate(surface)?;
     let faces = surface.faces();
     let mut cumulative = Vec::with_capacity(faces.len());
@@ -64,7 +65,10 @@ pub fn sample_surface<S: Surface + ?Sized>(
         let r1 = unit(seed, j + 1).sqrt();
         let r2 = unit(seed, j + 2);
         let (wa, wb, wc) = (1.0 - r1, r1 * (1.0 - r2), r1 * r2);
-        [0, 1, 2].map(|k| wa * a[k] + wb * b[k] + wc * c[k])
+        (
+            [0, 1, 2].map(|k| wa * a[k] + wb * b[k] + wc * c[k]),
+            t as u32,
+        )
     }))
 }
 

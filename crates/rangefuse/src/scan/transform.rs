@@ -110,6 +110,55 @@ impl Transform {
         Self::from_rotation_translation(rt, t)
     }
 
+    /// The `.conf` pose `(t, q)` of a rigid transform: the inverse of
+    /// [`Transform::from_conf`], so that `from_conf(to_conf(M)) == M` up to rounding.
+    /// The quaternion is that of `R^T` (unit, `qw >= 0`), found by Shepperd's method
+    /// ("Quaternion from rotation matrix", J. Guidance and Control 1978), which picks
+    /// the best-conditioned of the four formulas. Only the rotation part of a
+    /// non-rigid matrix is meaningful.
+    pub fn to_conf(&self) -> ([f64; 3], [f64; 4]) {
+        let m = &self.m;
+        // R(q) = R^T, so read the entries of the transpose.
+        let r = |i: usize, j: usize| m[j][i];
+        let trace = r(0, 0) + r(1, 1) + r(2, 2);
+        let q = if trace > 0.0 {
+            let s = 2.0 * (1.0 + trace).sqrt();
+            [
+                (r(2, 1) - r(1, 2)) / s,
+                (r(0, 2) - r(2, 0)) / s,
+                (r(1, 0) - r(0, 1)) / s,
+                0.25 * s,
+            ]
+        } else if r(0, 0) > r(1, 1) && r(0, 0) > r(2, 2) {
+            let s = 2.0 * (1.0 + r(0, 0) - r(1, 1) - r(2, 2)).sqrt();
+            [
+                0.25 * s,
+                (r(0, 1) + r(1, 0)) / s,
+                (r(0, 2) + r(2, 0)) / s,
+                (r(2, 1) - r(1, 2)) / s,
+            ]
+        } else if r(1, 1) > r(2, 2) {
+            let s = 2.0 * (1.0 + r(1, 1) - r(0, 0) - r(2, 2)).sqrt();
+            [
+                (r(0, 1) + r(1, 0)) / s,
+                0.25 * s,
+                (r(1, 2) + r(2, 1)) / s,
+                (r(0, 2) - r(2, 0)) / s,
+            ]
+        } else {
+            let s = 2.0 * (1.0 + r(2, 2) - r(0, 0) - r(1, 1)).sqrt();
+            [
+                (r(0, 2) + r(2, 0)) / s,
+                (r(1, 2) + r(2, 1)) / s,
+                0.25 * s,
+                (r(1, 0) - r(0, 1)) / s,
+            ]
+        };
+        let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let sign = if q[3] < 0.0 { -1.0 } else { 1.0 };
+        (self.translation(), q.map(|v| sign * v / n))
+    }
+
     /// `self * other`: first `other`, then `self`.
     pub fn compose(&self, other: &Transform) -> Transform {
         let mut m = [[0.0; 4]; 4];
@@ -252,6 +301,30 @@ mod tests {
         let c = Transform::from_conf([1.0, 2.0, 3.0], [0.0, 0.0, h, h]);
         assert!(close(c.apply_point([1.0, 0.0, 0.0]), [1.0, 1.0, 3.0]));
         assert_eq!(c.check_rigid(), Ok(RigidCheck::Rigid));
+    }
+
+    #[test]
+    fn conf_pose_round_trip_for_every_branch() {
+        // Rotations near 0 and 180 degrees about each axis, and generic ones.
+        let qs = [
+            [0.0, 0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0, 1e-9],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.01],
+            [0.1, 0.7, 0.2, 0.6],
+            [-0.3, 0.2, -0.9, 0.1],
+            [0.908911, -0.0569874, 0.154429, 0.383126],
+        ];
+        for q in qs {
+            let a = Transform::from_conf([0.5, -1.0, 2.0], q);
+            let (t, q2) = a.to_conf();
+            let b = Transform::from_conf(t, q2);
+            for (x, y) in a.to_row_major().iter().zip(b.to_row_major()) {
+                assert!((x - y).abs() < 1e-12, "{q:?}: {a} vs {b}");
+            }
+            assert!((q2.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12);
+            assert!(q2[3] >= 0.0);
+        }
     }
 
     #[test]

@@ -1,9 +1,11 @@
 //! The PLY format: header, reader, writer.
 
+pub mod camera;
 pub mod header;
 pub mod read;
 pub mod write;
 
+pub use camera::PlyCamera;
 pub use header::{Encoding, Header};
 pub use read::{parse_ply, read_ply, PlyData};
 pub use write::{write_mesh, write_ply, write_points, PlyOutput, Positions};

@@ -31,6 +31,9 @@ pub struct PlyData {
     pub unknown_header_lines: Vec<(usize, String)>,
     /// Number of polygons with fewer than 3 vertices that were skipped.
     pub degenerate_faces: usize,
+    /// The scanner's centre of projection, from a VCG `camera` element's
+    /// `view_px view_py view_pz` (see [`super::camera`]), in the file's frame.
+    pub viewpoint: Option<[f64; 3]>,
 }
 
 /// Per-vertex scalar properties kept as attributes.
@@ -113,6 +116,20 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PlyData, LoadError> {
                 let Some(li) = li else { continue };
                 check_integer_list(el, li, path)?;
                 data.grid = Some(build_grid(&header, el, &lists, n_vertices, path)?);
+            }
+            "camera" => {
+                let wanted: Vec<usize> = ["view_px", "view_py", "view_pz"]
+                    .iter()
+                    .filter_map(|n| el.find(n))
+                    .filter(|&i| matches!(el.properties[i].ty, PropertyType::Scalar(_)))
+                    .collect();
+                let cols = read_element(&mut src, el, count, &wanted, None, path)?.cols;
+                if wanted.len() == 3 && count > 0 {
+                    let p = [cols[0][0], cols[1][0], cols[2][0]];
+                    if p.iter().all(|v| v.is_finite()) {
+                        data.viewpoint = Some(p);
+                    }
+                }
             }
             _ => {
                 read_element(&mut src, el, count, &[], None, path)?;

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use super::camera::{PlyCamera, CAMERA_PROPERTIES};
 use super::header::Encoding;
 use crate::io::atomic::AtomicFile;
 use crate::io::error::WriteError;
@@ -41,6 +42,11 @@ pub struct PlyOutput<'a> {
     pub faces: &'a [[u32; 3]],
     /// A raster written as `range_grid` with `obj_info num_cols/num_rows`.
     pub grid: Option<&'a Grid>,
+    /// A VCG `camera` element (the scanner, for range maps), written before the
+    /// vertices.
+    pub camera: Option<PlyCamera>,
+    /// Further `obj_info` lines (without the keyword).
+    pub obj_info: Vec<String>,
     /// `comment` lines.
     pub comments: Vec<String>,
 }
@@ -55,6 +61,8 @@ impl<'a> PlyOutput<'a> {
             colors: None,
             faces: &[],
             grid: None,
+            camera: None,
+            obj_info: Vec::new(),
             comments: vec!["written by rangefuse".to_string()],
         }
     }
@@ -151,11 +159,20 @@ pub fn write_ply(path: &Path, out: &PlyOutput<'_>, enc: Encoding) -> Result<(), 
     for c in &out.comments {
         h.push_str(&format!("comment {}\n", c.replace('\n', " ")));
     }
+    for line in &out.obj_info {
+        h.push_str(&format!("obj_info {}\n", line.replace('\n', " ")));
+    }
     if let Some(g) = out.grid {
         h.push_str(&format!(
             "obj_info num_cols {}\nobj_info num_rows {}\n",
             g.width, g.height
         ));
+    }
+    if out.camera.is_some() {
+        h.push_str("element camera 1\n");
+        for name in CAMERA_PROPERTIES {
+            h.push_str(&format!("property {} {name}\n", PlyCamera::property_type(name)));
+        }
     }
     let pty = match out.positions {
         Positions::F32(_) => "float",
@@ -191,6 +208,16 @@ pub fn write_ply(path: &Path, out: &PlyOutput<'_>, enc: Encoding) -> Result<(), 
     f.write_all(h.as_bytes())?;
     let mut buf: Vec<u8> = Vec::with_capacity(1 << 16);
     let mut w = Writer { enc, buf: &mut buf };
+    if let Some(cam) = &out.camera {
+        for (name, v) in CAMERA_PROPERTIES.iter().zip(cam.values()) {
+            if PlyCamera::property_type(name) == "int" {
+                w.i32(v as i32);
+            } else {
+                w.f32(v as f32);
+            }
+        }
+        w.end_row();
+    }
     for i in 0..n {
         match out.positions {
             Positions::F32(p) => p[i].iter().for_each(|&v| w.f32(v)),
