@@ -25,6 +25,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod random;
 pub mod scan;
+pub mod shapes;
 pub mod simulate;
 pub mod spatial;
 pub mod weights;

@@ -29,6 +29,12 @@ pub struct MeshReport {
     pub degenerate_faces: usize,
     /// Edges used by exactly one face: the mesh's border (0 for a closed mesh).
     pub boundary_edges: usize,
+    /// Loops of boundary edges: the holes of the mesh plus its outer borders (1 for a
+    /// disk, 2 for an annulus, 0 for a closed mesh). Counted as the cycle rank
+    /// `E_b - V_b + C_b` of the graph of the boundary edges (`C_b` its components), which
+    /// is the number of loops when each boundary vertex has two boundary edges, and
+    /// counts two loops that touch at a vertex as two.
+    pub boundary_loops: usize,
     /// Edges shared by more than two faces.
     pub non_manifold_edges: usize,
     /// Vertices whose faces form more than one fan (edge-connected set of faces around
@@ -102,6 +108,7 @@ impl MeshReport {
         };
         let (mut edges, mut boundary_edges, mut non_manifold_edges, mut inconsistent) =
             (0, 0, 0, 0);
+        let mut border: Vec<(u32, u32)> = Vec::new();
         let mut start = 0;
         while start < half.len() {
             let (lo, hi) = (half[start].0, half[start].1);
@@ -112,7 +119,10 @@ impl MeshReport {
             let uses = &half[start..end];
             edges += 1;
             match uses.len() {
-                1 => boundary_edges += 1,
+                1 => {
+                    boundary_edges += 1;
+                    border.push((lo, hi));
+                }
                 2 => {}
                 _ => non_manifold_edges += 1,
             }
@@ -157,6 +167,7 @@ impl MeshReport {
             .filter(|&v| in_topology[v] && components.find(v) == v)
             .count();
 
+        let boundary_loops = cycle_rank(&border);
         Ok(MeshReport {
             vertices: n,
             faces: faces.len(),
@@ -164,6 +175,7 @@ impl MeshReport {
             unreferenced_vertices: referenced.iter().filter(|&&r| !r).count(),
             degenerate_faces,
             boundary_edges,
+            boundary_loops,
             non_manifold_edges,
             non_manifold_vertices: non_manifold.iter().filter(|&&b| b).count(),
             inconsistently_oriented_edges: inconsistent,
@@ -195,6 +207,28 @@ impl MeshReport {
 /// [`MeshReport::new`] as a free function.
 pub fn check_mesh<S: Surface + ?Sized>(mesh: &S) -> Result<MeshReport, MetricsError> {
     MeshReport::new(mesh)
+}
+
+/// `E - V + C` of the graph of `edges` (`V` the vertices they use, `C` its connected
+/// components): the number of independent cycles.
+fn cycle_rank(edges: &[(u32, u32)]) -> usize {
+    if edges.is_empty() {
+        return 0;
+    }
+    let mut ids: Vec<u32> = edges.iter().flat_map(|&(a, b)| [a, b]).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let at = |v: u32| ids.binary_search(&v).unwrap_or(0);
+    let mut uf = UnionFind::new(ids.len());
+    let mut components = ids.len();
+    for &(a, b) in edges {
+        let (ra, rb) = (uf.find(at(a)), uf.find(at(b)));
+        if ra != rb {
+            uf.union(ra, rb);
+            components -= 1;
+        }
+    }
+    edges.len() + components - ids.len()
 }
 
 /// True when the cross product of two edges is exactly zero (or not finite).
@@ -299,6 +333,7 @@ mod tests {
                 unreferenced_vertices: 0,
                 degenerate_faces: 0,
                 boundary_edges: 0,
+                boundary_loops: 0,
                 non_manifold_edges: 0,
                 non_manifold_vertices: 0,
                 inconsistently_oriented_edges: 0,
@@ -325,10 +360,21 @@ mod tests {
         let r = report(&v, &f);
         assert_eq!(r.faces, 10);
         assert_eq!(r.boundary_edges, 4);
+        assert_eq!(r.boundary_loops, 1);
         assert_eq!(r.euler_characteristic, 1);
         assert_eq!(r.components, 1);
         assert_eq!(r.inconsistently_oriented_edges, 0);
         assert!(r.is_manifold() && !r.is_closed());
+        // Without the z = 0 side as well: a tube with two loops.
+        let tube: Vec<[u32; 3]> = f[2..].to_vec();
+        let t = report(&v, &tube);
+        assert_eq!((t.boundary_edges, t.boundary_loops, t.euler_characteristic), (8, 2, 0));
+        // Two triangles touching at one vertex: two loops through it.
+        let bow = report(
+            &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0]],
+            &[[0, 1, 2], [0, 3, 4]],
+        );
+        assert_eq!((bow.boundary_loops, bow.non_manifold_vertices), (2, 1));
         // A loose vertex, a copy of vertex 0 and a second cube far away.
         v.push([9.0, 9.0, 9.0]);
         v.push(v[0]);

@@ -2,9 +2,10 @@
 //!
 //! The metrics work in f64 whatever the storage, so that distances far below the f32
 //! precision of the coordinates (scan noise of 10^-5 of the object's size) come out
-//! exact. [`Surface`] is implemented for [`TriMesh`], for [`PlyData`] and for
+//! exact. [`Surface`] is implemented for [`TriMesh`], for [`PlyData`], for [`MeshData`] and for
 //! [`MeshView`], a borrowed pair of vertex and face arrays.
 
+use crate::io::mesh::MeshData;
 use crate::io::ply::PlyData;
 use crate::mesh::TriMesh;
 
@@ -49,6 +50,19 @@ impl Surface for TriMesh {
     }
     fn vertex(&self, i: usize) -> [f64; 3] {
         self.vertices[i].to_f64()
+    }
+    fn faces(&self) -> &[[u32; 3]] {
+        &self.faces
+    }
+}
+
+/// A mesh file's vertices and faces, in the file's frame.
+impl Surface for MeshData {
+    fn num_vertices(&self) -> usize {
+        self.vertices.len()
+    }
+    fn vertex(&self, i: usize) -> [f64; 3] {
+        self.vertices[i]
     }
     fn faces(&self) -> &[[u32; 3]] {
         &self.faces
@@ -108,6 +122,29 @@ impl<P: Position> Surface for MeshView<'_, P> {
     fn faces(&self) -> &[[u32; 3]] {
         self.faces
     }
+}
+
+/// Diagonal of the bounding box of the vertices used by faces (world units); 0 without
+/// faces. Out-of-range indices are skipped.
+pub fn faces_diagonal<S: Surface + ?Sized>(s: &S) -> f64 {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let n = s.num_vertices();
+    for f in s.faces() {
+        for &i in f {
+            if (i as usize) < n {
+                let p = s.vertex(i as usize);
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+        }
+    }
+    if lo[0] > hi[0] {
+        return 0.0;
+    }
+    (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt()
 }
 
 /// Checks that every face index is in range and every vertex used by a face is finite.

@@ -11,14 +11,23 @@
 //! area-weighted random points on its triangles ([`sample_surface`]); each distance is
 //! the exact distance to the other surface's triangles ([`MeshDistance`]).
 //!
+//! Besides the distances: the F-score at a threshold `tau` (Knapitsch et al. 2017,
+//! section 4: precision, the fraction of our samples within `tau` of the reference;
+//! recall, the fraction of the reference's samples within `tau` of ours; their harmonic
+//! mean), and the normal consistency (Mescheder, Oechsle, Niemeyer, Nowozin, Geiger,
+//! "Occupancy networks", CVPR 2019, section 4: the mean absolute cosine between the
+//! normal at a sample and the normal of the other surface at its nearest point; 1 for
+//! parallel surfaces), taken over the random samples both ways, which lie inside
+//! triangles (a vertex has no single normal).
+//!
 //! All lengths are in the world units of the inputs (metres for the Stanford scans),
 //! and both surfaces must be in the same frame. Results are identical for any thread
 //! count.
 
 use super::mesh_distance::MeshDistance;
-use super::sampling::{referenced_vertices, sample_surface};
+use super::sampling::{referenced_vertices, sample_surface_with_faces};
 use super::stats::DistanceStats;
-use super::surface::{Position, Surface};
+use super::surface::{faces_diagonal, Position, Surface};
 use super::MetricsError;
 
 /// Parameters of a surface comparison.
@@ -30,8 +39,8 @@ pub struct CompareParams {
     pub samples: usize,
     /// Seed of the random points. Default 0x5eed.
     pub seed: u64,
-    /// Threshold of [`DistanceStats::far_fraction`], world units; `None` (the default)
-    /// means 1 % of the diagonal of the reference's bounding box.
+    /// Threshold of [`DistanceStats::far_fraction`] and of the F-score, world units;
+    /// `None` (the default) means 1 % of the diagonal of the reference's bounding box.
     pub far: Option<f64>,
 }
 
@@ -58,6 +67,18 @@ pub struct Comparison {
     /// `max(accuracy.max, completeness.max)`: the symmetric Hausdorff distance between
     /// the samples and the surfaces.
     pub hausdorff: f64,
+    /// The F-score's threshold `tau` (world units): the `far` of both statistics.
+    pub threshold: f64,
+    /// Fraction (0 to 1) of our samples within `threshold` of the reference.
+    pub precision: f64,
+    /// Fraction (0 to 1) of the reference's samples within `threshold` of ours.
+    pub recall: f64,
+    /// `2 precision recall / (precision + recall)`; 0 when both are 0 or one side has
+    /// no sample (NaN when neither has).
+    pub fscore: f64,
+    /// Mean `|n . n'|` over the random samples of both surfaces (see the module docs);
+    /// NaN without samples.
+    pub normal_consistency: f64,
 }
 
 /// A reference surface prepared for comparisons: its distance hierarchy and samples,
@@ -65,7 +86,11 @@ pub struct Comparison {
 #[derive(Debug, Clone)]
 pub struct Comparer {
     reference: MeshDistance,
+    /// Unit normal of each reference face (zero for a degenerate one).
+    normals: Vec<[f64; 3]>,
     samples: Vec<[f64; 3]>,
+    /// Face of each random sample: `samples[vertices + j]` lies on `sample_faces[j]`.
+    sample_faces: Vec<u32>,
     far: f64,
     params: CompareParams,
 }
@@ -91,14 +116,16 @@ impl Comparer {
     ) -> Result<Self, MetricsError> {
         let distance = MeshDistance::new(reference)?;
         let far = resolve_far(reference, params.far)?;
-        let samples = if sample {
+        let (samples, sample_faces) = if sample {
             surface_samples(reference, params)?
         } else {
-            Vec::new()
+            (Vec::new(), Vec::new())
         };
         Ok(Comparer {
             reference: distance,
+            normals: face_normals(reference),
             samples,
+            sample_faces,
             far,
             params: params.clone(),
         })
@@ -123,16 +150,52 @@ impl Comparer {
     /// `ours`.
     pub fn compare<S: Surface + ?Sized>(&self, ours: &S) -> Result<Comparison, MetricsError> {
         let ours_distance = MeshDistance::new(ours)?;
-        let ours_samples = surface_samples(ours, &self.params)?;
-        let accuracy =
-            DistanceStats::from_distances(&self.reference.distances(&ours_samples), self.far);
-        let completeness =
-            DistanceStats::from_distances(&ours_distance.distances(&self.samples), self.far);
+        let ours_normals = face_normals(ours);
+        let (ours_samples, ours_faces) = surface_samples(ours, &self.params)?;
+        let (acc, acc_cos) = one_way(
+            &self.reference,
+            &self.normals,
+            &ours_samples,
+            &ours_faces,
+            &ours_normals,
+        );
+        let (comp, comp_cos) = one_way(
+            &ours_distance,
+            &ours_normals,
+            &self.samples,
+            &self.sample_faces,
+            &self.normals,
+        );
+        let accuracy = DistanceStats::from_distances(&acc, self.far);
+        let completeness = DistanceStats::from_distances(&comp, self.far);
+        let precision = 1.0 - accuracy.far_fraction;
+        let recall = 1.0 - completeness.far_fraction;
+        let fscore = if precision.is_nan() && recall.is_nan() {
+            f64::NAN
+        } else {
+            // A side without samples scores 0 (an empty mesh covers nothing).
+            let (p, r) = (precision.max(0.0), recall.max(0.0));
+            if p + r > 0.0 {
+                2.0 * p * r / (p + r)
+            } else {
+                0.0
+            }
+        };
+        let (cos_sum, cos_n) = (acc_cos.0 + comp_cos.0, acc_cos.1 + comp_cos.1);
         Ok(Comparison {
             accuracy,
             completeness,
             chamfer: 0.5 * (accuracy.mean + completeness.mean),
             hausdorff: accuracy.max.max(completeness.max),
+            threshold: self.far,
+            precision,
+            recall,
+            fscore,
+            normal_consistency: if cos_n > 0 {
+                cos_sum / cos_n as f64
+            } else {
+                f64::NAN
+            },
         })
     }
 
@@ -183,14 +246,82 @@ pub fn compare_points<P: Position, B: Surface + ?Sized>(
     Comparer::build(reference, &params, false)?.compare_points(points)
 }
 
-/// The vertices used by faces, then `params.samples` random points.
+/// The vertices used by faces, then `params.samples` random points; and the face of
+/// each random point.
 fn surface_samples<S: Surface + ?Sized>(
     s: &S,
     params: &CompareParams,
-) -> Result<Vec<[f64; 3]>, MetricsError> {
+) -> Result<(Vec<[f64; 3]>, Vec<u32>), MetricsError> {
     let mut out = referenced_vertices(s);
-    out.extend(sample_surface(s, params.samples, params.seed)?);
-    Ok(out)
+    let random = sample_surface_with_faces(s, params.samples, params.seed)?;
+    out.reserve(random.len());
+    let mut faces = Vec::with_capacity(random.len());
+    for (p, f) in random {
+        out.push(p);
+        faces.push(f);
+    }
+    Ok((out, faces))
+}
+
+/// Unit normal of every face (`#F by 3`; zero for a degenerate face).
+fn face_normals<S: Surface + ?Sized>(s: &S) -> Vec<[f64; 3]> {
+    let n = s.num_vertices();
+    crate::parallel::map_slice(s.faces(), |f| {
+        if f.iter().any(|&i| i as usize >= n) {
+            return [0.0; 3];
+        }
+        let [a, b, c] = f.map(|i| s.vertex(i as usize));
+        let u = [0, 1, 2].map(|k| b[k] - a[k]);
+        let v = [0, 1, 2].map(|k| c[k] - a[k]);
+        let m = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        let l = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+        if l > 0.0 && l.is_finite() {
+            m.map(|x| x / l)
+        } else {
+            [0.0; 3]
+        }
+    })
+}
+
+/// Distances from `samples` to the surface `to` (normals `to_normals`), and the sum and
+/// count of `|cos|` between the normals of the random samples (the last
+/// `sample_faces.len()` of `samples`, on faces with normals `from_normals`) and the
+/// normals at their nearest points. Pairs where either normal is zero are left out.
+fn one_way(
+    to: &MeshDistance,
+    to_normals: &[[f64; 3]],
+    samples: &[[f64; 3]],
+    sample_faces: &[u32],
+    from_normals: &[[f64; 3]],
+) -> (Vec<f64>, (f64, usize)) {
+    let closest = to.closest_all(samples);
+    let distances: Vec<f64> = closest
+        .iter()
+        .zip(samples)
+        .map(|(c, q)| match c {
+            Some(c) => c.distance,
+            None if !q.iter().all(|v| v.is_finite()) => f64::NAN,
+            None => f64::INFINITY,
+        })
+        .collect();
+    let first = samples.len() - sample_faces.len();
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (c, &f) in closest[first..].iter().zip(sample_faces) {
+        if let Some(c) = c {
+            let a = from_normals[f as usize];
+            let b = to_normals[c.face as usize];
+            let d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+            if a != [0.0; 3] && b != [0.0; 3] {
+                sum += d.abs();
+                count += 1;
+            }
+        }
+    }
+    (distances, (sum, count))
 }
 
 /// The far threshold: the given one checked, or 1 % of the diagonal of the box of the
@@ -206,25 +337,7 @@ fn resolve_far<S: Surface + ?Sized>(s: &S, far: Option<f64>) -> Result<f64, Metr
         }
         return Ok(f);
     }
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    let n = s.num_vertices();
-    for f in s.faces() {
-        for &i in f {
-            if (i as usize) < n {
-                let p = s.vertex(i as usize);
-                for k in 0..3 {
-                    lo[k] = lo[k].min(p[k]);
-                    hi[k] = hi[k].max(p[k]);
-                }
-            }
-        }
-    }
-    if lo[0] > hi[0] {
-        return Ok(0.0);
-    }
-    let d2: f64 = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum();
-    Ok(0.01 * d2.sqrt())
+    Ok(0.01 * faces_diagonal(s))
 }
 
 #[cfg(test)]
@@ -279,6 +392,16 @@ mod tests {
         assert_eq!(c.accuracy.count, 36 + 5000);
         assert_eq!(c.completeness.count, 81 + 5000);
         assert!((c.chamfer - 0.25).abs() < 1e-12 && (c.hausdorff - 0.25).abs() < 1e-12);
+        // Parallel: normals agree; every distance is beyond the threshold 0.2.
+        assert!((c.normal_consistency - 1.0).abs() < 1e-12);
+        assert_eq!((c.precision, c.recall, c.fscore, c.threshold), (0.0, 0.0, 0.0, 0.2));
+        let c = compare(
+            &MeshView::new(&ov, &of),
+            &MeshView::new(&rv, &rf),
+            &params(5000, 0.3),
+        )
+        .unwrap();
+        assert_eq!((c.precision, c.recall, c.fscore), (1.0, 1.0, 1.0));
     }
 
     #[test]
@@ -300,6 +423,10 @@ mod tests {
         assert!((s.mean - 0.125).abs() < 0.005, "{}", s.mean);
         assert!((s.far_fraction - 0.25).abs() < 0.01, "{}", s.far_fraction);
         assert!((c.hausdorff - 0.5).abs() < 1e-12);
+        // Precision 1, recall 0.75 (within 0.25 of ours): F = 1.5 / 1.75.
+        assert_eq!(c.precision, 1.0);
+        assert!((c.recall - 0.75).abs() < 0.01, "{}", c.recall);
+        assert!((c.fscore - 2.0 * c.recall / (1.0 + c.recall)).abs() < 1e-12);
         // Deterministic for any thread count.
         let one = parallel::with_threads(1, || compare(&ours, &reference, &params(40_000, 0.25)));
         assert_eq!(one.unwrap(), c);
@@ -342,5 +469,7 @@ mod tests {
         assert_eq!(c.accuracy.count, 0);
         assert!(c.accuracy.mean.is_nan());
         assert_eq!(c.completeness.max, f64::INFINITY);
+        assert!(c.precision.is_nan() && c.recall == 0.0 && c.fscore == 0.0);
+        assert!(c.normal_consistency.is_nan());
     }
 }
