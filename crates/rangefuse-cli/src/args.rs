@@ -29,6 +29,139 @@ pub enum Command {
     /// Per-sample weights of each range map (border, geodesic distance, sampling
     /// quality), written as one PLY per range map with named properties and colours.
     Weights(WeightsArgs),
+    /// Virtual range scanner: scan a mesh from several viewpoints into range maps (PLY
+    /// with range grids), their .conf/.aln alignments, the ground truth and a JSON report.
+    Simulate(SimulateArgs),
+    /// Compare a mesh with a reference: accuracy, completeness, Chamfer, Hausdorff,
+    /// F-score, normal consistency, and the mesh's topology.
+    Compare(CompareArgs),
+}
+
+/// Viewpoint layouts of `rangefuse simulate`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum LayoutArg {
+    /// Evenly over a sphere around the mesh (Fibonacci lattice).
+    Sphere,
+    /// A ring around the up axis plus a few views from above.
+    Turntable,
+}
+
+/// Arguments of `rangefuse simulate`. Unset numbers take the library's defaults; lengths
+/// are in the mesh's units.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct SimulateArgs {
+    /// The mesh to scan (.ply, .off or .obj).
+    pub mesh: PathBuf,
+    /// Output folder (created when missing).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Number of views [default: 10].
+    #[arg(long)]
+    pub views: Option<usize>,
+    /// Where the views are.
+    #[arg(long, value_enum, default_value = "sphere")]
+    pub layout: LayoutArg,
+    /// Viewpoint file, one view per line: 'px py pz [tx ty tz [ux uy uz]]' (overrides
+    /// --layout and --views).
+    #[arg(long)]
+    pub viewpoints: Option<PathBuf>,
+    /// Turntable: elevation of the ring, degrees [default: 15].
+    #[arg(long)]
+    pub elevation: Option<f64>,
+    /// Turntable: views from above [default: 2, at most the number of views].
+    #[arg(long)]
+    pub top: Option<usize>,
+    /// Turntable: elevation of the views from above, degrees [default: 60].
+    #[arg(long)]
+    pub top_elevation: Option<f64>,
+    /// Up axis of the images and of the turntable: x, y, z, -x, -y, -z or 'ux,uy,uz'
+    /// [default: y].
+    #[arg(long)]
+    pub up: Option<String>,
+    /// Columns of each range grid [default: 640].
+    #[arg(long)]
+    pub width: Option<usize>,
+    /// Rows of each range grid [default: 480].
+    #[arg(long)]
+    pub height: Option<usize>,
+    /// Horizontal field of view, degrees [default: 40].
+    #[arg(long)]
+    pub fov: Option<f64>,
+    /// Distance from the viewpoints to the mesh's centre [default: the mesh just fits].
+    #[arg(long)]
+    pub distance: Option<f64>,
+    /// Range noise standard deviation [default: 1e-4 of the bounding box diagonal].
+    #[arg(long)]
+    pub noise: Option<f64>,
+    /// Noise growth with the range: sigma times (range / distance)^p [default: 0].
+    #[arg(long)]
+    pub noise_distance_power: Option<f64>,
+    /// Noise growth at grazing angles: sigma times (1 + g (theta / (90 - theta))^2)
+    /// [default: 0].
+    #[arg(long)]
+    pub noise_grazing: Option<f64>,
+    /// Drop samples seen at more than this angle from the surface normal, degrees
+    /// [default: 75].
+    #[arg(long)]
+    pub max_angle: Option<f64>,
+    /// Mask pixels at range jumps larger than this many pixel footprints (0: off)
+    /// [default: 8].
+    #[arg(long)]
+    pub discontinuity: Option<f64>,
+    /// Pixels masked on each side of a range jump [default: 1].
+    #[arg(long)]
+    pub discontinuity_width: Option<usize>,
+    /// Misalignment: standard deviation of each view's rotation about its centroid,
+    /// degrees [default: 0.02].
+    #[arg(long)]
+    pub rotation: Option<f64>,
+    /// Misalignment: standard deviation of each component of each view's translation
+    /// [default: 1e-4 of the diagonal].
+    #[arg(long)]
+    pub translation: Option<f64>,
+    /// Misalign the first view too (by default it keeps its true pose, as the anchor of
+    /// a registration).
+    #[arg(long)]
+    pub no_anchor: bool,
+    /// Per-view resolution: scale each view's grid by a factor in [1 - s, 1 + s]
+    /// [default: 0].
+    #[arg(long)]
+    pub resolution_spread: Option<f64>,
+    /// Fraction of samples replaced by outliers along their ray [default: 0].
+    #[arg(long)]
+    pub outliers: Option<f64>,
+    /// Outliers lie within this distance of the surface [default: 0.02 of the diagonal].
+    #[arg(long)]
+    pub outlier_range: Option<f64>,
+    /// Scale the mesh (about the origin) before scanning [default: 1].
+    #[arg(long)]
+    pub scale: Option<f64>,
+    /// Seed of every random draw [default: 0].
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+/// Arguments of `rangefuse compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The mesh to score (.ply, .off or .obj).
+    pub mesh: PathBuf,
+    /// The reference (ground truth) mesh, in the same frame.
+    pub reference: PathBuf,
+    /// Random points drawn on each surface, besides its vertices [default: 200000].
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// F-score threshold, world units [default: 1 % of the reference's bounding box
+    /// diagonal].
+    #[arg(long)]
+    pub threshold: Option<f64>,
+    /// Seed of the random points [default: 24301].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// MLS operator.

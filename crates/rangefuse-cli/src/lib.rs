@@ -2,11 +2,13 @@
 //! done by the `rangefuse` library; this crate only drives it and prints.
 
 pub mod args;
+pub mod compare;
 pub mod info;
 pub mod inputs;
 pub mod progress;
 pub mod reconstruct;
 pub mod report;
+pub mod simulate;
 pub mod weights;
 
 use std::ffi::OsString;
@@ -77,5 +79,7 @@ fn dispatch(cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Resu
         Command::Info(a) => info::run(a, cli, out, err),
         Command::Weights(a) => weights::run(a, cli, out, err),
         Command::Reconstruct(a) => reconstruct::run(a, cli, out, err),
+        Command::Simulate(a) => simulate::run(a, cli, out, err),
+        Command::Compare(a) => compare::run(a, cli, out, err),
     }
 }

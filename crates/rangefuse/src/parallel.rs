@@ -29,6 +29,21 @@ pub fn join<A: Send, B: Send>(
     rayon::join(a, b)
 }
 
+/// Sorts `v` in parallel (unstable: equal elements may be reordered, so use it where
+/// equal elements are indistinguishable or the key is unique, as then the result does
+/// not depend on the number of threads).
+pub fn sort_unstable<T: Ord + Send>(v: &mut [T]) {
+    v.par_sort_unstable();
+}
+
+/// Sorts `v` in parallel by `cmp` (unstable; see [`sort_unstable`]).
+pub fn sort_unstable_by<T: Send>(
+    v: &mut [T],
+    cmp: impl Fn(&T, &T) -> std::cmp::Ordering + Sync,
+) {
+    v.par_sort_unstable_by(cmp);
+}
+
 /// `(0..n).map(f)` evaluated in parallel, results in index order.
 pub fn map_indexed<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
     (0..n).into_par_iter().map(f).collect()

@@ -97,7 +97,7 @@ impl MeshReport {
                 half.push((u.min(v), u.max(v), u < v, f as u32));
             }
         }
-        half.sort_unstable();
+        crate::parallel::sort_unstable(&mut half);
 
         // Corners (3 f + slot) of the same vertex joined across every shared edge: each
         // class is one fan around its vertex.
@@ -249,7 +249,7 @@ fn duplicated<S: Surface + ?Sized>(mesh: &S) -> usize {
     let mut keys: Vec<[u64; 3]> = (0..mesh.num_vertices())
         .map(|i| mesh.vertex(i).map(|c| (c + 0.0).to_bits()))
         .collect();
-    keys.sort_unstable();
+    crate::parallel::sort_unstable(&mut keys);
     keys.windows(2).filter(|w| w[0] == w[1]).count()
 }
 

@@ -37,12 +37,22 @@ pub fn compare_meshes<A: Surface + ?Sized, B: Surface + ?Sized>(
     progress: &dyn Progress,
 ) -> Result<MeshComparison, MetricsError> {
     progress.start("comparing", 3);
-    let comparer = Comparer::new(reference, params)?;
-    progress.advance(1);
-    let comparison = comparer.compare(mesh)?;
-    progress.advance(1);
-    let topology = MeshReport::new(mesh)?;
-    progress.advance(1);
+    // The topology check is mostly sequential: it runs beside the comparison.
+    let (comparison, topology) = crate::parallel::join(
+        || -> Result<Comparison, MetricsError> {
+            let comparer = Comparer::new(reference, params)?;
+            progress.advance(1);
+            let c = comparer.compare(mesh)?;
+            progress.advance(1);
+            Ok(c)
+        },
+        || {
+            let t = MeshReport::new(mesh);
+            progress.advance(1);
+            t
+        },
+    );
+    let (comparison, topology) = (comparison?, topology?);
     progress.finish();
     Ok(MeshComparison {
         comparison,

@@ -44,22 +44,51 @@ pub struct MeshClosest {
 
 /// One box of the hierarchy. A leaf (`count > 0`) holds `tris[first..first + count]`;
 /// an inner node (`count == 0`) has its first child right after it in `nodes` and its
-/// second child at `first`.
+/// second child at `first`. The bounds are f32 offsets from the hierarchy's centre,
+/// rounded outward, so that the stored box contains the exact one (its distance stays
+/// a lower bound, and the search exact) in half the memory of f64 bounds: the search is
+/// bound by memory traffic.
 #[derive(Debug, Clone, Copy)]
 struct Node {
-    lo: [f64; 3],
-    hi: [f64; 3],
+    lo: [f32; 3],
+    hi: [f32; 3],
     first: u32,
     count: u32,
 }
 
 impl Node {
-    /// Squared distance from `q` to the box (0 inside).
+    /// The node of the exact box `[lo, hi]` (world units) relative to `center`.
+    fn new(lo: [f64; 3], hi: [f64; 3], center: &[f64; 3], first: u32, count: u32) -> Self {
+        let down = |x: f64| {
+            let y = x as f32;
+            if y as f64 > x {
+                y.next_down()
+            } else {
+                y
+            }
+        };
+        let up = |x: f64| {
+            let y = x as f32;
+            if (y as f64) < x {
+                y.next_up()
+            } else {
+                y
+            }
+        };
+        Node {
+            lo: [0, 1, 2].map(|k| down(lo[k] - center[k])),
+            hi: [0, 1, 2].map(|k| up(hi[k] - center[k])),
+            first,
+            count,
+        }
+    }
+
+    /// Squared distance from `q` (relative to the centre) to the box (0 inside).
     #[inline]
     fn distance_squared(&self, q: &[f64; 3]) -> f64 {
         let mut d2 = 0.0;
         for k in 0..3 {
-            let d = (self.lo[k] - q[k]).max(q[k] - self.hi[k]).max(0.0);
+            let d = (self.lo[k] as f64 - q[k]).max(q[k] - self.hi[k] as f64).max(0.0);
             d2 += d * d;
         }
         d2
@@ -75,6 +104,8 @@ impl Node {
 #[derive(Debug, Clone)]
 pub struct MeshDistance {
     nodes: Vec<Node>,
+    /// Centre of the root box: node bounds are relative to it.
+    center: [f64; 3],
     /// The triangles' vertices, in leaf order.
     tris: Vec<[[f64; 3]; 3]>,
     /// For each entry of `tris`, its index in the surface's face array.
@@ -90,21 +121,33 @@ impl MeshDistance {
     pub fn new<S: Surface + ?Sized>(surface: &S) -> Result<Self, MetricsError> {
         validate(surface)?;
         let faces = surface.faces();
-        let tris: Vec<[[f64; 3]; 3]> = faces
-            .iter()
-            .map(|f| f.map(|i| surface.vertex(i as usize)))
-            .collect();
-        let centroids: Vec<[f64; 3]> = tris
-            .iter()
-            .map(|t| [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0))
-            .collect();
-        let mut order: Vec<u32> = (0..faces.len() as u32).collect();
-        let mut nodes = Vec::with_capacity(2 * faces.len().div_ceil(LEAF_SIZE));
-        if !faces.is_empty() {
-            build(&tris, &centroids, &mut order, 0, &mut nodes);
+        let tris: Vec<[[f64; 3]; 3]> =
+            parallel::map_slice(faces, |f| f.map(|i| surface.vertex(i as usize)));
+        let centroids: Vec<[f64; 3]> = parallel::map_slice(&tris, |t| {
+            [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0)
+        });
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for v in tris.iter().flatten() {
+            for k in 0..3 {
+                lo[k] = lo[k].min(v[k]);
+                hi[k] = hi[k].max(v[k]);
+            }
         }
+        let center = if faces.is_empty() {
+            [0.0; 3]
+        } else {
+            [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
+        };
+        let mut order: Vec<u32> = (0..faces.len() as u32).collect();
+        let nodes = if faces.is_empty() {
+            Vec::new()
+        } else {
+            build(&tris, &centroids, &center, &mut order, 0)
+        };
         Ok(MeshDistance {
             nodes,
+            center,
             tris: order.iter().map(|&i| tris[i as usize]).collect(),
             face_ids: order,
         })
@@ -136,7 +179,8 @@ impl MeshDistance {
         // most one pending sibling on the stack.
         let mut stack: [(u32, f64); 64] = [(0, 0.0); 64];
         let mut top = 1;
-        stack[0] = (0, self.nodes[0].distance_squared(q));
+        let qr = [0, 1, 2].map(|k| q[k] - self.center[k]);
+        stack[0] = (0, self.nodes[0].distance_squared(&qr));
         while top > 0 {
             top -= 1;
             let (ni, d2) = stack[top];
@@ -156,8 +200,8 @@ impl MeshDistance {
                 continue;
             }
             let (a, b) = (ni + 1, node.first);
-            let da = self.nodes[a as usize].distance_squared(q);
-            let db = self.nodes[b as usize].distance_squared(q);
+            let da = self.nodes[a as usize].distance_squared(&qr);
+            let db = self.nodes[b as usize].distance_squared(&qr);
             // Push the farther child first so that the nearer one is searched first.
             let (near, far) = if da <= db {
                 ((a, da), (b, db))
@@ -191,16 +235,74 @@ impl MeshDistance {
     }
 
     /// [`MeshDistance::distance`] of every point of `queries` (`#Q by 3`, f32 or f64,
-    /// world units), as a `#Q` array, computed in parallel.
+    /// world units), as a `#Q` array, computed in parallel (in the coherent order of
+    /// [`MeshDistance::closest_all`]).
     pub fn distances<P: Position>(&self, queries: &[P]) -> Vec<f64> {
-        parallel::map_slice(queries, |q| self.distance(&q.to_f64()))
+        in_coherent_order(queries, |q| self.distance(q))
     }
 
     /// [`MeshDistance::closest`] of every point of `queries` (`#Q by 3`), computed in
-    /// parallel.
+    /// parallel. The queries are visited in Morton (Z-curve) order of their positions,
+    /// so that consecutive queries walk the same part of the hierarchy while it is in
+    /// cache (several times faster than random order on large meshes); each result is
+    /// that of its query alone, whatever the order.
     pub fn closest_all<P: Position>(&self, queries: &[P]) -> Vec<Option<MeshClosest>> {
-        parallel::map_slice(queries, |q| self.closest(&q.to_f64()))
+        in_coherent_order(queries, |q| self.closest(q))
     }
+}
+
+/// `f` of every query, evaluated in parallel in Morton order of the queries and returned
+/// in their order.
+fn in_coherent_order<P: Position, T: Send + Sync + Copy + Default>(
+    queries: &[P],
+    f: impl Fn(&[f64; 3]) -> T + Sync + Send,
+) -> Vec<T> {
+    let pts: Vec<[f64; 3]> = queries.iter().map(|q| q.to_f64()).collect();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in pts.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let scale = [0, 1, 2].map(|k| {
+        let e = hi[k] - lo[k];
+        if e > 0.0 {
+            ((1u64 << 21) - 1) as f64 / e
+        } else {
+            0.0
+        }
+    });
+    let mut order: Vec<(u64, u32)> = parallel::map_indexed(pts.len(), |i| {
+        let p = &pts[i];
+        let key = if p.iter().all(|c| c.is_finite()) {
+            morton([0, 1, 2].map(|k| ((p[k] - lo[k]) * scale[k]) as u64))
+        } else {
+            u64::MAX
+        };
+        (key, i as u32)
+    });
+    parallel::sort_unstable(&mut order);
+    let sorted: Vec<T> = parallel::map_slice(&order, |&(_, i)| f(&pts[i as usize]));
+    let mut out = vec![T::default(); pts.len()];
+    for (&(_, i), v) in order.iter().zip(sorted) {
+        out[i as usize] = v;
+    }
+    out
+}
+
+/// Interleaves the low 21 bits of three coordinates (x lowest).
+fn morton(c: [u64; 3]) -> u64 {
+    let spread = |v: u64| {
+        let mut x = v & 0x1f_ffff;
+        x = (x | (x << 32)) & 0x1f00000000ffff;
+        x = (x | (x << 16)) & 0x1f0000ff0000ff;
+        x = (x | (x << 8)) & 0x100f00f00f00f00f;
+        x = (x | (x << 4)) & 0x10c30c30c30c30c3;
+        (x | (x << 2)) & 0x1249249249249249
+    };
+    spread(c[0]) | (spread(c[1]) << 1) | (spread(c[2]) << 2)
 }
 
 /// Distance (world units) from every point of `points` (`#P by 3`) to `surface`: a
@@ -212,15 +314,21 @@ pub fn point_surface_distances<P: Position, S: Surface + ?Sized>(
     Ok(MeshDistance::new(surface)?.distances(points))
 }
 
-/// Appends the subtree over `order[..]` (which sits at `offset` in the full order) to
-/// `nodes`, reordering `order` so that each leaf's triangles are contiguous.
+/// Below this many triangles a subtree is built on the calling thread.
+const PARALLEL_BUILD: usize = 16_384;
+
+/// The nodes of the subtree over `order[..]` (which sits at `offset` in the full
+/// order), with node links local to the returned array, reordering `order` so that each
+/// leaf's triangles are contiguous. Large subtrees build their halves in parallel, each
+/// into its own array, joined in a fixed order: the tree is the same for any thread
+/// count.
 fn build(
     tris: &[[[f64; 3]; 3]],
     centroids: &[[f64; 3]],
+    center: &[f64; 3],
     order: &mut [u32],
     offset: usize,
-    nodes: &mut Vec<Node>,
-) {
+) -> Vec<Node> {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     let mut clo = [f64::INFINITY; 3];
@@ -238,22 +346,9 @@ fn build(
             chi[k] = chi[k].max(c[k]);
         }
     }
-    let me = nodes.len();
     if order.len() <= LEAF_SIZE {
-        nodes.push(Node {
-            lo,
-            hi,
-            first: offset as u32,
-            count: order.len() as u32,
-        });
-        return;
+        return vec![Node::new(lo, hi, center, offset as u32, order.len() as u32)];
     }
-    nodes.push(Node {
-        lo,
-        hi,
-        first: 0,
-        count: 0,
-    });
     let axis = (0..3)
         .max_by(|&a, &b| (chi[a] - clo[a]).total_cmp(&(chi[b] - clo[b])))
         .unwrap_or(0);
@@ -263,10 +358,31 @@ fn build(
             .total_cmp(&centroids[b as usize][axis])
             .then(a.cmp(&b))
     });
+    let n = order.len();
     let (left, right) = order.split_at_mut(mid);
-    build(tris, centroids, left, offset, nodes);
-    nodes[me].first = nodes.len() as u32;
-    build(tris, centroids, right, offset + mid, nodes);
+    let (a, b) = if n >= PARALLEL_BUILD {
+        parallel::join(
+            || build(tris, centroids, center, left, offset),
+            || build(tris, centroids, center, right, offset + mid),
+        )
+    } else {
+        (
+            build(tris, centroids, center, left, offset),
+            build(tris, centroids, center, right, offset + mid),
+        )
+    };
+    let mut nodes = Vec::with_capacity(1 + a.len() + b.len());
+    nodes.push(Node::new(lo, hi, center, (1 + a.len()) as u32, 0));
+    for sub in [a, b] {
+        let base = nodes.len() as u32;
+        nodes.extend(sub.into_iter().map(|mut n| {
+            if n.count == 0 {
+                n.first += base;
+            }
+            n
+        }));
+    }
+    nodes
 }
 
 #[cfg(test)]

@@ -55,20 +55,44 @@ pub fn sample_surface_with_faces<S: Surface + ?Sized>(
     if total <= 0.0 || !total.is_finite() {
         return Ok(Vec::new());
     }
+    // The face of point j is the first whose cumulative area exceeds x_j (zero-area
+    // faces are never picked: their cumulative area equals their predecessor's). The
+    // draws are looked up in increasing order, each chunk walking the cumulative areas
+    // forward from a binary search: sequential memory access instead of one cache-missing
+    // binary search per point, with the same faces as the search of each point alone.
+    let mut order: Vec<(u64, usize)> = parallel::map_indexed(count, |j| {
+        // x >= 0: the bits of an f64 sort like its value.
+        ((unit(seed, 3 * j as u64) * total).to_bits(), j)
+    });
+    parallel::sort_unstable(&mut order);
+    const CHUNK: usize = 4096;
+    let last = faces.len() - 1;
+    let found: Vec<Vec<(usize, u32)>> = parallel::map_indexed(order.len().div_ceil(CHUNK), |c| {
+        let part = &order[c * CHUNK..((c + 1) * CHUNK).min(order.len())];
+        let x0 = f64::from_bits(part[0].0);
+        let mut t = cumulative.partition_point(|&a| a <= x0);
+        part.iter()
+            .map(|&(bits, j)| {
+                let x = f64::from_bits(bits);
+                while t < faces.len() && cumulative[t] <= x {
+                    t += 1;
+                }
+                (j, t.min(last) as u32)
+            })
+            .collect()
+    });
+    let mut face_of = vec![0u32; count];
+    for (j, t) in found.into_iter().flatten() {
+        face_of[j] = t;
+    }
     Ok(parallel::map_indexed(count, |j| {
+        let t = face_of[j];
         let j = 3 * j as u64;
-        let x = unit(seed, j) * total;
-        // The first face whose cumulative area exceeds x; zero-area faces are never
-        // picked since their cumulative area equals their predecessor's.
-        let t = cumulative.partition_point(|&c| c <= x).min(faces.len() - 1);
-        let [a, b, c] = faces[t].map(|i| surface.vertex(i as usize));
+        let [a, b, c] = faces[t as usize].map(|i| surface.vertex(i as usize));
         let r1 = unit(seed, j + 1).sqrt();
         let r2 = unit(seed, j + 2);
         let (wa, wb, wc) = (1.0 - r1, r1 * (1.0 - r2), r1 * r2);
-        (
-            [0, 1, 2].map(|k| wa * a[k] + wb * b[k] + wc * c[k]),
-            t as u32,
-        )
+        ([0, 1, 2].map(|k| wa * a[k] + wb * b[k] + wc * c[k]), t)
     }))
 }
 

@@ -46,7 +46,7 @@ impl DistanceStats {
         let mean = distances.iter().sum::<f64>() / n as f64;
         let far_count = distances.iter().filter(|&&d| d > far).count();
         let mut sorted = distances.to_vec();
-        sorted.sort_unstable_by(f64::total_cmp);
+        crate::parallel::sort_unstable_by(&mut sorted, f64::total_cmp);
         DistanceStats {
             count: n,
             mean,

@@ -37,6 +37,26 @@ pub enum Layout {
     Given(Vec<ViewSpec>),
 }
 
+impl Layout {
+    /// The turntable of `views` views with the default elevations
+    /// ([`DEFAULT_ELEVATION`], [`DEFAULT_TOP_ELEVATION`]) and [`DEFAULT_TOP`] views from
+    /// above (fewer when there are fewer views).
+    pub fn turntable(views: usize) -> Layout {
+        Layout::Turntable {
+            elevation: DEFAULT_ELEVATION,
+            top: DEFAULT_TOP.min(views.saturating_sub(1)),
+            top_elevation: DEFAULT_TOP_ELEVATION,
+        }
+    }
+}
+
+/// Default elevation of a turntable's ring, degrees.
+pub const DEFAULT_ELEVATION: f64 = 15.0;
+/// Default number of a turntable's views from above.
+pub const DEFAULT_TOP: usize = 2;
+/// Default elevation of a turntable's views from above, degrees.
+pub const DEFAULT_TOP_ELEVATION: f64 = 60.0;
+
 /// Parameters of [`simulate`](super::simulate). Lengths are world units (those of the
 /// input mesh); where a length defaults to `None` it is then a fraction of the diagonal
 /// `D` of the mesh's bounding box, resolved and recorded in the output's JSON.

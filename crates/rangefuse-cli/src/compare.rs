@@ -1,0 +1,127 @@
+//! `rangefuse compare`: a mesh scored against a reference.
+
+use std::io::Write;
+
+use anyhow::{bail, Context, Result};
+use rangefuse::io::read_mesh;
+use rangefuse::metrics::{compare_meshes, CompareParams, DistanceStats, MeshComparison};
+
+use crate::args::{Cli, CompareArgs};
+use crate::progress::Bars;
+use crate::report::{thousands, Timings};
+
+/// The library's parameters from the flags.
+pub fn params(a: &CompareArgs) -> Result<CompareParams> {
+    let d = CompareParams::default();
+    if let Some(t) = a.threshold {
+        if !(t.is_finite() && t >= 0.0) {
+            bail!("parameter threshold = {t}: must be a finite length >= 0");
+        }
+    }
+    if a.samples.is_some_and(|n| n > 100_000_000) {
+        bail!("parameter samples = {}: must be at most 100000000", a.samples.unwrap_or(0));
+    }
+    Ok(CompareParams {
+        samples: a.samples.unwrap_or(d.samples),
+        seed: a.seed.unwrap_or(d.seed),
+        far: a.threshold,
+    })
+}
+
+/// Runs `rangefuse compare`.
+pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    let params = params(a)?;
+    let bars = Bars::new(cli.quiet);
+    let mut timings = Timings::default();
+    let (mesh, reference) = timings.time("read meshes", || {
+        rangefuse::parallel::join(|| read_mesh(&a.mesh), || read_mesh(&a.reference))
+    });
+    let (mesh, reference) = (mesh?, reference?);
+    if reference.faces.is_empty() {
+        bail!("{}: the reference has no triangles", a.reference.display());
+    }
+    let r = timings
+        .time("compare", || compare_meshes(&mesh, &reference, &params, &bars))
+        .with_context(|| format!("{} vs {}", a.mesh.display(), a.reference.display()))?;
+    if a.json {
+        writeln!(out, "{}", r.to_json().pretty())?;
+    } else {
+        print_table(out, a, &r)?;
+    }
+    if !cli.quiet {
+        timings.print(err)?;
+    }
+    Ok(())
+}
+
+fn print_table(out: &mut dyn Write, a: &CompareArgs, r: &MeshComparison) -> std::io::Result<()> {
+    let c = &r.comparison;
+    writeln!(
+        out,
+        "{} vs {} (reference diagonal {:.6}; {} samples per side plus vertices)",
+        a.mesh.display(),
+        a.reference.display(),
+        r.diagonal,
+        thousands(r.samples)
+    )?;
+    writeln!(
+        out,
+        "{:<20} {:>14} {:>12} {:>14} {:>12}",
+        "", "accuracy", "relative", "completeness", "relative"
+    )?;
+    let row = |out: &mut dyn Write, name: &str, f: &dyn Fn(&DistanceStats) -> f64| {
+        let (x, y) = (f(&c.accuracy), f(&c.completeness));
+        writeln!(
+            out,
+            "{:<20} {:>14.6e} {:>12.3e} {:>14.6e} {:>12.3e}",
+            name,
+            x,
+            r.relative(x),
+            y,
+            r.relative(y)
+        )
+    };
+    row(out, "mean", &|s| s.mean)?;
+    row(out, "median", &|s| s.median)?;
+    row(out, "p95", &|s| s.p95)?;
+    row(out, "max", &|s| s.max)?;
+    writeln!(
+        out,
+        "{:<20} {:>14.6e} {:>12.3e}",
+        "chamfer",
+        c.chamfer,
+        r.relative(c.chamfer)
+    )?;
+    writeln!(
+        out,
+        "{:<20} {:>14.6e} {:>12.3e}",
+        "hausdorff",
+        c.hausdorff,
+        r.relative(c.hausdorff)
+    )?;
+    writeln!(out, "{:<20} {:>14.6}", "normal consistency", c.normal_consistency)?;
+    writeln!(
+        out,
+        "F-score at {:.6e} ({:.3e} of the diagonal): precision {:.4}, recall {:.4}, F {:.4}",
+        c.threshold,
+        r.relative(c.threshold),
+        c.precision,
+        c.recall,
+        c.fscore
+    )?;
+    let t = &r.topology;
+    writeln!(
+        out,
+        "topology of {}: {} vertices, {} faces, {} boundary loops ({} edges), {} non-manifold edges, {} non-manifold vertices, {} components, Euler characteristic {}{}",
+        a.mesh.display(),
+        thousands(t.vertices),
+        thousands(t.faces),
+        t.boundary_loops,
+        thousands(t.boundary_edges),
+        t.non_manifold_edges,
+        t.non_manifold_vertices,
+        t.components,
+        t.euler_characteristic,
+        if t.is_watertight() { "; watertight" } else { "" }
+    )
+}
