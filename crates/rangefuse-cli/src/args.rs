@@ -144,6 +144,7 @@ pub struct SimulateArgs {
 
 /// Arguments of `rangefuse compare`.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
     /// The mesh to score (.ply, .off or .obj).
     pub mesh: PathBuf,

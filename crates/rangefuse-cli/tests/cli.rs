@@ -231,3 +231,135 @@ fn reconstruct_writes_a_mesh_with_normals_and_quality() {
     assert_eq!(code, 1);
     assert!(err.contains("parameter smoothing = -1"), "{err}");
 }
+
+/// Writes the icosphere of `levels` and `radius` as OBJ text.
+fn sphere_obj(path: &std::path::Path, levels: usize, radius: f64) {
+    let m = rangefuse::shapes::icosphere(levels, radius);
+    let mut s = String::from("# icosphere\n");
+    for v in &m.vertices {
+        s.push_str(&format!("v {} {} {}\n", v[0], v[1], v[2]));
+    }
+    for f in &m.faces {
+        s.push_str(&format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn simulate_writes_a_campaign_that_compare_scores() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("ball.obj");
+    sphere_obj(&mesh, 4, 0.05);
+    let out = dir.path().join("scan");
+    let (code, stdout, err) = run(&[
+        "simulate",
+        mesh.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--views",
+        "4",
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--layout",
+        "turntable",
+        "--top",
+        "1",
+        "--up",
+        "z",
+        "--seed",
+        "3",
+        "--outliers",
+        "0.01",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.starts_with("view "), "{stdout}");
+    assert_eq!(stdout.matches("64x48").count(), 4, "{stdout}");
+    assert!(stdout.contains("4 views,") && stdout.contains("seed 3"), "{stdout}");
+    for stage in ["read mesh", "scan", "write", "total"] {
+        assert!(err.contains(stage), "{err}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("simulation.json")).unwrap()).unwrap();
+    assert_eq!(json["views"].as_array().unwrap().len(), 4);
+    assert_eq!(json["parameters"]["layout"]["kind"], "turntable");
+    assert_eq!(json["parameters"]["layout"]["top"], 1);
+    assert_eq!(json["parameters"]["up"], serde_json::json!([0.0, 0.0, 1.0]));
+    assert_eq!(json["parameters"]["outliers"], 0.01);
+    assert!(json["mesh"]["path"].as_str().unwrap().ends_with("ball.obj"));
+    // The campaign loads like real scans, and the truth compares with itself to zero.
+    let (code, info, err) = run(&["info", out.join("scans.conf").to_str().unwrap(), "--no-spacing", "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(info.matches("grid        64 x 48").count(), 4, "{info}");
+    let truth = out.join("truth.ply");
+    let (code, stdout, err) = run(&[
+        "compare",
+        truth.to_str().unwrap(),
+        mesh.to_str().unwrap(),
+        "--samples",
+        "2000",
+        "--json",
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.is_empty(), "{err}");
+    let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(j["chamfer"].as_f64().unwrap() < 1e-9);
+    assert_eq!(j["fscore"]["fscore"], 1.0);
+    assert_eq!(j["topology"]["euler_characteristic"], 2);
+    assert_eq!(j["topology"]["boundary_loops"], 0);
+    assert_eq!(j["accuracy"]["count"], 2562 + 2000);
+    // The table: a reconstruction-like mesh (the truth reduced to its upper half).
+    let half = dir.path().join("half.off");
+    let m = rangefuse::shapes::icosphere(4, 0.05);
+    let faces: Vec<_> = m.faces.iter().filter(|f| f.iter().all(|&i| m.vertices[i as usize][2] > -1e-9)).collect();
+    let mut s = format!("OFF\n{} {} 0\n", m.vertices.len(), faces.len());
+    for v in &m.vertices {
+        s.push_str(&format!("{} {} {}\n", v[0], v[1], v[2]));
+    }
+    for f in &faces {
+        s.push_str(&format!("3 {} {} {}\n", f[0], f[1], f[2]));
+    }
+    std::fs::write(&half, s).unwrap();
+    let (code, stdout, err) = run(&["compare", half.to_str().unwrap(), truth.to_str().unwrap(), "--threshold", "0.001"]);
+    assert_eq!(code, 0, "{err}");
+    for row in ["mean", "median", "p95", "max", "chamfer", "hausdorff", "normal consistency", "F-score at 1.000000e-3", "1 boundary loops", "Euler characteristic 1"] {
+        assert!(stdout.contains(row), "{row} missing:\n{stdout}");
+    }
+    assert!(err.contains("compare"), "{err}");
+}
+
+#[test]
+fn simulate_and_compare_refuse_bad_input_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.off");
+    std::fs::write(&bad, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1\n3 0 1 2\n").unwrap();
+    let good = dir.path().join("ball.obj");
+    sphere_obj(&good, 2, 1.0);
+    let out = dir.path().join("o");
+    let views = dir.path().join("views.txt");
+    std::fs::write(&views, "0 0 5\n0 0 five\n").unwrap();
+    let (stl, none) = (dir.path().join("m.stl"), dir.path().join("none.ply"));
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["simulate", bad.to_str().unwrap(), "-o", out.to_str().unwrap()], "bad.off: line 5: vertex 2: expected 3 coordinates, found 2"),
+        (vec!["simulate", good.to_str().unwrap(), "-o", out.to_str().unwrap(), "--noise", "-1"], "parameter noise = -1: must be a finite number >= 0"),
+        (vec!["simulate", good.to_str().unwrap(), "-o", out.to_str().unwrap(), "--up", "w"], "parameter up = w"),
+        (vec!["simulate", good.to_str().unwrap(), "-o", out.to_str().unwrap(), "--elevation", "10"], "need --layout turntable"),
+        (vec!["simulate", good.to_str().unwrap(), "-o", out.to_str().unwrap(), "--viewpoints", views.to_str().unwrap()], "views.txt: line 2: 'five' is not a finite number"),
+        (vec!["simulate", stl.to_str().unwrap(), "-o", out.to_str().unwrap()], "m.stl: unsupported mesh (expected .ply, .off or .obj)"),
+        (vec!["compare", good.to_str().unwrap(), none.to_str().unwrap()], "none.ply: cannot read"),
+        (vec!["compare", good.to_str().unwrap(), bad.to_str().unwrap()], "bad.off: line 5"),
+        (vec!["compare", good.to_str().unwrap(), good.to_str().unwrap(), "--threshold", "-0.5"], "parameter threshold = -0.5"),
+    ];
+    for (args, want) in cases {
+        let (code, stdout, err) = run(&args);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(stdout.is_empty(), "{stdout}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("error: ") && err.contains(want), "{args:?}: {err}");
+    }
+    assert!(!out.exists(), "nothing is written for bad input");
+    let (code, _, _) = run(&["simulate", good.to_str().unwrap()]);
+    assert_eq!(code, 2, "-o is required");
+}

@@ -96,8 +96,8 @@ pub struct SimulatedScan {
 /// A simulated scanning campaign.
 #[derive(Debug, Clone)]
 pub struct Simulation {
-    /// The parameters with every default resolved (lengths in world units,
-    /// `layout` the viewpoints used).
+    /// The parameters with every default resolved (lengths in world units, `views` the
+    /// number of views made; each scan holds its viewpoint).
     pub params: SimulateParams,
     /// The views, in order.
     pub scans: Vec<SimulatedScan>,
@@ -172,11 +172,7 @@ impl Scanner {
         progress: &dyn Progress,
     ) -> Result<Simulation, SimulateError> {
         params.validate()?;
-        let resolved = self.resolve(params);
-        let specs = match &resolved.layout {
-            Layout::Given(v) => v.clone(),
-            _ => unreachable!("resolve lists the viewpoints"),
-        };
+        let (resolved, specs) = self.resolve(params);
         let up = unit(resolved.up).unwrap_or([0.0, 1.0, 0.0]);
         let cameras: Vec<(Camera, [f64; 3], [f64; 3])> = specs
             .iter()
@@ -218,8 +214,8 @@ impl Scanner {
         })
     }
 
-    /// The parameters with every `None` length resolved and the viewpoints listed.
-    fn resolve(&self, p: &SimulateParams) -> SimulateParams {
+    /// The parameters with every `None` length resolved, and the viewpoints.
+    fn resolve(&self, p: &SimulateParams) -> (SimulateParams, Vec<ViewSpec>) {
         let d = self.diagonal();
         let (hw, hh) = (
             0.5 * p.fov.to_radians(),
@@ -236,15 +232,15 @@ impl Scanner {
             } => turntable_viewpoints(p.views, *top, *elevation, *top_elevation, c, distance, p.up),
             Layout::Given(v) => v.clone(),
         };
-        SimulateParams {
+        let resolved = SimulateParams {
             views: specs.len(),
-            layout: Layout::Given(specs),
             distance: Some(distance),
             noise: Some(p.noise.unwrap_or(DEFAULT_NOISE * d)),
             translation: Some(p.translation.unwrap_or(DEFAULT_TRANSLATION * d)),
             outlier_range: Some(p.outlier_range.unwrap_or(DEFAULT_OUTLIER_RANGE * d)),
             ..p.clone()
-        }
+        };
+        (resolved, specs)
     }
 
     /// One view; `None` when it keeps no sample.
