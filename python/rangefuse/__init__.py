@@ -12,6 +12,14 @@ numpy arrays (usable with trimesh, Open3D or pymeshlab as they are)::
 Coordinates are stored as float32 relative to ``ScanSet.origin`` (``RangeMap.points``);
 ``RangeMap.world_points()`` gives float64 world coordinates.
 
+:func:`simulate` turns a mesh into a scanning campaign whose truth is known (a virtual
+range scanner), and :func:`compare` scores a mesh against a reference::
+
+    info = rangefuse.simulate("bunny.ply", "campaign", views=10, seed=1)
+    mesh = rangefuse.reconstruct(rangefuse.load("campaign/scans.conf"))
+    report = rangefuse.compare(mesh, "campaign/truth.ply")
+    print(report["chamfer"], report["fscore"]["fscore"])
+
 Every error is a :class:`RangefuseError`; each kind also derives from the builtin
 exception it resembles (``FormatError`` is a ``ValueError``, ``MissingScanError`` a
 ``FileNotFoundError``, ``ScanReadError`` an ``OSError``, ...). Problems that do not stop
@@ -33,12 +41,15 @@ from rangefuse._rangefuse import (
     ScanNotFoundError,
     ScanReadError,
     ScanSet,
+    SimulationError,
     TransformError,
     UnsupportedInputError,
     __version__,
+    compare,
     compute_weights,
     load,
     reconstruct,
+    simulate,
 )
 
 __all__ = [
@@ -53,10 +64,13 @@ __all__ = [
     "ScanNotFoundError",
     "ScanReadError",
     "ScanSet",
+    "SimulationError",
     "TransformError",
     "UnsupportedInputError",
     "__version__",
+    "compare",
     "compute_weights",
     "load",
     "reconstruct",
+    "simulate",
 ]

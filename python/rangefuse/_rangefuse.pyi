@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``rangefuse._rangefuse`` (re-exported by ``rangefuse``)."""
 
 import os
-from typing import Iterator, Literal, Sequence, TypedDict, Union, final
+from typing import Any, Iterator, Literal, Sequence, TypedDict, Union, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,6 +11,8 @@ __all__ = [
     "load",
     "compute_weights",
     "reconstruct",
+    "simulate",
+    "compare",
     "Mesh",
     "ScanSet",
     "RangeMap",
@@ -24,6 +26,7 @@ __all__ = [
     "MissingScanError",
     "ScanReadError",
     "ScanNotFoundError",
+    "SimulationError",
 ]
 
 __version__: str
@@ -138,6 +141,83 @@ def reconstruct(
     Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
     """
 
+_MeshArg = Union[_StrPath, "Mesh", tuple[Any, Any], Sequence[Any]]
+
+def simulate(
+    mesh: _MeshArg,
+    output: _StrPath,
+    *,
+    views: Union[int, None] = None,
+    layout: Literal["sphere", "turntable"] = "sphere",
+    viewpoints: Union[_StrPath, Sequence[Sequence[float]], None] = None,
+    elevation: Union[float, None] = None,
+    top: Union[int, None] = None,
+    top_elevation: Union[float, None] = None,
+    up: Union[str, Sequence[float], None] = None,
+    width: Union[int, None] = None,
+    height: Union[int, None] = None,
+    fov: Union[float, None] = None,
+    distance: Union[float, None] = None,
+    noise: Union[float, None] = None,
+    noise_distance_power: Union[float, None] = None,
+    noise_grazing: Union[float, None] = None,
+    max_angle: Union[float, None] = None,
+    discontinuity: Union[float, None] = None,
+    discontinuity_width: Union[int, None] = None,
+    rotation: Union[float, None] = None,
+    translation: Union[float, None] = None,
+    anchor_first: bool = True,
+    resolution_spread: Union[float, None] = None,
+    outliers: Union[float, None] = None,
+    outlier_range: Union[float, None] = None,
+    scale: Union[float, None] = None,
+    seed: Union[int, None] = None,
+    threads: Union[int, None] = None,
+) -> dict[str, Any]:
+    """Scans ``mesh`` with the virtual range scanner into the folder ``output``.
+
+    ``mesh``: a path (.ply, .off, .obj), a ``Mesh`` or a ``(vertices, faces)`` pair of
+    arrays. Writes one PLY range map per view (samples in the scanner's frame, with the
+    ``range_grid``), ``scans.conf`` / ``scans.aln`` (registered poses: true pose with the
+    injected misalignment), ``true_poses.conf``, ``truth.ply`` and ``simulation.json``.
+    Returns the content of ``simulation.json`` as a dict, plus ``folder``.
+
+    Unset parameters take the library's defaults (lengths in the mesh's units, D the
+    bounding box diagonal): views 10, layout sphere, elevation 15, top 2, top_elevation
+    60, up "y", 640 x 480, fov 40 degrees, distance: the mesh just fits, noise 1e-4 D,
+    noise_distance_power 0, noise_grazing 0, max_angle 75, discontinuity 8,
+    discontinuity_width 1, rotation 0.02 degrees, translation 1e-4 D, resolution_spread
+    0, outliers 0, outlier_range 0.02 D, scale 1, seed 0. ``viewpoints``: a file or rows
+    of 3, 6 or 9 numbers (position [target [up]]), overriding ``layout`` and ``views``.
+
+    Raises ``ParameterError``, ``FormatError``, ``ScanNotFoundError``,
+    ``UnsupportedInputError``, ``SimulationError`` (no triangle, or a view sees
+    nothing) or ``OSError`` (the folder cannot be written). The GIL is released.
+    """
+
+def compare(
+    mesh: _MeshArg,
+    reference: _MeshArg,
+    *,
+    samples: Union[int, None] = None,
+    threshold: Union[float, None] = None,
+    seed: Union[int, None] = None,
+    threads: Union[int, None] = None,
+) -> dict[str, Any]:
+    """Scores ``mesh`` against ``reference`` (paths, ``Mesh`` objects or
+    ``(vertices, faces)`` pairs, in the same frame), as ``rangefuse compare --json``.
+
+    Keys: ``accuracy`` and ``completeness`` (``mean``, ``median``, ``p90``, ``p95``,
+    ``p99``, ``max``, ``count``, ``within_threshold`` and the same under ``relative``,
+    divided by ``reference_diagonal``), ``chamfer``, ``hausdorff``, ``relative``,
+    ``normal_consistency``, ``fscore`` (``threshold``, ``precision``, ``recall``,
+    ``fscore``), ``topology`` of ``mesh`` (``vertices``, ``faces``, ``boundary_loops``,
+    ``non_manifold_edges``, ``components``, ``euler_characteristic``, ...), ``samples``,
+    ``seed``. Defaults: 200000 samples per side (plus the vertices), threshold 1 % of
+    the diagonal. Raises ``ParameterError``, ``FormatError``, ``ScanNotFoundError``,
+    ``UnsupportedInputError`` or ``SimulationError``. The GIL is released.
+    """
+
 @final
 class ScanSet:
     """The range maps of one object, in input order (a sequence of ``RangeMap``).
@@ -248,6 +328,10 @@ class ScanReadError(RangefuseError, OSError):
 
 class ScanNotFoundError(ScanReadError, FileNotFoundError):
     """An input file given to ``load`` does not exist."""
+
+class SimulationError(RangefuseError, ValueError):
+    """A simulation or comparison cannot run on this input: the mesh has no triangle,
+    or a view sees nothing of it."""
 
 class RangefuseWarning(UserWarning):
     """A problem found while loading that did not stop it (one line, naming the file)."""

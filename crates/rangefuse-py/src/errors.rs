@@ -11,6 +11,10 @@
 //! | `LoadError::MissingFile`   | `MissingScanError`      | `RangefuseError`, `FileNotFoundError` |
 //! | `LoadError::Read`          | `ScanReadError`         | `RangefuseError`, `OSError`       |
 //! | `LoadError::Read`, file not found | `ScanNotFoundError` | `ScanReadError`, `FileNotFoundError` |
+//! | `LoadError::UnsupportedMesh` | `UnsupportedInputError` | `RangefuseError`, `ValueError` |
+//! | `SimulateError::Param`, `MetricsError::Param`, `ParamError` | `ParameterError` | `RangefuseError`, `ValueError` |
+//! | `SimulateError::Mesh`, `MetricsError::FaceIndex` / `NonFinite` | `FormatError` | `RangefuseError`, `ValueError` |
+//! | `SimulateError::EmptyMesh`, `SimulateError::EmptyView` | `SimulationError` | `RangefuseError`, `ValueError` |
 //!
 //! The message is the core error's one-line `Display`. `ScanReadError` also carries the
 //! operating system's `errno` when there is one (its `str()` stays the message).
@@ -154,6 +158,15 @@ pub static PARAMETER_ERROR: ExceptionClass = ExceptionClass::new(
     with_base::<PyValueError>,
 );
 
+/// `SimulateError::EmptyMesh` and `SimulateError::EmptyView`.
+pub static SIMULATION_ERROR: ExceptionClass = ExceptionClass::new(
+    "SimulationError",
+    "A simulation or comparison cannot run on this input: the mesh has no triangle with \
+     area, or a view sees nothing of it (move the viewpoint, widen the field of view or \
+     relax max_angle).",
+    with_base::<PyValueError>,
+);
+
 /// The Python exception of an out-of-range parameter.
 pub fn parameter_error(py: Python<'_>, e: &rangefuse::weights::ParamError) -> PyErr {
     PARAMETER_ERROR.new_err(py, e.to_string())
@@ -164,8 +177,41 @@ pub fn parameter_message(py: Python<'_>, message: String) -> PyErr {
     PARAMETER_ERROR.new_err(py, message)
 }
 
+/// A `SimulationError` with a message.
+pub fn simulation_message(py: Python<'_>, message: String) -> PyErr {
+    SIMULATION_ERROR.new_err(py, message)
+}
+
+/// The Python exception of a simulation error.
+pub fn simulate_error(py: Python<'_>, e: &rangefuse::simulate::SimulateError) -> PyErr {
+    use rangefuse::simulate::SimulateError;
+    match e {
+        SimulateError::Param(p) => parameter_error(py, p),
+        SimulateError::Mesh(m) => metrics_error(py, m, "mesh"),
+        SimulateError::EmptyMesh | SimulateError::EmptyView { .. } => {
+            SIMULATION_ERROR.new_err(py, e.to_string())
+        }
+    }
+}
+
+/// The Python exception of a metrics error about the mesh(es) named `what`.
+pub fn metrics_error(py: Python<'_>, e: &rangefuse::metrics::MetricsError, what: &str) -> PyErr {
+    use rangefuse::metrics::MetricsError;
+    match e {
+        MetricsError::Param { .. } => PARAMETER_ERROR.new_err(py, e.to_string()),
+        _ => FORMAT_ERROR.new_err(py, format!("{what}: {e}")),
+    }
+}
+
+/// `json.loads(text)` as a dict.
+pub fn json_dict<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyDict>> {
+    let v = py.import("json")?.call_method1("loads", (text,))?;
+    Ok(v.cast_into::<PyDict>()?)
+}
+
 /// Every class with two bases, in the order of the table above.
-static CLASSES: [&ExceptionClass; 8] = [
+static CLASSES: [&ExceptionClass; 9] = [
+    &SIMULATION_ERROR,
     &PARAMETER_ERROR,
     &FORMAT_ERROR,
     &TRANSFORM_ERROR,
@@ -194,7 +240,9 @@ pub fn load_error(py: Python<'_>, e: &LoadError) -> PyErr {
         LoadError::Format { .. } => &FORMAT_ERROR,
         LoadError::Transform { .. } => &TRANSFORM_ERROR,
         LoadError::Empty { .. } => &EMPTY_SCAN_ERROR,
-        LoadError::Unsupported { .. } | LoadError::NoInput => &UNSUPPORTED_INPUT_ERROR,
+        LoadError::Unsupported { .. } | LoadError::UnsupportedMesh { .. } | LoadError::NoInput => {
+            &UNSUPPORTED_INPUT_ERROR
+        }
         LoadError::MissingFile { .. } => &MISSING_SCAN_ERROR,
         LoadError::Read { source, .. } => {
             let class = if source.kind() == std::io::ErrorKind::NotFound {

@@ -9,6 +9,9 @@
 //! - [`errors`] defines the exception and warning classes, and maps core errors;
 //! - [`weights`] defines `rangefuse.compute_weights`;
 //! - [`reconstruct`] defines `rangefuse.reconstruct` and the `Mesh` class;
+//! - [`simulate`] defines `rangefuse.simulate` (the virtual range scanner);
+//! - [`compare`] defines `rangefuse.compare` (surface distances and topology);
+//! - [`mesh_input`] converts the mesh arguments of both (paths, `Mesh`, arrays);
 //! - [`arrays`] copies Rust arrays into numpy arrays.
 
 #![warn(missing_docs)]
@@ -16,11 +19,14 @@
 use pyo3::prelude::*;
 
 pub mod arrays;
+pub mod compare;
 pub mod errors;
 pub mod load;
+pub mod mesh_input;
 pub mod range_map;
 pub mod reconstruct;
 pub mod scan_set;
+pub mod simulate;
 pub mod weights;
 
 /// The extension module. Classes and exceptions say `__module__ == "rangefuse"`, where
@@ -31,6 +37,8 @@ fn _rangefuse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load::load, m)?)?;
     m.add_function(wrap_pyfunction!(weights::compute_weights, m)?)?;
     m.add_function(wrap_pyfunction!(reconstruct::reconstruct, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_class::<reconstruct::PyMesh>()?;
     m.add_class::<scan_set::PyScanSet>()?;
     m.add_class::<range_map::PyRangeMap>()?;

@@ -27,6 +27,22 @@ pub struct PyMesh {
     origin: [f64; 3],
 }
 
+impl PyMesh {
+    /// The mesh with world coordinates (f64), for `simulate` and `compare`.
+    pub(crate) fn to_mesh_data(&self) -> rangefuse::io::MeshData {
+        rangefuse::io::MeshData {
+            vertices: self
+                .mesh
+                .vertices
+                .iter()
+                .map(|v| [0, 1, 2].map(|a| v[a] as f64 + self.origin[a]))
+                .collect(),
+            faces: self.mesh.faces.clone(),
+            degenerate_faces: 0,
+        }
+    }
+}
+
 #[pymethods]
 impl PyMesh {
     /// float64 `(n, 3)` vertex positions, world coordinates.

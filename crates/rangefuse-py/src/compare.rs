@@ -1,0 +1,90 @@
+//! `rangefuse.compare`: a mesh scored against a reference.
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rangefuse::metrics::{compare_meshes, CompareParams, MetricsError};
+use rangefuse::NoProgress;
+
+use crate::errors;
+use crate::mesh_input::MeshInput;
+
+/// Compares `mesh` with `reference` (both a path to a .ply / .off / .obj file, a `Mesh`,
+/// or a `(vertices, faces)` pair of arrays, in the same frame), as `rangefuse compare
+/// --json` does: accuracy (mesh to reference) and completeness (reference to mesh)
+/// point-to-surface distances on `samples` area-uniform random points plus the vertices
+/// (mean, median, p90, p95, p99, max; absolute and relative to the reference's bounding
+/// box diagonal), Chamfer and Hausdorff distances, normal consistency, the F-score at
+/// `threshold` (world units; default 1 % of the diagonal), and the topology of `mesh`.
+///
+/// `samples` (200000), `seed` (24301), `threads`. Returns a dict. Raises
+/// `ParameterError` for out-of-range parameters, `FormatError` / `ScanNotFoundError` /
+/// `UnsupportedInputError` for a file that cannot be read, `SimulationError` when the
+/// reference has no triangle. The GIL is released.
+#[pyfunction]
+#[pyo3(signature = (mesh, reference, *, samples = None, threshold = None, seed = None, threads = None))]
+pub fn compare<'py>(
+    py: Python<'py>,
+    mesh: &Bound<'py, PyAny>,
+    reference: &Bound<'py, PyAny>,
+    samples: Option<usize>,
+    threshold: Option<f64>,
+    seed: Option<u64>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let a = MeshInput::extract(py, mesh, "mesh")?;
+    let b = MeshInput::extract(py, reference, "reference")?;
+    if let Some(t) = threshold {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(errors::parameter_message(
+                py,
+                format!("parameter threshold = {t}: must be a finite length >= 0"),
+            ));
+        }
+    }
+    if samples.is_some_and(|n| n > 100_000_000) {
+        return Err(errors::parameter_message(
+            py,
+            format!("parameter samples = {}: must be at most 100000000", samples.unwrap_or(0)),
+        ));
+    }
+    let d = CompareParams::default();
+    let params = CompareParams {
+        samples: samples.unwrap_or(d.samples),
+        seed: seed.unwrap_or(d.seed),
+        far: threshold,
+    };
+    let names = (
+        a.path().map(|p| p.display().to_string()).unwrap_or_else(|| "mesh".into()),
+        b.path().map(|p| p.display().to_string()).unwrap_or_else(|| "reference".into()),
+    );
+    let result = py.detach(move || {
+        let run = || -> Result<String, Failure> {
+            let (ma, mb) = rangefuse::parallel::join(|| a.into_mesh(), || b.into_mesh());
+            let (ma, mb) = (ma.map_err(Failure::Load)?, mb.map_err(Failure::Load)?);
+            if mb.faces.is_empty() {
+                return Err(Failure::Empty);
+            }
+            let r = compare_meshes(&ma, &mb, &params, &NoProgress).map_err(Failure::Metrics)?;
+            Ok(r.to_json().pretty())
+        };
+        match threads {
+            Some(n) => rangefuse::parallel::with_threads(n, run),
+            None => run(),
+        }
+    });
+    match result {
+        Ok(text) => errors::json_dict(py, &text),
+        Err(Failure::Load(e)) => Err(errors::load_error(py, &e)),
+        Err(Failure::Empty) => Err(errors::simulation_message(
+            py,
+            format!("{}: the reference has no triangles", names.1),
+        )),
+        Err(Failure::Metrics(e)) => Err(errors::metrics_error(py, &e, &format!("{} vs {}", names.0, names.1))),
+    }
+}
+
+enum Failure {
+    Load(rangefuse::LoadError),
+    Empty,
+    Metrics(MetricsError),
+}

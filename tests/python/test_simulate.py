@@ -1,0 +1,180 @@
+"""rangefuse.simulate and rangefuse.compare: the virtual range scanner and surface metrics."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rangefuse
+
+
+def uv_sphere(rings: int = 48, segments: int = 96, radius: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """A closed latitude-longitude sphere: float64 (n, 3) vertices, int64 (m, 3) faces,
+    counter-clockwise seen from outside."""
+    th = np.pi * np.arange(1, rings) / rings
+    ph = 2 * np.pi * np.arange(segments) / segments
+    t, p = np.meshgrid(th, ph, indexing="ij")
+    ring = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
+    v = np.vstack([[0.0, 0.0, 1.0], ring, [0.0, 0.0, -1.0]]) * radius
+    south = len(v) - 1
+
+    def idx(i: int, j: int) -> int:
+        return 1 + (i - 1) * segments + j % segments
+
+    f = []
+    for j in range(segments):
+        f.append([0, idx(1, j), idx(1, j + 1)])
+        f.append([south, idx(rings - 1, j + 1), idx(rings - 1, j)])
+    for i in range(1, rings - 1):
+        for j in range(segments):
+            f.append([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1)])
+            f.append([idx(i, j), idx(i + 1, j + 1), idx(i, j + 1)])
+    return v, np.array(f, dtype=np.int64)
+
+
+SMALL = dict(width=64, height=48, seed=2)
+
+
+def test_simulated_samples_lie_on_the_sphere_and_the_json_matches(tmp_path: Path) -> None:
+    v, f = uv_sphere()
+    out = tmp_path / "c"
+    info = rangefuse.simulate((v, f), out, views=4, noise=0.0, rotation=0.5, translation=0.01, **SMALL)
+    assert info["folder"] == str(out)
+    with open(out / "simulation.json") as fh:
+        on_disk = json.load(fh)
+    assert {k: x for k, x in info.items() if k != "folder"} == on_disk
+    views = info["views"]
+    assert len(views) == 4 == len(list(out.glob("scan_*.ply")))
+    assert info["parameters"]["noise"] == 0.0 and info["parameters"]["seed"] == 2
+    # The true poses put every sample on the mesh: within the faces' sag of the sphere.
+    true = rangefuse.load(out / "true_poses.conf")
+    assert len(true) == 4
+    r = np.linalg.norm(np.vstack([rm.world_points() for rm in true]), axis=1)
+    assert r.size == sum(x["counts"]["samples"] for x in views) == info["samples"]
+    # The deepest point of a face: the middle of a quad diagonal, half of (pi / 48) sqrt 2
+    # away from its corners.
+    sag = 1.0 - np.cos(np.pi / 48 / np.sqrt(2))
+    assert r.max() < 1.0 + 1e-6 and r.min() > 1.0 - 1.5 * sag
+    # The registered poses are in scans.conf, misaligned but for the first (the anchor).
+    reg = rangefuse.load(out / "scans.conf")
+    for rm, t, x in zip(reg, true, views):
+        assert rm.grid_shape == (x["height"], x["width"])
+        assert np.allclose(rm.transform, np.array(x["registered_pose"]).reshape(4, 4), atol=1e-12)
+        assert np.allclose(t.transform, np.array(x["true_pose"]).reshape(4, 4), atol=1e-12)
+        m = np.array(x["misalignment"]["matrix"]).reshape(4, 4)
+        moved = t.world_points() @ m[:3, :3].T + m[:3, 3]
+        assert np.abs(moved - rm.world_points()).max() < 1e-6
+    assert views[0]["misalignment"]["rotation_degrees"] == 0.0
+    assert all(x["misalignment"]["rotation_degrees"] != 0.0 for x in views[1:])
+    truth = out / "truth.ply"
+    assert truth.is_file() and not list(out.glob(".*"))
+
+
+def test_same_seed_same_samples_and_options_are_applied(tmp_path: Path) -> None:
+    v, f = uv_sphere(24, 48)
+    a = rangefuse.simulate((v, f), tmp_path / "a", views=3, outliers=0.02, resolution_spread=0.25, **SMALL)
+    b = rangefuse.simulate((v, f), tmp_path / "b", views=3, outliers=0.02, resolution_spread=0.25, threads=1, **SMALL)
+    c = rangefuse.simulate((v, f), tmp_path / "c", views=3, outliers=0.02, resolution_spread=0.25, width=64, height=48, seed=3)
+    pa = rangefuse.load(tmp_path / "a" / "scans.conf")
+    pb = rangefuse.load(tmp_path / "b" / "scans.conf")
+    pc = rangefuse.load(tmp_path / "c" / "scans.conf")
+    for x, y in zip(pa, pb):
+        assert np.array_equal(x.points, y.points)
+    assert not np.array_equal(pa[1].points, pc[1].points)
+    assert a["views"] == b["views"] and a["views"] != c["views"]
+    assert len({(x["width"], x["height"]) for x in a["views"]}) > 1
+    assert sum(x["counts"]["outliers"] for x in a["views"]) > 0
+    # A turntable with z up, and explicit viewpoints.
+    t = rangefuse.simulate((v, f), tmp_path / "t", layout="turntable", views=5, top=2, up="z", **SMALL)
+    assert t["parameters"]["layout"] == {"kind": "turntable", "elevation": 15.0, "top": 2, "top_elevation": 60.0}
+    g = rangefuse.simulate((v, f), tmp_path / "g", viewpoints=[[0, 0, 4], [4, 0, 0, 0, 0, 0, 0, 0, 1]], **SMALL)
+    assert [x["position"] for x in g["views"]] == [[0.0, 0.0, 4.0], [4.0, 0.0, 0.0]]
+    assert g["views"][1]["up"] == [0.0, 0.0, 1.0]
+
+
+def test_simulate_errors_are_specific(tmp_path: Path) -> None:
+    v, f = uv_sphere(8, 16)
+    out = tmp_path / "o"
+    with pytest.raises(rangefuse.ParameterError, match="parameter noise = -1"):
+        rangefuse.simulate((v, f), out, noise=-1.0)
+    with pytest.raises(rangefuse.ParameterError, match="layout"):
+        rangefuse.simulate((v, f), out, layout="cube")  # type: ignore[arg-type]
+    with pytest.raises(rangefuse.ParameterError, match="viewpoints"):
+        rangefuse.simulate((v, f), out, viewpoints=[[0, 0]])
+    with pytest.raises(rangefuse.ParameterError, match="up"):
+        rangefuse.simulate((v, f), out, up="w")
+    with pytest.raises(rangefuse.ParameterError, match="face 0: vertex index 999"):
+        rangefuse.simulate((v, np.array([[0, 1, 999]])), out)
+    bad = tmp_path / "bad.off"
+    bad.write_text("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 x\n3 0 1 2\n")
+    with pytest.raises(rangefuse.FormatError, match=r"bad.off: line 5: vertex 2: 'x' is not a finite number"):
+        rangefuse.simulate(bad, out)
+    with pytest.raises(rangefuse.ScanNotFoundError):
+        rangefuse.simulate(tmp_path / "none.obj", out)
+    with pytest.raises(rangefuse.UnsupportedInputError, match="expected .ply, .off or .obj"):
+        rangefuse.simulate(tmp_path / "m.stl", out)
+    views = tmp_path / "v.txt"
+    views.write_text("0 0 5\n1 2\n")
+    with pytest.raises(rangefuse.FormatError, match="v.txt: line 2"):
+        rangefuse.simulate((v, f), out, viewpoints=views)
+    # Looking away from the mesh: nothing to see.
+    with pytest.raises(rangefuse.SimulationError, match="view 0 at"):
+        rangefuse.simulate((v, f), out, viewpoints=[[0, 0, 5, 0, 0, 10]], **SMALL)
+    with pytest.raises(TypeError, match="mesh: expected a path"):
+        rangefuse.simulate(42, out)  # type: ignore[arg-type]
+    assert not out.exists()
+
+
+def test_compare_self_scaled_and_reconstructed(tmp_path: Path) -> None:
+    v, f = uv_sphere(48, 96)
+    same = rangefuse.compare((v, f), (v, f), samples=20_000)
+    for side in ("accuracy", "completeness"):
+        for stat in ("mean", "median", "p95", "max"):
+            assert same[side][stat] < 1e-12
+    assert same["chamfer"] < 1e-12 and same["fscore"]["fscore"] == 1.0
+    assert abs(same["normal_consistency"] - 1.0) < 1e-12
+    topo = same["topology"]
+    assert (topo["vertices"], topo["faces"]) == (len(v), len(f))
+    assert (topo["boundary_loops"], topo["non_manifold_edges"], topo["components"], topo["euler_characteristic"]) == (0, 0, 1, 2)
+    assert topo["watertight"] is True
+    # A sphere larger by e: every statistic is e, the F-score switches at e.
+    e = 0.01
+    big = rangefuse.compare((v, f), (v * (1 + e), f), samples=50_000, threshold=0.5 * e)
+    for side in ("accuracy", "completeness"):
+        for stat in ("mean", "median", "p95", "max"):
+            assert abs(big[side][stat] - e) < 0.01 * e, (side, stat, big[side][stat])
+        assert abs(big[side]["relative"]["mean"] - big[side]["mean"] / big["reference_diagonal"]) < 1e-15
+    assert big["fscore"]["fscore"] == 0.0
+    assert rangefuse.compare((v, f), (v * (1 + e), f), samples=5000, threshold=2 * e)["fscore"]["fscore"] == 1.0
+    # A simulated campaign, reconstructed, against its truth (a Mesh and a path).
+    out = tmp_path / "c"
+    rangefuse.simulate((v * 0.1, f), out, views=6, width=120, height=90)
+    mesh = rangefuse.reconstruct(rangefuse.load(out / "scans.conf"))
+    r = rangefuse.compare(mesh, out / "truth.ply", samples=20_000)
+    assert r["fscore"]["fscore"] > 0.99
+    assert r["relative"]["chamfer"] < 5e-4
+    assert r["normal_consistency"] > 0.99
+    assert r["topology"]["non_manifold_edges"] == 0
+
+
+def test_compare_errors_are_specific(tmp_path: Path) -> None:
+    v, f = uv_sphere(8, 16)
+    with pytest.raises(rangefuse.ParameterError, match="parameter threshold = -1"):
+        rangefuse.compare((v, f), (v, f), threshold=-1.0)
+    with pytest.raises(rangefuse.ParameterError, match="reference: faces have shape"):
+        rangefuse.compare((v, f), (v, f[:, :2]))
+    with pytest.raises(rangefuse.SimulationError, match="reference has no triangles"):
+        rangefuse.compare((v, f), (v, np.zeros((0, 3), dtype=np.int64)))
+    with pytest.raises(rangefuse.ScanNotFoundError):
+        rangefuse.compare((v, f), tmp_path / "none.ply")
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n")
+    with pytest.raises(rangefuse.FormatError, match="bad.obj: line 4: face: vertex index 4 out of range"):
+        rangefuse.compare(bad, (v, f))
+    with pytest.raises(rangefuse.ParameterError, match="mesh: vertex 0: coordinate is NaN"):
+        w = v.copy()
+        w[f[0][0]] = np.nan
+        rangefuse.compare((w, f), (v, f))
