@@ -19,7 +19,10 @@ pub fn params(a: &CompareArgs) -> Result<CompareParams> {
         }
     }
     if a.samples.is_some_and(|n| n > 100_000_000) {
-        bail!("parameter samples = {}: must be at most 100000000", a.samples.unwrap_or(0));
+        bail!(
+            "parameter samples = {}: must be at most 100000000",
+            a.samples.unwrap_or(0)
+        );
     }
     Ok(CompareParams {
         samples: a.samples.unwrap_or(d.samples),
@@ -41,7 +44,9 @@ pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
         bail!("{}: the reference has no triangles", a.reference.display());
     }
     let r = timings
-        .time("compare", || compare_meshes(&mesh, &reference, &params, &bars))
+        .time("compare", || {
+            compare_meshes(&mesh, &reference, &params, &bars)
+        })
         .with_context(|| format!("{} vs {}", a.mesh.display(), a.reference.display()))?;
     if a.json {
         writeln!(out, "{}", r.to_json().pretty())?;
@@ -99,7 +104,11 @@ fn print_table(out: &mut dyn Write, a: &CompareArgs, r: &MeshComparison) -> std:
         c.hausdorff,
         r.relative(c.hausdorff)
     )?;
-    writeln!(out, "{:<20} {:>14.6}", "normal consistency", c.normal_consistency)?;
+    writeln!(
+        out,
+        "{:<20} {:>14.6}",
+        "normal consistency", c.normal_consistency
+    )?;
     writeln!(
         out,
         "F-score at {:.6e} ({:.3e} of the diagonal): precision {:.4}, recall {:.4}, F {:.4}",

@@ -5,9 +5,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use rangefuse::io::read_mesh;
-use rangefuse::simulate::{
-    read_viewpoints, simulate, write_simulation, Layout, SimulateParams,
-};
+use rangefuse::simulate::{read_viewpoints, simulate, write_simulation, Layout, SimulateParams};
 
 use crate::args::{Cli, LayoutArg, SimulateArgs};
 use crate::progress::Bars;
@@ -35,7 +33,9 @@ pub fn parse_axis(text: &str) -> Result<[f64; 3]> {
         .collect::<Result<_, _>>()
         .ok()
         .filter(|v: &Vec<f64>| v.len() == 3)
-        .with_context(|| format!("parameter up = {text}: expected x, y, z, -x, -y, -z or 'ux,uy,uz'"))?;
+        .with_context(|| {
+            format!("parameter up = {text}: expected x, y, z, -x, -y, -z or 'ux,uy,uz'")
+        })?;
     Ok([v[0], v[1], v[2]])
 }
 

@@ -276,12 +276,16 @@ fn simulate_writes_a_campaign_that_compare_scores() {
     assert_eq!(code, 0, "{err}");
     assert!(stdout.starts_with("view "), "{stdout}");
     assert_eq!(stdout.matches("64x48").count(), 4, "{stdout}");
-    assert!(stdout.contains("4 views,") && stdout.contains("seed 3"), "{stdout}");
+    assert!(
+        stdout.contains("4 views,") && stdout.contains("seed 3"),
+        "{stdout}"
+    );
     for stage in ["read mesh", "scan", "write", "total"] {
         assert!(err.contains(stage), "{err}");
     }
     let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("simulation.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("simulation.json")).unwrap())
+            .unwrap();
     assert_eq!(json["views"].as_array().unwrap().len(), 4);
     assert_eq!(json["parameters"]["layout"]["kind"], "turntable");
     assert_eq!(json["parameters"]["layout"]["top"], 1);
@@ -289,7 +293,12 @@ fn simulate_writes_a_campaign_that_compare_scores() {
     assert_eq!(json["parameters"]["outliers"], 0.01);
     assert!(json["mesh"]["path"].as_str().unwrap().ends_with("ball.obj"));
     // The campaign loads like real scans, and the truth compares with itself to zero.
-    let (code, info, err) = run(&["info", out.join("scans.conf").to_str().unwrap(), "--no-spacing", "-q"]);
+    let (code, info, err) = run(&[
+        "info",
+        out.join("scans.conf").to_str().unwrap(),
+        "--no-spacing",
+        "-q",
+    ]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(info.matches("grid        64 x 48").count(), 4, "{info}");
     let truth = out.join("truth.ply");
@@ -313,7 +322,11 @@ fn simulate_writes_a_campaign_that_compare_scores() {
     // The table: a reconstruction-like mesh (the truth reduced to its upper half).
     let half = dir.path().join("half.off");
     let m = rangefuse::shapes::icosphere(4, 0.05);
-    let faces: Vec<_> = m.faces.iter().filter(|f| f.iter().all(|&i| m.vertices[i as usize][2] > -1e-9)).collect();
+    let faces: Vec<_> = m
+        .faces
+        .iter()
+        .filter(|f| f.iter().all(|&i| m.vertices[i as usize][2] > -1e-9))
+        .collect();
     let mut s = format!("OFF\n{} {} 0\n", m.vertices.len(), faces.len());
     for v in &m.vertices {
         s.push_str(&format!("{} {} {}\n", v[0], v[1], v[2]));
@@ -322,9 +335,26 @@ fn simulate_writes_a_campaign_that_compare_scores() {
         s.push_str(&format!("3 {} {} {}\n", f[0], f[1], f[2]));
     }
     std::fs::write(&half, s).unwrap();
-    let (code, stdout, err) = run(&["compare", half.to_str().unwrap(), truth.to_str().unwrap(), "--threshold", "0.001"]);
+    let (code, stdout, err) = run(&[
+        "compare",
+        half.to_str().unwrap(),
+        truth.to_str().unwrap(),
+        "--threshold",
+        "0.001",
+    ]);
     assert_eq!(code, 0, "{err}");
-    for row in ["mean", "median", "p95", "max", "chamfer", "hausdorff", "normal consistency", "F-score at 1.000000e-3", "1 boundary loops", "Euler characteristic 1"] {
+    for row in [
+        "mean",
+        "median",
+        "p95",
+        "max",
+        "chamfer",
+        "hausdorff",
+        "normal consistency",
+        "F-score at 1.000000e-3",
+        "1 boundary loops",
+        "Euler characteristic 1",
+    ] {
         assert!(stdout.contains(row), "{row} missing:\n{stdout}");
     }
     assert!(err.contains("compare"), "{err}");
@@ -342,22 +372,96 @@ fn simulate_and_compare_refuse_bad_input_in_one_line() {
     std::fs::write(&views, "0 0 5\n0 0 five\n").unwrap();
     let (stl, none) = (dir.path().join("m.stl"), dir.path().join("none.ply"));
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["simulate", bad.to_str().unwrap(), "-o", out.to_str().unwrap()], "bad.off: line 5: vertex 2: expected 3 coordinates, found 2"),
-        (vec!["simulate", good.to_str().unwrap(), "-o", out.to_str().unwrap(), "--noise", "-1"], "parameter noise = -1: must be a finite number >= 0"),
-        (vec!["simulate", good.to_str().unwrap(), "-o", out.to_str().unwrap(), "--up", "w"], "parameter up = w"),
-        (vec!["simulate", good.to_str().unwrap(), "-o", out.to_str().unwrap(), "--elevation", "10"], "need --layout turntable"),
-        (vec!["simulate", good.to_str().unwrap(), "-o", out.to_str().unwrap(), "--viewpoints", views.to_str().unwrap()], "views.txt: line 2: 'five' is not a finite number"),
-        (vec!["simulate", stl.to_str().unwrap(), "-o", out.to_str().unwrap()], "m.stl: unsupported mesh (expected .ply, .off or .obj)"),
-        (vec!["compare", good.to_str().unwrap(), none.to_str().unwrap()], "none.ply: cannot read"),
-        (vec!["compare", good.to_str().unwrap(), bad.to_str().unwrap()], "bad.off: line 5"),
-        (vec!["compare", good.to_str().unwrap(), good.to_str().unwrap(), "--threshold", "-0.5"], "parameter threshold = -0.5"),
+        (
+            vec![
+                "simulate",
+                bad.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+            ],
+            "bad.off: line 5: vertex 2: expected 3 coordinates, found 2",
+        ),
+        (
+            vec![
+                "simulate",
+                good.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--noise",
+                "-1",
+            ],
+            "parameter noise = -1: must be a finite number >= 0",
+        ),
+        (
+            vec![
+                "simulate",
+                good.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--up",
+                "w",
+            ],
+            "parameter up = w",
+        ),
+        (
+            vec![
+                "simulate",
+                good.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--elevation",
+                "10",
+            ],
+            "need --layout turntable",
+        ),
+        (
+            vec![
+                "simulate",
+                good.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--viewpoints",
+                views.to_str().unwrap(),
+            ],
+            "views.txt: line 2: 'five' is not a finite number",
+        ),
+        (
+            vec![
+                "simulate",
+                stl.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+            ],
+            "m.stl: unsupported mesh (expected .ply, .off or .obj)",
+        ),
+        (
+            vec!["compare", good.to_str().unwrap(), none.to_str().unwrap()],
+            "none.ply: cannot read",
+        ),
+        (
+            vec!["compare", good.to_str().unwrap(), bad.to_str().unwrap()],
+            "bad.off: line 5",
+        ),
+        (
+            vec![
+                "compare",
+                good.to_str().unwrap(),
+                good.to_str().unwrap(),
+                "--threshold",
+                "-0.5",
+            ],
+            "parameter threshold = -0.5",
+        ),
     ];
     for (args, want) in cases {
         let (code, stdout, err) = run(&args);
         assert_eq!(code, 1, "{args:?}: {err}");
         assert!(stdout.is_empty(), "{stdout}");
         assert_eq!(err.lines().count(), 1, "{err}");
-        assert!(err.starts_with("error: ") && err.contains(want), "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(want),
+            "{args:?}: {err}"
+        );
     }
     assert!(!out.exists(), "nothing is written for bad input");
     let (code, _, _) = run(&["simulate", good.to_str().unwrap()]);

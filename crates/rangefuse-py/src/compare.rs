@@ -44,7 +44,10 @@ pub fn compare<'py>(
     if samples.is_some_and(|n| n > 100_000_000) {
         return Err(errors::parameter_message(
             py,
-            format!("parameter samples = {}: must be at most 100000000", samples.unwrap_or(0)),
+            format!(
+                "parameter samples = {}: must be at most 100000000",
+                samples.unwrap_or(0)
+            ),
         ));
     }
     let d = CompareParams::default();
@@ -54,8 +57,12 @@ pub fn compare<'py>(
         far: threshold,
     };
     let names = (
-        a.path().map(|p| p.display().to_string()).unwrap_or_else(|| "mesh".into()),
-        b.path().map(|p| p.display().to_string()).unwrap_or_else(|| "reference".into()),
+        a.path()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "mesh".into()),
+        b.path()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "reference".into()),
     );
     let result = py.detach(move || {
         let run = || -> Result<String, Failure> {
@@ -79,7 +86,11 @@ pub fn compare<'py>(
             py,
             format!("{}: the reference has no triangles", names.1),
         )),
-        Err(Failure::Metrics(e)) => Err(errors::metrics_error(py, &e, &format!("{} vs {}", names.0, names.1))),
+        Err(Failure::Metrics(e)) => Err(errors::metrics_error(
+            py,
+            &e,
+            &format!("{} vs {}", names.0, names.1),
+        )),
     }
 }
 

@@ -76,16 +76,25 @@ fn arrays<'py>(
     };
     let v = as_array(vertices, "float64")?;
     let v: PyReadonlyArray2<'_, f64> = v.extract().map_err(|_| {
-        errors::parameter_message(py, format!("{name}: vertices must be an (n, 3) array of numbers"))
+        errors::parameter_message(
+            py,
+            format!("{name}: vertices must be an (n, 3) array of numbers"),
+        )
     })?;
     let f = as_array(faces, "int64")?;
     let f: PyReadonlyArray2<'_, i64> = f.extract().map_err(|_| {
-        errors::parameter_message(py, format!("{name}: faces must be an (m, 3) array of integers"))
+        errors::parameter_message(
+            py,
+            format!("{name}: faces must be an (m, 3) array of integers"),
+        )
     })?;
     if v.shape()[1] != 3 && v.shape()[0] > 0 {
         return Err(errors::parameter_message(
             py,
-            format!("{name}: vertices have shape {:?}, expected (n, 3)", v.shape()),
+            format!(
+                "{name}: vertices have shape {:?}, expected (n, 3)",
+                v.shape()
+            ),
         ));
     }
     if f.shape()[1] != 3 && f.shape()[0] > 0 {
@@ -98,7 +107,10 @@ fn arrays<'py>(
     let fs = f.as_slice()?;
     let n = v.shape()[0];
     let vertices: Vec<[f64; 3]> = vs.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    if let Some(i) = vertices.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+    if let Some(i) = vertices
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
         return Err(errors::parameter_message(
             py,
             format!("{name}: vertex {i}: coordinate is NaN or infinite"),

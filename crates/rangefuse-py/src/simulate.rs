@@ -148,7 +148,13 @@ pub fn simulate<'py>(
             let sim = core_simulate(&mesh, &params, &NoProgress).map_err(Failure::Simulate)?;
             write_simulation(&output, &sim, &mesh, source.as_deref(), &NoProgress)
                 .map_err(|e| Failure::Write(e.to_string()))?;
-            Ok(simulation_json(&sim, source.as_deref(), mesh.vertices.len(), mesh.faces.len()).pretty())
+            Ok(simulation_json(
+                &sim,
+                source.as_deref(),
+                mesh.vertices.len(),
+                mesh.faces.len(),
+            )
+            .pretty())
         };
         match threads {
             Some(n) => rangefuse::parallel::with_threads(n, run),
@@ -184,7 +190,8 @@ fn view_specs(py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<Vec<ViewSpec>> {
     let rows: Vec<Vec<f64>> = v.extract().map_err(|_| {
         errors::parameter_message(
             py,
-            "viewpoints: expected a file or rows of 3, 6 or 9 numbers (position [target [up]])".into(),
+            "viewpoints: expected a file or rows of 3, 6 or 9 numbers (position [target [up]])"
+                .into(),
         )
     })?;
     rows.iter()
@@ -193,7 +200,10 @@ fn view_specs(py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<Vec<ViewSpec>> {
             if ![3, 6, 9].contains(&r.len()) {
                 return Err(errors::parameter_message(
                     py,
-                    format!("viewpoints[{i}]: expected 3, 6 or 9 numbers, got {}", r.len()),
+                    format!(
+                        "viewpoints[{i}]: expected 3, 6 or 9 numbers, got {}",
+                        r.len()
+                    ),
                 ));
             }
             let t = |k: usize| [r[k], r[k + 1], r[k + 2]];
@@ -227,6 +237,9 @@ fn axis(py: Python<'_>, u: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
         return Ok(a.map(|c| sign * c));
     }
     u.extract::<[f64; 3]>().map_err(|_| {
-        errors::parameter_message(py, "parameter up: expected an axis name or three numbers".into())
+        errors::parameter_message(
+            py,
+            "parameter up: expected an axis name or three numbers".into(),
+        )
     })
 }

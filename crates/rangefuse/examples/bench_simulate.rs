@@ -20,8 +20,8 @@ use std::time::Instant;
 
 use rangefuse::io::{read_mesh, MeshData};
 use rangefuse::metrics::{
-    compare_meshes, sample_surface, sample_surface_with_faces, CompareParams, Comparer, MeshDistance,
-    MeshReport,
+    compare_meshes, sample_surface, sample_surface_with_faces, CompareParams, Comparer,
+    MeshDistance, MeshReport,
 };
 use rangefuse::shapes::bumpy_sphere;
 use rangefuse::simulate::{write_simulation, RayBvh, Scanner, SimulateParams};
@@ -62,7 +62,10 @@ fn cpu_seconds() -> f64 {
     // stime the 13th, in clock ticks of 1/100 s.
     let rest = stat.rsplit(')').next().unwrap_or("");
     let f: Vec<&str> = rest.split_whitespace().collect();
-    match (f.get(11).and_then(|v| v.parse::<f64>().ok()), f.get(12).and_then(|v| v.parse::<f64>().ok())) {
+    match (
+        f.get(11).and_then(|v| v.parse::<f64>().ok()),
+        f.get(12).and_then(|v| v.parse::<f64>().ok()),
+    ) {
         (Some(u), Some(s)) => (u + s) / 100.0,
         _ => f64::NAN,
     }
@@ -72,7 +75,11 @@ fn cpu_seconds() -> f64 {
 fn machine_cpu_seconds() -> f64 {
     let stat = std::fs::read_to_string("/proc/stat").unwrap_or_default();
     let line = stat.lines().next().unwrap_or("");
-    let v: Vec<f64> = line.split_whitespace().skip(1).filter_map(|w| w.parse().ok()).collect();
+    let v: Vec<f64> = line
+        .split_whitespace()
+        .skip(1)
+        .filter_map(|w| w.parse().ok())
+        .collect();
     // user nice system (idle iowait excluded) irq softirq steal.
     if v.len() >= 8 {
         (v[0] + v[1] + v[2] + v[5] + v[6] + v[7]) / 100.0
@@ -131,21 +138,38 @@ fn run(a: &Args) {
         "| {:<44} | {:>8} | {:^17} | {:>6} | {:>8} | {:>16} |",
         "stage", "median s", "min - max", "cpu s", "others s", "throughput"
     );
-    println!("|{:-<46}|{:-<10}|{:-<19}|{:-<8}|{:-<10}|{:-<18}|", "", "", "", "", "", "");
+    println!(
+        "|{:-<46}|{:-<10}|{:-<19}|{:-<8}|{:-<10}|{:-<18}|",
+        "", "", "", "", "", ""
+    );
     let p = SimulateParams::default();
     let rays = 10.0 * 640.0 * 480.0;
-    show("ray hierarchy build", time(a.runs, || RayBvh::new(&mesh).unwrap()), Some((mesh.faces.len() as f64, "tri")));
+    show(
+        "ray hierarchy build",
+        time(a.runs, || RayBvh::new(&mesh).unwrap()),
+        Some((mesh.faces.len() as f64, "tri")),
+    );
     show(
         "simulate 10 views 640x480 (with build)",
-        time(a.runs, || Scanner::new(&mesh).unwrap().simulate(&p, &NoProgress).unwrap()),
+        time(a.runs, || {
+            Scanner::new(&mesh)
+                .unwrap()
+                .simulate(&p, &NoProgress)
+                .unwrap()
+        }),
         Some((rays, "ray")),
     );
-    let sim = Scanner::new(&mesh).unwrap().simulate(&p, &NoProgress).unwrap();
+    let sim = Scanner::new(&mesh)
+        .unwrap()
+        .simulate(&p, &NoProgress)
+        .unwrap();
     let samples: usize = sim.scans.iter().map(|s| s.stats.samples).sum();
     let dir = tempfile::tempdir().unwrap();
     show(
         &format!("write the folder ({samples} samples)"),
-        time(a.runs, || write_simulation(dir.path(), &sim, &mesh, None, &NoProgress).unwrap()),
+        time(a.runs, || {
+            write_simulation(dir.path(), &sim, &mesh, None, &NoProgress).unwrap()
+        }),
         None,
     );
 
@@ -156,17 +180,37 @@ fn run(a: &Args) {
     let queries = (2 * a.samples + mesh.vertices.len() + other.vertices.len()) as f64;
     show(
         &format!("compare, {} samples each way (all)", a.samples),
-        time(a.runs, || compare_meshes(&other, &mesh, &cp, &NoProgress).unwrap()),
+        time(a.runs, || {
+            compare_meshes(&other, &mesh, &cp, &NoProgress).unwrap()
+        }),
         Some((queries, "query")),
     );
-    show("  prepare the reference", time(a.runs, || Comparer::new(&mesh, &cp).unwrap()), None);
+    show(
+        "  prepare the reference",
+        time(a.runs, || Comparer::new(&mesh, &cp).unwrap()),
+        None,
+    );
     let comparer = Comparer::new(&mesh, &cp).unwrap();
-    show("  compare (build, sample, query)", time(a.runs, || comparer.compare(&other).unwrap()), None);
-    show("  topology", time(a.runs, || MeshReport::new(&other).unwrap()), None);
-    show("  distance hierarchy build", time(a.runs, || MeshDistance::new(&other).unwrap()), Some((other.faces.len() as f64, "tri")));
+    show(
+        "  compare (build, sample, query)",
+        time(a.runs, || comparer.compare(&other).unwrap()),
+        None,
+    );
+    show(
+        "  topology",
+        time(a.runs, || MeshReport::new(&other).unwrap()),
+        None,
+    );
+    show(
+        "  distance hierarchy build",
+        time(a.runs, || MeshDistance::new(&other).unwrap()),
+        Some((other.faces.len() as f64, "tri")),
+    );
     show(
         &format!("  {} random samples", a.samples),
-        time(a.runs, || sample_surface_with_faces(&other, a.samples, 7).unwrap()),
+        time(a.runs, || {
+            sample_surface_with_faces(&other, a.samples, 7).unwrap()
+        }),
         Some((a.samples as f64, "sample")),
     );
     let md = MeshDistance::new(&mesh).unwrap();

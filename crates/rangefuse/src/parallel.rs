@@ -37,10 +37,7 @@ pub fn sort_unstable<T: Ord + Send>(v: &mut [T]) {
 }
 
 /// Sorts `v` in parallel by `cmp` (unstable; see [`sort_unstable`]).
-pub fn sort_unstable_by<T: Send>(
-    v: &mut [T],
-    cmp: impl Fn(&T, &T) -> std::cmp::Ordering + Sync,
-) {
+pub fn sort_unstable_by<T: Send>(v: &mut [T], cmp: impl Fn(&T, &T) -> std::cmp::Ordering + Sync) {
     v.par_sort_unstable_by(cmp);
 }
 

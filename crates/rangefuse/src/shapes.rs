@@ -141,7 +141,11 @@ pub fn bumpy_sphere(rings: usize, segments: usize) -> MeshData {
         for j in 0..segments {
             let ph = std::f64::consts::TAU * j as f64 / segments as f64;
             let s = r(th, ph);
-            v.push([s * th.sin() * ph.cos(), s * th.sin() * ph.sin(), s * th.cos()]);
+            v.push([
+                s * th.sin() * ph.cos(),
+                s * th.sin() * ph.sin(),
+                s * th.cos(),
+            ]);
         }
     }
     v.push([0.0, 0.0, -r(std::f64::consts::PI, 0.0)]);

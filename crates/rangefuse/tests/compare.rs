@@ -10,7 +10,12 @@ use rangefuse::shapes::{cuboid, icosphere};
 use rangefuse::simulate::{simulate, write_simulation, SimulateParams};
 use rangefuse::{load, LoadOptions, NoProgress};
 
-fn run(mesh: &MeshData, reference: &MeshData, samples: usize, threshold: Option<f64>) -> MeshComparison {
+fn run(
+    mesh: &MeshData,
+    reference: &MeshData,
+    samples: usize,
+    threshold: Option<f64>,
+) -> MeshComparison {
     let p = CompareParams {
         samples,
         far: threshold,
@@ -38,14 +43,32 @@ fn a_mesh_against_itself_scores_zero_and_one() {
         }
         assert!(c.chamfer < 1e-12 && c.hausdorff < 1e-12);
         assert_eq!((c.precision, c.recall, c.fscore), (1.0, 1.0, 1.0));
-        assert!((c.normal_consistency - 1.0).abs() < 1e-12, "{}", c.normal_consistency);
+        assert!(
+            (c.normal_consistency - 1.0).abs() < 1e-12,
+            "{}",
+            c.normal_consistency
+        );
         let t = &r.topology;
-        assert_eq!((t.vertices, t.faces), (mesh.vertices.len(), mesh.faces.len()));
-        assert_eq!((t.boundary_loops, t.non_manifold_edges, t.components, t.euler_characteristic), (0, 0, 1, 2));
+        assert_eq!(
+            (t.vertices, t.faces),
+            (mesh.vertices.len(), mesh.faces.len())
+        );
+        assert_eq!(
+            (
+                t.boundary_loops,
+                t.non_manifold_edges,
+                t.components,
+                t.euler_characteristic
+            ),
+            (0, 0, 1, 2)
+        );
         // The default threshold: 1 % of the reference's diagonal.
         assert!((c.threshold - 0.01 * r.diagonal).abs() < 1e-15);
         let j = r.to_json();
-        assert_eq!(j.get("topology").and_then(|t| t.get("watertight")), Some(&true.into()));
+        assert_eq!(
+            j.get("topology").and_then(|t| t.get("watertight")),
+            Some(&true.into())
+        );
     }
 }
 
@@ -97,7 +120,10 @@ fn open_and_split_meshes_report_their_topology() {
     };
     let r = run(&half, &sphere, 20_000, None);
     let t = &r.topology;
-    assert_eq!((t.boundary_loops, t.euler_characteristic, t.components), (1, 1, 1));
+    assert_eq!(
+        (t.boundary_loops, t.euler_characteristic, t.components),
+        (1, 1, 1)
+    );
     assert!(t.unreferenced_vertices > 0);
     // Half the reference is missing: completeness suffers, accuracy does not.
     let c = &r.comparison;
@@ -107,10 +133,15 @@ fn open_and_split_meshes_report_their_topology() {
     // Two spheres: two components, Euler characteristic 4.
     let mut two = sphere.clone();
     let n = two.vertices.len() as u32;
-    two.vertices.extend(sphere.vertices.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
-    two.faces.extend(sphere.faces.iter().map(|f| f.map(|i| i + n)));
+    two.vertices
+        .extend(sphere.vertices.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
+    two.faces
+        .extend(sphere.faces.iter().map(|f| f.map(|i| i + n)));
     let t = run(&two, &sphere, 1000, None).topology;
-    assert_eq!((t.components, t.euler_characteristic, t.boundary_loops), (2, 4, 0));
+    assert_eq!(
+        (t.components, t.euler_characteristic, t.boundary_loops),
+        (2, 4, 0)
+    );
 }
 
 #[test]
@@ -146,7 +177,11 @@ fn simulated_sphere_reconstructs_close_to_its_truth() {
         c.normal_consistency,
         r.topology
     );
-    assert!(c.chamfer < 0.05 * spacing, "{} vs spacing {spacing}", c.chamfer);
+    assert!(
+        c.chamfer < 0.05 * spacing,
+        "{} vs spacing {spacing}",
+        c.chamfer
+    );
     assert!(c.fscore > 0.99, "{}", c.fscore);
     assert!(c.normal_consistency > 0.99, "{}", c.normal_consistency);
     assert_eq!(r.topology.non_manifold_edges, 0);

@@ -156,9 +156,17 @@ fn json_matches_the_files_and_the_poses_put_the_samples_back() {
     let conf = read_conf(&dir.path().join("scans.conf")).unwrap();
     let aln = read_aln(&dir.path().join("scans.aln")).unwrap();
     let truth = read_conf(&dir.path().join("true_poses.conf")).unwrap();
-    assert_eq!((conf.scans.len(), aln.scans.len(), truth.scans.len()), (5, 5, 5));
+    assert_eq!(
+        (conf.scans.len(), aln.scans.len(), truth.scans.len()),
+        (5, 5, 5)
+    );
     let mat = |v: &Value| -> Transform {
-        let a: Vec<f64> = v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let a: Vec<f64> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
         Transform::from_row_major(&a.try_into().unwrap())
     };
     let close = |a: &Transform, b: &Transform, tol: f64| {
@@ -178,9 +186,16 @@ fn json_matches_the_files_and_the_poses_put_the_samples_back() {
         let grid = ply.grid.as_ref().unwrap();
         assert_eq!(grid.width as u64, v["width"].as_u64().unwrap());
         assert_eq!(grid.height as u64, v["height"].as_u64().unwrap());
-        assert_eq!(ply.points.len() as u64, v["counts"]["samples"].as_u64().unwrap());
+        assert_eq!(
+            ply.points.len() as u64,
+            v["counts"]["samples"].as_u64().unwrap()
+        );
         assert_eq!(grid.valid_cells(), ply.points.len());
-        assert_eq!(ply.viewpoint, Some([0.0; 3]), "the scanner sits at the origin");
+        assert_eq!(
+            ply.viewpoint,
+            Some([0.0; 3]),
+            "the scanner sits at the origin"
+        );
         sizes.insert((grid.width, grid.height));
         let c = &v["counts"];
         assert_eq!(
@@ -220,20 +235,36 @@ fn json_matches_the_files_and_the_poses_put_the_samples_back() {
             let want_t = t.apply_point(p);
             for (set, want) in [(&sets[0], want_r), (&sets[1], want_r), (&sets[2], want_t)] {
                 let got = set[i][k];
-                assert!((0..3).all(|a| (got[a] - want[a]).abs() < 1e-6), "{got:?} {want:?}");
+                assert!(
+                    (0..3).all(|a| (got[a] - want[a]).abs() < 1e-6),
+                    "{got:?} {want:?}"
+                );
             }
             let moved = m.apply_point(want_t);
             assert!((0..3).all(|a| (moved[a] - want_r[a]).abs() < 1e-9));
         }
     }
-    assert!(sizes.len() > 1, "resolution spread gives different sizes: {sizes:?}");
+    assert!(
+        sizes.len() > 1,
+        "resolution spread gives different sizes: {sizes:?}"
+    );
     // The scanner's position reaches the loaded range maps.
-    let set = load(&[dir.path().join("true_poses.conf")], &LoadOptions::default(), &NoProgress).unwrap();
+    let set = load(
+        &[dir.path().join("true_poses.conf")],
+        &LoadOptions::default(),
+        &NoProgress,
+    )
+    .unwrap();
     for (rm, v) in set.range_maps.iter().zip(views) {
         let Some(Viewpoint::Position(c)) = rm.viewpoint else {
             panic!("{:?}", rm.viewpoint)
         };
-        let want: Vec<f64> = v["position"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let want: Vec<f64> = v["position"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
         assert!((0..3).all(|a| (c[a] + set.origin[a] - want[a]).abs() < 1e-9));
     }
     // truth.ply is the mesh, in its frame.
@@ -245,9 +276,11 @@ fn json_matches_the_files_and_the_poses_put_the_samples_back() {
         .zip(&mesh.vertices)
         .all(|(a, b)| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-7)));
     // No temporary file is left behind.
-    assert!(std::fs::read_dir(dir.path())
+    assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e
         .unwrap()
-        .all(|e| !e.unwrap().file_name().to_string_lossy().starts_with('.')));
+        .file_name()
+        .to_string_lossy()
+        .starts_with('.')));
 }
 
 #[test]
@@ -265,7 +298,11 @@ fn same_seed_same_campaign_for_any_thread_count() {
     let a = simulate(&mesh, &p, &NoProgress).unwrap();
     let b = parallel::with_threads(1, || simulate(&mesh, &p, &NoProgress).unwrap());
     let c = parallel::with_threads(3, || simulate(&mesh, &p, &NoProgress).unwrap());
-    for (x, y) in a.scans.iter().zip(b.scans.iter().chain(c.scans.iter()).take(3)) {
+    for (x, y) in a
+        .scans
+        .iter()
+        .zip(b.scans.iter().chain(c.scans.iter()).take(3))
+    {
         assert_eq!(x.points, y.points);
         assert_eq!(x.grid, y.grid);
         assert_eq!(x.registered_pose, y.registered_pose);
@@ -273,7 +310,15 @@ fn same_seed_same_campaign_for_any_thread_count() {
     for (x, y) in a.scans.iter().zip(&c.scans) {
         assert_eq!(x.points, y.points);
     }
-    let d = simulate(&mesh, &SimulateParams { seed: 6, ..p.clone() }, &NoProgress).unwrap();
+    let d = simulate(
+        &mesh,
+        &SimulateParams {
+            seed: 6,
+            ..p.clone()
+        },
+        &NoProgress,
+    )
+    .unwrap();
     assert_ne!(a.scans[1].points, d.scans[1].points);
 }
 
@@ -298,7 +343,10 @@ fn outliers_lie_on_their_rays_and_count_as_asked() {
                 assert!(d < 1e-6);
             }
         }
-        assert_eq!(s.is_outlier.iter().filter(|&&o| o).count(), s.stats.outliers);
+        assert_eq!(
+            s.is_outlier.iter().filter(|&&o| o).count(),
+            s.stats.outliers
+        );
     }
 }
 
@@ -306,7 +354,12 @@ fn outliers_lie_on_their_rays_and_count_as_asked() {
 fn grazing_dropout_and_discontinuity_mask() {
     // A square seen at 80 degrees from its normal: gone at max_angle 75, kept at 85.
     let square = MeshData {
-        vertices: vec![[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]],
+        vertices: vec![
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+        ],
         faces: vec![[0, 1, 2], [0, 2, 3]],
         degenerate_faces: 0,
     };
@@ -325,13 +378,26 @@ fn grazing_dropout_and_discontinuity_mask() {
     let e = simulate(&square, &p, &NoProgress).unwrap_err();
     assert!(matches!(e, SimulateError::EmptyView { view: 0, .. }), "{e}");
     assert!(e.to_string().starts_with("view 0 at ["), "{e}");
-    let kept = simulate(&square, &SimulateParams { max_angle: 85.0, ..p.clone() }, &NoProgress).unwrap();
+    let kept = simulate(
+        &square,
+        &SimulateParams {
+            max_angle: 85.0,
+            ..p.clone()
+        },
+        &NoProgress,
+    )
+    .unwrap();
     assert!(kept.scans[0].stats.samples > 100);
 
     // A small square 0.5 in front of a big one, seen head on: its outline is masked on
     // both sides, one pixel each (two with width 2).
     let mut scene = square.clone();
-    scene.vertices.extend([[-0.3, -0.3, 0.5], [0.3, -0.3, 0.5], [0.3, 0.3, 0.5], [-0.3, 0.3, 0.5]]);
+    scene.vertices.extend([
+        [-0.3, -0.3, 0.5],
+        [0.3, -0.3, 0.5],
+        [0.3, 0.3, 0.5],
+        [-0.3, 0.3, 0.5],
+    ]);
     scene.faces.extend([[4, 5, 6], [4, 6, 7]]);
     let front = ViewSpec {
         position: [0.0, 0.0, 4.0],
@@ -345,14 +411,28 @@ fn grazing_dropout_and_discontinuity_mask() {
         ..exact(1)
     };
     let s1 = simulate(&scene, &p, &NoProgress).unwrap().scans.remove(0);
-    let s2 = simulate(&scene, &SimulateParams { discontinuity_width: 2, ..p.clone() }, &NoProgress)
-        .unwrap()
-        .scans
-        .remove(0);
-    let s0 = simulate(&scene, &SimulateParams { discontinuity: 0.0, ..p.clone() }, &NoProgress)
-        .unwrap()
-        .scans
-        .remove(0);
+    let s2 = simulate(
+        &scene,
+        &SimulateParams {
+            discontinuity_width: 2,
+            ..p.clone()
+        },
+        &NoProgress,
+    )
+    .unwrap()
+    .scans
+    .remove(0);
+    let s0 = simulate(
+        &scene,
+        &SimulateParams {
+            discontinuity: 0.0,
+            ..p.clone()
+        },
+        &NoProgress,
+    )
+    .unwrap()
+    .scans
+    .remove(0);
     assert_eq!(s0.stats.masked_discontinuity, 0);
     // The front square spans about 0.6 / (3.5 tan 20) * 100 = 47 pixels a side: its
     // outline, inside and out, is about 4 * 2 * 47 pixels.
@@ -371,7 +451,14 @@ fn grazing_dropout_and_discontinuity_mask() {
 fn scaled_mesh_is_scanned_and_written_scaled() {
     let mesh = icosphere(3, 1.0);
     let dir = tempfile::tempdir().unwrap();
-    let sim = run(&mesh, &SimulateParams { scale: 2.0, ..exact(2) }, dir.path());
+    let sim = run(
+        &mesh,
+        &SimulateParams {
+            scale: 2.0,
+            ..exact(2)
+        },
+        dir.path(),
+    );
     assert!((sim.diagonal - 2.0 * 2.0 * 3f64.sqrt()).abs() < 0.1);
     let t = read_ply(&dir.path().join("truth.ply")).unwrap();
     assert!(t

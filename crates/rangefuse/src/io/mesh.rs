@@ -129,8 +129,13 @@ mod tests {
         let stl = d.path().join("t.stl");
         std::fs::write(&stl, "solid").unwrap();
         let e = read_mesh(&stl).unwrap_err().to_string();
-        assert!(e.contains("t.stl") && e.contains(".ply, .off or .obj"), "{e}");
-        let e = read_mesh(&d.path().join("none.obj")).unwrap_err().to_string();
+        assert!(
+            e.contains("t.stl") && e.contains(".ply, .off or .obj"),
+            "{e}"
+        );
+        let e = read_mesh(&d.path().join("none.obj"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("none.obj: cannot read"), "{e}");
     }
 }

@@ -58,10 +58,23 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<MeshData, LoadError> {
                 let mut p = [0.0; 3];
                 for (axis, slot) in p.iter_mut().enumerate() {
                     let Some(w) = t.next() else {
-                        return Err(err(number, format!("vertex {}: expected 3 coordinates, found {axis}", mesh.vertices.len() + 1)));
+                        return Err(err(
+                            number,
+                            format!(
+                                "vertex {}: expected 3 coordinates, found {axis}",
+                                mesh.vertices.len() + 1
+                            ),
+                        ));
                     };
                     *slot = finite(w).ok_or_else(|| {
-                        err(number, format!("vertex {}: '{}' is not a finite number", mesh.vertices.len() + 1, shown(w)))
+                        err(
+                            number,
+                            format!(
+                                "vertex {}: '{}' is not a finite number",
+                                mesh.vertices.len() + 1,
+                                shown(w)
+                            ),
+                        )
                     })?;
                 }
                 mesh.vertices.push(p);
@@ -73,9 +86,19 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<MeshData, LoadError> {
                     let idx = std::str::from_utf8(v)
                         .ok()
                         .and_then(|s| s.parse::<i64>().ok())
-                        .ok_or_else(|| err(number, format!("face: '{}' is not a vertex index", shown(w))))?;
+                        .ok_or_else(|| {
+                            err(
+                                number,
+                                format!("face: '{}' is not a vertex index", shown(w)),
+                            )
+                        })?;
                     let resolved = match idx {
-                        0 => return Err(err(number, "face: vertex index 0 (OBJ indices start at 1)".into())),
+                        0 => {
+                            return Err(err(
+                                number,
+                                "face: vertex index 0 (OBJ indices start at 1)".into(),
+                            ))
+                        }
                         i if i < 0 => {
                             let r = mesh.vertices.len() as i64 + i;
                             if r < 0 {
@@ -101,7 +124,10 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<MeshData, LoadError> {
         poly.clear();
         for &c in &corners[first..first + n] {
             if c as usize >= nv || c > u32::MAX as i64 {
-                return Err(err(line, format!("face: vertex index {} out of range ({nv} vertices)", c + 1)));
+                return Err(err(
+                    line,
+                    format!("face: vertex index {} out of range ({nv} vertices)", c + 1),
+                ));
             }
             poly.push(c as u32);
         }

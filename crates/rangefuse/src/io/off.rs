@@ -34,18 +34,31 @@ pub fn parse_off(bytes: &[u8], path: &Path) -> Result<MeshData, LoadError> {
         .filter(|(_, l)| tokens(l).next().is_some());
 
     let Some((kline, first)) = lines.next() else {
-        return Err(LoadError::format(path, "file", "empty file (expected 'OFF')"));
+        return Err(LoadError::format(
+            path,
+            "file",
+            "empty file (expected 'OFF')",
+        ));
     };
     let mut words: Vec<&[u8]> = tokens(first).collect();
     let keyword = words.remove(0);
     check_keyword(keyword).map_err(|m| err(kline, m))?;
-    if words.first().is_some_and(|w| w.eq_ignore_ascii_case(b"BINARY")) {
-        return Err(err(kline, "binary OFF is not supported (convert it to ASCII OFF, PLY or OBJ)".into()));
+    if words
+        .first()
+        .is_some_and(|w| w.eq_ignore_ascii_case(b"BINARY"))
+    {
+        return Err(err(
+            kline,
+            "binary OFF is not supported (convert it to ASCII OFF, PLY or OBJ)".into(),
+        ));
     }
     // The counts: on the keyword line, else on the next non-empty line.
     let (cline, counts) = if words.is_empty() {
         let Some((l, text)) = lines.next() else {
-            return Err(err(kline, "file ends before the vertex and face counts".into()));
+            return Err(err(
+                kline,
+                "file ends before the vertex and face counts".into(),
+            ));
         };
         (l, tokens(text).collect::<Vec<_>>())
     } else {
@@ -54,14 +67,22 @@ pub fn parse_off(bytes: &[u8], path: &Path) -> Result<MeshData, LoadError> {
     if counts.len() < 2 {
         return Err(err(
             cline,
-            format!("expected '#vertices #faces #edges', found {} numbers", counts.len()),
+            format!(
+                "expected '#vertices #faces #edges', found {} numbers",
+                counts.len()
+            ),
         ));
     }
     let count = |t: &[u8], what: &str| -> Result<usize, LoadError> {
         std::str::from_utf8(t)
             .ok()
             .and_then(|s| s.parse::<usize>().ok())
-            .ok_or_else(|| err(cline, format!("{what} count '{}' is not a non-negative integer", shown(t))))
+            .ok_or_else(|| {
+                err(
+                    cline,
+                    format!("{what} count '{}' is not a non-negative integer", shown(t)),
+                )
+            })
     };
     let nv = count(counts[0], "vertex")?;
     let nf = count(counts[1], "face")?;
@@ -93,10 +114,17 @@ pub fn parse_off(bytes: &[u8], path: &Path) -> Result<MeshData, LoadError> {
         let mut p = [0.0; 3];
         for (axis, slot) in p.iter_mut().enumerate() {
             let Some(w) = t.next() else {
-                return Err(err(l, format!("vertex {k}: expected 3 coordinates, found {axis}")));
+                return Err(err(
+                    l,
+                    format!("vertex {k}: expected 3 coordinates, found {axis}"),
+                ));
             };
-            *slot = finite(w)
-                .ok_or_else(|| err(l, format!("vertex {k}: '{}' is not a finite number", shown(w))))?;
+            *slot = finite(w).ok_or_else(|| {
+                err(
+                    l,
+                    format!("vertex {k}: '{}' is not a finite number", shown(w)),
+                )
+            })?;
         }
         mesh.vertices.push(p);
     }
@@ -113,18 +141,37 @@ pub fn parse_off(bytes: &[u8], path: &Path) -> Result<MeshData, LoadError> {
         let n = std::str::from_utf8(n)
             .ok()
             .and_then(|s| s.parse::<usize>().ok())
-            .ok_or_else(|| err(l, format!("face {k}: vertex count '{}' is not a non-negative integer", shown(n))))?;
+            .ok_or_else(|| {
+                err(
+                    l,
+                    format!(
+                        "face {k}: vertex count '{}' is not a non-negative integer",
+                        shown(n)
+                    ),
+                )
+            })?;
         poly.clear();
         for m in 0..n {
             let Some(w) = t.next() else {
-                return Err(err(l, format!("face {k}: announces {n} vertices, found {m}")));
+                return Err(err(
+                    l,
+                    format!("face {k}: announces {n} vertices, found {m}"),
+                ));
             };
             let i = std::str::from_utf8(w)
                 .ok()
                 .and_then(|s| s.parse::<i64>().ok())
-                .ok_or_else(|| err(l, format!("face {k}: '{}' is not an integer vertex index", shown(w))))?;
+                .ok_or_else(|| {
+                    err(
+                        l,
+                        format!("face {k}: '{}' is not an integer vertex index", shown(w)),
+                    )
+                })?;
             if i < 0 || i as usize >= nv {
-                return Err(err(l, format!("face {k}: vertex index {i} out of range ({nv} vertices)")));
+                return Err(err(
+                    l,
+                    format!("face {k}: vertex index {i} out of range ({nv} vertices)"),
+                ));
             }
             poly.push(i as u32);
         }
@@ -137,16 +184,24 @@ pub fn parse_off(bytes: &[u8], path: &Path) -> Result<MeshData, LoadError> {
 fn check_keyword(k: &[u8]) -> Result<(), String> {
     let s = String::from_utf8_lossy(k);
     let Some(prefix) = s.strip_suffix("OFF") else {
-        return Err(format!("expected 'OFF' (or COFF, NOFF, ...), found '{}'", shown(k)));
+        return Err(format!(
+            "expected 'OFF' (or COFF, NOFF, ...), found '{}'",
+            shown(k)
+        ));
     };
     let rest = prefix.strip_prefix("ST").unwrap_or(prefix);
     let rest = rest.strip_prefix('C').unwrap_or(rest);
     let rest = rest.strip_prefix('N').unwrap_or(rest);
     if rest == "4" || rest == "n" || rest == "4n" {
-        return Err(format!("'{s}' (points of other dimensions than 3) is not supported"));
+        return Err(format!(
+            "'{s}' (points of other dimensions than 3) is not supported"
+        ));
     }
     if !rest.is_empty() {
-        return Err(format!("expected 'OFF' (or COFF, NOFF, ...), found '{}'", shown(k)));
+        return Err(format!(
+            "expected 'OFF' (or COFF, NOFF, ...), found '{}'",
+            shown(k)
+        ));
     }
     Ok(())
 }
@@ -180,22 +235,64 @@ mod tests {
         let cases = [
             ("", "m.off: file: empty file"),
             ("PLY\n", "m.off: line 1: expected 'OFF'"),
-            ("4OFF\n", "m.off: line 1: '4OFF' (points of other dimensions than 3) is not supported"),
+            (
+                "4OFF\n",
+                "m.off: line 1: '4OFF' (points of other dimensions than 3) is not supported",
+            ),
             ("OFF BINARY\n", "m.off: line 1: binary OFF is not supported"),
-            ("OFF\n", "m.off: line 1: file ends before the vertex and face counts"),
-            ("OFF\n3\n", "m.off: line 2: expected '#vertices #faces #edges', found 1 numbers"),
-            ("OFF\n-3 1 0\n", "m.off: line 2: vertex count '-3' is not a non-negative integer"),
+            (
+                "OFF\n",
+                "m.off: line 1: file ends before the vertex and face counts",
+            ),
+            (
+                "OFF\n3\n",
+                "m.off: line 2: expected '#vertices #faces #edges', found 1 numbers",
+            ),
+            (
+                "OFF\n-3 1 0\n",
+                "m.off: line 2: vertex count '-3' is not a non-negative integer",
+            ),
             ("OFF\n3 1 x\n", "m.off: line 2: edge count 'x'"),
-            ("OFF\n99999999 1 0\n0 0 0\n", "m.off: line 2: counts 99999999 vertices and 1 faces are more than the file holds"),
-            ("OFF\n3 1 0\n0 0 0\n1 0\n0 1 0\n3 0 1 2\n", "m.off: line 4: vertex 1: expected 3 coordinates, found 2"),
-            ("OFF\n3 1 0\n0 0 0\n1 0 nan\n0 1 0\n3 0 1 2\n", "m.off: line 4: vertex 1: 'nan' is not a finite number"),
-            ("OFF\n3 1 0\n0 0 0\n1 0 0\n", "m.off: line 5: file ends after 2 of 3 vertices"),
-            ("OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "m.off: line 7: file ends after 1 of 2 faces"),
-            ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "m.off: line 6: face 0: vertex index 3 out of range (3 vertices)"),
-            ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n", "m.off: line 6: face 0: vertex index -1 out of range"),
-            ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2\n", "m.off: line 6: face 0: announces 4 vertices, found 3"),
-            ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n", "m.off: line 6: face 0: '1.5' is not an integer vertex index"),
-            ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\nthree 0 1 2\n", "m.off: line 6: face 0: vertex count 'three'"),
+            (
+                "OFF\n99999999 1 0\n0 0 0\n",
+                "m.off: line 2: counts 99999999 vertices and 1 faces are more than the file holds",
+            ),
+            (
+                "OFF\n3 1 0\n0 0 0\n1 0\n0 1 0\n3 0 1 2\n",
+                "m.off: line 4: vertex 1: expected 3 coordinates, found 2",
+            ),
+            (
+                "OFF\n3 1 0\n0 0 0\n1 0 nan\n0 1 0\n3 0 1 2\n",
+                "m.off: line 4: vertex 1: 'nan' is not a finite number",
+            ),
+            (
+                "OFF\n3 1 0\n0 0 0\n1 0 0\n",
+                "m.off: line 5: file ends after 2 of 3 vertices",
+            ),
+            (
+                "OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+                "m.off: line 7: file ends after 1 of 2 faces",
+            ),
+            (
+                "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
+                "m.off: line 6: face 0: vertex index 3 out of range (3 vertices)",
+            ),
+            (
+                "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n",
+                "m.off: line 6: face 0: vertex index -1 out of range",
+            ),
+            (
+                "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2\n",
+                "m.off: line 6: face 0: announces 4 vertices, found 3",
+            ),
+            (
+                "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n",
+                "m.off: line 6: face 0: '1.5' is not an integer vertex index",
+            ),
+            (
+                "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\nthree 0 1 2\n",
+                "m.off: line 6: face 0: vertex count 'three'",
+            ),
         ];
         for (text, want) in cases {
             let e = parse(text).unwrap_err();

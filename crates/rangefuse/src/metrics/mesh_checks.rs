@@ -368,10 +368,19 @@ mod tests {
         // Without the z = 0 side as well: a tube with two loops.
         let tube: Vec<[u32; 3]> = f[2..].to_vec();
         let t = report(&v, &tube);
-        assert_eq!((t.boundary_edges, t.boundary_loops, t.euler_characteristic), (8, 2, 0));
+        assert_eq!(
+            (t.boundary_edges, t.boundary_loops, t.euler_characteristic),
+            (8, 2, 0)
+        );
         // Two triangles touching at one vertex: two loops through it.
         let bow = report(
-            &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0]],
+            &[
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [-1.0, -1.0, 0.0],
+            ],
             &[[0, 1, 2], [0, 3, 4]],
         );
         assert_eq!((bow.boundary_loops, bow.non_manifold_vertices), (2, 1));

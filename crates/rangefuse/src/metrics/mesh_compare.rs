@@ -116,7 +116,10 @@ impl MeshComparison {
                     .with("duplicated_vertices", t.duplicated_vertices)
                     .with("unreferenced_vertices", t.unreferenced_vertices)
                     .with("degenerate_faces", t.degenerate_faces)
-                    .with("inconsistently_oriented_edges", t.inconsistently_oriented_edges)
+                    .with(
+                        "inconsistently_oriented_edges",
+                        t.inconsistently_oriented_edges,
+                    )
                     .with("watertight", t.is_watertight()),
             )
     }

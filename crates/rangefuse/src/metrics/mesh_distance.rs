@@ -88,7 +88,9 @@ impl Node {
     fn distance_squared(&self, q: &[f64; 3]) -> f64 {
         let mut d2 = 0.0;
         for k in 0..3 {
-            let d = (self.lo[k] as f64 - q[k]).max(q[k] - self.hi[k] as f64).max(0.0);
+            let d = (self.lo[k] as f64 - q[k])
+                .max(q[k] - self.hi[k] as f64)
+                .max(0.0);
             d2 += d * d;
         }
         d2

@@ -394,7 +394,10 @@ mod tests {
         assert!((c.chamfer - 0.25).abs() < 1e-12 && (c.hausdorff - 0.25).abs() < 1e-12);
         // Parallel: normals agree; every distance is beyond the threshold 0.2.
         assert!((c.normal_consistency - 1.0).abs() < 1e-12);
-        assert_eq!((c.precision, c.recall, c.fscore, c.threshold), (0.0, 0.0, 0.0, 0.2));
+        assert_eq!(
+            (c.precision, c.recall, c.fscore, c.threshold),
+            (0.0, 0.0, 0.0, 0.2)
+        );
         let c = compare(
             &MeshView::new(&ov, &of),
             &MeshView::new(&rv, &rf),

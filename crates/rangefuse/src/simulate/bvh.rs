@@ -560,7 +560,9 @@ mod tests {
             let size = if i % 40 == 0 { 0.6 } else { 0.05 };
             let base = v.len() as u32;
             for j in 0..3 {
-                v.push([0, 1, 2].map(|k| c[k] + size * (r.unit((9 * i + 3 + j * 2 + k) as u64 + 1000 * n as u64) - 0.5)));
+                v.push([0, 1, 2].map(|k| {
+                    c[k] + size * (r.unit((9 * i + 3 + j * 2 + k) as u64 + 1000 * n as u64) - 0.5)
+                }));
             }
             if i % 31 == 0 {
                 f.push([base, base, base + 1]);
@@ -596,7 +598,12 @@ mod tests {
                         // The same triangle, or one hit at the same distance (edges).
                         assert!((h.t - t).abs() <= 1e-5 * t.max(1.0), "{q}: {} vs {t}", h.t);
                         if h.face != face {
-                            let other = intersect_brute(&MeshView::new(&v, &f[h.face as usize..h.face as usize + 1]), o, d).unwrap();
+                            let other = intersect_brute(
+                                &MeshView::new(&v, &f[h.face as usize..h.face as usize + 1]),
+                                o,
+                                d,
+                            )
+                            .unwrap();
                             assert!(other.is_some_and(|(t2, _)| (t2 - t).abs() < 1e-5), "{q}");
                         }
                     }
@@ -644,7 +651,8 @@ mod tests {
                     .map(|k| {
                         let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
                         *mid.entry((a, b)).or_insert_with(|| {
-                            let p = normalize([0, 1, 2].map(|i| v[a as usize][i] + v[b as usize][i]));
+                            let p =
+                                normalize([0, 1, 2].map(|i| v[a as usize][i] + v[b as usize][i]));
                             v.push(p);
                             (v.len() - 1) as u32
                         })
@@ -681,10 +689,16 @@ mod tests {
             assert!(inner.is_some_and(|h| (h.t - 1.0).abs() < 0.01));
         }
         // A ray that stops short, and one pointing away, miss.
-        assert!(bvh.intersect([3.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 1.5).is_none());
-        assert!(bvh.intersect([3.0, 0.0, 0.0], [1.0, 0.0, 0.0], f64::INFINITY).is_none());
+        assert!(bvh
+            .intersect([3.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 1.5)
+            .is_none());
+        assert!(bvh
+            .intersect([3.0, 0.0, 0.0], [1.0, 0.0, 0.0], f64::INFINITY)
+            .is_none());
         // Axis-aligned rays (infinite inverse components) hit exactly.
-        let h = bvh.intersect([0.0, 0.0, 5.0], [0.0, 0.0, -1.0], f64::INFINITY).unwrap();
+        let h = bvh
+            .intersect([0.0, 0.0, 5.0], [0.0, 0.0, -1.0], f64::INFINITY)
+            .unwrap();
         assert!((h.t - 4.0).abs() < 1e-12, "{}", h.t);
     }
 

@@ -124,7 +124,14 @@ mod tests {
 
     #[test]
     fn look_at_centre_ray_hits_the_target_and_up_is_up() {
-        let c = Camera::look_at([3.0, 1.0, 2.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0], 640, 480, 40.0);
+        let c = Camera::look_at(
+            [3.0, 1.0, 2.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            640,
+            480,
+            40.0,
+        );
         assert_eq!(c.pose.check_rigid(), Ok(RigidCheck::Rigid));
         assert!(c.pose.det3() > 0.0);
         // The optical axis (-z) points at the target.

@@ -92,6 +92,11 @@ mod tests {
         .transform()
         .apply_point([1.0, 0.0, 0.0]);
         assert!((q[0] - 1.0).abs() < 1e-12 && (q[1] - 1.0).abs() < 1e-12);
-        assert!(Misalignment::none([0.0; 3]).transform().apply_point([3.0, 4.0, 5.0]) == [3.0, 4.0, 5.0]);
+        assert!(
+            Misalignment::none([0.0; 3])
+                .transform()
+                .apply_point([3.0, 4.0, 5.0])
+                == [3.0, 4.0, 5.0]
+        );
     }
 }

@@ -88,7 +88,13 @@ pub fn write_simulation<S: Surface + ?Sized>(
     };
     progress.start("writing", sim.scans.len() as u64 + 1);
     let written: Vec<Result<(), WriteError>> = parallel::map_indexed(sim.scans.len(), |i| {
-        let r = write_scan(&files.scans[i], &sim.scans[i], i, sim.scans.len(), sim.params.seed);
+        let r = write_scan(
+            &files.scans[i],
+            &sim.scans[i],
+            i,
+            sim.scans.len(),
+            sim.params.seed,
+        );
         progress.advance(1);
         r
     });
@@ -98,7 +104,11 @@ pub fn write_simulation<S: Surface + ?Sized>(
     progress.finish();
 
     let file = |s: &SimulatedScan| format!("{}.ply", s.name);
-    let registered: Vec<_> = sim.scans.iter().map(|s| (file(s), s.registered_pose)).collect();
+    let registered: Vec<_> = sim
+        .scans
+        .iter()
+        .map(|s| (file(s), s.registered_pose))
+        .collect();
     let truth: Vec<_> = sim.scans.iter().map(|s| (file(s), s.camera.pose)).collect();
     write_text(&files.conf, &conf_text(&registered))?;
     write_text(&files.aln, &aln_text(&registered))?;
@@ -109,7 +119,13 @@ pub fn write_simulation<S: Surface + ?Sized>(
 }
 
 /// Writes one view's PLY: f32 samples in the scan frame, its grid and camera.
-fn write_scan(path: &Path, s: &SimulatedScan, i: usize, n: usize, seed: u64) -> Result<(), WriteError> {
+fn write_scan(
+    path: &Path,
+    s: &SimulatedScan,
+    i: usize,
+    n: usize,
+    seed: u64,
+) -> Result<(), WriteError> {
     let mut out = PlyOutput::points(Positions::F32(&s.points));
     out.grid = Some(&s.grid);
     out.camera = Some(PlyCamera::at_origin(
@@ -142,7 +158,8 @@ fn write_truth<S: Surface + ?Sized>(path: &Path, mesh: &S, scale: f64) -> Result
     };
     let mut out = PlyOutput::points(positions);
     out.faces = mesh.faces();
-    out.comments.push("ground truth of a simulated scanning campaign".into());
+    out.comments
+        .push("ground truth of a simulated scanning campaign".into());
     write_ply(path, &out, Encoding::BinaryLittleEndian)
 }
 

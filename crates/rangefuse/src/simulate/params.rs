@@ -197,7 +197,11 @@ impl SimulateParams {
             }
         }
         if !(self.fov > 0.0 && self.fov < 170.0) {
-            return bad("fov", self.fov.to_string(), "must be between 0 and 170 degrees");
+            return bad(
+                "fov",
+                self.fov.to_string(),
+                "must be between 0 and 170 degrees",
+            );
         }
         let positive = [("distance", self.distance), ("scale", Some(self.scale))];
         for (name, v) in positive {
@@ -245,10 +249,18 @@ impl SimulateParams {
             );
         }
         if !(0.0..=1.0).contains(&self.outliers) {
-            return bad("outliers", self.outliers.to_string(), "must be between 0 and 1");
+            return bad(
+                "outliers",
+                self.outliers.to_string(),
+                "must be between 0 and 1",
+            );
         }
         if unit(self.up).is_none() {
-            return bad("up", format!("{:?}", self.up), "must be a finite, non-zero vector");
+            return bad(
+                "up",
+                format!("{:?}", self.up),
+                "must be a finite, non-zero vector",
+            );
         }
         match &self.layout {
             Layout::Sphere => {}
@@ -263,7 +275,11 @@ impl SimulateParams {
                     }
                 }
                 if *top > self.views {
-                    return bad("top", top.to_string(), "must be at most the number of views");
+                    return bad(
+                        "top",
+                        top.to_string(),
+                        "must be at most the number of views",
+                    );
                 }
             }
             Layout::Given(specs) => {
@@ -300,24 +316,94 @@ mod tests {
     fn defaults_pass_and_each_bad_value_is_named() {
         SimulateParams::default().validate().unwrap();
         let cases: Vec<(SimulateParams, &str)> = vec![
-            (SimulateParams { views: 0, ..Default::default() }, "parameter views = 0"),
-            (SimulateParams { width: 1, ..Default::default() }, "parameter width = 1"),
-            (SimulateParams { fov: 180.0, ..Default::default() }, "parameter fov = 180"),
-            (SimulateParams { distance: Some(-1.0), ..Default::default() }, "parameter distance = -1"),
-            (SimulateParams { noise: Some(f64::NAN), ..Default::default() }, "parameter noise = NaN"),
-            (SimulateParams { max_angle: 95.0, ..Default::default() }, "parameter max_angle = 95"),
-            (SimulateParams { resolution_spread: 1.0, ..Default::default() }, "parameter resolution_spread = 1"),
-            (SimulateParams { outliers: 1.5, ..Default::default() }, "parameter outliers = 1.5"),
-            (SimulateParams { up: [0.0; 3], ..Default::default() }, "parameter up = [0.0, 0.0, 0.0]"),
-            (SimulateParams { scale: 0.0, ..Default::default() }, "parameter scale = 0"),
             (
                 SimulateParams {
-                    layout: Layout::Turntable { elevation: 10.0, top: 11, top_elevation: 60.0 },
+                    views: 0,
+                    ..Default::default()
+                },
+                "parameter views = 0",
+            ),
+            (
+                SimulateParams {
+                    width: 1,
+                    ..Default::default()
+                },
+                "parameter width = 1",
+            ),
+            (
+                SimulateParams {
+                    fov: 180.0,
+                    ..Default::default()
+                },
+                "parameter fov = 180",
+            ),
+            (
+                SimulateParams {
+                    distance: Some(-1.0),
+                    ..Default::default()
+                },
+                "parameter distance = -1",
+            ),
+            (
+                SimulateParams {
+                    noise: Some(f64::NAN),
+                    ..Default::default()
+                },
+                "parameter noise = NaN",
+            ),
+            (
+                SimulateParams {
+                    max_angle: 95.0,
+                    ..Default::default()
+                },
+                "parameter max_angle = 95",
+            ),
+            (
+                SimulateParams {
+                    resolution_spread: 1.0,
+                    ..Default::default()
+                },
+                "parameter resolution_spread = 1",
+            ),
+            (
+                SimulateParams {
+                    outliers: 1.5,
+                    ..Default::default()
+                },
+                "parameter outliers = 1.5",
+            ),
+            (
+                SimulateParams {
+                    up: [0.0; 3],
+                    ..Default::default()
+                },
+                "parameter up = [0.0, 0.0, 0.0]",
+            ),
+            (
+                SimulateParams {
+                    scale: 0.0,
+                    ..Default::default()
+                },
+                "parameter scale = 0",
+            ),
+            (
+                SimulateParams {
+                    layout: Layout::Turntable {
+                        elevation: 10.0,
+                        top: 11,
+                        top_elevation: 60.0,
+                    },
                     ..Default::default()
                 },
                 "parameter top = 11",
             ),
-            (SimulateParams { layout: Layout::Given(vec![]), ..Default::default() }, "parameter views = 0"),
+            (
+                SimulateParams {
+                    layout: Layout::Given(vec![]),
+                    ..Default::default()
+                },
+                "parameter views = 0",
+            ),
         ];
         for (p, want) in cases {
             let e = p.validate().unwrap_err().to_string();

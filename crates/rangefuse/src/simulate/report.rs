@@ -16,7 +16,12 @@ pub const FORMAT_VERSION: i64 = 1;
 
 /// The description of `sim`; `source` is the scanned mesh's file, `vertices` and `faces`
 /// its counts.
-pub fn simulation_json(sim: &Simulation, source: Option<&Path>, vertices: usize, faces: usize) -> Json {
+pub fn simulation_json(
+    sim: &Simulation,
+    source: Option<&Path>,
+    vertices: usize,
+    faces: usize,
+) -> Json {
     let mesh = Json::object()
         .with("path", source.map(|p| p.display().to_string()))
         .with("vertices", vertices)

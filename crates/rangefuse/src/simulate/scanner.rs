@@ -183,9 +183,18 @@ impl Scanner {
                 let f = 1.0
                     + resolved.resolution_spread
                         * (2.0 * Stream::new(resolved.seed, &[v as u64, RESOLUTION]).unit(0) - 1.0);
-                let w = ((resolved.width as f64 * f).round() as usize).clamp(2, super::params::MAX_SIDE);
-                let h = ((resolved.height as f64 * f).round() as usize).clamp(2, super::params::MAX_SIDE);
-                let base = Camera::look_at(s.position, target, view_up, resolved.width, resolved.height, resolved.fov);
+                let w = ((resolved.width as f64 * f).round() as usize)
+                    .clamp(2, super::params::MAX_SIDE);
+                let h = ((resolved.height as f64 * f).round() as usize)
+                    .clamp(2, super::params::MAX_SIDE);
+                let base = Camera::look_at(
+                    s.position,
+                    target,
+                    view_up,
+                    resolved.width,
+                    resolved.height,
+                    resolved.fov,
+                );
                 (base.resized(w, h), target, view_up)
             })
             .collect();
@@ -281,7 +290,14 @@ impl Scanner {
         let dropped_grazing = hits - keep.iter().filter(|&&k| k).count();
 
         // 3. Depth discontinuities between neighbouring hits, both sides, dilated.
-        let masked = discontinuity_mask(&px, w, h, camera.focal, p.discontinuity, p.discontinuity_width);
+        let masked = discontinuity_mask(
+            &px,
+            w,
+            h,
+            camera.focal,
+            p.discontinuity,
+            p.discontinuity_width,
+        );
 
         // 4. Noise and outliers along each ray; samples in the scan frame.
         let sigma0 = p.noise.unwrap_or(0.0);
@@ -292,7 +308,7 @@ impl Scanner {
         let noise = Stream::new(p.seed, &[v as u64, NOISE]);
         let outlier = Stream::new(p.seed, &[v as u64, OUTLIER]);
         let range = p.outlier_range.unwrap_or(0.0);
-        let rows: Vec<Vec<(u32, [f32; 3], bool, [f64; 3])>> = parallel::map_indexed(h, |r| {
+        let rows: Vec<Vec<Sample>> = parallel::map_indexed(h, |r| {
             let mut out = Vec::new();
             for c in 0..w {
                 let k = r * w + c;
@@ -314,12 +330,12 @@ impl Scanner {
                     q.t
                 };
                 let d = camera.ray(c, r);
-                out.push((
-                    c as u32,
-                    d.map(|x| (t * x) as f32),
-                    is_outlier,
-                    d.map(|x| q.t * x),
-                ));
+                out.push(Sample {
+                    col: c as u32,
+                    point: d.map(|x| (t * x) as f32),
+                    outlier: is_outlier,
+                    exact: d.map(|x| q.t * x),
+                });
             }
             out
         });
@@ -329,13 +345,13 @@ impl Scanner {
         let mut sum = [0.0f64; 3];
         let mut inliers = 0usize;
         for (r, row) in rows.into_iter().enumerate() {
-            for (c, pt, o, exact) in row {
-                cells[r * w + c as usize] = points.len() as u32;
-                points.push(pt);
-                is_outlier.push(o);
-                if !o {
+            for smp in row {
+                cells[r * w + smp.col as usize] = points.len() as u32;
+                points.push(smp.point);
+                is_outlier.push(smp.outlier);
+                if !smp.outlier {
                     for k in 0..3 {
-                        sum[k] += exact[k];
+                        sum[k] += smp.exact[k];
                     }
                     inliers += 1;
                 }
@@ -390,6 +406,15 @@ impl Scanner {
             stats,
         })
     }
+}
+
+/// One kept pixel of a row: its column, the measured sample (scan frame, f32), whether
+/// it is an outlier, and the exact surface point on its ray (scan frame).
+struct Sample {
+    col: u32,
+    point: [f32; 3],
+    outlier: bool,
+    exact: [f64; 3],
 }
 
 /// Keys of the random streams of one view.
@@ -525,8 +550,17 @@ mod tests {
         assert_eq!(m2.iter().filter(|&&b| b).count(), 20);
         assert!(m2[2] && !m2[1]);
         // A gentle slope is no discontinuity.
-        let slope: Vec<Pixel> = (0..w * h).map(|k| Pixel { t: 1.0 + 0.01 * (k % w) as f64, cos: 1.0 }).collect();
-        assert!(!discontinuity_mask(&slope, w, h, 100.0, 8.0, 1).iter().any(|&b| b));
-        assert!(!discontinuity_mask(&px, w, h, 100.0, 0.0, 1).iter().any(|&b| b));
+        let slope: Vec<Pixel> = (0..w * h)
+            .map(|k| Pixel {
+                t: 1.0 + 0.01 * (k % w) as f64,
+                cos: 1.0,
+            })
+            .collect();
+        assert!(!discontinuity_mask(&slope, w, h, 100.0, 8.0, 1)
+            .iter()
+            .any(|&b| b));
+        assert!(!discontinuity_mask(&px, w, h, 100.0, 0.0, 1)
+            .iter()
+            .any(|&b| b));
     }
 }

@@ -119,7 +119,9 @@ pub fn read_viewpoints(path: &Path) -> Result<Vec<ViewSpec>, LoadError> {
         }
         let target = (v.len() >= 6).then(|| triple(3));
         if target == Some(triple(0)) {
-            return Err(err("target is the position itself (no view direction)".into()));
+            return Err(err(
+                "target is the position itself (no view direction)".into()
+            ));
         }
         out.push(ViewSpec {
             position: triple(0),
@@ -128,7 +130,11 @@ pub fn read_viewpoints(path: &Path) -> Result<Vec<ViewSpec>, LoadError> {
         });
     }
     if out.is_empty() {
-        return Err(LoadError::format(path, "file", "no viewpoint (expected lines 'px py pz [tx ty tz [ux uy uz]]')"));
+        return Err(LoadError::format(
+            path,
+            "file",
+            "no viewpoint (expected lines 'px py pz [tx ty tz [ux uy uz]]')",
+        ));
     }
     Ok(out)
 }
@@ -162,14 +168,21 @@ mod tests {
                     .fold(f64::INFINITY, f64::min)
             })
             .collect();
-        let (lo, hi) = nn.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &d| (l.min(d), h.max(d)));
+        let (lo, hi) = nn
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(l, h), &d| (l.min(d), h.max(d)));
         assert!(hi / lo < 1.6, "{lo} {hi}");
 
         let t = turntable_viewpoints(8, 2, 0.0, 60.0, [0.0; 3], 1.0, [0.0, 1.0, 0.0]);
         assert_eq!(t.len(), 8);
         assert!(t[..6].iter().all(|s| s.position[1].abs() < 1e-12));
-        assert!((t[0].position[2] - 1.0).abs() < 1e-12, "azimuth 0 is +z for y up");
-        assert!(t[6..].iter().all(|s| (s.position[1] - 60f64.to_radians().sin()).abs() < 1e-12));
+        assert!(
+            (t[0].position[2] - 1.0).abs() < 1e-12,
+            "azimuth 0 is +z for y up"
+        );
+        assert!(t[6..]
+            .iter()
+            .all(|s| (s.position[1] - 60f64.to_radians().sin()).abs() < 1e-12));
         // Ring views 60 degrees apart.
         assert!((dist(t[0].position, t[1].position) - 1.0).abs() < 1e-12);
     }
@@ -178,7 +191,11 @@ mod tests {
     fn viewpoint_file_forms_and_errors() {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("v.txt");
-        std::fs::write(&p, "# views\n1 2 3\n\n0 0 5  0 0 0 # looks down\n0 5 0 0 0 0 0 0 1\n").unwrap();
+        std::fs::write(
+            &p,
+            "# views\n1 2 3\n\n0 0 5  0 0 0 # looks down\n0 5 0 0 0 0 0 0 1\n",
+        )
+        .unwrap();
         let v = read_viewpoints(&p).unwrap();
         assert_eq!(v.len(), 3);
         assert_eq!(v[0].target, None);
@@ -195,6 +212,9 @@ mod tests {
             let e = read_viewpoints(&p).unwrap_err().to_string();
             assert!(e.contains(want), "{e}");
         }
-        assert!(read_viewpoints(&d.path().join("none.txt")).unwrap_err().to_string().contains("cannot read"));
+        assert!(read_viewpoints(&d.path().join("none.txt"))
+            .unwrap_err()
+            .to_string()
+            .contains("cannot read"));
     }
 }

@@ -28,9 +28,29 @@ pub struct PlyCamera {
 
 /// Property names of the element, in order.
 pub const CAMERA_PROPERTIES: [&str; 23] = [
-    "view_px", "view_py", "view_pz", "x_axisx", "x_axisy", "x_axisz", "y_axisx", "y_axisy",
-    "y_axisz", "z_axisx", "z_axisy", "z_axisz", "focal", "scalex", "scaley", "centerx",
-    "centery", "viewportx", "viewporty", "k1", "k2", "k3", "k4",
+    "view_px",
+    "view_py",
+    "view_pz",
+    "x_axisx",
+    "x_axisy",
+    "x_axisz",
+    "y_axisx",
+    "y_axisy",
+    "y_axisz",
+    "z_axisx",
+    "z_axisy",
+    "z_axisz",
+    "focal",
+    "scalex",
+    "scaley",
+    "centerx",
+    "centery",
+    "viewportx",
+    "viewporty",
+    "k1",
+    "k2",
+    "k3",
+    "k4",
 ];
 
 impl PlyCamera {

@@ -171,7 +171,10 @@ pub fn write_ply(path: &Path, out: &PlyOutput<'_>, enc: Encoding) -> Result<(), 
     if out.camera.is_some() {
         h.push_str("element camera 1\n");
         for name in CAMERA_PROPERTIES {
-            h.push_str(&format!("property {} {name}\n", PlyCamera::property_type(name)));
+            h.push_str(&format!(
+                "property {} {name}\n",
+                PlyCamera::property_type(name)
+            ));
         }
     }
     let pty = match out.positions {
