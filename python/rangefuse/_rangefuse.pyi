@@ -200,6 +200,7 @@ def compare(
     reference: _MeshArg,
     *,
     samples: Union[int, None] = None,
+    vertices: bool = True,
     threshold: Union[float, None] = None,
     seed: Union[int, None] = None,
     threads: Union[int, None] = None,
@@ -213,7 +214,8 @@ def compare(
     ``normal_consistency``, ``fscore`` (``threshold``, ``precision``, ``recall``,
     ``fscore``), ``topology`` of ``mesh`` (``vertices``, ``faces``, ``boundary_loops``,
     ``non_manifold_edges``, ``components``, ``euler_characteristic``, ...), ``samples``,
-    ``seed``. Defaults: 200000 samples per side (plus the vertices), threshold 1 % of
+    ``vertices``, ``seed``. Defaults: 200000 samples per side plus the vertices
+    (``vertices=False``: the random points only, purely area-uniform), threshold 1 % of
     the diagonal. Raises ``ParameterError``, ``FormatError``, ``ScanNotFoundError``,
     ``UnsupportedInputError`` or ``SimulationError``. The GIL is released.
     """

@@ -155,6 +155,10 @@ pub struct CompareArgs {
     /// Random points drawn on each surface, besides its vertices [default: 200000].
     #[arg(long)]
     pub samples: Option<usize>,
+    /// Measure from the random samples only, not from the vertices too (purely
+    /// area-uniform statistics; a tiny far-away part may then go unmeasured).
+    #[arg(long)]
+    pub no_vertices: bool,
     /// F-score threshold, world units [default: 1 % of the reference's bounding box
     /// diagonal].
     #[arg(long)]

@@ -26,6 +26,7 @@ pub fn params(a: &CompareArgs) -> Result<CompareParams> {
     }
     Ok(CompareParams {
         samples: a.samples.unwrap_or(d.samples),
+        vertices: !a.no_vertices,
         seed: a.seed.unwrap_or(d.seed),
         far: a.threshold,
     })
@@ -63,11 +64,12 @@ fn print_table(out: &mut dyn Write, a: &CompareArgs, r: &MeshComparison) -> std:
     let c = &r.comparison;
     writeln!(
         out,
-        "{} vs {} (reference diagonal {:.6}; {} samples per side plus vertices)",
+        "{} vs {} (reference diagonal {:.6}; {} random samples per side{})",
         a.mesh.display(),
         a.reference.display(),
         r.diagonal,
-        thousands(r.samples)
+        thousands(r.samples),
+        if r.vertices { " plus the vertices" } else { "" }
     )?;
     writeln!(
         out,

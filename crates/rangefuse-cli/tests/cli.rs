@@ -319,6 +319,22 @@ fn simulate_writes_a_campaign_that_compare_scores() {
     assert_eq!(j["topology"]["euler_characteristic"], 2);
     assert_eq!(j["topology"]["boundary_loops"], 0);
     assert_eq!(j["accuracy"]["count"], 2562 + 2000);
+    let (code, stdout, _) = run(&[
+        "compare",
+        truth.to_str().unwrap(),
+        mesh.to_str().unwrap(),
+        "--samples",
+        "2000",
+        "--no-vertices",
+        "--json",
+        "-q",
+    ]);
+    assert_eq!(code, 0);
+    let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(
+        (j["accuracy"]["count"].as_u64(), j["vertices"].as_bool()),
+        (Some(2000), Some(false))
+    );
     // The table: a reconstruction-like mesh (the truth reduced to its upper half).
     let half = dir.path().join("half.off");
     let m = rangefuse::shapes::icosphere(4, 0.05);

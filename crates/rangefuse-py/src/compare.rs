@@ -16,17 +16,20 @@ use crate::mesh_input::MeshInput;
 /// box diagonal), Chamfer and Hausdorff distances, normal consistency, the F-score at
 /// `threshold` (world units; default 1 % of the diagonal), and the topology of `mesh`.
 ///
-/// `samples` (200000), `seed` (24301), `threads`. Returns a dict. Raises
+/// `samples` (200000), `vertices` (True: measure from the vertices too; False: from
+/// the random points only, purely area-uniform), `seed` (24301), `threads`. Returns a
+/// dict. Raises
 /// `ParameterError` for out-of-range parameters, `FormatError` / `ScanNotFoundError` /
 /// `UnsupportedInputError` for a file that cannot be read, `SimulationError` when the
 /// reference has no triangle. The GIL is released.
 #[pyfunction]
-#[pyo3(signature = (mesh, reference, *, samples = None, threshold = None, seed = None, threads = None))]
+#[pyo3(signature = (mesh, reference, *, samples = None, vertices = true, threshold = None, seed = None, threads = None))]
 pub fn compare<'py>(
     py: Python<'py>,
     mesh: &Bound<'py, PyAny>,
     reference: &Bound<'py, PyAny>,
     samples: Option<usize>,
+    vertices: bool,
     threshold: Option<f64>,
     seed: Option<u64>,
     threads: Option<usize>,
@@ -53,6 +56,7 @@ pub fn compare<'py>(
     let d = CompareParams::default();
     let params = CompareParams {
         samples: samples.unwrap_or(d.samples),
+        vertices,
         seed: seed.unwrap_or(d.seed),
         far: threshold,
     };

@@ -4,7 +4,12 @@
 //!
 //! ```sh
 //! cargo run --release -p rangefuse --example bench_simulate -- [--runs 5] [--threads 2] [--mesh m.ply] [--samples 1000000]
+//! cargo run --release -p rangefuse --example bench_simulate -- --save-meshes DIR
 //! ```
+//!
+//! `--save-meshes DIR` only writes the two bumpy spheres as `DIR/bumpy.ply` and
+//! `DIR/bumpy2.ply`, for timing the `rangefuse simulate` and `rangefuse compare`
+//! commands on them (`bench/simulate_compare.sh`).
 //!
 //! Reported, as the median (min - max) of `--runs` runs after one warm-up: the ray
 //! hierarchy's build, the simulation of 10 views of 640 x 480 (hierarchy included),
@@ -18,6 +23,7 @@
 
 use std::time::Instant;
 
+use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::io::{read_mesh, MeshData};
 use rangefuse::metrics::{
     compare_meshes, sample_surface, sample_surface_with_faces, CompareParams, Comparer,
@@ -32,6 +38,7 @@ struct Args {
     threads: usize,
     mesh: Option<std::path::PathBuf>,
     samples: usize,
+    save: Option<std::path::PathBuf>,
 }
 
 fn args() -> Args {
@@ -40,6 +47,7 @@ fn args() -> Args {
         threads: 0,
         mesh: None,
         samples: 1_000_000,
+        save: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -49,6 +57,7 @@ fn args() -> Args {
             "--threads" => a.threads = v.parse().expect("--threads N"),
             "--mesh" => a.mesh = Some(v.into()),
             "--samples" => a.samples = v.parse().expect("--samples N"),
+            "--save-meshes" => a.save = Some(v.into()),
             other => panic!("unknown option {other}"),
         }
     }
@@ -117,6 +126,31 @@ fn show(name: &str, [m, lo, hi, cpu, other]: [f64; 5], work: Option<(f64, &str)>
 
 fn main() {
     let a = args();
+    if let Some(dir) = &a.save {
+        std::fs::create_dir_all(dir).expect("folder");
+        for (name, m) in [
+            ("bumpy.ply", bumpy_sphere(500, 1000)),
+            ("bumpy2.ply", bumpy_sphere(490, 1010)),
+        ] {
+            let v: Vec<[f32; 3]> = m.vertices.iter().map(|p| p.map(|c| c as f32)).collect();
+            write_mesh(
+                &dir.join(name),
+                Positions::F32(&v),
+                None,
+                None,
+                None,
+                &m.faces,
+            )
+            .expect("write");
+            println!(
+                "{}: {} vertices, {} triangles",
+                dir.join(name).display(),
+                v.len(),
+                m.faces.len()
+            );
+        }
+        return;
+    }
     parallel::with_threads(a.threads, || run(&a));
 }
 

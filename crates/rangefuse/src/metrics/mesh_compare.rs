@@ -18,8 +18,10 @@ pub struct MeshComparison {
     /// Diagonal of the reference's bounding box (of the vertices used by faces): the
     /// unit of the relative figures.
     pub diagonal: f64,
-    /// Random samples drawn on each surface (besides their vertices).
+    /// Random samples drawn on each surface.
     pub samples: usize,
+    /// Whether the vertices were measured too.
+    pub vertices: bool,
     /// Seed of the samples.
     pub seed: u64,
     /// Topology of the mesh (not of the reference).
@@ -58,6 +60,7 @@ pub fn compare_meshes<A: Surface + ?Sized, B: Surface + ?Sized>(
         comparison,
         diagonal: faces_diagonal(reference),
         samples: params.samples,
+        vertices: params.vertices,
         seed: params.seed,
         topology,
     })
@@ -80,6 +83,7 @@ impl MeshComparison {
         let t = &self.topology;
         Json::object()
             .with("samples", self.samples)
+            .with("vertices", self.vertices)
             .with("seed", self.seed)
             .with("reference_diagonal", self.diagonal)
             .with("accuracy", self.stats_json(&c.accuracy))

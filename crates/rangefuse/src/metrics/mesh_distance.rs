@@ -84,14 +84,18 @@ impl Node {
     }
 
     /// Squared distance from `q` (relative to the centre) to the box (0 inside).
+    /// Plain comparisons rather than `f64::max`, whose NaN handling costs several
+    /// instructions in the hottest loop (the query is finite, checked by the caller).
     #[inline]
     fn distance_squared(&self, q: &[f64; 3]) -> f64 {
         let mut d2 = 0.0;
         for k in 0..3 {
-            let d = (self.lo[k] as f64 - q[k])
-                .max(q[k] - self.hi[k] as f64)
-                .max(0.0);
-            d2 += d * d;
+            let below = self.lo[k] as f64 - q[k];
+            let above = q[k] - self.hi[k] as f64;
+            let d = if below > above { below } else { above };
+            if d > 0.0 {
+                d2 += d * d;
+            }
         }
         d2
     }
@@ -193,7 +197,13 @@ impl MeshDistance {
             if node.count > 0 {
                 let first = node.first as usize;
                 for t in first..first + node.count as usize {
-                    let c = closest_point_triangle(q, &self.tris[t]);
+                    let tri = &self.tris[t];
+                    // The distance to the triangle's own box bounds its distance from
+                    // below and costs a fraction of the exact test.
+                    if box_distance_squared(tri, q) >= best_d2 {
+                        continue;
+                    }
+                    let c = closest_point_triangle(q, tri);
                     if c.distance_squared < best_d2 {
                         best_d2 = c.distance_squared;
                         best = Some((t, c.point));
@@ -251,6 +261,26 @@ impl MeshDistance {
     pub fn closest_all<P: Position>(&self, queries: &[P]) -> Vec<Option<MeshClosest>> {
         in_coherent_order(queries, |q| self.closest(q))
     }
+}
+
+/// Squared distance from `q` to the bounding box of `tri` (0 inside).
+#[inline]
+fn box_distance_squared(tri: &[[f64; 3]; 3], q: &[f64; 3]) -> f64 {
+    let mut d2 = 0.0;
+    for k in 0..3 {
+        let (a, b, c) = (tri[0][k], tri[1][k], tri[2][k]);
+        let lo = if a < b { a } else { b };
+        let lo = if lo < c { lo } else { c };
+        let hi = if a > b { a } else { b };
+        let hi = if hi > c { hi } else { c };
+        let below = lo - q[k];
+        let above = q[k] - hi;
+        let d = if below > above { below } else { above };
+        if d > 0.0 {
+            d2 += d * d;
+        }
+    }
+    d2
 }
 
 /// `f` of every query, evaluated in parallel in Morton order of the queries and returned

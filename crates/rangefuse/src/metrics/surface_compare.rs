@@ -8,7 +8,7 @@
 //! (distances from points of ours to the reference surface), *completeness* how much
 //! of the reference ours covers (distances from points of the reference to our
 //! surface). Each surface is represented by its vertices used by faces plus uniform,
-//! area-weighted random points on its triangles ([`sample_surface`]); each distance is
+//! area-weighted random points on its triangles ([`sample_surface`](super::sample_surface)); each distance is
 //! the exact distance to the other surface's triangles ([`MeshDistance`]).
 //!
 //! Besides the distances: the F-score at a threshold `tau` (Knapitsch et al. 2017,
@@ -37,6 +37,12 @@ pub struct CompareParams {
     /// 200 000 per side, which leaves the rank of a percentile uncertain by at most
     /// `sqrt(0.25 / 200 000)`, about 0.1 %.
     pub samples: usize,
+    /// Measure from the vertices (used by faces) too. They guarantee that every part
+    /// of a surface is measured, however small its area (a stray sliver far away
+    /// shows in the Hausdorff distance), but they are not area-uniform: where a mesh
+    /// is finely tessellated they outweigh the random points. `false` gives purely
+    /// area-uniform statistics. Default true.
+    pub vertices: bool,
     /// Seed of the random points. Default 0x5eed.
     pub seed: u64,
     /// Threshold of [`DistanceStats::far_fraction`] and of the F-score, world units;
@@ -48,6 +54,7 @@ impl Default for CompareParams {
     fn default() -> Self {
         CompareParams {
             samples: 200_000,
+            vertices: true,
             seed: 0x5eed,
             far: None,
         }
@@ -246,13 +253,17 @@ pub fn compare_points<P: Position, B: Surface + ?Sized>(
     Comparer::build(reference, &params, false)?.compare_points(points)
 }
 
-/// The vertices used by faces, then `params.samples` random points; and the face of
-/// each random point.
+/// The vertices used by faces (when `params.vertices`), then `params.samples` random
+/// points; and the face of each random point.
 fn surface_samples<S: Surface + ?Sized>(
     s: &S,
     params: &CompareParams,
 ) -> Result<(Vec<[f64; 3]>, Vec<u32>), MetricsError> {
-    let mut out = referenced_vertices(s);
+    let mut out = if params.vertices {
+        referenced_vertices(s)
+    } else {
+        Vec::new()
+    };
     let random = sample_surface_with_faces(s, params.samples, params.seed)?;
     out.reserve(random.len());
     let mut faces = Vec::with_capacity(random.len());
@@ -405,6 +416,13 @@ mod tests {
         )
         .unwrap();
         assert_eq!((c.precision, c.recall, c.fscore), (1.0, 1.0, 1.0));
+        // Random points only.
+        let p = CompareParams {
+            vertices: false,
+            ..params(5000, 0.3)
+        };
+        let c = compare(&MeshView::new(&ov, &of), &MeshView::new(&rv, &rf), &p).unwrap();
+        assert_eq!((c.accuracy.count, c.completeness.count), (5000, 5000));
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //!
 //! The scan frame is the camera frame: centre of projection at the origin, `x` to the
 //! right of the image, `y` up, looking down `-z` (so `+z` points from the samples toward
-//! the scanner, the convention of the Stanford scans that [`crate::io::load`] assumes
+//! the scanner, the convention of the Stanford scans that [`crate::io::load()`] assumes
 //! for range grids). Row 0 of the grid is the top of the image.
 
 use super::params::unit;

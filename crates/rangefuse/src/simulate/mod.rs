@@ -5,7 +5,7 @@
 //!
 //! [`simulate`] (or a reusable [`Scanner`]) gives a [`Simulation`];
 //! [`write_simulation`] writes it as PLY range maps with `.conf` / `.aln` alignments, the
-//! ground truth and a JSON report, which [`crate::load`] reads back like real scans.
+//! ground truth and a JSON report, which [`crate::load()`] reads back like real scans.
 
 pub mod bvh;
 pub mod camera;
