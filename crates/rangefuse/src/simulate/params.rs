@@ -166,10 +166,12 @@ pub const DEFAULT_NOISE: f64 = 1e-4;
 pub const DEFAULT_TRANSLATION: f64 = 1e-4;
 /// Default outlier range, as a fraction of the diagonal.
 pub const DEFAULT_OUTLIER_RANGE: f64 = 0.02;
-/// Most views, and most cells per range grid, accepted.
+/// Most views accepted.
 pub const MAX_VIEWS: usize = 10_000;
 /// Largest width or height of a range grid.
 pub const MAX_SIDE: usize = 16_384;
+/// Most pixels in one range grid (its buffers take about 40 bytes per pixel).
+pub const MAX_PIXELS: usize = 1 << 26;
 
 impl SimulateParams {
     /// Checks every parameter before any work is done.
@@ -195,6 +197,16 @@ impl SimulateParams {
             if !(2..=MAX_SIDE).contains(&v) {
                 return bad(name, v.to_string(), "must be between 2 and 16384");
             }
+        }
+        // The largest view after the resolution spread, and its per-pixel buffers.
+        let pixels = (self.width as f64 * (1.0 + self.resolution_spread.clamp(0.0, 1.0)))
+            * (self.height as f64 * (1.0 + self.resolution_spread.clamp(0.0, 1.0)));
+        if pixels > MAX_PIXELS as f64 {
+            return bad(
+                "width",
+                format!("{} (height {})", self.width, self.height),
+                "width x height (times the resolution spread) must be at most 67108864 pixels",
+            );
         }
         if !(self.fov > 0.0 && self.fov < 170.0) {
             return bad(
