@@ -2,6 +2,7 @@
 //! done by the `rangefuse` library; this crate only drives it and prints.
 
 pub mod args;
+pub mod compare;
 pub mod info;
 pub mod inputs;
 pub mod perturb;
@@ -9,6 +10,7 @@ pub mod progress;
 pub mod reconstruct;
 pub mod report;
 pub mod signals;
+pub mod simulate;
 pub mod tiles;
 pub mod weights;
 
@@ -86,5 +88,7 @@ fn dispatch(cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Resu
         Command::Plan(a) => tiles::run_plan(a, cli, out, err),
         Command::Tile(a) => tiles::run_tile(a, cli, out, err),
         Command::Merge(a) => tiles::run_merge(a, cli, out, err),
+        Command::Simulate(a) => simulate::run(a, cli, out, err),
+        Command::Compare(a) => compare::run(a, cli, out, err),
     }
 }

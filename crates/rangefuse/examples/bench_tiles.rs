@@ -21,7 +21,7 @@ use rangefuse::pipeline::{
     reconstruct, reconstruct_out_of_core, OutOfCoreParams, ReconstructParams, TileParams,
     VoxelSize, WorkDir,
 };
-use rangefuse::random::unit;
+use rangefuse::random::Stream;
 use rangefuse::{load, LoadOptions, NoProgress};
 
 const RADIUS: f64 = 0.1;
@@ -88,7 +88,8 @@ fn generate(dir: &Path, total: usize) {
                     continue;
                 }
                 let dir = normalize([0, 1, 2].map(|a| d[a] + u * e1[a] + v * e2[a]));
-                let rr = RADIUS * (1.0 + 2e-4 * (unit(7, m as u64, pts.len() as u64) - 0.5));
+                let rr = RADIUS
+                    * (1.0 + 2e-4 * (Stream::new(7, &[m as u64]).unit(pts.len() as u64) - 0.5));
                 pts.push(dir.map(|x| (x * rr) as f32));
                 nrm.push(dir.map(|x| x as f32));
             }

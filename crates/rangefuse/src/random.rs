@@ -1,37 +1,80 @@
-//! Seeded randomness whose result does not depend on the thread count.
+//! Seeded, counter-based random numbers: the one place that makes them.
 //!
-//! Every draw is a hash of `(seed, stream, index)` through the SplitMix64 finaliser, so
-//! item `i` gets the same number whichever thread handles it and in whatever order: a
-//! sequential generator shared by rayon workers could not promise that. Written by hand
-//! because the whole generator is the 6-line finaliser (Steele, Lea, Flood 2014, also
-//! the seeding function of the xoshiro family); a crate would add a dependency for it
-//! and would still need this indexing scheme on top.
+//! Every draw is a pure function of a seed, a stream and a counter (the splitmix64
+//! output function of Steele, Lea and Flood, "Fast splittable pseudorandom number
+//! generators", OOPSLA 2014), so that draw `n` is the same whichever thread asks for it
+//! and in whatever order: results that use it are identical for any thread count.
+//! Not for cryptography.
 
-/// SplitMix64 finaliser: a bijective 64-bit mix with full avalanche.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+/// The splitmix64 output for counter `n` of stream `seed`.
+#[inline]
+pub fn splitmix(seed: u64, n: u64) -> u64 {
+    let mut z = seed
+        .wrapping_mul(0xd1b54a32d192ed03)
+        .wrapping_add(n.wrapping_add(1).wrapping_mul(0x9e3779b97f4a7c15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
     z ^ (z >> 31)
 }
 
-/// 64 random bits for item `index` of stream `stream` under `seed`.
-pub fn bits(seed: u64, stream: u64, index: u64) -> u64 {
-    mix(mix(mix(seed) ^ stream) ^ index)
+/// Uniform in `[0, 1)` with 53 random bits: draw `n` of stream `seed`.
+#[inline]
+pub fn unit(seed: u64, n: u64) -> f64 {
+    (splitmix(seed, n) >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// A uniform number in `[0, 1)` for item `index` of stream `stream` under `seed`.
-pub fn unit(seed: u64, stream: u64, index: u64) -> f64 {
-    (bits(seed, stream, index) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+/// A stream of draws identified by a seed and a list of keys (for example a view and a
+/// purpose), read at explicit counters. Two streams with different keys are unrelated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stream {
+    key: u64,
 }
 
-/// A uniformly distributed unit vector (from two draws: `index` uses the stream's items
-/// `2 index` and `2 index + 1`).
-pub fn unit_vector(seed: u64, stream: u64, index: u64) -> [f64; 3] {
-    let z = 2.0 * unit(seed, stream, 2 * index) - 1.0;
-    let phi = 2.0 * std::f64::consts::PI * unit(seed, stream, 2 * index + 1);
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    [r * phi.cos(), r * phi.sin(), z]
+impl Stream {
+    /// The stream of `seed` and `keys`.
+    pub fn new(seed: u64, keys: &[u64]) -> Self {
+        let mut key = splitmix(seed, 0x5157_7eed);
+        for (i, &k) in keys.iter().enumerate() {
+            key = splitmix(key ^ k.wrapping_mul(0x2545f4914f6cdd1d), i as u64 + 1);
+        }
+        Stream { key }
+    }
+
+    /// Raw 64 random bits at counter `n`.
+    #[inline]
+    pub fn bits(&self, n: u64) -> u64 {
+        splitmix(self.key, n)
+    }
+
+    /// Uniform in `[0, 1)` at counter `n`.
+    #[inline]
+    pub fn unit(&self, n: u64) -> f64 {
+        unit(self.key, n)
+    }
+
+    /// Uniform in `[lo, hi)` at counter `n`.
+    #[inline]
+    pub fn uniform(&self, n: u64, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit(n)
+    }
+
+    /// Standard normal (mean 0, variance 1) from counters `2n` and `2n + 1`, by the
+    /// Box-Muller transform (Box and Muller, Ann. Math. Statist. 1958).
+    #[inline]
+    pub fn normal(&self, n: u64) -> f64 {
+        // 1 - u is in (0, 1]: the logarithm is finite.
+        let u = 1.0 - self.unit(2 * n);
+        let v = self.unit(2 * n + 1);
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+
+    /// A unit vector uniform on the sphere from counters `2n` and `2n + 1`.
+    pub fn direction(&self, n: u64) -> [f64; 3] {
+        let z = 2.0 * self.unit(2 * n) - 1.0;
+        let phi = std::f64::consts::TAU * self.unit(2 * n + 1);
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        [r * phi.cos(), r * phi.sin(), z]
+    }
 }
 
 #[cfg(test)]
@@ -39,37 +82,29 @@ mod tests {
     use super::*;
 
     #[test]
-    fn draws_are_uniform_and_repeatable() {
-        let n = 100_000;
-        let mut hist = [0usize; 10];
-        let mut mean = 0.0;
+    fn moments_and_independence_of_streams() {
+        let s = Stream::new(7, &[1, 2]);
+        let n = 200_000;
+        let (mut m, mut m2) = (0.0, 0.0);
         for i in 0..n {
-            let u = unit(7, 1, i);
-            assert!((0.0..1.0).contains(&u));
-            assert_eq!(u, unit(7, 1, i));
-            hist[(u * 10.0) as usize] += 1;
-            mean += u;
+            let x = s.normal(i);
+            m += x;
+            m2 += x * x;
         }
-        mean /= n as f64;
-        assert!((mean - 0.5).abs() < 0.005, "mean {mean}");
-        for h in hist {
-            assert!((h as f64 - 10_000.0).abs() < 400.0, "bin {h}");
-        }
-        assert_ne!(unit(7, 1, 3), unit(8, 1, 3));
-        assert_ne!(unit(7, 1, 3), unit(7, 2, 3));
-    }
-
-    #[test]
-    fn unit_vectors_are_unit_and_centred() {
-        let mut sum = [0.0f64; 3];
-        for i in 0..20_000 {
-            let v = unit_vector(3, 0, i);
-            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            assert!((l - 1.0).abs() < 1e-12);
-            for a in 0..3 {
-                sum[a] += v[a] / 20_000.0;
-            }
-        }
-        assert!(sum.iter().all(|s| s.abs() < 0.02), "{sum:?}");
+        m /= n as f64;
+        m2 /= n as f64;
+        // Standard errors: 1/sqrt(n) = 0.0022 for the mean, sqrt(2/n) = 0.0032 for the
+        // variance.
+        assert!(m.abs() < 0.01, "{m}");
+        assert!((m2 - 1.0).abs() < 0.015, "{m2}");
+        let u: f64 = (0..n).map(|i| s.unit(i)).sum::<f64>() / n as f64;
+        assert!((u - 0.5).abs() < 0.003, "{u}");
+        assert_eq!(Stream::new(7, &[1, 2]), s);
+        assert_ne!(Stream::new(7, &[2, 1]).bits(0), s.bits(0));
+        assert_ne!(Stream::new(8, &[1, 2]).bits(0), s.bits(0));
+        let d = s.direction(3);
+        assert!((d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - 1.0).abs() < 1e-12);
+        let mean_z: f64 = (0..n).map(|i| s.direction(i)[2]).sum::<f64>() / n as f64;
+        assert!(mean_z.abs() < 0.01, "{mean_z}");
     }
 }

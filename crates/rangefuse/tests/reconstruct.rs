@@ -367,7 +367,7 @@ fn adaptive_support_flattens_the_step_between_shifted_planes() {
     // Noise-free sheets: the measure is exactly about delta/2 in the overlap and 0 away,
     // so a larger kappa than the default (chosen on noisy real scans) is safe here.
     let wide = AdaptiveSupport {
-        kappa: 8.0,
+        kappa: 12.0,
         max_factor: 3.0,
         ..Default::default()
     };

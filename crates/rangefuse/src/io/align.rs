@@ -311,6 +311,21 @@ pub fn parse_xf(text: &str, path: &Path) -> Result<Transform, LoadError> {
     Ok(Transform::from_row_major(&arr))
 }
 
+/// The text of a Stanford `.conf` with one `bmesh <name> tx ty tz qx qy qz qw` line per
+/// scan, such that [`read_conf`] gives back each transform (see
+/// [`Transform::to_conf`]). Numbers are written in full precision.
+pub fn conf_text(scans: &[(String, Transform)]) -> String {
+    let mut s = String::new();
+    for (name, t) in scans {
+        let (p, q) = t.to_conf();
+        s.push_str(&format!(
+            "bmesh {name} {:?} {:?} {:?} {:?} {:?} {:?} {:?}\n",
+            p[0], p[1], p[2], q[0], q[1], q[2], q[3]
+        ));
+    }
+    s
+}
+
 /// Writes a MeshLab `.aln` for the given scans (file names relative to the `.aln`'s
 /// folder when possible).
 pub fn aln_text(scans: &[(String, Transform)]) -> String {
@@ -322,20 +337,6 @@ pub fn aln_text(scans: &[(String, Transform)]) -> String {
         }
     }
     s.push_str("0\n");
-    s
-}
-
-/// Writes a Stanford `.conf` for the given scans (rigid transforms; the quaternion
-/// convention of [`Transform::from_conf`]).
-pub fn conf_text(scans: &[(String, Transform)]) -> String {
-    let mut s = String::new();
-    for (name, t) in scans {
-        let (tr, q) = t.to_conf();
-        s.push_str(&format!(
-            "bmesh {name} {} {} {} {} {} {} {}\n",
-            tr[0], tr[1], tr[2], q[0], q[1], q[2], q[3]
-        ));
-    }
     s
 }
 

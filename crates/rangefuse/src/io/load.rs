@@ -340,13 +340,16 @@ fn from_ply(path: &Path, data: PlyData) -> RawScan {
             data.degenerate_faces
         ));
     }
-    // A range grid without a known scanner: the scan frame's scanner looks down -z
-    // (Stanford / Cyberware convention, checked on the real scans), so the direction
-    // toward it is the scan frame's +z.
-    let viewpoint = data
-        .grid
-        .as_ref()
-        .map(|_| Viewpoint::Direction([0.0, 0.0, 1.0]));
+    // The scanner's position when the file has a camera element. Else, for a range
+    // grid: the scan frame's scanner looks down -z (Stanford / Cyberware convention,
+    // checked on the real scans), so the direction toward it is the scan frame's +z.
+    let viewpoint = match data.viewpoint {
+        Some(c) => Some(Viewpoint::Position(c)),
+        None => data
+            .grid
+            .as_ref()
+            .map(|_| Viewpoint::Direction([0.0, 0.0, 1.0])),
+    };
     RawScan {
         name: None,
         points: data.points,

@@ -1,6 +1,6 @@
-//! Reading and writing scans: the `load` entry point, one reader per format (PLY, E57,
-//! PTX, LAS/LAZ, XYZ/PTS), alignment files (`.conf`, `.aln`, `.xf`, MeshLab `.mlp`),
-//! atomic outputs.
+//! Reading and writing scans and meshes: the `load` entry point, one reader per scan
+//! format (PLY, E57, PTX, LAS/LAZ, XYZ/PTS), mesh readers (PLY, OFF, OBJ), alignment
+//! files (`.conf`, `.aln`, `.xf`, MeshLab `.mlp`), JSON reports, atomic outputs.
 
 pub mod align;
 mod ascii;
@@ -8,10 +8,14 @@ pub mod atomic;
 pub mod e57;
 mod e57_vector;
 pub mod error;
+pub mod json;
 pub mod kind;
 pub mod las;
 pub mod load;
+pub mod mesh;
 pub mod mlp;
+pub mod obj;
+pub mod off;
 pub mod ply;
 pub mod ptx;
 pub mod raw_scan;
@@ -21,13 +25,14 @@ pub mod xyz;
 pub use self::e57::{read_e57, write_e57, E57Scan};
 pub use self::las::{read_las, write_las};
 pub use align::{
-    aln_text, conf_text, parse_aln, parse_conf, parse_xf, read_aln, read_conf, read_xf, AlignedScan,
-    Alignment,
+    aln_text, conf_text, parse_aln, parse_conf, parse_xf, read_aln, read_conf, read_xf,
+    AlignedScan, Alignment,
 };
 pub use atomic::AtomicFile;
 pub use error::{LoadError, WriteError};
 pub use kind::{detect, InputKind};
 pub use load::{load, origin_for, scan_list, LoadOptions, ScanList};
+pub use mesh::{read_mesh, MeshData};
 pub use mlp::read_mlp;
 pub use ptx::read_ptx;
 pub use raw_scan::RawScan;

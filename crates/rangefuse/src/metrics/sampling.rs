@@ -4,29 +4,14 @@
 use super::surface::{validate, Surface};
 use super::MetricsError;
 use crate::parallel;
-
-/// The splitmix64 output for counter `n` of stream `seed` (Steele, Lea, Flood, "Fast
-/// splittable pseudorandom number generators", OOPSLA 2014): a counter-based draw, so
-/// that sample `j` is the same whichever thread computes it.
-fn splitmix(seed: u64, n: u64) -> u64 {
-    let mut z = seed
-        .wrapping_mul(0xd1b54a32d192ed03)
-        .wrapping_add(n.wrapping_add(1).wrapping_mul(0x9e3779b97f4a7c15));
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-    z ^ (z >> 31)
-}
-
-/// Uniform in [0, 1) with 53 random bits.
-fn unit(seed: u64, n: u64) -> f64 {
-    (splitmix(seed, n) >> 11) as f64 / (1u64 << 53) as f64
-}
+use crate::random::unit;
 
 /// `count` points (`count by 3`, world units) drawn uniformly from the area of
 /// `surface`: a triangle is picked with probability proportional to its area, then a
 /// point uniformly inside it by `(1 - sqrt r1) a + sqrt r1 (1 - r2) b + sqrt r1 r2 c`
 /// (Osada, Funkhouser, Chazelle, Dobkin, "Shape distributions", ACM TOG 2002,
-/// section 4.2). Point `j` depends only on `seed` and `j`. Empty when the surface has
+/// section 4.2). Point `j` depends only on `seed` and `j` (counter-based draws of
+/// [`crate::random`]). Empty when the surface has
 /// no area (no faces, or only degenerate ones).
 ///
 /// # Errors
@@ -36,6 +21,22 @@ pub fn sample_surface<S: Surface + ?Sized>(
     count: usize,
     seed: u64,
 ) -> Result<Vec<[f64; 3]>, MetricsError> {
+    Ok(sample_surface_with_faces(surface, count, seed)?
+        .into_iter()
+        .map(|(p, _)| p)
+        .collect())
+}
+
+/// [`sample_surface`] with, for each point, the index of the face it lies on (in the
+/// surface's face array): the same points for the same `seed`.
+///
+/// # Errors
+/// As [`sample_surface`].
+pub fn sample_surface_with_faces<S: Surface + ?Sized>(
+    surface: &S,
+    count: usize,
+    seed: u64,
+) -> Result<Vec<([f64; 3], u32)>, MetricsError> {
     validate(surface)?;
     let faces = surface.faces();
     let mut cumulative = Vec::with_capacity(faces.len());
@@ -54,17 +55,44 @@ pub fn sample_surface<S: Surface + ?Sized>(
     if total <= 0.0 || !total.is_finite() {
         return Ok(Vec::new());
     }
+    // The face of point j is the first whose cumulative area exceeds x_j (zero-area
+    // faces are never picked: their cumulative area equals their predecessor's). The
+    // draws are looked up in increasing order, each chunk walking the cumulative areas
+    // forward from a binary search: sequential memory access instead of one cache-missing
+    // binary search per point, with the same faces as the search of each point alone.
+    let mut order: Vec<(u64, usize)> = parallel::map_indexed(count, |j| {
+        // x >= 0: the bits of an f64 sort like its value.
+        ((unit(seed, 3 * j as u64) * total).to_bits(), j)
+    });
+    parallel::sort_unstable(&mut order);
+    const CHUNK: usize = 4096;
+    let last = faces.len() - 1;
+    let found: Vec<Vec<(usize, u32)>> = parallel::map_indexed(order.len().div_ceil(CHUNK), |c| {
+        let part = &order[c * CHUNK..((c + 1) * CHUNK).min(order.len())];
+        let x0 = f64::from_bits(part[0].0);
+        let mut t = cumulative.partition_point(|&a| a <= x0);
+        part.iter()
+            .map(|&(bits, j)| {
+                let x = f64::from_bits(bits);
+                while t < faces.len() && cumulative[t] <= x {
+                    t += 1;
+                }
+                (j, t.min(last) as u32)
+            })
+            .collect()
+    });
+    let mut face_of = vec![0u32; count];
+    for (j, t) in found.into_iter().flatten() {
+        face_of[j] = t;
+    }
     Ok(parallel::map_indexed(count, |j| {
+        let t = face_of[j];
         let j = 3 * j as u64;
-        let x = unit(seed, j) * total;
-        // The first face whose cumulative area exceeds x; zero-area faces are never
-        // picked since their cumulative area equals their predecessor's.
-        let t = cumulative.partition_point(|&c| c <= x).min(faces.len() - 1);
-        let [a, b, c] = faces[t].map(|i| surface.vertex(i as usize));
+        let [a, b, c] = faces[t as usize].map(|i| surface.vertex(i as usize));
         let r1 = unit(seed, j + 1).sqrt();
         let r2 = unit(seed, j + 2);
         let (wa, wb, wc) = (1.0 - r1, r1 * (1.0 - r2), r1 * r2);
-        [0, 1, 2].map(|k| wa * a[k] + wb * b[k] + wc * c[k])
+        ([0, 1, 2].map(|k| wa * a[k] + wb * b[k] + wc * c[k]), t)
     }))
 }
 

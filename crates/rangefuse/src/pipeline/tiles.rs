@@ -533,7 +533,7 @@ mod tests {
             min_quality: None,
         };
         for i in 0..2000u64 {
-            let p = [0, 1, 2].map(|a| (crate::random::unit(3, a, i) - 0.5) as f32);
+            let p = [0, 1, 2].map(|a| (crate::random::Stream::new(3, &[a]).unit(i) - 0.5) as f32);
             let mut seen = Vec::new();
             plan.tiles_near(p, plan.halo, |k| seen.push(k));
             for z in -6..6 {

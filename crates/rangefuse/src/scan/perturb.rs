@@ -7,7 +7,7 @@
 //! the motion of a range map depends only on the seed and its position in the set.
 
 use super::{ScanSet, Transform, Viewpoint};
-use crate::random;
+use crate::random::Stream;
 
 const AXIS_STREAM: u64 = 0x7065_7274_6178_6973;
 const SHIFT_STREAM: u64 = 0x7065_7274_7368_6674;
@@ -27,8 +27,8 @@ impl Perturbation {
     /// The world-frame motion of range map number `index` whose centroid (world
     /// coordinates) is `centroid`: `x -> R (x - c) + c + t`.
     pub fn motion(&self, index: usize, centroid: [f64; 3]) -> Transform {
-        let axis = random::unit_vector(self.seed, AXIS_STREAM, index as u64);
-        let dir = random::unit_vector(self.seed, SHIFT_STREAM, index as u64);
+        let axis = Stream::new(self.seed, &[AXIS_STREAM]).direction(index as u64);
+        let dir = Stream::new(self.seed, &[SHIFT_STREAM]).direction(index as u64);
         let r = rotation(axis, self.rotation_deg.to_radians());
         let mut t = [0.0; 3];
         for i in 0..3 {

@@ -110,18 +110,53 @@ impl Transform {
         Self::from_rotation_translation(rt, t)
     }
 
-    /// The inverse of [`Self::from_conf`]: translation and quaternion `(qx, qy, qz, qw)`
-    /// of a `.conf` line giving this pose. The rotation part must be orthonormal
-    /// (a rigid transform); the quaternion is the nearest one otherwise.
+    /// The `.conf` pose `(t, q)` of a rigid transform: the inverse of
+    /// [`Transform::from_conf`], so that `from_conf(to_conf(M)) == M` up to rounding.
+    /// The quaternion is that of `R^T` (unit, `qw >= 0`), found by Shepperd's method
+    /// ("Quaternion from rotation matrix", J. Guidance and Control 1978), which picks
+    /// the best-conditioned of the four formulas. Only the rotation part of a
+    /// non-rigid matrix is meaningful.
     pub fn to_conf(&self) -> ([f64; 3], [f64; 4]) {
-        // from_conf stores R(q)^T, so R(q) is the transpose of our rotation.
         let m = &self.m;
-        let r = [
-            [m[0][0], m[1][0], m[2][0]],
-            [m[0][1], m[1][1], m[2][1]],
-            [m[0][2], m[1][2], m[2][2]],
-        ];
-        (self.translation(), matrix_quaternion(r))
+        // R(q) = R^T, so read the entries of the transpose.
+        let r = |i: usize, j: usize| m[j][i];
+        let trace = r(0, 0) + r(1, 1) + r(2, 2);
+        let q = if trace > 0.0 {
+            let s = 2.0 * (1.0 + trace).sqrt();
+            [
+                (r(2, 1) - r(1, 2)) / s,
+                (r(0, 2) - r(2, 0)) / s,
+                (r(1, 0) - r(0, 1)) / s,
+                0.25 * s,
+            ]
+        } else if r(0, 0) > r(1, 1) && r(0, 0) > r(2, 2) {
+            let s = 2.0 * (1.0 + r(0, 0) - r(1, 1) - r(2, 2)).sqrt();
+            [
+                0.25 * s,
+                (r(0, 1) + r(1, 0)) / s,
+                (r(0, 2) + r(2, 0)) / s,
+                (r(2, 1) - r(1, 2)) / s,
+            ]
+        } else if r(1, 1) > r(2, 2) {
+            let s = 2.0 * (1.0 + r(1, 1) - r(0, 0) - r(2, 2)).sqrt();
+            [
+                (r(0, 1) + r(1, 0)) / s,
+                0.25 * s,
+                (r(1, 2) + r(2, 1)) / s,
+                (r(0, 2) - r(2, 0)) / s,
+            ]
+        } else {
+            let s = 2.0 * (1.0 + r(2, 2) - r(0, 0) - r(1, 1)).sqrt();
+            [
+                (r(0, 2) + r(2, 0)) / s,
+                (r(1, 2) + r(2, 1)) / s,
+                0.25 * s,
+                (r(1, 0) - r(0, 1)) / s,
+            ]
+        };
+        let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let sign = if q[3] < 0.0 { -1.0 } else { 1.0 };
+        (self.translation(), q.map(|v| sign * v / n))
     }
 
     /// `self * other`: first `other`, then `self`.
@@ -269,6 +304,30 @@ mod tests {
     }
 
     #[test]
+    fn conf_pose_round_trip_for_every_branch() {
+        // Rotations near 0 and 180 degrees about each axis, and generic ones.
+        let qs = [
+            [0.0, 0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0, 1e-9],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.01],
+            [0.1, 0.7, 0.2, 0.6],
+            [-0.3, 0.2, -0.9, 0.1],
+            [0.908911, -0.0569874, 0.154429, 0.383126],
+        ];
+        for q in qs {
+            let a = Transform::from_conf([0.5, -1.0, 2.0], q);
+            let (t, q2) = a.to_conf();
+            let b = Transform::from_conf(t, q2);
+            for (x, y) in a.to_row_major().iter().zip(b.to_row_major()) {
+                assert!((x - y).abs() < 1e-12, "{q:?}: {a} vs {b}");
+            }
+            assert!((q2.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12);
+            assert!(q2[3] >= 0.0);
+        }
+    }
+
+    #[test]
     fn compose_and_row_major_round_trip() {
         let a = Transform::from_conf([0.1, 0.2, 0.3], [0.1, 0.7, 0.2, 0.6]);
         let b = Transform::from_row_major(&a.to_row_major());
@@ -299,48 +358,6 @@ mod tests {
             other => panic!("{other:?}"),
         }
     }
-}
-
-/// The unit quaternion `(x, y, z, w)` of a rotation matrix (row-major), in the
-/// convention of [`Transform::quaternion_matrix`] (Shepperd's method: the largest of the
-/// four diagonal combinations is the pivot, which keeps it stable near 180 degrees).
-pub fn matrix_quaternion(r: [[f64; 3]; 3]) -> [f64; 4] {
-    let tr = r[0][0] + r[1][1] + r[2][2];
-    let q = if tr > r[0][0].max(r[1][1]).max(r[2][2]) {
-        let s = 2.0 * (1.0 + tr).sqrt();
-        [
-            (r[2][1] - r[1][2]) / s,
-            (r[0][2] - r[2][0]) / s,
-            (r[1][0] - r[0][1]) / s,
-            0.25 * s,
-        ]
-    } else if r[0][0] >= r[1][1] && r[0][0] >= r[2][2] {
-        let s = 2.0 * (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt();
-        [
-            0.25 * s,
-            (r[0][1] + r[1][0]) / s,
-            (r[0][2] + r[2][0]) / s,
-            (r[2][1] - r[1][2]) / s,
-        ]
-    } else if r[1][1] >= r[2][2] {
-        let s = 2.0 * (1.0 - r[0][0] + r[1][1] - r[2][2]).sqrt();
-        [
-            (r[0][1] + r[1][0]) / s,
-            0.25 * s,
-            (r[1][2] + r[2][1]) / s,
-            (r[0][2] - r[2][0]) / s,
-        ]
-    } else {
-        let s = 2.0 * (1.0 - r[0][0] - r[1][1] + r[2][2]).sqrt();
-        [
-            (r[0][2] + r[2][0]) / s,
-            (r[1][2] + r[2][1]) / s,
-            0.25 * s,
-            (r[1][0] - r[0][1]) / s,
-        ]
-    };
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    q.map(|v| v / n)
 }
 
 #[cfg(test)]

@@ -27,13 +27,13 @@ use std::time::Instant;
 use crate::extract::LatticeBuildHasher;
 use crate::parallel;
 use crate::progress::Progress;
-use crate::random;
+use crate::random::Stream;
 use crate::scan::ScanSet;
 use crate::spatial::{KdTree, Neighbor};
 
 use super::ParamError;
 
-/// Stream of [`random`] draws that picks the measured samples.
+/// Key of the [`crate::random`] stream that picks the measured samples.
 const SUBSET_STREAM: u64 = 0x6d69_7361_6c69_676e;
 
 /// Parameters of the misalignment measure.
@@ -162,8 +162,9 @@ pub fn misalignment(
     if n > 0 {
         progress.start("misalignment", 4);
         let tree = KdTree::new(&points);
+        let draws = Stream::new(params.seed, &[SUBSET_STREAM]);
         let chosen: Vec<u32> = (0..n as u32)
-            .filter(|&i| random::unit(params.seed, SUBSET_STREAM, i as u64) < params.fraction)
+            .filter(|&i| draws.unit(i as u64) < params.fraction)
             .collect();
         let shifts = parallel::map_slice(&chosen, |&i| {
             let x = points[i as usize];
