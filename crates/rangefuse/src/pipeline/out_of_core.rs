@@ -228,6 +228,11 @@ pub struct PlanSummary {
 
 const RECORD: usize = 32;
 
+/// Estimated bytes per sample of one range map while its weights are computed: the
+/// points, normals and attributes, the k-d tree and the k-epsilon graph (k = 16
+/// neighbours, index and length, both directions).
+pub const BYTES_PER_MAP_SAMPLE: u64 = 400;
+
 fn push_f32s(buf: &mut Vec<u8>, v: &[f32]) {
     for x in v {
         buf.extend_from_slice(&x.to_le_bytes());
@@ -356,6 +361,17 @@ pub fn plan(
     for i in 0..list.len() {
         let (rm, w) = read(i)?;
         warnings.extend(w);
+        // Each range map is processed whole: say when one alone exceeds the budget.
+        let need = rm.len() as u64 * BYTES_PER_MAP_SAMPLE;
+        if need > params.tiles.memory_limit {
+            warnings.push(format!(
+                "{}: {} samples need about {} MiB for their weights, more than the memory limit of {} MiB (range maps are processed whole)",
+                list.path(i).display(),
+                rm.len(),
+                need >> 20,
+                params.tiles.memory_limit >> 20
+            ));
+        }
         let ws = map_weights(&rm, paper_spacing, wp);
         spacings.push(ws.spacing);
         qualities.extend_from_slice(&ws.sampling_quality);
