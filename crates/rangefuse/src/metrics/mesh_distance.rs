@@ -182,8 +182,9 @@ impl MeshDistance {
         let mut best_d2 = f64::INFINITY;
         let mut best: Option<(usize, [f64; 3])> = None;
         // The depth is at most log2(#F / LEAF_SIZE) + 1 < 32, and each level leaves at
-        // most one pending sibling on the stack.
-        let mut stack: [(u32, f64); 64] = [(0, 0.0); 64];
+        // most one pending sibling on the stack. (Kept small: it is initialised on
+        // every query.)
+        let mut stack: [(u32, f64); 34] = [(0, 0.0); 34];
         let mut top = 1;
         let qr = [0, 1, 2].map(|k| q[k] - self.center[k]);
         stack[0] = (0, self.nodes[0].distance_squared(&qr));
