@@ -176,3 +176,55 @@ element range_grid 2\r\nproperty list uchar int vertex_indices\r\nend_header\r\n
     assert_eq!(d.grid.unwrap().cells, vec![1, 0]);
     assert_eq!(d.unknown_header_lines, vec![(6, "bye".to_string())]);
 }
+
+#[test]
+fn camera_element_gives_the_scanner_position_in_every_encoding() {
+    use rangefuse::io::ply::PlyCamera;
+    let dir = tempfile::tempdir().unwrap();
+    let pts: Vec<[f32; 3]> = vec![[0.0, 0.0, -1.0], [0.1, 0.0, -1.0], [0.0, 0.1, -1.0]];
+    let grid = Grid {
+        width: 2,
+        height: 2,
+        cells: vec![0, 1, 2, Grid::HOLE],
+    };
+    for enc in [
+        Encoding::Ascii,
+        Encoding::BinaryLittleEndian,
+        Encoding::BinaryBigEndian,
+    ] {
+        let path = dir.path().join("c.ply");
+        let mut out = PlyOutput::points(Positions::F32(&pts));
+        out.grid = Some(&grid);
+        let mut cam = PlyCamera::at_origin(500.0, [1.0, 1.0], [2, 2]);
+        cam.position = [0.5, -0.25, 2.0];
+        out.camera = Some(cam);
+        out.obj_info = vec!["is_mesh 0".into()];
+        write_ply(&path, &out, enc).unwrap();
+        let d = read_ply(&path).unwrap();
+        assert_eq!(d.viewpoint, Some([0.5, -0.25, 2.0]), "{enc:?}");
+        assert_eq!(d.grid.as_ref().unwrap().cells, grid.cells);
+        assert_eq!(d.points.len(), 3);
+        // The loader takes it as the scanner's position (with the scan's transform).
+        let set = rangefuse::load(
+            &[path],
+            &rangefuse::LoadOptions::default(),
+            &rangefuse::NoProgress,
+        )
+        .unwrap();
+        assert_eq!(
+            set.range_maps[0].viewpoint,
+            Some(rangefuse::Viewpoint::Position([0.5, -0.25, 2.0]))
+        );
+    }
+    // A placeholder camera (zero axes) is ignored: the grid's direction convention holds.
+    let text = "ply\nformat ascii 1.0\nobj_info num_cols 1\nobj_info num_rows 1\nelement camera 1\nproperty float view_px\nproperty float view_py\nproperty float view_pz\nproperty float x_axisx\nproperty float x_axisy\nproperty float x_axisz\nproperty float y_axisx\nproperty float y_axisy\nproperty float y_axisz\nproperty float z_axisx\nproperty float z_axisy\nproperty float z_axisz\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement range_grid 1\nproperty list uchar int vertex_indices\nend_header\n1 2 3 0 0 0 0 0 0 0 0 0\n0 0 0\n1 0\n";
+    let d = parse_ply(text.as_bytes(), Path::new("p.ply")).unwrap();
+    assert_eq!(d.viewpoint, None);
+    let d = parse_ply(
+        text.replace("1 2 3 0 0 0 0 0 0 0 0 0", "1 2 3 1 0 0 0 1 0 0 0 1")
+            .as_bytes(),
+        Path::new("p.ply"),
+    )
+    .unwrap();
+    assert_eq!(d.viewpoint, Some([1.0, 2.0, 3.0]));
+}

@@ -118,18 +118,7 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PlyData, LoadError> {
                 data.grid = Some(build_grid(&header, el, &lists, n_vertices, path)?);
             }
             "camera" => {
-                let wanted: Vec<usize> = ["view_px", "view_py", "view_pz"]
-                    .iter()
-                    .filter_map(|n| el.find(n))
-                    .filter(|&i| matches!(el.properties[i].ty, PropertyType::Scalar(_)))
-                    .collect();
-                let cols = read_element(&mut src, el, count, &wanted, None, path)?.cols;
-                if wanted.len() == 3 && count > 0 {
-                    let p = [cols[0][0], cols[1][0], cols[2][0]];
-                    if p.iter().all(|v| v.is_finite()) {
-                        data.viewpoint = Some(p);
-                    }
-                }
+                data.viewpoint = read_camera(&mut src, el, count, path)?;
             }
             _ => {
                 read_element(&mut src, el, count, &[], None, path)?;
@@ -140,6 +129,53 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PlyData, LoadError> {
         return Err(LoadError::format(path, "header", "no vertex element"));
     }
     Ok(data)
+}
+
+/// The centre of projection of a VCG `camera` element (its first row): `view_p`, when
+/// present and finite and when the camera's axes, if given, are orthonormal (a
+/// placeholder camera with zero axes is ignored).
+fn read_camera(
+    src: &mut Source,
+    el: &Element,
+    count: usize,
+    path: &Path,
+) -> Result<Option<[f64; 3]>, LoadError> {
+    let names = super::camera::CAMERA_PROPERTIES;
+    let found: Vec<Option<usize>> = names[..12]
+        .iter()
+        .map(|n| {
+            el.find(n)
+                .filter(|&i| matches!(el.properties[i].ty, PropertyType::Scalar(_)))
+        })
+        .collect();
+    let wanted: Vec<usize> = found.iter().flatten().copied().collect();
+    let cols = read_element(src, el, count, &wanted, None, path)?.cols;
+    if count == 0 || found[..3].iter().any(|f| f.is_none()) {
+        return Ok(None);
+    }
+    let value = |k: usize| -> Option<f64> {
+        let slot = found[..k].iter().flatten().count();
+        found[k].map(|_| cols[slot][0])
+    };
+    let p = [value(0), value(1), value(2)].map(|v| v.unwrap_or(f64::NAN));
+    if !p.iter().all(|v| v.is_finite()) {
+        return Ok(None);
+    }
+    if found[3..12].iter().all(|f| f.is_some()) {
+        let axes: Vec<[f64; 3]> = (0..3)
+            .map(|r| [0, 1, 2].map(|c| value(3 + 3 * r + c).unwrap_or(0.0)))
+            .collect();
+        for a in 0..3 {
+            for b in 0..3 {
+                let dot: f64 = (0..3).map(|k| axes[a][k] * axes[b][k]).sum();
+                let want = if a == b { 1.0 } else { 0.0 };
+                if (dot - want).abs() > 1e-3 {
+                    return Ok(None);
+                }
+            }
+        }
+    }
+    Ok(Some(p))
 }
 
 fn check_integer_list(el: &Element, li: usize, path: &Path) -> Result<(), LoadError> {
