@@ -700,3 +700,38 @@ fn simulate_and_compare_refuse_bad_input_in_one_line() {
     let (code, _, _) = run(&["simulate", good.to_str().unwrap()]);
     assert_eq!(code, 2, "-o is required");
 }
+
+/// Issue 9, point 2: sizes that are zero, negative, NaN or absurd are one-line errors
+/// before any work, never a crash or a huge allocation.
+#[test]
+fn absurd_sizes_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.ply");
+    let a = repo().join("data/bunny/bun000.ply");
+    for (flag, value, want) in [
+        ("--resolution", "10000000", "resolution"),
+        ("--resolution", "0", "resolution"),
+        ("--voxel", "0", "voxel"),
+        ("--voxel", "-0.001", "voxel"),
+        ("--voxel", "NaN", "voxel"),
+        ("--voxel", "1e-9", "use a voxel of at least"),
+        ("--smoothing", "inf", "smoothing"),
+        ("--support", "-1", "support"),
+    ] {
+        let (code, _, err) = run(&[
+            "reconstruct",
+            a.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            flag,
+            value,
+        ]);
+        assert_eq!(code, 1, "{flag} {value}: {err}");
+        let last = err.lines().last().unwrap_or("");
+        assert!(
+            last.starts_with("error: ") && last.contains(want),
+            "{flag} {value}: {err}"
+        );
+        assert!(!out.exists());
+    }
+}
