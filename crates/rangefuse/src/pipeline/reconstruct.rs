@@ -125,8 +125,10 @@ pub enum ReconstructError {
     #[error("no usable samples (none with a normal and a positive weight)")]
     NoSamples,
     /// The grid would be too large.
-    #[error("the grid would have about {cells} active cells at voxel {voxel:e} (limit {limit}); use a voxel of at least {suggested:.6}")]
+    #[error("the grid would have about {cells} active cells at voxel {voxel:e} (limit {limit}, {reason}); use a voxel of at least {suggested:.6}")]
     TooManyCells {
+        /// What sets the limit: the cell budget or the memory available.
+        reason: &'static str,
         /// Estimated active cells.
         cells: usize,
         /// Voxel asked for.
@@ -432,15 +434,26 @@ pub(crate) fn lattice_setup(
         let d = (spacing / v).ceil().clamp(1.0, 8.0);
         count as f64 * (spacing / v).max(1.0).powi(2) * (2.0 * d + 1.0)
     };
-    if estimate(voxel) > params.max_cells as f64 {
+    // The limit: the cell budget, or what the memory available holds at about
+    // BYTES_PER_CELL per active cell (cell list, corner list, corner values and their
+    // hash), whichever is smaller.
+    let (limit, reason) = match available_memory() {
+        Some(bytes) if (bytes / BYTES_PER_CELL) < params.max_cells as u64 => (
+            (bytes / BYTES_PER_CELL) as usize,
+            "what the available memory holds",
+        ),
+        _ => (params.max_cells, "the cell budget"),
+    };
+    if estimate(voxel) > limit as f64 {
         let mut suggested = voxel;
-        while estimate(suggested) > params.max_cells as f64 {
+        while estimate(suggested) > limit as f64 {
             suggested *= 1.25;
         }
         return Err(ReconstructError::TooManyCells {
+            reason,
             cells: estimate(voxel).min(usize::MAX as f64) as usize,
             voxel,
-            limit: params.max_cells,
+            limit,
             suggested,
         });
     }
@@ -581,6 +594,29 @@ impl FieldSetup {
     }
 }
 
+/// Bytes of memory per active cell of the in-core path, an upper estimate: a cell's
+/// coordinates in the cell list (12), about one corner per cell in the corner list (12),
+/// its value (8) and its entry in the corner hash with its load factor (about 40), plus
+/// the brick masks and the mesh.
+const BYTES_PER_CELL: u64 = 96;
+
+/// Memory the system can give without swapping (`MemAvailable` of `/proc/meminfo`);
+/// `None` where that is not known (other systems: then only the cell budget applies).
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    parse_mem_available(&text)
+}
+
+fn parse_mem_available(text: &str) -> Option<u64> {
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let mut words = line.split_whitespace().skip(1);
+    let value: u64 = words.next()?.parse().ok()?;
+    match words.next() {
+        Some("kB") => value.checked_mul(1024),
+        _ => None,
+    }
+}
+
 fn report_stage(name: &str, t: Instant) -> (String, f64) {
     (name.to_string(), t.elapsed().as_secs_f64())
 }
@@ -638,5 +674,21 @@ pub fn trim_by_quality(mesh: &mut TriMesh, q: f32) {
         .collect();
     for f in mesh.faces.iter_mut() {
         *f = f.map(|i| remap[i as usize]);
+    }
+}
+
+#[cfg(test)]
+mod memory_tests {
+    use super::*;
+
+    #[test]
+    fn mem_available_is_read_in_bytes() {
+        let text = "MemTotal:       24576000 kB\nMemFree:  100 kB\nMemAvailable:   20000000 kB\n";
+        assert_eq!(parse_mem_available(text), Some(20_000_000 * 1024));
+        assert_eq!(parse_mem_available("MemTotal: 5 kB\n"), None);
+        assert_eq!(parse_mem_available("MemAvailable: x kB\n"), None);
+        if cfg!(target_os = "linux") {
+            assert!(available_memory().is_some_and(|b| b > 0));
+        }
     }
 }
