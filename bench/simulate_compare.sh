@@ -57,9 +57,12 @@ report() {
     timed "$bin/rangefuse" reconstruct "$tmp/sim/scans.conf" -o "$tmp/rec.ply"
     timed "$bin/rangefuse" compare "$tmp/rec.ply" "$tmp/sim/truth.ply"
     echo
+    echo "F-score at 0.1 mm (4 noise standard deviations):"
+    timed "$bin/rangefuse" compare "$tmp/rec.ply" "$tmp/sim/truth.ply" --threshold 0.0001 -q
+    echo
     echo "From the true poses (no misalignment), same samples:"
     timed "$bin/rangefuse" reconstruct "$tmp/sim/true_poses.conf" -o "$tmp/rec_true.ply" -q
-    timed "$bin/rangefuse" compare "$tmp/rec_true.ply" "$tmp/sim/truth.ply" -q
+    timed "$bin/rangefuse" compare "$tmp/rec_true.ply" "$tmp/sim/truth.ply" --threshold 0.0001 -q
   else
     echo
     echo "SKIPPED: $zipper not found (the shared data is not beside this checkout)."
