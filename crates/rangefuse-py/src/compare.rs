@@ -24,6 +24,7 @@ use crate::mesh_input::MeshInput;
 /// reference has no triangle. The GIL is released.
 #[pyfunction]
 #[pyo3(signature = (mesh, reference, *, samples = None, vertices = true, threshold = None, seed = None, threads = None))]
+#[allow(clippy::too_many_arguments)]
 pub fn compare<'py>(
     py: Python<'py>,
     mesh: &Bound<'py, PyAny>,
