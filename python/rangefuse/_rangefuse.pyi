@@ -227,7 +227,7 @@ def compare(
     reference: _MeshArg,
     *,
     samples: Union[int, None] = None,
-    vertices: bool = True,
+    vertices: bool = False,
     threshold: Union[float, None] = None,
     seed: Union[int, None] = None,
     threads: Union[int, None] = None,
@@ -241,8 +241,8 @@ def compare(
     ``normal_consistency``, ``fscore`` (``threshold``, ``precision``, ``recall``,
     ``fscore``), ``topology`` of ``mesh`` (``vertices``, ``faces``, ``boundary_loops``,
     ``non_manifold_edges``, ``components``, ``euler_characteristic``, ...), ``samples``,
-    ``vertices``, ``seed``. Defaults: 200000 samples per side plus the vertices
-    (``vertices=False``: the random points only, purely area-uniform), threshold 1 % of
+    ``vertices``, ``seed``. Defaults: 200000 area-uniform samples per side
+    (``vertices=True``: the mesh vertices too), threshold 1 % of
     the diagonal. Raises ``ParameterError``, ``FormatError``, ``ScanNotFoundError``,
     ``UnsupportedInputError`` or ``SimulationError``. The GIL is released.
     """

@@ -149,9 +149,9 @@ def test_compare_self_scaled_and_reconstructed(tmp_path: Path) -> None:
         assert abs(big[side]["relative"]["mean"] - big[side]["mean"] / big["reference_diagonal"]) < 1e-15
     assert big["fscore"]["fscore"] == 0.0
     assert rangefuse.compare((v, f), (v * (1 + e), f), samples=5000, threshold=2 * e)["fscore"]["fscore"] == 1.0
-    only = rangefuse.compare((v, f), (v, f), samples=1000, vertices=False)
-    assert only["accuracy"]["count"] == 1000 and only["vertices"] is False
-    assert same["accuracy"]["count"] == 20_000 + len(v) and same["vertices"] is True
+    with_vertices = rangefuse.compare((v, f), (v, f), samples=1000, vertices=True)
+    assert with_vertices["accuracy"]["count"] == 1000 + len(v) and with_vertices["vertices"] is True
+    assert same["accuracy"]["count"] == 20_000 and same["vertices"] is False
     # A simulated campaign, reconstructed, against its truth (a Mesh and a path).
     out = tmp_path / "c"
     rangefuse.simulate((v * 0.1, f), out, views=6, width=120, height=90)

@@ -224,12 +224,16 @@ pub struct CompareArgs {
     pub mesh: PathBuf,
     /// The reference (ground truth) mesh, in the same frame.
     pub reference: PathBuf,
-    /// Random points drawn on each surface, besides its vertices [default: 200000].
+    /// Area-uniform random points drawn on each surface [default: 200000].
     #[arg(long)]
     pub samples: Option<usize>,
-    /// Measure from the random samples only, not from the vertices too (purely
-    /// area-uniform statistics; a tiny far-away part may then go unmeasured).
-    #[arg(long)]
+    /// Measure from the mesh vertices too, besides the random points: every part of
+    /// a surface is then measured however small (a stray sliver shows in the
+    /// Hausdorff distance), but finely tessellated regions weigh more.
+    #[arg(long, overrides_with = "no_vertices")]
+    pub vertices: bool,
+    /// Measure from the random points only (the default).
+    #[arg(long, overrides_with = "vertices")]
     pub no_vertices: bool,
     /// F-score threshold, world units [default: 1 % of the reference's bounding box
     /// diagonal].

@@ -26,7 +26,7 @@ pub fn params(a: &CompareArgs) -> Result<CompareParams> {
     }
     Ok(CompareParams {
         samples: a.samples.unwrap_or(d.samples),
-        vertices: !a.no_vertices,
+        vertices: a.vertices && !a.no_vertices,
         seed: a.seed.unwrap_or(d.seed),
         far: a.threshold,
     })

@@ -535,23 +535,32 @@ fn simulate_writes_a_campaign_that_compare_scores() {
     assert_eq!(j["fscore"]["fscore"], 1.0);
     assert_eq!(j["topology"]["euler_characteristic"], 2);
     assert_eq!(j["topology"]["boundary_loops"], 0);
-    assert_eq!(j["accuracy"]["count"], 2562 + 2000);
-    let (code, stdout, _) = run(&[
-        "compare",
-        truth.to_str().unwrap(),
-        mesh.to_str().unwrap(),
-        "--samples",
-        "2000",
-        "--no-vertices",
-        "--json",
-        "-q",
-    ]);
-    assert_eq!(code, 0);
-    let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(
         (j["accuracy"]["count"].as_u64(), j["vertices"].as_bool()),
         (Some(2000), Some(false))
     );
+    // `--vertices` measures from the vertices too; the last of the two flags wins.
+    for (flags, count) in [
+        (&["--vertices"][..], 2562 + 2000),
+        (&["--vertices", "--no-vertices"][..], 2000),
+        (&["--no-vertices", "--vertices"][..], 2562 + 2000),
+    ] {
+        let mut a = vec![
+            "compare",
+            truth.to_str().unwrap(),
+            mesh.to_str().unwrap(),
+            "--samples",
+            "2000",
+            "--json",
+            "-q",
+        ];
+        a.extend_from_slice(flags);
+        let (code, stdout, err) = run(&a);
+        assert_eq!(code, 0, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        assert_eq!(j["accuracy"]["count"].as_u64(), Some(count), "{flags:?}");
+        assert_eq!(j["vertices"].as_bool(), Some(count != 2000), "{flags:?}");
+    }
     // The table: a reconstruction-like mesh (the truth reduced to its upper half).
     let half = dir.path().join("half.off");
     let m = rangefuse::shapes::icosphere(4, 0.05);

@@ -11,19 +11,18 @@ use crate::mesh_input::MeshInput;
 /// Compares `mesh` with `reference` (both a path to a .ply / .off / .obj file, a `Mesh`,
 /// or a `(vertices, faces)` pair of arrays, in the same frame), as `rangefuse compare
 /// --json` does: accuracy (mesh to reference) and completeness (reference to mesh)
-/// point-to-surface distances on `samples` area-uniform random points plus the vertices
-/// (mean, median, p90, p95, p99, max; absolute and relative to the reference's bounding
+/// point-to-surface distances on `samples` area-uniform random points (mean, median, p90, p95, p99, max; absolute and relative to the reference's bounding
 /// box diagonal), Chamfer and Hausdorff distances, normal consistency, the F-score at
 /// `threshold` (world units; default 1 % of the diagonal), and the topology of `mesh`.
 ///
-/// `samples` (200000), `vertices` (True: measure from the vertices too; False: from
-/// the random points only, purely area-uniform), `seed` (24301), `threads`. Returns a
+/// `samples` (200000), `vertices` (False: from the random points only, purely
+/// area-uniform; True: from the vertices too), `seed` (24301), `threads`. Returns a
 /// dict. Raises
 /// `ParameterError` for out-of-range parameters, `FormatError` / `ScanNotFoundError` /
 /// `UnsupportedInputError` for a file that cannot be read, `SimulationError` when the
 /// reference has no triangle. The GIL is released.
 #[pyfunction]
-#[pyo3(signature = (mesh, reference, *, samples = None, vertices = true, threshold = None, seed = None, threads = None))]
+#[pyo3(signature = (mesh, reference, *, samples = None, vertices = false, threshold = None, seed = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn compare<'py>(
     py: Python<'py>,

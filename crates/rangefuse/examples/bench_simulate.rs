@@ -209,6 +209,7 @@ fn run(a: &Args) {
 
     let cp = CompareParams {
         samples: a.samples,
+        vertices: true,
         ..Default::default()
     };
     let queries = (2 * a.samples + mesh.vertices.len() + other.vertices.len()) as f64;

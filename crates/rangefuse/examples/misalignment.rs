@@ -143,6 +143,8 @@ fn main() {
         &reference,
         &CompareParams {
             far: Some(1e-3),
+            // As the figures in bench/results were measured: from the vertices too.
+            vertices: true,
             ..Default::default()
         },
     )

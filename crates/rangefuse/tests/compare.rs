@@ -85,7 +85,7 @@ fn sphere_against_a_larger_sphere_gives_the_gap_everywhere() {
         for x in [s.mean, s.median, s.p90, s.p95, s.max] {
             assert!((x - e).abs() < 0.005 * e, "{x}");
         }
-        assert_eq!(s.count, 40_962 + 100_000);
+        assert_eq!(s.count, 100_000);
     }
     assert!((c.chamfer - e).abs() < 0.005 * e);
     assert!((c.hausdorff - e).abs() < 0.005 * e);

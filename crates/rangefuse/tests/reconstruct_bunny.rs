@@ -41,6 +41,8 @@ fn bunny_mesh_is_clean_and_close_to_the_reference() {
         &reference,
         &CompareParams {
             far: Some(1e-3),
+            // As the figures in bench/results were measured: from the vertices too.
+            vertices: true,
             ..Default::default()
         },
     )

@@ -7,8 +7,8 @@
 //! Temples", ACM TOG 2017): *accuracy* is how far our surface lies from the reference
 //! (distances from points of ours to the reference surface), *completeness* how much
 //! of the reference ours covers (distances from points of the reference to our
-//! surface). Each surface is represented by its vertices used by faces plus uniform,
-//! area-weighted random points on its triangles ([`sample_surface`](super::sample_surface)); each distance is
+//! surface). Each surface is represented by uniform, area-weighted random points on
+//! its triangles (and, when asked, its vertices used by faces too) ([`sample_surface`](super::sample_surface)); each distance is
 //! the exact distance to the other surface's triangles ([`MeshDistance`]).
 //!
 //! Besides the distances: the F-score at a threshold `tau` (Knapitsch et al. 2017,
@@ -33,15 +33,16 @@ use super::MetricsError;
 /// Parameters of a surface comparison.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CompareParams {
-    /// Random points drawn on each surface, in addition to its vertices. Default
+    /// Area-uniform random points drawn on each surface. Default
     /// 200 000 per side, which leaves the rank of a percentile uncertain by at most
     /// `sqrt(0.25 / 200 000)`, about 0.1 %.
     pub samples: usize,
     /// Measure from the vertices (used by faces) too. They guarantee that every part
     /// of a surface is measured, however small its area (a stray sliver far away
     /// shows in the Hausdorff distance), but they are not area-uniform: where a mesh
-    /// is finely tessellated they outweigh the random points. `false` gives purely
-    /// area-uniform statistics. Default true.
+    /// is finely tessellated they outweigh the random points. Default false: the
+    /// statistics are purely area-uniform, as the distances between two surfaces
+    /// should be (each point stands for the same area whatever the tessellation).
     pub vertices: bool,
     /// Seed of the random points. Default 0x5eed.
     pub seed: u64,
@@ -54,7 +55,7 @@ impl Default for CompareParams {
     fn default() -> Self {
         CompareParams {
             samples: 200_000,
-            vertices: true,
+            vertices: false,
             seed: 0x5eed,
             far: None,
         }
