@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``rangefuse._rangefuse`` (re-exported by ``rangefuse``)."""
 
 import os
-from typing import Any, Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final
+from typing import Any, Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,6 +12,7 @@ __all__ = [
     "compute_weights",
     "reconstruct",
     "perturb",
+    "align",
     "simulate",
     "compare",
     "Mesh",
@@ -167,6 +168,37 @@ def perturb(
     """A copy with every range map moved by ``rotation`` degrees about its centroid and
     ``translation`` world units (axis and direction seeded). Raises ``ParameterError``.
     """
+
+@overload
+def align(
+    scanset: ScanSet,
+    *,
+    rounds: Union[int, None] = None,
+    samples: Union[int, None] = None,
+    max_motion: Union[float, None] = None,
+    max_distance: Union[float, None] = None,
+    min_overlap: Union[float, None] = None,
+    min_weight: Union[float, None] = None,
+    fixed: Union[int, None] = None,
+    seed: Union[int, None] = None,
+    threads: Union[int, None] = None,
+    return_report: Literal[False] = False,
+) -> ScanSet: ...
+@overload
+def align(
+    scanset: ScanSet,
+    *,
+    rounds: Union[int, None] = None,
+    samples: Union[int, None] = None,
+    max_motion: Union[float, None] = None,
+    max_distance: Union[float, None] = None,
+    min_overlap: Union[float, None] = None,
+    min_weight: Union[float, None] = None,
+    fixed: Union[int, None] = None,
+    seed: Union[int, None] = None,
+    threads: Union[int, None] = None,
+    return_report: Literal[True],
+) -> tuple[ScanSet, dict[str, Any]]: ...
 
 _MeshArg = Union[_StrPath, "Mesh", tuple[Any, Any], Sequence[Any]]
 

@@ -44,6 +44,10 @@ pub enum Command {
     /// poses (.aln or .conf), for testing how a reconstruction copes with
     /// registration errors.
     Perturb(PerturbArgs),
+    /// Refine the registration: robust pairwise ICP of the overlapping range maps and
+    /// a global solve of all poses (one held fixed); writes the refined poses as .aln
+    /// and .conf and prints the pairs' residuals before and after.
+    Align(AlignArgs),
     /// Virtual range scanner: scan a mesh from several viewpoints into range maps (PLY
     /// with range grids), their .conf/.aln alignments, the ground truth and a JSON report.
     Simulate(SimulateArgs),
@@ -109,6 +113,92 @@ pub struct PerturbArgs {
     /// Seed of the axes and directions.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+}
+
+/// Parameters of the registration refinement (unset: the library's defaults; lengths
+/// in sample spacings of the scan set).
+#[derive(Debug, Args)]
+pub struct AlignOptions {
+    /// Rounds of pairwise ICP and global solve [default: 3].
+    #[arg(long)]
+    pub align_rounds: Option<usize>,
+    /// Samples drawn per range map for matching [default: 4000].
+    #[arg(long)]
+    pub align_samples: Option<usize>,
+    /// Largest motion of a range map from its input pose, in spacings; one that would
+    /// move farther is held at its input pose and reported [default: 6].
+    #[arg(long)]
+    pub max_motion: Option<f64>,
+    /// Largest match distance in the first ICP iteration, in spacings [default: 8].
+    #[arg(long)]
+    pub align_max_distance: Option<f64>,
+    /// Smallest overlap of a pair (fraction of either range map's drawn samples
+    /// matched) [default: 0.05].
+    #[arg(long)]
+    pub min_overlap: Option<f64>,
+    /// Smallest geodesic weight of a sample used for matching (keeps away from scan
+    /// borders) [default: 0.5].
+    #[arg(long)]
+    pub align_min_weight: Option<f32>,
+    /// The range map held fixed, by its position in the input (0 = the first)
+    /// [default: 0].
+    #[arg(long)]
+    pub fixed: Option<usize>,
+    /// Seed of the drawn samples [default: 1].
+    #[arg(long)]
+    pub align_seed: Option<u64>,
+}
+
+impl AlignOptions {
+    /// The library's parameters.
+    pub fn params(&self) -> rangefuse::register::AlignParams {
+        let mut p = rangefuse::register::AlignParams::default();
+        if let Some(v) = self.align_rounds {
+            p.rounds = v;
+        }
+        if let Some(v) = self.align_samples {
+            p.samples = v;
+        }
+        if let Some(v) = self.max_motion {
+            p.max_motion = v;
+        }
+        if let Some(v) = self.align_max_distance {
+            p.max_distance = v;
+            p.min_distance = p.min_distance.min(v);
+        }
+        if let Some(v) = self.min_overlap {
+            p.min_overlap = v;
+        }
+        if let Some(v) = self.align_min_weight {
+            p.min_weight = v;
+        }
+        if let Some(v) = self.fixed {
+            p.fixed = v;
+        }
+        if let Some(v) = self.align_seed {
+            p.seed = v;
+        }
+        p
+    }
+}
+
+/// Arguments of `rangefuse align`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct AlignArgs {
+    /// Scan files and alignment files (.conf, .aln, .mlp) with the starting poses.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output alignment: `x.aln` writes `x.aln` (MeshLab) and `x.conf` (Stanford),
+    /// and `x.conf` the same two.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Print the report as JSON on stdout instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Refinement parameters.
+    #[command(flatten)]
+    pub align: AlignOptions,
 }
 
 /// Viewpoint layouts of `rangefuse simulate`.
@@ -291,6 +381,16 @@ pub struct ReconstructArgs {
     /// end].
     #[arg(long, requires = "memory_limit")]
     pub work_dir: Option<PathBuf>,
+    /// Refine the registration before merging (as `rangefuse align` does, with its
+    /// `--align-*`, `--max-motion`, `--min-overlap` and `--fixed` options).
+    #[arg(long)]
+    pub align: bool,
+    /// Write the refined poses here too (.aln or .conf; both are written).
+    #[arg(long, requires = "align")]
+    pub aligned_poses: Option<PathBuf>,
+    /// Registration refinement parameters (with `--align`).
+    #[command(flatten)]
+    pub align_options: AlignOptions,
     /// Reconstruction parameters.
     #[command(flatten)]
     pub params: ParamArgs,

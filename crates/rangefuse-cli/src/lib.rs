@@ -1,6 +1,7 @@
 //! The `rangefuse` command line: argument parsing, progress bars, reports. The work is
 //! done by the `rangefuse` library; this crate only drives it and prints.
 
+pub mod align;
 pub mod args;
 pub mod compare;
 pub mod info;
@@ -85,6 +86,7 @@ fn dispatch(cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Resu
         Command::Weights(a) => weights::run(a, cli, out, err),
         Command::Reconstruct(a) => reconstruct::run(a, cli, out, err),
         Command::Perturb(a) => perturb::run(a, cli, out, err),
+        Command::Align(a) => align::run(a, cli, out, err),
         Command::Plan(a) => tiles::run_plan(a, cli, out, err),
         Command::Tile(a) => tiles::run_tile(a, cli, out, err),
         Command::Merge(a) => tiles::run_merge(a, cli, out, err),

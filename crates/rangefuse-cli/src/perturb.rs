@@ -14,7 +14,7 @@ use crate::report::Timings;
 
 /// How the output names a scan file: relative to the output's folder when the file
 /// lies below it, else absolute.
-fn name_for(scan: &Path, out_dir: &Path) -> String {
+pub(crate) fn name_for(scan: &Path, out_dir: &Path) -> String {
     let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
     let (s, d) = (abs(scan), abs(out_dir));
     s.strip_prefix(&d)

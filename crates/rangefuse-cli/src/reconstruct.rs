@@ -60,12 +60,39 @@ pub fn params(a: &ParamArgs) -> ReconstructParams {
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     let params = params(&a.params);
     params.validate()?;
+    if a.align && a.memory_limit.is_some() {
+        anyhow::bail!(
+            "--align needs every range map in memory and cannot run with --memory-limit: refine the poses first with `rangefuse align ... -o refined.aln` and reconstruct refined.aln with --memory-limit"
+        );
+    }
     if let Some(limit) = a.memory_limit {
         return crate::tiles::run_reconstruct(a, params, limit, cli, out, err);
     }
+    let align_params = a.align_options.params();
+    if a.align {
+        align_params.validate()?;
+    }
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
-    let set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
+    let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
+    if a.align {
+        let rep = crate::align::refine(&mut set, &align_params, &bars, &mut timings)?;
+        if !cli.quiet {
+            crate::align::print_report(err, &set, &rep)?;
+            for w in &rep.warnings {
+                writeln!(err, "warning: {w}")?;
+            }
+        }
+        if let Some(p) = &a.aligned_poses {
+            let (aln, conf) = crate::align::write_poses(&set, p)?;
+            writeln!(
+                out,
+                "refined poses written to {} and {}",
+                aln.display(),
+                conf.display()
+            )?;
+        }
+    }
     let (mesh, report) = reconstruct(&set, &params, &bars)?;
     for (name, s) in &report.stages {
         timings.push(name, std::time::Duration::from_secs_f64(*s));

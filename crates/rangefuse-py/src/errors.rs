@@ -15,6 +15,8 @@
 //! | `SimulateError::Param`, `MetricsError::Param`, `ParamError` | `ParameterError` | `RangefuseError`, `ValueError` |
 //! | `SimulateError::Mesh`, `MetricsError::FaceIndex` / `NonFinite` | `FormatError` | `RangefuseError`, `ValueError` |
 //! | `SimulateError::EmptyMesh`, `SimulateError::EmptyView` | `SimulationError` | `RangefuseError`, `ValueError` |
+//! | `RegisterError::Param`, `RegisterError::NoSuchFixed` | `ParameterError` | `RangefuseError`, `ValueError` |
+//! | `RegisterError::TooFewRangeMaps`, `RegisterError::NoNormals` | `UnsupportedInputError` | `RangefuseError`, `ValueError` |
 //!
 //! The message is the core error's one-line `Display`. `ScanReadError` also carries the
 //! operating system's `errno` when there is one (its `str()` stays the message).
@@ -200,6 +202,21 @@ pub fn metrics_error(py: Python<'_>, e: &rangefuse::metrics::MetricsError, what:
     match e {
         MetricsError::Param { .. } => PARAMETER_ERROR.new_err(py, e.to_string()),
         _ => FORMAT_ERROR.new_err(py, format!("{what}: {e}")),
+    }
+}
+
+/// The Python exception of a registration error: `ParameterError` for a parameter
+/// or a fixed range map out of range, `UnsupportedInputError` for a set that cannot be
+/// registered (fewer than two range maps, no normals).
+pub fn register_error(py: Python<'_>, e: &rangefuse::register::RegisterError) -> PyErr {
+    use rangefuse::register::RegisterError;
+    match e {
+        RegisterError::Param { .. } | RegisterError::NoSuchFixed { .. } => {
+            PARAMETER_ERROR.new_err(py, e.to_string())
+        }
+        RegisterError::TooFewRangeMaps(_) | RegisterError::NoNormals(_) => {
+            UNSUPPORTED_INPUT_ERROR.new_err(py, e.to_string())
+        }
     }
 }
 

@@ -11,6 +11,7 @@
 //! - [`reconstruct`] defines `rangefuse.reconstruct` and the `Mesh` class;
 //! - [`simulate`] defines `rangefuse.simulate` (the virtual range scanner);
 //! - [`compare`] defines `rangefuse.compare` (surface distances and topology);
+//! - [`align`] defines `rangefuse.align` (registration refinement);
 //! - [`mesh_input`] converts the mesh arguments of both (paths, `Mesh`, arrays);
 //! - [`arrays`] copies Rust arrays into numpy arrays.
 
@@ -18,6 +19,7 @@
 
 use pyo3::prelude::*;
 
+pub mod align;
 pub mod arrays;
 pub mod compare;
 pub mod errors;
@@ -38,6 +40,7 @@ fn _rangefuse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(weights::compute_weights, m)?)?;
     m.add_function(wrap_pyfunction!(reconstruct::reconstruct, m)?)?;
     m.add_function(wrap_pyfunction!(scan_set::perturb, m)?)?;
+    m.add_function(wrap_pyfunction!(align::align, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_class::<reconstruct::PyMesh>()?;

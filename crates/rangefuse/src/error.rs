@@ -26,6 +26,9 @@ pub enum Error {
     /// A simulation could not run.
     #[error(transparent)]
     Simulate(#[from] crate::simulate::SimulateError),
+    /// A registration refinement could not run.
+    #[error(transparent)]
+    Register(#[from] crate::register::RegisterError),
     /// A weight parameter is out of range.
     #[error(transparent)]
     WeightParam(#[from] crate::weights::ParamError),

@@ -1,6 +1,6 @@
 //! Small dense linear algebra: the one place that touches `nalgebra`.
 
-use nalgebra::{Matrix3, SymmetricEigen};
+use nalgebra::{DMatrix, DVector, Matrix3, SymmetricEigen};
 
 /// Eigen-decomposition of a symmetric 3x3 matrix (row-major): eigenvalues ascending
 /// and the matching unit eigenvectors.
@@ -19,6 +19,43 @@ pub fn symmetric_eigen3(m: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
     (vals, vecs)
 }
 
+/// Solves `A x = b` for a symmetric positive definite `n x n` matrix `A` (row-major,
+/// `n * n` values) by Cholesky factorisation; `None` when `A` is not positive definite
+/// (a degenerate system) or a value is not finite.
+pub fn solve_spd(a: &[f64], b: &[f64]) -> Option<Vec<f64>> {
+    let n = b.len();
+    if a.len() != n * n || a.iter().chain(b).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let m = DMatrix::from_row_slice(n, n, a);
+    let chol = m.cholesky()?;
+    let x = chol.solve(&DVector::from_column_slice(b));
+    let out: Vec<f64> = x.iter().copied().collect();
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
+/// Rotation matrix (row-major) of the rotation vector `w` (axis `w / |w|`, angle `|w|`
+/// radians), by Rodrigues' formula; the identity for `w = 0`.
+pub fn rotation_from_vector(w: [f64; 3]) -> [[f64; 3]; 3] {
+    let angle = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    if angle == 0.0 {
+        return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    }
+    rotation_about_axis(w.map(|c| c / angle), angle)
+}
+
+/// Rotation matrix (row-major) of `angle` radians about the unit `axis` (Rodrigues).
+pub fn rotation_about_axis(axis: [f64; 3], angle: f64) -> [[f64; 3]; 3] {
+    let (s, c) = angle.sin_cos();
+    let [x, y, z] = axis;
+    let v = 1.0 - c;
+    [
+        [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+        [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+        [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -32,5 +69,23 @@ mod tests {
         let (v, e) = symmetric_eigen3([[1.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 1.0]]);
         assert!(v[0].abs() < 1e-12);
         assert!((e[0][0] + e[0][2]).abs() < 1e-12 && (e[0][0].abs() - 0.5f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cholesky_solves_and_refuses_indefinite_systems() {
+        let a = [4.0, 1.0, 1.0, 3.0];
+        let x = solve_spd(&a, &[1.0, 2.0]).unwrap();
+        assert!((4.0 * x[0] + x[1] - 1.0).abs() < 1e-12 && (x[0] + 3.0 * x[1] - 2.0).abs() < 1e-12);
+        assert!(solve_spd(&[1.0, 2.0, 2.0, 1.0], &[1.0, 1.0]).is_none());
+        assert!(solve_spd(&[1.0, f64::NAN, 0.0, 1.0], &[1.0, 1.0]).is_none());
+        assert!(solve_spd(&[1.0], &[1.0, 1.0]).is_none());
+    }
+
+    #[test]
+    fn rotation_vector_turns_by_its_length() {
+        let r = rotation_from_vector([0.0, 0.0, std::f64::consts::FRAC_PI_2]);
+        // x goes to y.
+        assert!((r[1][0] - 1.0).abs() < 1e-15 && r[0][0].abs() < 1e-15);
+        assert_eq!(rotation_from_vector([0.0; 3])[1], [0.0, 1.0, 0.0]);
     }
 }

@@ -6,7 +6,8 @@
 //! direction of translation are uniform random unit vectors drawn from `(seed, r)`, so
 //! the motion of a range map depends only on the seed and its position in the set.
 
-use super::{ScanSet, Transform, Viewpoint};
+use super::{RangeMap, ScanSet, Transform, Viewpoint};
+use crate::linalg::rotation_about_axis;
 use crate::random::Stream;
 
 const AXIS_STREAM: u64 = 0x7065_7274_6178_6973;
@@ -29,7 +30,7 @@ impl Perturbation {
     pub fn motion(&self, index: usize, centroid: [f64; 3]) -> Transform {
         let axis = Stream::new(self.seed, &[AXIS_STREAM]).direction(index as u64);
         let dir = Stream::new(self.seed, &[SHIFT_STREAM]).direction(index as u64);
-        let r = rotation(axis, self.rotation_deg.to_radians());
+        let r = rotation_about_axis(axis, self.rotation_deg.to_radians());
         let mut t = [0.0; 3];
         for i in 0..3 {
             let rc: f64 = (0..3).map(|k| r[i][k] * centroid[k]).sum();
@@ -56,16 +57,26 @@ impl Perturbation {
     }
 }
 
-/// Rotation matrix (row-major) of `angle` radians about the unit `axis` (Rodrigues).
-fn rotation(axis: [f64; 3], angle: f64) -> [[f64; 3]; 3] {
-    let (s, c) = angle.sin_cos();
-    let [x, y, z] = axis;
-    let v = 1.0 - c;
-    [
-        [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
-        [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
-        [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
-    ]
+/// Moves one range map by the world-frame rigid motion `m`: its points and normals
+/// (stored relative to `origin`), its viewpoint, and its `transform` (composed with `m`
+/// on the left, so that writing the poses gives the moved registration).
+pub fn move_range_map(rm: &mut RangeMap, origin: [f64; 3], m: &Transform) {
+    let move_point = |q: [f64; 3]| -> [f64; 3] {
+        let w = [0, 1, 2].map(|a| q[a] + origin[a]);
+        let v = m.apply_point(w);
+        [0, 1, 2].map(|a| v[a] - origin[a])
+    };
+    for q in rm.points.iter_mut() {
+        *q = move_point(q.map(f64::from)).map(|v| v as f32);
+    }
+    for nr in rm.normals.iter_mut() {
+        *nr = m.apply_vector(nr.map(f64::from)).map(|v| v as f32);
+    }
+    rm.viewpoint = rm.viewpoint.map(|vp| match vp {
+        Viewpoint::Position(q) => Viewpoint::Position(move_point(q)),
+        Viewpoint::Direction(d) => Viewpoint::Direction(m.apply_vector(d)),
+    });
+    rm.transform = m.compose(&rm.transform);
 }
 
 /// Moves every range map of `set` by its motion (points, normals, viewpoint), composes
@@ -84,22 +95,7 @@ pub fn perturb(set: &mut ScanSet, p: &Perturbation) -> Vec<Transform> {
         let n = rm.points.len().max(1) as f64;
         let world_c = [0, 1, 2].map(|a| c[a] / n + origin[a]);
         let m = p.motion(index, world_c);
-        let move_point = |q: [f64; 3]| -> [f64; 3] {
-            let w = [0, 1, 2].map(|a| q[a] + origin[a]);
-            let v = m.apply_point(w);
-            [0, 1, 2].map(|a| v[a] - origin[a])
-        };
-        for q in rm.points.iter_mut() {
-            *q = move_point(q.map(f64::from)).map(|v| v as f32);
-        }
-        for nr in rm.normals.iter_mut() {
-            *nr = m.apply_vector(nr.map(f64::from)).map(|v| v as f32);
-        }
-        rm.viewpoint = rm.viewpoint.map(|vp| match vp {
-            Viewpoint::Position(q) => Viewpoint::Position(move_point(q)),
-            Viewpoint::Direction(d) => Viewpoint::Direction(m.apply_vector(d)),
-        });
-        rm.transform = m.compose(&rm.transform);
+        move_range_map(rm, origin, &m);
         motions.push(m);
     }
     motions

@@ -69,6 +69,20 @@ impl KdTree {
             .collect()
     }
 
+    /// The nearest indexed point to `q` (any of them on a tie; the same for the same
+    /// tree and query), `None` for an empty tree.
+    pub fn nearest_one(&self, q: &[f32; 3]) -> Option<Neighbor> {
+        let tree = self.tree.as_ref()?;
+        let r = tree
+            .query(q)
+            .nearest_one::<SquaredEuclidean<f32>>()
+            .execute();
+        Some(Neighbor {
+            index: r.item,
+            dist2: r.distance,
+        })
+    }
+
     /// All indexed points within `radius` of `q` (inclusive), nearest first.
     pub fn within(&self, q: &[f32; 3], radius: f32) -> Vec<Neighbor> {
         let mut out = self.within_unsorted(q, radius);
@@ -162,7 +176,10 @@ mod tests {
             for (a, b) in fd.iter().zip(&sd) {
                 assert!((a - b).abs() <= 1e-6 * b.max(1e-6), "{a} vs {b}");
             }
+            let one = tree.nearest_one(&q).unwrap();
+            assert!((one.dist2 - sd[0]).abs() <= 1e-6 * sd[0].max(1e-6));
         }
+        assert!(KdTree::new(&[]).nearest_one(&[0.0; 3]).is_none());
     }
 
     #[test]

@@ -1,0 +1,226 @@
+//! `rangefuse align` and `rangefuse reconstruct --align` on a small virtual campaign.
+
+use std::path::Path;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let mut out = Vec::new();
+    let mut err = Vec::new();
+    let mut all = vec!["rangefuse"];
+    all.extend_from_slice(args);
+    let code = rangefuse_cli::run_with(all, &mut out, &mut err);
+    (
+        code,
+        String::from_utf8(out).unwrap(),
+        String::from_utf8(err).unwrap(),
+    )
+}
+
+/// A bumpy sphere as OBJ (no symmetry for the ICP to slide along).
+fn bumpy_obj(path: &Path) {
+    let m = rangefuse::shapes::bumpy_sphere(60, 120);
+    let mut s = String::new();
+    for v in &m.vertices {
+        s.push_str(&format!("v {} {} {}\n", v[0], v[1], v[2]));
+    }
+    for f in &m.faces {
+        s.push_str(&format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+/// Simulates 6 views of 240 x 180 (about 7,000 samples each), each but the first
+/// misaligned by 0.4 degrees and 0.01.
+fn campaign(dir: &Path) -> std::path::PathBuf {
+    let mesh = dir.join("bumpy.obj");
+    bumpy_obj(&mesh);
+    let out = dir.join("scan");
+    let (code, _, err) = run(&[
+        "simulate",
+        mesh.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--views",
+        "6",
+        "--width",
+        "240",
+        "--height",
+        "180",
+        "--rotation",
+        "0.4",
+        "--translation",
+        "0.01",
+        "--noise",
+        "0.0005",
+        "--seed",
+        "4",
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    out
+}
+
+#[test]
+fn align_writes_both_pose_files_and_lowers_the_residual() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = campaign(dir.path());
+    let aln = scan.join("refined.aln");
+    let (code, stdout, err) = run(&[
+        "align",
+        scan.join("scans.conf").to_str().unwrap(),
+        "-o",
+        aln.to_str().unwrap(),
+        "--json",
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let before = j["residual_before"]["median"].as_f64().unwrap();
+    let after = j["residual_after"]["median"].as_f64().unwrap();
+    assert!(after < 0.5 * before, "{before} -> {after}");
+    assert!(!j["pairs"].as_array().unwrap().is_empty());
+    assert_eq!(j["scans"].as_array().unwrap().len(), 6);
+    assert_eq!(j["scans"][0]["held"], "the fixed range map");
+    // Both files name the scans and load back to the same poses.
+    let conf = scan.join("refined.conf");
+    let opts = rangefuse::LoadOptions::default();
+    let a = rangefuse::load(std::slice::from_ref(&aln), &opts, &rangefuse::NoProgress).unwrap();
+    let c = rangefuse::load(std::slice::from_ref(&conf), &opts, &rangefuse::NoProgress).unwrap();
+    for (x, y) in a.range_maps.iter().zip(&c.range_maps) {
+        for (p, q) in x
+            .transform
+            .m
+            .iter()
+            .flatten()
+            .zip(y.transform.m.iter().flatten())
+        {
+            assert!((p - q).abs() < 1e-9, "{p} vs {q}");
+        }
+    }
+    // Realigning the refined poses finds them at rest.
+    let again = scan.join("again.aln");
+    let (code, stdout, err) = run(&[
+        "align",
+        aln.to_str().unwrap(),
+        "-o",
+        again.to_str().unwrap(),
+        "--json",
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let j2: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let b2 = j2["residual_before"]["median"].as_f64().unwrap();
+    assert!((b2 - after).abs() < 0.05 * after, "{b2} vs {after}");
+    // The table form names every pair and the files.
+    let (code, stdout, err) = run(&[
+        "align",
+        scan.join("scans.conf").to_str().unwrap(),
+        "-o",
+        aln.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("median pair residual"), "{stdout}");
+    assert!(stdout.contains("refined poses written to"), "{stdout}");
+    assert!(stdout.contains("held: the fixed range map"), "{stdout}");
+    assert!(err.contains("align"), "{err}");
+}
+
+#[test]
+fn reconstruct_with_align_refines_then_merges() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = campaign(dir.path());
+    let mesh = dir.path().join("m.ply");
+    let poses = dir.path().join("poses.conf");
+    let (code, stdout, err) = run(&[
+        "reconstruct",
+        scan.join("scans.conf").to_str().unwrap(),
+        "-o",
+        mesh.to_str().unwrap(),
+        "--align",
+        "--aligned-poses",
+        poses.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("refined poses written to"), "{stdout}");
+    assert!(err.contains("median pair residual"), "{err}");
+    assert!(mesh.exists() && poses.exists() && dir.path().join("poses.aln").exists());
+    // Closer to the truth than without the refinement.
+    let plain = dir.path().join("plain.ply");
+    let (code, _, err) = run(&[
+        "reconstruct",
+        scan.join("scans.conf").to_str().unwrap(),
+        "-o",
+        plain.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let truth = scan.join("truth.ply");
+    let chamfer = |m: &Path| {
+        let (code, stdout, err) = run(&[
+            "compare",
+            m.to_str().unwrap(),
+            truth.to_str().unwrap(),
+            "--samples",
+            "20000",
+            "--json",
+            "-q",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        j["chamfer"].as_f64().unwrap()
+    };
+    let (with, without) = (chamfer(&mesh), chamfer(&plain));
+    println!(
+        "virtual bumpy sphere, 6 views: Chamfer {without:.3e} without --align, {with:.3e} with"
+    );
+    assert!(with < 0.7 * without, "{with} vs {without}");
+}
+
+#[test]
+fn align_refuses_bad_input_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = campaign(dir.path());
+    let conf = scan.join("scans.conf");
+    let (txt, aln) = (dir.path().join("x.txt"), dir.path().join("x.aln"));
+    let (txt, aln) = (txt.to_str().unwrap(), aln.to_str().unwrap());
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["-o", txt], "the output must end in .aln or .conf"),
+        (
+            vec!["-o", aln, "--fixed", "99"],
+            "fixed range map 99 does not exist",
+        ),
+        (
+            vec!["-o", aln, "--align-rounds", "0"],
+            "parameter rounds = 0",
+        ),
+        (
+            vec!["-o", aln, "--max-motion", "-1"],
+            "parameter max_motion = -1",
+        ),
+    ];
+    for (extra, msg) in cases {
+        let mut a = vec!["align", conf.to_str().unwrap()];
+        a.extend(extra);
+        let (code, stdout, err) = run(&a);
+        assert_ne!(code, 0, "{a:?}");
+        assert!(err.contains(msg), "{a:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(stdout.is_empty());
+    }
+    assert!(!Path::new(aln).exists() && !dir.path().join("x.conf").exists());
+    let out = dir.path().join("m.ply");
+    let (code, _, err) = run(&[
+        "reconstruct",
+        conf.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--align",
+        "--memory-limit",
+        "1GB",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("--align needs every range map in memory"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}

@@ -1,0 +1,140 @@
+//! Robust point-to-plane ICP of one pair of range maps.
+//!
+//! Chen and Medioni, "Object modelling by registration of multiple range images"
+//! (1992): minimise the distances of one range map's samples to the tangent planes of
+//! their nearest samples on the other, linearised for small rotations and solved as a
+//! 6 x 6 least-squares system per iteration. Robustness: only samples away from both
+//! scans' borders are matched (geodesic weight), matches with disagreeing normals are
+//! dropped, the distance gate narrows to four times the median match distance, and the
+//! residuals are weighted by Tukey's biweight with a scale of 1.4826 times their
+//! median absolute value (an M-estimator; Zhang 1994 and Rusinkiewicz and Levoy 2001
+//! discuss these choices).
+
+use super::pairs::matches;
+use super::params::AlignParams;
+use super::surface::{cross, Motion, ScanSurface};
+use crate::linalg::{rotation_from_vector, solve_spd};
+
+/// What the ICP of a pair found.
+#[derive(Debug, Clone)]
+pub struct IcpResult {
+    /// The motion that brings the source onto the target (stored frame).
+    pub motion: Motion,
+    /// Iterations run.
+    pub iterations: usize,
+    /// True when the last update was below the tolerance.
+    pub converged: bool,
+    /// Matches in the last iteration.
+    pub matches: usize,
+    /// Source samples with a non-zero robust weight in the last iteration.
+    pub inliers: Vec<u32>,
+    /// Why the ICP stopped early without a usable result, if it did.
+    pub failure: Option<String>,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    v[mid]
+}
+
+/// Aligns `src` to `dst` (which stays put) from their current positions; `spacing` is
+/// the scan set's sample spacing (world units), the unit of the lengths in `params`.
+/// Sequential and deterministic.
+pub fn icp_pair(
+    src: &ScanSurface,
+    dst: &ScanSurface,
+    spacing: f64,
+    params: &AlignParams,
+) -> IcpResult {
+    let cos_max = params.max_normal_angle.to_radians().cos();
+    let (gate_min, gate_max) = (params.min_distance * spacing, params.max_distance * spacing);
+    let mut gate = gate_max;
+    let mut m = Motion::identity();
+    let mut out = IcpResult {
+        motion: m,
+        iterations: 0,
+        converged: false,
+        matches: 0,
+        inliers: Vec::new(),
+        failure: None,
+    };
+    for it in 0..params.iterations {
+        out.iterations = it + 1;
+        let found = matches(src, dst, &m, gate, cos_max);
+        out.matches = found.len();
+        if found.len() < params.min_matches {
+            out.failure = Some(format!(
+                "{} matches in iteration {} (at least {} needed)",
+                found.len(),
+                it + 1,
+                params.min_matches
+            ));
+            return out;
+        }
+        let sigma =
+            (1.4826 * median(found.iter().map(|f| f.2.abs()).collect())).max(0.01 * spacing);
+        let c = 4.685 * sigma;
+        // Weighted centroid of the moved samples: the rotation is linearised about it.
+        let mut centre = [0.0; 3];
+        let mut wsum = 0.0;
+        let mut rows = Vec::with_capacity(found.len());
+        for &(i, j, r, _) in &found {
+            let u = r / c;
+            if u.abs() >= 1.0 {
+                continue;
+            }
+            let w = (1.0 - u * u).powi(2);
+            let x = m.apply(src.point(i));
+            for k in 0..3 {
+                centre[k] += w * x[k];
+            }
+            wsum += w;
+            rows.push((i, x, dst.normal(j), r, w));
+        }
+        if rows.len() < 6 || wsum <= 0.0 {
+            out.failure = Some(format!("{} inliers in iteration {}", rows.len(), it + 1));
+            return out;
+        }
+        let centre = centre.map(|v| v / wsum);
+        let mut a = [0.0f64; 36];
+        let mut b = [0.0f64; 6];
+        for &(_, x, n, r, w) in &rows {
+            let arm = [x[0] - centre[0], x[1] - centre[1], x[2] - centre[2]];
+            let rc = cross(arm, n);
+            let jrow = [rc[0], rc[1], rc[2], n[0], n[1], n[2]];
+            for p in 0..6 {
+                b[p] -= w * r * jrow[p];
+                for q in 0..6 {
+                    a[p * 6 + q] += w * jrow[p] * jrow[q];
+                }
+            }
+        }
+        // A little damping keeps directions the surfaces do not constrain (a plane
+        // sliding on a plane) from drifting.
+        let trace = (0..6).map(|p| a[p * 7]).sum::<f64>();
+        for p in 0..6 {
+            a[p * 7] += 1e-9 * trace.max(f64::MIN_POSITIVE);
+        }
+        let Some(d) = solve_spd(&a, &b) else {
+            out.failure = Some(format!("singular system in iteration {}", it + 1));
+            return out;
+        };
+        let omega = [d[0], d[1], d[2]];
+        let tau = [d[3], d[4], d[5]];
+        m = Motion::about(rotation_from_vector(omega), centre, tau).after(&m);
+        out.motion = m;
+        out.inliers = rows.iter().map(|r| r.0).collect();
+        gate = (4.0 * median(found.iter().map(|f| f.3).collect())).clamp(gate_min, gate_max);
+        let step_rot = (omega[0].powi(2) + omega[1].powi(2) + omega[2].powi(2)).sqrt();
+        let step_t = (tau[0].powi(2) + tau[1].powi(2) + tau[2].powi(2)).sqrt();
+        if step_rot < 1e-5 && step_t < 1e-3 * spacing {
+            out.converged = true;
+            break;
+        }
+    }
+    out
+}

@@ -1,0 +1,168 @@
+//! Which range maps overlap, and how far apart their surfaces are where they do.
+
+use super::surface::{dot, sub, Motion, ScanSurface};
+use crate::parallel;
+
+/// Two range maps that overlap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Overlap {
+    /// First range map (index; `a < b`).
+    pub a: usize,
+    /// Second range map.
+    pub b: usize,
+    /// Fraction of `a`'s drawn samples with a match on `b`.
+    pub fraction_a: f64,
+    /// Fraction of `b`'s drawn samples with a match on `a`.
+    pub fraction_b: f64,
+    /// Matches of `a`'s drawn samples on `b`.
+    pub matches_a: usize,
+    /// Matches of `b`'s drawn samples on `a`.
+    pub matches_b: usize,
+}
+
+impl Overlap {
+    /// The larger of the two fractions (a small scan lying wholly on a large one
+    /// overlaps it fully).
+    pub fn fraction(&self) -> f64 {
+        self.fraction_a.max(self.fraction_b)
+    }
+}
+
+/// Matches of `src`'s drawn samples, moved by `motion`, on `dst`: nearest usable
+/// sample within `radius` whose normal is within `cos_max` (cosine) of the moved
+/// normal. Returns `(source index, target index, signed point-to-plane residual,
+/// point distance)`.
+pub(crate) fn matches(
+    src: &ScanSurface,
+    dst: &ScanSurface,
+    motion: &Motion,
+    radius: f64,
+    cos_max: f64,
+) -> Vec<(u32, u32, f64, f64)> {
+    src.subset
+        .iter()
+        .filter_map(|&i| {
+            let x = motion.apply(src.point(i));
+            let (j, d) = dst.nearest_usable(x, radius)?;
+            let nq = dst.normal(j);
+            if dot(motion.rotate(src.normal(i)), nq) < cos_max {
+                return None;
+            }
+            Some((i, j, dot(nq, sub(x, dst.point(j))), d))
+        })
+        .collect()
+}
+
+/// The pairs of range maps that overlap by at least `min_overlap` (fraction of either
+/// one's drawn samples matched within `radius`, normals within `max_normal_angle`
+/// degrees) with at least `min_matches` matches; pairs in increasing `(a, b)`. Only
+/// pairs whose bounding boxes come within `radius` are tested.
+pub fn find_pairs(
+    surfaces: &[ScanSurface],
+    radius: f64,
+    max_normal_angle: f64,
+    min_overlap: f64,
+    min_matches: usize,
+) -> Vec<Overlap> {
+    let cos_max = max_normal_angle.to_radians().cos();
+    let mut candidates = Vec::new();
+    for a in 0..surfaces.len() {
+        for b in a + 1..surfaces.len() {
+            if let (Some(ba), Some(bb)) = (&surfaces[a].bounds, &surfaces[b].bounds) {
+                let apart = (0..3)
+                    .any(|k| ba.min[k] > bb.max[k] + radius || bb.min[k] > ba.max[k] + radius);
+                if !apart {
+                    candidates.push((a, b));
+                }
+            }
+        }
+    }
+    let id = Motion::identity();
+    let found = parallel::map_slice(&candidates, |&(a, b)| {
+        let (sa, sb) = (&surfaces[a], &surfaces[b]);
+        let ma = matches(sa, sb, &id, radius, cos_max).len();
+        let mb = matches(sb, sa, &id, radius, cos_max).len();
+        let frac = |m: usize, s: &ScanSurface| {
+            if s.subset.is_empty() {
+                0.0
+            } else {
+                m as f64 / s.subset.len() as f64
+            }
+        };
+        Overlap {
+            a,
+            b,
+            fraction_a: frac(ma, sa),
+            fraction_b: frac(mb, sb),
+            matches_a: ma,
+            matches_b: mb,
+        }
+    });
+    found
+        .into_iter()
+        .filter(|o| o.fraction() >= min_overlap && o.matches_a.max(o.matches_b) >= min_matches)
+        .collect()
+}
+
+/// Distance between two overlapping surfaces.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ResidualSummary {
+    /// Median absolute point-to-plane distance, world units.
+    pub median: f64,
+    /// Mean absolute point-to-plane distance, world units.
+    pub mean: f64,
+    /// Matches measured.
+    pub count: usize,
+}
+
+fn summary(mut r: Vec<f64>) -> Option<ResidualSummary> {
+    if r.is_empty() {
+        return None;
+    }
+    let mean = r.iter().sum::<f64>() / r.len() as f64;
+    let mid = r.len() / 2;
+    r.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    Some(ResidualSummary {
+        median: r[mid],
+        mean,
+        count: r.len(),
+    })
+}
+
+/// The residual of a pair as it lies: absolute point-to-plane distances of the drawn
+/// samples of each range map to their matches on the other (within `radius`, normals
+/// within `max_normal_angle` degrees), both ways pooled. `None` when nothing matches.
+pub fn pair_residual(
+    a: &ScanSurface,
+    b: &ScanSurface,
+    radius: f64,
+    max_normal_angle: f64,
+) -> Option<ResidualSummary> {
+    let cos_max = max_normal_angle.to_radians().cos();
+    let id = Motion::identity();
+    let mut r: Vec<f64> = matches(a, b, &id, radius, cos_max)
+        .into_iter()
+        .map(|m| m.2.abs())
+        .collect();
+    r.extend(
+        matches(b, a, &id, radius, cos_max)
+            .into_iter()
+            .map(|m| m.2.abs()),
+    );
+    summary(r)
+}
+
+/// The residual of a whole set: the median of the pairs' median residuals (each pair
+/// counts once however large), and the mean of their means.
+pub fn residual_summary(pairs: &[ResidualSummary]) -> ResidualSummary {
+    let medians: Vec<f64> = pairs.iter().map(|p| p.median).collect();
+    let n = pairs.len();
+    match summary(medians) {
+        None => ResidualSummary::default(),
+        Some(s) => ResidualSummary {
+            median: s.median,
+            mean: pairs.iter().map(|p| p.mean).sum::<f64>() / n as f64,
+            count: pairs.iter().map(|p| p.count).sum(),
+        },
+    }
+}

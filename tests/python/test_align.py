@@ -1,0 +1,76 @@
+"""rangefuse.align: registration refinement of a misaligned virtual campaign."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rangefuse
+
+
+def bumpy_sphere(rings: int = 60, segments: int = 120) -> tuple[np.ndarray, np.ndarray]:
+    """A closed bumpy sphere (radius 1 + 0.1 sin 5t cos 7p): float64 vertices, int64 faces."""
+    th = np.pi * np.arange(1, rings) / rings
+    ph = 2 * np.pi * np.arange(segments) / segments
+    t, p = np.meshgrid(th, ph, indexing="ij")
+    r = 1 + 0.1 * np.sin(5 * t) * np.cos(7 * p)
+    ring = (r[..., None] * np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1)).reshape(-1, 3)
+    v = np.vstack([[0.0, 0.0, 1.0], ring, [0.0, 0.0, -1.0]])
+    south = len(v) - 1
+
+    def idx(i: int, j: int) -> int:
+        return 1 + (i - 1) * segments + j % segments
+
+    f = []
+    for j in range(segments):
+        f.append([0, idx(1, j), idx(1, j + 1)])
+        f.append([south, idx(rings - 1, j + 1), idx(rings - 1, j)])
+    for i in range(1, rings - 1):
+        for j in range(segments):
+            f.append([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1)])
+            f.append([idx(i, j), idx(i + 1, j + 1), idx(i, j + 1)])
+    return v, np.array(f, dtype=np.int64)
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("align") / "scan"
+    rangefuse.simulate(bumpy_sphere(), out, views=6, width=240, height=180, rotation=0.4, translation=0.01, noise=5e-4, seed=4)
+    return out
+
+
+def test_align_returns_a_refined_copy_and_its_report(campaign: Path) -> None:
+    scans = rangefuse.load(campaign / "scans.conf")
+    refined, report = rangefuse.align(scans, return_report=True)
+    assert isinstance(refined, rangefuse.ScanSet) and len(refined) == len(scans) == 6
+    before, after = report["residual_before"]["median"], report["residual_after"]["median"]
+    assert after < 0.2 * before, (before, after)
+    assert report["scans"][0]["held"] == "the fixed range map"
+    assert all(p["status"] == "used" for p in report["pairs"])
+    # The fixed range map keeps its pose; the others move, and the input is untouched.
+    assert np.array_equal(refined[0].transform, scans[0].transform)
+    moved = [not np.allclose(refined[k].transform, scans[k].transform, atol=1e-9) for k in range(1, 6)]
+    assert all(moved)
+    assert np.array_equal(rangefuse.load(campaign / "scans.conf")[3].points, scans[3].points)
+    # Closer to the true poses (written by simulate) than the misaligned ones.
+    truth = rangefuse.load(campaign / "true_poses.conf")
+    err = lambda s: max(float(np.abs(s[k].transform[:3, 3] - truth[k].transform[:3, 3]).max()) for k in range(6))  # noqa: E731
+    assert err(refined) < 0.3 * err(scans), (err(refined), err(scans))
+    # Plain call: the ScanSet only; same poses for any thread count.
+    one = rangefuse.align(scans, threads=1)
+    two = rangefuse.align(scans, threads=2)
+    assert all(np.array_equal(one[k].transform, two[k].transform) for k in range(6))
+    assert all(np.array_equal(one[k].transform, refined[k].transform) for k in range(6))
+
+
+def test_align_refuses_bad_input(campaign: Path) -> None:
+    scans = rangefuse.load(campaign / "scans.conf")
+    with pytest.raises(rangefuse.ParameterError, match="parameter rounds = 0"):
+        rangefuse.align(scans, rounds=0)
+    with pytest.raises(rangefuse.ParameterError, match="fixed range map 9 does not exist"):
+        rangefuse.align(scans, fixed=9)
+    with pytest.raises(rangefuse.ParameterError, match="max_motion"):
+        rangefuse.align(scans, max_motion=float("nan"))
+    one = rangefuse.load(campaign / "scan_000.ply")
+    with pytest.raises(rangefuse.UnsupportedInputError, match="at least two range maps"):
+        rangefuse.align(one)
