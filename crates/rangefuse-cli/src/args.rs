@@ -113,6 +113,10 @@ pub struct PerturbArgs {
     /// Seed of the axes and directions.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Leave the first range map where it is (as the reference of a registration,
+    /// which `rangefuse align` holds fixed), moving only the others.
+    #[arg(long)]
+    pub keep_first: bool,
 }
 
 /// Parameters of the registration refinement (unset: the library's defaults; lengths

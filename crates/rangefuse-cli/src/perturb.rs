@@ -48,7 +48,15 @@ pub fn run(a: &PerturbArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, false)?;
-    let motions = perturb(&mut set, &motion);
+    let first = a
+        .keep_first
+        .then(|| set.range_maps.first().cloned())
+        .flatten();
+    let mut motions = perturb(&mut set, &motion);
+    if let Some(rm) = first {
+        set.range_maps[0] = rm;
+        motions[0] = rangefuse::Transform::identity();
+    }
     let out_dir: PathBuf = match a.output.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -71,6 +79,10 @@ pub fn run(a: &PerturbArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
         .with_context(|| format!("{}: cannot write", a.output.display()))?;
     for (rm, m) in set.range_maps.iter().zip(&motions) {
         let t = m.translation();
+        if m.is_identity() {
+            writeln!(out, "{:<16} kept where it is (--keep-first)", rm.name)?;
+            continue;
+        }
         writeln!(
             out,
             "{:<16} rotated {} deg, moved by {} (motion translation {:.6} {:.6} {:.6})",

@@ -286,6 +286,46 @@ fn perturb_writes_poses_that_load_where_the_library_puts_them() {
         println!("{name}: largest difference {worst:e}");
         assert!(worst < 1e-6, "{name}: {worst}");
     }
+    // --keep-first: the first scan stays at its registered pose, the others move.
+    let kept = dir.path().join("k.conf");
+    let (code, stdout, err) = run(&[
+        "perturb",
+        conf.to_str().unwrap(),
+        "-o",
+        kept.to_str().unwrap(),
+        "--rotation",
+        "0.2",
+        "--translation",
+        "0.0003",
+        "--seed",
+        "4",
+        "--keep-first",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.starts_with("bun000           kept where it is"),
+        "{stdout}"
+    );
+    let opts = rangefuse::LoadOptions::default();
+    let k = rangefuse::load(std::slice::from_ref(&kept), &opts, &rangefuse::NoProgress).unwrap();
+    let orig = rangefuse::load(std::slice::from_ref(&conf), &opts, &rangefuse::NoProgress).unwrap();
+    let moved = rangefuse::load(
+        std::slice::from_ref(&dir.path().join("p.conf")),
+        &opts,
+        &rangefuse::NoProgress,
+    )
+    .unwrap();
+    let diff = |a: &rangefuse::Transform, b: &rangefuse::Transform| {
+        a.m.iter()
+            .flatten()
+            .zip(b.m.iter().flatten())
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(diff(&k.range_maps[0].transform, &orig.range_maps[0].transform) < 1e-9);
+    for i in 1..10 {
+        assert!(diff(&k.range_maps[i].transform, &moved.range_maps[i].transform) < 1e-9);
+    }
     // Bad output name, bad angle: one line, exit 1, nothing written.
     let bad = dir.path().join("p.txt");
     let (code, _, err) = run(&[
