@@ -95,6 +95,7 @@ def reconstruct(
     *,
     work_dir: Optional[PathLike] = None,
     memory_limit: str = "2GB",
+    tile_bricks: Optional[int] = None,
     voxel: Optional[float] = None,
     smoothing: Optional[float] = None,
     operator: Optional[str] = None,
@@ -106,9 +107,11 @@ def reconstruct(
 
     ``work_dir`` defaults to ``<output>.work`` beside the output (it must be shared
     storage, see the module docs). ``memory_limit`` is the budget of one tile (``"2GB"``,
-    ``"512MB"``); ``voxel`` (world units), ``smoothing`` (multiples of the spacing),
-    ``operator`` (``"surfel"``, ``"imls"``) and ``weights`` (``"all"``, ``"geodesic"``,
-    ``"sampling"``, ``"none"``) are the command line's flags.
+    ``"512MB"``), which must also hold each range map whole; ``tile_bricks`` fixes the
+    tile edge (in bricks of 8 cells) instead of the largest that fits; ``voxel`` (world
+    units), ``smoothing`` (multiples of the spacing), ``operator`` (``"surfel"``,
+    ``"imls"``) and ``weights`` (``"all"``, ``"geodesic"``, ``"sampling"``, ``"none"``)
+    are the command line's flags.
 
     Returns ``{"tiles": count, "reused": tiles reused from an earlier run, "output":
     path, "work_dir": path, "report": the merge's one-line report}``. Raises
@@ -122,6 +125,7 @@ def reconstruct(
     work = os.fspath(work_dir) if work_dir is not None else out + ".work"
     args = [exe, "plan", "-q", "-w", work, "--memory-limit", memory_limit]
     for flag, value in (
+        ("--tile-bricks", tile_bricks),
         ("--voxel", voxel),
         ("--smoothing", smoothing),
         ("--operator", operator),

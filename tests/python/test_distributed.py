@@ -40,7 +40,7 @@ def test_dask_run_gives_the_command_line_mesh_and_reuses_tiles(tmp_path: Path) -
     cli = tmp_path / "cli.ply"
     subprocess.run(
         [exe, "reconstruct", *map(str, SCANS), "-o", str(cli), "--voxel", "0.001",
-         "--memory-limit", "6MB", "-q", "--threads", "2"],
+         "--memory-limit", "64MB", "--tile-bricks", "4", "-q", "--threads", "2"],
         check=True,
     )
     out = tmp_path / "dask.ply"
@@ -48,8 +48,8 @@ def test_dask_run_gives_the_command_line_mesh_and_reuses_tiles(tmp_path: Path) -
     with dd.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster, dd.Client(cluster) as client:
-        info = reconstruct(SCANS, out, client, work_dir=work, memory_limit="6MB",
-                           voxel=0.001, executable=exe)
+        info = reconstruct(SCANS, out, client, work_dir=work, memory_limit="64MB",
+                           tile_bricks=4, voxel=0.001, executable=exe)
         assert info["tiles"] >= 8
         assert info["reused"] == 0
         assert out.read_bytes() == cli.read_bytes()
@@ -57,8 +57,8 @@ def test_dask_run_gives_the_command_line_mesh_and_reuses_tiles(tmp_path: Path) -
         (work / "meshes" / "000001.mesh").unlink()
         (work / "meshes" / "000003.mesh").unlink()
         out.unlink()
-        again = reconstruct(SCANS, out, client, work_dir=work, memory_limit="6MB",
-                            voxel=0.001, executable=exe)
+        again = reconstruct(SCANS, out, client, work_dir=work, memory_limit="64MB",
+                            tile_bricks=4, voxel=0.001, executable=exe)
         assert again["reused"] == info["tiles"] - 2
         assert out.read_bytes() == cli.read_bytes()
         with pytest.raises(RuntimeError, match="unknown size unit"):

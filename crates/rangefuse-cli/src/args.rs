@@ -287,6 +287,10 @@ pub struct ReconstructArgs {
     /// end].
     #[arg(long, requires = "memory_limit")]
     pub work_dir: Option<PathBuf>,
+    /// Tiled path: tile edge in bricks of 8 cells, instead of the largest that fits
+    /// the memory limit (the limit still bounds each range map).
+    #[arg(long, requires = "memory_limit", value_parser = clap::value_parser!(i32).range(1..=4096))]
+    pub tile_bricks: Option<i32>,
     /// Reconstruction parameters.
     #[command(flatten)]
     pub params: ParamArgs,
@@ -306,6 +310,10 @@ pub struct PlanArgs {
     /// Memory budget of one tile (e.g. 2GB, 512MB).
     #[arg(long, value_parser = parse_size, default_value = "2GB")]
     pub memory_limit: u64,
+    /// Tile edge in bricks of 8 cells, instead of the largest that fits the memory
+    /// limit (the limit still bounds each range map).
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=4096))]
+    pub tile_bricks: Option<i32>,
     /// Reconstruction parameters.
     #[command(flatten)]
     pub params: ParamArgs,

@@ -28,12 +28,12 @@ fn work_of(plan: &Path) -> WorkDir {
     }
 }
 
-fn ooc_params(params: ReconstructParams, limit: u64) -> OutOfCoreParams {
+fn ooc_params(params: ReconstructParams, limit: u64, tile_bricks: Option<i32>) -> OutOfCoreParams {
     OutOfCoreParams {
         reconstruct: params,
         tiles: TileParams {
             memory_limit: limit,
-            tile_bricks: None,
+            tile_bricks,
         },
         ..Default::default()
     }
@@ -90,12 +90,12 @@ pub fn run_reconstruct(
         }
     };
     let work = WorkDir::new(&root);
-    let p = ooc_params(params, limit);
+    let p = ooc_params(params, limit, a.tile_bricks);
     let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, &bars);
     if temporary {
         let _ = std::fs::remove_dir_all(&root);
     }
-    let (mesh, r) = result?;
+    let r = result?;
     if !cli.quiet {
         for w in &r.plan.warnings {
             writeln!(err, "warning: {w}")?;
@@ -109,8 +109,8 @@ pub fn run_reconstruct(
         out,
         "{}: {} vertices, {} triangles from {} samples of {} range maps",
         a.output.display(),
-        thousands(mesh.num_vertices()),
-        thousands(mesh.num_faces()),
+        thousands(r.merge.mesh_vertices),
+        thousands(r.merge.mesh_faces),
         thousands(r.plan.stored.samples as usize),
         r.plan.stored.range_maps
     )?;
@@ -132,7 +132,12 @@ pub fn run_plan(a: &PlanArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Writ
     params.validate()?;
     let bars = Bars::new(cli.quiet);
     let work = WorkDir::new(&a.work_dir);
-    let s = plan(&a.inputs, &ooc_params(params, a.memory_limit), &work, &bars)?;
+    let s = plan(
+        &a.inputs,
+        &ooc_params(params, a.memory_limit, a.tile_bricks),
+        &work,
+        &bars,
+    )?;
     if !cli.quiet {
         for w in &s.warnings {
             writeln!(err, "warning: {w}")?;
@@ -181,13 +186,13 @@ pub fn run_merge(a: &MergeArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     let work = work_of(&a.plan);
     let stored = read_plan(&work)?;
     let t = Instant::now();
-    let (mesh, r) = merge(&work, &stored, &a.output)?;
+    let r = merge(&work, &stored, &a.output)?;
     writeln!(
         out,
         "{}: {} vertices, {} triangles from {} tiles ({} seam vertices welded)",
         a.output.display(),
-        thousands(mesh.num_vertices()),
-        thousands(mesh.num_faces()),
+        thousands(r.mesh_vertices),
+        thousands(r.mesh_faces),
         thousands(stored.plan.tiles.len()),
         thousands(r.seam_vertices)
     )?;

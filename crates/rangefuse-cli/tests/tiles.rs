@@ -68,7 +68,10 @@ fn tiles_in(out: &str) -> usize {
 }
 
 const VOXEL: &str = "0.001";
-const LIMIT: &str = "6MB";
+/// A budget that holds each range map (about 16 MiB for a bunny scan's weights) and a
+/// tile edge small enough for many tiles.
+const LIMIT: &str = "64MB";
+const TILE_BRICKS: &str = "4";
 
 #[test]
 fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
@@ -89,7 +92,14 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
     // --memory-limit with a temporary work folder.
     let tiled = path("tiled.ply");
     let mut a = base.clone();
-    a.extend(["-o", &tiled, "--memory-limit", LIMIT]);
+    a.extend([
+        "-o",
+        &tiled,
+        "--memory-limit",
+        LIMIT,
+        "--tile-bricks",
+        TILE_BRICKS,
+    ]);
     let (code, out, err) = run(&a);
     assert_eq!(code, 0, "{err}");
     let tiles = tiles_in(&out);
@@ -107,6 +117,8 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
         VOXEL,
         "--memory-limit",
         LIMIT,
+        "--tile-bricks",
+        TILE_BRICKS,
         "-q",
     ];
     a.extend(s.iter().map(|x| x.as_str()));
@@ -137,7 +149,16 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
     let work2 = path("work2");
     let killed = path("killed.ply");
     let mut a = base.clone();
-    a.extend(["-o", &killed, "--memory-limit", LIMIT, "--work-dir", &work2]);
+    a.extend([
+        "-o",
+        &killed,
+        "--memory-limit",
+        LIMIT,
+        "--tile-bricks",
+        TILE_BRICKS,
+        "--work-dir",
+        &work2,
+    ]);
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rangefuse"))
         .args(&a)
         .stdout(std::process::Stdio::null())
@@ -213,6 +234,8 @@ fn tiled_commands_reject_bad_input_in_one_line() {
         VOXEL,
         "--memory-limit",
         LIMIT,
+        "--tile-bricks",
+        TILE_BRICKS,
         &s[0],
         "-q",
     ]);
@@ -245,6 +268,28 @@ fn tiled_commands_reject_bad_input_in_one_line() {
         err.contains("adaptive support is not available in the tiled path"),
         "{err}"
     );
+    // A range map larger than the budget: one line naming it, its estimate, the
+    // budget and what to do; nothing written.
+    for cmd in [
+        vec!["reconstruct", &s[0], "-o", o, "--memory-limit", "6MB", "-q"],
+        vec!["plan", "-w", w, "--memory-limit", "6MB", &s[0], "-q"],
+    ] {
+        let (code, _, err) = run(&cmd);
+        assert_eq!(code, 1, "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains("bun000.ply: range map of 40,256 samples")
+                || err.contains("bun000.ply: range map of 40256 samples"),
+            "{err}"
+        );
+        assert!(err.contains("needs about 15 MiB"), "{err}");
+        assert!(err.contains("memory limit of 5 MiB"), "{err}");
+        assert!(
+            err.contains("raise --memory-limit to at least 16 MiB"),
+            "{err}"
+        );
+        assert!(!out_ply.exists());
+    }
     // A plan file that is not one.
     std::fs::write(work.join("plan.txt"), "hello\n").unwrap();
     let (code, _, err) = run(&["tile", w, "0", "-q"]);

@@ -5,6 +5,7 @@ mod common;
 
 use std::collections::HashMap;
 
+use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mesh::TriMesh;
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
@@ -96,31 +97,61 @@ fn tiled_bunny_is_the_in_core_bunny() {
     let dir = tempfile::tempdir().unwrap();
     let work = WorkDir::new(&dir.path().join("work"));
     let out = dir.path().join("bunny.ply");
+    // The same tiles; a budget that holds each range map (refused otherwise).
     let ooc = OutOfCoreParams {
         reconstruct: params.clone(),
-        tiles: tiles.clone(),
+        tiles: TileParams {
+            memory_limit: 64_000_000,
+            tile_bricks: Some(rb.tile_bricks),
+        },
         ..Default::default()
     };
     let inputs = [common::demo_conf()];
-    let (c, rc) = reconstruct_out_of_core(&inputs, &ooc, &work, &out, &NoProgress).unwrap();
+    let rc = reconstruct_out_of_core(&inputs, &ooc, &work, &out, &NoProgress).unwrap();
     println!(
         "out of core: {} tiles, {} run, largest {} samples, {} vertices, {} faces",
         rc.plan.stored.plan.tiles.len(),
         rc.tiles_run,
         rc.max_tile_samples,
-        c.num_vertices(),
-        c.num_faces()
+        rc.merge.mesh_vertices,
+        rc.merge.mesh_faces
     );
     assert!(!rc.plan.reused);
     assert_eq!(rc.tiles_reused, 0);
     assert_eq!(rc.plan.stored.plan.tiles.len(), rb.tiles);
     assert_eq!(rc.merge.mismatched, 0);
-    assert_eq!(c.vertices, a.vertices);
-    assert_eq!(c.normals, a.normals);
-    assert_eq!(sorted_faces(&c), sorted_faces(&a));
-    let written = rangefuse::io::ply::read_ply(&out).unwrap();
-    assert_eq!(written.points.len(), a.num_vertices());
-    assert_eq!(written.faces.len(), a.num_faces());
+    assert_eq!(rc.merge.seam_vertices, rb.merge.seam_vertices);
+    assert_eq!(
+        (rc.merge.mesh_vertices, rc.merge.mesh_faces),
+        (a.num_vertices(), a.num_faces())
+    );
+    // The streamed merge writes the bytes of the in-memory tiled mesh, whose vertices
+    // are the in-core ones.
+    assert_eq!(set.origin, rc.plan.stored.scan_origin);
+    let expected = dir.path().join("expected.ply");
+    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
+    let positions = if set.origin == [0.0; 3] {
+        Positions::F32(&b.vertices)
+    } else {
+        Positions::F64(&world)
+    };
+    write_mesh(
+        &expected,
+        positions,
+        Some(&b.normals),
+        Some(&b.quality),
+        None,
+        &b.faces,
+    )
+    .unwrap();
+    let bytes = std::fs::read(&out).unwrap();
+    assert!(
+        bytes == std::fs::read(&expected).unwrap(),
+        "streamed merge differs"
+    );
+    let c = rangefuse::io::ply::read_ply(&out).unwrap();
+    assert_eq!(c.points.len(), a.num_vertices());
+    assert_eq!(c.faces.len(), a.num_faces());
     // A run that stopped after some tiles: three tiles' meshes are gone.
     let with_faces: Vec<usize> = (0..rc.plan.stored.plan.tiles.len())
         .filter(|&i| std::fs::metadata(work.mesh(i)).unwrap().len() > 100)
@@ -129,11 +160,11 @@ fn tiled_bunny_is_the_in_core_bunny() {
     for &i in &with_faces {
         std::fs::remove_file(work.mesh(i)).unwrap();
     }
-    let (d, rd) = reconstruct_out_of_core(&inputs, &ooc, &work, &out, &NoProgress).unwrap();
+    let rd = reconstruct_out_of_core(&inputs, &ooc, &work, &out, &NoProgress).unwrap();
     assert!(rd.plan.reused);
     assert_eq!(rd.tiles_run, 3);
     assert_eq!(rd.tiles_reused, rc.plan.stored.plan.tiles.len() - 3);
-    assert_eq!(d, c);
+    assert!(std::fs::read(&out).unwrap() == bytes);
 }
 
 #[test]

@@ -2,6 +2,7 @@
 
 pub mod out_of_core;
 pub mod reconstruct;
+pub mod streamed_merge;
 pub mod tiles;
 
 pub use out_of_core::{
@@ -12,6 +13,7 @@ pub use reconstruct::{
     reconstruct, AdaptiveSupport, Extracted, FieldSetup, ReconstructError, ReconstructParams,
     ReconstructReport, VoxelSize, WeightUse,
 };
+pub use streamed_merge::merge_streamed;
 pub use tiles::{
     merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, BrickCounts, MergeReport,
     TileMesh, TileParams, TilePlan, TileSpec, TiledReport,

@@ -11,7 +11,8 @@
 //!   (same fingerprint) and does nothing.
 //! - [`run_tile`]: reconstructs one tile into `meshes/NNNNNN.mesh` (written atomically),
 //!   or reuses it when present: idempotent.
-//! - [`merge`]: welds every tile's mesh by global lattice edge id and writes the PLY.
+//! - [`merge`]: welds every tile's mesh by global lattice edge id and writes the PLY,
+//!   streamed ([`super::merge_streamed`]).
 //!
 //! The weights need two global figures, the scan set's spacing (the median of the
 //! per-range-map spacings) and the median density measure that normalises the density
@@ -25,8 +26,8 @@
 //! range map with its neighbourhood graph, the density measures, and the tile
 //! writers' buffers.
 //!
-//! Not yet out of core: [`merge`] holds the welded mesh in memory, and adaptive
-//! support (whose misalignment measure is global) is refused.
+//! Not available here: adaptive support (its misalignment measure is global) is
+//! refused.
 
 use std::collections::HashMap;
 use std::fs::File;
@@ -37,10 +38,10 @@ use std::time::Instant;
 use thiserror::Error;
 
 use super::reconstruct::{lattice_setup, FieldSetup};
-use super::tiles::{merge_tiles, plan_tiles, reconstruct_tile, BrickCounts, MergeReport, TileMesh};
+use super::streamed_merge::merge_streamed;
+use super::tiles::{plan_tiles, reconstruct_tile, BrickCounts, MergeReport, TileMesh};
 use super::{ReconstructError, ReconstructParams, TileParams, TilePlan, TileSpec, WeightUse};
 use crate::extract::LatticeBuildHasher;
-use crate::io::ply::{write_mesh, Positions};
 use crate::io::{origin_for, scan_list, AtomicFile, LoadError, WriteError};
 use crate::mesh::TriMesh;
 use crate::mls::{usable_samples, MlsSamples, OperatorKind, SupportParams, SurfelParams};
@@ -97,6 +98,23 @@ pub enum OutOfCoreError {
         index: usize,
         /// Tiles in the plan.
         count: usize,
+    },
+    /// One range map alone needs more memory than the budget allows: range maps are
+    /// processed whole (their weights need the whole map), so the budget must hold the
+    /// largest one. Raise the budget or split the range map.
+    #[error(
+        "{}: range map of {samples} samples needs about {} MiB for its weights, more than the memory limit of {} MiB (range maps are processed whole); raise --memory-limit to at least {} MiB or split the range map",
+        path.display(), needed >> 20, limit >> 20, needed.div_ceil(1 << 20)
+    )]
+    RangeMapTooLarge {
+        /// The range map's file.
+        path: PathBuf,
+        /// Its samples.
+        samples: usize,
+        /// Estimated bytes of its weights pass ([`BYTES_PER_MAP_SAMPLE`] per sample).
+        needed: u64,
+        /// The memory limit, bytes.
+        limit: u64,
     },
     /// [`merge`] found a tile not done.
     #[error("tile {index} is not done ({} is missing); run `rangefuse tile` for it first", path.display())]
@@ -331,6 +349,17 @@ pub fn plan(
 
     let read = |i: usize| -> Result<(crate::scan::RangeMap, Vec<String>), OutOfCoreError> {
         let (mut rm, w) = list.read(i, scan_origin)?;
+        // Each range map is processed whole: refuse one that alone exceeds the budget,
+        // before its normals and weights take that memory.
+        let needed = rm.len() as u64 * BYTES_PER_MAP_SAMPLE;
+        if needed > params.tiles.memory_limit {
+            return Err(OutOfCoreError::RangeMapTooLarge {
+                path: list.path(i).to_path_buf(),
+                samples: rm.len(),
+                needed,
+                limit: params.tiles.memory_limit,
+            });
+        }
         crate::normals::estimate(&mut rm, &params.normals);
         Ok((rm, w))
     };
@@ -361,17 +390,6 @@ pub fn plan(
     for i in 0..list.len() {
         let (rm, w) = read(i)?;
         warnings.extend(w);
-        // Each range map is processed whole: say when one alone exceeds the budget.
-        let need = rm.len() as u64 * BYTES_PER_MAP_SAMPLE;
-        if need > params.tiles.memory_limit {
-            warnings.push(format!(
-                "{}: {} samples need about {} MiB for their weights, more than the memory limit of {} MiB (range maps are processed whole)",
-                list.path(i).display(),
-                rm.len(),
-                need >> 20,
-                params.tiles.memory_limit >> 20
-            ));
-        }
         let ws = map_weights(&rm, paper_spacing, wp);
         spacings.push(ws.spacing);
         qualities.extend_from_slice(&ws.sampling_quality);
@@ -761,9 +779,13 @@ pub struct TileOutcome {
     pub faces: usize,
 }
 
-const MESH_MAGIC: &[u8; 8] = b"RFTILE1\n";
+/// First bytes of a tile mesh file.
+pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE1\n";
 
-fn encode_tile(m: &TileMesh) -> Vec<u8> {
+/// A tile mesh file: magic, counts (vertices, faces, corners, undefined corners,
+/// cells; u64), vertex ids (u128), positions, normals (3 f32), quality (f32), faces
+/// (3 u32), all little endian.
+pub(super) fn encode_tile(m: &TileMesh) -> Vec<u8> {
     let mut b = Vec::new();
     b.extend_from_slice(MESH_MAGIC);
     for n in [
@@ -897,43 +919,29 @@ pub fn run_tile(
 }
 
 /// Welds the tiles of `work` into one mesh and writes it to `output` (binary PLY,
-/// world coordinates, normals and quality per vertex). Every tile must be done.
+/// world coordinates, normals and quality per vertex), streamed: the mesh need not fit
+/// in memory ([`super::merge_streamed`]; scratch files in `merge/` of the work folder).
+/// Every tile must be done.
 pub fn merge(
     work: &WorkDir,
     stored: &StoredPlan,
     output: &Path,
-) -> Result<(TriMesh, MergeReport), OutOfCoreError> {
-    let mut parts = Vec::with_capacity(stored.plan.tiles.len());
+) -> Result<MergeReport, OutOfCoreError> {
+    let mut paths = Vec::with_capacity(stored.plan.tiles.len());
     for i in 0..stored.plan.tiles.len() {
         let path = work.mesh(i);
         if !path.is_file() {
             return Err(OutOfCoreError::TileMissing { index: i, path });
         }
-        parts.push(decode_tile(&path)?);
+        paths.push(path);
     }
-    let (mesh, report) = merge_tiles(&parts, stored.plan.min_quality);
-    drop(parts);
-    let o = stored.scan_origin;
-    let world: Vec<[f64; 3]>;
-    let positions = if o == [0.0; 3] {
-        Positions::F32(&mesh.vertices)
-    } else {
-        world = mesh
-            .vertices
-            .iter()
-            .map(|v| [0, 1, 2].map(|a| f64::from(v[a]) + o[a]))
-            .collect();
-        Positions::F64(&world)
-    };
-    write_mesh(
+    merge_streamed(
+        &paths,
+        &work.root.join("merge"),
+        stored.scan_origin,
+        stored.plan.min_quality,
         output,
-        positions,
-        Some(&mesh.normals),
-        Some(&mesh.quality),
-        None,
-        &mesh.faces,
-    )?;
-    Ok((mesh, report))
+    )
 }
 
 /// What [`reconstruct_out_of_core`] did.
@@ -961,7 +969,7 @@ pub fn reconstruct_out_of_core(
     work: &WorkDir,
     output: &Path,
     progress: &dyn Progress,
-) -> Result<(TriMesh, OutOfCoreReport), OutOfCoreError> {
+) -> Result<OutOfCoreReport, OutOfCoreError> {
     let summary = plan(inputs, params, work, progress)?;
     let mut stages = summary.stages.clone();
     let t = Instant::now();
@@ -978,19 +986,16 @@ pub fn reconstruct_out_of_core(
     }
     stages.push(("tiles".to_string(), t.elapsed().as_secs_f64()));
     let t = Instant::now();
-    let (mesh, report) = merge(work, &summary.stored, output)?;
+    let report = merge(work, &summary.stored, output)?;
     stages.push(("merge".to_string(), t.elapsed().as_secs_f64()));
-    Ok((
-        mesh,
-        OutOfCoreReport {
-            plan: summary,
-            tiles_run: run,
-            tiles_reused: reused,
-            max_tile_samples: most,
-            merge: report,
-            stages,
-        },
-    ))
+    Ok(OutOfCoreReport {
+        plan: summary,
+        tiles_run: run,
+        tiles_reused: reused,
+        max_tile_samples: most,
+        merge: report,
+        stages,
+    })
 }
 
 #[cfg(test)]

@@ -326,6 +326,11 @@ pub struct MergeReport {
     /// Seam vertices whose position, normal or quality differed between tiles (0 when
     /// the tiles are consistent; the first tile's copy is kept).
     pub mismatched: usize,
+    /// Vertices of the final mesh (after the quality trim, which drops the vertices no
+    /// kept triangle uses).
+    pub mesh_vertices: usize,
+    /// Triangles of the final mesh.
+    pub mesh_faces: usize,
 }
 
 /// Welds tile meshes by global vertex id into one mesh, vertices in id order (as
@@ -385,6 +390,8 @@ pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, Me
     if let Some(q) = min_quality {
         trim_by_quality(&mut mesh, q);
     }
+    report.mesh_vertices = mesh.vertices.len();
+    report.mesh_faces = mesh.faces.len();
     (mesh, report)
 }
 
