@@ -39,7 +39,7 @@ use e57::{
     Translation,
 };
 
-use super::e57_vector::{self, FieldKind, LogicalFile};
+use super::e57_vector::{self, Column, FieldKind, LogicalFile};
 use super::error::{LoadError, WriteError};
 use super::raw_scan::RawScan;
 use crate::parallel;
@@ -70,9 +70,7 @@ pub fn read_e57_with(path: &Path, decoder: Decoder) -> Result<Vec<RawScan>, Load
     }
     // The whole file once, its pages checked, shared by the scans' decoders.
     let logical = match decoder {
-        Decoder::Fast => std::fs::read(path)
-            .ok()
-            .and_then(|b| LogicalFile::new(b, page_size).ok()),
+        Decoder::Fast => LogicalFile::read(path, page_size).ok(),
         Decoder::Crate => None,
     };
     let many = pcs.len() > 1;
@@ -207,6 +205,53 @@ impl Collected {
     }
 }
 
+impl Collected {
+    /// Adds a block of `n` records, field `k` in `columns[k]`: what [`Collected::record`]
+    /// does for each, column by column where no invalid state can drop a record.
+    fn block(&mut self, f: &Fields, columns: &[Column<'_>], n: usize) {
+        let valid = |k: Option<usize>| match k.map(|k| columns[k]) {
+            None => true,
+            Some(Column::Constant(v)) => v as i64 == 0,
+            Some(Column::Values(_)) => false,
+        };
+        let Some([x, y, z]) = f.cartesian.filter(|_| valid(f.cartesian_invalid)) else {
+            for i in 0..n {
+                self.record(f, |k| columns[k].at(i));
+            }
+            return;
+        };
+        // Every record is a sample with cartesian coordinates.
+        let (x, y, z) = (columns[x], columns[y], columns[z]);
+        match (x, y, z) {
+            (Column::Values(x), Column::Values(y), Column::Values(z)) => self
+                .points
+                .extend(x.iter().zip(y).zip(z).map(|((&x, &y), &z)| [x, y, z])),
+            _ => self
+                .points
+                .extend((0..n).map(|i| [x.at(i), y.at(i), z.at(i)])),
+        }
+        if let Some(k) = f.intensity {
+            let v = columns[k];
+            match (v, f.intensity_invalid.map(|k| columns[k])) {
+                (Column::Values(v), None) => self.intensity.extend(v.iter().map(|&x| x as f32)),
+                (_, bad) => self.intensity.extend((0..n).map(|i| {
+                    if bad.is_none_or(|b| b.at(i) as i64 == 0) {
+                        v.at(i) as f32
+                    } else {
+                        f32::NAN
+                    }
+                })),
+            }
+        }
+        if let (Some(r), Some(c)) = (f.row, f.column) {
+            let (r, c) = (columns[r], columns[c]);
+            let clamp = |v: f64| (v as i64).clamp(i32::MIN as i64, i32::MAX as i64) as i32;
+            self.cells
+                .extend((0..n).map(|i| [clamp(r.at(i)), clamp(c.at(i))]));
+        }
+    }
+}
+
 fn field_kind(dt: &RecordDataType) -> FieldKind {
     match *dt {
         RecordDataType::Single { .. } => FieldKind::Single,
@@ -265,8 +310,8 @@ fn read_scan(
         let kinds: Vec<FieldKind> = proto.iter().map(|r| field_kind(&r.data_type)).collect();
         let mut c = new_collected();
         let run = catch_unwind(AssertUnwindSafe(|| {
-            e57_vector::decode(file, pc.file_offset, pc.records, &kinds, |row| {
-                c.record(&fields, |k| row[k])
+            e57_vector::decode(file, pc.file_offset, pc.records, &kinds, |columns, n| {
+                c.block(&fields, columns, n)
             })
         }));
         matches!(run, Ok(Ok(()))).then_some(c)
@@ -765,9 +810,13 @@ mod tests {
                 .map(|r| field_kind(&r.data_type))
                 .collect();
             let mut n = 0u64;
-            e57_vector::decode(&logical, pcs[0].file_offset, pcs[0].records, &kinds, |_| {
-                n += 1
-            })
+            e57_vector::decode(
+                &logical,
+                pcs[0].file_offset,
+                pcs[0].records,
+                &kinds,
+                |_, k| n += k as u64,
+            )
             .unwrap();
             assert_eq!(n, pcs[0].records);
         }

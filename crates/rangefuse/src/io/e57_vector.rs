@@ -72,6 +72,7 @@ pub(crate) struct LogicalFile {
 
 impl LogicalFile {
     /// From the file's bytes (`physical`, consumed) and its page size.
+    #[cfg(any(test, not(unix)))]
     pub(crate) fn new(mut physical: Vec<u8>, page_size: u64) -> Result<Self, String> {
         let page = usize::try_from(page_size).map_err(|_| "page size too large".to_string())?;
         if page <= 4 || !physical.len().is_multiple_of(page) {
@@ -103,6 +104,66 @@ impl LogicalFile {
             bytes: physical,
             page,
         })
+    }
+
+    /// Reads the file at `path` (page size `page_size`) straight into its logical
+    /// bytes: blocks of pages are read, checked and compacted in parallel, each into
+    /// its own part of the result, so that the file is copied once and no thread waits
+    /// for another (what [`LogicalFile::new`] does after a whole-file read, in one).
+    #[cfg(unix)]
+    pub(crate) fn read(path: &std::path::Path, page_size: u64) -> Result<Self, String> {
+        use std::os::unix::fs::FileExt;
+        let page = usize::try_from(page_size).map_err(|_| "page size too large".to_string())?;
+        let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+        let len = f.metadata().map_err(|e| e.to_string())?.len();
+        let len = usize::try_from(len).map_err(|_| "file too large".to_string())?;
+        if page <= 4 || !len.is_multiple_of(page) {
+            return Err(format!(
+                "file size {len} is not a multiple of the page size {page}"
+            ));
+        }
+        let data = page - 4;
+        let pages = len / page;
+        // 1 MiB of file per task: large reads, and enough tasks to balance.
+        let per = ((1 << 20) / page).max(1);
+        let mut bytes = vec![0u8; pages * data];
+        let mut tasks: Vec<(usize, &mut [u8], Option<String>)> = bytes
+            .chunks_mut(per * data)
+            .enumerate()
+            .map(|(t, d)| (t, d, None))
+            .collect();
+        crate::parallel::for_each_mut(&mut tasks, |(t, dst, failed)| {
+            let first = *t * per;
+            let count = dst.len() / data;
+            let mut staging = vec![0u8; count * page];
+            if let Err(e) = f.read_exact_at(&mut staging, (first * page) as u64) {
+                *failed = Some(e.to_string());
+                return;
+            }
+            for (k, (p, d)) in staging
+                .chunks_exact(page)
+                .zip(dst.chunks_exact_mut(data))
+                .enumerate()
+            {
+                let want = u32::from_be_bytes([p[data], p[data + 1], p[data + 2], p[data + 3]]);
+                if crc32c(&p[..data]) != want {
+                    *failed = Some(format!("page {}: checksum mismatch", first + k));
+                    return;
+                }
+                d.copy_from_slice(&p[..data]);
+            }
+        });
+        if let Some(e) = tasks.iter_mut().find_map(|t| t.2.take()) {
+            return Err(e);
+        }
+        drop(tasks);
+        Ok(LogicalFile { bytes, page })
+    }
+
+    /// [`LogicalFile::new`] of the whole file, where positional reads are not at hand.
+    #[cfg(not(unix))]
+    pub(crate) fn read(path: &std::path::Path, page_size: u64) -> Result<Self, String> {
+        LogicalFile::new(std::fs::read(path).map_err(|e| e.to_string())?, page_size)
     }
 
     /// Logical offset of a physical one.
@@ -223,19 +284,39 @@ impl Stream {
     }
 }
 
+/// One field's values for a block of records.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Column<'a> {
+    /// One value per record.
+    Values(&'a [f64]),
+    /// A field of zero bits: the same value in every record.
+    Constant(f64),
+}
+
+impl Column<'_> {
+    /// The value of record `i` of the block.
+    #[inline]
+    pub(crate) fn at(&self, i: usize) -> f64 {
+        match self {
+            Column::Values(v) => v[i],
+            Column::Constant(c) => *c,
+        }
+    }
+}
+
 fn u16_at(b: &[u8], i: usize) -> usize {
     u16::from_le_bytes([b[i], b[i + 1]]) as usize
 }
 
 /// Decodes the `records` records of the compressed vector section at physical offset
-/// `section`, whose prototype is `fields`, calling `emit` with each record's values in
-/// prototype order.
+/// `section`, whose prototype is `fields`, calling `emit` with blocks of records in
+/// file order: one [`Column`] per field in prototype order, and the block's length.
 pub(crate) fn decode(
     file: &LogicalFile,
     section: u64,
     records: u64,
     fields: &[FieldKind],
-    mut emit: impl FnMut(&[f64]),
+    mut emit: impl FnMut(&[Column<'_>], usize),
 ) -> Result<(), String> {
     if fields.is_empty() {
         return Err("the prototype has no field".into());
@@ -261,7 +342,6 @@ pub(crate) fn decode(
         return Err("every field has zero bits".into());
     }
     let constants: Vec<f64> = streams.iter().map(|s| s.constant()).collect();
-    let mut row = vec![0.0; fields.len()];
     let mut done = 0u64;
     while done < records {
         let h = file.slice(at, 4)?;
@@ -313,15 +393,19 @@ pub(crate) fn decode(
             .min()
             .unwrap_or(0);
         let ready = (ready as u64).min(records - done) as usize;
-        for i in 0..ready {
-            for (k, s) in streams.iter().enumerate() {
-                row[k] = if s.bits == 0 {
-                    constants[k]
-                } else {
-                    s.values[i]
-                };
-            }
-            emit(&row);
+        if ready > 0 {
+            let columns: Vec<Column<'_>> = streams
+                .iter()
+                .zip(&constants)
+                .map(|(s, &c)| {
+                    if s.bits == 0 {
+                        Column::Constant(c)
+                    } else {
+                        Column::Values(&s.values[..ready])
+                    }
+                })
+                .collect();
+            emit(&columns, ready);
         }
         for s in streams.iter_mut().filter(|s| s.bits > 0) {
             s.values.drain(..ready);
@@ -331,48 +415,11 @@ pub(crate) fn decode(
     Ok(())
 }
 
-/// CRC-32C (Castagnoli), slicing by 8.
+/// CRC-32C (Castagnoli) of `data`, through the `crc32c` crate (the one file that uses
+/// it): the processor's CRC instruction where there is one (SSE 4.2, ARMv8), many
+/// times the speed of a table, whose checksums were the largest part of reading.
 fn crc32c(data: &[u8]) -> u32 {
-    static TABLES: std::sync::OnceLock<[[u32; 256]; 8]> = std::sync::OnceLock::new();
-    let t = TABLES.get_or_init(|| {
-        let mut t = [[0u32; 256]; 8];
-        for i in 0..256u32 {
-            let mut c = i;
-            for _ in 0..8 {
-                c = if c & 1 != 0 {
-                    (c >> 1) ^ 0x82F6_3B78
-                } else {
-                    c >> 1
-                };
-            }
-            t[0][i as usize] = c;
-        }
-        for i in 0..256 {
-            for k in 1..8 {
-                let p = t[k - 1][i];
-                t[k][i] = (p >> 8) ^ t[0][(p & 0xff) as usize];
-            }
-        }
-        t
-    });
-    let mut crc = !0u32;
-    let mut chunks = data.chunks_exact(8);
-    for c in &mut chunks {
-        let lo = u32::from_le_bytes([c[0], c[1], c[2], c[3]]) ^ crc;
-        let hi = u32::from_le_bytes([c[4], c[5], c[6], c[7]]);
-        crc = t[7][(lo & 0xff) as usize]
-            ^ t[6][((lo >> 8) & 0xff) as usize]
-            ^ t[5][((lo >> 16) & 0xff) as usize]
-            ^ t[4][(lo >> 24) as usize]
-            ^ t[3][(hi & 0xff) as usize]
-            ^ t[2][((hi >> 8) & 0xff) as usize]
-            ^ t[1][((hi >> 16) & 0xff) as usize]
-            ^ t[0][(hi >> 24) as usize];
-    }
-    for &b in chunks.remainder() {
-        crc = (crc >> 8) ^ t[0][((crc ^ b as u32) & 0xff) as usize];
-    }
-    !crc
+    crc32c::crc32c(data)
 }
 
 #[cfg(test)]
@@ -384,6 +431,37 @@ mod tests {
         // The standard check value of CRC-32C.
         assert_eq!(crc32c(b"123456789"), 0xE306_9283);
         assert_eq!(crc32c(b""), 0);
+    }
+
+    #[test]
+    fn parallel_read_of_the_pages_equals_the_whole_file_read() {
+        let page = 1024usize;
+        let pages = 2500usize;
+        let mut physical = Vec::with_capacity(page * pages);
+        let r = crate::random::Stream::new(7, &[]);
+        for k in 0..pages {
+            let data: Vec<u8> = (0..page - 4)
+                .map(|i| (r.unit((k * page + i) as u64) * 256.0) as u8)
+                .collect();
+            physical.extend_from_slice(&data);
+            physical.extend_from_slice(&crc32c(&data).to_be_bytes());
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("pages.e57");
+        std::fs::write(&path, &physical).unwrap();
+        let whole = LogicalFile::new(physical.clone(), page as u64).unwrap();
+        let read = LogicalFile::read(&path, page as u64).unwrap();
+        assert_eq!(read.bytes.len(), pages * (page - 4));
+        assert!(read.bytes == whole.bytes);
+        // A damaged page is named, the first one when several are.
+        physical[2100 * page + 17] ^= 1;
+        physical[2400 * page + 3] ^= 1;
+        std::fs::write(&path, &physical).unwrap();
+        let e = LogicalFile::read(&path, page as u64).err().unwrap();
+        assert_eq!(e, "page 2100: checksum mismatch");
+        std::fs::write(&path, &physical[..physical.len() - 1]).unwrap();
+        let e = LogicalFile::read(&path, page as u64).err().unwrap();
+        assert!(e.contains("not a multiple of the page size"), "{e}");
     }
 
     #[test]
