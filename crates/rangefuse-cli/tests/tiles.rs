@@ -268,6 +268,11 @@ fn tiled_commands_reject_bad_input_in_one_line() {
         err.contains("adaptive support is not available in the tiled path"),
         "{err}"
     );
+    assert!(
+        err.contains("without --memory-limit") && err.contains("drop --adaptive"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
     // A range map larger than the budget: one line naming it, its estimate, the
     // budget and what to do; nothing written.
     for cmd in [

@@ -39,7 +39,9 @@ use thiserror::Error;
 
 use super::reconstruct::{lattice_setup, FieldSetup};
 use super::streamed_merge::merge_streamed;
-use super::tiles::{plan_tiles, reconstruct_tile, BrickCounts, MergeReport, TileMesh};
+use super::tiles::{
+    plan_tiles, reconstruct_tile, BrickCounts, MergeReport, TileMesh, ADAPTIVE_REFUSED,
+};
 use super::{ReconstructError, ReconstructParams, TileParams, TilePlan, TileSpec, WeightUse};
 use crate::extract::LatticeBuildHasher;
 use crate::io::{origin_for, scan_list, AtomicFile, LoadError, WriteError};
@@ -302,10 +304,7 @@ pub fn plan(
     let rp = &params.reconstruct;
     rp.validate().map_err(ReconstructError::from)?;
     if rp.adaptive.is_some() {
-        return Err(ReconstructError::Unsupported(
-            "adaptive support is not available in the tiled path yet; run without --memory-limit or without --adaptive",
-        )
-        .into());
+        return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED).into());
     }
     let fp = fingerprint(inputs, params)?;
     if let Ok(stored) = read_plan(work) {

@@ -32,6 +32,11 @@ use crate::scan::ScanSet;
 use crate::spatial::brick_grid::{corners_of_cells, BRICK};
 use crate::spatial::BrickGrid;
 
+/// Why the tiled path refuses adaptive support, and what to use instead: the
+/// misalignment measure spreads its values over the whole scan set (max-spreading
+/// sweeps), so a tile cannot compute its samples' radii from its halo alone.
+pub const ADAPTIVE_REFUSED: &str = "adaptive support is not available in the tiled path: its misalignment measure needs every sample at once; reconstruct in core (without --memory-limit) to use --adaptive, or keep --memory-limit and drop --adaptive (fixed support)";
+
 /// Parameters of the tiled path.
 #[derive(Debug, Clone)]
 pub struct TileParams {
@@ -441,9 +446,7 @@ pub fn reconstruct_tiled(
     progress: &dyn Progress,
 ) -> Result<(TriMesh, TiledReport), ReconstructError> {
     if params.adaptive.is_some() {
-        return Err(ReconstructError::Unsupported(
-            "adaptive support is not available in the tiled path yet; run without --memory-limit or without --adaptive",
-        ));
+        return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
     }
     let prep = prepare(set, params, progress)?;
     let mut stages = prep.stages.clone();
