@@ -262,11 +262,14 @@ impl Used {
     }
 }
 
-/// A tile's faces (local indices) and its vertex map (welded id, quality, position).
+/// One entry of a tile's vertex map: welded id, quality, position.
+type MapEntry = (u32, f32, [f32; 3]);
+
+/// A tile's faces (local indices) and its vertex map.
 fn tile_faces(
     path: &Path,
     map_path: &Path,
-) -> Result<(Vec<[u32; 3]>, Vec<(u32, f32, [f32; 3])>), OutOfCoreError> {
+) -> Result<(Vec<[u32; 3]>, Vec<MapEntry>), OutOfCoreError> {
     let l = Layout::read(path)?;
     let mut f = File::open(path).map_err(io_err(path))?;
     let mut b = vec![0u8; (12 * l.faces) as usize];
@@ -442,7 +445,7 @@ fn merge_in(
     let mut acc = vec![[0.0f64; 3]; unnormalled.len()];
     let mut used = min_quality.map(|_| Used::new(n));
     let mut kept_faces = 0usize;
-    let keeps = |t: &[u32; 3], map: &[(u32, f32, [f32; 3])]| {
+    let keeps = |t: &[u32; 3], map: &[MapEntry]| {
         min_quality.is_none_or(|q| t.iter().all(|&i| map[i as usize].1 >= q))
     };
     for (t, path) in tiles.iter().enumerate() {
@@ -550,6 +553,9 @@ mod tests {
     use crate::pipeline::tiles::{merge_tiles, TileMesh};
     use crate::random::Stream;
 
+    /// Id, position, normal, quality.
+    type PoolVertex = (VertexKey, [f32; 3], [f32; 3], f32);
+
     /// Tiles over a shared id range, so that some vertices are in several tiles
     /// (seams); some vertices have no normal and some a low quality.
     fn tiles(seed: u64, count: usize) -> Vec<TileMesh> {
@@ -561,7 +567,7 @@ mod tests {
         };
         // Every tile draws its ids from a pool, and a seam vertex has the same
         // position, normal and quality in every tile that has it.
-        let pool: Vec<(VertexKey, [f32; 3], [f32; 3], f32)> = (0..400)
+        let pool: Vec<PoolVertex> = (0..400)
             .map(|i| {
                 let p = [u() as f32, u() as f32, u() as f32];
                 let n = if u() < 0.1 {
@@ -585,9 +591,7 @@ mod tests {
                     let a = k as u32;
                     faces.push([a, (a + 1) % nv, (a + 7) % nv]);
                 }
-                let v = |f: fn(&(VertexKey, [f32; 3], [f32; 3], f32)) -> [f32; 3]| {
-                    ids.iter().map(|&i| f(&pool[i])).collect()
-                };
+                let v = |f: fn(&PoolVertex) -> [f32; 3]| ids.iter().map(|&i| f(&pool[i])).collect();
                 TileMesh {
                     keys: ids.iter().map(|&i| pool[i].0).collect(),
                     mesh: TriMesh {
@@ -692,13 +696,15 @@ mod tests {
         let scratch = dir.path().join("scratch");
         b.pop();
         std::fs::write(&p, &b).unwrap();
-        let e = merge_streamed(&[p.clone()], &scratch, [0.0; 3], None, &out).unwrap_err();
+        let e =
+            merge_streamed(std::slice::from_ref(&p), &scratch, [0.0; 3], None, &out).unwrap_err();
         assert!(e.to_string().contains("truncated"), "{e}");
         // Ids out of order.
         let mut m = parts[0].clone();
         m.keys.swap(0, 1);
         std::fs::write(&p, encode_tile(&m)).unwrap();
-        let e = merge_streamed(&[p.clone()], &scratch, [0.0; 3], None, &out).unwrap_err();
+        let e =
+            merge_streamed(std::slice::from_ref(&p), &scratch, [0.0; 3], None, &out).unwrap_err();
         assert!(e.to_string().contains("not sorted"), "{e}");
         assert!(!out.exists());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
