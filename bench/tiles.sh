@@ -10,8 +10,8 @@
 # memory (VmHWM) come from /usr/bin/time.
 #
 #   bash bench/tiles.sh                       # report on stdout
-#   bash bench/tiles.sh --save                # also bench/results/tiles-<date>.md
-#   CASES="3 10 30" VIEWS=30 WIDTH=3000 HEIGHT=2250 LIMIT=1GB RESOLUTION=720 bash bench/tiles.sh
+#   bash bench/tiles.sh --save                # also bench/results/tiles-<date>-raw.md
+#   CASES="3 11 33" VIEWS=33 WIDTH=3000 HEIGHT=2250 LIMIT=1GB RESOLUTION=720 bash bench/tiles.sh
 #
 # Needs ../shared/data (skipped with a message when absent), about 3 GB of disk in
 # $BENCH_DIR (default: a temporary folder). Builds with the committed release profile.
@@ -22,10 +22,10 @@ save=""
 for a in "$@"; do
   if [ "$a" = "--save" ]; then save=1; fi
 done
-VIEWS=${VIEWS:-30}
+VIEWS=${VIEWS:-33}
 WIDTH=${WIDTH:-3000}
 HEIGHT=${HEIGHT:-2250}
-CASES=${CASES:-"3 10 30"}
+CASES=${CASES:-"3 11 33"}
 LIMIT=${LIMIT:-1GB}
 RESOLUTION=${RESOLUTION:-720}
 zipper=../shared/data/stanford-bunny-zipper-reconstruction/bun_zipper.ply
@@ -140,9 +140,9 @@ EOF
 
 if [ -n "$save" ]; then
   mkdir -p bench/results
-  out="bench/results/tiles-$(date -u +%Y-%m-%d).md"
-  report "$@" | tee "$out.run"
-  echo "saved the run to $out.run" >&2
+  out="bench/results/tiles-$(date -u +%Y-%m-%d)-raw.md"
+  report "$@" | tee "$out"
+  echo "saved the run to $out (the summary in tiles-<date>.md is written by hand)" >&2
 else
   report "$@"
 fi
