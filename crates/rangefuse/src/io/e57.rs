@@ -4,7 +4,7 @@
 //! - **Pose.** Each scan's points are in its local (scanner) frame; its `pose`
 //!   (unit quaternion `w x y z`, translation) maps them to the file frame:
 //!   `p_file = R(q) p + t`. It is returned as [`RawScan::pose`], applied by
-//!   [`super::load`] in f64 (after any alignment file's transform), and checked there
+//!   [`super::load()`] in f64 (after any alignment file's transform), and checked there
 //!   like every transform. The scanner sits at the local origin, which orients normals.
 //! - **Coordinates.** Cartesian when the scan has them, else spherical (range, azimuth,
 //!   elevation: `x = r cos(el) cos(az)`, `y = r cos(el) sin(az)`, `z = r sin(el)`).
@@ -23,7 +23,7 @@
 //!   ignored.
 //!
 //! The crate reads the file's XML (scans, prototypes, poses, limits). The points are
-//! decoded by [`super::e57_vector`] from the file read once, its page checksums
+//! decoded by `io/e57_vector.rs` from the file read once, its page checksums
 //! verified: about twice as fast as the crate's record reader (which allocates every
 //! record) in `bench_formats`, where first touching the output arrays is most of the
 //! rest; a scan it cannot decode is read again with
@@ -53,7 +53,7 @@ pub fn read_e57(path: &Path) -> Result<Vec<RawScan>, LoadError> {
 /// Which code decodes the points of the scans (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Decoder {
-    /// [`super::e57_vector`], falling back to the crate for a scan it cannot decode.
+    /// The column decoder of `io/e57_vector.rs`, falling back to the crate for a scan it cannot decode.
     Fast,
     /// The crate's record reader: the reference the tests compare the fast one with
     /// (several times slower).

@@ -6,7 +6,7 @@
 //! Why the seams weld exactly: the value at a lattice corner depends only on the
 //! samples within the halo of the corner (the kernel cutoff `3 h` around every point
 //! where the operator forms a neighbourhood: the corner, every iterate of the surfel
-//! projection, which [`SurfelParams::max_travel`] keeps within a fixed distance of the
+//! projection, which [`crate::mls::SurfelParams::max_travel`] keeps within a fixed distance of the
 //! corner, or the IMLS foot point, at most `3 h` away), and the kernel sums run over the
 //! candidates in global sample order ([`crate::mls::candidates`] sorts them), so a tile
 //! that holds every sample of that halo computes the same bits as any other tile or as
@@ -40,7 +40,9 @@ pub const ADAPTIVE_REFUSED: &str = "adaptive support is not available in the til
 /// Parameters of the tiled path.
 #[derive(Debug, Clone)]
 pub struct TileParams {
-    /// Memory budget of one tile's reconstruction, bytes. Default 2 GB.
+    /// Memory budget of one tile's reconstruction, bytes; in the out-of-core path it
+    /// must also hold each range map's weights pass (a range map that does not fit is
+    /// an error, [`super::OutOfCoreError::RangeMapTooLarge`]). Default 2 GB.
     pub memory_limit: u64,
     /// Tile edge in bricks; `None` (the default) chooses it from `memory_limit`.
     pub tile_bricks: Option<i32>,
@@ -339,7 +341,7 @@ pub struct MergeReport {
 }
 
 /// Welds tile meshes by global vertex id into one mesh, vertices in id order (as
-/// [`crate::extract::marching_cubes`] numbers them), faces tile after tile. Then fills
+/// [`crate::extract::marching_cubes()`] numbers them), faces tile after tile. Then fills
 /// missing normals and drops triangles below `min_quality`, as the in-core path does.
 pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, MergeReport) {
     let mut all: Vec<(VertexKey, u32, u32)> = Vec::new();
