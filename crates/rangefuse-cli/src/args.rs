@@ -282,15 +282,15 @@ pub struct ReconstructArgs {
     /// in memory.
     #[arg(long, value_parser = parse_size)]
     pub memory_limit: Option<u64>,
+    /// Tiled path: tile edge in bricks of 8 cells, instead of the largest that fits
+    /// the memory limit (the limit still bounds each range map).
+    #[arg(long, requires = "memory_limit", value_parser = clap::value_parser!(i32).range(1..=4096))]
+    pub tile_bricks: Option<i32>,
     /// Work folder of the tiled path (tile files, finished tiles); a rerun with the
     /// same arguments reuses what it holds [default: a temporary folder, removed at the
     /// end].
     #[arg(long, requires = "memory_limit")]
     pub work_dir: Option<PathBuf>,
-    /// Tiled path: tile edge in bricks of 8 cells, instead of the largest that fits
-    /// the memory limit (the limit still bounds each range map).
-    #[arg(long, requires = "memory_limit", value_parser = clap::value_parser!(i32).range(1..=4096))]
-    pub tile_bricks: Option<i32>,
     /// Reconstruction parameters.
     #[command(flatten)]
     pub params: ParamArgs,
