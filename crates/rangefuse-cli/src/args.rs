@@ -380,6 +380,10 @@ pub struct ReconstructArgs {
     /// in memory.
     #[arg(long, value_parser = parse_size)]
     pub memory_limit: Option<u64>,
+    /// Tiled path: tile edge in bricks of 8 cells, instead of the largest that fits
+    /// the memory limit (the limit still bounds each range map).
+    #[arg(long, requires = "memory_limit", value_parser = clap::value_parser!(i32).range(1..=4096))]
+    pub tile_bricks: Option<i32>,
     /// Work folder of the tiled path (tile files, finished tiles); a rerun with the
     /// same arguments reuses what it holds [default: a temporary folder, removed at the
     /// end].
@@ -414,6 +418,10 @@ pub struct PlanArgs {
     /// Memory budget of one tile (e.g. 2GB, 512MB).
     #[arg(long, value_parser = parse_size, default_value = "2GB")]
     pub memory_limit: u64,
+    /// Tile edge in bricks of 8 cells, instead of the largest that fits the memory
+    /// limit (the limit still bounds each range map).
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=4096))]
+    pub tile_bricks: Option<i32>,
     /// Reconstruction parameters.
     #[command(flatten)]
     pub params: ParamArgs,

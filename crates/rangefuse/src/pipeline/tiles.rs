@@ -6,7 +6,7 @@
 //! Why the seams weld exactly: the value at a lattice corner depends only on the
 //! samples within the halo of the corner (the kernel cutoff `3 h` around every point
 //! where the operator forms a neighbourhood: the corner, every iterate of the surfel
-//! projection, which [`SurfelParams::max_travel`] keeps within a fixed distance of the
+//! projection, which [`crate::mls::SurfelParams::max_travel`] keeps within a fixed distance of the
 //! corner, or the IMLS foot point, at most `3 h` away), and the kernel sums run over the
 //! candidates in global sample order ([`crate::mls::candidates`] sorts them), so a tile
 //! that holds every sample of that halo computes the same bits as any other tile or as
@@ -32,10 +32,17 @@ use crate::scan::ScanSet;
 use crate::spatial::brick_grid::{corners_of_cells, BRICK};
 use crate::spatial::BrickGrid;
 
+/// Why the tiled path refuses adaptive support, and what to use instead: the
+/// misalignment measure spreads its values over the whole scan set (max-spreading
+/// sweeps), so a tile cannot compute its samples' radii from its halo alone.
+pub const ADAPTIVE_REFUSED: &str = "adaptive support is not available in the tiled path: its misalignment measure needs every sample at once; reconstruct in core (without --memory-limit) to use --adaptive, or keep --memory-limit and drop --adaptive (fixed support)";
+
 /// Parameters of the tiled path.
 #[derive(Debug, Clone)]
 pub struct TileParams {
-    /// Memory budget of one tile's reconstruction, bytes. Default 2 GB.
+    /// Memory budget of one tile's reconstruction, bytes; in the out-of-core path it
+    /// must also hold each range map's weights pass (a range map that does not fit is
+    /// an error, [`super::OutOfCoreError::RangeMapTooLarge`]). Default 2 GB.
     pub memory_limit: u64,
     /// Tile edge in bricks; `None` (the default) chooses it from `memory_limit`.
     pub tile_bricks: Option<i32>,
@@ -326,10 +333,15 @@ pub struct MergeReport {
     /// Seam vertices whose position, normal or quality differed between tiles (0 when
     /// the tiles are consistent; the first tile's copy is kept).
     pub mismatched: usize,
+    /// Vertices of the final mesh (after the quality trim, which drops the vertices no
+    /// kept triangle uses).
+    pub mesh_vertices: usize,
+    /// Triangles of the final mesh.
+    pub mesh_faces: usize,
 }
 
 /// Welds tile meshes by global vertex id into one mesh, vertices in id order (as
-/// [`crate::extract::marching_cubes`] numbers them), faces tile after tile. Then fills
+/// [`crate::extract::marching_cubes()`] numbers them), faces tile after tile. Then fills
 /// missing normals and drops triangles below `min_quality`, as the in-core path does.
 pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, MergeReport) {
     let mut all: Vec<(VertexKey, u32, u32)> = Vec::new();
@@ -385,6 +397,8 @@ pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, Me
     if let Some(q) = min_quality {
         trim_by_quality(&mut mesh, q);
     }
+    report.mesh_vertices = mesh.vertices.len();
+    report.mesh_faces = mesh.faces.len();
     (mesh, report)
 }
 
@@ -434,9 +448,7 @@ pub fn reconstruct_tiled(
     progress: &dyn Progress,
 ) -> Result<(TriMesh, TiledReport), ReconstructError> {
     if params.adaptive.is_some() {
-        return Err(ReconstructError::Unsupported(
-            "adaptive support is not available in the tiled path yet; run without --memory-limit or without --adaptive",
-        ));
+        return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
     }
     let prep = prepare(set, params, progress)?;
     let mut stages = prep.stages.clone();
