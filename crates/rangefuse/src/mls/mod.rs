@@ -3,11 +3,13 @@
 
 pub mod imls;
 pub mod kernel;
+pub mod rimls;
 pub mod samples;
 pub mod surfel;
 
 pub use imls::Imls;
 pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUTOFF};
+pub use rimls::{Rimls, RimlsFit, RimlsParams};
 pub use samples::{usable_samples, MlsSamples, RadiusClass, CLASS_RATIO};
 pub use surfel::{Surfel, SurfelParams};
 
