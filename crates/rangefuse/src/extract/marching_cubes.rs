@@ -112,7 +112,7 @@ impl CornerField {
 
     /// The value at `ijk`, or NaN where the field is undefined.
     #[inline]
-    fn value(&self, ijk: Option<[i32; 3]>) -> f32 {
+    pub(super) fn value(&self, ijk: Option<[i32; 3]>) -> f32 {
         match ijk.and_then(|p| self.values.get(&p)) {
             Some(&v) if v.is_finite() => v,
             _ => f32::NAN,
@@ -206,7 +206,7 @@ pub fn marching_cubes_keyed(field: &CornerField, cells: &[[i32; 3]]) -> (TriMesh
 }
 
 /// Cells per parallel task; fixed, so that nothing depends on the thread count.
-const CELLS_PER_TASK: usize = 2048;
+pub(super) const CELLS_PER_TASK: usize = 2048;
 
 /// Global vertex id: a lattice point and a kind, packed so that integer order is
 /// (i, j, k, kind). Kinds 0, 1, 2: the crossing on the edge from the point along x, y,
@@ -216,7 +216,7 @@ pub type VertexKey = u128;
 /// Kind of a vertex that sits exactly on its lattice point.
 const AT_POINT: u32 = 3;
 
-fn pack(p: [i32; 3], kind: u32) -> VertexKey {
+pub(super) fn pack(p: [i32; 3], kind: u32) -> VertexKey {
     // Flipping the sign bit maps i32 order onto u32 order.
     let b = p.map(|c| u128::from(c as u32 ^ 0x8000_0000));
     (b[0] << 66) | (b[1] << 34) | (b[2] << 2) | u128::from(kind)
@@ -250,7 +250,7 @@ const fn edge_ends() -> [(usize, usize, usize); 12] {
     out
 }
 
-fn offset(p: [i32; 3], o: [i32; 3]) -> Option<[i32; 3]> {
+pub(super) fn offset(p: [i32; 3], o: [i32; 3]) -> Option<[i32; 3]> {
     Some([
         p[0].checked_add(o[0])?,
         p[1].checked_add(o[1])?,
@@ -386,7 +386,7 @@ fn zero_crossing(a: f64, b: f64, va: f32, vb: f32) -> f64 {
 /// edge's own, or that of the lattice point it coincides with in `f32`. Computed from
 /// the edge's lower end to its upper end whichever cell asks, so all cells around an
 /// edge get the same bits.
-fn crossing(
+pub(super) fn crossing(
     field: &CornerField,
     cell: [i32; 3],
     e: usize,

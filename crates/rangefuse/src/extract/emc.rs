@@ -1,0 +1,773 @@
+//! Extended Marching Cubes (Kobbelt, Botsch, Schwanecke, Seidel, "Feature sensitive
+//! surface extraction from volume data", SIGGRAPH 2001): Marching Cubes that keeps
+//! sharp edges and corners by placing one extra vertex on the feature inside each cell
+//! that crosses it.
+//!
+//! Per cell, on top of the Marching Cubes vertices of [`super::marching_cubes`]:
+//!
+//! 1. The surface inside the cell is one or more patches, each bounded by a loop of
+//!    edge crossings (the loops the triangle table of [`super::tables`] triangulates).
+//!    A cell with one patch whose crossings' normals (the field's normals, given by the
+//!    caller) spread by more than the feature angle (the smallest pairwise cosine below
+//!    `cos(feature_angle)`) holds a feature (paper section 3.2).
+//! 2. The feature point is the least-squares intersection of the tangent planes
+//!    `n_j . (x - p_j) = 0` of the crossings `p_j` (eq. 2), solved relative to their mean
+//!    `m` with a truncated SVD: with `A` the `k by 3` matrix of normals and `b_j =
+//!    n_j . (p_j - m)`, `x = m + V S^+ U^T b`, where singular values below
+//!    [`EmcParams::singular_threshold`] times the largest are dropped. An edge (two
+//!    normal directions) keeps two singular values and `x` stays at `m` along the edge;
+//!    a corner keeps three. The point is clamped into the cell, a little inside its
+//!    faces.
+//! 3. The patch is replaced by the fan of triangles from the feature point to the edges
+//!    of its loop. The loop is the patch's boundary, so the neighbouring cells still
+//!    meet it edge for edge: the mesh stays welded and watertight. A point strictly
+//!    inside the (convex) cell sees the loop, which lies on the cell's faces, as a
+//!    simple closed curve, so the fan does not intersect itself; fans whose triangles
+//!    face against their crossings' normals are not used (Marching Cubes' triangles are
+//!    kept), and cells with more than one patch keep Marching Cubes' triangles so that
+//!    two fans never share a cell.
+//! 4. Edge flips restore the feature lines (paper section 3.3): where two fan triangles
+//!    `(f, a, b)` and `(g, b, a)` of neighbouring cells share a crossing edge `a b` and
+//!    both apexes `f`, `g` are feature points, the edge is flipped to `f g`, so the
+//!    mesh has edges along the feature instead of across it. A flip is made only when
+//!    `f g` is not an edge yet (the mesh stays manifold) and both new triangles face
+//!    the way the two old ones did. Candidate edges are taken in vertex order, each
+//!    triangle in at most one flip, so the result does not depend on threads.
+//!
+//! The output is deterministic and independent of the thread count and the order of
+//! the cells: cells are sorted, feature vertices follow the Marching Cubes vertices in
+//! cell order.
+
+use std::collections::HashMap;
+use std::sync::OnceLock;
+
+use super::marching_cubes::{
+    crossing, marching_cubes_keyed, offset, pack, CornerField, VertexKey, CELLS_PER_TASK,
+};
+use super::tables::{CORNER_OFFSETS, EDGE_TABLE, TRI_TABLE};
+use crate::linalg::symmetric_eigen3;
+use crate::mesh::TriMesh;
+use crate::parallel;
+
+/// Parameters of [`extended_marching_cubes`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmcParams {
+    /// A cell holds a feature when two of its crossings' normals differ by more than
+    /// this angle, degrees (0 to 180). Default 30 (Kobbelt et al. use about 0.9 for
+    /// the cosine, 26 degrees; 30 keeps the 150 degree dihedrals of mechanical parts).
+    pub feature_angle: f64,
+    /// Singular values of the tangent-plane system below this fraction of the largest
+    /// are dropped. Default 0.1.
+    pub singular_threshold: f64,
+    /// The feature point is clamped this far (fraction of the cell) inside the cell's
+    /// faces. Default 0.02.
+    pub margin: f64,
+    /// Flip edges to restore feature lines between neighbouring feature cells.
+    /// Default true.
+    pub flip: bool,
+}
+
+impl Default for EmcParams {
+    fn default() -> Self {
+        EmcParams {
+            feature_angle: 30.0,
+            singular_threshold: 0.1,
+            margin: 0.02,
+            flip: true,
+        }
+    }
+}
+
+/// What [`extended_marching_cubes`] makes.
+#[derive(Debug, Clone, Default)]
+pub struct EmcMesh {
+    /// The mesh: the Marching Cubes vertices first (in their order), then one feature
+    /// vertex per feature cell. `normals` holds the normals given for the Marching
+    /// Cubes vertices and zero for the feature vertices; `quality` is empty.
+    pub mesh: TriMesh,
+    /// `#V` global vertex ids: those of [`marching_cubes_keyed`] for the crossings,
+    /// then for the feature vertices the cell's lattice point with a flag bit above
+    /// every crossing id (so they sort after them).
+    pub keys: Vec<VertexKey>,
+    /// Index of the first feature vertex: vertices `feature_start..` are feature
+    /// vertices.
+    pub feature_start: usize,
+    /// Feature vertices with three kept singular values (corners).
+    pub corners: usize,
+    /// Edges flipped.
+    pub flips: usize,
+}
+
+impl EmcMesh {
+    /// Number of feature vertices.
+    pub fn num_features(&self) -> usize {
+        self.mesh.vertices.len() - self.feature_start
+    }
+}
+
+/// Flag bit of the ids of feature vertices (above the 98 bits of crossing ids).
+const FEATURE_BIT: VertexKey = 1 << 100;
+
+/// Extracts the zero level set of `field` over `cells` (`#C by 3` lattice indices, as
+/// for [`super::marching_cubes`]) with sharp features.
+///
+/// `normals` gives, for the `#V` vertex positions of the Marching Cubes mesh (world
+/// units), the field's unit normals there (`#V by 3`; a zero normal where unknown: its
+/// cells keep Marching Cubes' triangles). It is called once, with every crossing.
+pub fn extended_marching_cubes(
+    field: &CornerField,
+    cells: &[[i32; 3]],
+    normals: &(dyn Fn(&[[f32; 3]]) -> Vec<[f32; 3]> + Sync),
+    params: &EmcParams,
+) -> EmcMesh {
+    let (mc, keys) = marching_cubes_keyed(field, cells);
+    let vertex_normals = normals(&mc.vertices);
+    let mut cells = cells.to_vec();
+    cells.sort_unstable();
+    cells.dedup();
+    let runs: Vec<&[[i32; 3]]> = cells.chunks(CELLS_PER_TASK).collect();
+    let ctx = Context {
+        field,
+        keys: &keys,
+        positions: &mc.vertices,
+        normals: &vertex_normals,
+        cos_feature: params.feature_angle.to_radians().cos(),
+        params,
+    };
+    let parts = parallel::map_slice(&runs, |run| ctx.run(run));
+
+    let base = mc.vertices.len();
+    let mut vertices = mc.vertices;
+    let mut all_keys = keys;
+    let mut out_normals = vertex_normals;
+    out_normals.resize(base, [0.0; 3]);
+    let mut faces = Vec::with_capacity(mc.faces.len() + mc.faces.len() / 8);
+    let mut corners = 0;
+    for p in &parts {
+        let first = vertices.len() as u32;
+        for f in &p.features {
+            vertices.push(f.position);
+            all_keys.push(f.key);
+            out_normals.push([0.0; 3]);
+            corners += usize::from(f.corner);
+        }
+        faces.extend(p.faces.iter().map(|t| {
+            t.map(|r| match r {
+                Ref::Crossing(i) => i,
+                Ref::Feature(k) => first + k,
+            })
+        }));
+    }
+    let mut mesh = TriMesh {
+        vertices,
+        faces,
+        normals: out_normals,
+        quality: Vec::new(),
+    };
+    let flips = if params.flip {
+        flip_feature_edges(&mut mesh, base)
+    } else {
+        0
+    };
+    EmcMesh {
+        mesh,
+        keys: all_keys,
+        feature_start: base,
+        corners,
+        flips,
+    }
+}
+
+/// A triangle corner: a Marching Cubes vertex (global index) or the `k`-th feature
+/// vertex of the run.
+#[derive(Debug, Clone, Copy)]
+enum Ref {
+    Crossing(u32),
+    Feature(u32),
+}
+
+struct Feature {
+    position: [f32; 3],
+    key: VertexKey,
+    corner: bool,
+}
+
+/// The triangles of a run of sorted cells.
+struct RunOut {
+    faces: Vec<[Ref; 3]>,
+    features: Vec<Feature>,
+}
+
+struct Context<'a> {
+    field: &'a CornerField,
+    keys: &'a [VertexKey],
+    positions: &'a [[f32; 3]],
+    normals: &'a [[f32; 3]],
+    cos_feature: f64,
+    params: &'a EmcParams,
+}
+
+impl Context<'_> {
+    fn run(&self, cells: &[[i32; 3]]) -> RunOut {
+        let mut out = RunOut {
+            faces: Vec::new(),
+            features: Vec::new(),
+        };
+        for &cell in cells {
+            self.cell(cell, &mut out);
+        }
+        out
+    }
+
+    fn index(&self, key: VertexKey) -> u32 {
+        // Every crossing of a defined cell is a Marching Cubes vertex.
+        self.keys.binary_search(&key).unwrap_or_default() as u32
+    }
+
+    fn cell(&self, cell: [i32; 3], out: &mut RunOut) {
+        let field = self.field;
+        let vals: [f32; 8] = std::array::from_fn(|c| field.value(offset(cell, CORNER_OFFSETS[c])));
+        if vals.iter().any(|v| v.is_nan()) {
+            return;
+        }
+        let mut case = 0;
+        for (c, v) in vals.iter().enumerate() {
+            if *v < 0.0 {
+                case |= 1 << c;
+            }
+        }
+        let crossed = EDGE_TABLE[case];
+        if crossed == 0 {
+            return;
+        }
+        let mut vertex = [0u32; 12];
+        for (e, v) in vertex.iter_mut().enumerate() {
+            if crossed >> e & 1 == 1 {
+                *v = self.index(crossing(field, cell, e, &vals).0);
+            }
+        }
+        let patches = &case_patches()[case];
+        if patches.len() == 1 {
+            if let Some((x, corner)) = self.feature(cell, &patches[0].ring, &vertex) {
+                let ring = distinct_ring(&patches[0].ring, &vertex);
+                let k = out.features.len() as u32;
+                out.features.push(Feature {
+                    position: x,
+                    key: FEATURE_BIT | pack(cell, 0),
+                    corner,
+                });
+                for j in 0..ring.len() {
+                    let (a, b) = (ring[j], ring[(j + 1) % ring.len()]);
+                    out.faces
+                        .push([Ref::Feature(k), Ref::Crossing(a), Ref::Crossing(b)]);
+                }
+                return;
+            }
+        }
+        // Marching Cubes' own triangles, as `marching_cubes` makes them.
+        for t in TRI_TABLE[case].chunks_exact(3) {
+            if t[0] < 0 {
+                break;
+            }
+            let k = [t[0], t[1], t[2]].map(|e| vertex[e as usize]);
+            if k[0] != k[1] && k[1] != k[2] && k[0] != k[2] {
+                out.faces.push(k.map(Ref::Crossing));
+            }
+        }
+    }
+
+    /// The feature point of the patch bounded by `ring` (cube edges) in `cell`, and
+    /// whether it is a corner; `None` when the patch holds no feature or the fan would
+    /// not be sound.
+    fn feature(&self, cell: [i32; 3], ring: &[u8], vertex: &[u32; 12]) -> Option<([f32; 3], bool)> {
+        let ring = distinct_ring(ring, vertex);
+        if ring.len() < 3 {
+            return None;
+        }
+        let mut sorted = ring.clone();
+        sorted.sort_unstable();
+        if sorted.windows(2).any(|w| w[0] == w[1]) {
+            return None;
+        }
+        let p: Vec<[f64; 3]> = ring
+            .iter()
+            .map(|&i| self.positions[i as usize].map(f64::from))
+            .collect();
+        let n: Vec<[f64; 3]> = ring
+            .iter()
+            .map(|&i| self.normals[i as usize].map(f64::from))
+            .collect::<Vec<_>>();
+        let n: Vec<[f64; 3]> = n
+            .iter()
+            .map(|v| {
+                let l = dot(*v, *v).sqrt();
+                v.map(|c| c / l)
+            })
+            .collect();
+        if n.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
+            return None;
+        }
+        let mut min_cos = 1.0f64;
+        for i in 0..n.len() {
+            for j in i + 1..n.len() {
+                min_cos = min_cos.min(dot(n[i], n[j]));
+            }
+        }
+        if min_cos >= self.cos_feature {
+            return None;
+        }
+        let (x, rank) = tangent_plane_point(&p, &n, self.params.singular_threshold)?;
+        // Into the cell, a little inside its faces.
+        let v = self.field.voxel;
+        let lo = super::lattice_point(self.field, cell);
+        let m = self.params.margin * v;
+        let x = [0, 1, 2].map(|a| x[a].clamp(lo[a] + m, lo[a] + v - m));
+        let xf = x.map(|c| c as f32);
+        // Each fan triangle must face the way its crossings' normals do.
+        for j in 0..ring.len() {
+            let k = (j + 1) % ring.len();
+            let xd = xf.map(f64::from);
+            let t = cross(sub(p[j], xd), sub(p[k], xd));
+            let l = dot(t, t).sqrt();
+            if l.is_nan() || l <= 1e-12 * v * v {
+                return None;
+            }
+            let want = [0, 1, 2].map(|a| n[j][a] + n[k][a]);
+            if dot(t, want) <= 0.0 {
+                return None;
+            }
+        }
+        Some((xf, rank == 3))
+    }
+}
+
+/// The Marching Cubes vertices around a patch's loop, with consecutive repeats (two
+/// crossings that collapsed onto one lattice point) merged.
+fn distinct_ring(ring: &[u8], vertex: &[u32; 12]) -> Vec<u32> {
+    let mut out: Vec<u32> = Vec::with_capacity(ring.len());
+    for &e in ring {
+        let v = vertex[e as usize];
+        if out.last() != Some(&v) {
+            out.push(v);
+        }
+    }
+    while out.len() > 1 && out.first() == out.last() {
+        out.pop();
+    }
+    out
+}
+
+/// The least-squares intersection of the planes through `p[j]` with normals `n[j]`
+/// (unit), by a truncated SVD relative to the mean of the points: singular values below
+/// `threshold` times the largest dropped. Returns the point and the number of singular
+/// values kept; `None` when the system is empty or not finite.
+pub fn tangent_plane_point(
+    p: &[[f64; 3]],
+    n: &[[f64; 3]],
+    threshold: f64,
+) -> Option<([f64; 3], usize)> {
+    if p.is_empty() || p.len() != n.len() {
+        return None;
+    }
+    let k = p.len() as f64;
+    let mut m = [0.0f64; 3];
+    for q in p {
+        for a in 0..3 {
+            m[a] += q[a] / k;
+        }
+    }
+    // Normal equations: A^T A = V S^2 V^T and A^T b; the pseudo-inverse solution is
+    // sum over kept k of v_k (v_k . A^T b) / s_k^2.
+    let mut ata = [[0.0f64; 3]; 3];
+    let mut atb = [0.0f64; 3];
+    for (q, v) in p.iter().zip(n) {
+        let b = dot(*v, sub(*q, m));
+        for r in 0..3 {
+            atb[r] += v[r] * b;
+            for c in 0..3 {
+                ata[r][c] += v[r] * v[c];
+            }
+        }
+    }
+    let (vals, vecs) = symmetric_eigen3(ata);
+    let s_max = vals[2].max(0.0).sqrt();
+    if !s_max.is_finite() || s_max <= 0.0 {
+        return None;
+    }
+    let mut x = m;
+    let mut rank = 0;
+    for i in 0..3 {
+        let s = vals[i].max(0.0).sqrt();
+        if s < threshold * s_max {
+            continue;
+        }
+        rank += 1;
+        let c = dot(vecs[i], atb) / vals[i];
+        for a in 0..3 {
+            x[a] += c * vecs[i][a];
+        }
+    }
+    x.iter().all(|c| c.is_finite()).then_some((x, rank))
+}
+
+/// Flips the crossing edges between fan triangles of neighbouring feature cells (see
+/// the module docs); vertices `features..` are the feature vertices. Returns the number
+/// of flips.
+fn flip_feature_edges(mesh: &mut TriMesh, features: usize) -> usize {
+    let is_feature = |v: u32| v as usize >= features;
+    // The fan triangles (one feature apex, rotated to the front) by their crossing edge.
+    let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (i, f) in mesh.faces.iter().enumerate() {
+        let apex: Vec<usize> = (0..3).filter(|&k| is_feature(f[k])).collect();
+        if apex.len() == 1 {
+            let k = apex[0];
+            let (a, b) = (f[(k + 1) % 3], f[(k + 2) % 3]);
+            by_edge.entry((a.min(b), a.max(b))).or_default().push(i);
+        }
+    }
+    let mut candidates: Vec<((u32, u32), [usize; 2])> = by_edge
+        .into_iter()
+        .filter_map(|(e, fs)| (fs.len() == 2).then(|| (e, [fs[0], fs[1]])))
+        .collect();
+    candidates.sort_unstable();
+    // Feature-to-feature edges made so far (none before: feature vertices only meet
+    // crossings).
+    let mut linked: std::collections::HashSet<(u32, u32)> = Default::default();
+    let mut used = vec![false; mesh.faces.len()];
+    let mut flips = 0;
+    let pos = |v: u32, m: &TriMesh| m.vertices[v as usize].map(f64::from);
+    for ((_, _), [i, j]) in candidates {
+        if used[i] || used[j] {
+            continue;
+        }
+        let rotate = |f: [u32; 3]| {
+            let k = (0..3).find(|&k| f[k] as usize >= features).unwrap_or(0);
+            [f[k], f[(k + 1) % 3], f[(k + 2) % 3]]
+        };
+        let [f, a, b] = rotate(mesh.faces[i]);
+        let [g, b2, a2] = rotate(mesh.faces[j]);
+        if (a2, b2) != (a, b) || f == g {
+            continue;
+        }
+        let link = (f.min(g), f.max(g));
+        if linked.contains(&link) {
+            continue;
+        }
+        let (pf, pa, pb, pg) = (pos(f, mesh), pos(a, mesh), pos(b, mesh), pos(g, mesh));
+        let normal = |p: [f64; 3], q: [f64; 3], r: [f64; 3]| {
+            let t = cross(sub(q, p), sub(r, p));
+            let l = dot(t, t).sqrt();
+            (l > 0.0).then(|| t.map(|c| c / l))
+        };
+        let (Some(o1), Some(o2)) = (normal(pf, pa, pb), normal(pg, pb, pa)) else {
+            continue;
+        };
+        let (Some(n1), Some(n2)) = (normal(pf, pa, pg), normal(pf, pg, pb)) else {
+            continue;
+        };
+        let old = [0, 1, 2].map(|a| o1[a] + o2[a]);
+        // Both new triangles face the way the two old ones did, and they do not fold
+        // onto each other.
+        if dot(n1, old) <= 0.0 || dot(n2, old) <= 0.0 || dot(n1, n2) < -0.5 {
+            continue;
+        }
+        mesh.faces[i] = [f, a, g];
+        mesh.faces[j] = [f, g, b];
+        used[i] = true;
+        used[j] = true;
+        linked.insert(link);
+        flips += 1;
+    }
+    flips
+}
+
+/// One patch of a cell's surface: the loop of cube edges around it, in the
+/// triangles' orientation.
+#[derive(Debug, Clone)]
+struct Patch {
+    ring: Vec<u8>,
+}
+
+/// The patches of every case, from the triangle table: its triangles grouped by shared
+/// edges, each group's boundary chained into a loop.
+fn case_patches() -> &'static [Vec<Patch>; 256] {
+    static TABLE: OnceLock<[Vec<Patch>; 256]> = OnceLock::new();
+    TABLE.get_or_init(|| std::array::from_fn(patches_of_case))
+}
+
+fn patches_of_case(case: usize) -> Vec<Patch> {
+    let tris: Vec<[u8; 3]> = TRI_TABLE[case]
+        .chunks_exact(3)
+        .take_while(|t| t[0] >= 0)
+        .map(|t| [t[0] as u8, t[1] as u8, t[2] as u8])
+        .collect();
+    // Group triangles that share an edge (union-find over a handful of triangles).
+    let mut group: Vec<usize> = (0..tris.len()).collect();
+    fn root(g: &mut [usize], mut i: usize) -> usize {
+        while g[i] != i {
+            i = g[i];
+        }
+        i
+    }
+    for i in 0..tris.len() {
+        for j in i + 1..tris.len() {
+            let shared = tris[i].iter().filter(|e| tris[j].contains(e)).count();
+            if shared >= 2 {
+                let (a, b) = (root(&mut group, i), root(&mut group, j));
+                group[a] = b;
+            }
+        }
+    }
+    let mut roots: Vec<usize> = (0..tris.len()).map(|i| root(&mut group, i)).collect();
+    let members = roots.clone();
+    roots.sort_unstable();
+    roots.dedup();
+    let mut out = Vec::new();
+    for r in roots {
+        let mine: Vec<[u8; 3]> = (0..tris.len())
+            .filter(|&i| members[i] == r)
+            .map(|i| tris[i])
+            .collect();
+        // Directed edges whose reverse is not in the group: the boundary.
+        let mut next: HashMap<u8, u8> = HashMap::new();
+        let mut ok = true;
+        for t in &mine {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let reversed = mine
+                    .iter()
+                    .any(|u| (0..3).any(|m| u[m] == b && u[(m + 1) % 3] == a));
+                if !reversed && next.insert(a, b).is_some() {
+                    ok = false;
+                }
+            }
+        }
+        let Some(&start) = next.keys().min() else {
+            continue;
+        };
+        let mut ring = vec![start];
+        let mut x = next[&start];
+        while x != start && ring.len() <= 12 {
+            ring.push(x);
+            x = match next.get(&x) {
+                Some(&y) => y,
+                None => {
+                    ok = false;
+                    break;
+                }
+            };
+        }
+        // A patch is a disk: one boundary loop through all its boundary edges.
+        if ok && ring.len() == next.len() {
+            out.push(Patch { ring });
+        } else {
+            // Never used as a fan: keep it as a non-fannable patch (an empty ring).
+            out.push(Patch { ring: Vec::new() });
+        }
+    }
+    out
+}
+
+#[inline]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline]
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline]
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::extract::marching_cubes;
+
+    #[test]
+    fn every_case_splits_into_disk_patches_covering_its_crossings() {
+        for case in 0..256usize {
+            let patches = &case_patches()[case];
+            let mut edges: Vec<u8> = patches.iter().flat_map(|p| p.ring.clone()).collect();
+            for p in patches {
+                assert!(p.ring.len() >= 3, "case {case:#04x}: {patches:?}");
+            }
+            edges.sort_unstable();
+            let before = edges.len();
+            edges.dedup();
+            assert_eq!(edges.len(), before, "case {case:#04x}: an edge in two loops");
+            let crossed: Vec<u8> = (0..12u8).filter(|&e| EDGE_TABLE[case] >> e & 1 == 1).collect();
+            assert_eq!(edges, crossed, "case {case:#04x}");
+        }
+        // One inside corner: one triangle; two opposite corners: two patches.
+        assert_eq!(case_patches()[1].len(), 1);
+        assert_eq!(case_patches()[1 | 1 << 6].len(), 2);
+    }
+
+    #[test]
+    fn tangent_planes_meet_at_the_edge_and_the_corner() {
+        // Two planes x = 1 and y = 2, points along the edge direction z spread out:
+        // the edge point is on the line, at the points' mean z.
+        let p = [[1.0, 0.5, 0.1], [1.0, -0.2, 0.4], [0.3, 2.0, 0.2], [-0.1, 2.0, 0.7]];
+        let n = [[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+        let (x, rank) = tangent_plane_point(&p, &n, 0.1).unwrap();
+        assert_eq!(rank, 2);
+        for (a, b) in x.iter().zip([1.0, 2.0, 0.35]) {
+            assert!((a - b).abs() < 1e-12, "{x:?}");
+        }
+        // A third plane z = 3: the corner.
+        let mut p3 = p.to_vec();
+        let mut n3 = n.to_vec();
+        p3.push([0.0, 0.0, 3.0]);
+        n3.push([0.0, 0.0, 1.0]);
+        let (x, rank) = tangent_plane_point(&p3, &n3, 0.1).unwrap();
+        assert_eq!(rank, 3);
+        for (a, b) in x.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((a - b).abs() < 1e-12, "{x:?}");
+        }
+        // Nearly parallel planes: the small singular value is dropped and the point
+        // stays near the mean instead of flying off.
+        let q = [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let m = [[1.0, 0.0, 0.0], [(1.0f64 - 1e-6).sqrt(), 1e-3, 0.0]];
+        let (x, rank) = tangent_plane_point(&q, &m, 0.1).unwrap();
+        assert_eq!(rank, 1);
+        assert!(x.iter().all(|c| c.abs() <= 1.0), "{x:?}");
+        assert!(tangent_plane_point(&[], &[], 0.1).is_none());
+    }
+
+    /// `max_k(|R p - c|_k - b_k)`: a box with sharp creases, rotated, and its normal
+    /// (the gradient, that of the nearest face's plane).
+    struct Boxed {
+        r: [[f64; 3]; 3],
+        b: [f64; 3],
+    }
+
+    impl Boxed {
+        fn local(&self, p: [f64; 3]) -> [f64; 3] {
+            [0, 1, 2].map(|i| dot(self.r[i], p))
+        }
+        fn value(&self, p: [f64; 3]) -> f64 {
+            let q = self.local(p);
+            (0..3).map(|k| q[k].abs() - self.b[k]).fold(f64::MIN, f64::max)
+        }
+        fn normal(&self, p: [f64; 3]) -> [f64; 3] {
+            let q = self.local(p);
+            let k = (0..3)
+                .max_by(|&i, &j| (q[i].abs() - self.b[i]).total_cmp(&(q[j].abs() - self.b[j])))
+                .unwrap();
+            let s = q[k].signum();
+            // R^T e_k s.
+            [0, 1, 2].map(|i| self.r[k][i] * s)
+        }
+    }
+
+    fn rotated_box() -> Boxed {
+        let (a, b) = (0.3f64, 0.5f64);
+        let rz = [[a.cos(), -a.sin(), 0.0], [a.sin(), a.cos(), 0.0], [0.0, 0.0, 1.0]];
+        let rx = [[1.0, 0.0, 0.0], [0.0, b.cos(), -b.sin()], [0.0, b.sin(), b.cos()]];
+        let mut r = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                r[i][j] = (0..3).map(|k| rz[i][k] * rx[k][j]).sum();
+            }
+        }
+        Boxed {
+            r,
+            b: [0.7, 0.5, 0.4],
+        }
+    }
+
+    fn sampled(shape: &Boxed, voxel: f64, n: i32) -> (CornerField, Vec<[i32; 3]>) {
+        let mut field = CornerField::new([0.0123, -0.0071, 0.0049], voxel);
+        let mut cells = Vec::new();
+        for i in -n..=n {
+            for j in -n..=n {
+                for k in -n..=n {
+                    let p = super::super::lattice_point(&field, [i, j, k]);
+                    field.values.insert([i, j, k], shape.value(p) as f32);
+                    if i < n && j < n && k < n {
+                        cells.push([i, j, k]);
+                    }
+                }
+            }
+        }
+        (field, cells)
+    }
+
+    #[test]
+    fn a_rotated_box_keeps_its_edges_and_is_independent_of_threads() {
+        let shape = rotated_box();
+        let (field, cells) = sampled(&shape, 0.1, 11);
+        let normals = |v: &[[f32; 3]]| -> Vec<[f32; 3]> {
+            v.iter()
+                .map(|p| shape.normal(p.map(f64::from)).map(|c| c as f32))
+                .collect()
+        };
+        let params = EmcParams::default();
+        let emc = parallel::with_threads(1, || {
+            extended_marching_cubes(&field, &cells, &normals, &params)
+        });
+        let mc = marching_cubes(&field, &cells);
+        // The crossings are Marching Cubes' vertices, in the same order.
+        assert_eq!(&emc.mesh.vertices[..emc.feature_start], &mc.vertices[..]);
+        let worst = |m: &TriMesh| {
+            // Face centroids: where the chamfer of Marching Cubes shows.
+            m.faces
+                .iter()
+                .map(|f| {
+                    let c = [0, 1, 2].map(|a| {
+                        f.iter().map(|&v| f64::from(m.vertices[v as usize][a])).sum::<f64>() / 3.0
+                    });
+                    shape.value(c).abs()
+                })
+                .fold(0.0, f64::max)
+        };
+        let (e_mc, e_emc) = (worst(&mc), worst(&emc.mesh));
+        println!(
+            "rotated box: {} features ({} corners), {} flips; worst centroid error mc {:.4} emc {:.4} (voxel 0.1)",
+            emc.num_features(),
+            emc.corners,
+            emc.flips,
+            e_mc,
+            e_emc
+        );
+        assert!(emc.num_features() > 12 * 5, "{}", emc.num_features());
+        assert!(emc.corners >= 8, "{}", emc.corners);
+        assert!(emc.flips > 12 * 3, "{}", emc.flips);
+        assert!(e_emc < 0.7 * e_mc, "{e_emc} vs {e_mc}");
+        // Closed and manifold: every undirected edge in two faces, once each way.
+        let mut uses: HashMap<(u32, u32), i32> = HashMap::new();
+        for f in &emc.mesh.faces {
+            for k in 0..3 {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                assert_ne!(a, b);
+                *uses.entry((a, b)).or_default() += 1;
+            }
+        }
+        for (&(a, b), &c) in &uses {
+            assert_eq!(c, 1, "edge {a}-{b} used {c} times one way");
+            assert_eq!(uses.get(&(b, a)), Some(&1), "edge {a}-{b} has no twin");
+        }
+        let (v, e, f) = (emc.mesh.vertices.len() as i64, uses.len() as i64 / 2, emc.mesh.faces.len() as i64);
+        assert_eq!(v - e + f, 2);
+        // Same output on several threads and with shuffled, repeated cells.
+        let mut shuffled = cells.clone();
+        shuffled.reverse();
+        shuffled.extend_from_within(..100);
+        for threads in [2, 3] {
+            let again = parallel::with_threads(threads, || {
+                extended_marching_cubes(&field, &shuffled, &normals, &params)
+            });
+            assert_eq!(again.mesh, emc.mesh);
+            assert_eq!(again.keys, emc.keys);
+        }
+    }
+}
