@@ -140,7 +140,7 @@ def reconstruct(
     voxel: Union[float, None] = None,
     resolution: Union[int, None] = None,
     smoothing: Union[float, None] = None,
-    operator: Literal["surfel", "imls"] = "surfel",
+    operator: Literal["surfel", "imls", "rimls"] = "surfel",
     weights: Literal["all", "geodesic", "sampling", "none"] = "all",
     min_quality: Union[float, None] = None,
     support: Union[float, None] = None,
@@ -152,13 +152,21 @@ def reconstruct(
     misalign_neighbors: Union[int, None] = None,
     misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
+    extractor: Literal["mc", "emc"] = "mc",
+    feature_angle: Union[float, None] = None,
+    sigma_r: Union[float, None] = None,
+    sigma_n: Union[float, None] = None,
+    rimls_iterations: Union[int, None] = None,
 ) -> Mesh:
     """One mesh from the range maps through the weighted MLS surface and Marching Cubes.
 
     ``voxel`` (world units, default one median sample spacing) or ``resolution`` (cells
     along the longest side); ``smoothing``: support h in sample spacings (1.5);
     ``adaptive``: per-sample radii ``clamp(kappa * m, h, max_support * h)`` from the
-    misalignment measure m (kappa 6, max_support 2). Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
+    misalignment measure m (kappa 6, max_support 2). Sharp features (in-core only):
+    ``operator="rimls"`` (robust implicit MLS; ``sigma_r`` 0.5 support radii,
+    ``sigma_n`` 0.75, ``rimls_iterations`` 4) and ``extractor="emc"`` (Extended Marching
+    Cubes; ``feature_angle`` 30 degrees). Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
     """
 
 def perturb(

@@ -250,6 +250,19 @@ pub enum OperatorArg {
     Surfel,
     /// One-pass implicit MLS (Kolluri 2005): faster, sits outward on curved parts.
     Imls,
+    /// Robust implicit MLS (Oztireli, Guennebaud, Gross 2009): keeps sharp edges
+    /// (in-core only).
+    Rimls,
+}
+
+/// Surface extraction.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ExtractorArg {
+    /// Marching Cubes.
+    Mc,
+    /// Extended Marching Cubes (Kobbelt et al. 2001): a vertex on sharp edges and
+    /// corners (in-core only).
+    Emc,
 }
 
 /// Which weights the MLS kernel uses.
@@ -401,6 +414,22 @@ pub struct ParamArgs {
     /// Misalignment measure parameters.
     #[command(flatten)]
     pub misalign: MisalignArgs,
+    /// Surface extraction.
+    #[arg(long, value_enum, default_value = "mc")]
+    pub extractor: ExtractorArg,
+    /// Extended Marching Cubes: a cell holds a sharp feature when its crossings'
+    /// normals differ by more than this angle, degrees [default: 30].
+    #[arg(long)]
+    pub feature_angle: Option<f64>,
+    /// Robust MLS: residual scale, in multiples of the support radius [default: 0.5].
+    #[arg(long)]
+    pub sigma_r: Option<f64>,
+    /// Robust MLS: normal scale (difference of unit normals) [default: 0.75].
+    #[arg(long)]
+    pub sigma_n: Option<f64>,
+    /// Robust MLS: largest number of refits [default: 4].
+    #[arg(long)]
+    pub rimls_iterations: Option<usize>,
 }
 
 /// Attribute shown by the vertex colours of `rangefuse weights`.

@@ -6,9 +6,11 @@ use std::time::Instant;
 use anyhow::Result;
 use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mls::OperatorKind;
+use rangefuse::mls::RimlsParams;
 use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
+use rangefuse::pipeline::Extractor;
 
-use crate::args::{Cli, OperatorArg, ParamArgs, ReconstructArgs, WeightUseArg};
+use crate::args::{Cli, ExtractorArg, OperatorArg, ParamArgs, ReconstructArgs, WeightUseArg};
 use crate::progress::Bars;
 use crate::report::{peak_memory_mib, thousands, Timings};
 
@@ -17,7 +19,7 @@ pub fn params(a: &ParamArgs) -> ReconstructParams {
     let mut p = ReconstructParams {
         operator: match a.operator {
             OperatorArg::Surfel => OperatorKind::Surfel,
-            OperatorArg::Imls => OperatorKind::Imls,
+            OperatorArg::Imls | OperatorArg::Rimls => OperatorKind::Imls,
         },
         weights: match a.weights {
             WeightUseArg::None => WeightUse::None,
@@ -53,11 +55,44 @@ pub fn params(a: &ParamArgs) -> ReconstructParams {
         }
         p.adaptive = Some(ad);
     }
+    p.sharp.extractor = match a.extractor {
+        ExtractorArg::Mc => Extractor::MarchingCubes,
+        ExtractorArg::Emc => Extractor::Extended,
+    };
+    if let Some(f) = a.feature_angle {
+        p.sharp.emc.feature_angle = f;
+    }
+    if let OperatorArg::Rimls = a.operator {
+        let mut r = RimlsParams::default();
+        if let Some(s) = a.sigma_r {
+            r.sigma_r = s;
+        }
+        if let Some(s) = a.sigma_n {
+            r.sigma_n = s;
+        }
+        if let Some(n) = a.rimls_iterations {
+            r.iterations = n;
+        }
+        p.sharp.rimls = Some(r);
+    }
     p
+}
+
+/// The robust operator's and Extended Marching Cubes' flags only with them.
+pub fn check_sharp_flags(a: &ParamArgs) -> Result<()> {
+    let rimls = matches!(a.operator, OperatorArg::Rimls);
+    if !rimls && (a.sigma_r.is_some() || a.sigma_n.is_some() || a.rimls_iterations.is_some()) {
+        anyhow::bail!("--sigma-r, --sigma-n and --rimls-iterations need --operator rimls");
+    }
+    if a.feature_angle.is_some() && !matches!(a.extractor, ExtractorArg::Emc) {
+        anyhow::bail!("--feature-angle needs --extractor emc");
+    }
+    Ok(())
 }
 
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    check_sharp_flags(&a.params)?;
     let params = params(&a.params);
     params.validate()?;
     if let Some(limit) = a.memory_limit {
@@ -114,6 +149,15 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
             thousands(report.widened),
             report.h_max,
             report.h_max / report.h.max(f64::MIN_POSITIVE)
+        )?;
+    }
+    if let Extractor::Extended = params.sharp.extractor {
+        writeln!(
+            out,
+            "extended marching cubes: {} feature vertices ({} corners), {} edges flipped",
+            thousands(report.features),
+            thousands(report.feature_corners),
+            thousands(report.flips)
         )?;
     }
     if !cli.quiet {

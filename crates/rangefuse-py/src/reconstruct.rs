@@ -7,7 +7,8 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mesh::TriMesh;
-use rangefuse::mls::OperatorKind;
+use rangefuse::mls::{OperatorKind, RimlsParams};
+use rangefuse::pipeline::Extractor;
 use rangefuse::pipeline::{
     reconstruct as core_reconstruct, AdaptiveSupport, ReconstructError, ReconstructParams,
     VoxelSize, WeightUse,
@@ -128,12 +129,17 @@ impl PyMesh {
 /// widen the support where range maps disagree, DESIGN.md section 4) with `kappa` (6)
 /// and `max_support` (2, multiples of h) and the measure's `misalign_fraction`,
 /// `misalign_seed`, `misalign_neighbors`, `misalign_iterations`; `threads`.
+/// Sharp features: `operator = "rimls"` (robust implicit MLS, Oztireli et al. 2009)
+/// with `sigma_r` (0.5, multiples of the support radius), `sigma_n` (0.75) and
+/// `rimls_iterations` (4); `extractor` (`"mc"` or `"emc"`, Extended Marching Cubes,
+/// Kobbelt et al. 2001) with `feature_angle` (30 degrees). Both in-core only.
 /// Raises `ParameterError` for out-of-range parameters.
 #[pyfunction]
 #[pyo3(signature = (scanset, *, voxel = None, resolution = None, smoothing = None, operator = "surfel",
     weights = "all", min_quality = None, support = None, adaptive = false, kappa = None,
     max_support = None, misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
-    misalign_iterations = None, threads = None))]
+    misalign_iterations = None, threads = None, extractor = "mc", feature_angle = None,
+    sigma_r = None, sigma_n = None, rimls_iterations = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct(
     py: Python<'_>,
@@ -153,12 +159,17 @@ pub fn reconstruct(
     misalign_neighbors: Option<usize>,
     misalign_iterations: Option<usize>,
     threads: Option<usize>,
+    extractor: &str,
+    feature_angle: Option<f64>,
+    sigma_r: Option<f64>,
+    sigma_n: Option<f64>,
+    rimls_iterations: Option<usize>,
 ) -> PyResult<PyMesh> {
     let mut p = ReconstructParams {
         operator: match operator {
             "surfel" => OperatorKind::Surfel,
-            "imls" => OperatorKind::Imls,
-            _ => return Err(errors::parameter_message(py, format!("parameter operator = '{operator}': expected 'surfel' or 'imls'"))),
+            "imls" | "rimls" => OperatorKind::Imls,
+            _ => return Err(errors::parameter_message(py, format!("parameter operator = '{operator}': expected 'surfel', 'imls' or 'rimls'"))),
         },
         weights: match weights {
             "all" => WeightUse::All,
@@ -216,6 +227,43 @@ pub fn reconstruct(
             a.max_factor = m;
         }
         p.adaptive = Some(a);
+    }
+    p.sharp.extractor = match extractor {
+        "mc" => Extractor::MarchingCubes,
+        "emc" => Extractor::Extended,
+        _ => {
+            return Err(errors::parameter_message(
+                py,
+                format!("parameter extractor = '{extractor}': expected 'mc' or 'emc'"),
+            ))
+        }
+    };
+    if let Some(f) = feature_angle {
+        if p.sharp.extractor != Extractor::Extended {
+            return Err(errors::parameter_message(
+                py,
+                "feature_angle needs extractor='emc'".into(),
+            ));
+        }
+        p.sharp.emc.feature_angle = f;
+    }
+    if operator == "rimls" {
+        let mut r = RimlsParams::default();
+        if let Some(s) = sigma_r {
+            r.sigma_r = s;
+        }
+        if let Some(s) = sigma_n {
+            r.sigma_n = s;
+        }
+        if let Some(n) = rimls_iterations {
+            r.iterations = n;
+        }
+        p.sharp.rimls = Some(r);
+    } else if sigma_r.is_some() || sigma_n.is_some() || rimls_iterations.is_some() {
+        return Err(errors::parameter_message(
+            py,
+            "sigma_r, sigma_n and rimls_iterations need operator='rimls'".into(),
+        ));
     }
     p.validate().map_err(|e| errors::parameter_error(py, &e))?;
     let set = Arc::clone(scanset.inner());

@@ -122,6 +122,20 @@ pub fn extended_marching_cubes(
 ) -> EmcMesh {
     let (mc, keys) = marching_cubes_keyed(field, cells);
     let vertex_normals = normals(&mc.vertices);
+    extended_marching_cubes_from(field, cells, mc, keys, vertex_normals, params)
+}
+
+/// [`extended_marching_cubes`] from the output of [`marching_cubes_keyed`] over the
+/// same `field` and `cells` (`mc`, `keys`) and the field's unit normals at its vertices
+/// (`#V by 3`), for callers that compute more than normals at the crossings.
+pub fn extended_marching_cubes_from(
+    field: &CornerField,
+    cells: &[[i32; 3]],
+    mc: TriMesh,
+    keys: Vec<VertexKey>,
+    vertex_normals: Vec<[f32; 3]>,
+    params: &EmcParams,
+) -> EmcMesh {
     let mut cells = cells.to_vec();
     cells.sort_unstable();
     cells.dedup();

@@ -5,7 +5,9 @@ pub mod emc;
 pub mod marching_cubes;
 pub mod tables;
 
-pub use emc::{extended_marching_cubes, tangent_plane_point, EmcMesh, EmcParams};
+pub use emc::{
+    extended_marching_cubes, extended_marching_cubes_from, tangent_plane_point, EmcMesh, EmcParams,
+};
 pub use marching_cubes::{
     lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues,
     LatticeBuildHasher, LatticeHasher, VertexKey,

@@ -12,6 +12,7 @@ pub use reconstruct::{
     reconstruct, AdaptiveSupport, Extracted, FieldSetup, ReconstructError, ReconstructParams,
     ReconstructReport, VoxelSize, WeightUse,
 };
+pub use reconstruct::{Extractor, SharpOptions};
 pub use tiles::{
     merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, BrickCounts, MergeReport,
     TileMesh, TileParams, TilePlan, TileSpec, TiledReport,

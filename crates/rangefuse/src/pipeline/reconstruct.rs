@@ -7,10 +7,13 @@ use std::time::Instant;
 
 use thiserror::Error;
 
-use crate::extract::{marching_cubes_keyed, CornerField, VertexKey};
+use crate::extract::{
+    extended_marching_cubes_from, marching_cubes_keyed, CornerField, EmcParams, VertexKey,
+};
 use crate::mesh::TriMesh;
 use crate::mls::{
-    Imls, MlsOperator, MlsSamples, OperatorKind, SupportParams, Surfel, SurfelParams,
+    Imls, MlsOperator, MlsSamples, OperatorKind, Rimls, RimlsParams, SupportParams, Surfel,
+    SurfelParams,
 };
 use crate::parallel;
 use crate::progress::Progress;
@@ -72,6 +75,38 @@ impl Default for AdaptiveSupport {
     }
 }
 
+/// Which surface extraction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Extractor {
+    /// Marching Cubes (the default).
+    #[default]
+    MarchingCubes,
+    /// Extended Marching Cubes (Kobbelt et al. 2001): an extra vertex on sharp edges
+    /// and corners ([`crate::extract::emc`]). In-core only.
+    Extended,
+}
+
+/// The sharp-feature options of a reconstruction: the extractor and the robust
+/// operator. Both are available on the in-core path only.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SharpOptions {
+    /// Surface extraction. Default Marching Cubes.
+    pub extractor: Extractor,
+    /// Extended Marching Cubes parameters.
+    pub emc: EmcParams,
+    /// The robust implicit MLS (Oztireli et al. 2009, [`crate::mls::rimls`]) with these
+    /// parameters instead of [`ReconstructParams::operator`]; `None` (the default)
+    /// keeps that operator.
+    pub rimls: Option<RimlsParams>,
+}
+
+impl SharpOptions {
+    /// True when nothing differs from Marching Cubes over the chosen operator.
+    pub fn is_default(&self) -> bool {
+        self.extractor == Extractor::MarchingCubes && self.rimls.is_none()
+    }
+}
+
 /// Parameters of [`reconstruct`].
 #[derive(Debug, Clone)]
 pub struct ReconstructParams {
@@ -96,6 +131,8 @@ pub struct ReconstructParams {
     pub max_cells: usize,
     /// Locally adaptive support; `None` (the default) keeps one radius h everywhere.
     pub adaptive: Option<AdaptiveSupport>,
+    /// Sharp features: Extended Marching Cubes and the robust operator. Default none.
+    pub sharp: SharpOptions,
 }
 
 impl Default for ReconstructParams {
@@ -111,6 +148,7 @@ impl Default for ReconstructParams {
             min_quality: None,
             max_cells: 200_000_000,
             adaptive: None,
+            sharp: SharpOptions::default(),
         }
     }
 }
@@ -176,6 +214,13 @@ pub struct ReconstructReport {
     pub widened: usize,
     /// Wall time of each stage, seconds.
     pub stages: Vec<(String, f64)>,
+    /// Extended Marching Cubes: the feature vertices, the last `features` vertices of
+    /// the mesh (0 with Marching Cubes).
+    pub features: usize,
+    /// Extended Marching Cubes: feature vertices on corners (three plane directions).
+    pub feature_corners: usize,
+    /// Extended Marching Cubes: edges flipped onto feature lines.
+    pub flips: usize,
 }
 
 fn check(name: &'static str, v: f64, ok: bool, expected: &'static str) -> Result<(), ParamError> {
@@ -240,6 +285,51 @@ impl ReconstructParams {
             (0.0..=1.0).contains(&self.surfel.c),
             "must be between 0 and 1",
         )?;
+        if let Some(r) = &self.sharp.rimls {
+            check(
+                "sigma_r",
+                r.sigma_r,
+                r.sigma_r.is_finite() && r.sigma_r > 0.0,
+                "must be a finite number > 0 (multiples of the support radius)",
+            )?;
+            check(
+                "sigma_n",
+                r.sigma_n,
+                r.sigma_n.is_finite() && r.sigma_n > 0.0,
+                "must be a finite number > 0",
+            )?;
+            check(
+                "rimls_iterations",
+                r.iterations as f64,
+                r.iterations <= 100,
+                "must be between 0 and 100",
+            )?;
+            check(
+                "rimls tolerance",
+                r.tolerance,
+                r.tolerance.is_finite() && r.tolerance >= 0.0,
+                "must be a finite number >= 0",
+            )?;
+        }
+        let e = &self.sharp.emc;
+        check(
+            "feature_angle",
+            e.feature_angle,
+            e.feature_angle.is_finite() && e.feature_angle > 0.0 && e.feature_angle < 180.0,
+            "must be between 0 and 180 degrees (exclusive)",
+        )?;
+        check(
+            "singular_threshold",
+            e.singular_threshold,
+            e.singular_threshold.is_finite() && (0.0..1.0).contains(&e.singular_threshold),
+            "must be in [0, 1)",
+        )?;
+        check(
+            "feature margin",
+            e.margin,
+            e.margin.is_finite() && (0.0..0.5).contains(&e.margin),
+            "must be in [0, 0.5)",
+        )?;
         if let Some(a) = &self.adaptive {
             check(
                 "kappa",
@@ -266,7 +356,7 @@ pub fn reconstruct(
     params: &ReconstructParams,
     progress: &dyn Progress,
 ) -> Result<(TriMesh, ReconstructReport), ReconstructError> {
-    let prep = prepare(set, params, progress)?;
+    let prep = prepare_in_core(set, params, progress)?;
     let Prepared {
         samples,
         spacing,
@@ -297,13 +387,16 @@ pub fn reconstruct(
     let corners = grid.corners();
     stages.push(report_stage("grid", t));
 
-    let ex = setup.extract(&samples, &cells, &corners, progress);
+    let ex = setup.extract_sharp(&samples, &cells, &corners, &params.sharp, progress);
     stages.push(("field".to_string(), ex.seconds.0));
     let t = Instant::now();
     let mut mesh = ex.mesh;
     fill_missing_normals(&mut mesh);
+    let first_feature = mesh.vertices.len() - ex.features;
+    let mut features = ex.features;
     if let Some(q) = params.min_quality {
-        trim_by_quality(&mut mesh, q);
+        let kept = trim_by_quality_kept(&mut mesh, q);
+        features = kept[first_feature..].iter().filter(|&&k| k).count();
     }
     stages.push((
         "extraction".to_string(),
@@ -325,6 +418,9 @@ pub fn reconstruct(
             .filter(|&&r| r as f64 > 1.0001 * h)
             .count(),
         stages,
+        features,
+        feature_corners: ex.feature_corners,
+        flips: ex.flips,
     };
     Ok((mesh, report))
 }
@@ -346,8 +442,32 @@ pub(crate) struct Prepared {
     pub stages: Vec<(String, f64)>,
 }
 
-/// Weights, samples, voxel and lattice origin, operator parameters.
+/// Weights, samples, voxel and lattice origin, operator parameters, for the tiled
+/// path: refuses the options only the in-core path has.
 pub(crate) fn prepare(
+    set: &ScanSet,
+    params: &ReconstructParams,
+    progress: &dyn Progress,
+) -> Result<Prepared, ReconstructError> {
+    refuse_sharp(params)?;
+    prepare_in_core(set, params, progress)
+}
+
+/// The tiled and out-of-core paths weld tiles by lattice vertex ids, which the feature
+/// vertices and edge flips of Extended Marching Cubes do not have across tile seams,
+/// and their halo is sized for the surfel and one-pass operators.
+fn refuse_sharp(params: &ReconstructParams) -> Result<(), ReconstructError> {
+    if params.sharp.is_default() {
+        Ok(())
+    } else {
+        Err(ReconstructError::Unsupported(
+            "the rimls operator and the emc extractor are not available in the tiled path yet; run without --memory-limit",
+        ))
+    }
+}
+
+/// [`prepare`] for the in-core path.
+fn prepare_in_core(
     set: &ScanSet,
     params: &ReconstructParams,
     progress: &dyn Progress,
@@ -389,7 +509,7 @@ pub(crate) fn prepare(
         return Err(ReconstructError::NoSamples);
     }
     let bounds = crate::scan::Aabb::of_f32(&samples.points).expect("samples");
-    let (setup, dilate) = lattice_setup(
+    let (setup, dilate) = lattice_setup_in_core(
         params,
         spacing,
         samples.h_max as f64,
@@ -410,8 +530,19 @@ pub(crate) fn prepare(
 /// The lattice over samples of bounds `bounds` (`count` of them, largest radius
 /// `h_max`) and the operator set-up: voxel, cell dilation, origin, support thresholds,
 /// surfel bounds. Shared by the in-core, tiled and out-of-core paths so that they
-/// agree to the bit.
+/// agree to the bit; this entry (the tiled paths') refuses the sharp-feature options.
 pub(crate) fn lattice_setup(
+    params: &ReconstructParams,
+    spacing: f64,
+    h_max: f64,
+    bounds: &crate::scan::Aabb,
+    count: usize,
+) -> Result<(FieldSetup, i32), ReconstructError> {
+    refuse_sharp(params)?;
+    lattice_setup_in_core(params, spacing, h_max, bounds, count)
+}
+
+fn lattice_setup_in_core(
     params: &ReconstructParams,
     spacing: f64,
     h_max: f64,
@@ -504,6 +635,13 @@ pub struct Extracted {
     pub undefined: usize,
     /// Seconds of the field and of the extraction.
     pub seconds: (f64, f64),
+    /// Extended Marching Cubes: feature vertices, the last ones of `mesh` (0 with
+    /// Marching Cubes).
+    pub features: usize,
+    /// Extended Marching Cubes: feature vertices on corners.
+    pub feature_corners: usize,
+    /// Extended Marching Cubes: edges flipped onto feature lines.
+    pub flips: usize,
 }
 
 impl FieldSetup {
@@ -517,15 +655,36 @@ impl FieldSetup {
         corners: &[[i32; 3]],
         progress: &dyn Progress,
     ) -> Extracted {
+        self.extract_sharp(samples, cells, corners, &SharpOptions::default(), progress)
+    }
+
+    /// [`Self::extract`] with the sharp-feature options: the robust operator instead
+    /// of [`FieldSetup::operator`] when `sharp.rimls` is set, and Extended Marching
+    /// Cubes when asked, whose crossings take their normals (and the mesh its vertex
+    /// normals) from the operator's field: the robust gradient for the robust
+    /// operator, the MLS vector field otherwise.
+    pub fn extract_sharp(
+        &self,
+        samples: &MlsSamples,
+        cells: &[[i32; 3]],
+        corners: &[[i32; 3]],
+        sharp: &SharpOptions,
+        progress: &dyn Progress,
+    ) -> Extracted {
         let (origin, voxel) = (self.origin, self.voxel);
         let imls;
         let surfel;
-        let op: &dyn MlsOperator = match self.operator {
-            OperatorKind::Imls => {
+        let rimls;
+        let op: &dyn MlsOperator = match (sharp.rimls, self.operator) {
+            (Some(r), _) => {
+                rimls = Rimls::new(samples, self.support, r);
+                &rimls
+            }
+            (None, OperatorKind::Imls) => {
                 imls = Imls::new(samples, self.support);
                 &imls
             }
-            OperatorKind::Surfel => {
+            (None, OperatorKind::Surfel) => {
                 surfel = Surfel::new(samples, self.support, self.surfel);
                 &surfel
             }
@@ -561,37 +720,90 @@ impl FieldSetup {
         let t_field = t.elapsed().as_secs_f64();
 
         let t = Instant::now();
-        let (mut mesh, keys) = marching_cubes_keyed(&field, cells);
-        drop(field);
+        let (mut mesh, mut keys) = marching_cubes_keyed(&field, cells);
         // Normals and quality from the field at the vertices: the MLS vector field
         // n(v) = normalize(sum phi_i n_i) (the vertices lie on the surface, where n(p*) is
-        // the operator's normal) and the sum of kernel weights phi_i.
-        let at_vertices = parallel::map_slice(&mesh.vertices, |v| {
-            let nb = crate::mls::neighborhood(samples, [v[0] as f64, v[1] as f64, v[2] as f64]);
-            let mut n = [0.0f64; 3];
-            for (&i, &phi) in nb.index.iter().zip(&nb.phi) {
-                let ni = samples.normals[i as usize];
-                for a in 0..3 {
-                    n[a] += phi * ni[a] as f64;
-                }
-            }
-            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-            let normal = if l > 0.0 {
-                n.map(|x| (x / l) as f32)
-            } else {
-                [0.0; 3]
-            };
-            (normal, nb.sum as f32)
-        });
+        // the operator's normal) and the sum of kernel weights phi_i; with the robust
+        // operator and Extended Marching Cubes, its normalised gradient.
+        let robust = match (sharp.extractor, sharp.rimls) {
+            (Extractor::Extended, Some(r)) => Some(Rimls::new(samples, self.support, r)),
+            _ => None,
+        };
+        let at = |v: &[f32; 3]| match &robust {
+            Some(r) => robust_normal(r, samples, *v),
+            None => field_normal(samples, *v),
+        };
+        let at_vertices = parallel::map_slice(&mesh.vertices, at);
         mesh.normals = at_vertices.iter().map(|e| e.0).collect();
         mesh.quality = at_vertices.iter().map(|e| e.1).collect();
+        let (mut features, mut feature_corners, mut flips) = (0, 0, 0);
+        if sharp.extractor == Extractor::Extended {
+            let quality = std::mem::take(&mut mesh.quality);
+            let normals = std::mem::take(&mut mesh.normals);
+            let emc = extended_marching_cubes_from(&field, cells, mesh, keys, normals, &sharp.emc);
+            features = emc.num_features();
+            feature_corners = emc.corners;
+            flips = emc.flips;
+            mesh = emc.mesh;
+            keys = emc.keys;
+            let extra = parallel::map_slice(&mesh.vertices[emc.feature_start..], at);
+            mesh.normals.truncate(emc.feature_start);
+            mesh.normals.extend(extra.iter().map(|e| e.0));
+            mesh.quality = quality;
+            mesh.quality.extend(extra.iter().map(|e| e.1));
+        }
+        drop(field);
         Extracted {
             mesh,
             keys,
             undefined,
             seconds: (t_field, t.elapsed().as_secs_f64()),
+            features,
+            feature_corners,
+            flips,
         }
     }
+}
+
+/// The MLS vector field `normalize(sum phi_i n_i)` at `v` (zero where no sample
+/// reaches) and the sum of kernel weights `phi_i` there.
+fn field_normal(samples: &MlsSamples, v: [f32; 3]) -> ([f32; 3], f32) {
+    let nb = crate::mls::neighborhood(samples, [v[0] as f64, v[1] as f64, v[2] as f64]);
+    let mut n = [0.0f64; 3];
+    for (&i, &phi) in nb.index.iter().zip(&nb.phi) {
+        let ni = samples.normals[i as usize];
+        for a in 0..3 {
+            n[a] += phi * ni[a] as f64;
+        }
+    }
+    let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let normal = if l > 0.0 {
+        n.map(|x| (x / l) as f32)
+    } else {
+        [0.0; 3]
+    };
+    (normal, nb.sum as f32)
+}
+
+/// The robust operator's normalised gradient at `v` (zero where it is undefined) and
+/// the sum of kernel weights there.
+fn robust_normal(op: &Rimls<'_>, samples: &MlsSamples, v: [f32; 3]) -> ([f32; 3], f32) {
+    let q = [v[0] as f64, v[1] as f64, v[2] as f64];
+    let nb = crate::mls::neighborhood(samples, q);
+    let sum = nb.sum as f32;
+    let normal = match op.fit(q, &nb) {
+        Some(f) => {
+            let g = f.gradient;
+            let l = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            if l > 0.0 {
+                g.map(|x| (x / l) as f32)
+            } else {
+                [0.0; 3]
+            }
+        }
+        None => [0.0; 3],
+    };
+    (normal, sum)
 }
 
 /// Bytes of memory per active cell of the in-core path, an upper estimate: a cell's
@@ -640,6 +852,12 @@ pub(crate) fn fill_missing_normals(mesh: &mut TriMesh) {
 
 /// Drops the triangles with a vertex of quality below `q`, then the unused vertices.
 pub fn trim_by_quality(mesh: &mut TriMesh, q: f32) {
+    trim_by_quality_kept(mesh, q);
+}
+
+/// [`trim_by_quality`], returning for each vertex before the trim whether it was kept
+/// (the kept ones keep their order).
+pub fn trim_by_quality_kept(mesh: &mut TriMesh, q: f32) -> Vec<bool> {
     mesh.faces
         .retain(|f| f.iter().all(|&i| mesh.quality[i as usize] >= q));
     let mut used = vec![false; mesh.vertices.len()];
@@ -675,6 +893,7 @@ pub fn trim_by_quality(mesh: &mut TriMesh, q: f32) {
     for f in mesh.faces.iter_mut() {
         *f = f.map(|i| remap[i as usize]);
     }
+    used
 }
 
 #[cfg(test)]

@@ -1,0 +1,296 @@
+//! Sharp features end to end: simulated scans of a cube and of a chamfered block
+//! (a fandisk-like part with 90 and 135 degree dihedral angles) reconstructed with
+//! Marching Cubes or Extended Marching Cubes over the surfel projection or the robust
+//! implicit MLS, scored against the true mesh. `--nocapture` prints the figures.
+
+use std::collections::{HashMap, HashSet};
+
+use rangefuse::extract::EmcParams;
+use rangefuse::io::MeshData;
+use rangefuse::metrics::{compare_meshes, CompareParams, MeshComparison};
+use rangefuse::mesh::TriMesh;
+use rangefuse::mls::RimlsParams;
+use rangefuse::normals::{estimate_all, NormalParams};
+use rangefuse::pipeline::{
+    reconstruct, reconstruct_tiled, Extractor, ReconstructError, ReconstructParams,
+    ReconstructReport, SharpOptions, TileParams,
+};
+use rangefuse::shapes::cuboid;
+use rangefuse::simulate::{simulate, write_simulation, SimulateParams};
+use rangefuse::{load, parallel, LoadOptions, NoProgress, ScanSet};
+
+/// A simulated campaign of `mesh`: `views` views, noise `noise` of the diagonal.
+fn campaign(mesh: &MeshData, views: usize, noise: f64) -> ScanSet {
+    let lo = (0..3).map(|a| mesh.vertices.iter().map(|v| v[a]).fold(f64::MAX, f64::min));
+    let hi = (0..3).map(|a| mesh.vertices.iter().map(|v| v[a]).fold(f64::MIN, f64::max));
+    let diagonal = lo.zip(hi).map(|(l, h)| (h - l) * (h - l)).sum::<f64>().sqrt();
+    let p = SimulateParams {
+        views,
+        width: 200,
+        height: 150,
+        noise: Some(noise * diagonal),
+        seed: 7,
+        ..Default::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let sim = simulate(mesh, &p, &NoProgress).unwrap();
+    let files = write_simulation(dir.path(), &sim, mesh, None, &NoProgress).unwrap();
+    let mut set = load(&[files.conf], &LoadOptions::default(), &NoProgress).unwrap();
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    set
+}
+
+fn sharp(extractor: Extractor, rimls: bool) -> ReconstructParams {
+    ReconstructParams {
+        sharp: SharpOptions {
+            extractor,
+            rimls: rimls.then(RimlsParams::default),
+            emc: EmcParams::default(),
+        },
+        ..Default::default()
+    }
+}
+
+fn world(set: &ScanSet, mesh: &TriMesh) -> MeshData {
+    MeshData {
+        vertices: mesh.vertices.iter().map(|v| set.to_world(*v)).collect(),
+        faces: mesh.faces.clone(),
+        degenerate_faces: 0,
+    }
+}
+
+fn score(mesh: &MeshData, truth: &MeshData) -> MeshComparison {
+    let p = CompareParams {
+        samples: 100_000,
+        ..Default::default()
+    };
+    compare_meshes(mesh, truth, &p, &NoProgress).unwrap()
+}
+
+/// RMS of the accuracy distances (mesh to truth) at the mesh's vertices and random
+/// points: the exact distance of every vertex, squared and averaged.
+fn rms_to_truth(mesh: &MeshData, truth: &MeshData) -> f64 {
+    let md = rangefuse::metrics::MeshDistance::new(truth).unwrap();
+    let d = md.distances(&mesh.vertices);
+    (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
+}
+
+struct Run {
+    name: &'static str,
+    mesh: MeshData,
+    report: ReconstructReport,
+    cmp: MeshComparison,
+    rms: f64,
+}
+
+fn run_all(set: &ScanSet, truth: &MeshData) -> Vec<Run> {
+    let mut out = Vec::new();
+    for (name, ex, robust) in [
+        ("mc + surfel", Extractor::MarchingCubes, false),
+        ("emc + surfel", Extractor::Extended, false),
+        ("mc + rimls", Extractor::MarchingCubes, true),
+        ("emc + rimls", Extractor::Extended, true),
+    ] {
+        let (mesh, report) = reconstruct(set, &sharp(ex, robust), &NoProgress).unwrap();
+        let mesh = world(set, &mesh);
+        let cmp = score(&mesh, truth);
+        let rms = rms_to_truth(&mesh, truth);
+        let c = &cmp.comparison;
+        println!(
+            "{name:>13}: hausdorff {:.5} ({:.3} voxels), chamfer {:.6}, rms {:.6}, NC {:.5}, {} features ({} corners, {} flips), {} faces, boundary loops {}, non-manifold edges {}",
+            c.hausdorff,
+            c.hausdorff / report.voxel,
+            c.chamfer,
+            rms,
+            c.normal_consistency,
+            report.features,
+            report.feature_corners,
+            report.flips,
+            mesh.faces.len(),
+            cmp.topology.boundary_loops,
+            cmp.topology.non_manifold_edges
+        );
+        out.push(Run {
+            name,
+            mesh,
+            report,
+            cmp,
+            rms,
+        });
+    }
+    out
+}
+
+/// Distance from `p` to the segment `a b` and the parameter (0 to 1) of its foot.
+fn to_segment(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> (f64, f64) {
+    let d = sub(b, a);
+    let t = (dot(sub(p, a), d) / dot(d, d)).clamp(0.0, 1.0);
+    let foot = [0, 1, 2].map(|k| a[k] + t * d[k]);
+    let e = sub(p, foot);
+    (dot(e, e).sqrt(), t)
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Feature vertices along the segment `a b` (within `reach`): how many, the fraction of
+/// the segment they cover (each covering `reach` either side of its foot), and how many
+/// mesh edges join two of them (the links of the chain).
+fn chain(mesh: &MeshData, features: &[usize], a: [f64; 3], b: [f64; 3], reach: f64) -> (usize, f64, usize) {
+    let len = dot(sub(b, a), sub(b, a)).sqrt();
+    let mut near: Vec<(f64, usize)> = features
+        .iter()
+        .filter_map(|&i| {
+            let (d, t) = to_segment(mesh.vertices[i], a, b);
+            (d <= reach).then_some((t * len, i))
+        })
+        .collect();
+    near.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut covered = 0.0;
+    let mut end = 0.0f64;
+    for &(t, _) in &near {
+        let (lo, hi) = ((t - reach).max(end), (t + reach).min(len));
+        if hi > lo {
+            covered += hi - lo;
+        }
+        end = end.max(hi);
+    }
+    let set: HashSet<usize> = near.iter().map(|x| x.1).collect();
+    let mut links = HashSet::new();
+    for f in &mesh.faces {
+        for k in 0..3 {
+            let (u, v) = (f[k] as usize, f[(k + 1) % 3] as usize);
+            if set.contains(&u) && set.contains(&v) {
+                links.insert((u.min(v), u.max(v)));
+            }
+        }
+    }
+    (near.len(), covered / len, links.len())
+}
+
+/// Segment `p q` crosses triangle `t` strictly inside (Möller and Trumbore 1997).
+fn segment_hits(p: [f64; 3], q: [f64; 3], t: [[f64; 3]; 3]) -> bool {
+    let d = sub(q, p);
+    let (e1, e2) = (sub(t[1], t[0]), sub(t[2], t[0]));
+    let h = cross(d, e2);
+    let a = dot(e1, h);
+    if a.abs() < 1e-15 {
+        return false;
+    }
+    let s = sub(p, t[0]);
+    let u = dot(s, h) / a;
+    let qv = cross(s, e1);
+    let v = dot(d, qv) / a;
+    let w = dot(e2, qv) / a;
+    let eps = 1e-9;
+    u > eps && v > eps && u + v < 1.0 - eps && w > eps && w < 1.0 - eps
+}
+
+/// Pairs of triangles that cut each other (an edge of one through the inside of the
+/// other), among triangles that share at most one vertex; a grid over their boxes.
+fn self_intersections(m: &MeshData) -> usize {
+    let tri = |f: &[u32; 3]| f.map(|i| m.vertices[i as usize]);
+    let cell = 0.02;
+    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let key = |p: [f64; 3]| p.map(|c| (c / cell).floor() as i64);
+    for (i, f) in m.faces.iter().enumerate() {
+        let t = tri(f);
+        let lo = key([0, 1, 2].map(|a| t.iter().map(|p| p[a]).fold(f64::MAX, f64::min)));
+        let hi = key([0, 1, 2].map(|a| t.iter().map(|p| p[a]).fold(f64::MIN, f64::max)));
+        for x in lo[0]..=hi[0] {
+            for y in lo[1]..=hi[1] {
+                for z in lo[2]..=hi[2] {
+                    grid.entry([x, y, z]).or_default().push(i);
+                }
+            }
+        }
+    }
+    let mut bad = HashSet::new();
+    for list in grid.values() {
+        for (n, &i) in list.iter().enumerate() {
+            for &j in &list[n + 1..] {
+                let (fi, fj) = (m.faces[i], m.faces[j]);
+                let shared = fi.iter().filter(|v| fj.contains(v)).count();
+                if shared >= 2 {
+                    continue;
+                }
+                let (ti, tj) = (tri(&fi), tri(&fj));
+                // Edges not through a shared vertex.
+                let edges = |f: [u32; 3], t: [[f64; 3]; 3], other: [u32; 3]| {
+                    (0..3)
+                        .filter(move |&k| !other.contains(&f[k]) && !other.contains(&f[(k + 1) % 3]))
+                        .map(move |k| (t[k], t[(k + 1) % 3]))
+                };
+                let hit = edges(fi, ti, fj).any(|(p, q)| segment_hits(p, q, tj))
+                    || edges(fj, tj, fi).any(|(p, q)| segment_hits(p, q, ti));
+                if hit {
+                    bad.insert((i.min(j), i.max(j)));
+                }
+            }
+        }
+    }
+    bad.len()
+}
+
+fn features_of(r: &Run) -> Vec<usize> {
+    let n = r.mesh.vertices.len();
+    (n - r.report.features..n).collect()
+}
+
+fn find<'a>(runs: &'a [Run], name: &str) -> &'a Run {
+    runs.iter().find(|r| r.name == name).unwrap()
+}
+
+#[test]
+fn cube_edges_stay_sharp() {
+    let truth = cuboid([0.5; 3], 4);
+    let set = campaign(&truth, 6, 0.001);
+    let runs = run_all(&set, &truth);
+    let base = find(&runs, "mc + surfel");
+    let best = find(&runs, "emc + rimls");
+    let ratio = best.cmp.comparison.hausdorff / base.cmp.comparison.hausdorff;
+    println!("cube: hausdorff emc + rimls / mc + surfel = {ratio:.3} (goal 1/3)");
+    // The 12 edges as chains of feature vertices.
+    let v = best.report.voxel;
+    let features = features_of(best);
+    let corner = |c: usize| [0, 1, 2].map(|a| if c >> a & 1 == 1 { 0.5 } else { -0.5 });
+    let mut edges = 0;
+    for c in 0..8 {
+        for a in 0..3 {
+            if c >> a & 1 == 0 {
+                let (p, q) = (corner(c), corner(c | 1 << a));
+                let (count, covered, links) = chain(&best.mesh, &features, p, q, v);
+                println!(
+                    "  edge {p:?} - {q:?}: {count} feature vertices, {:.0} % covered, {links} links",
+                    100.0 * covered
+                );
+                assert!(covered > 0.9, "edge {p:?}-{q:?}: {covered}");
+                assert!(links as f64 >= 0.8 * (1.0 / v), "edge {p:?}-{q:?}: {links} links");
+                edges += 1;
+            }
+        }
+    }
+    assert_eq!(edges, 12);
+    for r in &runs {
+        let t = &r.cmp.topology;
+        assert_eq!((t.non_manifold_edges, t.components), (0, 1), "{}", r.name);
+    }
+    let crossings = self_intersections(&best.mesh);
+    println!("cube: {crossings} self-intersecting triangle pairs with emc + rimls");
+    assert_eq!(crossings, 0);
+    assert!(best.rms < base.rms, "rms {} vs {}", best.rms, base.rms);
+    assert!(ratio <= 0.36, "{ratio}");
+}
