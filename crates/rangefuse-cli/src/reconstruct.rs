@@ -7,8 +7,8 @@ use anyhow::Result;
 use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mls::OperatorKind;
 use rangefuse::mls::RimlsParams;
-use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
 use rangefuse::pipeline::Extractor;
+use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
 
 use crate::args::{Cli, ExtractorArg, OperatorArg, ParamArgs, ReconstructArgs, WeightUseArg};
 use crate::progress::Bars;

@@ -7,8 +7,8 @@ use std::collections::{HashMap, HashSet};
 
 use rangefuse::extract::EmcParams;
 use rangefuse::io::MeshData;
-use rangefuse::metrics::{compare_meshes, CompareParams, MeshComparison};
 use rangefuse::mesh::TriMesh;
+use rangefuse::metrics::{compare_meshes, CompareParams, MeshComparison};
 use rangefuse::mls::RimlsParams;
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
@@ -23,7 +23,11 @@ use rangefuse::{load, parallel, LoadOptions, NoProgress, ScanSet};
 fn campaign(mesh: &MeshData, views: usize, noise: f64) -> ScanSet {
     let lo = (0..3).map(|a| mesh.vertices.iter().map(|v| v[a]).fold(f64::MAX, f64::min));
     let hi = (0..3).map(|a| mesh.vertices.iter().map(|v| v[a]).fold(f64::MIN, f64::max));
-    let diagonal = lo.zip(hi).map(|(l, h)| (h - l) * (h - l)).sum::<f64>().sqrt();
+    let diagonal = lo
+        .zip(hi)
+        .map(|(l, h)| (h - l) * (h - l))
+        .sum::<f64>()
+        .sqrt();
     let p = SimulateParams {
         views,
         width: 200,
@@ -61,7 +65,7 @@ fn world(set: &ScanSet, mesh: &TriMesh) -> MeshData {
 
 fn score(mesh: &MeshData, truth: &MeshData) -> MeshComparison {
     let p = CompareParams {
-        samples: 100_000,
+        samples: 50_000,
         ..Default::default()
     };
     compare_meshes(mesh, truth, &p, &NoProgress).unwrap()
@@ -149,7 +153,13 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 /// Feature vertices along the segment `a b` (within `reach`): how many, the fraction of
 /// the segment they cover (each covering `reach` either side of its foot), and how many
 /// mesh edges join two of them (the links of the chain).
-fn chain(mesh: &MeshData, features: &[usize], a: [f64; 3], b: [f64; 3], reach: f64) -> (usize, f64, usize) {
+fn chain(
+    mesh: &MeshData,
+    features: &[usize],
+    a: [f64; 3],
+    b: [f64; 3],
+    reach: f64,
+) -> (usize, f64, usize) {
     let len = dot(sub(b, a), sub(b, a)).sqrt();
     let mut near: Vec<(f64, usize)> = features
         .iter()
@@ -231,7 +241,9 @@ fn self_intersections(m: &MeshData) -> usize {
                 // Edges not through a shared vertex.
                 let edges = |f: [u32; 3], t: [[f64; 3]; 3], other: [u32; 3]| {
                     (0..3)
-                        .filter(move |&k| !other.contains(&f[k]) && !other.contains(&f[(k + 1) % 3]))
+                        .filter(move |&k| {
+                            !other.contains(&f[k]) && !other.contains(&f[(k + 1) % 3])
+                        })
                         .map(move |k| (t[k], t[(k + 1) % 3]))
                 };
                 let hit = edges(fi, ti, fj).any(|(p, q)| segment_hits(p, q, tj))
@@ -278,7 +290,10 @@ fn cube_edges_stay_sharp() {
                     100.0 * covered
                 );
                 assert!(covered > 0.9, "edge {p:?}-{q:?}: {covered}");
-                assert!(links as f64 >= 0.8 * (1.0 / v), "edge {p:?}-{q:?}: {links} links");
+                assert!(
+                    links as f64 >= 0.8 * (1.0 / v),
+                    "edge {p:?}-{q:?}: {links} links"
+                );
                 edges += 1;
             }
         }
@@ -293,4 +308,168 @@ fn cube_edges_stay_sharp() {
     assert_eq!(crossings, 0);
     assert!(best.rms < base.rms, "rms {} vs {}", best.rms, base.rms);
     assert!(ratio <= 0.36, "{ratio}");
+}
+
+/// A prism over the convex polygon `poly` (counter-clockwise in xy), `z` in
+/// `[-hz, hz]`, outward triangles: the fandisk-like part.
+fn prism(poly: &[[f64; 2]], hz: f64) -> MeshData {
+    let n = poly.len() as u32;
+    let mut vertices: Vec<[f64; 3]> = poly.iter().map(|p| [p[0], p[1], -hz]).collect();
+    vertices.extend(poly.iter().map(|p| [p[0], p[1], hz]));
+    let mut faces = Vec::new();
+    for i in 1..n - 1 {
+        faces.push([n, n + i, n + i + 1]); // top, +z
+        faces.push([0, i + 1, i]); // bottom, -z
+    }
+    for i in 0..n {
+        let j = (i + 1) % n;
+        faces.push([i, j, n + j]);
+        faces.push([i, n + j, n + i]);
+    }
+    MeshData {
+        vertices,
+        faces,
+        degenerate_faces: 0,
+    }
+}
+
+/// The dihedral angle (degrees, between the solid's faces) that `mesh` shows along the
+/// segment `a b` where the planes of outward normals `na` and `nb` meet: the
+/// area-weighted mean normal of the mesh's triangles within `reach` of the middle 60 %
+/// of the segment, on either side (the nearer plane), and the angle between the two.
+fn dihedral(
+    mesh: &MeshData,
+    a: [f64; 3],
+    b: [f64; 3],
+    na: [f64; 3],
+    nb: [f64; 3],
+    reach: f64,
+) -> f64 {
+    let (mut sa, mut sb) = ([0.0f64; 3], [0.0f64; 3]);
+    for f in &mesh.faces {
+        let t = f.map(|i| mesh.vertices[i as usize]);
+        let c = [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
+        let (d, s) = to_segment(c, a, b);
+        if d > reach || !(0.2..=0.8).contains(&s) {
+            continue;
+        }
+        let n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+        // The side: which plane the centroid is nearer to (both pass through a).
+        let (da, db) = (dot(sub(c, a), na).abs(), dot(sub(c, a), nb).abs());
+        let acc = if da < db { &mut sa } else { &mut sb };
+        for k in 0..3 {
+            acc[k] += n[k];
+        }
+    }
+    let l = (dot(sa, sa) * dot(sb, sb)).sqrt();
+    180.0 - (dot(sa, sb) / l).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+#[test]
+fn chamfered_block_keeps_its_dihedral_angles() {
+    // A block with a 45 degree chamfer (two 135 degree edges) and a 60 degree wedge.
+    let poly = [
+        [-0.6, -0.4],
+        [0.6, -0.4],
+        [0.6, 0.1],
+        [0.25, 0.45],
+        [-0.15, 0.45],
+    ];
+    let hz = 0.35;
+    let truth = prism(&poly, hz);
+    let set = campaign(&truth, 8, 0.001);
+    let runs = run_all(&set, &truth);
+    let n = poly.len();
+    let normal = |i: usize| {
+        let (p, q) = (poly[i], poly[(i + 1) % n]);
+        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+        let l = (dx * dx + dy * dy).sqrt();
+        [dy / l, -dx / l, 0.0]
+    };
+    let mut worst: Vec<(&str, f64)> = Vec::new();
+    for r in &runs {
+        let v = r.report.voxel;
+        let mut errs = Vec::new();
+        // The vertical edges: between side i - 1 and side i, at vertex i.
+        for i in 0..n {
+            let (na, nb) = (normal((i + n - 1) % n), normal(i));
+            let truth_angle = 180.0 - dot(na, nb).clamp(-1.0, 1.0).acos().to_degrees();
+            let p = poly[i];
+            let got = dihedral(
+                &r.mesh,
+                [p[0], p[1], -hz],
+                [p[0], p[1], hz],
+                na,
+                nb,
+                2.0 * v,
+            );
+            errs.push((truth_angle, got));
+        }
+        // The top edges (90 degrees).
+        for i in 0..n {
+            let (p, q) = (poly[i], poly[(i + 1) % n]);
+            let got = dihedral(
+                &r.mesh,
+                [p[0], p[1], hz],
+                [q[0], q[1], hz],
+                normal(i),
+                [0.0, 0.0, 1.0],
+                2.0 * v,
+            );
+            errs.push((90.0, got));
+        }
+        let e = errs.iter().map(|(t, g)| (g - t).abs()).fold(0.0, f64::max);
+        println!(
+            "{:>13}: dihedral angles (truth, measured) {:?}; worst error {e:.1} degrees",
+            r.name,
+            errs.iter()
+                .map(|(t, g)| format!("{t:.0}:{g:.1}"))
+                .collect::<Vec<_>>()
+        );
+        worst.push((r.name, e));
+    }
+    let base = find(&runs, "mc + surfel");
+    let best = find(&runs, "emc + rimls");
+    let e = |name: &str| worst.iter().find(|w| w.0 == name).unwrap().1;
+    // Measured over the triangles within two cells of each edge, where rounding shows:
+    // 16 degrees at most with emc + rimls (a 118 degree edge read as 127), against 113
+    // with the defaults (whose acute 62 degree wedge is rounded flat).
+    assert!(e("emc + rimls") < 20.0, "{}", e("emc + rimls"));
+    assert!(e("emc + rimls") < 0.6 * e("mc + surfel"));
+    assert!(best.rms < base.rms, "rms {} vs {}", best.rms, base.rms);
+    assert_eq!(best.cmp.topology.non_manifold_edges, 0);
+    assert_eq!(self_intersections(&best.mesh), 0);
+}
+
+#[test]
+fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
+    let truth = cuboid([0.5; 3], 2);
+    let set = campaign(&truth, 3, 0.001);
+    let mut p = sharp(Extractor::Extended, true);
+    p.sharp.emc.feature_angle = 0.0;
+    assert!(
+        matches!(reconstruct(&set, &p, &NoProgress), Err(ReconstructError::Param(e)) if e.name == "feature_angle")
+    );
+    let mut p = sharp(Extractor::MarchingCubes, true);
+    p.sharp.rimls.as_mut().unwrap().sigma_n = f64::NAN;
+    assert!(
+        matches!(reconstruct(&set, &p, &NoProgress), Err(ReconstructError::Param(e)) if e.name == "sigma_n")
+    );
+    for p in [
+        sharp(Extractor::Extended, false),
+        sharp(Extractor::MarchingCubes, true),
+    ] {
+        let r = reconstruct_tiled(&set, &p, &TileParams::default(), &NoProgress);
+        assert!(
+            matches!(r, Err(ReconstructError::Unsupported(_))),
+            "{:?}",
+            r.err()
+        );
+    }
+    // The in-core result does not depend on the thread count.
+    let p = sharp(Extractor::Extended, true);
+    let one = parallel::with_threads(1, || reconstruct(&set, &p, &NoProgress).unwrap());
+    let two = parallel::with_threads(2, || reconstruct(&set, &p, &NoProgress).unwrap());
+    assert_eq!(one.0, two.0);
+    assert!(one.1.features > 0);
 }

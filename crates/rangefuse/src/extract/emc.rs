@@ -617,8 +617,14 @@ mod tests {
             edges.sort_unstable();
             let before = edges.len();
             edges.dedup();
-            assert_eq!(edges.len(), before, "case {case:#04x}: an edge in two loops");
-            let crossed: Vec<u8> = (0..12u8).filter(|&e| EDGE_TABLE[case] >> e & 1 == 1).collect();
+            assert_eq!(
+                edges.len(),
+                before,
+                "case {case:#04x}: an edge in two loops"
+            );
+            let crossed: Vec<u8> = (0..12u8)
+                .filter(|&e| EDGE_TABLE[case] >> e & 1 == 1)
+                .collect();
             assert_eq!(edges, crossed, "case {case:#04x}");
         }
         // One inside corner: one triangle; two opposite corners: two patches.
@@ -630,8 +636,18 @@ mod tests {
     fn tangent_planes_meet_at_the_edge_and_the_corner() {
         // Two planes x = 1 and y = 2, points along the edge direction z spread out:
         // the edge point is on the line, at the points' mean z.
-        let p = [[1.0, 0.5, 0.1], [1.0, -0.2, 0.4], [0.3, 2.0, 0.2], [-0.1, 2.0, 0.7]];
-        let n = [[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+        let p = [
+            [1.0, 0.5, 0.1],
+            [1.0, -0.2, 0.4],
+            [0.3, 2.0, 0.2],
+            [-0.1, 2.0, 0.7],
+        ];
+        let n = [
+            [1.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
         let (x, rank) = tangent_plane_point(&p, &n, 0.1).unwrap();
         assert_eq!(rank, 2);
         for (a, b) in x.iter().zip([1.0, 2.0, 0.35]) {
@@ -670,7 +686,9 @@ mod tests {
         }
         fn value(&self, p: [f64; 3]) -> f64 {
             let q = self.local(p);
-            (0..3).map(|k| q[k].abs() - self.b[k]).fold(f64::MIN, f64::max)
+            (0..3)
+                .map(|k| q[k].abs() - self.b[k])
+                .fold(f64::MIN, f64::max)
         }
         fn normal(&self, p: [f64; 3]) -> [f64; 3] {
             let q = self.local(p);
@@ -685,8 +703,16 @@ mod tests {
 
     fn rotated_box() -> Boxed {
         let (a, b) = (0.3f64, 0.5f64);
-        let rz = [[a.cos(), -a.sin(), 0.0], [a.sin(), a.cos(), 0.0], [0.0, 0.0, 1.0]];
-        let rx = [[1.0, 0.0, 0.0], [0.0, b.cos(), -b.sin()], [0.0, b.sin(), b.cos()]];
+        let rz = [
+            [a.cos(), -a.sin(), 0.0],
+            [a.sin(), a.cos(), 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let rx = [
+            [1.0, 0.0, 0.0],
+            [0.0, b.cos(), -b.sin()],
+            [0.0, b.sin(), b.cos()],
+        ];
         let mut r = [[0.0; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {
@@ -738,7 +764,10 @@ mod tests {
                 .iter()
                 .map(|f| {
                     let c = [0, 1, 2].map(|a| {
-                        f.iter().map(|&v| f64::from(m.vertices[v as usize][a])).sum::<f64>() / 3.0
+                        f.iter()
+                            .map(|&v| f64::from(m.vertices[v as usize][a]))
+                            .sum::<f64>()
+                            / 3.0
                     });
                     shape.value(c).abs()
                 })
@@ -770,7 +799,11 @@ mod tests {
             assert_eq!(c, 1, "edge {a}-{b} used {c} times one way");
             assert_eq!(uses.get(&(b, a)), Some(&1), "edge {a}-{b} has no twin");
         }
-        let (v, e, f) = (emc.mesh.vertices.len() as i64, uses.len() as i64 / 2, emc.mesh.faces.len() as i64);
+        let (v, e, f) = (
+            emc.mesh.vertices.len() as i64,
+            uses.len() as i64 / 2,
+            emc.mesh.faces.len() as i64,
+        );
         assert_eq!(v - e + f, 2);
         // Same output on several threads and with shuffled, repeated cells.
         let mut shuffled = cells.clone();

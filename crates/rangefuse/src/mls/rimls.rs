@@ -140,7 +140,9 @@ impl<'a> Rimls<'a> {
             }
             let new_f = sum_f / sum_w;
             let new_grad = [0, 1, 2].map(|a| (sum_gf[a] - new_f * sum_gw[a] + sum_n[a]) / sum_w);
-            let change = (0..3).map(|a| (new_grad[a] - grad[a]).abs()).fold(0.0, f64::max);
+            let change = (0..3)
+                .map(|a| (new_grad[a] - grad[a]).abs())
+                .fold(0.0, f64::max);
             f = new_f;
             grad = new_grad;
             refits = k;
@@ -241,7 +243,10 @@ mod tests {
             assert!((e.distance - q[0]).abs() < 1e-6, "{e:?}");
             assert!((e.normal[0] - 1.0).abs() < 1e-6);
         }
-        assert!(op.evaluate([0.2, -0.3, 0.5]).is_none(), "too far: undefined");
+        assert!(
+            op.evaluate([0.2, -0.3, 0.5]).is_none(),
+            "too far: undefined"
+        );
     }
 
     #[test]
@@ -273,7 +278,10 @@ mod tests {
             worst_r / h,
             worst_p / h
         );
-        assert!(worst_p > 0.1 * h, "the plain implicit rounds the edge: {worst_p}");
+        assert!(
+            worst_p > 0.1 * h,
+            "the plain implicit rounds the edge: {worst_p}"
+        );
         assert!(worst_r < 0.02 * h, "{worst_r}");
     }
 
@@ -291,7 +299,11 @@ mod tests {
             },
         );
         let plain = Imls::new(&m, sup);
-        for q in [[-0.003, -0.002, 0.5], [0.01, -0.02, 0.3], [-0.02, 0.004, 0.7]] {
+        for q in [
+            [-0.003, -0.002, 0.5],
+            [0.01, -0.02, 0.3],
+            [-0.02, 0.004, 0.7],
+        ] {
             let a = zero.evaluate(q).unwrap().distance;
             let b = plain.evaluate(q).unwrap().distance;
             assert!((a - b).abs() < 1e-9, "{a} vs {b}");
