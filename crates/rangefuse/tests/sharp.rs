@@ -1,7 +1,10 @@
 //! Sharp features end to end: simulated scans of a cube and of a chamfered block
-//! (a fandisk-like part with 90 and 135 degree dihedral angles) reconstructed with
+//! (a fandisk-like part with 62, 90, 118 and 135 degree dihedral angles) reconstructed with
 //! Marching Cubes or Extended Marching Cubes over the surfel projection or the robust
 //! implicit MLS, scored against the true mesh. `--nocapture` prints the figures.
+
+// Index loops over edges and axes read closer to the geometry.
+#![allow(clippy::needless_range_loop)]
 
 use std::collections::{HashMap, HashSet};
 

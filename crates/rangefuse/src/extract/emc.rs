@@ -105,6 +105,9 @@ impl EmcMesh {
     }
 }
 
+/// The field's unit normals at a list of positions (`#V by 3` in, `#V by 3` out).
+pub type NormalsAt<'a> = dyn Fn(&[[f32; 3]]) -> Vec<[f32; 3]> + Sync + 'a;
+
 /// Flag bit of the ids of feature vertices (above the 98 bits of crossing ids).
 const FEATURE_BIT: VertexKey = 1 << 100;
 
@@ -117,7 +120,7 @@ const FEATURE_BIT: VertexKey = 1 << 100;
 pub fn extended_marching_cubes(
     field: &CornerField,
     cells: &[[i32; 3]],
-    normals: &(dyn Fn(&[[f32; 3]]) -> Vec<[f32; 3]> + Sync),
+    normals: &NormalsAt<'_>,
     params: &EmcParams,
 ) -> EmcMesh {
     let (mc, keys) = marching_cubes_keyed(field, cells);
