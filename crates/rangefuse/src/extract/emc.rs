@@ -3,7 +3,7 @@
 //! sharp edges and corners by placing one extra vertex on the feature inside each cell
 //! that crosses it.
 //!
-//! Per cell, on top of the Marching Cubes vertices of [`super::marching_cubes`]:
+//! Per cell, on top of the Marching Cubes vertices of [`super::marching_cubes()`]:
 //!
 //! 1. The surface inside the cell is one or more patches, each bounded by a loop of
 //!    edge crossings (the loops the triangle table of [`super::tables`] triangulates).
@@ -112,7 +112,7 @@ pub type NormalsAt<'a> = dyn Fn(&[[f32; 3]]) -> Vec<[f32; 3]> + Sync + 'a;
 const FEATURE_BIT: VertexKey = 1 << 100;
 
 /// Extracts the zero level set of `field` over `cells` (`#C by 3` lattice indices, as
-/// for [`super::marching_cubes`]) with sharp features.
+/// for [`super::marching_cubes()`]) with sharp features.
 ///
 /// `normals` gives, for the `#V` vertex positions of the Marching Cubes mesh (world
 /// units), the field's unit normals there (`#V by 3`; a zero normal where unknown: its
