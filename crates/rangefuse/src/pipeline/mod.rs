@@ -13,6 +13,7 @@ pub use reconstruct::{
     reconstruct, AdaptiveSupport, Extracted, FieldSetup, ReconstructError, ReconstructParams,
     ReconstructReport, VoxelSize, WeightUse,
 };
+pub use reconstruct::{Extractor, SharpOptions};
 pub use streamed_merge::merge_streamed;
 pub use tiles::{
     merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, BrickCounts, MergeReport,
