@@ -24,6 +24,7 @@ pub mod parallel;
 pub mod pipeline;
 pub mod progress;
 pub mod random;
+pub mod render;
 pub mod scan;
 pub mod shapes;
 pub mod simulate;
