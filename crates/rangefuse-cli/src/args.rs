@@ -50,6 +50,77 @@ pub enum Command {
     /// Compare a mesh with a reference: accuracy, completeness, Chamfer, Hausdorff,
     /// F-score, normal consistency, and the mesh's topology.
     Compare(CompareArgs),
+    /// Picture of a point cloud or mesh (PNG): points splatted or triangles shaded,
+    /// coloured by a vertex attribute with a legend, from one or several views.
+    Render(RenderArgs),
+}
+
+/// Triangle shading of `rangefuse render`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ShadingArg {
+    /// Normals interpolated from the vertices.
+    Smooth,
+    /// One normal per triangle.
+    Flat,
+}
+
+/// Colour ramps of `rangefuse render`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum RampArg {
+    /// Viridis: dark blue to yellow, perceptually uniform.
+    Viridis,
+    /// Grey, dark to light.
+    Grey,
+}
+
+/// Arguments of `rangefuse render`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct RenderArgs {
+    /// Point cloud or mesh: PLY (any scalar vertex property can colour it; faces make a
+    /// mesh), OFF or OBJ.
+    pub input: PathBuf,
+    /// Output picture (.png).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Vertex property that colours the picture (geodesic_weight, sampling_quality,
+    /// misalignment, quality, ...), through the ramp with a legend.
+    #[arg(long)]
+    pub attribute: Option<String>,
+    /// View: front, back, left, side (right), top, bottom or 'azimuth,elevation' in degrees.
+    #[arg(long, default_value = "front")]
+    pub view: String,
+    /// Pictures in one image: 1 is --view; 2 to 4 are front, side, top and a
+    /// three-quarter view; more go evenly around the object.
+    #[arg(long, default_value_t = 1)]
+    pub views: usize,
+    /// Image size, pixels: WxH (or one number for a square).
+    #[arg(long, default_value = "1024x1024")]
+    pub size: String,
+    /// Triangle shading.
+    #[arg(long, value_enum, default_value = "smooth")]
+    pub shading: ShadingArg,
+    /// Draw a mesh's vertices as points.
+    #[arg(long)]
+    pub points: bool,
+    /// Radius of the point splats, pixels [default: from the point density].
+    #[arg(long)]
+    pub point_size: Option<f64>,
+    /// Attribute range mapped onto the ramp, 'low,high' [default: 2nd to 98th percentile].
+    #[arg(long)]
+    pub range: Option<String>,
+    /// Colour ramp.
+    #[arg(long, value_enum, default_value = "viridis")]
+    pub ramp: RampArg,
+    /// Supersampling per axis (1 to 4) for anti-aliasing.
+    #[arg(long, default_value_t = 2)]
+    pub supersample: usize,
+    /// Up axis of the views: x, y, z, -x, -y, -z or 'ux,uy,uz'.
+    #[arg(long, default_value = "y")]
+    pub up: String,
+    /// No legend.
+    #[arg(long)]
+    pub no_legend: bool,
 }
 
 /// Parameters of the misalignment measure (unset: the library's defaults).

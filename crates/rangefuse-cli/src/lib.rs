@@ -8,6 +8,7 @@ pub mod inputs;
 pub mod perturb;
 pub mod progress;
 pub mod reconstruct;
+pub mod render;
 pub mod report;
 pub mod signals;
 pub mod simulate;
@@ -90,5 +91,6 @@ fn dispatch(cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Resu
         Command::Merge(a) => tiles::run_merge(a, cli, out, err),
         Command::Simulate(a) => simulate::run(a, cli, out, err),
         Command::Compare(a) => compare::run(a, cli, out, err),
+        Command::Render(a) => render::run(a, cli, out, err),
     }
 }

@@ -41,7 +41,8 @@ impl Legend {
             .map(|l| text_width(l, s))
             .max()
             .unwrap_or(0);
-        4 * s + bar_width(s) + 4 * s + label + 6 * s
+        let body = 4 * s + bar_width(s) + 4 * s + label + 6 * s;
+        body.max(text_width(&self.title, s) + 10 * s)
     }
 
     /// Draws the legend into the rectangle at `(x0, y0)` of `w x h` pixels.
@@ -59,7 +60,7 @@ impl Legend {
         if bottom - top < 8 {
             return;
         }
-        let bx = x0 + pad;
+        let bx = x0 + pad + 3 * s as i64;
         let bw = bar_width(s) as i64;
         for y in top..=bottom {
             let t = (bottom - y) as f32 / (bottom - top) as f32;
@@ -69,7 +70,8 @@ impl Legend {
         for (k, label) in self.labels().iter().enumerate() {
             let t = k as f32 / (TICKS - 1) as f32;
             let y = bottom - ((bottom - top) as f32 * t).round() as i64;
-            img.fill_rect(bx + bw, y, bx + bw + 3 * s as i64, y + s as i64, ink);
+            // Tick marks left of the bar, so that they do not read as minus signs.
+            img.fill_rect(bx - 3 * s as i64, y, bx, y + s as i64, ink);
             draw_text(img, bx + bw + 4 * s as i64, y - th / 2, label, s, ink);
         }
     }
@@ -123,8 +125,8 @@ mod tests {
         let mut img = Image::new(200, 300, [255; 3]);
         l.draw(&mut img, 0, 0, l.width(2), 300, 2);
         // The bar's bottom is the ramp's low end, its top the high end.
-        let bottom = img.get(12, 300 - 8 - 7).unwrap();
-        let top = img.get(12, 8 + 14 + 7 + 8 + 2).unwrap();
+        let bottom = img.get(18, 300 - 8 - 7).unwrap();
+        let top = img.get(18, 8 + 14 + 7 + 8 + 2).unwrap();
         assert_eq!(bottom, Ramp::Viridis.color(0.0));
         assert!(top[1] > 200, "{top:?}");
     }

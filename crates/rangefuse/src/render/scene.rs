@@ -326,7 +326,10 @@ pub fn cameras(params: &RenderParams, bounds: &Aabb, with_legend: Option<&Legend
 
 fn layout(params: &RenderParams, legend: Option<&Legend>) -> Result<Layout, RenderError> {
     let font = if params.height.min(params.width) >= 640 { 2 } else { 1 };
-    let legend_w = legend.map(|l| l.width(font)).unwrap_or(0);
+    // The legend takes at most a third of the width (a long title is cut).
+    let legend_w = legend
+        .map(|l| l.width(font).min(params.width / 3))
+        .unwrap_or(0);
     let n = params.views.len();
     let cols = (n as f64).sqrt().ceil() as usize;
     let rows = n.div_ceil(cols);

@@ -7,5 +7,5 @@ pub mod write;
 
 pub use camera::PlyCamera;
 pub use header::{Encoding, Header};
-pub use read::{parse_ply, read_ply, PlyData};
+pub use read::{parse_ply, parse_ply_with, read_ply, read_ply_with, PlyData};
 pub use write::{write_mesh, write_ply, write_points, PlyOutput, Positions};

@@ -50,6 +50,22 @@ pub fn read_ply(path: &Path) -> Result<PlyData, LoadError> {
 
 /// Parses PLY bytes; `path` only names the file in errors.
 pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PlyData, LoadError> {
+    parse_ply_with(bytes, path, &[])
+}
+
+/// Reads a PLY file keeping, besides `confidence`, `quality` and `intensity`, the
+/// scalar vertex properties named in `extra` (those present) in
+/// [`PlyData::attributes`] (for pictures of any attribute, such as the weights).
+pub fn read_ply_with(path: &Path, extra: &[&str]) -> Result<PlyData, LoadError> {
+    let bytes = std::fs::read(path).map_err(|source| LoadError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_ply_with(&bytes, path, extra)
+}
+
+/// [`parse_ply`] keeping the scalar vertex properties named in `extra` too.
+pub fn parse_ply_with(bytes: &[u8], path: &Path, extra: &[&str]) -> Result<PlyData, LoadError> {
     let header = Header::parse(bytes, path)?;
     let body = &bytes[header.body_offset..];
     let mut src = match header.encoding {
@@ -93,7 +109,7 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PlyData, LoadError> {
             "vertex" if !saw_vertex => {
                 saw_vertex = true;
                 n_vertices = count;
-                read_vertices(&mut src, el, count, path, &mut data)?;
+                read_vertices(&mut src, el, count, path, extra, &mut data)?;
             }
             "face" => {
                 let li = el
@@ -197,6 +213,7 @@ fn read_vertices(
     el: &Element,
     count: usize,
     path: &Path,
+    extra: &[&str],
     data: &mut PlyData,
 ) -> Result<(), LoadError> {
     let need = |name: &str| {
@@ -224,6 +241,7 @@ fn read_vertices(
     };
     let attrs: Vec<(usize, &str)> = ATTRIBUTES
         .iter()
+        .chain(extra.iter().filter(|e| !ATTRIBUTES.contains(e)))
         .filter_map(|a| el.find(a).map(|i| (i, *a)))
         .filter(|(i, _)| matches!(el.properties[*i].ty, PropertyType::Scalar(_)))
         .collect();
