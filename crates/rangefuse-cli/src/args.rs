@@ -358,6 +358,15 @@ pub struct ReconstructArgs {
     /// end].
     #[arg(long, requires = "memory_limit")]
     pub work_dir: Option<PathBuf>,
+    /// Also write a self-contained HTML report: inputs, parameters, per-range-map
+    /// weight timings and pictures, the result from several views, vertex quality,
+    /// per-stage timings and memory.
+    #[arg(long, conflicts_with = "memory_limit")]
+    pub report: Option<PathBuf>,
+    /// Reference mesh (PLY, OFF or OBJ, world frame) to compare the result with in the
+    /// report (accuracy, completeness, F-score, a picture of the distances).
+    #[arg(long, requires = "report")]
+    pub reference: Option<PathBuf>,
     /// Reconstruction parameters.
     #[command(flatten)]
     pub params: ParamArgs,

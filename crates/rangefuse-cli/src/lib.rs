@@ -3,6 +3,7 @@
 
 pub mod args;
 pub mod compare;
+pub mod html_report;
 pub mod info;
 pub mod inputs;
 pub mod perturb;

@@ -65,6 +65,17 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     }
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
+    // The reference is read first, so that a bad one fails before the long work.
+    let reference = match &a.reference {
+        Some(p) => {
+            let m = timings.time("read reference", || rangefuse::io::read_mesh(p))?;
+            if m.faces.is_empty() {
+                anyhow::bail!("{}: the reference has no triangles", p.display());
+            }
+            Some(m)
+        }
+        None => None,
+    };
     let set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
     let (mesh, report) = reconstruct(&set, &params, &bars)?;
     for (name, s) in &report.stages {
@@ -116,9 +127,37 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
             report.h_max / report.h.max(f64::MIN_POSITIVE)
         )?;
     }
+    let peak = peak_memory_mib();
+    if let Some(path) = &a.report {
+        let summary = crate::html_report::write_report(
+            path,
+            &crate::html_report::ReportInput {
+                inputs: &a.inputs,
+                output: &a.output,
+                set: &set,
+                params: &params,
+                mesh: &mesh,
+                report: &report,
+                stages: timings.stages(),
+                peak_mib: peak,
+                reference: a.reference.as_deref().zip(reference.as_ref()),
+            },
+            &bars,
+        )?;
+        for (n, d) in &summary.stages {
+            timings.push(n, *d);
+        }
+        writeln!(
+            out,
+            "{}: report with {} pictures ({} KiB)",
+            path.display(),
+            summary.pictures,
+            summary.bytes / 1024
+        )?;
+    }
     if !cli.quiet {
         timings.print(err)?;
-        if let Some(m) = peak_memory_mib() {
+        if let Some(m) = peak {
             writeln!(err, "peak memory {m:.0} MiB")?;
         }
     }

@@ -23,6 +23,11 @@ impl Timings {
         self.stages.push((name.to_string(), d));
     }
 
+    /// The stages recorded so far, in order.
+    pub fn stages(&self) -> &[(String, Duration)] {
+        &self.stages
+    }
+
     /// Prints the table.
     pub fn print(&self, w: &mut dyn Write) -> std::io::Result<()> {
         let total: Duration = self.stages.iter().map(|s| s.1).sum();
