@@ -15,6 +15,19 @@ if [ ! -d ../shared/data ]; then
   echo "      and read the happy buddha scans are skipped (they pass without checking)."
 fi
 
+# The report's browser test needs Chromium: install Debian's package where we can
+# (root with apt-get); otherwise, or if that fails, the test skips with a message.
+if [ ! -x /usr/bin/chromium ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    echo "== installing chromium for the report's browser test (apt-get)"
+    if ! { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } >/dev/null 2>&1; then
+      echo "NOTE: could not install chromium: the browser test of the HTML report is skipped."
+    fi
+  else
+    echo "NOTE: /usr/bin/chromium is absent: the browser test of the HTML report is skipped."
+  fi
+fi
+
 echo "== Rust: cargo test (workspace default members)"
 cargo test --workspace --exclude rangefuse-py
 
@@ -23,7 +36,7 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest mypy plyfile "dask[distributed]"
+.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest mypy plyfile tqdm "dask[distributed]"
 # `pip install .` builds the wheel with maturin (PEP 517) and installs it, replacing any
 # previous build, so the tests see exactly this checkout.
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .

@@ -325,7 +325,7 @@ pub fn cameras(params: &RenderParams, bounds: &Aabb, with_legend: Option<&Legend
 }
 
 fn layout(params: &RenderParams, legend: Option<&Legend>) -> Result<Layout, RenderError> {
-    let font = if params.height.min(params.width) >= 640 { 2 } else { 1 };
+    let font = if params.height.min(params.width) >= 480 { 2 } else { 1 };
     // The legend takes at most a third of the width (a long title is cut).
     let legend_w = legend
         .map(|l| l.width(font).min(params.width / 3))
