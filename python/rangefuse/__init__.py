@@ -25,6 +25,13 @@ exception it resembles (``FormatError`` is a ``ValueError``, ``MissingScanError`
 ``FileNotFoundError``, ``ScanReadError`` an ``OSError``, ...). Problems that do not stop
 a load are emitted as :class:`RangefuseWarning` and kept in ``ScanSet.warnings``.
 
+The long calls (:func:`reconstruct`, :func:`compute_weights`, :func:`simulate`) take
+``progress=True`` (a tqdm bar per stage, a widget in notebooks) or a callable receiving
+``(stage, done, total)``::
+
+    mesh = rangefuse.reconstruct(scans, progress=True)
+    mesh = rangefuse.reconstruct(scans, progress=lambda s, d, t: print(s, d, t))
+
 The compiled extension is the private module ``rangefuse._rangefuse``; this package
 re-exports its public names unchanged (``rangefuse.load is rangefuse._rangefuse.load``).
 """
@@ -52,6 +59,36 @@ from rangefuse._rangefuse import (
     reconstruct,
     simulate,
 )
+
+from typing import Callable
+
+
+def _tqdm_progress() -> Callable[[str, int, int], None]:
+    """The callback behind ``progress=True``: one tqdm bar per stage (``tqdm.auto``, so a
+    widget in notebooks and text in a terminal), closed when the stage ends."""
+    try:
+        from tqdm.auto import tqdm
+    except ImportError as e:  # pragma: no cover - tqdm is a test dependency
+        raise ImportError(
+            "progress=True needs tqdm (pip install tqdm); "
+            "or pass a callable receiving (stage, done, total)"
+        ) from e
+    state: dict = {"bar": None, "stage": None}
+
+    def callback(stage: str, done: int, total: int) -> None:
+        bar = state["bar"]
+        if bar is None or state["stage"] != stage:
+            if bar is not None:
+                bar.close()
+            bar = tqdm(total=total, desc=stage, leave=False)
+            state["bar"], state["stage"] = bar, stage
+        bar.update(max(0, done - bar.n))
+        if done >= total:
+            bar.close()
+            state["bar"] = None
+
+    return callback
+
 
 __all__ = [
     "EmptyScanError",

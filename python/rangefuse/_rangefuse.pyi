@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``rangefuse._rangefuse`` (re-exported by ``rangefuse``)."""
 
 import os
-from typing import Any, Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final
+from typing import Any, Callable, Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +33,9 @@ __all__ = [
 __version__: str
 
 _StrPath = Union[str, "os.PathLike[str]"]
+# progress=: True draws tqdm bars (tqdm.auto, widgets in notebooks); a callable receives
+# (stage, done, total) from time to time and at the start and end of every stage.
+_Progress = Union[bool, Callable[[str, int, int], object], None]
 
 def load(
     path_or_paths: Union[_StrPath, Sequence[_StrPath]],
@@ -101,6 +104,7 @@ def compute_weights(
     misalign_neighbors: Union[int, None] = None,
     misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
+    progress: _Progress = None,
 ) -> list[_RangeMapWeights]:
     """Per-sample weights of every range map (border, geodesic distance, sampling quality).
 
@@ -152,6 +156,7 @@ def reconstruct(
     misalign_neighbors: Union[int, None] = None,
     misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
+    progress: _Progress = None,
 ) -> Mesh:
     """One mesh from the range maps through the weighted MLS surface and Marching Cubes.
 
@@ -200,6 +205,7 @@ def simulate(
     scale: Union[float, None] = None,
     seed: Union[int, None] = None,
     threads: Union[int, None] = None,
+    progress: _Progress = None,
 ) -> dict[str, Any]:
     """Scans ``mesh`` with the virtual range scanner into the folder ``output``.
 

@@ -12,6 +12,7 @@
 //! - [`simulate`] defines `rangefuse.simulate` (the virtual range scanner);
 //! - [`compare`] defines `rangefuse.compare` (surface distances and topology);
 //! - [`mesh_input`] converts the mesh arguments of both (paths, `Mesh`, arrays);
+//! - [`progress`] forwards progress reports to a Python callable or tqdm bars;
 //! - [`arrays`] copies Rust arrays into numpy arrays.
 
 #![warn(missing_docs)]
@@ -23,6 +24,7 @@ pub mod compare;
 pub mod errors;
 pub mod load;
 pub mod mesh_input;
+pub mod progress;
 pub mod range_map;
 pub mod reconstruct;
 pub mod scan_set;

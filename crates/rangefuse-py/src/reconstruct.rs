@@ -12,10 +12,10 @@ use rangefuse::pipeline::{
     reconstruct as core_reconstruct, AdaptiveSupport, ReconstructError, ReconstructParams,
     VoxelSize, WeightUse,
 };
-use rangefuse::NoProgress;
 
 use crate::arrays;
 use crate::errors;
+use crate::progress::{with_progress, PyProgress};
 use crate::scan_set::PyScanSet;
 
 /// A triangle mesh: `vertices` float64 `(n, 3)` world coordinates, `faces` uint32
@@ -127,13 +127,14 @@ impl PyMesh {
 /// (coverage fraction below which the surface is undefined, 0.2); `adaptive` (False:
 /// widen the support where range maps disagree, DESIGN.md section 4) with `kappa` (6)
 /// and `max_support` (2, multiples of h) and the measure's `misalign_fraction`,
-/// `misalign_seed`, `misalign_neighbors`, `misalign_iterations`; `threads`.
+/// `misalign_seed`, `misalign_neighbors`, `misalign_iterations`; `threads`; `progress`
+/// (True: tqdm bars; or a callable receiving `(stage, done, total)`).
 /// Raises `ParameterError` for out-of-range parameters.
 #[pyfunction]
 #[pyo3(signature = (scanset, *, voxel = None, resolution = None, smoothing = None, operator = "surfel",
     weights = "all", min_quality = None, support = None, adaptive = false, kappa = None,
     max_support = None, misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
-    misalign_iterations = None, threads = None))]
+    misalign_iterations = None, threads = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct(
     py: Python<'_>,
@@ -153,6 +154,7 @@ pub fn reconstruct(
     misalign_neighbors: Option<usize>,
     misalign_iterations: Option<usize>,
     threads: Option<usize>,
+    progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyMesh> {
     let mut p = ReconstructParams {
         operator: match operator {
@@ -218,15 +220,18 @@ pub fn reconstruct(
         p.adaptive = Some(a);
     }
     p.validate().map_err(|e| errors::parameter_error(py, &e))?;
+    let reporter = PyProgress::from_arg(py, progress)?;
     let set = Arc::clone(scanset.inner());
     let origin = set.origin;
-    let result = py.detach(move || {
-        let run = || core_reconstruct(&set, &p, &NoProgress);
-        match threads {
-            Some(n) => rangefuse::parallel::with_threads(n, run),
-            None => run(),
-        }
-    });
+    let result = py.detach(|| {
+        with_progress(&reporter, |bar| {
+            let run = || core_reconstruct(&set, &p, bar);
+            match threads {
+                Some(n) => rangefuse::parallel::with_threads(n, run),
+                None => run(),
+            }
+        })
+    })?;
     match result {
         Ok((mesh, _)) => Ok(PyMesh {
             mesh: Arc::new(mesh),

@@ -9,10 +9,10 @@ use rangefuse::simulate::{
     read_viewpoints, simulate as core_simulate, simulation_json, write_simulation, Layout,
     SimulateError, SimulateParams, ViewSpec,
 };
-use rangefuse::NoProgress;
 
 use crate::errors;
 use crate::mesh_input::MeshInput;
+use crate::progress::{with_progress, PyProgress};
 
 /// Scans `mesh` with the virtual range scanner and writes the campaign into the folder
 /// `output` (created when missing): one PLY range map per view (in the scanner's
@@ -36,14 +36,15 @@ use crate::mesh_input::MeshInput;
 /// Raises `ParameterError` for out-of-range parameters, `FormatError` /
 /// `ScanNotFoundError` / `UnsupportedInputError` for a mesh or viewpoint file that
 /// cannot be read, `SimulationError` when the mesh has no triangle or a view sees
-/// nothing, `OSError` when the folder cannot be written. The GIL is released.
+/// nothing, `OSError` when the folder cannot be written. `progress`: True for tqdm bars,
+/// or a callable receiving `(stage, done, total)`. The GIL is released.
 #[pyfunction]
 #[pyo3(signature = (mesh, output, *, views = None, layout = "sphere", viewpoints = None,
     elevation = None, top = None, top_elevation = None, up = None, width = None, height = None,
     fov = None, distance = None, noise = None, noise_distance_power = None, noise_grazing = None,
     max_angle = None, discontinuity = None, discontinuity_width = None, rotation = None,
     translation = None, anchor_first = true, resolution_spread = None, outliers = None,
-    outlier_range = None, scale = None, seed = None, threads = None))]
+    outlier_range = None, scale = None, seed = None, threads = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -75,6 +76,7 @@ pub fn simulate<'py>(
     scale: Option<f64>,
     seed: Option<u64>,
     threads: Option<usize>,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let input = MeshInput::extract(py, mesh, "mesh")?;
     let d = SimulateParams::default();
@@ -142,25 +144,28 @@ pub fn simulate<'py>(
         .map_err(|e| errors::parameter_error(py, &e))?;
     let source = input.path().cloned();
     let folder = output.clone();
-    let result = py.detach(move || {
-        let run = || -> Result<String, Failure> {
-            let mesh = input.into_mesh().map_err(Failure::Load)?;
-            let sim = core_simulate(&mesh, &params, &NoProgress).map_err(Failure::Simulate)?;
-            write_simulation(&output, &sim, &mesh, source.as_deref(), &NoProgress)
-                .map_err(|e| Failure::Write(e.to_string()))?;
-            Ok(simulation_json(
-                &sim,
-                source.as_deref(),
-                mesh.vertices.len(),
-                mesh.faces.len(),
-            )
-            .pretty())
-        };
-        match threads {
-            Some(n) => rangefuse::parallel::with_threads(n, run),
-            None => run(),
-        }
-    });
+    let reporter = PyProgress::from_arg(py, progress)?;
+    let result = py.detach(|| {
+        with_progress(&reporter, |bar| {
+            let run = || -> Result<String, Failure> {
+                let mesh = input.into_mesh().map_err(Failure::Load)?;
+                let sim = core_simulate(&mesh, &params, bar).map_err(Failure::Simulate)?;
+                write_simulation(&output, &sim, &mesh, source.as_deref(), bar)
+                    .map_err(|e| Failure::Write(e.to_string()))?;
+                Ok(simulation_json(
+                    &sim,
+                    source.as_deref(),
+                    mesh.vertices.len(),
+                    mesh.faces.len(),
+                )
+                .pretty())
+            };
+            match threads {
+                Some(n) => rangefuse::parallel::with_threads(n, run),
+                None => run(),
+            }
+        })
+    })?;
     let text = match result {
         Ok(t) => t,
         Err(Failure::Load(e)) => return Err(errors::load_error(py, &e)),

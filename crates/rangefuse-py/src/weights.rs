@@ -8,10 +8,10 @@ use rangefuse::weights::{
     attach_misalignment, compute_weights as core_compute, BorderMode, DensityMode, MisalignParams,
     WeightParams,
 };
-use rangefuse::NoProgress;
 
 use crate::arrays;
 use crate::errors;
+use crate::progress::{with_progress, PyProgress};
 use crate::scan_set::PyScanSet;
 
 /// Computes the per-sample weights of every range map of `scanset` (paper sections 4.1
@@ -24,7 +24,8 @@ use crate::scan_set::PyScanSet;
 /// (`"area"` default, `"paper"`, `"none"`), `density_h` (2, spacings), `use_confidence`
 /// (True), `misalignment` (True: also the global misalignment measure, over all range
 /// maps), `misalign_fraction` (0.1), `misalign_seed` (0), `misalign_neighbors` (32),
-/// `misalign_iterations` (3), `threads`.
+/// `misalign_iterations` (3), `threads`, `progress` (True: tqdm bars; or a callable
+/// receiving `(stage, done, total)`).
 ///
 /// Returns one dict per range map, in order, with float32 arrays of shape `(n,)`:
 /// `border_probability`, `geodesic` (world units, +inf when the range map has no
@@ -38,7 +39,7 @@ use crate::scan_set::PyScanSet;
     coherence = true, depth_jump = None, blend = None, blend_world = None, floor = None,
     density = "area", density_h = None, use_confidence = true, misalignment = true,
     misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
-    misalign_iterations = None, threads = None))]
+    misalign_iterations = None, threads = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn compute_weights<'py>(
     py: Python<'py>,
@@ -61,6 +62,7 @@ pub fn compute_weights<'py>(
     misalign_neighbors: Option<usize>,
     misalign_iterations: Option<usize>,
     threads: Option<usize>,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let mp = misalign_params(
         misalign_fraction,
@@ -109,21 +111,24 @@ pub fn compute_weights<'py>(
         p.density_h = v;
     }
     p.validate().map_err(|e| errors::parameter_error(py, &e))?;
+    let reporter = PyProgress::from_arg(py, progress)?;
     let set = Arc::clone(scanset.inner());
-    let weights = py.detach(move || {
-        let run = || {
-            let mut ws = core_compute(&set, &p, &NoProgress);
-            if misalignment {
-                // Validated above: the measure cannot fail here.
-                let _ = attach_misalignment(&set, &mut ws, &mp, &NoProgress);
+    let weights = py.detach(|| {
+        with_progress(&reporter, |bar| {
+            let run = || {
+                let mut ws = core_compute(&set, &p, bar);
+                if misalignment {
+                    // Validated above: the measure cannot fail here.
+                    let _ = attach_misalignment(&set, &mut ws, &mp, bar);
+                }
+                ws
+            };
+            match threads {
+                Some(n) => rangefuse::parallel::with_threads(n, run),
+                None => run(),
             }
-            ws
-        };
-        match threads {
-            Some(n) => rangefuse::parallel::with_threads(n, run),
-            None => run(),
-        }
-    });
+        })
+    })?;
     weights
         .iter()
         .map(|w| {
