@@ -138,7 +138,8 @@ impl Doc {
     }
 }
 
-const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:2em auto;max-width:1100px;color:#222}\
+const STYLE: &str =
+    "body{font-family:system-ui,sans-serif;margin:2em auto;max-width:1100px;color:#222}\
 h1{font-size:1.6em}h2{font-size:1.25em;margin-top:1.8em;border-bottom:1px solid #ddd}\
 table{border-collapse:collapse;margin:.6em 0;font-size:.92em}\
 td,th{border:1px solid #ccc;padding:.2em .6em;text-align:right}th{background:#f3f3f3}\
@@ -267,13 +268,24 @@ pub fn write_report(
                 format!(
                     "{} ({})",
                     thousands(nb),
-                    if w.topological_border { "topology" } else { "points" }
+                    if w.topological_border {
+                        "topology"
+                    } else {
+                        "points"
+                    }
                 ),
             ]
         })
         .collect();
     doc.table(
-        &["range map", "samples", "grid", "normals", "spacing", "border samples"],
+        &[
+            "range map",
+            "samples",
+            "grid",
+            "normals",
+            "spacing",
+            "border samples",
+        ],
         &rows,
     )?;
     write!(
@@ -290,12 +302,21 @@ pub fn write_report(
     let prow = |k: &str, v: String| vec![k.to_string(), v];
     let params_rows = vec![
         prow("voxel", format!("{:?} = {}", p.voxel, fmt_len(r.voxel))),
-        prow("smoothing (h in spacings)", format!("{} = {}", p.smoothing, fmt_len(r.h))),
+        prow(
+            "smoothing (h in spacings)",
+            format!("{} = {}", p.smoothing, fmt_len(r.h)),
+        ),
         prow("operator", format!("{:?}", p.operator)),
         prow("weights", format!("{:?}", p.weights)),
         prow("border", format!("{:?}", p.weight_params.border)),
-        prow("graph k / epsilon", format!("{} / {}", p.weight_params.k, p.weight_params.epsilon)),
-        prow("geodesic blend (spacings)", format!("{}", p.weight_params.blend)),
+        prow(
+            "graph k / epsilon",
+            format!("{} / {}", p.weight_params.k, p.weight_params.epsilon),
+        ),
+        prow(
+            "geodesic blend (spacings)",
+            format!("{}", p.weight_params.blend),
+        ),
         prow("density", format!("{:?}", p.weight_params.density)),
         prow("support fraction", format!("{}", p.support_fraction)),
         prow("min quality", format!("{:?}", p.min_quality)),
@@ -346,7 +367,14 @@ pub fn write_report(
         secs(sum.iter().sum()),
     ]);
     doc.table(
-        &["range map", "samples", "graph s", "geodesic s", "sampling s", "total s"],
+        &[
+            "range map",
+            "samples",
+            "graph s",
+            "geodesic s",
+            "sampling s",
+            "total s",
+        ],
         &trows,
     )?;
     write!(
@@ -403,10 +431,13 @@ pub fn write_report(
             .map(|m| format!("{m:.0} MiB"))
             .unwrap_or_else(|| "unknown".into()),
         rangefuse::parallel::current_threads(),
-        if input.reference.is_some() { ", comparison" } else { "" }
+        if input.reference.is_some() {
+            ", comparison"
+        } else {
+            ""
+        }
     )?;
-    doc.html
-        .push_str("<p id=\"image-check\"></p>\n");
+    doc.html.push_str("<p id=\"image-check\"></p>\n");
     doc.html.push_str(CHECK);
     doc.html.push_str("</body></html>\n");
 
@@ -568,8 +599,13 @@ fn compare_section(
         thousands(reference.num_faces())
     )?;
     let view = MeshView::new(&m.vertices, &m.faces).with_origin(origin);
-    let c: MeshComparison = compare_meshes(&view, reference, &CompareParams::default(), &rangefuse::NoProgress)
-        .with_context(|| format!("report: comparing with {}", rpath.display()))?;
+    let c: MeshComparison = compare_meshes(
+        &view,
+        reference,
+        &CompareParams::default(),
+        &rangefuse::NoProgress,
+    )
+    .with_context(|| format!("report: comparing with {}", rpath.display()))?;
     let k = &c.comparison;
     let row = |name: &str, a: f64, b: f64| {
         vec![
@@ -581,7 +617,13 @@ fn compare_section(
         ]
     };
     doc.table(
-        &["distance", "accuracy", "relative", "completeness", "relative"],
+        &[
+            "distance",
+            "accuracy",
+            "relative",
+            "completeness",
+            "relative",
+        ],
         &[
             row("mean", k.accuracy.mean, k.completeness.mean),
             row("median", k.accuracy.median, k.completeness.median),
@@ -593,9 +635,19 @@ fn compare_section(
     doc.table(
         &["figure", "value"],
         &[
-            vec!["Chamfer".into(), format!("{:.6e} ({:.3e} of the diagonal)", k.chamfer, c.relative(k.chamfer))],
+            vec![
+                "Chamfer".into(),
+                format!(
+                    "{:.6e} ({:.3e} of the diagonal)",
+                    k.chamfer,
+                    c.relative(k.chamfer)
+                ),
+            ],
             vec!["Hausdorff".into(), format!("{:.6e}", k.hausdorff)],
-            vec!["normal consistency".into(), format!("{:.4}", k.normal_consistency)],
+            vec![
+                "normal consistency".into(),
+                format!("{:.4}", k.normal_consistency),
+            ],
             vec![
                 "F-score".into(),
                 format!(
@@ -608,7 +660,10 @@ fn compare_section(
             vec!["boundary loops".into(), thousands(t.boundary_loops)],
             vec!["non-manifold edges".into(), thousands(t.non_manifold_edges)],
             vec!["components".into(), thousands(t.components)],
-            vec!["Euler characteristic".into(), t.euler_characteristic.to_string()],
+            vec![
+                "Euler characteristic".into(),
+                t.euler_characteristic.to_string(),
+            ],
         ],
     )?;
     if m.num_faces() > 0 {
@@ -622,7 +677,11 @@ fn compare_section(
             .into_iter()
             .map(|x| x as f32)
             .collect();
-        let mut sorted: Vec<f64> = d.iter().map(|x| *x as f64).filter(|x| x.is_finite()).collect();
+        let mut sorted: Vec<f64> = d
+            .iter()
+            .map(|x| *x as f64)
+            .filter(|x| x.is_finite())
+            .collect();
         sorted.sort_by(|a, b| a.total_cmp(b));
         let hi = rangefuse::metrics::percentile(&sorted, 0.98) as f32;
         let img = render(
@@ -641,7 +700,8 @@ fn compare_section(
                 ..Default::default()
             },
         )?;
-        doc.html.push_str("<p>Distance of each vertex to the reference:</p>");
+        doc.html
+            .push_str("<p>Distance of each vertex to the reference:</p>");
         doc.png(&img, "distance of each vertex to the reference")?;
     }
     Ok(())

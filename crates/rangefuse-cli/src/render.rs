@@ -7,9 +7,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use rangefuse::io::ply::{parse_ply_with, Header, PlyData};
 use rangefuse::io::read_mesh;
-use rangefuse::render::{
-    render, write_png, Orientation, Ramp, RenderParams, Scene, Shading, View,
-};
+use rangefuse::render::{render, write_png, Orientation, Ramp, RenderParams, Scene, Shading, View};
 
 use crate::args::{Cli, RampArg, RenderArgs, ShadingArg};
 use crate::report::{thousands, Timings};
@@ -88,7 +86,10 @@ fn read_input(path: &Path, attribute: Option<&str>) -> Result<Input> {
         .unwrap_or_default();
     if ext != "ply" {
         if let Some(a) = attribute {
-            bail!("{}: --attribute {a} needs a PLY file (OFF and OBJ have no vertex properties)", path.display());
+            bail!(
+                "{}: --attribute {a} needs a PLY file (OFF and OBJ have no vertex properties)",
+                path.display()
+            );
         }
         let m = read_mesh(path)?;
         return Ok(Input {
@@ -110,7 +111,11 @@ fn read_input(path: &Path, attribute: Option<&str>) -> Result<Input> {
                 bail!(
                     "{}: no vertex property '{a}' (it has: {})",
                     path.display(),
-                    if have.is_empty() { "none".to_string() } else { have.join(", ") }
+                    if have.is_empty() {
+                        "none".to_string()
+                    } else {
+                        have.join(", ")
+                    }
                 );
             }
         },
@@ -166,8 +171,7 @@ pub fn run(a: &RenderArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) 
         values: input.values.as_deref(),
     };
     let t = Instant::now();
-    let img = render(&scene, &params)
-        .with_context(|| format!("{}", a.input.display()))?;
+    let img = render(&scene, &params).with_context(|| format!("{}", a.input.display()))?;
     let seconds = t.elapsed();
     timings.push("render", seconds);
     timings.time("write", || write_png(&a.output, &img))?;

@@ -132,7 +132,10 @@ fn the_report_embeds_every_picture_and_table() {
     }
     // Table 1: one row per range map and the sum.
     for k in 0..4 {
-        assert!(html.contains(&format!("<td>scan_{k:03}</td>")), "scan_{k:03}");
+        assert!(
+            html.contains(&format!("<td>scan_{k:03}</td>")),
+            "scan_{k:03}"
+        );
     }
     assert!(html.contains("<th>graph s</th><th>geodesic s</th><th>sampling s</th>"));
     assert!(html.contains("<td>sum</td>"));
@@ -181,7 +184,10 @@ fn render_draws_meshes_and_attributes() {
         "-q",
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("400x300 picture of") && out.contains("(4 views)"), "{out}");
+    assert!(
+        out.contains("400x300 picture of") && out.contains("(4 views)"),
+        "{out}"
+    );
     let img = decode_png(&std::fs::read(&png).unwrap()).unwrap();
     assert_eq!((img.width, img.height), (400, 300));
     let q = f.root.join("quality.png");
@@ -207,7 +213,13 @@ fn render_draws_meshes_and_attributes() {
     assert!(img.pixels.contains(&rangefuse::color::viridis(0.0)));
     // Points of a range map, coloured by a weight written by `rangefuse weights`.
     let w = f.root.join("w");
-    let (code, _, err) = run(&["weights", s(&f.root.join("scan/scans.conf")), "-o", s(&w), "-q"]);
+    let (code, _, err) = run(&[
+        "weights",
+        s(&f.root.join("scan/scans.conf")),
+        "-o",
+        s(&w),
+        "-q",
+    ]);
     assert_eq!(code, 0, "{err}");
     let p = f.root.join("geo.png");
     let (code, out, err) = run(&[
@@ -232,7 +244,10 @@ fn render_and_report_refuse_bad_input_in_one_line() {
     let mesh = f.root.join("ball.ply");
     let o = f.root.join("never.png");
     let cases: [(&[&str], &str); 5] = [
-        (&["--attribute", "nope"], "no vertex property 'nope' (it has: quality)"),
+        (
+            &["--attribute", "nope"],
+            "no vertex property 'nope' (it has: quality)",
+        ),
         (&["--size", "huge"], "--size 'huge'"),
         (&["--size", "8x8"], "image size 8x8"),
         (&["--view", "diagonal"], "view 'diagonal'"),
@@ -262,13 +277,30 @@ fn render_and_report_refuse_bad_input_in_one_line() {
         s(&f.root.join("absent.ply")),
     ]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.starts_with("error: ") && err.contains("absent.ply"), "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains("absent.ply"),
+        "{err}"
+    );
     assert!(!out.exists() && !f.root.join("bad.html").exists());
     // --reference needs --report; --report does not go with the tiled path yet.
-    let (code, _, _) = run(&["reconstruct", "x.conf", "-o", "m.ply", "--reference", "r.ply"]);
+    let (code, _, _) = run(&[
+        "reconstruct",
+        "x.conf",
+        "-o",
+        "m.ply",
+        "--reference",
+        "r.ply",
+    ]);
     assert_eq!(code, 2);
     let (code, _, _) = run(&[
-        "reconstruct", "x.conf", "-o", "m.ply", "--report", "r.html", "--memory-limit", "1GB",
+        "reconstruct",
+        "x.conf",
+        "-o",
+        "m.ply",
+        "--report",
+        "r.html",
+        "--memory-limit",
+        "1GB",
     ]);
     assert_eq!(code, 2);
 }
@@ -316,10 +348,19 @@ fn the_report_opens_in_headless_chromium() {
     let profile = tempfile::tempdir().unwrap();
     let out = chromium(profile.path(), &["--dump-dom"], &page);
     let dom = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "chromium failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "chromium failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let total = root_attribute(&dom, "data-images-total");
     let decoded = root_attribute(&dom, "data-images-decoded");
-    assert_eq!(total, Some(15), "the check script did not run: {}", &dom[..dom.len().min(400)]);
+    assert_eq!(
+        total,
+        Some(15),
+        "the check script did not run: {}",
+        &dom[..dom.len().min(400)]
+    );
     assert_eq!(decoded, total, "some pictures did not decode");
     assert!(dom.contains("15 of 15 pictures decoded"));
     // A screenshot, kept for a person to look at.
@@ -328,13 +369,24 @@ fn the_report_opens_in_headless_chromium() {
     let profile = tempfile::tempdir().unwrap();
     let out = chromium(
         profile.path(),
-        &[&format!("--screenshot={}", shot.display()), "--window-size=1200,2000"],
+        &[
+            &format!("--screenshot={}", shot.display()),
+            "--window-size=1200,2000",
+        ],
         &page,
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let img = decode_png(&std::fs::read(&shot).unwrap()).unwrap();
     assert_eq!((img.width, img.height), (1200, 2000));
     // The page is drawn: text and pictures cover a good part of the screenshot.
-    assert!(img.coverage([255, 255, 255]) > 0.1, "{}", img.coverage([255, 255, 255]));
+    assert!(
+        img.coverage([255, 255, 255]) > 0.1,
+        "{}",
+        img.coverage([255, 255, 255])
+    );
     eprintln!("screenshot of the report: {}", shot.display());
 }

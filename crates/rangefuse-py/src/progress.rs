@@ -82,10 +82,7 @@ impl PyProgress {
 
     /// The exception the callable raised, if any (to raise once the work is done).
     pub fn take_error(&self) -> Option<PyErr> {
-        self.error
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .take()
+        self.error.lock().unwrap_or_else(|e| e.into_inner()).take()
     }
 }
 

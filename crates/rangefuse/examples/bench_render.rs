@@ -206,7 +206,11 @@ fn main() {
         );
         if let Some(dir) = &a.save {
             std::fs::create_dir_all(dir).expect("folder");
-            let name = if c.faces.is_empty() { "points.png" } else { "mesh.png" };
+            let name = if c.faces.is_empty() {
+                "points.png"
+            } else {
+                "mesh.png"
+            };
             write_png(&dir.join(name), &img).expect("write");
             let _ = png;
         }

@@ -2,8 +2,8 @@
 
 use rangefuse::parallel::with_threads;
 use rangefuse::render::{
-    cameras, decode_png, render, write_png, Image, Legend, Ramp, RenderError, RenderParams,
-    Scene, Shading, View,
+    cameras, decode_png, render, write_png, Image, Legend, Ramp, RenderError, RenderParams, Scene,
+    Shading, View,
 };
 use rangefuse::scan::Aabb;
 use rangefuse::shapes::icosphere;
@@ -64,7 +64,10 @@ fn mesh_sphere_covers_the_analytic_disc_and_darkens_towards_the_limb() {
     let r_px = cam.scale;
     let disc = std::f64::consts::PI * r_px * r_px / (256.0 * 256.0);
     let cov = img.coverage(WHITE);
-    assert!((cov / disc - 1.0).abs() < 0.02, "coverage {cov} vs disc {disc}");
+    assert!(
+        (cov / disc - 1.0).abs() < 0.02,
+        "coverage {cov} vs disc {disc}"
+    );
     // Headlight: brightness falls monotonically from the centre to the limb (cosine).
     let cy = 128;
     let lum: Vec<f64> = (128..128 + r_px as usize - 2)
@@ -150,7 +153,12 @@ fn coloured_points_show_the_attribute_and_a_legend() {
     let (cx, cy) = (cam.width / 2, cam.height / 2);
     let top = img.get(cx, cy - (0.9 * r) as usize).unwrap();
     let bottom = img.get(cx, cy + (0.9 * r) as usize).unwrap();
-    let dist = |a: [u8; 3], b: [u8; 3]| (0..3).map(|k| (a[k] as i32 - b[k] as i32).abs()).max().unwrap();
+    let dist = |a: [u8; 3], b: [u8; 3]| {
+        (0..3)
+            .map(|k| (a[k] as i32 - b[k] as i32).abs())
+            .max()
+            .unwrap()
+    };
     assert!(dist(top, Ramp::Viridis.color(0.95)) <= 12, "{top:?}");
     assert!(dist(bottom, Ramp::Viridis.color(0.05)) <= 12, "{bottom:?}");
     // The legend: a bar of the ramp from the bottom (low) to the top (high), with labels.
@@ -159,8 +167,13 @@ fn coloured_points_show_the_attribute_and_a_legend() {
     let bar_x = 320 - lw + 7 + 5;
     let low = img.get(bar_x, 256 - 4 - 4).unwrap();
     assert!(dist(low, Ramp::Viridis.color(0.0)) <= 3, "{low:?}");
-    let lum_bar: Vec<f64> = (40..248).map(|y| luminance(img.get(bar_x, y).unwrap())).collect();
-    assert!(lum_bar.windows(2).all(|w| w[1] <= w[0] + 0.5), "bar not monotone");
+    let lum_bar: Vec<f64> = (40..248)
+        .map(|y| luminance(img.get(bar_x, y).unwrap()))
+        .collect();
+    assert!(
+        lum_bar.windows(2).all(|w| w[1] <= w[0] + 0.5),
+        "bar not monotone"
+    );
 }
 
 #[test]
@@ -218,7 +231,10 @@ fn four_views_fill_four_cells() {
         let n = inked(&img, x + 1, x + 199, y + 1, y + 199) as f64;
         let disc = std::f64::consts::PI * cam.scale * cam.scale;
         // The cell's disc plus its label and frame.
-        assert!(n > 0.97 * disc && n < 1.15 * disc, "cell at {x},{y}: {n} vs {disc}");
+        assert!(
+            n > 0.97 * disc && n < 1.15 * disc,
+            "cell at {x},{y}: {n} vs {disc}"
+        );
     }
 }
 
@@ -272,19 +288,28 @@ fn bad_input_gives_specific_errors() {
         faces: &s.faces,
         values: None,
     };
-    assert!(matches!(render(&scene, &tiny), Err(RenderError::Size { .. })));
+    assert!(matches!(
+        render(&scene, &tiny),
+        Err(RenderError::Size { .. })
+    ));
     let many = RenderParams {
         views: View::grid(16, View::Front),
         width: 40,
         height: 40,
         ..ok.clone()
     };
-    assert!(matches!(render(&scene, &many), Err(RenderError::Size { .. })));
+    assert!(matches!(
+        render(&scene, &many),
+        Err(RenderError::Size { .. })
+    ));
     let bad = RenderParams {
         range: Some((1.0, 1.0)),
         ..ok
     };
-    assert!(matches!(render(&scene, &bad), Err(RenderError::Param { name: "range", .. })));
+    assert!(matches!(
+        render(&scene, &bad),
+        Err(RenderError::Param { name: "range", .. })
+    ));
 }
 
 #[test]

@@ -177,9 +177,21 @@ impl Camera {
         let (right, up, forward) = basis(view, orientation);
         let corners = (0..8).map(|k| {
             [
-                if k & 1 == 0 { bounds.min[0] } else { bounds.max[0] },
-                if k & 2 == 0 { bounds.min[1] } else { bounds.max[1] },
-                if k & 4 == 0 { bounds.min[2] } else { bounds.max[2] },
+                if k & 1 == 0 {
+                    bounds.min[0]
+                } else {
+                    bounds.max[0]
+                },
+                if k & 2 == 0 {
+                    bounds.min[1]
+                } else {
+                    bounds.max[1]
+                },
+                if k & 4 == 0 {
+                    bounds.min[2]
+                } else {
+                    bounds.max[2]
+                },
             ]
         });
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -216,7 +228,11 @@ impl Camera {
     /// Column, row (pixel units, pixel centres at half-integers) and depth of `p`.
     #[inline]
     pub fn project(&self, p: [f64; 3]) -> [f32; 3] {
-        let d = [p[0] - self.center[0], p[1] - self.center[1], p[2] - self.center[2]];
+        let d = [
+            p[0] - self.center[0],
+            p[1] - self.center[1],
+            p[2] - self.center[2],
+        ];
         [
             (self.width as f64 / 2.0 + self.scale * dot(d, self.right)) as f32,
             (self.height as f64 / 2.0 - self.scale * dot(d, self.up)) as f32,

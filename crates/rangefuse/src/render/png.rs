@@ -43,9 +43,7 @@ pub fn decode_png(bytes: &[u8]) -> Result<Image, RenderError> {
         png::ColorType::GrayscaleAlpha => 2,
         png::ColorType::Rgb => 3,
         png::ColorType::Rgba => 4,
-        png::ColorType::Indexed => {
-            return Err(RenderError::Decode("palette not expanded".into()))
-        }
+        png::ColorType::Indexed => return Err(RenderError::Decode("palette not expanded".into())),
     };
     let stride = info.line_size;
     let mut pixels = Vec::with_capacity(w * h);

@@ -43,7 +43,8 @@ mod tests {
     #[test]
     fn ramps_are_monotone_in_lightness() {
         for r in [Ramp::Viridis, Ramp::Grey] {
-            let lum = |c: [u8; 3]| 0.2126 * c[0] as f32 + 0.7152 * c[1] as f32 + 0.0722 * c[2] as f32;
+            let lum =
+                |c: [u8; 3]| 0.2126 * c[0] as f32 + 0.7152 * c[1] as f32 + 0.0722 * c[2] as f32;
             let l: Vec<f32> = (0..=50).map(|i| lum(r.color(i as f32 / 50.0))).collect();
             assert!(l.windows(2).all(|w| w[1] >= w[0]), "{r:?}");
             assert!(l[50] - l[0] > 150.0);

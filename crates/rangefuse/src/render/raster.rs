@@ -226,7 +226,9 @@ fn triangle(band: &mut Band, width: usize, a: [f32; 3], b: [f32; 3], c: [f32; 3]
 /// Rasterises one round splat into the rows of `band`.
 fn disc(band: &mut Band, width: usize, p: [f32; 3], r: f32, id: u32) {
     let y0 = (p[1] - r - 0.5).ceil().max(band.y0 as f32);
-    let y1 = (p[1] + r - 0.5).floor().min((band.y0 + band.rows - 1) as f32);
+    let y1 = (p[1] + r - 0.5)
+        .floor()
+        .min((band.y0 + band.rows - 1) as f32);
     if y1 < y0 {
         return;
     }

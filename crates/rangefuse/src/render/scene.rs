@@ -157,7 +157,10 @@ impl RenderParams {
                 "must be 1 to 4",
             ));
         }
-        for (name, v) in [("ambient", self.ambient), ("value_shading", self.value_shading)] {
+        for (name, v) in [
+            ("ambient", self.ambient),
+            ("value_shading", self.value_shading),
+        ] {
             if !(0.0..=1.0).contains(&v) {
                 return Err(param(name, v.to_string(), "must be between 0 and 1"));
             }
@@ -215,7 +218,10 @@ struct Layout {
 /// small for its views and legend, [`RenderError::Length`] when normals or values do
 /// not have one entry per vertex, [`RenderError::FaceIndex`] for a triangle naming a
 /// missing vertex, [`RenderError::Empty`] when no position is finite.
-pub fn render<P: Position>(scene: &Scene<'_, P>, params: &RenderParams) -> Result<Image, RenderError> {
+pub fn render<P: Position>(
+    scene: &Scene<'_, P>,
+    params: &RenderParams,
+) -> Result<Image, RenderError> {
     params.validate()?;
     let n = scene.positions.len();
     for (what, len) in [
@@ -244,11 +250,12 @@ pub fn render<P: Position>(scene: &Scene<'_, P>, params: &RenderParams) -> Resul
             vertices: n,
         });
     }
-    let bounds = finite_bounds(scene.positions).ok_or(RenderError::Empty(
-        "no vertex with finite coordinates",
-    ))?;
+    let bounds = finite_bounds(scene.positions)
+        .ok_or(RenderError::Empty("no vertex with finite coordinates"))?;
     let legend = scene.values.map(|v| {
-        let (lo, hi) = params.range.unwrap_or_else(|| crate::color::robust_range(v));
+        let (lo, hi) = params
+            .range
+            .unwrap_or_else(|| crate::color::robust_range(v));
         Legend {
             title: params.title.clone(),
             lo,
@@ -267,7 +274,9 @@ pub fn render<P: Position>(scene: &Scene<'_, P>, params: &RenderParams) -> Resul
     let colors: Option<Vec<[u8; 3]>> = match (&legend, scene.values) {
         (Some(l), Some(v)) if scene.faces.is_empty() => {
             let span = (l.hi - l.lo).max(f32::MIN_POSITIVE);
-            Some(parallel::map_slice(v, |&x| l.ramp.color(ramp_t(x, l.lo, span))))
+            Some(parallel::map_slice(v, |&x| {
+                l.ramp.color(ramp_t(x, l.lo, span))
+            }))
         }
         _ => None,
     };
@@ -294,10 +303,23 @@ pub fn render<P: Position>(scene: &Scene<'_, P>, params: &RenderParams) -> Resul
         img.blit(&cell, x, y);
         if params.views.len() > 1 {
             let grid = [225, 225, 225];
-            img.stroke_rect(x, y, x + layout.cell_w as i64, y + layout.cell_h as i64, grid);
+            img.stroke_rect(
+                x,
+                y,
+                x + layout.cell_w as i64,
+                y + layout.cell_h as i64,
+                grid,
+            );
             if params.labels {
                 let s = layout.font;
-                draw_text(&mut img, x + 4 * s as i64, y + 4 * s as i64, &view.label(), s, [90; 3]);
+                draw_text(
+                    &mut img,
+                    x + 4 * s as i64,
+                    y + 4 * s as i64,
+                    &view.label(),
+                    s,
+                    [90; 3],
+                );
             }
         }
     }
@@ -310,7 +332,11 @@ pub fn render<P: Position>(scene: &Scene<'_, P>, params: &RenderParams) -> Resul
 
 /// The camera of each picture, for callers that want to know where things land: the
 /// same cameras [`render`] uses for `params` and `bounds`, with the grid cell's offset.
-pub fn cameras(params: &RenderParams, bounds: &Aabb, with_legend: Option<&Legend>) -> Result<Vec<(Camera, [usize; 2])>, RenderError> {
+pub fn cameras(
+    params: &RenderParams,
+    bounds: &Aabb,
+    with_legend: Option<&Legend>,
+) -> Result<Vec<(Camera, [usize; 2])>, RenderError> {
     params.validate()?;
     let layout = layout(params, with_legend.filter(|_| params.legend))?;
     Ok(params
@@ -318,14 +344,31 @@ pub fn cameras(params: &RenderParams, bounds: &Aabb, with_legend: Option<&Legend
         .iter()
         .enumerate()
         .map(|(k, v)| {
-            let cam = Camera::fit(*v, &params.orientation, bounds, layout.cell_w, layout.cell_h, params.margin);
-            (cam, [(k % layout.cols) * layout.cell_w, (k / layout.cols) * layout.cell_h])
+            let cam = Camera::fit(
+                *v,
+                &params.orientation,
+                bounds,
+                layout.cell_w,
+                layout.cell_h,
+                params.margin,
+            );
+            (
+                cam,
+                [
+                    (k % layout.cols) * layout.cell_w,
+                    (k / layout.cols) * layout.cell_h,
+                ],
+            )
         })
         .collect())
 }
 
 fn layout(params: &RenderParams, legend: Option<&Legend>) -> Result<Layout, RenderError> {
-    let font = if params.height.min(params.width) >= 480 { 2 } else { 1 };
+    let font = if params.height.min(params.width) >= 480 {
+        2
+    } else {
+        1
+    };
     // The legend takes at most a third of the width (a long title is cut).
     let legend_w = legend
         .map(|l| l.width(font).min(params.width / 3))
