@@ -191,15 +191,15 @@ pub fn write_report(
         pictures: 0,
     };
     let h = &mut doc.html;
-    write!(
+    writeln!(
         h,
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <title>rangefuse report: {}</title><style>{STYLE}</style></head><body>\n",
+         <title>rangefuse report: {}</title><style>{STYLE}</style></head><body>",
         escape(&input.output.display().to_string())
     )?;
-    write!(
+    writeln!(
         h,
-        "<h1>rangefuse reconstruction report</h1><p>{} from {} (rangefuse {})</p>\n",
+        "<h1>rangefuse reconstruction report</h1><p>{} from {} (rangefuse {})</p>",
         escape(&input.output.display().to_string()),
         escape(
             &input
@@ -216,10 +216,10 @@ pub fn write_report(
     let t = Instant::now();
     let m = input.mesh;
     let r = input.report;
-    write!(
+    writeln!(
         doc.html,
         "<h2>Result</h2><p>{} vertices, {} triangles from {} samples of {} range maps; \
-         spacing {}, voxel {}, support h {} (world units).</p>\n",
+         spacing {}, voxel {}, support h {} (world units).</p>",
         thousands(m.num_vertices()),
         thousands(m.num_faces()),
         thousands(r.samples),
@@ -288,10 +288,10 @@ pub fn write_report(
         ],
         &rows,
     )?;
-    write!(
+    writeln!(
         doc.html,
         "<p>{} samples in all; scan-set spacing {} (the median of the range maps' median \
-         neighbour spacings).</p>\n",
+         neighbour spacings).</p>",
         thousands(set.num_samples()),
         fmt_len(r.spacing)
     )?;
@@ -329,9 +329,9 @@ pub fn write_report(
         ),
     ];
     doc.table(&["parameter", "value"], &params_rows)?;
-    write!(
+    writeln!(
         doc.html,
-        "<details><summary>all parameters</summary><pre>{}</pre></details>\n",
+        "<details><summary>all parameters</summary><pre>{}</pre></details>",
         escape(&format!("{p:#?}"))
     )?;
 
@@ -377,12 +377,12 @@ pub fn write_report(
         ],
         &trows,
     )?;
-    write!(
+    writeln!(
         doc.html,
         "<p>Each range map seen from its scanner (the mean of its normals), coloured by \
          its geodesic weight (distance to the scan border, smoothed: dark at the border), \
          its sampling quality (density measure; scales shared by all range maps) and the \
-         global misalignment measure ({} samples projected in {:.3} s).</p><div class=\"maps\">\n",
+         global misalignment measure ({} samples projected in {:.3} s).</p><div class=\"maps\">",
         thousands(misalign.measured),
         misalign.seconds
     )?;
@@ -397,10 +397,10 @@ pub fn write_report(
         let (svg, w, hgt) = histogram(&m.quality, "vertex quality (sum of kernel weights)");
         doc.svg(&svg, w, hgt, "histogram of vertex quality")?;
         let (lo, hi) = rangefuse::color::robust_range(&m.quality);
-        write!(
+        writeln!(
             doc.html,
             "<p>2nd to 98th percentile: {lo:.4} to {hi:.4}. Low quality means few samples \
-             support the surface there (borders of the scanned area, holes).</p>\n"
+             support the surface there (borders of the scanned area, holes).</p>"
         )?;
     }
     stages.push(("report pictures".to_string(), t.elapsed()));
@@ -422,10 +422,10 @@ pub fn write_report(
     let total: f64 = input.stages.iter().map(|s| s.1.as_secs_f64()).sum();
     srows.push(vec!["total".into(), secs(total)]);
     doc.table(&["stage", "seconds"], &srows)?;
-    write!(
+    writeln!(
         doc.html,
         "<p>Peak memory of the reconstruction: {}. {} threads. The report's own work \
-         (weights again for the pictures, pictures{}) is not in the table above.</p>\n",
+         (weights again for the pictures, pictures{}) is not in the table above.</p>",
         input
             .peak_mib
             .map(|m| format!("{m:.0} MiB"))
@@ -493,9 +493,9 @@ fn weight_pictures(doc: &mut Doc, set: &ScanSet, weights: &[Weights]) -> Result<
                 )?;
                 doc.png(&img, &format!("{}: {name}", rm.name))?;
             }
-            write!(
+            writeln!(
                 doc.html,
-                "<figcaption>{}: {name}</figcaption></figure>\n",
+                "<figcaption>{}: {name}</figcaption></figure>",
                 escape(&rm.name)
             )?;
         }
@@ -591,10 +591,10 @@ fn compare_section(
 ) -> Result<()> {
     let m = input.mesh;
     let origin = input.set.origin;
-    write!(
+    writeln!(
         doc.html,
         "<h2>Comparison with the reference</h2><p>{} ({} triangles), as <code>rangefuse compare</code> \
-         measures it.</p>\n",
+         measures it.</p>",
         escape(&rpath.display().to_string()),
         thousands(reference.num_faces())
     )?;
