@@ -255,7 +255,7 @@ pub fn render<P: Position>(
     let legend = scene.values.map(|v| {
         let (lo, hi) = params
             .range
-            .unwrap_or_else(|| crate::color::robust_range(v));
+            .unwrap_or_else(|| robust_range(v));
         Legend {
             title: params.title.clone(),
             lo,
@@ -394,6 +394,28 @@ fn layout(params: &RenderParams, legend: Option<&Legend>) -> Result<Layout, Rend
     })
 }
 
+/// [`crate::color::robust_range`] (the 2nd and 98th percentiles of the finite values)
+/// by selection instead of a full sort: the same values in linear time.
+fn robust_range(values: &[f32]) -> (f32, f32) {
+    let mut v: Vec<f32> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return (0.0, 1.0);
+    }
+    let n = v.len();
+    let idx = |q: f64| ((n - 1) as f64 * q).round() as usize;
+    let (i, j) = (idx(0.02), idx(0.98));
+    let lo = *v.select_nth_unstable_by(i, |a, b| a.total_cmp(b)).1;
+    // Everything after position i is >= lo: select the upper percentile there.
+    let hi = *v[i..].select_nth_unstable_by(j - i, |a, b| a.total_cmp(b)).1;
+    if hi > lo {
+        (lo, hi)
+    } else {
+        let min = v.iter().copied().fold(f32::INFINITY, f32::min);
+        let max = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        (min, max.max(min + f32::EPSILON))
+    }
+}
+
 #[inline]
 fn ramp_t(v: f32, lo: f32, span: f32) -> f32 {
     if v == f32::INFINITY {
@@ -497,7 +519,8 @@ impl<P: Position> Context<'_, '_, P> {
                     }
                 }
                 let inv = 1.0 / (s * s) as f32;
-                row.push(sum.map(|v| (v * inv).round().clamp(0.0, 255.0) as u8));
+                // Sums are >= 0: adding one half and truncating rounds to nearest.
+                row.push(sum.map(|v| (v * inv + 0.5).min(255.0) as u8));
             }
             row
         });
@@ -605,4 +628,31 @@ fn auto_radius(proj: &[[f32; 3]], w: usize, h: usize, s: usize) -> f32 {
     let cell_area = (w as f64 / G as f64) * (h as f64 / G as f64);
     let spacing = (2.0 * cell_area * cells as f64 / inside.max(1) as f64).sqrt();
     (0.75 * spacing).clamp(0.6 * s as f64, 16.0 * s as f64) as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn robust_range_by_selection_matches_the_sorted_one() {
+        let mut x = 12345u64;
+        for n in [1usize, 2, 3, 10, 101, 5000] {
+            let v: Vec<f32> = (0..n)
+                .map(|i| {
+                    x = x
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    if i % 97 == 5 {
+                        f32::INFINITY
+                    } else {
+                        ((x >> 40) % 1000) as f32 / 7.0
+                    }
+                })
+                .collect();
+            assert_eq!(robust_range(&v), crate::color::robust_range(&v), "n = {n}");
+        }
+        assert_eq!(robust_range(&[2.0; 9]), crate::color::robust_range(&[2.0; 9]));
+        assert_eq!(robust_range(&[]), (0.0, 1.0));
+    }
 }
