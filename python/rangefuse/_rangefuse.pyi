@@ -113,7 +113,8 @@ def compute_weights(
     floor 1e-3, density_h 2). Returns one dict per range map, in order; ``geodesic`` is
     +inf where a range map has no border. With ``misalignment`` (the default) each dict
     also holds the global misalignment measure (world units) of its samples (fraction
-    0.1, seed 0, neighbors 32, iterations 3). The GIL is released while computing.
+    0.1, seed 0, neighbors 32, iterations 3). The GIL is released while computing. ``progress``: True for tqdm
+    bars, or a callable receiving ``(stage, done, total)``.
 
     Raises ``ParameterError`` for out-of-range parameters.
     """
@@ -164,6 +165,7 @@ def reconstruct(
     along the longest side); ``smoothing``: support h in sample spacings (1.5);
     ``adaptive``: per-sample radii ``clamp(kappa * m, h, max_support * h)`` from the
     misalignment measure m (kappa 6, max_support 2). Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
+    ``progress``: True draws a tqdm bar per stage; a callable receives ``(stage, done, total)``.
     """
 
 def perturb(
