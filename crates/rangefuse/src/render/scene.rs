@@ -253,9 +253,7 @@ pub fn render<P: Position>(
     let bounds = finite_bounds(scene.positions)
         .ok_or(RenderError::Empty("no vertex with finite coordinates"))?;
     let legend = scene.values.map(|v| {
-        let (lo, hi) = params
-            .range
-            .unwrap_or_else(|| robust_range(v));
+        let (lo, hi) = params.range.unwrap_or_else(|| robust_range(v));
         Legend {
             title: params.title.clone(),
             lo,
@@ -406,7 +404,9 @@ fn robust_range(values: &[f32]) -> (f32, f32) {
     let (i, j) = (idx(0.02), idx(0.98));
     let lo = *v.select_nth_unstable_by(i, |a, b| a.total_cmp(b)).1;
     // Everything after position i is >= lo: select the upper percentile there.
-    let hi = *v[i..].select_nth_unstable_by(j - i, |a, b| a.total_cmp(b)).1;
+    let hi = *v[i..]
+        .select_nth_unstable_by(j - i, |a, b| a.total_cmp(b))
+        .1;
     if hi > lo {
         (lo, hi)
     } else {
@@ -652,7 +652,10 @@ mod tests {
                 .collect();
             assert_eq!(robust_range(&v), crate::color::robust_range(&v), "n = {n}");
         }
-        assert_eq!(robust_range(&[2.0; 9]), crate::color::robust_range(&[2.0; 9]));
+        assert_eq!(
+            robust_range(&[2.0; 9]),
+            crate::color::robust_range(&[2.0; 9])
+        );
         assert_eq!(robust_range(&[]), (0.0, 1.0));
     }
 }
