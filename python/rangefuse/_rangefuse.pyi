@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``rangefuse._rangefuse`` (re-exported by ``rangefuse``)."""
 
 import os
-from typing import Any, Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final, overload
+from typing import Any, Callable, Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,6 +34,9 @@ __all__ = [
 __version__: str
 
 _StrPath = Union[str, "os.PathLike[str]"]
+# progress=: True draws tqdm bars (tqdm.auto, widgets in notebooks); a callable receives
+# (stage, done, total) from time to time and at the start and end of every stage.
+_Progress = Union[bool, Callable[[str, int, int], object], None]
 
 def load(
     path_or_paths: Union[_StrPath, Sequence[_StrPath]],
@@ -102,6 +105,7 @@ def compute_weights(
     misalign_neighbors: Union[int, None] = None,
     misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
+    progress: _Progress = None,
 ) -> list[_RangeMapWeights]:
     """Per-sample weights of every range map (border, geodesic distance, sampling quality).
 
@@ -110,7 +114,8 @@ def compute_weights(
     floor 1e-3, density_h 2). Returns one dict per range map, in order; ``geodesic`` is
     +inf where a range map has no border. With ``misalignment`` (the default) each dict
     also holds the global misalignment measure (world units) of its samples (fraction
-    0.1, seed 0, neighbors 32, iterations 3). The GIL is released while computing.
+    0.1, seed 0, neighbors 32, iterations 3). The GIL is released while computing. ``progress``: True for tqdm
+    bars, or a callable receiving ``(stage, done, total)``.
 
     Raises ``ParameterError`` for out-of-range parameters.
     """
@@ -158,6 +163,7 @@ def reconstruct(
     sigma_r: Union[float, None] = None,
     sigma_n: Union[float, None] = None,
     rimls_iterations: Union[int, None] = None,
+    progress: _Progress = None,
 ) -> Mesh:
     """One mesh from the range maps through the weighted MLS surface and Marching Cubes.
 
@@ -168,6 +174,7 @@ def reconstruct(
     ``operator="rimls"`` (robust implicit MLS; ``sigma_r`` 0.5 support radii,
     ``sigma_n`` 0.75, ``rimls_iterations`` 4) and ``extractor="emc"`` (Extended Marching
     Cubes; ``feature_angle`` 30 degrees). Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
+    ``progress``: True draws a tqdm bar per stage; a callable receives ``(stage, done, total)``.
     """
 
 def perturb(
@@ -240,6 +247,7 @@ def simulate(
     scale: Union[float, None] = None,
     seed: Union[int, None] = None,
     threads: Union[int, None] = None,
+    progress: _Progress = None,
 ) -> dict[str, Any]:
     """Scans ``mesh`` with the virtual range scanner into the folder ``output``.
 

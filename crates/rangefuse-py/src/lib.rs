@@ -13,6 +13,7 @@
 //! - [`compare`] defines `rangefuse.compare` (surface distances and topology);
 //! - [`align`] defines `rangefuse.align` (registration refinement);
 //! - [`mesh_input`] converts the mesh arguments of both (paths, `Mesh`, arrays);
+//! - [`progress`] forwards progress reports to a Python callable or tqdm bars;
 //! - [`arrays`] copies Rust arrays into numpy arrays.
 
 #![warn(missing_docs)]
@@ -25,6 +26,7 @@ pub mod compare;
 pub mod errors;
 pub mod load;
 pub mod mesh_input;
+pub mod progress;
 pub mod range_map;
 pub mod reconstruct;
 pub mod scan_set;

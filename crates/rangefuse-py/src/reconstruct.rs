@@ -13,10 +13,10 @@ use rangefuse::pipeline::{
     reconstruct as core_reconstruct, AdaptiveSupport, ReconstructError, ReconstructParams,
     VoxelSize, WeightUse,
 };
-use rangefuse::NoProgress;
 
 use crate::arrays;
 use crate::errors;
+use crate::progress::{with_progress, PyProgress};
 use crate::scan_set::PyScanSet;
 
 /// A triangle mesh: `vertices` float64 `(n, 3)` world coordinates, `faces` uint32
@@ -133,13 +133,14 @@ impl PyMesh {
 /// with `sigma_r` (0.5, multiples of the support radius), `sigma_n` (0.75) and
 /// `rimls_iterations` (4); `extractor` (`"mc"` or `"emc"`, Extended Marching Cubes,
 /// Kobbelt et al. 2001) with `feature_angle` (30 degrees). Both in-core only.
+/// `progress` (True: tqdm bars; or a callable receiving `(stage, done, total)`).
 /// Raises `ParameterError` for out-of-range parameters.
 #[pyfunction]
 #[pyo3(signature = (scanset, *, voxel = None, resolution = None, smoothing = None, operator = "surfel",
     weights = "all", min_quality = None, support = None, adaptive = false, kappa = None,
     max_support = None, misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
     misalign_iterations = None, threads = None, extractor = "mc", feature_angle = None,
-    sigma_r = None, sigma_n = None, rimls_iterations = None))]
+    sigma_r = None, sigma_n = None, rimls_iterations = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct(
     py: Python<'_>,
@@ -164,6 +165,7 @@ pub fn reconstruct(
     sigma_r: Option<f64>,
     sigma_n: Option<f64>,
     rimls_iterations: Option<usize>,
+    progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyMesh> {
     let mut p = ReconstructParams {
         operator: match operator {
@@ -266,15 +268,18 @@ pub fn reconstruct(
         ));
     }
     p.validate().map_err(|e| errors::parameter_error(py, &e))?;
+    let reporter = PyProgress::from_arg(py, progress)?;
     let set = Arc::clone(scanset.inner());
     let origin = set.origin;
-    let result = py.detach(move || {
-        let run = || core_reconstruct(&set, &p, &NoProgress);
-        match threads {
-            Some(n) => rangefuse::parallel::with_threads(n, run),
-            None => run(),
-        }
-    });
+    let result = py.detach(|| {
+        with_progress(&reporter, |bar| {
+            let run = || core_reconstruct(&set, &p, bar);
+            match threads {
+                Some(n) => rangefuse::parallel::with_threads(n, run),
+                None => run(),
+            }
+        })
+    })?;
     match result {
         Ok((mesh, _)) => Ok(PyMesh {
             mesh: Arc::new(mesh),

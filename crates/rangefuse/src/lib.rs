@@ -25,6 +25,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod random;
 pub mod register;
+pub mod render;
 pub mod scan;
 pub mod shapes;
 pub mod simulate;
