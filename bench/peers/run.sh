@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Side-by-side benchmark of rangefuse against pymeshlab (screened Poisson, APSS, RIMLS,
+# VCG, ball pivoting), Open3D Poisson and PCL (MLS + marching cubes, Poisson) on five
+# cases. One command on a fresh machine:
+#
+#   bash bench/peers/run.sh                          # every case and tool, report on stdout
+#   bash bench/peers/run.sh --save                   # also bench/results/peers-<date>.md/.json
+#   bash bench/peers/run.sh --cases b,e --tools rangefuse,poisson8 --timeout 120
+#
+# Sets up bench/.venv-peers (pymeshlab, open3d, scipy from PyPI, and this repository's
+# rangefuse Python package), installs Debian's pcl-tools with apt-get when run as root
+# and it is missing (PCL rows are marked skipped otherwise), builds the rangefuse CLI in
+# release mode, then runs bench/peers/bench.py. Work files go to out/peers/.
+# Set RANGEFUSE_PEERS_REINSTALL=1 to rebuild the rangefuse Python package in the venv.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+for tool in cargo python3 /usr/bin/time; do
+  if ! command -v "$tool" >/dev/null 2>&1; then
+    echo "error: $tool not found" >&2
+    exit 1
+  fi
+done
+
+venv=bench/.venv-peers
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+pip="$venv/bin/python -m pip --disable-pip-version-check -q"
+$pip install "pymeshlab>=2023.12" "open3d>=0.18" scipy numpy "maturin>=1.9,<2"
+if ! "$venv/bin/python" -c "import rangefuse" 2>/dev/null || [ -n "${RANGEFUSE_PEERS_REINSTALL:-}" ]; then
+  echo "building the rangefuse Python package into $venv ..." >&2
+  $pip install --force-reinstall --no-deps .
+fi
+
+if ! command -v pcl_mls_smoothing >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    echo "installing pcl-tools with apt-get ..." >&2
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq pcl-tools) >&2 ||
+      echo "note: apt-get could not install pcl-tools; the PCL rows are skipped" >&2
+  else
+    echo "note: pcl-tools is not installed (needs root and apt-get); the PCL rows are skipped" >&2
+  fi
+fi
+
+cargo build --release --quiet -p rangefuse-cli
+exec "$venv/bin/python" bench/peers/bench.py "$@"
