@@ -53,13 +53,13 @@ if not os.path.exists(BUNNY_CONF):
 
 CASES = {
     "a": "real Stanford bunny scans (10 range maps, bun.conf) against Stanford's bun_zipper.ply",
-    "b": "`rangefuse simulate` of bun_zipper.ply, 10 views, noise 1e-4 of the diagonal, "
+    "b": "`rangefuse simulate` of bun_zipper.ply, 10 views of 400 x 300, noise 1e-4 of the diagonal, "
          "per-view misalignment 0.2 deg and 0.002 of the diagonal (registered poses)",
     "c": "the samples of (b) at their true poses (no misalignment)",
     "d": "the paper's two shifted planes (section 6, case A): spacing 0.01, shift 0.01, "
          "right plane 1/3 denser, overlap x in [0.6, 1.0]; truth = ideal merge (linear ramp "
          "across the overlap)",
-    "e": "`rangefuse simulate` of a cube (edge 0.1), 10 views, default noise, true poses: sharp edges",
+    "e": "`rangefuse simulate` of a cube (edge 0.1), 10 views of 320 x 240, default noise, true poses: sharp edges",
 }
 
 
@@ -79,8 +79,12 @@ def run_timed(cmd, timeout, cwd=None, log_path=None):
     full = ["/usr/bin/time", "-f", "%e %M", "-o", tfile] + [str(c) for c in cmd]
     out = open(log_path, "w") if log_path else subprocess.DEVNULL
     t0 = time.perf_counter()
+    # OpenMP peers (pymeshlab's Poisson, PCL) spin-wait at their barriers by default: on
+    # a machine shared with other jobs this made pymeshlab's Poisson 25x slower with 2
+    # threads than with 1 (152 s vs 6 s on case d). Passive waiting is their best here.
+    env = dict(os.environ, OMP_WAIT_POLICY="PASSIVE")
     p = subprocess.Popen(full, cwd=cwd, stdout=out, stderr=subprocess.PIPE, text=True,
-                         start_new_session=True)
+                         start_new_session=True, env=env)
     try:
         _, err = p.communicate(timeout=timeout)
         status = "ok" if p.returncode == 0 else f"failed (exit {p.returncode})"
@@ -139,9 +143,12 @@ def prepare(case, work, py):
             # Diagonal of bun_zipper.ply's bounding box, for the 0.002 translation.
             diag = float(re.search(r"diagonal ([0-9.eE+-]+)", check([rf, "info", ZIPPER, "-q"])).group(1))
             check([rf, "simulate", ZIPPER, "-o", sim, "--views", "10", "--seed", "1",
+                   "--width", "400", "--height", "300",
                    "--rotation", "0.2", "--translation", f"{0.002 * diag:.6g}", "-q"])
         scans = os.path.join(sim, "scans.conf" if case == "b" else "true_poses.conf")
-        truth, threshold = os.path.join(sim, "truth.ply"), 1e-4
+        truth = os.path.join(sim, "truth.ply")
+        # (b): the injected misalignment (0.4 mm per axis) dwarfs the noise (21 um).
+        threshold = 5e-4 if case == "b" else 1e-4
     elif case == "d":
         check([py, os.path.join(HERE, "peer.py"), "planes", d])
         scans, truth, threshold = os.path.join(d, "planes.conf"), os.path.join(d, "truth.ply"), 0.0025
@@ -149,7 +156,8 @@ def prepare(case, work, py):
         sim = os.path.join(d, "sim")
         obj = os.path.join(d, "cube.obj")
         check([py, os.path.join(HERE, "peer.py"), "cube", obj, "0.1"])
-        check([rf, "simulate", obj, "-o", sim, "--views", "10", "--seed", "2", "-q"])
+        check([rf, "simulate", obj, "-o", sim, "--views", "10", "--seed", "2",
+               "--width", "320", "--height", "240", "-q"])
         scans, truth, threshold = os.path.join(sim, "true_poses.conf"), os.path.join(sim, "truth.ply"), 1e-4
     else:
         raise SystemExit(f"unknown case {case}")
@@ -380,6 +388,49 @@ def main():
     os.makedirs(a.work, exist_ok=True)
     start = time.time()
     load0 = loadavg()
+    def report():
+        total = time.time() - start
+        load1 = loadavg()
+        now = datetime.datetime.now(datetime.timezone.utc)
+        ver = versions(py)
+        cmd = "bash bench/peers/run.sh " + " ".join(sys.argv[1:])
+        head = [
+            "# Side-by-side benchmark: rangefuse and its peers",
+            "",
+            f"- date: {now:%Y-%m-%d %H:%M} UTC",
+            f"- machine: {machine()}",
+            f"- versions: " + ", ".join(f"{k} {v}" for k, v in ver.items()),
+            f"- commit: {subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=REPO, capture_output=True, text=True).stdout.strip()}",
+            f"- command: `{cmd.strip()}`",
+            f"- load average (1, 5, 15 min) before: {load0}, after: {load1}; total {total / 60:.1f} min",
+            f"- per-method time limit {a.timeout:.0f} s",
+            "",
+            "Every method runs as its own process (`/usr/bin/time`: wall time and peak resident memory of that "
+            "process, including reading its input and writing its mesh). PCL's time is the sum of its steps "
+            "(MLS, normal re-orientation, marching cubes), its memory the largest step; its VTK-to-PLY "
+            "conversion is not counted. The peers that take one cloud read the union of the aligned range "
+            "maps with the normals rangefuse uses (exported by `rangefuse.load`); VCG reads the range grids "
+            "triangulated in world space (edges longer than 4x the median grid edge dropped) as one mesh. "
+            "Scores: `rangefuse compare --json` against the ground truth (200,000 area-uniform samples "
+            "plus the vertices each way, exact point-to-triangle distances).",
+            "",
+        ]
+        body = []
+        for c in cases:
+            if "skipped" in c:
+                body += [f"### Case ({c['case']}): SKIPPED", "", c["skipped"], ""]
+        for c, rows in results:
+            body += [table(c, rows), ""]
+        text = "\n".join(head + body)
+        with open(os.path.join(a.work, "results.md"), "w") as f:
+            f.write(text)
+        data = {"date": now.isoformat(), "machine": machine(), "versions": ver, "command": cmd.strip(),
+                "loadavg_before": load0, "loadavg_after": load1, "total_s": total,
+                "cases": [{**{k: v for k, v in c.items()}, "rows": rows} for c, rows in results]}
+        with open(os.path.join(a.work, "results.json"), "w") as f:
+            json.dump(data, f, indent=1)
+        return text, now
+
     cases, results = [], []
     for case in a.cases.split(","):
         try:
@@ -399,46 +450,8 @@ def main():
             rows.append(r)
         cases.append(c)
         results.append((c, rows))
-    total = time.time() - start
-    load1 = loadavg()
-    now = datetime.datetime.now(datetime.timezone.utc)
-    ver = versions(py)
-    cmd = "bash bench/peers/run.sh " + " ".join(sys.argv[1:])
-    head = [
-        "# Side-by-side benchmark: rangefuse and its peers",
-        "",
-        f"- date: {now:%Y-%m-%d %H:%M} UTC",
-        f"- machine: {machine()}",
-        f"- versions: " + ", ".join(f"{k} {v}" for k, v in ver.items()),
-        f"- commit: {subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=REPO, capture_output=True, text=True).stdout.strip()}",
-        f"- command: `{cmd.strip()}`",
-        f"- load average (1, 5, 15 min) before: {load0}, after: {load1}; total {total / 60:.1f} min",
-        f"- per-method time limit {a.timeout:.0f} s",
-        "",
-        "Every method runs as its own process (`/usr/bin/time`: wall time and peak resident memory of that "
-        "process, including reading its input and writing its mesh). PCL's time is the sum of its steps "
-        "(MLS, normal re-orientation, marching cubes), its memory the largest step; its VTK-to-PLY "
-        "conversion is not counted. The peers that take one cloud read the union of the aligned range "
-        "maps with the normals rangefuse uses (exported by `rangefuse.load`); VCG reads the range grids "
-        "triangulated in world space (edges longer than 4x the median grid edge dropped) as one mesh. "
-        "Scores: `rangefuse compare --json` against the ground truth (200,000 area-uniform samples "
-        "plus the vertices each way, exact point-to-triangle distances).",
-        "",
-    ]
-    body = []
-    for c in cases:
-        if "skipped" in c:
-            body += [f"### Case ({c['case']}): SKIPPED", "", c["skipped"], ""]
-    for c, rows in results:
-        body += [table(c, rows), ""]
-    text = "\n".join(head + body)
-    with open(os.path.join(a.work, "results.md"), "w") as f:
-        f.write(text)
-    data = {"date": now.isoformat(), "machine": machine(), "versions": ver, "command": cmd.strip(),
-            "loadavg_before": load0, "loadavg_after": load1, "total_s": total,
-            "cases": [{**{k: v for k, v in c.items()}, "rows": rows} for c, rows in results]}
-    with open(os.path.join(a.work, "results.json"), "w") as f:
-        json.dump(data, f, indent=1)
+        report()  # partial results survive an interrupted run
+    text, now = report()
     if a.save:
         stem = os.path.join(REPO, "bench", "results", f"peers-{now:%Y-%m-%d}")
         shutil.copy(os.path.join(a.work, "results.md"), stem + ".md")
