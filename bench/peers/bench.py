@@ -163,7 +163,9 @@ def prepare(case, work, py):
         raise SystemExit(f"unknown case {case}")
     check([py, os.path.join(HERE, "peer.py"), "export", scans, d])
     info = check([rf, "info", scans, "-q"])
-    voxel = float(re.search(r"spacing\s+([0-9.eE+-]+)", info).group(1))
+    # The union's spacing (the last `spacing` line, "median over range maps"), which is
+    # the voxel `rangefuse reconstruct` uses by default; the first lines are per range map.
+    voxel = float(re.findall(r"spacing\s+([0-9.eE+-]+)", info)[-1])
     with open(os.path.join(d, "meta.json")) as f:
         meta = json.load(f)
     c = {"case": case, "dir": d, "scans": scans, "truth": truth, "threshold": threshold,
