@@ -77,7 +77,7 @@ def run_timed(cmd, timeout, cwd=None, log_path=None):
     peak KiB, tail of stderr); status is "ok", "timeout" or "failed (exit N)"."""
     tfile = os.path.join(cwd or "/tmp", f".time-{os.getpid()}-{time.monotonic_ns()}")
     full = ["/usr/bin/time", "-f", "%e %M", "-o", tfile] + [str(c) for c in cmd]
-    out = open(log_path, "w") if log_path else subprocess.DEVNULL
+    out = open(log_path, "a") if log_path else subprocess.DEVNULL
     t0 = time.perf_counter()
     # OpenMP peers (pymeshlab's Poisson, PCL) spin-wait at their barriers by default: on
     # a machine shared with other jobs this made pymeshlab's Poisson 25x slower with 2
@@ -251,6 +251,7 @@ def run_job(job, c, timeout, have_pcl):
         os.remove(out)
     wall, peak, core = 0.0, 0, None
     logs = os.path.join(c["dir"], "out", label.replace(" ", "_") + ".log")
+    open(logs, "w").close()  # every step of the method appends its output here
     for k, cmd in enumerate(steps):
         untimed = group == "pcl" and k == len(steps) - 1
         left = max(1.0, timeout - wall)
@@ -263,6 +264,9 @@ def run_job(job, c, timeout, have_pcl):
             r["time_s"], r["peak_mib"] = wall, peak / 1024
             return r
     r["time_s"], r["peak_mib"] = wall, peak / 1024
+    if not os.path.exists(out):
+        r["status"] = f"failed: no mesh written (see {os.path.relpath(logs, REPO)})"
+        return r
     side = out + ".json"
     if os.path.exists(side):
         with open(side) as f:
