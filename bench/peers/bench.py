@@ -29,6 +29,8 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 RANGEFUSE_CONFIGS = [
     ("rangefuse", []),
     ("rangefuse --adaptive", ["--adaptive"]),
+    ("rangefuse --align", ["--align"]),
+    ("rangefuse --operator rimls --extractor emc", ["--operator", "rimls", "--extractor", "emc"]),
 ]
 
 # Peers, in table order. Each is selected by its name or its group with --tools.
@@ -271,7 +273,8 @@ def run_job(job, c, timeout, have_pcl):
     if os.path.exists(side):
         with open(side) as f:
             r.update(json.load(f))
-    cmp = subprocess.run([rf_bin(), "compare", out, c["truth"], "--json", "-q",
+    # --vertices: measured from the vertices too, as the recorded tables were.
+    cmp = subprocess.run([rf_bin(), "compare", out, c["truth"], "--vertices", "--json", "-q",
                           "--threshold", str(c["threshold"])], capture_output=True, text=True)
     if cmp.returncode != 0:
         r["status"] = f"compare failed: {cmp.stderr.strip()[-200:]}"
