@@ -377,9 +377,11 @@ mod tests {
         (v, f)
     }
 
+    /// From the vertices too (exact extremes at the corners), unless a test says not.
     fn params(samples: usize, far: f64) -> CompareParams {
         CompareParams {
             samples,
+            vertices: true,
             far: Some(far),
             ..CompareParams::default()
         }
