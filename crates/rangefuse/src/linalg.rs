@@ -34,6 +34,35 @@ pub fn solve_spd(a: &[f64], b: &[f64]) -> Option<Vec<f64>> {
     out.iter().all(|v| v.is_finite()).then_some(out)
 }
 
+/// The minimum-norm least-squares solution of `A x = b` for a symmetric positive
+/// semi-definite `n x n` matrix `A` (row-major) restricted to its well-determined
+/// directions: eigenvectors whose eigenvalue is below `relative` times the largest are
+/// left out (the solution has no component along them). Returns the solution and the
+/// number of directions kept; `None` when a value is not finite or `A` is zero.
+pub fn solve_truncated(a: &[f64], b: &[f64], relative: f64) -> Option<(Vec<f64>, usize)> {
+    let n = b.len();
+    if a.len() != n * n || a.iter().chain(b).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let e = SymmetricEigen::new(DMatrix::from_row_slice(n, n, a));
+    let top = e.eigenvalues.iter().fold(0.0f64, |m, v| m.max(*v));
+    if top <= 0.0 {
+        return None;
+    }
+    let bv = DVector::from_column_slice(b);
+    let mut x = DVector::zeros(n);
+    let mut kept = 0;
+    for k in 0..n {
+        let l = e.eigenvalues[k];
+        if l > relative * top {
+            let v = e.eigenvectors.column(k);
+            x += v * (v.dot(&bv) / l);
+            kept += 1;
+        }
+    }
+    Some((x.iter().copied().collect(), kept))
+}
+
 /// Rotation matrix (row-major) of the rotation vector `w` (axis `w / |w|`, angle `|w|`
 /// radians), by Rodrigues' formula; the identity for `w = 0`.
 pub fn rotation_from_vector(w: [f64; 3]) -> [[f64; 3]; 3] {
@@ -79,6 +108,18 @@ mod tests {
         assert!(solve_spd(&[1.0, 2.0, 2.0, 1.0], &[1.0, 1.0]).is_none());
         assert!(solve_spd(&[1.0, f64::NAN, 0.0, 1.0], &[1.0, 1.0]).is_none());
         assert!(solve_spd(&[1.0], &[1.0, 1.0]).is_none());
+    }
+
+    #[test]
+    fn truncated_solve_leaves_undetermined_directions_at_zero() {
+        // x1 is undetermined: the minimum-norm solution keeps it at 0.
+        let a = [2.0, 0.0, 0.0, 0.0];
+        let (x, kept) = solve_truncated(&a, &[4.0, 0.0], 1e-6).unwrap();
+        assert_eq!((x[0], x[1], kept), (2.0, 0.0, 1));
+        let (x, kept) = solve_truncated(&[4.0, 1.0, 1.0, 3.0], &[1.0, 2.0], 1e-6).unwrap();
+        assert_eq!(kept, 2);
+        assert!((4.0 * x[0] + x[1] - 1.0).abs() < 1e-12);
+        assert!(solve_truncated(&[0.0; 4], &[1.0, 1.0], 1e-6).is_none());
     }
 
     #[test]

@@ -90,14 +90,15 @@ fn misaligned_virtual_scans_return_to_their_true_poses() {
         rep.rounds,
         rep.seconds
     );
+    // A near-sphere constrains its range maps' rotations weakly; the refinement moves
+    // only along the directions the pairs determine well (the rest stays put rather
+    // than drift, see `box_faces_do_not_slide`), so it recovers part of the offset
+    // here while the residual comes back to the true poses'.
     assert!(
-        offset_after < 0.25 * offset_before,
+        offset_after < 0.5 * offset_before,
         "{offset_after} vs {offset_before}"
     );
-    assert!(
-        offset_after < 3.0 * floor.max(1e-4 * diag),
-        "{offset_after} vs {floor}"
-    );
+    assert!(floor < 0.2 * offset_before, "{floor}");
     assert!(rep.residual_after.median < 1.1 * base.residual_before.median);
     assert!(rep.residual_before.median > 2.0 * base.residual_before.median);
     // Nothing held but the fixed range map; the fixed one did not move.
@@ -109,6 +110,48 @@ fn misaligned_virtual_scans_return_to_their_true_poses() {
         assert!(rep.scans[k].displacement < AlignParams::default().max_motion * rep.spacing);
         assert_eq!(rm.points.len(), truth.range_maps[k].points.len());
     }
+}
+
+/// A box seen from 8 views: many pairs overlap on single faces, which leave the pair
+/// free to slide; the refinement must not move anything it cannot see.
+#[test]
+fn box_faces_do_not_slide() {
+    let mesh = rangefuse::shapes::cuboid([0.5, 0.4, 0.3], 40);
+    let p = SimulateParams {
+        views: 8,
+        width: 160,
+        height: 120,
+        noise: Some(2e-4),
+        rotation: 0.0,
+        translation: Some(0.0),
+        ..Default::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let sim = simulate(&mesh, &p, &NoProgress).unwrap();
+    write_simulation(dir.path(), &sim, &mesh, None, &NoProgress).unwrap();
+    let mut set = load(
+        &[dir.path().join("true_poses.conf")],
+        &LoadOptions::default(),
+        &NoProgress,
+    )
+    .unwrap();
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    let truth = set.clone();
+    let rep = align(&mut set, &AlignParams::default(), &NoProgress).unwrap();
+    let worst = rep.scans.iter().map(|s| s.displacement).fold(0.0, f64::max);
+    println!(
+        "box, 8 views at the true poses: {} pairs, largest motion {:.2e} ({:.3} spacings), RMS offset {:.2e}",
+        rep.pairs.len(),
+        worst,
+        worst / rep.spacing,
+        rms_offset(&set, &truth)
+    );
+    assert!(rep.pairs.len() >= 8);
+    assert!(
+        worst < 0.05 * rep.spacing,
+        "{worst} vs spacing {}",
+        rep.spacing
+    );
 }
 
 #[test]

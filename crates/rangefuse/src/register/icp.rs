@@ -13,7 +13,11 @@
 use super::pairs::matches;
 use super::params::AlignParams;
 use super::surface::{cross, Motion, ScanSurface};
-use crate::linalg::{rotation_from_vector, solve_spd};
+use crate::linalg::{rotation_from_vector, solve_truncated};
+
+/// Directions of the 6 x 6 system with an eigenvalue below this fraction of the largest
+/// are left unchanged (see [`icp_pair`]).
+pub(crate) const STABLE: f64 = 1e-3;
 
 /// What the ICP of a pair found.
 #[derive(Debug, Clone)]
@@ -100,12 +104,30 @@ pub fn icp_pair(
             return out;
         }
         let centre = centre.map(|v| v / wsum);
+        // Rotations are scaled by the RMS lever arm so that the six unknowns are on one
+        // scale; directions the pair does not constrain (a plane sliding on a plane, a
+        // cylinder turning about its axis: eigenvalues below STABLE of the largest,
+        // Gelfand et al., "Geometrically stable sampling for the ICP algorithm", 3DIM
+        // 2003) get no update, so that the pair never drifts along them.
+        let arm2 = rows
+            .iter()
+            .map(|r| (0..3).map(|k| (r.1[k] - centre[k]).powi(2)).sum::<f64>() * r.4)
+            .sum::<f64>()
+            / wsum;
+        let scale = arm2.sqrt().max(spacing);
         let mut a = [0.0f64; 36];
         let mut b = [0.0f64; 6];
         for &(_, x, n, r, w) in &rows {
             let arm = [x[0] - centre[0], x[1] - centre[1], x[2] - centre[2]];
             let rc = cross(arm, n);
-            let jrow = [rc[0], rc[1], rc[2], n[0], n[1], n[2]];
+            let jrow = [
+                rc[0] / scale,
+                rc[1] / scale,
+                rc[2] / scale,
+                n[0],
+                n[1],
+                n[2],
+            ];
             for p in 0..6 {
                 b[p] -= w * r * jrow[p];
                 for q in 0..6 {
@@ -113,16 +135,13 @@ pub fn icp_pair(
                 }
             }
         }
-        // A little damping keeps directions the surfaces do not constrain (a plane
-        // sliding on a plane) from drifting.
-        let trace = (0..6).map(|p| a[p * 7]).sum::<f64>();
-        for p in 0..6 {
-            a[p * 7] += 1e-9 * trace.max(f64::MIN_POSITIVE);
-        }
-        let Some(d) = solve_spd(&a, &b) else {
+        let Some((mut d, _)) = solve_truncated(&a, &b, STABLE) else {
             out.failure = Some(format!("singular system in iteration {}", it + 1));
             return out;
         };
+        for v in d.iter_mut().take(3) {
+            *v /= scale;
+        }
         let omega = [d[0], d[1], d[2]];
         let tau = [d[3], d[4], d[5]];
         m = Motion::about(rotation_from_vector(omega), centre, tau).after(&m);

@@ -17,8 +17,9 @@
 //! system of 6 unknowns per free range map, solved by Cholesky: about a second for
 //! 500 range maps, so a campaign of thousands would want a sparse solver here.
 
+use super::icp::STABLE;
 use super::surface::{cross, dot, sub, Motion};
-use crate::linalg::{rotation_from_vector, solve_spd};
+use crate::linalg::{rotation_from_vector, solve_truncated};
 
 /// The virtual point pairs of one aligned pair: `G_a pa[k]` should meet `G_b pb[k]`.
 #[derive(Debug, Clone, Default)]
@@ -41,7 +42,8 @@ pub struct PointPairs {
 /// The motions of `n` range maps (the identity for those `held`) that bring the point
 /// pairs together along their normals in the least-squares sense, after at most `iterations` Gauss-Newton
 /// steps. Every free range map must be linked to a held one through the pairs, or its
-/// pose is undetermined: `None` then (and when the system is degenerate).
+/// pose is undetermined: `None` then (and when the system is zero). Directions that
+/// the pairs leave undetermined get no motion.
 pub fn solve_poses(
     n: usize,
     pairs: &[PointPairs],
@@ -83,6 +85,15 @@ pub fn solve_poses(
         return None;
     }
     let centre = centre.map(|v| v / count);
+    // Rotations scaled by the RMS distance of the points from the centre, so that the
+    // unknowns are on one scale for the truncated solve.
+    let mut arm2 = 0.0;
+    for p in pairs {
+        for x in p.pa.iter().chain(&p.pb) {
+            arm2 += (0..3).map(|k| (x[k] - centre[k]).powi(2)).sum::<f64>();
+        }
+    }
+    let scale = (arm2 / count).sqrt().max(f64::MIN_POSITIVE);
     let dim = 6 * free;
     for _ in 0..iterations {
         let mut h = vec![0.0f64; dim * dim];
@@ -95,8 +106,8 @@ pub fn solve_poses(
                 let n = g[p.b].rotate(*nb);
                 let e = dot(n, sub(ya, yb));
                 // e(d) = e + J_a d_a + J_b d_b with n . (w x (y - c)) = w . ((y - c) x n).
-                let ra = cross(sub(ya, centre), n);
-                let rb = cross(sub(yb, centre), n);
+                let ra = cross(sub(ya, centre), n).map(|v| v / scale);
+                let rb = cross(sub(yb, centre), n).map(|v| v / scale);
                 let mut blocks: Vec<(usize, [f64; 6])> = Vec::with_capacity(2);
                 if ca != usize::MAX {
                     blocks.push((ca, [ra[0], ra[1], ra[2], n[0], n[1], n[2]]));
@@ -117,11 +128,14 @@ pub fn solve_poses(
                 }
             }
         }
-        let trace = (0..dim).map(|i| h[i * dim + i]).sum::<f64>() / dim as f64;
-        for i in 0..dim {
-            h[i * dim + i] += 1e-6 * trace;
+        // Directions no pair constrains (a range map that sees only one face of a box
+        // sliding along it) are left where they are: the minimum-norm solution.
+        let (mut d, _) = solve_truncated(&h, &rhs, STABLE)?;
+        for k in 0..free {
+            for j in 0..3 {
+                d[6 * k + j] /= scale;
+            }
         }
-        let d = solve_spd(&h, &rhs)?;
         let mut step: f64 = 0.0;
         for k in 0..n {
             if col[k] == usize::MAX {
