@@ -12,19 +12,24 @@ use rangefuse::{load, parallel, LoadOptions, NoProgress, ScanSet};
 /// A noisy virtual campaign of a bumpy sphere from `views` views, loaded at its true
 /// poses.
 fn campaign(views: usize) -> ScanSet {
-    let mesh = bumpy_sphere(120, 240);
+    scanned(&bumpy_sphere(120, 240), views, 5e-4)
+}
+
+/// A noisy virtual campaign of `mesh` from `views` views of 160 x 120 (range noise
+/// `noise`), loaded at its true poses with normals.
+fn scanned(mesh: &rangefuse::io::MeshData, views: usize, noise: f64) -> ScanSet {
     let p = SimulateParams {
         views,
         width: 160,
         height: 120,
-        noise: Some(5e-4),
+        noise: Some(noise),
         rotation: 0.0,
         translation: Some(0.0),
         ..Default::default()
     };
     let dir = tempfile::tempdir().unwrap();
-    let sim = simulate(&mesh, &p, &NoProgress).unwrap();
-    write_simulation(dir.path(), &sim, &mesh, None, &NoProgress).unwrap();
+    let sim = simulate(mesh, &p, &NoProgress).unwrap();
+    write_simulation(dir.path(), &sim, mesh, None, &NoProgress).unwrap();
     let mut set = load(
         &[dir.path().join("true_poses.conf")],
         &LoadOptions::default(),
@@ -116,26 +121,7 @@ fn misaligned_virtual_scans_return_to_their_true_poses() {
 /// free to slide; the refinement must not move anything it cannot see.
 #[test]
 fn box_faces_do_not_slide() {
-    let mesh = rangefuse::shapes::cuboid([0.5, 0.4, 0.3], 40);
-    let p = SimulateParams {
-        views: 8,
-        width: 160,
-        height: 120,
-        noise: Some(2e-4),
-        rotation: 0.0,
-        translation: Some(0.0),
-        ..Default::default()
-    };
-    let dir = tempfile::tempdir().unwrap();
-    let sim = simulate(&mesh, &p, &NoProgress).unwrap();
-    write_simulation(dir.path(), &sim, &mesh, None, &NoProgress).unwrap();
-    let mut set = load(
-        &[dir.path().join("true_poses.conf")],
-        &LoadOptions::default(),
-        &NoProgress,
-    )
-    .unwrap();
-    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    let mut set = scanned(&rangefuse::shapes::cuboid([0.5, 0.4, 0.3], 40), 8, 2e-4);
     let truth = set.clone();
     let rep = align(&mut set, &AlignParams::default(), &NoProgress).unwrap();
     let worst = rep.scans.iter().map(|s| s.displacement).fold(0.0, f64::max);
