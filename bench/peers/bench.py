@@ -3,7 +3,7 @@ pick instead (pymeshlab, Open3D, PCL), on five cases, every tool run as its own 
 
 Run through bench/peers/run.sh (which sets up the environment); see bench/README.md.
 
-  run.sh [--cases a,b,c,d,e] [--tools rangefuse,poisson8,...] [--timeout 300] [--save]
+  run.sh [--cases a,b,c,d,e] [--tools rangefuse,poisson8,...] [--timeout 120] [--save]
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ CASES = {
     "d": "the paper's two shifted planes (section 6, case A): spacing 0.01, shift 0.01, "
          "right plane 1/3 denser, overlap x in [0.6, 1.0]; truth = ideal merge (linear ramp "
          "across the overlap)",
-    "e": "`rangefuse simulate` of a cube (edge 0.1), 10 views of 320 x 240, default noise, true poses: sharp edges",
+    "e": "`rangefuse simulate` of a cube (edge 0.1), 6 views of 320 x 240, default noise, true poses: sharp edges",
 }
 
 
@@ -158,7 +158,7 @@ def prepare(case, work, py):
         sim = os.path.join(d, "sim")
         obj = os.path.join(d, "cube.obj")
         check([py, os.path.join(HERE, "peer.py"), "cube", obj, "0.1"])
-        check([rf, "simulate", obj, "-o", sim, "--views", "10", "--seed", "2",
+        check([rf, "simulate", obj, "-o", sim, "--views", "6", "--seed", "2",
                "--width", "320", "--height", "240", "-q"])
         scans, truth, threshold = os.path.join(sim, "true_poses.conf"), os.path.join(sim, "truth.ply"), 1e-4
     else:
@@ -384,7 +384,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cases", default="a,b,c,d,e")
     ap.add_argument("--tools", default="", help="names or groups (rangefuse, pymeshlab, open3d, pcl, poisson8, ...)")
-    ap.add_argument("--timeout", type=float, default=300.0, help="per method and case, seconds")
+    ap.add_argument("--timeout", type=float, default=120.0, help="per method and case, seconds")
     ap.add_argument("--work", default=os.path.join(REPO, "out", "peers"))
     ap.add_argument("--save", action="store_true", help="also write bench/results/peers-<date>.md/.json")
     a = ap.parse_args()

@@ -5,6 +5,7 @@
 #
 #   bash bench/peers/run.sh                          # every case and tool, report on stdout
 #   bash bench/peers/run.sh --save                   # also bench/results/peers-<date>.md/.json
+#                                                    # and the error maps in bench/results/peers-images/
 #   bash bench/peers/run.sh --cases b,e --tools rangefuse,poisson8 --timeout 120
 #
 # Sets up bench/.venv-peers (pymeshlab, open3d, scipy from PyPI, and this repository's
@@ -44,4 +45,12 @@ if ! command -v pcl_mls_smoothing >/dev/null 2>&1; then
 fi
 
 cargo build --release --quiet -p rangefuse-cli
-exec "$venv/bin/python" bench/peers/bench.py "$@"
+"$venv/bin/python" bench/peers/bench.py "$@"
+# With --save, the error maps of the README (bench/results/peers-images/): per case the
+# most accurate rangefuse mesh and the most accurate peer's, coloured by distance to the
+# ground truth.
+for arg in "$@"; do
+  if [ "$arg" = --save ]; then
+    "$venv/bin/python" bench/peers/pictures.py
+  fi
+done

@@ -410,6 +410,11 @@ pub struct CompareArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Also write the mesh as PLY with a float vertex property `distance`: the distance
+    /// of each vertex to the reference surface (an error map for `rangefuse render
+    /// --attribute distance`).
+    #[arg(long, value_name = "PLY")]
+    pub distances: Option<PathBuf>,
 }
 
 /// MLS operator.

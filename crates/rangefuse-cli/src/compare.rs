@@ -3,8 +3,11 @@
 use std::io::Write;
 
 use anyhow::{bail, Context, Result};
-use rangefuse::io::read_mesh;
-use rangefuse::metrics::{compare_meshes, CompareParams, DistanceStats, MeshComparison};
+use rangefuse::io::ply::{write_ply, Encoding, PlyOutput, Positions};
+use rangefuse::io::{read_mesh, MeshData};
+use rangefuse::metrics::{
+    compare_meshes, CompareParams, DistanceStats, MeshComparison, MeshDistance,
+};
 
 use crate::args::{Cli, CompareArgs};
 use crate::progress::Bars;
@@ -49,6 +52,9 @@ pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
             compare_meshes(&mesh, &reference, &params, &bars)
         })
         .with_context(|| format!("{} vs {}", a.mesh.display(), a.reference.display()))?;
+    if let Some(path) = &a.distances {
+        timings.time("distance map", || write_distances(path, &mesh, &reference))?;
+    }
     if a.json {
         writeln!(out, "{}", r.to_json().pretty())?;
     } else {
@@ -57,6 +63,23 @@ pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
     if !cli.quiet {
         timings.print(err)?;
     }
+    Ok(())
+}
+
+/// Writes `mesh` to `path` with the distance of each vertex to `reference` as the float
+/// vertex property `distance` (f64 positions, so that georeferenced meshes keep theirs).
+fn write_distances(path: &std::path::Path, mesh: &MeshData, reference: &MeshData) -> Result<()> {
+    let surface = MeshDistance::new(reference)
+        .with_context(|| format!("{}: the reference", path.display()))?;
+    let d: Vec<f32> = surface
+        .distances(&mesh.vertices)
+        .into_iter()
+        .map(|x| x as f32)
+        .collect();
+    let mut ply = PlyOutput::points(Positions::F64(&mesh.vertices));
+    ply.scalars.push(("distance", &d));
+    ply.faces = &mesh.faces;
+    write_ply(path, &ply, Encoding::BinaryLittleEndian)?;
     Ok(())
 }
 

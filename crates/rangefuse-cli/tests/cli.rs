@@ -643,6 +643,57 @@ fn simulate_writes_a_campaign_that_compare_scores() {
 }
 
 #[test]
+fn compare_writes_a_distance_map_of_the_mesh() {
+    // Two concentric icospheres, radii 0.06 and 0.05: every vertex of the outer one is
+    // 0.01 from the inner one, up to the inner one's facets (sag under 4e-5 here).
+    let dir = tempfile::tempdir().unwrap();
+    let (outer, inner) = (dir.path().join("outer.obj"), dir.path().join("inner.obj"));
+    sphere_obj(&outer, 4, 0.06);
+    sphere_obj(&inner, 4, 0.05);
+    let map = dir.path().join("map.ply");
+    let (code, _, err) = run(&[
+        "compare",
+        outer.to_str().unwrap(),
+        inner.to_str().unwrap(),
+        "--samples",
+        "1000",
+        "--distances",
+        map.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let ply = rangefuse::io::ply::read_ply_with(&map, &["distance"]).unwrap();
+    let m = rangefuse::shapes::icosphere(4, 0.06);
+    assert_eq!(
+        (ply.points.len(), ply.faces.len()),
+        (m.vertices.len(), m.faces.len())
+    );
+    let d = &ply
+        .attributes
+        .iter()
+        .find(|(n, _)| n == "distance")
+        .unwrap()
+        .1;
+    assert_eq!(d.len(), m.vertices.len());
+    let worst = d.iter().map(|x| (x - 0.01).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 4e-5, "worst deviation from 0.01: {worst}");
+    // An unwritable map is one error line, exit 1, and no file.
+    let bad = dir.path().join("missing/map.ply");
+    let (code, _, err) = run(&[
+        "compare",
+        outer.to_str().unwrap(),
+        inner.to_str().unwrap(),
+        "--distances",
+        bad.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, 1);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("missing"), "{err}");
+    assert!(!bad.exists());
+}
+
+#[test]
 fn simulate_and_compare_refuse_bad_input_in_one_line() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.off");
