@@ -3,9 +3,10 @@
 //! bunny scans perturbed by a small rigid motion each, with fixed and adaptive support,
 //! against Stanford's own reconstruction (`bun_zipper.ply`).
 //!
-//! Run: `cargo run --release -p rangefuse --example misalignment [-- --quick]`
-//! (`--quick`: only the default adaptive setting). The bunny parts need `../shared/data`
-//! and are skipped without it.
+//! Run: `cargo run --release -p rangefuse --example misalignment [-- --quick] [--seeds 1,2,3]`
+//! (`--quick`: only the default adaptive setting; `--seeds`: the perturbation seeds, one
+//! perturbed campaign each, default 1). The bunny parts need `../shared/data` and are
+//! skipped without it.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -81,7 +82,19 @@ fn synthetic() -> ScanSet {
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let seeds: Vec<u64> = match args.iter().position(|a| a == "--seeds") {
+        Some(i) => args
+            .get(i + 1)
+            .map(|v| {
+                v.split(',')
+                    .map(|x| x.trim().parse().expect("--seeds: integers"))
+                    .collect()
+            })
+            .expect("--seeds needs a list, e.g. 1,2,3"),
+        None => vec![1],
+    };
     println!("threads: {}", parallel::current_threads());
     let params = MisalignParams::default();
     println!("measure parameters: {params:?}\n");
@@ -122,21 +135,31 @@ fn main() {
         percentiles(&m.flat())
     );
 
-    let motion = Perturbation {
-        rotation_deg: 0.2,
-        translation: 0.0003,
-        seed: 1,
-    };
-    let mut moved = set.clone();
-    perturb(&mut moved, &motion);
-    let m = misalignment(&moved, spacing, &params, &NoProgress).expect("measure");
-    println!(
-        "bunny perturbed ({} deg, {} mm, seed {}): m in mm: {}\n",
-        motion.rotation_deg,
-        motion.translation * 1e3,
-        motion.seed,
-        percentiles(&m.flat())
-    );
+    let mut campaigns = vec![("registered".to_string(), set.clone())];
+    for &seed in &seeds {
+        let motion = Perturbation {
+            rotation_deg: 0.2,
+            translation: 0.0003,
+            seed,
+        };
+        let mut moved = set.clone();
+        perturb(&mut moved, &motion);
+        let m = misalignment(&moved, spacing, &params, &NoProgress).expect("measure");
+        println!(
+            "bunny perturbed ({} deg, {} mm, seed {}): m in mm: {}",
+            motion.rotation_deg,
+            motion.translation * 1e3,
+            motion.seed,
+            percentiles(&m.flat())
+        );
+        let label = if seeds.len() == 1 {
+            "perturbed".to_string()
+        } else {
+            format!("perturbed, seed {seed}")
+        };
+        campaigns.push((label, moved));
+    }
+    println!();
 
     let reference = rangefuse::io::ply::read_ply(&zipper).expect("reference");
     let comparer = Comparer::new(
@@ -172,7 +195,7 @@ fn main() {
     println!("distances in mm against bun_zipper; far05 = our vertices farther than 0.5 mm\n");
     println!("| data | support | time s | triangles | widened | acc median | acc p95 | comp p95 | chamfer | far05 |");
     println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for (data, s) in [("registered", &set), ("perturbed", &moved)] {
+    for (data, s) in &campaigns {
         for (label, adaptive) in &settings {
             if data == "registered" && label.starts_with("adaptive kappa") {
                 continue;
