@@ -386,7 +386,7 @@ def main():
     ap.add_argument("--tools", default="", help="names or groups (rangefuse, pymeshlab, open3d, pcl, poisson8, ...)")
     ap.add_argument("--timeout", type=float, default=120.0, help="per method and case, seconds")
     ap.add_argument("--work", default=os.path.join(REPO, "out", "peers"))
-    ap.add_argument("--save", action="store_true", help="also write bench/results/peers-<date>.md/.json")
+    ap.add_argument("--save", action="store_true", help="also write bench/results/peers.md/.json")
     a = ap.parse_args()
     py = sys.executable
     tools = set(t for t in a.tools.split(",") if t)
@@ -462,7 +462,8 @@ def main():
         report()  # partial results survive an interrupted run
     text, now = report()
     if a.save:
-        stem = os.path.join(REPO, "bench", "results", f"peers-{now:%Y-%m-%d}")
+        # The latest run (its date is inside); earlier runs are in the file's git history.
+        stem = os.path.join(REPO, "bench", "results", "peers")
         shutil.copy(os.path.join(a.work, "results.md"), stem + ".md")
         shutil.copy(os.path.join(a.work, "results.json"), stem + ".json")
         log(f"wrote {stem}.md and .json")

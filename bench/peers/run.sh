@@ -4,7 +4,7 @@
 # cases. One command on a fresh machine:
 #
 #   bash bench/peers/run.sh                          # every case and tool, report on stdout
-#   bash bench/peers/run.sh --save                   # also bench/results/peers-<date>.md/.json
+#   bash bench/peers/run.sh --save                   # also bench/results/peers.md/.json
 #                                                    # and the error maps in bench/results/peers-images/
 #   bash bench/peers/run.sh --cases b,e --tools rangefuse,poisson8 --timeout 120
 #
