@@ -1,24 +1,7 @@
 //! The `rangefuse` command line, driven through `run_with`.
 
-use std::path::PathBuf;
-
-fn repo() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    p.canonicalize().unwrap_or(p)
-}
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let mut out = Vec::new();
-    let mut err = Vec::new();
-    let mut all = vec!["rangefuse"];
-    all.extend_from_slice(args);
-    let code = rangefuse_cli::run_with(all, &mut out, &mut err);
-    (
-        code,
-        String::from_utf8(out).unwrap(),
-        String::from_utf8(err).unwrap(),
-    )
-}
+mod common;
+use common::{repo, run};
 
 #[test]
 fn info_on_the_demo_lists_ten_scans_and_the_union() {

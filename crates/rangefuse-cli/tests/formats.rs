@@ -8,18 +8,8 @@ use rangefuse::io::ply::{read_ply, write_points, Positions};
 use rangefuse::io::{las::write_las, mlp::mlp_text, ptx::ptx_text, write_e57};
 use rangefuse::Transform;
 
-fn run(args: &[&str]) -> (i32, String, String) {
-    let mut out = Vec::new();
-    let mut err = Vec::new();
-    let mut all = vec!["rangefuse"];
-    all.extend_from_slice(args);
-    let code = rangefuse_cli::run_with(all, &mut out, &mut err);
-    (
-        code,
-        String::from_utf8(out).unwrap(),
-        String::from_utf8(err).unwrap(),
-    )
-}
+mod common;
+use common::run;
 
 const RADIUS: f64 = 0.3;
 // Below the scanners: lists without a viewpoint (LAS, XYZ, PTS) get normals oriented

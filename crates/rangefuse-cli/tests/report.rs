@@ -7,18 +7,8 @@ use std::sync::OnceLock;
 
 use rangefuse::render::decode_png;
 
-fn run(args: &[&str]) -> (i32, String, String) {
-    let mut out = Vec::new();
-    let mut err = Vec::new();
-    let mut all = vec!["rangefuse"];
-    all.extend_from_slice(args);
-    let code = rangefuse_cli::run_with(all, &mut out, &mut err);
-    (
-        code,
-        String::from_utf8(out).unwrap(),
-        String::from_utf8(err).unwrap(),
-    )
-}
+mod common;
+use common::run;
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()

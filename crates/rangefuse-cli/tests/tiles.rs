@@ -1,26 +1,11 @@
 //! The tiled path through the command line: `reconstruct --memory-limit`, `plan`,
 //! `tile`, `merge`, a run killed and restarted, and the errors.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
-fn repo() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    p.canonicalize().unwrap_or(p)
-}
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let mut out = Vec::new();
-    let mut err = Vec::new();
-    let mut all = vec!["rangefuse"];
-    all.extend_from_slice(args);
-    let code = rangefuse_cli::run_with(all, &mut out, &mut err);
-    (
-        code,
-        String::from_utf8(out).unwrap(),
-        String::from_utf8(err).unwrap(),
-    )
-}
+mod common;
+use common::{repo, run};
 
 /// Two bunny scans (taken as aligned, which they are not: it does not matter here).
 fn scans() -> Vec<String> {
