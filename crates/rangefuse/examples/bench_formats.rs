@@ -39,6 +39,10 @@ use rangefuse::io::ptx::ptx_text;
 use rangefuse::io::{read_e57, read_las, read_ptx, read_xyz, write_e57, write_las};
 use rangefuse::{load, parallel, LoadOptions, NoProgress, Transform};
 
+#[path = "common/cpu.rs"]
+mod cpu;
+use cpu::CpuSnapshot;
+
 const USAGE: &str = "usage: bench_formats [--points N] [--runs N] [--dir DIR] [--only WORD]";
 
 fn main() -> ExitCode {
@@ -121,50 +125,6 @@ fn main() -> ExitCode {
         }
     }
     ExitCode::SUCCESS
-}
-
-/// CPU time counters of the machine and of this process (clock ticks).
-#[derive(Clone, Copy)]
-struct CpuSnapshot {
-    busy: u64,
-    total: u64,
-    own: u64,
-}
-
-impl CpuSnapshot {
-    fn take() -> Option<CpuSnapshot> {
-        let stat = std::fs::read_to_string("/proc/stat").ok()?;
-        let v: Vec<u64> = stat
-            .lines()
-            .next()?
-            .split_whitespace()
-            .skip(1)
-            .filter_map(|w| w.parse().ok())
-            .collect();
-        // user nice system idle iowait irq softirq steal ...
-        if v.len() < 8 {
-            return None;
-        }
-        let busy = v[0] + v[1] + v[2] + v[5] + v[6] + v[7];
-        let me = std::fs::read_to_string("/proc/self/stat").ok()?;
-        // utime and stime are fields 14 and 15 (after the command name, which may hold
-        // spaces).
-        let rest: Vec<&str> = me.rsplit_once(')')?.1.split_whitespace().collect();
-        let own = rest.get(11)?.parse::<u64>().ok()? + rest.get(12)?.parse::<u64>().ok()?;
-        Some(CpuSnapshot {
-            busy,
-            total: busy + v[3] + v[4],
-            own,
-        })
-    }
-
-    /// Share of the machine's CPU time used by other processes from `self` to `later`.
-    fn others_share(&self, later: &CpuSnapshot) -> Option<f64> {
-        let total = later.total.checked_sub(self.total)?;
-        let busy = later.busy.checked_sub(self.busy)?;
-        let own = later.own.checked_sub(self.own)?;
-        (total > 0).then(|| busy.saturating_sub(own) as f64 / total as f64)
-    }
 }
 
 /// Median wall time of `runs` calls after one warm-up call, and the mean CPU time of

@@ -40,6 +40,10 @@ use rangefuse::parallel;
 use rangefuse::spatial::{KdTree, KnnGraph};
 use rangefuse::{load, LoadOptions, NoProgress, ScanSet};
 
+#[path = "common/cpu.rs"]
+mod cpu;
+use cpu::CpuSnapshot;
+
 /// Neighbours per sample of the kNN graph (the figure, and `NormalParams::k`).
 const K: usize = 16;
 /// The union graph's goal on the 2-core reference machine, seconds.
@@ -234,51 +238,6 @@ fn quiet(retries: usize, time: &mut dyn FnMut() -> Stats) -> Stats {
         }
     }
     best
-}
-
-/// CPU time counters from `/proc` (Linux only): busy and total jiffies of all CPUs, and
-/// this process's own user + system jiffies.
-#[derive(Clone, Copy)]
-struct CpuSnapshot {
-    busy: u64,
-    total: u64,
-    own: u64,
-}
-
-impl CpuSnapshot {
-    fn take() -> Option<CpuSnapshot> {
-        let stat = std::fs::read_to_string("/proc/stat").ok()?;
-        let v: Vec<u64> = stat
-            .lines()
-            .next()?
-            .split_whitespace()
-            .skip(1)
-            .filter_map(|w| w.parse().ok())
-            .collect();
-        // user nice system idle iowait irq softirq steal ...
-        if v.len() < 8 {
-            return None;
-        }
-        let busy = v[0] + v[1] + v[2] + v[5] + v[6] + v[7];
-        let me = std::fs::read_to_string("/proc/self/stat").ok()?;
-        // The fields after the command name (which may hold spaces) start at field 3;
-        // utime and stime are fields 14 and 15.
-        let rest: Vec<&str> = me.rsplit_once(')')?.1.split_whitespace().collect();
-        let own = rest.get(11)?.parse::<u64>().ok()? + rest.get(12)?.parse::<u64>().ok()?;
-        Some(CpuSnapshot {
-            busy,
-            total: busy + v[3] + v[4],
-            own,
-        })
-    }
-
-    /// Share of the machine's CPU time used by other processes from `self` to `later`.
-    fn others_share(&self, later: &CpuSnapshot) -> Option<f64> {
-        let total = later.total.checked_sub(self.total)?;
-        let busy = later.busy.checked_sub(self.busy)?;
-        let own = later.own.checked_sub(self.own)?;
-        (total > 0).then(|| busy.saturating_sub(own) as f64 / total as f64)
-    }
 }
 
 /// Reads every file's bytes with a plain `BufReader::read_to_end`, files in parallel as
