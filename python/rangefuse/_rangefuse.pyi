@@ -270,6 +270,7 @@ def simulate(
     nothing) or ``OSError`` (the folder cannot be written). The GIL is released.
     """
 
+@overload
 def compare(
     mesh: _MeshArg,
     reference: _MeshArg,
@@ -279,6 +280,7 @@ def compare(
     threshold: Union[float, None] = None,
     seed: Union[int, None] = None,
     threads: Union[int, None] = None,
+    return_distances: Literal[False] = False,
 ) -> dict[str, Any]:
     """Scores ``mesh`` against ``reference`` (paths, ``Mesh`` objects or
     ``(vertices, faces)`` pairs, in the same frame), as ``rangefuse compare --json``.
@@ -291,9 +293,23 @@ def compare(
     ``non_manifold_edges``, ``components``, ``euler_characteristic``, ...), ``samples``,
     ``vertices``, ``seed``. Defaults: 200000 area-uniform samples per side
     (``vertices=True``: the mesh vertices too), threshold 1 % of
-    the diagonal. Raises ``ParameterError``, ``FormatError``, ``ScanNotFoundError``,
+    the diagonal. ``return_distances=True`` returns ``(dict, distances)``: the float64
+    distance of each vertex of ``mesh`` to ``reference``, an error map. Raises
+    ``ParameterError``, ``FormatError``, ``ScanNotFoundError``,
     ``UnsupportedInputError`` or ``SimulationError``. The GIL is released.
     """
+@overload
+def compare(
+    mesh: _MeshArg,
+    reference: _MeshArg,
+    *,
+    samples: Union[int, None] = None,
+    vertices: bool = False,
+    threshold: Union[float, None] = None,
+    seed: Union[int, None] = None,
+    threads: Union[int, None] = None,
+    return_distances: Literal[True],
+) -> tuple[dict[str, Any], NDArray[np.float64]]: ...
 
 @final
 class ScanSet:

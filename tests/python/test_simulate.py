@@ -149,6 +149,12 @@ def test_compare_self_scaled_and_reconstructed(tmp_path: Path) -> None:
         assert abs(big[side]["relative"]["mean"] - big[side]["mean"] / big["reference_diagonal"]) < 1e-15
     assert big["fscore"]["fscore"] == 0.0
     assert rangefuse.compare((v, f), (v * (1 + e), f), samples=5000, threshold=2 * e)["fscore"]["fscore"] == 1.0
+    # The error map: every vertex of the larger sphere lies e above a vertex of the
+    # smaller, inscribed polyhedron, whose nearest point it is.
+    report, d = rangefuse.compare((v * (1 + e), f), (v, f), samples=1000, return_distances=True)
+    assert d.dtype == np.float64 and d.shape == (len(v),)
+    assert report["topology"]["vertices"] == len(v)
+    assert float(np.abs(d - e).max()) < 1e-9, float(np.abs(d - e).max())
     with_vertices = rangefuse.compare((v, f), (v, f), samples=1000, vertices=True)
     assert with_vertices["accuracy"]["count"] == 1000 + len(v) and with_vertices["vertices"] is True
     assert same["accuracy"]["count"] == 20_000 and same["vertices"] is False

@@ -1,8 +1,9 @@
 //! `rangefuse.compare`: a mesh scored against a reference.
 
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
-use rangefuse::metrics::{compare_meshes, CompareParams, MetricsError};
+use pyo3::types::PyTuple;
+use pyo3::IntoPyObjectExt;
+use rangefuse::metrics::{compare_meshes, CompareParams, MeshDistance, MetricsError};
 use rangefuse::NoProgress;
 
 use crate::errors;
@@ -17,12 +18,13 @@ use crate::mesh_input::MeshInput;
 ///
 /// `samples` (200000), `vertices` (False: from the random points only, purely
 /// area-uniform; True: from the vertices too), `seed` (24301), `threads`. Returns a
-/// dict. Raises
+/// dict; with `return_distances=True`, `(dict, distances)`, the float64 distance of
+/// each vertex of `mesh` to `reference` (an error map). Raises
 /// `ParameterError` for out-of-range parameters, `FormatError` / `ScanNotFoundError` /
 /// `UnsupportedInputError` for a file that cannot be read, `SimulationError` when the
 /// reference has no triangle. The GIL is released.
 #[pyfunction]
-#[pyo3(signature = (mesh, reference, *, samples = None, vertices = false, threshold = None, seed = None, threads = None))]
+#[pyo3(signature = (mesh, reference, *, samples = None, vertices = false, threshold = None, seed = None, threads = None, return_distances = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn compare<'py>(
     py: Python<'py>,
@@ -33,7 +35,8 @@ pub fn compare<'py>(
     threshold: Option<f64>,
     seed: Option<u64>,
     threads: Option<usize>,
-) -> PyResult<Bound<'py, PyDict>> {
+    return_distances: bool,
+) -> PyResult<Bound<'py, PyAny>> {
     let a = MeshInput::extract(py, mesh, "mesh")?;
     let b = MeshInput::extract(py, reference, "reference")?;
     if let Some(t) = threshold {
@@ -69,14 +72,20 @@ pub fn compare<'py>(
             .unwrap_or_else(|| "reference".into()),
     );
     let result = py.detach(move || {
-        let run = || -> Result<String, Failure> {
+        let run = || -> Result<(String, Option<Vec<f64>>), Failure> {
             let (ma, mb) = rangefuse::parallel::join(|| a.into_mesh(), || b.into_mesh());
             let (ma, mb) = (ma.map_err(Failure::Load)?, mb.map_err(Failure::Load)?);
             if mb.faces.is_empty() {
                 return Err(Failure::Empty);
             }
             let r = compare_meshes(&ma, &mb, &params, &NoProgress).map_err(Failure::Metrics)?;
-            Ok(r.to_json().pretty())
+            let distances = if return_distances {
+                let surface = MeshDistance::new(&mb).map_err(Failure::Metrics)?;
+                Some(surface.distances(&ma.vertices))
+            } else {
+                None
+            };
+            Ok((r.to_json().pretty(), distances))
         };
         match threads {
             Some(n) => rangefuse::parallel::with_threads(n, run),
@@ -84,7 +93,12 @@ pub fn compare<'py>(
         }
     });
     match result {
-        Ok(text) => errors::json_dict(py, &text),
+        Ok((text, None)) => errors::json_dict(py, &text)?.into_bound_py_any(py),
+        Ok((text, Some(d))) => {
+            let dict = errors::json_dict(py, &text)?;
+            let d = crate::arrays::vector(py, &d);
+            PyTuple::new(py, [dict.into_any(), d.into_any()])?.into_bound_py_any(py)
+        }
         Err(Failure::Load(e)) => Err(errors::load_error(py, &e)),
         Err(Failure::Empty) => Err(errors::simulation_message(
             py,
