@@ -22,8 +22,13 @@ use rangefuse::shapes::cuboid;
 use rangefuse::simulate::{simulate, write_simulation, SimulateParams};
 use rangefuse::{load, parallel, LoadOptions, NoProgress, ScanSet};
 
-/// A simulated campaign of `mesh`: `views` views, noise `noise` of the diagonal.
+/// A simulated campaign of `mesh`: `views` views, noise `noise` of the diagonal, seed 7.
 fn campaign(mesh: &MeshData, views: usize, noise: f64) -> ScanSet {
+    campaign_seeded(mesh, views, noise, 7)
+}
+
+/// [`campaign`] with another seed of every random draw (noise, misalignment).
+fn campaign_seeded(mesh: &MeshData, views: usize, noise: f64, seed: u64) -> ScanSet {
     let lo = (0..3).map(|a| mesh.vertices.iter().map(|v| v[a]).fold(f64::MAX, f64::min));
     let hi = (0..3).map(|a| mesh.vertices.iter().map(|v| v[a]).fold(f64::MIN, f64::max));
     let diagonal = lo
@@ -36,7 +41,7 @@ fn campaign(mesh: &MeshData, views: usize, noise: f64) -> ScanSet {
         width: 200,
         height: 150,
         noise: Some(noise * diagonal),
-        seed: 7,
+        seed,
         ..Default::default()
     };
     let dir = tempfile::tempdir().unwrap();
@@ -66,9 +71,13 @@ fn world(set: &ScanSet, mesh: &TriMesh) -> MeshData {
     }
 }
 
+/// Both ways, from 50,000 random points per side and from every vertex: the truth's
+/// vertices are the cube's corners, where the largest distance is, so that the
+/// Hausdorff distance does not depend on whether a random point falls there.
 fn score(mesh: &MeshData, truth: &MeshData) -> MeshComparison {
     let p = CompareParams {
         samples: 50_000,
+        vertices: true,
         ..Default::default()
     };
     compare_meshes(mesh, truth, &p, &NoProgress).unwrap()
@@ -269,6 +278,65 @@ fn find<'a>(runs: &'a [Run], name: &str) -> &'a Run {
     runs.iter().find(|r| r.name == name).unwrap()
 }
 
+/// The unit cube's corner `c` (bit `a` of `c` set: coordinate `a` is +0.5).
+fn cube_corner(c: usize) -> [f64; 3] {
+    [0, 1, 2].map(|a| if c >> a & 1 == 1 { 0.5 } else { -0.5 })
+}
+
+/// Per corner of the unit cube: the distance from the true corner to `r`'s mesh, the
+/// nearest feature vertex (its distance and offset from the corner, in voxels), and
+/// the samples of `set` within two voxels of the corner (box) and how many of their
+/// normals are more than 15 degrees off their face's. Returns the largest corner
+/// distance.
+fn corner_report(set: &ScanSet, r: &Run) -> f64 {
+    let md = rangefuse::metrics::MeshDistance::new(&r.mesh).unwrap();
+    let v = r.report.voxel;
+    let features = features_of(r);
+    let mut worst = 0.0f64;
+    for c in 0..8 {
+        let p = cube_corner(c);
+        let d = md.distance(&p);
+        worst = worst.max(d);
+        let nearest = features
+            .iter()
+            .map(|&i| (sub(r.mesh.vertices[i], p), i))
+            .min_by(|x, y| dot(x.0, x.0).total_cmp(&dot(y.0, y.0)));
+        let what = match nearest {
+            Some((o, _)) => format!(
+                "nearest feature vertex {:.3} voxels away, offset {:?} voxels",
+                dot(o, o).sqrt() / v,
+                o.map(|x| (x / v * 100.0).round() / 100.0)
+            ),
+            None => "no feature vertex".to_string(),
+        };
+        let (mut near, mut off) = (0, 0);
+        for (x, n) in set
+            .range_maps
+            .iter()
+            .flat_map(|m| m.points.iter().zip(&m.normals))
+        {
+            let x = set.to_world(*x);
+            let e = sub(x, p);
+            if e.iter().all(|c| c.abs() <= 2.0 * v) {
+                near += 1;
+                // The sample's face: the corner's plane it is nearest to.
+                let a = (0..3)
+                    .min_by(|&i, &j| e[i].abs().total_cmp(&e[j].abs()))
+                    .unwrap_or(0);
+                if f64::from(n[a]) * p[a].signum() < 15f64.to_radians().cos() {
+                    off += 1;
+                }
+            }
+        }
+        println!(
+            "  {} corner {p:?}: {d:.5} to the mesh ({:.3} voxels); {what}; {near} samples within 2 voxels, {off} normals off by > 15 degrees",
+            r.name,
+            d / v
+        );
+    }
+    worst
+}
+
 #[test]
 fn cube_edges_stay_sharp() {
     let truth = cuboid([0.5; 3], 4);
@@ -278,6 +346,7 @@ fn cube_edges_stay_sharp() {
     let best = find(&runs, "emc + rimls");
     let ratio = best.cmp.comparison.hausdorff / base.cmp.comparison.hausdorff;
     println!("cube: hausdorff emc + rimls / mc + surfel = {ratio:.3} (goal 1/3)");
+    corner_report(&set, best);
     // The 12 edges as chains of feature vertices.
     let v = best.report.voxel;
     let features = features_of(best);
@@ -310,7 +379,7 @@ fn cube_edges_stay_sharp() {
     println!("cube: {crossings} self-intersecting triangle pairs with emc + rimls");
     assert_eq!(crossings, 0);
     assert!(best.rms < base.rms, "rms {} vs {}", best.rms, base.rms);
-    assert!(ratio <= 0.36, "{ratio}");
+    assert!(ratio <= 1.0 / 3.0, "{ratio}");
 }
 
 /// A prism over the convex polygon `poly` (counter-clockwise in xy), `z` in
@@ -475,4 +544,43 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
     let two = parallel::with_threads(2, || reconstruct(&set, &p, &NoProgress).unwrap());
     assert_eq!(one.0, two.0);
     assert!(one.1.features > 0);
+}
+
+/// The cube's acceptance ratio (Hausdorff emc + rimls / mc + surfel) on other seeds of
+/// the same campaign, printed (not asserted): that the fix is not fitted to seed 7.
+/// About a minute per seed; run with `--ignored --nocapture`.
+#[test]
+#[ignore]
+fn cube_hausdorff_ratio_over_seeds() {
+    let truth = cuboid([0.5; 3], 4);
+    for seed in [7, 1, 2, 3] {
+        let set = campaign_seeded(&truth, 6, 0.001, seed);
+        let mut h = Vec::new();
+        for (name, ex, robust) in [
+            ("mc + surfel", Extractor::MarchingCubes, false),
+            ("emc + rimls", Extractor::Extended, true),
+        ] {
+            let (mesh, report) = reconstruct(&set, &sharp(ex, robust), &NoProgress).unwrap();
+            let mesh = world(&set, &mesh);
+            let cmp = score(&mesh, &truth);
+            let rms = rms_to_truth(&mesh, &truth);
+            let run = Run {
+                name,
+                mesh,
+                report,
+                cmp,
+                rms,
+            };
+            let corners = corner_report(&set, &run);
+            println!(
+                "seed {seed} {name}: hausdorff {:.5}, rms {:.6}, worst corner {corners:.5}",
+                run.cmp.comparison.hausdorff, run.rms
+            );
+            h.push(run.cmp.comparison.hausdorff);
+        }
+        println!(
+            "seed {seed}: hausdorff emc + rimls / mc + surfel = {:.3}",
+            h[1] / h[0]
+        );
+    }
 }

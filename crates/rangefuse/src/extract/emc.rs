@@ -18,7 +18,25 @@
 //!    normal directions) keeps two singular values and `x` stays at `m` along the edge;
 //!    a corner keeps three. The point is clamped into the cell, a little inside its
 //!    faces.
-//! 3. The patch is replaced by the fan of triangles from the feature point to the edges
+//! 3. Corners from a block of cells. A corner's own cell often does not see it: near
+//!    a corner the field's normals at the crossings lean towards one face (on the
+//!    simulated cube, one corner cell had all three crossings' normals within 25
+//!    degrees of one face's), so that cell finds no feature, while the cells next to
+//!    it find the corner outside themselves and clamp it onto their faces, half a
+//!    cell off, or reject their fan. Kobbelt et al. note that a feature point may fall
+//!    into a neighbouring cell; here, every cell whose own planes met in a corner
+//!    (three singular values, whether or not its fan was used) proposes the point
+//!    where the tangent planes of all the crossings of the 3 by 3 by 3 cells around
+//!    it meet, solved by the same truncated SVD, reweighted three times with
+//!    `exp(-(r_j / (0.25 voxel))^2)` on each plane's residual `r_j` so that
+//!    crossings whose normal belongs to another face drop out. The cell holding that
+//!    point takes it when its own block agrees (the block around it meets in a corner
+//!    inside it); the point is the apex of the first of that cell and its neighbours
+//!    within `CORNER_REACH` (0.1 cells) of it whose fan is sound, where "sound" compares each
+//!    fan triangle with the patch's vector area (the normals at a corner's crossings
+//!    are the unreliable part). The runs of cells holding such corners are
+//!    triangulated again with them, so the output stays independent of threads.
+//! 4. The patch is replaced by the fan of triangles from the feature point to the edges
 //!    of its loop. The loop is the patch's boundary, so the neighbouring cells still
 //!    meet it edge for edge: the mesh stays welded and watertight. A point strictly
 //!    inside the (convex) cell sees the loop, which lies on the cell's faces, as a
@@ -26,7 +44,7 @@
 //!    face against their crossings' normals are not used (Marching Cubes' triangles are
 //!    kept), and cells with more than one patch keep Marching Cubes' triangles so that
 //!    two fans never share a cell.
-//! 4. Edge flips restore the feature lines (paper section 3.3): where two fan triangles
+//! 5. Edge flips restore the feature lines (paper section 3.3): where two fan triangles
 //!    `(f, a, b)` and `(g, b, a)` of neighbouring cells share a crossing edge `a b` and
 //!    both apexes `f`, `g` are feature points, the edge is flipped to `f g`, so the
 //!    mesh has edges along the feature instead of across it. A flip is made only when
@@ -108,6 +126,16 @@ impl EmcMesh {
 /// The field's unit normals at a list of positions (`#V by 3` in, `#V by 3` out).
 pub type NormalsAt<'a> = dyn Fn(&[[f32; 3]]) -> Vec<[f32; 3]> + Sync + 'a;
 
+/// Residual scale of the reweighted block fit of corners, in cells.
+const BLOCK_RESIDUAL: f64 = 0.25;
+
+/// Refits of the block fit of corners.
+const BLOCK_REFITS: usize = 3;
+
+/// A corner point may go to a neighbouring cell this close to it (in cells), clamped
+/// into that cell.
+const CORNER_REACH: f64 = 0.1;
+
 /// Flag bit of the ids of feature vertices (above the 98 bits of crossing ids).
 const FEATURE_BIT: VertexKey = 1 << 100;
 
@@ -143,15 +171,33 @@ pub fn extended_marching_cubes_from(
     cells.sort_unstable();
     cells.dedup();
     let runs: Vec<&[[i32; 3]]> = cells.chunks(CELLS_PER_TASK).collect();
-    let ctx = Context {
+    let mut ctx = Context {
         field,
         keys: &keys,
         positions: &mc.vertices,
         normals: &vertex_normals,
         cos_feature: params.feature_angle.to_radians().cos(),
         params,
+        corners: HashMap::new(),
     };
-    let parts = parallel::map_slice(&runs, |run| ctx.run(run));
+    let mut parts = parallel::map_slice(&runs, |run| ctx.run(run));
+    // Corners from the tangent planes of a block of cells (see the module docs): the
+    // runs holding a corner cell are made again with its corner point.
+    ctx.corners = ctx.block_corners(&cells, &parts);
+    if !ctx.corners.is_empty() {
+        let mut redo: Vec<usize> = ctx
+            .corners
+            .keys()
+            .filter_map(|c| cells.binary_search(c).ok())
+            .map(|i| i / CELLS_PER_TASK)
+            .collect();
+        redo.sort_unstable();
+        redo.dedup();
+        let again = parallel::map_slice(&redo, |&r| ctx.run(runs[r]));
+        for (r, part) in redo.into_iter().zip(again) {
+            parts[r] = part;
+        }
+    }
 
     let base = mc.vertices.len();
     let mut vertices = mc.vertices;
@@ -213,6 +259,9 @@ struct Feature {
 struct RunOut {
     faces: Vec<[Ref; 3]>,
     features: Vec<Feature>,
+    /// Cells whose own tangent planes meet in a corner (three singular values),
+    /// whether or not their fan was used.
+    corner_cells: Vec<[i32; 3]>,
 }
 
 struct Context<'a> {
@@ -222,6 +271,9 @@ struct Context<'a> {
     normals: &'a [[f32; 3]],
     cos_feature: f64,
     params: &'a EmcParams,
+    /// Corner points from [`Context::block_corners`], by cell (empty on the first
+    /// pass).
+    corners: HashMap<[i32; 3], [f64; 3]>,
 }
 
 impl Context<'_> {
@@ -229,6 +281,7 @@ impl Context<'_> {
         let mut out = RunOut {
             faces: Vec::new(),
             features: Vec::new(),
+            corner_cells: Vec::new(),
         };
         for &cell in cells {
             self.cell(cell, &mut out);
@@ -265,7 +318,12 @@ impl Context<'_> {
         }
         let patches = &case_patches()[case];
         if patches.len() == 1 {
-            if let Some((x, corner)) = self.feature(cell, &patches[0].ring, &vertex) {
+            let block = self
+                .corners
+                .get(&cell)
+                .and_then(|&x| self.corner_fan(cell, &patches[0].ring, &vertex, x));
+            let own = || self.feature(cell, &patches[0].ring, &vertex, &mut out.corner_cells);
+            if let Some((x, corner)) = block.or_else(own) {
                 let ring = distinct_ring(&patches[0].ring, &vertex);
                 let k = out.features.len() as u32;
                 out.features.push(Feature {
@@ -296,7 +354,13 @@ impl Context<'_> {
     /// The feature point of the patch bounded by `ring` (cube edges) in `cell`, and
     /// whether it is a corner; `None` when the patch holds no feature or the fan would
     /// not be sound.
-    fn feature(&self, cell: [i32; 3], ring: &[u8], vertex: &[u32; 12]) -> Option<([f32; 3], bool)> {
+    fn feature(
+        &self,
+        cell: [i32; 3],
+        ring: &[u8],
+        vertex: &[u32; 12],
+        corner_cells: &mut Vec<[i32; 3]>,
+    ) -> Option<([f32; 3], bool)> {
         let ring = distinct_ring(ring, vertex);
         if ring.len() < 3 {
             return None;
@@ -334,6 +398,64 @@ impl Context<'_> {
             return None;
         }
         let (x, rank) = tangent_plane_point(&p, &n, self.params.singular_threshold)?;
+        if rank == 3 {
+            corner_cells.push(cell);
+        }
+        let xf = self.fan_apex(cell, &p, &n, x, false)?;
+        Some((xf, rank == 3))
+    }
+
+    /// The positions and unit normals of the crossings `ring` (Marching Cubes
+    /// vertices); `None` when a normal is zero or not finite.
+    fn ring_planes(&self, ring: &[u32]) -> Option<(Vec<[f64; 3]>, Vec<[f64; 3]>)> {
+        let p: Vec<[f64; 3]> = ring
+            .iter()
+            .map(|&i| self.positions[i as usize].map(f64::from))
+            .collect();
+        let n: Vec<[f64; 3]> = ring
+            .iter()
+            .map(|&i| unit(self.normals[i as usize].map(f64::from)))
+            .collect::<Option<_>>()?;
+        Some((p, n))
+    }
+
+    /// The corner point `x` of [`Self::block_corners`] as the apex of the fan of the
+    /// patch bounded by `ring` in `cell`, when that fan is sound.
+    fn corner_fan(
+        &self,
+        cell: [i32; 3],
+        ring: &[u8],
+        vertex: &[u32; 12],
+        x: [f64; 3],
+    ) -> Option<([f32; 3], bool)> {
+        let ring = distinct_ring(ring, vertex);
+        let mut sorted = ring.clone();
+        sorted.sort_unstable();
+        if ring.len() < 3 || sorted.windows(2).any(|w| w[0] == w[1]) {
+            return None;
+        }
+        let (p, n) = self.ring_planes(&ring)?;
+        Some((self.fan_apex(cell, &p, &n, x, true)?, true))
+    }
+
+    /// `x` clamped into `cell`, a little inside its faces, as the apex of the fan to
+    /// the ring `p` (crossings, unit normals `n`): `None` when a fan triangle is
+    /// degenerate or faces against its crossings' normals, or with `by_area`, against
+    /// the loop's vector area (the sum of every triangulation's normals).
+    fn fan_apex(
+        &self,
+        cell: [i32; 3],
+        p: &[[f64; 3]],
+        n: &[[f64; 3]],
+        x: [f64; 3],
+        by_area: bool,
+    ) -> Option<[f32; 3]> {
+        let ring = p;
+        let mut area = [0.0f64; 3];
+        for j in 0..p.len() {
+            let t = cross(sub(p[j], p[0]), sub(p[(j + 1) % p.len()], p[0]));
+            area = [0, 1, 2].map(|a| area[a] + t[a]);
+        }
         // Into the cell, a little inside its faces.
         let v = self.field.voxel;
         let lo = super::lattice_point(self.field, cell);
@@ -349,13 +471,162 @@ impl Context<'_> {
             if l.is_nan() || l <= 1e-12 * v * v {
                 return None;
             }
-            let want = [0, 1, 2].map(|a| n[j][a] + n[k][a]);
+            let want = if by_area {
+                area
+            } else {
+                [0, 1, 2].map(|a| n[j][a] + n[k][a])
+            };
             if dot(t, want) <= 0.0 {
                 return None;
             }
         }
-        Some((xf, rank == 3))
+        Some(xf)
     }
+
+    /// The Marching Cubes vertices (indices) of the crossings of `cell`, when its
+    /// corners are defined and the crossings are vertices of the mesh.
+    fn crossings_of(&self, cell: [i32; 3], out: &mut Vec<u32>) {
+        let field = self.field;
+        let vals: [f32; 8] = std::array::from_fn(|c| field.value(offset(cell, CORNER_OFFSETS[c])));
+        if vals.iter().any(|v| v.is_nan()) {
+            return;
+        }
+        let case = (0..8).fold(0, |c, k| c | (usize::from(vals[k] < 0.0) << k));
+        let crossed = EDGE_TABLE[case];
+        for e in 0..12 {
+            if crossed >> e & 1 == 1 {
+                if let Ok(i) = self.keys.binary_search(&crossing(field, cell, e, &vals).0) {
+                    out.push(i as u32);
+                }
+            }
+        }
+    }
+
+    /// The least-squares intersection of the tangent planes of every crossing of the
+    /// 3 by 3 by 3 cells around `cell`, and the number of singular values kept.
+    fn block_point(&self, cell: [i32; 3]) -> Option<([f64; 3], usize)> {
+        let mut ids = Vec::with_capacity(64);
+        for d in 0..27 {
+            let o = [d % 3 - 1, d / 3 % 3 - 1, d / 9 - 1];
+            if let Some(c) = offset(cell, o) {
+                self.crossings_of(c, &mut ids);
+            }
+        }
+        ids.sort_unstable();
+        ids.dedup();
+        let (mut p, mut n) = (Vec::with_capacity(ids.len()), Vec::with_capacity(ids.len()));
+        for i in ids {
+            if let Some(u) = unit(self.normals[i as usize].map(f64::from)) {
+                p.push(self.positions[i as usize].map(f64::from));
+                n.push(u);
+            }
+        }
+        // Iteratively reweighted: planes far from the point (crossings whose normal
+        // belongs to another face of the corner) lose their weight.
+        let t = self.params.singular_threshold;
+        let mut w = vec![1.0; p.len()];
+        let mut x = weighted_tangent_plane_point(&p, &n, &w, t)?;
+        let s = BLOCK_RESIDUAL * self.field.voxel;
+        for _ in 0..BLOCK_REFITS {
+            for j in 0..p.len() {
+                let r = dot(n[j], sub(x.0, p[j])) / s;
+                w[j] = (-r * r).exp();
+            }
+            x = weighted_tangent_plane_point(&p, &n, &w, t)?;
+        }
+        Some(x)
+    }
+
+    /// Whether the fan from `x` over the one patch of `cell` is sound.
+    fn corner_fits(&self, cell: [i32; 3], x: [f64; 3]) -> bool {
+        let field = self.field;
+        let vals: [f32; 8] = std::array::from_fn(|c| field.value(offset(cell, CORNER_OFFSETS[c])));
+        if vals.iter().any(|v| v.is_nan()) {
+            return false;
+        }
+        let case = (0..8).fold(0, |c, k| c | (usize::from(vals[k] < 0.0) << k));
+        let crossed = EDGE_TABLE[case];
+        let patches = &case_patches()[case];
+        if crossed == 0 || patches.len() != 1 {
+            return false;
+        }
+        let mut vertex = [0u32; 12];
+        for (e, v) in vertex.iter_mut().enumerate() {
+            if crossed >> e & 1 == 1 {
+                *v = self.index(crossing(field, cell, e, &vals).0);
+            }
+        }
+        self.corner_fan(cell, &patches[0].ring, &vertex, x)
+            .is_some()
+    }
+
+    /// The cell of the lattice holding `x`.
+    fn cell_of(&self, x: [f64; 3]) -> Option<[i32; 3]> {
+        let f = self.field;
+        let c = [0, 1, 2].map(|a| ((x[a] - f.origin[a]) / f.voxel).floor());
+        c.iter()
+            .all(|v| v.abs() < f64::from(i32::MAX))
+            .then(|| c.map(|v| v as i32))
+    }
+
+    /// Corners whose point lies outside the cells that see them (see the module docs):
+    /// from every corner feature of the first pass (`parts`), the tangent planes of
+    /// the block of cells around it; where they meet in a corner (three singular
+    /// values) inside a cell of `cells` (sorted) whose own block agrees, that cell and
+    /// the point.
+    fn block_corners(&self, cells: &[[i32; 3]], parts: &[RunOut]) -> HashMap<[i32; 3], [f64; 3]> {
+        let mut candidates: Vec<[i32; 3]> = parts
+            .iter()
+            .flat_map(|p| p.corner_cells.iter().copied())
+            .filter_map(|c| match self.block_point(c) {
+                Some((x, 3)) => self.cell_of(x),
+                _ => None,
+            })
+            .filter(|c| cells.binary_search(c).is_ok())
+            .collect();
+        candidates.sort_unstable();
+        candidates.dedup();
+        let found = parallel::map_slice(&candidates, |&c| match self.block_point(c) {
+            Some((x, 3)) if self.cell_of(x) == Some(c) => Some((c, x)),
+            _ => None,
+        });
+        // The cell and its neighbours within `CORNER_REACH` of the point, in order: the
+        // first whose fan from the point is sound takes the corner.
+        let mut out = HashMap::new();
+        for (c, x) in found.into_iter().flatten() {
+            let v = self.field.voxel;
+            let mut tries = vec![c];
+            for d in 0..27 {
+                let o = [d % 3 - 1, d / 3 % 3 - 1, d / 9 - 1];
+                if o == [0, 0, 0] {
+                    continue;
+                }
+                if let Some(n) = offset(c, o) {
+                    let lo = super::lattice_point(self.field, n);
+                    let r = CORNER_REACH * v;
+                    if (0..3).all(|a| x[a] >= lo[a] - r && x[a] <= lo[a] + v + r) {
+                        tries.push(n);
+                    }
+                }
+            }
+            for n in tries {
+                if out.contains_key(&n) || cells.binary_search(&n).is_err() {
+                    continue;
+                }
+                if self.corner_fits(n, x) {
+                    out.insert(n, x);
+                    break;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// `v / |v|`, `None` when `v` is zero or not finite.
+fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
+    let l = dot(v, v).sqrt();
+    (l > 0.0 && l.is_finite()).then(|| v.map(|c| c / l))
 }
 
 /// The Marching Cubes vertices around a patch's loop, with consecutive repeats (two
@@ -383,26 +654,40 @@ pub fn tangent_plane_point(
     n: &[[f64; 3]],
     threshold: f64,
 ) -> Option<([f64; 3], usize)> {
-    if p.is_empty() || p.len() != n.len() {
+    weighted_tangent_plane_point(p, n, &vec![1.0; p.len()], threshold)
+}
+
+/// [`tangent_plane_point`] with a weight `w[j] >= 0` on each plane (rows of `A` and
+/// `b` times `sqrt(w[j])`, the mean weighted).
+fn weighted_tangent_plane_point(
+    p: &[[f64; 3]],
+    n: &[[f64; 3]],
+    w: &[f64],
+    threshold: f64,
+) -> Option<([f64; 3], usize)> {
+    if p.is_empty() || p.len() != n.len() || p.len() != w.len() {
         return None;
     }
-    let k = p.len() as f64;
+    let k: f64 = w.iter().sum();
+    if k.is_nan() || k <= 0.0 {
+        return None;
+    }
     let mut m = [0.0f64; 3];
-    for q in p {
+    for (q, wj) in p.iter().zip(w) {
         for a in 0..3 {
-            m[a] += q[a] / k;
+            m[a] += wj * q[a] / k;
         }
     }
     // Normal equations: A^T A = V S^2 V^T and A^T b; the pseudo-inverse solution is
     // sum over kept k of v_k (v_k . A^T b) / s_k^2.
     let mut ata = [[0.0f64; 3]; 3];
     let mut atb = [0.0f64; 3];
-    for (q, v) in p.iter().zip(n) {
+    for ((q, v), wj) in p.iter().zip(n).zip(w) {
         let b = dot(*v, sub(*q, m));
         for r in 0..3 {
-            atb[r] += v[r] * b;
+            atb[r] += wj * v[r] * b;
             for c in 0..3 {
-                ata[r][c] += v[r] * v[c];
+                ata[r][c] += wj * v[r] * v[c];
             }
         }
     }
