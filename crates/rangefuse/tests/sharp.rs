@@ -553,7 +553,11 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
 #[ignore]
 fn cube_hausdorff_ratio_over_seeds() {
     let truth = cuboid([0.5; 3], 4);
-    for seed in [7, 1, 2, 3] {
+    let seeds: Vec<u64> = match std::env::var("SHARP_SEEDS") {
+        Ok(v) => v.split(',').map(|x| x.trim().parse().unwrap()).collect(),
+        Err(_) => vec![7, 1, 2, 3],
+    };
+    for seed in seeds {
         let set = campaign_seeded(&truth, 6, 0.001, seed);
         let mut h = Vec::new();
         for (name, ex, robust) in [
@@ -572,9 +576,22 @@ fn cube_hausdorff_ratio_over_seeds() {
                 rms,
             };
             let corners = corner_report(&set, &run);
+            // The vertex farthest from the truth (the mesh-to-truth side).
+            let md = rangefuse::metrics::MeshDistance::new(&truth).unwrap();
+            let d = md.distances(&run.mesh.vertices);
+            let (far, at) =
+                d.iter()
+                    .enumerate()
+                    .fold((0.0f64, 0), |m, (i, &x)| if x > m.0 { (x, i) } else { m });
+            let c = &run.cmp.comparison;
             println!(
-                "seed {seed} {name}: hausdorff {:.5}, rms {:.6}, worst corner {corners:.5}",
-                run.cmp.comparison.hausdorff, run.rms
+                "seed {seed} {name}: hausdorff {:.5} (mesh to truth {:.5}, truth to mesh {:.5}), rms {:.6}, worst corner {corners:.5}; farthest vertex {far:.5} at {:.4?} ({})",
+                c.hausdorff,
+                c.accuracy.max,
+                c.completeness.max,
+                run.rms,
+                run.mesh.vertices[at],
+                if at >= run.mesh.vertices.len() - run.report.features { "feature vertex" } else { "crossing" }
             );
             h.push(run.cmp.comparison.hausdorff);
         }

@@ -193,7 +193,7 @@ pub fn extended_marching_cubes_from(
             .collect();
         redo.sort_unstable();
         redo.dedup();
-        let again = parallel::map_slice(&redo, |&r| ctx.run(runs[r]));
+        let again = parallel::map_slice(&redo, |&r| ctx.patch(runs[r], &parts[r]));
         for (r, part) in redo.into_iter().zip(again) {
             parts[r] = part;
         }
@@ -249,10 +249,19 @@ enum Ref {
     Feature(u32),
 }
 
+#[derive(Clone, Copy)]
 struct Feature {
     position: [f32; 3],
     key: VertexKey,
     corner: bool,
+}
+
+impl RunOut {
+    /// Records where the next cell's faces and features start.
+    fn mark(&mut self) {
+        self.starts
+            .push((self.faces.len() as u32, self.features.len() as u32));
+    }
 }
 
 /// The triangles of a run of sorted cells.
@@ -262,6 +271,8 @@ struct RunOut {
     /// Cells whose own tangent planes meet in a corner (three singular values),
     /// whether or not their fan was used.
     corner_cells: Vec<[i32; 3]>,
+    /// Per cell of the run, where its faces and features start (and one past the end).
+    starts: Vec<(u32, u32)>,
 }
 
 struct Context<'a> {
@@ -282,10 +293,44 @@ impl Context<'_> {
             faces: Vec::new(),
             features: Vec::new(),
             corner_cells: Vec::new(),
+            starts: Vec::with_capacity(cells.len() + 1),
         };
         for &cell in cells {
+            out.mark();
             self.cell(cell, &mut out);
         }
+        out.mark();
+        out
+    }
+
+    /// The run `cells` again, as `old` made it, but for the cells of
+    /// [`Context::corners`], which are triangulated anew.
+    fn patch(&self, cells: &[[i32; 3]], old: &RunOut) -> RunOut {
+        let mut out = RunOut {
+            faces: Vec::with_capacity(old.faces.len() + 8),
+            features: Vec::with_capacity(old.features.len() + 1),
+            corner_cells: Vec::new(),
+            starts: Vec::with_capacity(cells.len() + 1),
+        };
+        for (i, &cell) in cells.iter().enumerate() {
+            out.mark();
+            if self.corners.contains_key(&cell) {
+                self.cell(cell, &mut out);
+                continue;
+            }
+            let ((f0, k0), (f1, k1)) = (old.starts[i], old.starts[i + 1]);
+            let first = out.features.len() as u32;
+            out.features
+                .extend_from_slice(&old.features[k0 as usize..k1 as usize]);
+            out.faces
+                .extend(old.faces[f0 as usize..f1 as usize].iter().map(|t| {
+                    t.map(|r| match r {
+                        Ref::Feature(k) => Ref::Feature(k - k0 + first),
+                        c => c,
+                    })
+                }));
+        }
+        out.mark();
         out
     }
 
