@@ -126,6 +126,9 @@ impl EmcMesh {
 /// The field's unit normals at a list of positions (`#V by 3` in, `#V by 3` out).
 pub type NormalsAt<'a> = dyn Fn(&[[f32; 3]]) -> Vec<[f32; 3]> + Sync + 'a;
 
+/// Points and unit normals of tangent planes.
+type Planes = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+
 /// Residual scale of the reweighted block fit of corners, in cells.
 const BLOCK_RESIDUAL: f64 = 0.25;
 
@@ -452,7 +455,7 @@ impl Context<'_> {
 
     /// The positions and unit normals of the crossings `ring` (Marching Cubes
     /// vertices); `None` when a normal is zero or not finite.
-    fn ring_planes(&self, ring: &[u32]) -> Option<(Vec<[f64; 3]>, Vec<[f64; 3]>)> {
+    fn ring_planes(&self, ring: &[u32]) -> Option<Planes> {
         let p: Vec<[f64; 3]> = ring
             .iter()
             .map(|&i| self.positions[i as usize].map(f64::from))
