@@ -6,6 +6,8 @@
 #    from the per-stage table the CLI prints (time of the "extraction" row).
 # 2. The cube and the chamfered block of crates/rangefuse/tests/sharp.rs (simulated
 #    campaigns scored against their truth), whose figures the tests print.
+# 3. The cube's Hausdorff ratio (emc + rimls / mc + surfel) on seeds 7, 1, 2, 3 of its
+#    campaign (an ignored test, about a minute per seed).
 #
 # Usage: bash bench/sharp.sh [bunny.conf]   (default: /work/shared/data/stanford-bunny-range/bun.conf)
 set -euo pipefail
@@ -31,3 +33,6 @@ fi
 echo "== simulated cube and chamfered block (load $(cut -d' ' -f1-3 /proc/loadavg))"
 cargo test -q -p rangefuse --test sharp -- --nocapture --test-threads 1 2>&1 \
   | grep -vE "^(running|test result|$)"
+echo "== cube over seeds 7, 1, 2, 3 (load $(cut -d' ' -f1-3 /proc/loadavg))"
+cargo test -q -p rangefuse --test sharp cube_hausdorff_ratio_over_seeds -- --ignored --nocapture 2>&1 \
+  | grep -E "^seed"

@@ -32,10 +32,11 @@
 //!    crossings whose normal belongs to another face drop out. The cell holding that
 //!    point takes it when its own block agrees (the block around it meets in a corner
 //!    inside it); the point is the apex of the first of that cell and its neighbours
-//!    within `CORNER_REACH` (0.1 cells) of it whose fan is sound, where "sound" compares each
-//!    fan triangle with the patch's vector area (the normals at a corner's crossings
-//!    are the unreliable part). The runs of cells holding such corners are
-//!    triangulated again with them, so the output stays independent of threads.
+//!    within `CORNER_REACH` (0.1 cells) of it whose fan is sound, where "sound"
+//!    compares each fan triangle with the patch's vector area (the normals at a
+//!    corner's crossings are the unreliable part). Those cells are triangulated again
+//!    inside their runs (the other cells' triangles copied), in cell order, so the
+//!    output stays independent of threads.
 //! 4. The patch is replaced by the fan of triangles from the feature point to the edges
 //!    of its loop. The loop is the patch's boundary, so the neighbouring cells still
 //!    meet it edge for edge: the mesh stays welded and watertight. A point strictly
@@ -185,7 +186,7 @@ pub fn extended_marching_cubes_from(
     };
     let mut parts = parallel::map_slice(&runs, |run| ctx.run(run));
     // Corners from the tangent planes of a block of cells (see the module docs): the
-    // runs holding a corner cell are made again with its corner point.
+    // cells holding one are triangulated again inside their runs.
     ctx.corners = ctx.block_corners(&cells, &parts);
     if !ctx.corners.is_empty() {
         let mut redo: Vec<usize> = ctx
