@@ -419,24 +419,7 @@ impl Context<'_> {
         if sorted.windows(2).any(|w| w[0] == w[1]) {
             return None;
         }
-        let p: Vec<[f64; 3]> = ring
-            .iter()
-            .map(|&i| self.positions[i as usize].map(f64::from))
-            .collect();
-        let n: Vec<[f64; 3]> = ring
-            .iter()
-            .map(|&i| self.normals[i as usize].map(f64::from))
-            .collect::<Vec<_>>();
-        let n: Vec<[f64; 3]> = n
-            .iter()
-            .map(|v| {
-                let l = dot(*v, *v).sqrt();
-                v.map(|c| c / l)
-            })
-            .collect();
-        if n.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
-            return None;
-        }
+        let (p, n) = self.ring_planes(&ring)?;
         let mut min_cos = 1.0f64;
         for i in 0..n.len() {
             for j in i + 1..n.len() {
