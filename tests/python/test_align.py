@@ -6,36 +6,13 @@ import numpy as np
 import pytest
 
 import rangefuse
-
-
-def bumpy_sphere(rings: int = 60, segments: int = 120) -> tuple[np.ndarray, np.ndarray]:
-    """A closed bumpy sphere (radius 1 + 0.1 sin 5t cos 7p): float64 vertices, int64 faces."""
-    th = np.pi * np.arange(1, rings) / rings
-    ph = 2 * np.pi * np.arange(segments) / segments
-    t, p = np.meshgrid(th, ph, indexing="ij")
-    r = 1 + 0.1 * np.sin(5 * t) * np.cos(7 * p)
-    ring = (r[..., None] * np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1)).reshape(-1, 3)
-    v = np.vstack([[0.0, 0.0, 1.0], ring, [0.0, 0.0, -1.0]])
-    south = len(v) - 1
-
-    def idx(i: int, j: int) -> int:
-        return 1 + (i - 1) * segments + j % segments
-
-    f = []
-    for j in range(segments):
-        f.append([0, idx(1, j), idx(1, j + 1)])
-        f.append([south, idx(rings - 1, j + 1), idx(rings - 1, j)])
-    for i in range(1, rings - 1):
-        for j in range(segments):
-            f.append([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1)])
-            f.append([idx(i, j), idx(i + 1, j + 1), idx(i, j + 1)])
-    return v, np.array(f, dtype=np.int64)
+from spheres import uv_sphere
 
 
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("align") / "scan"
-    rangefuse.simulate(bumpy_sphere(), out, views=6, width=240, height=180, rotation=0.4, translation=0.01, noise=5e-4, seed=4)
+    rangefuse.simulate(uv_sphere(60, 120, bump=0.1), out, views=6, width=240, height=180, rotation=0.4, translation=0.01, noise=5e-4, seed=4)
     return out
 
 

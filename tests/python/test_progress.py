@@ -8,30 +8,7 @@ import numpy as np
 import pytest
 
 import rangefuse
-
-
-def ball() -> tuple[np.ndarray, np.ndarray]:
-    """A closed latitude-longitude unit sphere: (n, 3) vertices, (m, 3) faces."""
-    rings, segments = 24, 48
-    th = np.pi * np.arange(1, rings) / rings
-    ph = 2 * np.pi * np.arange(segments) / segments
-    t, p = np.meshgrid(th, ph, indexing="ij")
-    ring = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
-    v = np.vstack([[0.0, 0.0, 1.0], ring, [0.0, 0.0, -1.0]])
-    south = len(v) - 1
-
-    def idx(i: int, j: int) -> int:
-        return 1 + (i - 1) * segments + j % segments
-
-    f = []
-    for j in range(segments):
-        f.append([0, idx(1, j), idx(1, j + 1)])
-        f.append([south, idx(rings - 1, j + 1), idx(rings - 1, j)])
-    for i in range(1, rings - 1):
-        for j in range(segments):
-            f.append([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1)])
-            f.append([idx(i, j), idx(i + 1, j + 1), idx(i, j + 1)])
-    return v, np.array(f, dtype=np.int64)
+from spheres import uv_sphere
 
 
 class Recorder:
@@ -67,13 +44,13 @@ class Recorder:
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("campaign")
-    rangefuse.simulate(ball(), out, views=4, width=64, height=48, seed=2)
+    rangefuse.simulate(uv_sphere(24, 48), out, views=4, width=64, height=48, seed=2)
     return out
 
 
 def test_simulate_reports_its_stages(tmp_path: Path) -> None:
     rec = Recorder()
-    info = rangefuse.simulate(ball(), tmp_path / "s", views=3, width=48, height=32, seed=1, progress=rec)
+    info = rangefuse.simulate(uv_sphere(24, 48), tmp_path / "s", views=3, width=48, height=32, seed=1, progress=rec)
     assert len(info["views"]) == 3
     rec.check()
     assert len(rec.stages()) >= 1

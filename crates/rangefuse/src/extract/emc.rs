@@ -61,9 +61,10 @@ use std::collections::HashMap;
 use std::sync::OnceLock;
 
 use super::marching_cubes::{
-    crossing, marching_cubes_keyed, offset, pack, CornerField, VertexKey, CELLS_PER_TASK,
+    corner_values, crossing, cube_case, marching_cubes_keyed, offset, pack, CornerField, VertexKey,
+    CELLS_PER_TASK,
 };
-use super::tables::{CORNER_OFFSETS, EDGE_TABLE, TRI_TABLE};
+use super::tables::{EDGE_TABLE, TRI_TABLE};
 use crate::linalg::symmetric_eigen3;
 use crate::mesh::TriMesh;
 use crate::parallel;
@@ -345,16 +346,10 @@ impl Context<'_> {
 
     fn cell(&self, cell: [i32; 3], out: &mut RunOut) {
         let field = self.field;
-        let vals: [f32; 8] = std::array::from_fn(|c| field.value(offset(cell, CORNER_OFFSETS[c])));
-        if vals.iter().any(|v| v.is_nan()) {
+        let vals = corner_values(field, cell);
+        let Some(case) = cube_case(&vals) else {
             return;
-        }
-        let mut case = 0;
-        for (c, v) in vals.iter().enumerate() {
-            if *v < 0.0 {
-                case |= 1 << c;
-            }
-        }
+        };
         let crossed = EDGE_TABLE[case];
         if crossed == 0 {
             return;
@@ -519,11 +514,10 @@ impl Context<'_> {
     /// corners are defined and the crossings are vertices of the mesh.
     fn crossings_of(&self, cell: [i32; 3], out: &mut Vec<u32>) {
         let field = self.field;
-        let vals: [f32; 8] = std::array::from_fn(|c| field.value(offset(cell, CORNER_OFFSETS[c])));
-        if vals.iter().any(|v| v.is_nan()) {
+        let vals = corner_values(field, cell);
+        let Some(case) = cube_case(&vals) else {
             return;
-        }
-        let case = (0..8).fold(0, |c, k| c | (usize::from(vals[k] < 0.0) << k));
+        };
         let crossed = EDGE_TABLE[case];
         for e in 0..12 {
             if crossed >> e & 1 == 1 {
@@ -572,11 +566,10 @@ impl Context<'_> {
     /// Whether the fan from `x` over the one patch of `cell` is sound.
     fn corner_fits(&self, cell: [i32; 3], x: [f64; 3]) -> bool {
         let field = self.field;
-        let vals: [f32; 8] = std::array::from_fn(|c| field.value(offset(cell, CORNER_OFFSETS[c])));
-        if vals.iter().any(|v| v.is_nan()) {
+        let vals = corner_values(field, cell);
+        let Some(case) = cube_case(&vals) else {
             return false;
-        }
-        let case = (0..8).fold(0, |c, k| c | (usize::from(vals[k] < 0.0) << k));
+        };
         let crossed = EDGE_TABLE[case];
         let patches = &case_patches()[case];
         if crossed == 0 || patches.len() != 1 {

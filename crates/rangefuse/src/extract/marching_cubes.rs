@@ -292,7 +292,7 @@ impl Part {
                         corner(7),
                     ]
                 }
-                _ => std::array::from_fn(corner),
+                _ => corner_values(field, cell),
             };
             prev = Some((cell, vals));
             cell_triangles(field, cell, &vals, &mut tris, &mut vertices);
@@ -325,6 +325,20 @@ impl Part {
 
 /// Appends the triangles of one cell with corner values `vals` (NaN: undefined) to
 /// `tris`, and their vertices to `vertices`.
+/// The field at the 8 corners of `cell`, in [`CORNER_OFFSETS`] order.
+pub(super) fn corner_values(field: &CornerField, cell: [i32; 3]) -> [f32; 8] {
+    std::array::from_fn(|c| field.value(offset(cell, CORNER_OFFSETS[c])))
+}
+
+/// The Marching Cubes case of a cell's corner values (bit `c` set where corner `c` is
+/// inside, value < 0); `None` when a corner is undefined (NaN).
+pub(super) fn cube_case(vals: &[f32; 8]) -> Option<usize> {
+    if vals.iter().any(|v| v.is_nan()) {
+        return None;
+    }
+    Some((0..8).fold(0, |c, k| c | (usize::from(vals[k] < 0.0) << k)))
+}
+
 fn cell_triangles(
     field: &CornerField,
     cell: [i32; 3],
@@ -332,15 +346,9 @@ fn cell_triangles(
     tris: &mut Vec<[VertexKey; 3]>,
     vertices: &mut Vec<(VertexKey, [f32; 3])>,
 ) {
-    if vals.iter().any(|v| v.is_nan()) {
+    let Some(case) = cube_case(vals) else {
         return;
-    }
-    let mut case = 0;
-    for (c, v) in vals.iter().enumerate() {
-        if *v < 0.0 {
-            case |= 1 << c;
-        }
-    }
+    };
     let crossed = EDGE_TABLE[case];
     if crossed == 0 {
         return;
