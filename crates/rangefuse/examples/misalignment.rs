@@ -11,13 +11,16 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use rangefuse::metrics::{CompareParams, Comparer, MeshDistance, MeshView};
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::parallel;
-use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams};
+use rangefuse::pipeline::{AdaptiveSupport, ReconstructParams};
 use rangefuse::scan::{perturb, Perturbation};
 use rangefuse::weights::{misalignment, MisalignParams};
 use rangefuse::{load, Grid, LoadOptions, NoProgress, RangeMap, ScanSet, Viewpoint};
+
+#[path = "common/bunny_score.rs"]
+mod bunny_score;
+use bunny_score::Reference;
 
 fn percentiles(v: &[f32]) -> String {
     let mut s = v.to_vec();
@@ -161,18 +164,7 @@ fn main() {
     }
     println!();
 
-    let reference = rangefuse::io::ply::read_ply(&zipper).expect("reference");
-    let comparer = Comparer::new(
-        &reference,
-        &CompareParams {
-            far: Some(1e-3),
-            // As the figures in bench/results were measured: from the vertices too.
-            vertices: true,
-            ..Default::default()
-        },
-    )
-    .expect("comparer");
-    let to_ref = MeshDistance::new(&reference).expect("reference");
+    let reference = Reference::read(&zipper);
     let mut settings: Vec<(String, Option<AdaptiveSupport>)> = vec![
         ("fixed".into(), None),
         (
@@ -204,25 +196,18 @@ fn main() {
                 adaptive: adaptive.clone(),
                 ..Default::default()
             };
-            let t = Instant::now();
-            let (mesh, rep) = reconstruct(s, &p, &NoProgress).expect("reconstruct");
-            let secs = t.elapsed().as_secs_f64();
-            let view = MeshView::new(&mesh.vertices, &mesh.faces).with_origin(s.origin);
-            let c = comparer.compare(&view).expect("compare");
-            let world: Vec<[f64; 3]> = mesh.vertices.iter().map(|v| s.to_world(*v)).collect();
-            let far05 = to_ref
-                .distances(&world)
-                .iter()
-                .filter(|d| **d > 0.0005)
-                .count();
+            let r = reference.score(s, &p);
+            let c = &r.comparison;
             println!(
-                "| {data} | {label} | {secs:.1} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {far05} |",
-                mesh.faces.len(),
-                rep.widened,
+                "| {data} | {label} | {:.1} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
+                r.secs,
+                r.triangles,
+                r.report.widened,
                 c.accuracy.median * 1e3,
                 c.accuracy.p95 * 1e3,
                 c.completeness.p95 * 1e3,
-                c.chamfer * 1e3
+                c.chamfer * 1e3,
+                r.far05
             );
         }
     }

@@ -10,13 +10,16 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use rangefuse::metrics::{CompareParams, Comparer, MeshDistance, MeshView};
 use rangefuse::normals::{estimate_all, NormalParams};
-use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams};
+use rangefuse::pipeline::{AdaptiveSupport, ReconstructParams};
 use rangefuse::register::{align_with_weights, AlignParams, AlignReport};
 use rangefuse::scan::{perturb, Perturbation};
 use rangefuse::weights::{compute_weights, WeightParams};
 use rangefuse::{load, LoadOptions, NoProgress, ScanSet};
+
+#[path = "common/bunny_score.rs"]
+mod bunny_score;
+use bunny_score::Reference;
 
 fn refine(set: &mut ScanSet, label: &str) -> AlignReport {
     let t = Instant::now();
@@ -111,17 +114,7 @@ fn main() {
             p.status
         );
     }
-    let reference = rangefuse::io::ply::read_ply(&zipper).expect("reference");
-    let comparer = Comparer::new(
-        &reference,
-        &CompareParams {
-            far: Some(1e-3),
-            vertices: true,
-            ..Default::default()
-        },
-    )
-    .expect("comparer");
-    let to_ref = MeshDistance::new(&reference).expect("reference");
+    let reference = Reference::read(&zipper);
     println!("\ndistances in mm against bun_zipper (from the vertices and 200,000 samples per side, as in the reconstruction benchmark); far05 = our vertices farther than 0.5 mm\n");
     println!("| scans | time s | triangles | acc median | acc p95 | comp median | comp p95 | chamfer | far05 |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
@@ -135,25 +128,18 @@ fn main() {
         ("perturbed, adaptive support", &perturbed, adaptive),
         ("perturbed, refined", &refined, ReconstructParams::default()),
     ] {
-        let t = Instant::now();
-        let (mesh, _) = reconstruct(s, &p, &NoProgress).expect("reconstruct");
-        let secs = t.elapsed().as_secs_f64();
-        let view = MeshView::new(&mesh.vertices, &mesh.faces).with_origin(s.origin);
-        let c = comparer.compare(&view).expect("compare");
-        let world: Vec<[f64; 3]> = mesh.vertices.iter().map(|v| s.to_world(*v)).collect();
-        let far05 = to_ref
-            .distances(&world)
-            .iter()
-            .filter(|d| **d > 0.0005)
-            .count();
+        let r = reference.score(s, &p);
+        let c = &r.comparison;
         println!(
-            "| {label} | {secs:.1} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {far05} |",
-            mesh.faces.len(),
+            "| {label} | {:.1} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
+            r.secs,
+            r.triangles,
             c.accuracy.median * 1e3,
             c.accuracy.p95 * 1e3,
             c.completeness.median * 1e3,
             c.completeness.p95 * 1e3,
             c.chamfer * 1e3,
+            r.far05
         );
     }
 }
