@@ -6,7 +6,6 @@ use std::time::Instant;
 use anyhow::Result;
 use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mls::OperatorKind;
-use rangefuse::mls::RimlsParams;
 use rangefuse::pipeline::Extractor;
 use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
 
@@ -19,7 +18,8 @@ pub fn params(a: &ParamArgs) -> ReconstructParams {
     let mut p = ReconstructParams {
         operator: match a.operator {
             OperatorArg::Surfel => OperatorKind::Surfel,
-            OperatorArg::Imls | OperatorArg::Rimls => OperatorKind::Imls,
+            OperatorArg::Imls => OperatorKind::Imls,
+            OperatorArg::Rimls => OperatorKind::Rimls,
         },
         weights: match a.weights {
             WeightUseArg::None => WeightUse::None,
@@ -55,25 +55,23 @@ pub fn params(a: &ParamArgs) -> ReconstructParams {
         }
         p.adaptive = Some(ad);
     }
-    p.sharp.extractor = match a.extractor {
+    p.extractor = match a.extractor {
         ExtractorArg::Mc => Extractor::MarchingCubes,
         ExtractorArg::Emc => Extractor::Extended,
     };
     if let Some(f) = a.feature_angle {
-        p.sharp.emc.feature_angle = f;
+        p.emc.feature_angle = f;
     }
     if let OperatorArg::Rimls = a.operator {
-        let mut r = RimlsParams::default();
         if let Some(s) = a.sigma_r {
-            r.sigma_r = s;
+            p.rimls.sigma_r = s;
         }
         if let Some(s) = a.sigma_n {
-            r.sigma_n = s;
+            p.rimls.sigma_n = s;
         }
         if let Some(n) = a.rimls_iterations {
-            r.iterations = n;
+            p.rimls.iterations = n;
         }
-        p.sharp.rimls = Some(r);
     }
     p
 }
@@ -189,7 +187,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
             report.h_max / report.h.max(f64::MIN_POSITIVE)
         )?;
     }
-    if let Extractor::Extended = params.sharp.extractor {
+    if let Extractor::Extended = params.extractor {
         writeln!(
             out,
             "extended marching cubes: {} feature vertices ({} corners), {} edges flipped",

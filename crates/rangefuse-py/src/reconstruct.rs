@@ -7,7 +7,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mesh::TriMesh;
-use rangefuse::mls::{OperatorKind, RimlsParams};
+use rangefuse::mls::OperatorKind;
 use rangefuse::pipeline::Extractor;
 use rangefuse::pipeline::{
     reconstruct as core_reconstruct, AdaptiveSupport, ReconstructError, ReconstructParams,
@@ -170,7 +170,8 @@ pub fn reconstruct(
     let mut p = ReconstructParams {
         operator: match operator {
             "surfel" => OperatorKind::Surfel,
-            "imls" | "rimls" => OperatorKind::Imls,
+            "imls" => OperatorKind::Imls,
+            "rimls" => OperatorKind::Rimls,
             _ => return Err(errors::parameter_message(py, format!("parameter operator = '{operator}': expected 'surfel', 'imls' or 'rimls'"))),
         },
         weights: match weights {
@@ -230,7 +231,7 @@ pub fn reconstruct(
         }
         p.adaptive = Some(a);
     }
-    p.sharp.extractor = match extractor {
+    p.extractor = match extractor {
         "mc" => Extractor::MarchingCubes,
         "emc" => Extractor::Extended,
         _ => {
@@ -241,26 +242,24 @@ pub fn reconstruct(
         }
     };
     if let Some(f) = feature_angle {
-        if p.sharp.extractor != Extractor::Extended {
+        if p.extractor != Extractor::Extended {
             return Err(errors::parameter_message(
                 py,
                 "feature_angle needs extractor='emc'".into(),
             ));
         }
-        p.sharp.emc.feature_angle = f;
+        p.emc.feature_angle = f;
     }
     if operator == "rimls" {
-        let mut r = RimlsParams::default();
         if let Some(s) = sigma_r {
-            r.sigma_r = s;
+            p.rimls.sigma_r = s;
         }
         if let Some(s) = sigma_n {
-            r.sigma_n = s;
+            p.rimls.sigma_n = s;
         }
         if let Some(n) = rimls_iterations {
-            r.iterations = n;
+            p.rimls.iterations = n;
         }
-        p.sharp.rimls = Some(r);
     } else if sigma_r.is_some() || sigma_n.is_some() || rimls_iterations.is_some() {
         return Err(errors::parameter_message(
             py,

@@ -8,15 +8,14 @@
 
 use std::collections::{HashMap, HashSet};
 
-use rangefuse::extract::EmcParams;
 use rangefuse::io::MeshData;
 use rangefuse::mesh::TriMesh;
 use rangefuse::metrics::{compare_meshes, CompareParams, MeshComparison};
-use rangefuse::mls::RimlsParams;
+use rangefuse::mls::OperatorKind;
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
     reconstruct, reconstruct_tiled, Extractor, ReconstructError, ReconstructParams,
-    ReconstructReport, SharpOptions, TileParams,
+    ReconstructReport, TileParams,
 };
 use rangefuse::shapes::cuboid;
 use rangefuse::simulate::{simulate, write_simulation, SimulateParams};
@@ -54,11 +53,12 @@ fn campaign_seeded(mesh: &MeshData, views: usize, noise: f64, seed: u64) -> Scan
 
 fn sharp(extractor: Extractor, rimls: bool) -> ReconstructParams {
     ReconstructParams {
-        sharp: SharpOptions {
-            extractor,
-            rimls: rimls.then(RimlsParams::default),
-            emc: EmcParams::default(),
+        operator: if rimls {
+            OperatorKind::Rimls
+        } else {
+            OperatorKind::Surfel
         },
+        extractor,
         ..Default::default()
     }
 }
@@ -518,12 +518,12 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
     let truth = cuboid([0.5; 3], 2);
     let set = campaign(&truth, 3, 0.001);
     let mut p = sharp(Extractor::Extended, true);
-    p.sharp.emc.feature_angle = 0.0;
+    p.emc.feature_angle = 0.0;
     assert!(
         matches!(reconstruct(&set, &p, &NoProgress), Err(ReconstructError::Param(e)) if e.name == "feature_angle")
     );
     let mut p = sharp(Extractor::MarchingCubes, true);
-    p.sharp.rimls.as_mut().unwrap().sigma_n = f64::NAN;
+    p.rimls.sigma_n = f64::NAN;
     assert!(
         matches!(reconstruct(&set, &p, &NoProgress), Err(ReconstructError::Param(e)) if e.name == "sigma_n")
     );

@@ -57,6 +57,7 @@
 //! the cells: cells are sorted, feature vertices follow the Marching Cubes vertices in
 //! cell order.
 
+use crate::params::{check, ParamError};
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
@@ -95,6 +96,32 @@ impl Default for EmcParams {
             margin: 0.02,
             flip: true,
         }
+    }
+}
+
+impl EmcParams {
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(
+            "feature_angle",
+            self.feature_angle,
+            self.feature_angle.is_finite()
+                && self.feature_angle > 0.0
+                && self.feature_angle < 180.0,
+            "must be between 0 and 180 degrees (exclusive)",
+        )?;
+        check(
+            "singular_threshold",
+            self.singular_threshold,
+            self.singular_threshold.is_finite() && (0.0..1.0).contains(&self.singular_threshold),
+            "must be in [0, 1)",
+        )?;
+        check(
+            "feature margin",
+            self.margin,
+            self.margin.is_finite() && (0.0..0.5).contains(&self.margin),
+            "must be in [0, 0.5)",
+        )
     }
 }
 

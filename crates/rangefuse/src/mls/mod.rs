@@ -6,6 +6,7 @@ pub mod kernel;
 pub mod rimls;
 pub mod samples;
 pub mod surfel;
+pub mod vertex_normals;
 
 pub use imls::Imls;
 pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUTOFF};
@@ -39,6 +40,9 @@ pub enum OperatorKind {
     Surfel,
     /// One-pass implicit (Kolluri 2005).
     Imls,
+    /// Robust implicit MLS (Oztireli et al. 2009, [`rimls`]), with
+    /// [`RimlsParams`]: keeps sharp edges and corners.
+    Rimls,
 }
 
 /// Where the surface is defined.

@@ -34,6 +34,7 @@
 use super::kernel::{candidates, neighborhood_among, Neighborhood};
 use super::samples::MlsSamples;
 use super::{Evaluation, MlsOperator, SupportParams};
+use crate::params::{check, ParamError};
 
 /// Parameters of the robust implicit MLS.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,6 +60,36 @@ impl Default for RimlsParams {
             iterations: 4,
             tolerance: 1e-3,
         }
+    }
+}
+
+impl RimlsParams {
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(
+            "sigma_r",
+            self.sigma_r,
+            self.sigma_r.is_finite() && self.sigma_r > 0.0,
+            "must be a finite number > 0 (multiples of the support radius)",
+        )?;
+        check(
+            "sigma_n",
+            self.sigma_n,
+            self.sigma_n.is_finite() && self.sigma_n > 0.0,
+            "must be a finite number > 0",
+        )?;
+        check(
+            "rimls_iterations",
+            self.iterations as f64,
+            self.iterations <= 100,
+            "must be between 0 and 100",
+        )?;
+        check(
+            "rimls tolerance",
+            self.tolerance,
+            self.tolerance.is_finite() && self.tolerance >= 0.0,
+            "must be a finite number >= 0",
+        )
     }
 }
 

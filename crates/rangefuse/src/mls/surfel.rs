@@ -22,6 +22,7 @@
 use super::kernel::{candidates, neighborhood_among};
 use super::samples::MlsSamples;
 use super::{Evaluation, MlsOperator, SupportParams};
+use crate::params::{check, ParamError};
 
 /// Parameters of the surfel projection.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,6 +58,18 @@ impl Default for SurfelParams {
             far: f64::INFINITY,
             max_travel: f64::INFINITY,
         }
+    }
+}
+
+impl SurfelParams {
+    /// Checks the parameters a user can set.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(
+            "surfel c",
+            self.c,
+            (0.0..=1.0).contains(&self.c),
+            "must be between 0 and 1",
+        )
     }
 }
 

@@ -1,19 +1,25 @@
 //! Multi-stage workflows over the library's stages.
 
+pub mod error;
+pub mod field;
 pub mod out_of_core;
+pub mod params;
 pub mod reconstruct;
+pub mod report;
+pub mod scale;
 pub mod streamed_merge;
 pub mod tiles;
 
+pub use crate::extract::Extractor;
+pub use error::ReconstructError;
+pub use field::{Extracted, FieldSetup};
 pub use out_of_core::{
     merge, plan, read_plan, reconstruct_out_of_core, run_tile, OutOfCoreError, OutOfCoreParams,
     OutOfCoreReport, PlanSummary, StoredPlan, TileOutcome, WorkDir,
 };
-pub use reconstruct::{
-    reconstruct, AdaptiveSupport, Extracted, FieldSetup, ReconstructError, ReconstructParams,
-    ReconstructReport, VoxelSize, WeightUse,
-};
-pub use reconstruct::{Extractor, SharpOptions};
+pub use params::{AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
+pub use reconstruct::reconstruct;
+pub use report::ReconstructReport;
 pub use streamed_merge::merge_streamed;
 pub use tiles::{
     merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, BrickCounts, MergeReport,

@@ -37,7 +37,8 @@ use std::time::Instant;
 
 use thiserror::Error;
 
-use super::reconstruct::{lattice_setup, FieldSetup};
+use super::field::FieldSetup;
+use super::scale::lattice_setup;
 use super::streamed_merge::merge_streamed;
 use super::tiles::{
     plan_tiles, reconstruct_tile, BrickCounts, MergeReport, TileMesh, ADAPTIVE_REFUSED,
@@ -616,6 +617,7 @@ fn write_plan(work: &WorkDir, s: &StoredPlan) -> Result<(), OutOfCoreError> {
         match f.operator {
             OperatorKind::Surfel => "surfel",
             OperatorKind::Imls => "imls",
+            OperatorKind::Rimls => "rimls",
         }
     ));
     t.push_str(&format!(
@@ -714,6 +716,7 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
     let operator = match op[0] {
         "surfel" => OperatorKind::Surfel,
         "imls" => OperatorKind::Imls,
+        "rimls" => OperatorKind::Rimls,
         o => return Err(bad(n, format!("operator '{o}': expected surfel or imls"))),
     };
     let sup = f64s("support", 2)?;
@@ -745,6 +748,8 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
             far: sf[3],
             max_travel: sf[4],
         },
+        // The tiled path refuses the robust operator: its parameters are not stored.
+        rimls: crate::mls::RimlsParams::default(),
     };
     Ok(StoredPlan {
         fingerprint,
@@ -1015,6 +1020,7 @@ mod tests {
                 max_travel: 0.003_3,
                 ..Default::default()
             },
+            rimls: crate::mls::RimlsParams::default(),
         }
     }
 

@@ -22,10 +22,13 @@
 use std::collections::HashMap;
 use std::time::Instant;
 
-use super::reconstruct::{fill_missing_normals, prepare, trim_by_quality, FieldSetup};
+use super::field::FieldSetup;
+use super::reconstruct::prepare;
 use super::{ReconstructError, ReconstructParams};
 use crate::extract::{LatticeBuildHasher, VertexKey};
+use crate::mesh::trim_by_quality;
 use crate::mesh::TriMesh;
+use crate::mls::vertex_normals::fill_missing_normals;
 use crate::mls::{MlsSamples, OperatorKind, CUTOFF};
 use crate::progress::Progress;
 use crate::scan::ScanSet;
@@ -104,7 +107,7 @@ pub fn halo(setup: &FieldSetup, h_max: f64, dilate: i32) -> f64 {
     let travel = match setup.operator {
         OperatorKind::Surfel => setup.surfel.max_travel,
         // The foot point q - d n, |d| <= 3 h (d is a weighted mean of (q - x_i) . n_i).
-        OperatorKind::Imls => kernel,
+        OperatorKind::Imls | OperatorKind::Rimls => kernel,
     };
     let active = f64::from(dilate + 1) * setup.voxel;
     (kernel + travel).max(active) + setup.voxel
@@ -531,6 +534,7 @@ mod tests {
                 max_travel: 0.02 + 0.045,
                 ..Default::default()
             },
+            rimls: crate::mls::RimlsParams::default(),
         };
         let h = halo(&setup, 0.015, 1);
         // Kernel 3 h, travel, one cell of margin.

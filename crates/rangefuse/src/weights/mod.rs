@@ -63,17 +63,7 @@ pub struct WeightParams {
     pub density_clamp: f32,
 }
 
-/// A weight parameter out of its range. Fix the value named.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("parameter {name} = {value}: {expected}")]
-pub struct ParamError {
-    /// The parameter (as its CLI flag / Python keyword is called).
-    pub name: &'static str,
-    /// The value given.
-    pub value: String,
-    /// What is allowed.
-    pub expected: &'static str,
-}
+pub use crate::params::ParamError;
 
 impl WeightParams {
     /// Checks every parameter before any work is done.

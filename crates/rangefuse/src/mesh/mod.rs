@@ -1,5 +1,9 @@
 //! Triangle meshes, as produced by surface extraction.
 
+mod trim;
+
+pub use trim::{trim_by_quality, trim_by_quality_kept};
+
 /// An indexed triangle mesh. Coordinates are in the scan set's frame (world minus the
 /// origin), like the samples they come from.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -1,0 +1,194 @@
+//! The parameters of a reconstruction ([`super::reconstruct()`]): one struct composed of
+//! the stages' own parameter structs, each of which checks itself.
+
+use crate::extract::{EmcParams, Extractor};
+use crate::mls::{OperatorKind, RimlsParams, SurfelParams};
+use crate::params::{check, ParamError};
+use crate::weights::{MisalignParams, WeightParams};
+
+/// How the cell size is given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum VoxelSize {
+    /// A multiple of the scan set's median sample spacing.
+    Spacings(f64),
+    /// World units.
+    World(f64),
+    /// Cells along the longest side of the bounding box.
+    Resolution(usize),
+}
+
+impl VoxelSize {
+    /// Checks the value.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match *self {
+            VoxelSize::Spacings(v) => check(
+                "voxel",
+                v,
+                v.is_finite() && v > 0.0,
+                "must be a finite multiple of the spacing > 0",
+            ),
+            VoxelSize::World(v) => check(
+                "voxel",
+                v,
+                v.is_finite() && v > 0.0,
+                "must be a finite length > 0",
+            ),
+            VoxelSize::Resolution(n) => check(
+                "resolution",
+                n as f64,
+                (1..=100_000).contains(&n),
+                "must be between 1 and 100000 cells",
+            ),
+        }
+    }
+}
+
+/// Which per-sample weights the MLS kernel uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WeightUse {
+    /// All samples weigh 1 (plain MLS).
+    None,
+    /// The geodesic weight only.
+    Geodesic,
+    /// The density weight only.
+    Sampling,
+    /// The full weight (geodesic x density x confidence).
+    All,
+}
+
+/// Locally adaptive MLS support (DESIGN.md section 4): per-sample radii
+/// `h_i = clamp(kappa * m_i, h, max_factor * h)` from the misalignment measure `m_i`,
+/// wide where range maps disagree so that one surface passes through both sheets.
+#[derive(Debug, Clone)]
+pub struct AdaptiveSupport {
+    /// Radius per unit of misalignment. Default 6, with `max_factor` 2: chosen on the
+    /// real bunny scans perturbed by 0.2 degrees and 0.3 mm, whose measure is about the
+    /// scanner noise (median 0.13 mm) even where they agree, so that a larger kappa
+    /// widens most of the surface and smooths it (`bench/results/misalignment-2026-12-13.md`).
+    /// Noise-free synthetic sheets take a larger value (the two-plane test uses 8 and 3).
+    pub kappa: f64,
+    /// Largest radius, in multiples of h. Default 2.
+    pub max_factor: f64,
+    /// The misalignment measure.
+    pub measure: MisalignParams,
+}
+
+impl Default for AdaptiveSupport {
+    fn default() -> Self {
+        AdaptiveSupport {
+            kappa: 6.0,
+            max_factor: 2.0,
+            measure: MisalignParams::default(),
+        }
+    }
+}
+
+impl AdaptiveSupport {
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(
+            "kappa",
+            self.kappa,
+            self.kappa.is_finite() && self.kappa > 0.0,
+            "must be a finite number > 0",
+        )?;
+        check(
+            "max_support",
+            self.max_factor,
+            self.max_factor.is_finite() && (1.0..=16.0).contains(&self.max_factor),
+            "must be between 1 and 16 (multiples of h)",
+        )?;
+        self.measure.validate()
+    }
+}
+
+/// Parameters of [`reconstruct`].
+#[derive(Debug, Clone)]
+pub struct ReconstructParams {
+    /// Cell size. Default one median sample spacing.
+    pub voxel: VoxelSize,
+    /// Support radius h, in median sample spacings. Default 1.5 (DESIGN.md section 10).
+    pub smoothing: f64,
+    /// MLS operator. Default the surfel projection.
+    pub operator: OperatorKind,
+    /// Surfel projection parameters (with [`OperatorKind::Surfel`]).
+    pub surfel: SurfelParams,
+    /// Robust implicit MLS parameters (with [`OperatorKind::Rimls`]).
+    pub rimls: RimlsParams,
+    /// Surface extraction. Default Marching Cubes.
+    pub extractor: Extractor,
+    /// Extended Marching Cubes parameters (with [`Extractor::Extended`]).
+    pub emc: EmcParams,
+    /// Which weights. Default all.
+    pub weights: WeightUse,
+    /// Weight parameters.
+    pub weight_params: WeightParams,
+    /// The surface is undefined where the kernel weights sum to less than this fraction
+    /// of what one scan gives at its nominal spacing. Default 0.2.
+    pub support_fraction: f64,
+    /// Drop triangles with a vertex of quality (kernel weight sum) below this.
+    pub min_quality: Option<f32>,
+    /// Refuse grids with more active cells than this (memory guard). Default 2e8.
+    pub max_cells: usize,
+    /// Locally adaptive support; `None` (the default) keeps one radius h everywhere.
+    pub adaptive: Option<AdaptiveSupport>,
+}
+
+impl Default for ReconstructParams {
+    fn default() -> Self {
+        ReconstructParams {
+            voxel: VoxelSize::Spacings(1.0),
+            smoothing: 1.5,
+            operator: OperatorKind::Surfel,
+            surfel: SurfelParams::default(),
+            rimls: RimlsParams::default(),
+            extractor: Extractor::MarchingCubes,
+            emc: EmcParams::default(),
+            weights: WeightUse::All,
+            weight_params: WeightParams::default(),
+            support_fraction: 0.2,
+            min_quality: None,
+            max_cells: 200_000_000,
+            adaptive: None,
+        }
+    }
+}
+
+impl ReconstructParams {
+    /// Checks every parameter before any work is done: each stage's own parameters
+    /// (those of the operator and extractor chosen, the weights, the adaptive support)
+    /// and the reconstruction's.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.weight_params.validate()?;
+        self.voxel.validate()?;
+        check(
+            "smoothing",
+            self.smoothing,
+            self.smoothing.is_finite() && self.smoothing > 0.0,
+            "must be a finite multiple of the spacing > 0",
+        )?;
+        check(
+            "support_fraction",
+            self.support_fraction,
+            self.support_fraction.is_finite() && self.support_fraction >= 0.0,
+            "must be a finite number >= 0",
+        )?;
+        if let Some(q) = self.min_quality {
+            check(
+                "min_quality",
+                q as f64,
+                q.is_finite() && q >= 0.0,
+                "must be a finite number >= 0",
+            )?;
+        }
+        self.surfel.validate()?;
+        if self.operator == OperatorKind::Rimls {
+            self.rimls.validate()?;
+        }
+        self.emc.validate()?;
+        if let Some(a) = &self.adaptive {
+            a.validate()?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,36 @@
+//! What a reconstruction did: the scales it used, the grid, the work counted and the
+//! time of each stage.
+
+/// What a reconstruction did, for reports.
+#[derive(Debug, Clone, Default)]
+pub struct ReconstructReport {
+    /// Median sample spacing of the scan set, world units.
+    pub spacing: f64,
+    /// Cell size used, world units.
+    pub voxel: f64,
+    /// Support radius h used, world units.
+    pub h: f64,
+    /// Samples used.
+    pub samples: usize,
+    /// Bricks and active cells of the sparse grid, and corners evaluated.
+    pub bricks: usize,
+    /// Active cells.
+    pub cells: usize,
+    /// Corners evaluated.
+    pub corners: usize,
+    /// Corners where the surface is undefined.
+    pub undefined_corners: usize,
+    /// Largest support radius used, world units (h without adaptive support).
+    pub h_max: f64,
+    /// Samples whose radius is larger than h (adaptive support).
+    pub widened: usize,
+    /// Wall time of each stage, seconds.
+    pub stages: Vec<(String, f64)>,
+    /// Extended Marching Cubes: the feature vertices, the last `features` vertices of
+    /// the mesh (0 with Marching Cubes).
+    pub features: usize,
+    /// Extended Marching Cubes: feature vertices on corners (three plane directions).
+    pub feature_corners: usize,
+    /// Extended Marching Cubes: edges flipped onto feature lines.
+    pub flips: usize,
+}
