@@ -142,6 +142,16 @@ impl TilePlan {
         }
     }
 
+    /// Calls `f` with every tile (key, not necessarily in the plan) whose region grown
+    /// by the halo holds `p`: the tiles that need the sample at `p`.
+    pub fn tiles_holding(&self, p: [f32; 3], mut f: impl FnMut([i32; 3])) {
+        self.tiles_near(p, self.halo, |k| {
+            if self.in_halo(k, p) {
+                f(k);
+            }
+        });
+    }
+
     /// True when `p` lies in tile `key`'s region grown by the halo.
     pub fn in_halo(&self, key: [i32; 3], p: [f32; 3]) -> bool {
         let (lo, hi) = self.region(key);
@@ -470,11 +480,9 @@ pub fn reconstruct_tiled(
         members.insert(s.key, Vec::new());
     }
     for (i, p) in prep.samples.points.iter().enumerate() {
-        plan.tiles_near(*p, plan.halo, |k| {
+        plan.tiles_holding(*p, |k| {
             if let Some(m) = members.get_mut(&k) {
-                if plan.in_halo(k, *p) {
-                    m.push(i as u32);
-                }
+                m.push(i as u32);
             }
         });
     }
@@ -515,48 +523,4 @@ pub fn reconstruct_tiled(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::mls::{SupportParams, SurfelParams};
-
-    #[test]
-    fn every_tile_whose_halo_holds_a_point_is_visited() {
-        let setup = FieldSetup {
-            origin: [-0.3, 0.1, 0.0],
-            voxel: 0.01,
-            support: SupportParams::for_spacing(0.01, 0.015, 0.2),
-            operator: OperatorKind::Surfel,
-            surfel: SurfelParams {
-                far: 0.02,
-                max_travel: 0.02 + 0.045,
-                ..Default::default()
-            },
-        };
-        let h = halo(&setup, 0.015, 1);
-        // Kernel 3 h, travel, one cell of margin.
-        assert!((h - (0.045 + 0.065 + 0.01)).abs() < 1e-12, "{h}");
-        let plan = TilePlan {
-            setup,
-            dilate: 1,
-            tile_bricks: 2,
-            halo: h,
-            tiles: Vec::new(),
-            estimated_bytes: 0,
-            min_quality: None,
-        };
-        for i in 0..2000u64 {
-            let p = [0, 1, 2].map(|a| (crate::random::Stream::new(3, &[a]).unit(i) - 0.5) as f32);
-            let mut seen = Vec::new();
-            plan.tiles_near(p, plan.halo, |k| seen.push(k));
-            for z in -6..6 {
-                for y in -6..6 {
-                    for x in -6..6 {
-                        if plan.in_halo([x, y, z], p) {
-                            assert!(seen.contains(&[x, y, z]), "{p:?} {x} {y} {z}");
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
+mod tests;

@@ -1,0 +1,100 @@
+//! The out-of-core path's error: one enum for the plan, tile and merge steps, because
+//! the steps share the work folder and a caller (the CLI, the Dask driver) handles
+//! them alike: print the one-line message, which names the file.
+
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+use crate::io::{LoadError, WriteError};
+use crate::pipeline::ReconstructError;
+
+/// Why an out-of-core step failed. Messages are one line naming the file.
+#[derive(Debug, Error)]
+pub enum OutOfCoreError {
+    /// An input could not be read.
+    #[error(transparent)]
+    Load(#[from] LoadError),
+    /// The parameters or the data do not allow a reconstruction.
+    #[error(transparent)]
+    Reconstruct(#[from] ReconstructError),
+    /// An output could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// A work-folder file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The plan file is not one this version wrote.
+    #[error("{}: line {line}: {message}", path.display())]
+    BadPlan {
+        /// The plan.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A tile file is truncated or not a tile file.
+    #[error("{}: {message}; delete it and run the tile again", path.display())]
+    BadTile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A tile index out of range.
+    #[error("tile {index} does not exist: the plan has {count} tiles (0 to {})", count.saturating_sub(1))]
+    NoTile {
+        /// Index asked for.
+        index: usize,
+        /// Tiles in the plan.
+        count: usize,
+    },
+    /// One range map alone needs more memory than the budget allows: range maps are
+    /// processed whole (their weights need the whole map), so the budget must hold the
+    /// largest one. Raise the budget or split the range map.
+    #[error(
+        "{}: range map of {samples} samples needs about {} MiB for its weights, more than the memory limit of {} MiB (range maps are processed whole); raise --memory-limit to at least {} MiB or split the range map",
+        path.display(), needed >> 20, limit >> 20, needed.div_ceil(1 << 20)
+    )]
+    RangeMapTooLarge {
+        /// The range map's file.
+        path: PathBuf,
+        /// Its samples.
+        samples: usize,
+        /// Estimated bytes of its weights pass ([`super::BYTES_PER_MAP_SAMPLE`] per
+        /// sample).
+        needed: u64,
+        /// The memory limit, bytes.
+        limit: u64,
+    },
+    /// [`super::merge`] found a tile not done.
+    #[error("tile {index} is not done ({} is missing); run `rangefuse tile` for it first", path.display())]
+    TileMissing {
+        /// The tile.
+        index: usize,
+        /// Its mesh file.
+        path: PathBuf,
+    },
+}
+
+/// Maps an I/O error on `path` to [`OutOfCoreError::Io`].
+pub(super) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutOfCoreError + '_ {
+    move |source| OutOfCoreError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// [`OutOfCoreError::BadTile`] for `path`.
+pub(super) fn bad_tile(path: &Path, message: &str) -> OutOfCoreError {
+    OutOfCoreError::BadTile {
+        path: path.to_path_buf(),
+        message: message.to_string(),
+    }
+}

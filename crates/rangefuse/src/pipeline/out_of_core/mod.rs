@@ -1,0 +1,46 @@
+//! Out-of-core reconstruction (DESIGN.md section 7): the scans are streamed one range
+//! map at a time into tile files in a work folder, each tile is reconstructed on its
+//! own (any process, any machine that sees the folder), and the tiles' meshes are
+//! welded into one PLY. The result is the in-core mesh of [`super::reconstruct()`]
+//! with the same parameters (same vertices in the same order, same faces up to order).
+//!
+//! Three steps, each restartable:
+//! - [`plan`]: streams the input and writes `samples/NNNNNN.bin` (the samples of each
+//!   tile and its halo, [`tile_file`]) and, last, `plan.txt` ([`plan_file`]). A rerun
+//!   with the same inputs and parameters finds `plan.txt` (same fingerprint,
+//!   [`fingerprint`]) and does nothing.
+//! - [`run_tile`]: reconstructs one tile into `meshes/NNNNNN.mesh` (written atomically),
+//!   or reuses it when present: idempotent.
+//! - [`merge`]: welds every tile's mesh by global lattice edge id and writes the PLY,
+//!   streamed ([`merge_streamed`]).
+//!
+//! The layers, lowest first: [`error`], the byte and file formats ([`tile_file`],
+//! [`plan_file`]) over the [`work_dir`] layout; then the steps ([`plan`](mod@plan),
+//! [`tile`], [`streamed_merge`] and [`merge`](mod@merge)), and [`reconstruct`] over
+//! them. No lower module uses a higher one.
+//!
+//! Not available here: adaptive support (its misalignment measure is global) is
+//! refused.
+
+pub mod error;
+mod le_bytes;
+pub mod merge;
+pub mod params;
+pub mod plan;
+pub mod plan_file;
+pub mod reconstruct;
+pub mod streamed_merge;
+pub mod tile;
+pub mod tile_file;
+mod weight_spool;
+pub mod work_dir;
+
+pub use error::OutOfCoreError;
+pub use merge::merge;
+pub use params::OutOfCoreParams;
+pub use plan::{plan, PlanSummary, BYTES_PER_MAP_SAMPLE};
+pub use plan_file::{read_plan, StoredPlan};
+pub use reconstruct::{reconstruct_out_of_core, OutOfCoreReport};
+pub use streamed_merge::merge_streamed;
+pub use tile::{run_tile, TileOutcome};
+pub use work_dir::{fingerprint, WorkDir};

@@ -1,0 +1,414 @@
+//! The plan step: streams the range maps, one at a time, into the tiles' sample files.
+//!
+//! The weights need two global figures, the scan set's spacing (the median of the
+//! per-range-map spacings) and the median density measure that normalises the density
+//! weights. The plan therefore streams the range maps several times, each pass a
+//! function here: (1) world bounds, for the frame origin ([`scan_origin`]); (2) normals
+//! and the per-range-map weights (with the paper's sampling quality, which needs the
+//! set spacing, a cheaper spacing-only pass comes first), spooled to `maps/`, keeping
+//! only the density measures in memory (4 bytes per sample) for their median
+//! ([`spool_weights`]); (3) the final weights and the sample filter, spooled again,
+//! with the bounds of the kept samples, the lattice origin ([`filter_samples`]); (4)
+//! samples per brick, which choose the tile size ([`choose_tiles`]); (5) binning into
+//! tile files ([`bin_samples`]). Peak memory is one range map with its neighbourhood
+//! graph, the density measures, and the tile writers' buffers.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use super::error::io_err;
+use super::plan_file::write_plan;
+use super::tile_file::SAMPLE_RECORD;
+use super::tile_file::{push_sample, read_all, read_samples, sample_point, SampleWriters};
+use super::weight_spool::{read_spool, write_spool};
+use super::work_dir::fingerprint;
+use super::{OutOfCoreError, OutOfCoreParams, StoredPlan, WorkDir};
+use crate::extract::LatticeBuildHasher;
+use crate::io::{origin_for, scan_list, ScanList};
+use crate::mls::usable_samples;
+use crate::pipeline::reconstruct::lattice_setup;
+use crate::pipeline::tiles::{plan_tiles, BrickCounts, ADAPTIVE_REFUSED};
+use crate::pipeline::{ReconstructError, ReconstructParams, TilePlan, WeightUse};
+use crate::progress::Progress;
+use crate::scan::{Aabb, RangeMap};
+use crate::weights::{
+    combine, confidence_factors, density_median, density_weight, map_spacing, map_weights,
+    DensityMode, WeightParams,
+};
+
+/// Estimated bytes per sample of one range map while its weights are computed: the
+/// points, normals and attributes, the k-d tree and the k-epsilon graph (k = 16
+/// neighbours, index and length, both directions).
+pub const BYTES_PER_MAP_SAMPLE: u64 = 400;
+
+/// What [`plan`] did.
+#[derive(Debug, Clone)]
+pub struct PlanSummary {
+    /// The plan.
+    pub stored: StoredPlan,
+    /// True when an existing plan with the same fingerprint was reused.
+    pub reused: bool,
+    /// Load warnings.
+    pub warnings: Vec<String>,
+    /// Wall time of each pass, seconds.
+    pub stages: Vec<(String, f64)>,
+}
+
+/// Streams `inputs` into the tiles of `work` (see the module docs). Reuses an
+/// existing plan made from the same inputs and parameters.
+pub fn plan(
+    inputs: &[PathBuf],
+    params: &OutOfCoreParams,
+    work: &WorkDir,
+    progress: &dyn Progress,
+) -> Result<PlanSummary, OutOfCoreError> {
+    let rp = &params.reconstruct;
+    rp.validate().map_err(ReconstructError::from)?;
+    if rp.adaptive.is_some() {
+        return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED).into());
+    }
+    let fp = fingerprint(inputs, params)?;
+    if let Ok(stored) = super::read_plan(work) {
+        if stored.fingerprint == fp {
+            return Ok(PlanSummary {
+                stored,
+                reused: true,
+                warnings: Vec::new(),
+                stages: Vec::new(),
+            });
+        }
+    }
+    clear(work)?;
+    let list = scan_list(inputs)?;
+    let mut warnings = list.warnings.clone();
+    let mut stages = Vec::new();
+    let mut timed =
+        |name: &str, t: Instant| stages.push((name.to_string(), t.elapsed().as_secs_f64()));
+
+    let t = Instant::now();
+    let scan_origin = scan_origin(&list, progress)?;
+    timed("bounds", t);
+
+    let t = Instant::now();
+    let maps = MapReader {
+        list: &list,
+        origin: scan_origin,
+        params,
+    };
+    let weights = spool_weights(&maps, work, &mut warnings, progress)?;
+    let h = rp.smoothing * weights.spacing;
+    timed("weights", t);
+
+    let t = Instant::now();
+    let filtered = filter_samples(work, &weights, h, rp)?;
+    timed("filter", t);
+
+    let t = Instant::now();
+    let tile_plan = choose_tiles(work, &weights, &filtered, params)?;
+    timed("plan", t);
+
+    let t = Instant::now();
+    bin_samples(work, &weights.spooled, &tile_plan, progress)?;
+    timed("binning", t);
+
+    let stored = StoredPlan {
+        fingerprint: fp,
+        scan_origin,
+        spacing: weights.spacing,
+        h,
+        h_min: filtered.h_min,
+        h_max: filtered.h_max,
+        samples: filtered.samples,
+        range_maps: list.len(),
+        plan: tile_plan,
+    };
+    write_plan(work, &stored)?;
+    Ok(PlanSummary {
+        stored,
+        reused: false,
+        warnings,
+        stages,
+    })
+}
+
+/// Empties the folders of a plan of other inputs or parameters: its tiles are stale.
+fn clear(work: &WorkDir) -> Result<(), OutOfCoreError> {
+    for p in work.plan_folders() {
+        if p.exists() {
+            std::fs::remove_dir_all(&p).map_err(io_err(&p))?;
+        }
+        std::fs::create_dir_all(&p).map_err(io_err(&p))?;
+    }
+    Ok(())
+}
+
+/// Pass (1): the world bounds of every scan, and from them the frame origin.
+fn scan_origin(list: &ScanList, progress: &dyn Progress) -> Result<[f64; 3], OutOfCoreError> {
+    progress.start("bounds", list.len() as u64);
+    let mut world: Option<Aabb> = None;
+    for i in 0..list.len() {
+        let b = list.world_bounds(i)?;
+        world = Some(match world {
+            Some(w) => w.union(&b),
+            None => b,
+        });
+        progress.advance(1);
+    }
+    progress.finish();
+    Ok(origin_for(&world.expect("at least one scan")))
+}
+
+/// Reads the range maps of a scan list one at a time, with normals.
+struct MapReader<'a> {
+    list: &'a ScanList,
+    origin: [f64; 3],
+    params: &'a OutOfCoreParams,
+}
+
+impl MapReader<'_> {
+    fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    fn weight_params(&self) -> &WeightParams {
+        &self.params.reconstruct.weight_params
+    }
+
+    /// Range map `i` in the scan set frame, with normals estimated where it has none,
+    /// and its load warnings.
+    fn read(&self, i: usize) -> Result<(RangeMap, Vec<String>), OutOfCoreError> {
+        let (mut rm, w) = self.list.read(i, self.origin)?;
+        // Each range map is processed whole: refuse one that alone exceeds the budget,
+        // before its normals and weights take that memory.
+        let needed = rm.len() as u64 * BYTES_PER_MAP_SAMPLE;
+        let limit = self.params.tiles.memory_limit;
+        if needed > limit {
+            return Err(OutOfCoreError::RangeMapTooLarge {
+                path: self.list.path(i).to_path_buf(),
+                samples: rm.len(),
+                needed,
+                limit,
+            });
+        }
+        crate::normals::estimate(&mut rm, &self.params.normals);
+        Ok((rm, w))
+    }
+}
+
+/// The median of the positive spacings, 0 when there are none.
+fn median_spacing(mut s: Vec<f64>) -> f64 {
+    s.retain(|v| *v > 0.0);
+    s.sort_by(|a, b| a.total_cmp(b));
+    s.get(s.len() / 2).copied().unwrap_or(0.0)
+}
+
+/// The set spacing the paper's sampling quality needs (a spacing-only pass over the
+/// range maps); 0 for the other density modes, which do not use it.
+fn paper_spacing(maps: &MapReader, progress: &dyn Progress) -> Result<f64, OutOfCoreError> {
+    let wp = maps.weight_params();
+    if wp.density != DensityMode::Paper {
+        return Ok(0.0);
+    }
+    progress.start("spacing", maps.len() as u64);
+    let mut s = Vec::with_capacity(maps.len());
+    for i in 0..maps.len() {
+        s.push(map_spacing(&maps.read(i)?.0, wp));
+        progress.advance(1);
+    }
+    progress.finish();
+    Ok(median_spacing(s))
+}
+
+/// What the weights pass found.
+struct SpooledSet {
+    /// The set spacing (median of the range maps' spacings), world units.
+    spacing: f64,
+    /// The median density measure.
+    density_median: f32,
+    /// The range maps spooled (those with normals), ascending.
+    spooled: Vec<usize>,
+}
+
+/// Pass (2): each range map's raw weights, spooled to `maps/NNNNNN.raw`; the set
+/// spacing and the median density measure.
+fn spool_weights(
+    maps: &MapReader,
+    work: &WorkDir,
+    warnings: &mut Vec<String>,
+    progress: &dyn Progress,
+) -> Result<SpooledSet, OutOfCoreError> {
+    let wp = maps.weight_params();
+    let set_spacing = paper_spacing(maps, progress)?;
+    progress.start("weights", maps.len() as u64);
+    let mut spacings = Vec::with_capacity(maps.len());
+    let mut qualities: Vec<f32> = Vec::new();
+    let mut spooled = Vec::new();
+    for i in 0..maps.len() {
+        let (rm, w) = maps.read(i)?;
+        warnings.extend(w);
+        let ws = map_weights(&rm, set_spacing, wp);
+        spacings.push(ws.spacing);
+        qualities.extend_from_slice(&ws.sampling_quality);
+        if rm.has_normals() {
+            spooled.push(i);
+            write_spool(
+                &work.map_spool(i, "raw"),
+                &rm.points,
+                &rm.normals,
+                &ws.geodesic_weight,
+                &ws.sampling_quality,
+                &confidence_factors(&rm, wp),
+            )?;
+        }
+        progress.advance(1);
+    }
+    progress.finish();
+    let spacing = median_spacing(spacings);
+    if spacing <= 0.0 {
+        return Err(ReconstructError::NoSamples.into());
+    }
+    Ok(SpooledSet {
+        spacing,
+        density_median: density_median(qualities, wp.density),
+        spooled,
+    })
+}
+
+/// What the filter pass kept.
+struct Filtered {
+    /// Bounds of the kept samples.
+    bounds: Aabb,
+    /// Samples kept.
+    samples: u64,
+    /// Smallest radius.
+    h_min: f32,
+    /// Largest radius.
+    h_max: f32,
+}
+
+/// Pass (3): the final weights and the sample filter, each spooled range map rewritten
+/// as sample records (`maps/NNNNNN.kept`).
+fn filter_samples(
+    work: &WorkDir,
+    set: &SpooledSet,
+    h: f64,
+    rp: &ReconstructParams,
+) -> Result<Filtered, OutOfCoreError> {
+    let wp = &rp.weight_params;
+    let mut bounds: Option<Aabb> = None;
+    let mut samples = 0u64;
+    let (mut h_min, mut h_max) = (f32::INFINITY, 0.0f32);
+    for &i in &set.spooled {
+        let raw_path = work.map_spool(i, "raw");
+        let s = read_spool(&raw_path)?;
+        let n = s.points.len();
+        let d: Vec<f32> = s
+            .density
+            .iter()
+            .map(|&q| density_weight(q, set.density_median, wp.density, wp.density_clamp))
+            .collect();
+        let w = match rp.weights {
+            WeightUse::None => vec![1.0; n],
+            WeightUse::Geodesic => s.geodesic,
+            WeightUse::Sampling => d,
+            WeightUse::All => combine(&s.geodesic, &d, &s.confidence),
+        };
+        let r = vec![h as f32; n];
+        let (p, nn, w, r) = usable_samples(&s.points, &s.normals, &w, &r);
+        if let Some(bb) = Aabb::of_f32(&p) {
+            bounds = Some(match bounds {
+                Some(a) => a.union(&bb),
+                None => bb,
+            });
+        }
+        for &x in &r {
+            h_min = h_min.min(x);
+            h_max = h_max.max(x);
+        }
+        samples += p.len() as u64;
+        let mut buf = Vec::with_capacity(p.len() * SAMPLE_RECORD);
+        for k in 0..p.len() {
+            push_sample(&mut buf, &p[k], &nn[k], w[k], r[k]);
+        }
+        let path = work.map_spool(i, "kept");
+        std::fs::write(&path, &buf).map_err(io_err(&path))?;
+        std::fs::remove_file(&raw_path).map_err(io_err(&raw_path))?;
+    }
+    let Some(bounds) = bounds else {
+        return Err(ReconstructError::NoSamples.into());
+    };
+    Ok(Filtered {
+        bounds,
+        samples,
+        h_min,
+        h_max,
+    })
+}
+
+/// Pass (4): the lattice, samples per brick, the tiles.
+fn choose_tiles(
+    work: &WorkDir,
+    set: &SpooledSet,
+    kept: &Filtered,
+    params: &OutOfCoreParams,
+) -> Result<TilePlan, OutOfCoreError> {
+    let rp = &params.reconstruct;
+    let h_max = kept.h_max as f64;
+    let (setup, dilate) =
+        lattice_setup(rp, set.spacing, h_max, &kept.bounds, kept.samples as usize)?;
+    let mut counts = BrickCounts::new(setup.origin, setup.voxel);
+    for &i in &set.spooled {
+        counts.add(&read_samples(&work.map_spool(i, "kept"))?.0);
+    }
+    Ok(plan_tiles(
+        &counts.sorted(),
+        set.spacing,
+        setup,
+        dilate,
+        h_max,
+        &params.tiles,
+        rp.min_quality,
+    )?)
+}
+
+/// Pass (5): binning into the tiles' sample files, in global sample order (range map,
+/// then sample), which the tiles' kernel sums rely on.
+fn bin_samples(
+    work: &WorkDir,
+    spooled: &[usize],
+    tile_plan: &TilePlan,
+    progress: &dyn Progress,
+) -> Result<(), OutOfCoreError> {
+    let index: HashMap<[i32; 3], usize, LatticeBuildHasher> = tile_plan
+        .tiles
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (s.key, i))
+        .collect();
+    let mut writers = SampleWriters::new(
+        (0..tile_plan.tiles.len())
+            .map(|i| work.samples(i))
+            .collect(),
+    );
+    progress.start("binning", spooled.len() as u64);
+    for &m in spooled {
+        let path = work.map_spool(m, "kept");
+        let b = read_all(&path)?;
+        for rec in b.chunks_exact(SAMPLE_RECORD) {
+            let mut failed = None;
+            tile_plan.tiles_holding(sample_point(rec), |k| {
+                if let (None, Some(&ti)) = (&failed, index.get(&k)) {
+                    failed = writers.write(ti, rec).err();
+                }
+            });
+            if let Some(e) = failed {
+                return Err(e);
+            }
+        }
+        std::fs::remove_file(&path).map_err(io_err(&path))?;
+        progress.advance(1);
+    }
+    progress.finish();
+    writers.finish()
+}

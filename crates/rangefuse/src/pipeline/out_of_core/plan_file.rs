@@ -1,0 +1,283 @@
+//! `plan.txt`, the plan as the tile and merge steps read it: a text file, so that a
+//! person can see what a work folder holds and a step on another machine needs nothing
+//! else. One `key values...` line per field, then one `tile` line per tile; floats are
+//! written in Rust's shortest round-trip form, so that reading gives back every bit.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::str::FromStr;
+
+use super::error::io_err;
+use super::{OutOfCoreError, WorkDir};
+use crate::io::AtomicFile;
+use crate::mls::{OperatorKind, SupportParams, SurfelParams};
+use crate::pipeline::{FieldSetup, TilePlan, TileSpec};
+
+/// A plan as stored in `plan.txt`.
+#[derive(Debug, Clone)]
+pub struct StoredPlan {
+    /// Fingerprint of the inputs and parameters that made it.
+    pub fingerprint: u64,
+    /// World position of the scan set frame's zero.
+    pub scan_origin: [f64; 3],
+    /// Median sample spacing, world units.
+    pub spacing: f64,
+    /// Support radius, world units.
+    pub h: f64,
+    /// Smallest and largest radius over the samples.
+    pub h_min: f32,
+    /// Largest radius.
+    pub h_max: f32,
+    /// Samples kept.
+    pub samples: u64,
+    /// Range maps read.
+    pub range_maps: usize,
+    /// The tiles.
+    pub plan: TilePlan,
+}
+
+/// The first line of a plan file.
+const FIRST_LINE: &str = "rangefuse-plan 1";
+
+fn operator_name(o: OperatorKind) -> &'static str {
+    match o {
+        OperatorKind::Surfel => "surfel",
+        OperatorKind::Imls => "imls",
+    }
+}
+
+/// The text of `plan.txt` for `s`.
+fn plan_text(s: &StoredPlan) -> String {
+    let p = &s.plan;
+    let f = &p.setup;
+    let v3 = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
+    let su = &f.surfel;
+    let mut lines = vec![
+        FIRST_LINE.to_string(),
+        format!("fingerprint {:016x}", s.fingerprint),
+        format!("scan_origin {}", v3(s.scan_origin)),
+        format!("spacing {}", s.spacing),
+        format!("h {}", s.h),
+        format!("h_min {}", s.h_min),
+        format!("h_max {}", s.h_max),
+        format!("samples {}", s.samples),
+        format!("range_maps {}", s.range_maps),
+        format!("lattice_origin {}", v3(f.origin)),
+        format!("voxel {}", f.voxel),
+        format!(
+            "support {} {}",
+            f.support.min_weight_sum, f.support.max_nearest
+        ),
+        format!("operator {}", operator_name(f.operator)),
+        format!(
+            "surfel {} {} {} {} {}",
+            su.c, su.tolerance, su.max_iterations, su.far, su.max_travel
+        ),
+        format!("dilate {}", p.dilate),
+        format!("tile_bricks {}", p.tile_bricks),
+        format!("halo {}", p.halo),
+        format!("estimated_bytes {}", p.estimated_bytes),
+        format!(
+            "min_quality {}",
+            p.min_quality.map_or("none".to_string(), |q| q.to_string())
+        ),
+        format!("tiles {}", p.tiles.len()),
+    ];
+    for t in &p.tiles {
+        lines.push(format!(
+            "tile {} {} {} {} {}",
+            t.key[0], t.key[1], t.key[2], t.samples, t.own_samples
+        ));
+    }
+    let mut text = lines.join("\n");
+    text.push('\n');
+    text
+}
+
+/// Writes `plan.txt` of `work` (atomically: a reader sees the old plan or the new).
+pub(super) fn write_plan(work: &WorkDir, s: &StoredPlan) -> Result<(), OutOfCoreError> {
+    let mut a = AtomicFile::create(&work.plan())?;
+    a.write_all(plan_text(s).as_bytes())?;
+    a.commit()?;
+    Ok(())
+}
+
+/// The lines of a plan file by key: line number (1-based) and values; the `tile`
+/// lines apart, in order.
+struct Fields<'a> {
+    path: &'a Path,
+    lines: HashMap<&'a str, (usize, Vec<&'a str>)>,
+    tiles: Vec<TileSpec>,
+}
+
+impl<'a> Fields<'a> {
+    fn parse(path: &'a Path, text: &'a str) -> Result<Self, OutOfCoreError> {
+        let mut f = Fields {
+            path,
+            lines: HashMap::new(),
+            tiles: Vec::new(),
+        };
+        for (n, l) in text.lines().enumerate() {
+            let mut w = l.split_whitespace();
+            let Some(k) = w.next() else { continue };
+            let rest: Vec<&str> = w.collect();
+            if k == "tile" {
+                f.tiles.push(f.tile(n + 1, &rest)?);
+            } else {
+                f.lines.insert(k, (n + 1, rest));
+            }
+        }
+        if !f.lines.contains_key("rangefuse-plan") {
+            return Err(f.bad(
+                1,
+                format!("not a rangefuse plan (first line '{FIRST_LINE}')"),
+            ));
+        }
+        Ok(f)
+    }
+
+    /// The error for line `line` (0 when the whole file is at fault).
+    fn bad(&self, line: usize, message: String) -> OutOfCoreError {
+        OutOfCoreError::BadPlan {
+            path: self.path.to_path_buf(),
+            line,
+            message,
+        }
+    }
+
+    /// A `tile` line's values: key, samples, own samples.
+    fn tile(&self, line: usize, v: &[&str]) -> Result<TileSpec, OutOfCoreError> {
+        let v: Vec<i64> = v
+            .iter()
+            .map(|x| x.parse::<i64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| self.bad(line, format!("tile: {e}")))?;
+        if v.len() != 5 {
+            return Err(self.bad(line, "tile needs 5 numbers".into()));
+        }
+        Ok(TileSpec {
+            key: [v[0] as i32, v[1] as i32, v[2] as i32],
+            samples: v[3] as u64,
+            own_samples: v[4] as u64,
+        })
+    }
+
+    /// Line number and the `count` values of line `k`.
+    fn values(&self, k: &str, count: usize) -> Result<(usize, &[&'a str]), OutOfCoreError> {
+        match self.lines.get(k) {
+            Some((n, v)) if v.len() == count => Ok((*n, v)),
+            Some((n, _)) => Err(self.bad(*n, format!("{k} needs {count} values"))),
+            None => Err(self.bad(0, format!("missing line '{k}'"))),
+        }
+    }
+
+    /// Value `v` of line `k` (line number `line`), parsed.
+    fn number<T: FromStr>(&self, v: &str, line: usize, k: &str) -> Result<T, OutOfCoreError> {
+        v.parse::<T>()
+            .map_err(|_| self.bad(line, format!("{k}: '{v}' is not a number")))
+    }
+
+    /// The `count` numbers of line `k`.
+    fn numbers<T: FromStr>(&self, k: &str, count: usize) -> Result<Vec<T>, OutOfCoreError> {
+        let (n, v) = self.values(k, count)?;
+        v.iter().map(|x| self.number(x, n, k)).collect()
+    }
+
+    /// The one number of line `k`.
+    fn one<T: FromStr>(&self, k: &str) -> Result<T, OutOfCoreError> {
+        let (n, v) = self.values(k, 1)?;
+        self.number(v[0], n, k)
+    }
+
+    /// The three numbers of line `k`.
+    fn v3(&self, k: &str) -> Result<[f64; 3], OutOfCoreError> {
+        let v = self.numbers(k, 3)?;
+        Ok([v[0], v[1], v[2]])
+    }
+
+    /// The one word of line `k`, with its line number.
+    fn word(&self, k: &str) -> Result<(usize, &'a str), OutOfCoreError> {
+        let (n, v) = self.values(k, 1)?;
+        Ok((n, v[0]))
+    }
+
+    fn fingerprint(&self) -> Result<u64, OutOfCoreError> {
+        let (n, fp) = self.word("fingerprint")?;
+        u64::from_str_radix(fp, 16).map_err(|_| self.bad(n, "fingerprint: not hex".into()))
+    }
+
+    fn operator(&self) -> Result<OperatorKind, OutOfCoreError> {
+        match self.word("operator")? {
+            (_, "surfel") => Ok(OperatorKind::Surfel),
+            (_, "imls") => Ok(OperatorKind::Imls),
+            (n, o) => Err(self.bad(n, format!("operator '{o}': expected surfel or imls"))),
+        }
+    }
+
+    fn min_quality(&self) -> Result<Option<f32>, OutOfCoreError> {
+        match self.word("min_quality")? {
+            (_, "none") => Ok(None),
+            (n, q) => Ok(Some(self.number(q, n, "min_quality")?)),
+        }
+    }
+
+    fn setup(&self) -> Result<FieldSetup, OutOfCoreError> {
+        let sup: Vec<f64> = self.numbers("support", 2)?;
+        let (n, sf) = self.values("surfel", 5)?;
+        let f = |i: usize| self.number::<f64>(sf[i], n, "surfel");
+        Ok(FieldSetup {
+            origin: self.v3("lattice_origin")?,
+            voxel: self.one("voxel")?,
+            support: SupportParams {
+                min_weight_sum: sup[0],
+                max_nearest: sup[1],
+            },
+            operator: self.operator()?,
+            surfel: SurfelParams {
+                c: f(0)?,
+                tolerance: f(1)?,
+                max_iterations: self.number(sf[2], n, "surfel")?,
+                far: f(3)?,
+                max_travel: f(4)?,
+            },
+        })
+    }
+
+    fn tile_plan(self) -> Result<TilePlan, OutOfCoreError> {
+        let count: usize = self.one("tiles")?;
+        if count != self.tiles.len() {
+            let message = format!("{} tile lines for 'tiles {count}'", self.tiles.len());
+            return Err(self.bad(0, message));
+        }
+        Ok(TilePlan {
+            setup: self.setup()?,
+            dilate: self.one("dilate")?,
+            tile_bricks: self.one("tile_bricks")?,
+            halo: self.one("halo")?,
+            estimated_bytes: self.one("estimated_bytes")?,
+            min_quality: self.min_quality()?,
+            tiles: self.tiles,
+        })
+    }
+}
+
+/// Reads `plan.txt` of `work`.
+pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
+    let path = work.plan();
+    let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
+    let f = Fields::parse(&path, &text)?;
+    Ok(StoredPlan {
+        fingerprint: f.fingerprint()?,
+        scan_origin: f.v3("scan_origin")?,
+        spacing: f.one("spacing")?,
+        h: f.one("h")?,
+        h_min: f.one("h_min")?,
+        h_max: f.one("h_max")?,
+        samples: f.one("samples")?,
+        range_maps: f.one("range_maps")?,
+        plan: f.tile_plan()?,
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,377 @@
+//! [`merge_streamed`], its four passes (see the module docs of
+//! [`super`]) each a function, and the scratch folder they share.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use super::ply_header::header;
+use super::used::Used;
+use super::vertex_cursor::Cursor;
+use super::vertex_map::{tile_faces, MapEntry, MapWriter};
+use crate::extract::VertexKey;
+use crate::io::AtomicFile;
+use crate::normals::{cross, normalize, sub};
+use crate::pipeline::out_of_core::error::{bad_tile, io_err};
+use crate::pipeline::out_of_core::le_bytes::{f32s, push_f32s};
+use crate::pipeline::out_of_core::tile_file::{TileVertex, TILE_VERTEX};
+use crate::pipeline::{MergeReport, OutOfCoreError};
+
+/// Bytes of one welded vertex in the scratch file: position, normal, quality.
+const WELDED: usize = 28;
+/// Read and write buffers of all tiles together, bytes.
+const BUFFER_BUDGET: usize = 32 << 20;
+/// The output is written in pieces of about this many bytes.
+const OUTPUT_CHUNK: usize = 1 << 16;
+
+/// Welds the tile meshes `tiles` (files written by [`crate::pipeline::run_tile`], in
+/// tile order) and writes the mesh to `output` (binary PLY; positions plus `origin`, as
+/// f64 when `origin` is not zero), dropping the triangles with a vertex of quality below
+/// `min_quality`. `scratch` is a folder for the intermediate files (created, then
+/// removed). The output appears only when complete.
+pub fn merge_streamed(
+    tiles: &[PathBuf],
+    scratch: &Path,
+    origin: [f64; 3],
+    min_quality: Option<f32>,
+    output: &Path,
+) -> Result<MergeReport, OutOfCoreError> {
+    let scratch = Scratch::create(scratch)?;
+    let per_tile = (BUFFER_BUDGET / tiles.len().max(1)).clamp(4 << 10, 1 << 20);
+    let welded = weld_vertices(tiles, &scratch, per_tile)?;
+    let faces = FacePass::run(tiles, &scratch, &welded, min_quality)?;
+    let wide = origin != [0.0; 3];
+    let mut out = Output {
+        file: AtomicFile::create(output)?,
+        buf: Vec::with_capacity(OUTPUT_CHUNK),
+    };
+    out.file
+        .write_all(header(faces.vertices, faces.faces, wide).as_bytes())?;
+    write_vertices(&mut out, &scratch, &welded, &faces, wide.then_some(origin))?;
+    write_faces(&mut out, tiles, &scratch, &faces)?;
+    out.file.write_all(&out.buf)?;
+    out.file.commit()?;
+    let mut report = welded.report;
+    report.mesh_vertices = faces.vertices;
+    report.mesh_faces = faces.faces;
+    Ok(report)
+}
+
+/// The scratch folder, emptied when made and removed when dropped (whether the merge
+/// succeeded or not).
+struct Scratch {
+    root: PathBuf,
+}
+
+impl Scratch {
+    fn create(root: &Path) -> Result<Self, OutOfCoreError> {
+        if root.exists() {
+            std::fs::remove_dir_all(root).map_err(io_err(root))?;
+        }
+        std::fs::create_dir_all(root).map_err(io_err(root))?;
+        Ok(Scratch {
+            root: root.to_path_buf(),
+        })
+    }
+    /// The welded vertices, in id order.
+    fn vertices(&self) -> PathBuf {
+        self.root.join("vertices.bin")
+    }
+    /// The vertex map of tile `t`.
+    fn map(&self, t: usize) -> PathBuf {
+        self.root.join(format!("{t:06}.map"))
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.root);
+    }
+}
+
+/// The output file and the bytes not yet written to it.
+struct Output {
+    file: AtomicFile,
+    buf: Vec<u8>,
+}
+
+impl Output {
+    /// Writes the buffer out once it is nearly a chunk.
+    fn flush_full(&mut self) -> Result<(), OutOfCoreError> {
+        if self.buf.len() > OUTPUT_CHUNK - 256 {
+            self.file.write_all(&self.buf)?;
+            self.buf.clear();
+        }
+        Ok(())
+    }
+}
+
+/// What the k-way merge found.
+struct Welded {
+    /// Welded vertices.
+    count: usize,
+    /// Welded ids of the vertices without a normal from the field, ascending.
+    unnormalled: Vec<u32>,
+    /// Vertices, seams and mismatches.
+    report: MergeReport,
+}
+
+/// The k-way merge state: a cursor, a head and a vertex map writer per tile, and the
+/// heap of the heads' ids.
+struct Heads {
+    cursors: Vec<Cursor>,
+    maps: Vec<MapWriter>,
+    heads: Vec<Option<TileVertex>>,
+    heap: BinaryHeap<Reverse<(VertexKey, usize)>>,
+}
+
+impl Heads {
+    /// Tile `t`'s head is welded vertex `g`, a copy of `first`: records it in the
+    /// tile's vertex map and moves to the tile's next vertex.
+    fn advance(&mut self, t: usize, g: u32, first: &TileVertex) -> Result<(), OutOfCoreError> {
+        self.maps[t].push(g, first)?;
+        let v = self.cursors[t].next()?;
+        if let Some(v) = &v {
+            self.heap.push(Reverse((v.key, t)));
+        }
+        self.heads[t] = v;
+        Ok(())
+    }
+
+    /// Takes the head of tile `t`.
+    fn take(&mut self, t: usize) -> TileVertex {
+        self.heads[t].take().expect("a head for each heap entry")
+    }
+}
+
+/// Pass (1), the k-way merge: welded vertices in id order, ties in tile order (the
+/// first tile's copy is kept, as in `merge_tiles`), and each tile's vertex map.
+fn weld_vertices(
+    tiles: &[PathBuf],
+    scratch: &Scratch,
+    per_tile: usize,
+) -> Result<Welded, OutOfCoreError> {
+    let chunk = (per_tile as u64 / TILE_VERTEX).max(16);
+    let mut h = Heads {
+        cursors: Vec::with_capacity(tiles.len()),
+        maps: Vec::with_capacity(tiles.len()),
+        heads: Vec::with_capacity(tiles.len()),
+        heap: BinaryHeap::with_capacity(tiles.len()),
+    };
+    for (t, path) in tiles.iter().enumerate() {
+        h.cursors.push(Cursor::open(path.clone(), chunk)?);
+        h.maps.push(MapWriter::new(scratch.map(t), per_tile));
+    }
+    let welded_path = scratch.vertices();
+    let wf = File::create(&welded_path).map_err(io_err(&welded_path))?;
+    let mut welded = BufWriter::with_capacity(1 << 20, wf);
+    for (t, c) in h.cursors.iter_mut().enumerate() {
+        let v = c.next()?;
+        if let Some(v) = &v {
+            h.heap.push(Reverse((v.key, t)));
+        }
+        h.heads.push(v);
+    }
+    let mut report = MergeReport::default();
+    let mut unnormalled: Vec<u32> = Vec::new();
+    let mut count: u64 = 0;
+    let mut record = Vec::with_capacity(WELDED);
+    while let Some(Reverse((key, t0))) = h.heap.pop() {
+        if count > i32::MAX as u64 {
+            return Err(bad_tile(
+                &tiles[t0],
+                "more than 2^31 vertices: too many for one PLY",
+            ));
+        }
+        let g = count as u32;
+        count += 1;
+        let first = h.take(t0);
+        record.clear();
+        push_f32s(&mut record, &first.p);
+        push_f32s(&mut record, &first.n);
+        push_f32s(&mut record, &[first.q]);
+        welded.write_all(&record).map_err(io_err(&welded_path))?;
+        if first.n == [0.0; 3] {
+            unnormalled.push(g);
+        }
+        h.advance(t0, g, &first)?;
+        let mut copies = 1;
+        while let Some(&Reverse((k, t))) = h.heap.peek() {
+            if k != key {
+                break;
+            }
+            h.heap.pop();
+            if h.take(t).bits() != first.bits() {
+                report.mismatched += 1;
+            }
+            copies += 1;
+            h.advance(t, g, &first)?;
+        }
+        if copies > 1 {
+            report.seam_vertices += 1;
+        }
+    }
+    welded
+        .into_inner()
+        .map_err(|e| e.into_error())
+        .map_err(io_err(&welded_path))?;
+    for m in &mut h.maps {
+        m.flush()?;
+    }
+    report.vertices = count as usize;
+    Ok(Welded {
+        count: count as usize,
+        unnormalled,
+        report,
+    })
+}
+
+/// What the first face pass found.
+struct FacePass {
+    /// The quality trim, `None` without one.
+    min_quality: Option<f32>,
+    /// The normals of the vertices without one from the field, in the order of
+    /// [`Welded::unnormalled`].
+    filled: Vec<[f32; 3]>,
+    /// The vertices kept triangles use, with the trim.
+    used: Option<Used>,
+    /// Vertices of the output.
+    vertices: usize,
+    /// Triangles of the output.
+    faces: usize,
+}
+
+impl FacePass {
+    /// Pass (2), the faces: missing normals (before the trim, as in the in-core path),
+    /// the trim.
+    fn run(
+        tiles: &[PathBuf],
+        scratch: &Scratch,
+        welded: &Welded,
+        min_quality: Option<f32>,
+    ) -> Result<FacePass, OutOfCoreError> {
+        let unnormalled = &welded.unnormalled;
+        let mut acc = vec![[0.0f64; 3]; unnormalled.len()];
+        let mut pass = FacePass {
+            min_quality,
+            filled: Vec::new(),
+            used: min_quality.map(|_| Used::new(welded.count)),
+            vertices: welded.count,
+            faces: 0,
+        };
+        for (t, path) in tiles.iter().enumerate() {
+            let (faces, map) = tile_faces(path, &scratch.map(t))?;
+            for f in &faces {
+                if !unnormalled.is_empty() {
+                    let [a, b, c] = f.map(|i| map[i as usize].2);
+                    let nr = cross(sub(b, a), sub(c, a));
+                    for &i in f {
+                        if let Ok(s) = unnormalled.binary_search(&map[i as usize].0) {
+                            for k in 0..3 {
+                                acc[s][k] += nr[k];
+                            }
+                        }
+                    }
+                }
+                if pass.keeps(f, &map) {
+                    pass.faces += 1;
+                    if let Some(u) = &mut pass.used {
+                        for &i in f {
+                            u.set(map[i as usize].0);
+                        }
+                    }
+                }
+            }
+        }
+        pass.filled = acc
+            .into_iter()
+            .map(|v| normalize(v).unwrap_or([0.0; 3]))
+            .collect();
+        if let Some(u) = &mut pass.used {
+            pass.vertices = u.count();
+        }
+        Ok(pass)
+    }
+
+    /// True when the triangle `t` (local indices into `map`) survives the trim.
+    fn keeps(&self, t: &[u32; 3], map: &[MapEntry]) -> bool {
+        self.min_quality
+            .is_none_or(|q| t.iter().all(|&i| map[i as usize].1 >= q))
+    }
+
+    /// True when the trim drops welded vertex `g`.
+    fn drops(&self, g: u32) -> bool {
+        self.used.as_ref().is_some_and(|u| !u.get(g))
+    }
+
+    /// The output index of the kept welded vertex `g`.
+    fn index(&self, g: u32) -> u32 {
+        self.used.as_ref().map_or(g, |u| u.rank(g))
+    }
+}
+
+/// Pass (3): the vertices, read back in order, with the filled normals, without the
+/// trimmed ones; positions plus `origin` as f64 when there is one.
+fn write_vertices(
+    out: &mut Output,
+    scratch: &Scratch,
+    welded: &Welded,
+    faces: &FacePass,
+    origin: Option<[f64; 3]>,
+) -> Result<(), OutOfCoreError> {
+    let welded_path = scratch.vertices();
+    let rf = File::open(&welded_path).map_err(io_err(&welded_path))?;
+    let mut reader = BufReader::with_capacity(1 << 20, rf);
+    let mut record = [0u8; WELDED];
+    let mut next_unnormalled = 0usize;
+    for g in 0..welded.count as u32 {
+        reader
+            .read_exact(&mut record)
+            .map_err(io_err(&welded_path))?;
+        let [x, y, z, nx, ny, nz, q] = f32s::<7>(&record);
+        let mut normal = [nx, ny, nz];
+        if welded.unnormalled.get(next_unnormalled) == Some(&g) {
+            normal = faces.filled[next_unnormalled];
+            next_unnormalled += 1;
+        }
+        if faces.drops(g) {
+            continue;
+        }
+        match origin {
+            Some(origin) => {
+                for (a, v) in [x, y, z].into_iter().enumerate() {
+                    out.buf
+                        .extend_from_slice(&(f64::from(v) + origin[a]).to_le_bytes());
+                }
+            }
+            None => push_f32s(&mut out.buf, &[x, y, z]),
+        }
+        push_f32s(&mut out.buf, &normal);
+        push_f32s(&mut out.buf, &[q]);
+        out.flush_full()?;
+    }
+    Ok(())
+}
+
+/// Pass (4): the kept faces, tile by tile, renumbered.
+fn write_faces(
+    out: &mut Output,
+    tiles: &[PathBuf],
+    scratch: &Scratch,
+    pass: &FacePass,
+) -> Result<(), OutOfCoreError> {
+    for (t, path) in tiles.iter().enumerate() {
+        let (faces, map) = tile_faces(path, &scratch.map(t))?;
+        for f in faces.iter().filter(|f| pass.keeps(f, &map)) {
+            out.buf.push(3);
+            for &i in f {
+                let id = pass.index(map[i as usize].0);
+                out.buf.extend_from_slice(&(id as i32).to_le_bytes());
+            }
+            out.flush_full()?;
+        }
+    }
+    Ok(())
+}

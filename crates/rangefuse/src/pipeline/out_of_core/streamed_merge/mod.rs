@@ -1,0 +1,32 @@
+//! The final pass of the out-of-core path: welds the tiles' meshes by global lattice
+//! edge id and writes one binary PLY without holding the mesh in memory. The bytes are
+//! those [`crate::pipeline::merge_tiles`] followed by [`crate::io::ply::write_mesh`]
+//! would write (tested), so the out-of-core output equals the in-core one.
+//!
+//! Why it streams: a tile's vertices are sorted by id, so one k-way merge over the
+//! tiles' files visits the welded vertices in id order, the order of the in-core mesh;
+//! only a tile's seam vertices meet copies from other tiles, and they meet them there.
+//! Four passes, with the mesh's data on disk in between (`scratch`, removed at the end):
+//! 1. the k-way merge writes the welded vertices (28 bytes each) in order, and for each
+//!    tile the welded id, position and quality of each of its vertices (20 bytes each,
+//!    [`vertex_map`]);
+//! 2. the faces, tile by tile: the normals of the vertices the field gave none (the
+//!    area-weighted sum of their triangles' normals, added in the in-core order: tile
+//!    after tile, triangle after triangle), the quality trim, the counts;
+//! 3. the header (the counts are known now) and the vertices, read back in order;
+//! 4. the faces, tile by tile again, renumbered ([`used`]).
+//!
+//! Memory: one tile's faces and vertex map, a read buffer per tile, one bit per welded
+//! vertex when triangles are trimmed by quality (the renumbering), and 32 bytes per
+//! vertex without a normal from the field (rare).
+
+pub mod merge_streamed;
+mod ply_header;
+mod used;
+mod vertex_cursor;
+mod vertex_map;
+
+pub use merge_streamed::merge_streamed;
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,164 @@
+use std::path::{Path, PathBuf};
+
+use super::merge_streamed;
+use crate::extract::VertexKey;
+use crate::io::ply::{write_mesh, Positions};
+use crate::mesh::TriMesh;
+use crate::pipeline::out_of_core::tile_file::encode_tile;
+use crate::pipeline::tiles::{merge_tiles, MergeReport, TileMesh};
+use crate::random::Stream;
+
+/// Id, position, normal, quality.
+type PoolVertex = (VertexKey, [f32; 3], [f32; 3], f32);
+
+/// Tiles over a shared id range, so that some vertices are in several tiles
+/// (seams); some vertices have no normal and some a low quality.
+fn tiles(seed: u64, count: usize) -> Vec<TileMesh> {
+    let s = Stream::new(seed, &[]);
+    let mut draw = 0u64;
+    let mut u = || {
+        draw += 1;
+        s.unit(draw)
+    };
+    // Every tile draws its ids from a pool, and a seam vertex has the same
+    // position, normal and quality in every tile that has it.
+    let pool: Vec<PoolVertex> = (0..400)
+        .map(|i| {
+            let p = [u() as f32, u() as f32, u() as f32];
+            let n = if u() < 0.1 {
+                [0.0; 3]
+            } else {
+                [0.0, (u() - 0.5) as f32, 1.0]
+            };
+            ((i as u128) * 7 + (1 << 90), p, n, u() as f32)
+        })
+        .collect();
+    (0..count)
+        .map(|t| {
+            let mut ids: Vec<usize> = (0..pool.len())
+                .filter(|&i| (i * 31 + t * 17) % 5 < 2 || (i / 80) == t % 5)
+                .collect();
+            ids.sort_unstable_by_key(|&i| pool[i].0);
+            ids.dedup();
+            let nv = ids.len() as u32;
+            let mut faces = Vec::new();
+            for k in 0..(nv as usize) {
+                let a = k as u32;
+                faces.push([a, (a + 1) % nv, (a + 7) % nv]);
+            }
+            let v = |f: fn(&PoolVertex) -> [f32; 3]| ids.iter().map(|&i| f(&pool[i])).collect();
+            TileMesh {
+                keys: ids.iter().map(|&i| pool[i].0).collect(),
+                mesh: TriMesh {
+                    vertices: v(|e| e.1),
+                    normals: v(|e| e.2),
+                    quality: ids.iter().map(|&i| pool[i].3).collect(),
+                    faces,
+                },
+                corners: 0,
+                undefined_corners: 0,
+                cells: 0,
+            }
+        })
+        .collect()
+}
+
+fn in_memory(parts: &[TileMesh], origin: [f64; 3], q: Option<f32>, path: &Path) -> MergeReport {
+    let (mesh, report) = merge_tiles(parts, q);
+    let world: Vec<[f64; 3]> = mesh
+        .vertices
+        .iter()
+        .map(|v| [0, 1, 2].map(|a| f64::from(v[a]) + origin[a]))
+        .collect();
+    let positions = if origin == [0.0; 3] {
+        Positions::F32(&mesh.vertices)
+    } else {
+        Positions::F64(&world)
+    };
+    write_mesh(
+        path,
+        positions,
+        Some(&mesh.normals),
+        Some(&mesh.quality),
+        None,
+        &mesh.faces,
+    )
+    .unwrap();
+    report
+}
+
+#[test]
+fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    for (seed, count, origin, q) in [
+        (1, 5, [0.0; 3], None),
+        (2, 7, [1e6, -3.0, 0.5], Some(0.3)),
+        (3, 1, [0.0; 3], Some(0.5)),
+        (4, 3, [2.0, 0.0, 0.0], Some(2.0)),
+    ] {
+        let mut parts = tiles(seed, count);
+        // An empty tile, as a plan has where the halo holds no surface.
+        parts.insert(count / 2, TileMesh::default());
+        let paths: Vec<PathBuf> = parts
+            .iter()
+            .enumerate()
+            .map(|(t, m)| {
+                let p = dir.path().join(format!("{seed}-{t}.mesh"));
+                std::fs::write(&p, encode_tile(m)).unwrap();
+                p
+            })
+            .collect();
+        let (a, b) = (dir.path().join("a.ply"), dir.path().join("b.ply"));
+        let ra = in_memory(&parts, origin, q, &a);
+        let scratch = dir.path().join("scratch");
+        let rb = merge_streamed(&paths, &scratch, origin, q, &b).unwrap();
+        assert!(!scratch.exists());
+        assert_eq!(
+            (rb.vertices, rb.seam_vertices, rb.mismatched),
+            (ra.vertices, ra.seam_vertices, ra.mismatched)
+        );
+        if count > 1 {
+            assert!(ra.seam_vertices > 10, "{ra:?}");
+        }
+        assert_eq!(
+            (rb.mesh_vertices, rb.mesh_faces),
+            (ra.mesh_vertices, ra.mesh_faces)
+        );
+        if q == Some(0.3) {
+            assert!(
+                ra.mesh_vertices < ra.vertices && ra.mesh_faces > 0,
+                "{ra:?}"
+            );
+        }
+        if q == Some(2.0) {
+            assert_eq!(rb.mesh_faces, 0);
+        }
+        assert_eq!(
+            std::fs::read(&a).unwrap(),
+            std::fs::read(&b).unwrap(),
+            "seed {seed}"
+        );
+    }
+}
+
+#[test]
+fn damaged_tiles_are_errors_and_leave_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let parts = tiles(5, 2);
+    let p = dir.path().join("t.mesh");
+    let mut b = encode_tile(&parts[0]);
+    let out = dir.path().join("out.ply");
+    let scratch = dir.path().join("scratch");
+    b.pop();
+    std::fs::write(&p, &b).unwrap();
+    let e = merge_streamed(std::slice::from_ref(&p), &scratch, [0.0; 3], None, &out).unwrap_err();
+    assert!(e.to_string().contains("truncated"), "{e}");
+    // Ids out of order.
+    let mut m = parts[0].clone();
+    m.keys.swap(0, 1);
+    std::fs::write(&p, encode_tile(&m)).unwrap();
+    let e = merge_streamed(std::slice::from_ref(&p), &scratch, [0.0; 3], None, &out).unwrap_err();
+    assert!(e.to_string().contains("not sorted"), "{e}");
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}

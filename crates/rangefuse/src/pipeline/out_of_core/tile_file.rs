@@ -1,0 +1,396 @@
+//! The binary files of a tile, the one format module that the plan (which writes the
+//! samples), the tile runner (which reads the samples and writes the mesh) and the
+//! streamed merge (which reads the meshes a part at a time) share, so that the layout
+//! is written down once.
+//!
+//! - Sample file `samples/NNNNNN.bin` (also the plan's `maps/NNNNNN.kept` spool): one
+//!   record per sample, position, normal, weight, radius as 8 little-endian f32, in
+//!   global sample order.
+//! - Tile mesh file `meshes/NNNNNN.mesh`: magic, counts (vertices, faces, corners,
+//!   undefined corners, cells; u64), vertex ids (u128, sorted), positions, normals
+//!   (3 f32), quality (f32), faces (3 u32), all little endian.
+
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+use super::error::{bad_tile, io_err};
+use super::le_bytes::{f32_at, f32s, push_f32s, u128_at, u32_at, u64_at};
+use super::OutOfCoreError;
+use crate::extract::VertexKey;
+use crate::mesh::TriMesh;
+use crate::pipeline::tiles::TileMesh;
+
+/// Bytes of one sample record.
+pub(super) const SAMPLE_RECORD: usize = 32;
+
+/// First bytes of a tile mesh file.
+pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE1\n";
+/// Bytes of a tile mesh file's header: magic and five counts.
+const HEADER: u64 = 48;
+/// Bytes of one vertex of a tile mesh file: key, position, normal, quality.
+pub(super) const TILE_VERTEX: u64 = 16 + 12 + 12 + 4;
+
+/// The whole file `path`.
+pub(super) fn read_all(path: &Path) -> Result<Vec<u8>, OutOfCoreError> {
+    let mut b = Vec::new();
+    File::open(path)
+        .and_then(|f| BufReader::new(f).read_to_end(&mut b))
+        .map_err(io_err(path))?;
+    Ok(b)
+}
+
+/// `buf.len()` bytes of the open file `f` (`path`) from byte `at`.
+fn read_at(path: &Path, f: &mut File, at: u64, buf: &mut [u8]) -> Result<(), OutOfCoreError> {
+    f.seek(SeekFrom::Start(at))
+        .and_then(|_| f.read_exact(buf))
+        .map_err(io_err(path))
+}
+
+/// Appends one sample record.
+pub(super) fn push_sample(buf: &mut Vec<u8>, p: &[f32; 3], n: &[f32; 3], w: f32, r: f32) {
+    push_f32s(buf, p);
+    push_f32s(buf, n);
+    push_f32s(buf, &[w, r]);
+}
+
+/// The position of a sample record.
+pub(super) fn sample_point(record: &[u8]) -> [f32; 3] {
+    f32s(record)
+}
+
+/// Samples as arrays: points, normals, weights, radii.
+pub(super) type SampleArrays = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>, Vec<f32>);
+
+/// The samples of the sample file `path`.
+pub(super) fn read_samples(path: &Path) -> Result<SampleArrays, OutOfCoreError> {
+    let b = read_all(path)?;
+    if b.len() % SAMPLE_RECORD != 0 {
+        return Err(bad_tile(path, "truncated sample file"));
+    }
+    let n = b.len() / SAMPLE_RECORD;
+    let (mut p, mut nn, mut w, mut r) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    for rec in b.chunks_exact(SAMPLE_RECORD) {
+        p.push(f32s(rec));
+        nn.push(f32s(&rec[12..]));
+        w.push(f32_at(rec, 6));
+        r.push(f32_at(rec, 7));
+    }
+    Ok((p, nn, w, r))
+}
+
+/// The sample files of a plan being written, one per tile, each created at its first
+/// sample (as `NNNNNN.bin.partial`) and renamed into place by [`Self::finish`], so that
+/// a sample file is there only when complete.
+pub(super) struct SampleWriters {
+    paths: Vec<PathBuf>,
+    writers: Vec<Option<BufWriter<File>>>,
+}
+
+impl SampleWriters {
+    /// Writers for the sample files `paths`, none opened yet.
+    pub(super) fn new(paths: Vec<PathBuf>) -> Self {
+        let writers = paths.iter().map(|_| None).collect();
+        SampleWriters { paths, writers }
+    }
+
+    fn partial(&self, i: usize) -> PathBuf {
+        self.paths[i].with_extension("bin.partial")
+    }
+
+    /// Appends the sample record `record` to file `i`.
+    pub(super) fn write(&mut self, i: usize, record: &[u8]) -> Result<(), OutOfCoreError> {
+        let path = self.partial(i);
+        let w = match &mut self.writers[i] {
+            Some(w) => w,
+            slot => {
+                let f = File::create(&path).map_err(io_err(&path))?;
+                slot.insert(BufWriter::with_capacity(1 << 16, f))
+            }
+        };
+        w.write_all(record).map_err(io_err(&path))
+    }
+
+    /// Flushes every file to disk and moves it into place (an empty file for a tile
+    /// without samples).
+    pub(super) fn finish(self) -> Result<(), OutOfCoreError> {
+        for (i, w) in self.writers.into_iter().enumerate() {
+            let path = self.paths[i].with_extension("bin.partial");
+            match w {
+                Some(w) => {
+                    w.into_inner()
+                        .map_err(|e| e.into_error())
+                        .and_then(|f| f.sync_all())
+                        .map_err(io_err(&path))?;
+                }
+                None => {
+                    File::create(&path).map_err(io_err(&path))?;
+                }
+            }
+            std::fs::rename(&path, &self.paths[i]).map_err(io_err(&path))?;
+        }
+        Ok(())
+    }
+}
+
+/// The tile mesh file of `m`.
+pub(super) fn encode_tile(m: &TileMesh) -> Vec<u8> {
+    let mut b = Vec::new();
+    b.extend_from_slice(MESH_MAGIC);
+    for n in [
+        m.keys.len(),
+        m.mesh.faces.len(),
+        m.corners,
+        m.undefined_corners,
+        m.cells,
+    ] {
+        b.extend_from_slice(&(n as u64).to_le_bytes());
+    }
+    for k in &m.keys {
+        b.extend_from_slice(&k.to_le_bytes());
+    }
+    for v in m.mesh.vertices.iter().chain(&m.mesh.normals) {
+        push_f32s(&mut b, v);
+    }
+    push_f32s(&mut b, &m.mesh.quality);
+    for f in &m.mesh.faces {
+        for i in f {
+            b.extend_from_slice(&i.to_le_bytes());
+        }
+    }
+    b
+}
+
+/// One vertex of a tile mesh file.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct TileVertex {
+    /// Global lattice edge id.
+    pub(super) key: VertexKey,
+    /// Position.
+    pub(super) p: [f32; 3],
+    /// Normal (zero when the field gave none).
+    pub(super) n: [f32; 3],
+    /// Quality.
+    pub(super) q: f32,
+}
+
+impl TileVertex {
+    /// The bits of position, normal and quality (what seam copies must share).
+    pub(super) fn bits(&self) -> ([u32; 3], [u32; 3], u32) {
+        (
+            self.p.map(f32::to_bits),
+            self.n.map(f32::to_bits),
+            self.q.to_bits(),
+        )
+    }
+}
+
+/// Where the parts of a tile mesh file are, from its header.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct TileLayout {
+    /// Vertices.
+    pub(super) vertices: u64,
+    /// Faces.
+    pub(super) faces: u64,
+}
+
+impl TileLayout {
+    /// The layout of the file `path` of `len` bytes whose header is `h` (at least
+    /// [`HEADER`] bytes when `len` is), checking that the sizes agree.
+    fn of_header(path: &Path, h: &[u8], len: u64) -> Result<TileLayout, OutOfCoreError> {
+        if len < HEADER || &h[..8] != MESH_MAGIC {
+            return Err(bad_tile(path, "not a rangefuse tile mesh"));
+        }
+        let l = TileLayout {
+            vertices: u64_at(&h[8..], 0),
+            faces: u64_at(&h[8..], 1),
+        };
+        let need = l
+            .vertices
+            .checked_mul(TILE_VERTEX)
+            .and_then(|v| l.faces.checked_mul(12).and_then(|f| v.checked_add(f)))
+            .and_then(|b| b.checked_add(HEADER));
+        if need != Some(len) {
+            return Err(bad_tile(path, "truncated"));
+        }
+        Ok(l)
+    }
+
+    /// The layout of the tile mesh file `path`, reading only its header.
+    pub(super) fn read(path: &Path) -> Result<TileLayout, OutOfCoreError> {
+        let mut f = File::open(path).map_err(io_err(path))?;
+        let len = f.metadata().map_err(io_err(path))?.len();
+        let mut h = [0u8; HEADER as usize];
+        if len >= HEADER {
+            f.read_exact(&mut h).map_err(io_err(path))?;
+        }
+        Self::of_header(path, &h, len)
+    }
+
+    fn keys(&self) -> u64 {
+        HEADER
+    }
+    fn positions(&self) -> u64 {
+        HEADER + 16 * self.vertices
+    }
+    fn normals(&self) -> u64 {
+        self.positions() + 12 * self.vertices
+    }
+    fn quality(&self) -> u64 {
+        self.normals() + 12 * self.vertices
+    }
+    fn face_data(&self) -> u64 {
+        self.quality() + 4 * self.vertices
+    }
+
+    /// The four vertex parts (ids, positions, normals, quality): byte offset and bytes
+    /// per vertex.
+    fn vertex_parts(&self) -> [(u64, u64); 4] {
+        [
+            (self.keys(), 16),
+            (self.positions(), 12),
+            (self.normals(), 12),
+            (self.quality(), 4),
+        ]
+    }
+}
+
+/// `n` vertices from the vertex parts `parts` (ids, positions, normals, quality).
+fn decode_vertices(parts: [&[u8]; 4], n: usize) -> Vec<TileVertex> {
+    let [k, p, nr, q] = parts;
+    (0..n)
+        .map(|i| TileVertex {
+            key: u128_at(k, i),
+            p: f32s(&p[12 * i..]),
+            n: f32s(&nr[12 * i..]),
+            q: f32_at(q, i),
+        })
+        .collect()
+}
+
+/// Faces from their bytes, each index checked against the `vertices` of the tile.
+fn decode_faces(path: &Path, b: &[u8], vertices: u64) -> Result<Vec<[u32; 3]>, OutOfCoreError> {
+    let faces: Vec<[u32; 3]> = b
+        .chunks_exact(12)
+        .map(|c| [u32_at(c, 0), u32_at(c, 1), u32_at(c, 2)])
+        .collect();
+    if faces.iter().flatten().any(|&i| u64::from(i) >= vertices) {
+        return Err(bad_tile(path, "face index out of range"));
+    }
+    Ok(faces)
+}
+
+/// `n` vertices from vertex `first` of the tile mesh file `path` (opened for this read
+/// only, so that a merge of thousands of tiles holds one descriptor at a time).
+pub(super) fn read_vertices(
+    path: &Path,
+    layout: &TileLayout,
+    first: u64,
+    n: u64,
+) -> Result<Vec<TileVertex>, OutOfCoreError> {
+    let mut f = File::open(path).map_err(io_err(path))?;
+    let mut parts: [Vec<u8>; 4] = Default::default();
+    for (part, (at, size)) in parts.iter_mut().zip(layout.vertex_parts()) {
+        *part = vec![0u8; (n * size) as usize];
+        read_at(path, &mut f, at + first * size, part)?;
+    }
+    Ok(decode_vertices(
+        parts.each_ref().map(Vec::as_slice),
+        n as usize,
+    ))
+}
+
+/// The layout and the faces (local indices) of the tile mesh file `path`.
+pub(super) fn read_faces(path: &Path) -> Result<(TileLayout, Vec<[u32; 3]>), OutOfCoreError> {
+    let l = TileLayout::read(path)?;
+    let mut f = File::open(path).map_err(io_err(path))?;
+    let mut b = vec![0u8; (12 * l.faces) as usize];
+    read_at(path, &mut f, l.face_data(), &mut b)?;
+    Ok((l, decode_faces(path, &b, l.vertices)?))
+}
+
+/// The tile mesh of the file `path`, whole.
+pub(super) fn decode_tile(path: &Path) -> Result<TileMesh, OutOfCoreError> {
+    let b = read_all(path)?;
+    let l = TileLayout::of_header(path, &b, b.len() as u64)?;
+    let nv = l.vertices as usize;
+    let parts = l
+        .vertex_parts()
+        .map(|(at, size)| &b[at as usize..(at + size * l.vertices) as usize]);
+    let vertices = decode_vertices(parts, nv);
+    let faces = decode_faces(path, &b[l.face_data() as usize..], l.vertices)?;
+    let count = |k: usize| u64_at(&b[8..], k) as usize;
+    Ok(TileMesh {
+        keys: vertices.iter().map(|v| v.key).collect(),
+        mesh: TriMesh {
+            vertices: vertices.iter().map(|v| v.p).collect(),
+            faces,
+            normals: vertices.iter().map(|v| v.n).collect(),
+            quality: vertices.iter().map(|v| v.q).collect(),
+        },
+        corners: count(2),
+        undefined_corners: count(3),
+        cells: count(4),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tile_mesh_round_trips_and_truncation_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = TileMesh {
+            keys: vec![3, 1 << 100, u128::MAX],
+            mesh: TriMesh {
+                vertices: vec![[0.5, -1.0, 2.0], [f32::MIN_POSITIVE, 0.0, -0.0], [1.0; 3]],
+                faces: vec![[0, 1, 2]],
+                normals: vec![[0.0, 0.0, 1.0]; 3],
+                quality: vec![1.5, 2.5, 0.0],
+            },
+            corners: 27,
+            undefined_corners: 2,
+            cells: 8,
+        };
+        let path = dir.path().join("t.mesh");
+        std::fs::write(&path, encode_tile(&m)).unwrap();
+        assert_eq!(decode_tile(&path).unwrap(), m);
+        let l = TileLayout::read(&path).unwrap();
+        let v = read_vertices(&path, &l, 1, 2).unwrap();
+        assert_eq!(v.iter().map(|v| v.key).collect::<Vec<_>>(), m.keys[1..]);
+        assert_eq!(read_faces(&path).unwrap().1, m.mesh.faces);
+        let b = encode_tile(&m);
+        std::fs::write(&path, &b[..b.len() - 1]).unwrap();
+        let e = decode_tile(&path).unwrap_err().to_string();
+        assert!(e.contains("truncated") && e.contains("t.mesh"), "{e}");
+        std::fs::write(&path, &b[..20]).unwrap();
+        let e = TileLayout::read(&path).unwrap_err().to_string();
+        assert!(e.contains("not a rangefuse tile mesh"), "{e}");
+    }
+
+    #[test]
+    fn sample_files_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let paths = vec![dir.path().join("0.bin"), dir.path().join("1.bin")];
+        let mut w = SampleWriters::new(paths.clone());
+        let mut rec = Vec::new();
+        push_sample(&mut rec, &[1.0, -2.0, 3.5], &[0.0, 1.0, 0.0], 0.25, 0.125);
+        assert_eq!(sample_point(&rec), [1.0, -2.0, 3.5]);
+        w.write(0, &rec).unwrap();
+        w.write(0, &rec).unwrap();
+        w.finish().unwrap();
+        let (p, n, wt, r) = read_samples(&paths[0]).unwrap();
+        assert_eq!(p, vec![[1.0, -2.0, 3.5]; 2]);
+        assert_eq!((n[1], wt[1], r[1]), ([0.0, 1.0, 0.0], 0.25, 0.125));
+        assert!(read_samples(&paths[1]).unwrap().0.is_empty());
+        std::fs::write(&paths[1], &rec[..31]).unwrap();
+        let e = read_samples(&paths[1]).unwrap_err().to_string();
+        assert!(e.contains("truncated sample file"), "{e}");
+    }
+}
