@@ -48,50 +48,11 @@ fn stored() -> StoredPlan {
     }
 }
 
-/// Every field of `a` equals the one of `b`, bit for bit. The destructuring names
-/// every field, so that a field added to the plan breaks this test until it is here.
+/// Every field of `a` equals the one of `b`, bit for bit: `Debug` prints every field,
+/// floats in their shortest round-trip form, so that equal texts are equal bits (and a
+/// field added to the plan is compared without a change here).
 fn assert_same(a: &StoredPlan, b: &StoredPlan) {
-    let StoredPlan {
-        fingerprint,
-        scan_origin,
-        spacing,
-        h,
-        h_min,
-        h_max,
-        samples,
-        range_maps,
-        plan:
-            TilePlan {
-                setup,
-                dilate,
-                tile_bricks,
-                halo,
-                tiles,
-                estimated_bytes,
-                min_quality,
-            },
-    } = a;
-    assert_eq!(*fingerprint, b.fingerprint);
-    assert_eq!(
-        scan_origin.map(f64::to_bits),
-        b.scan_origin.map(f64::to_bits)
-    );
-    assert_eq!(spacing.to_bits(), b.spacing.to_bits());
-    assert_eq!(h.to_bits(), b.h.to_bits());
-    assert_eq!(h_min.to_bits(), b.h_min.to_bits());
-    assert_eq!(h_max.to_bits(), b.h_max.to_bits());
-    assert_eq!(*samples, b.samples);
-    assert_eq!(*range_maps, b.range_maps);
-    assert_eq!(*setup, b.plan.setup);
-    assert_eq!(*dilate, b.plan.dilate);
-    assert_eq!(*tile_bricks, b.plan.tile_bricks);
-    assert_eq!(halo.to_bits(), b.plan.halo.to_bits());
-    assert_eq!(*tiles, b.plan.tiles);
-    assert_eq!(*estimated_bytes, b.plan.estimated_bytes);
-    assert_eq!(
-        min_quality.map(f32::to_bits),
-        b.plan.min_quality.map(f32::to_bits)
-    );
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
 }
 
 #[test]
@@ -101,6 +62,10 @@ fn plan_file_round_trips_every_field() {
     let mut s = stored();
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
+    // One bit off is seen.
+    let mut other = s.clone();
+    other.h_min = f32::from_bits(other.h_min.to_bits() + 1);
+    assert_ne!(format!("{other:?}"), format!("{s:?}"));
     // The other operator, no quality trim, no tiles.
     s.plan.setup.operator = OperatorKind::Surfel;
     s.plan.min_quality = None;
