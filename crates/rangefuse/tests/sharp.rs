@@ -10,6 +10,7 @@ use std::collections::{HashMap, HashSet};
 
 use rangefuse::extract::EmcParams;
 use rangefuse::io::MeshData;
+use rangefuse::linalg::{cross, dot, sub};
 use rangefuse::mesh::TriMesh;
 use rangefuse::metrics::{compare_meshes, CompareParams, MeshComparison};
 use rangefuse::mls::RimlsParams;
@@ -144,22 +145,6 @@ fn to_segment(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> (f64, f64) {
     let foot = [0, 1, 2].map(|k| a[k] + t * d[k]);
     let e = sub(p, foot);
     (dot(e, e).sqrt(), t)
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// Feature vertices along the segment `a b` (within `reach`): how many, the fraction of

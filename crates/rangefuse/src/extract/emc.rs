@@ -66,6 +66,7 @@ use super::marching_cubes::{
 };
 use super::tables::{EDGE_TABLE, TRI_TABLE};
 use crate::linalg::symmetric_eigen3;
+use crate::linalg::{cross, dot, sub};
 use crate::mesh::TriMesh;
 use crate::parallel;
 
@@ -893,25 +894,6 @@ fn patches_of_case(case: usize) -> Vec<Patch> {
         }
     }
     out
-}
-
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 #[cfg(test)]

@@ -424,6 +424,7 @@ pub(super) fn crossing(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::{cross, dot, sub};
     use std::collections::{BTreeMap, HashMap, HashSet};
 
     /// Seeded uniform numbers in [0, 1) (64-bit LCG, top bits).
@@ -478,22 +479,6 @@ mod tests {
 
     fn random_origin(rng: &mut Rng, voxel: f64) -> [f64; 3] {
         [0, 1, 2].map(|_| (rng.next() - 0.5) * voxel)
-    }
-
-    fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-        [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-    }
-
-    fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    }
-
-    fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
     }
 
     fn corners(mesh: &TriMesh, f: [u32; 3]) -> [[f64; 3]; 3] {

@@ -490,7 +490,7 @@ fn place(
         };
         let rotated: Vec<Option<[f32; 3]>> = ns
             .iter()
-            .map(|v| crate::normals::normalize(t.apply_vector(v.map(f64::from))))
+            .map(|v| crate::linalg::unit_f32(t.apply_vector(v.map(f64::from))))
             .collect();
         let bad = rotated.iter().filter(|v| v.is_none()).count();
         if bad == 0 {

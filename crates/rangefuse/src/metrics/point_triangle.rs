@@ -28,6 +28,8 @@
 //!
 //! All coordinates are in the same (world) units; distances are in those units.
 
+use crate::linalg::{cross, dot, sub};
+
 /// The closest point of a triangle to a query point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TriangleClosest {
@@ -37,56 +39,37 @@ pub struct TriangleClosest {
     pub distance_squared: f64,
 }
 
-#[inline]
-fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
 /// Closest point to `p` on the segment from `a` to `b` (a point when `a == b`).
 pub fn closest_point_segment(p: &[f64; 3], a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    let (p, a, b) = (*p, *a, *b);
     let ab = sub(b, a);
-    let len2 = dot(&ab, &ab);
+    let len2 = dot(ab, ab);
     if len2 <= 0.0 {
-        return *a;
+        return a;
     }
-    let t = (dot(&sub(p, a), &ab) / len2).clamp(0.0, 1.0);
+    let t = (dot(sub(p, a), ab) / len2).clamp(0.0, 1.0);
     [a[0] + t * ab[0], a[1] + t * ab[1], a[2] + t * ab[2]]
 }
 
 /// Closest point to `p` on the triangle `tri` (three vertices, any orientation, possibly
 /// degenerate) and its squared distance. See the module docs for the accuracy.
 pub fn closest_point_triangle(p: &[f64; 3], tri: &[[f64; 3]; 3]) -> TriangleClosest {
-    let [a, b, c] = tri;
+    let [a, b, c] = *tri;
     let edges = [sub(b, a), sub(c, b), sub(a, c)];
-    let n = cross(&edges[0], &sub(c, a));
-    let n2 = dot(&n, &n);
-    let longest2 = edges.iter().map(|e| dot(e, e)).fold(0.0, f64::max);
+    let n = cross(edges[0], sub(c, a));
+    let n2 = dot(n, n);
+    let longest2 = edges.iter().map(|&e| dot(e, e)).fold(0.0, f64::max);
     // |n| <= sqrt(eps) l^2, a zero or overflowed normal included: only the edges (see
     // the module docs).
     let flat = n2 <= f64::EPSILON * longest2 * longest2 || !n2.is_finite();
     let mut outside = [true; 3];
     if !flat {
         for k in 0..3 {
-            let v = &tri[k];
-            outside[k] = dot(&n, &cross(&edges[k], &sub(p, v))) < 0.0;
+            outside[k] = dot(n, cross(edges[k], sub(*p, tri[k]))) < 0.0;
         }
         if !outside.iter().any(|&o| o) {
             // Inside: the projection on the plane.
-            let h = dot(&n, &sub(p, a));
+            let h = dot(n, sub(*p, a));
             let s = h / n2;
             return TriangleClosest {
                 point: [p[0] - s * n[0], p[1] - s * n[1], p[2] - s * n[2]],
@@ -95,7 +78,7 @@ pub fn closest_point_triangle(p: &[f64; 3], tri: &[[f64; 3]; 3]) -> TriangleClos
         }
     }
     let mut best = TriangleClosest {
-        point: *a,
+        point: a,
         distance_squared: f64::INFINITY,
     };
     for k in 0..3 {
@@ -103,8 +86,8 @@ pub fn closest_point_triangle(p: &[f64; 3], tri: &[[f64; 3]; 3]) -> TriangleClos
             continue;
         }
         let q = closest_point_segment(p, &tri[k], &tri[(k + 1) % 3]);
-        let d = sub(p, &q);
-        let d2 = dot(&d, &d);
+        let d = sub(*p, q);
+        let d2 = dot(d, d);
         if d2 < best.distance_squared {
             best = TriangleClosest {
                 point: q,
@@ -158,13 +141,13 @@ mod tests {
                 let (u, v) = (i as f64 / m as f64, j as f64 / m as f64);
                 let w = 1.0 - u - v;
                 let q = [0, 1, 2].map(|k| u * tri[0][k] + v * tri[1][k] + w * tri[2][k]);
-                best = best.min(dot(&sub(p, &q), &sub(p, &q)).sqrt());
+                best = best.min(dot(sub(*p, q), sub(*p, q)).sqrt());
             }
         }
         let longest = (0..3)
             .map(|k| {
-                let e = sub(&tri[(k + 1) % 3], &tri[k]);
-                dot(&e, &e).sqrt()
+                let e = sub(tri[(k + 1) % 3], tri[k]);
+                dot(e, e).sqrt()
             })
             .fold(0.0, f64::max);
         (best, longest / m as f64)
@@ -217,7 +200,7 @@ mod tests {
                 // ... and the sampling cannot miss it by more than its spacing.
                 assert!(ds - d <= gap + 1e-12, "{tri:?} {p:?}: {d} << sampled {ds}");
                 // The point reported is at the distance reported.
-                let back = dot(&sub(&p, &exact.point), &sub(&p, &exact.point));
+                let back = dot(sub(p, exact.point), sub(p, exact.point));
                 assert!((back - exact.distance_squared).abs() <= 1e-12 * back.max(1e-12));
             }
         }
@@ -228,7 +211,7 @@ mod tests {
         (0..3)
             .map(|k| {
                 let q = closest_point_segment(p, &tri[k], &tri[(k + 1) % 3]);
-                dot(&sub(p, &q), &sub(p, &q)).sqrt()
+                dot(sub(*p, q), sub(*p, q)).sqrt()
             })
             .fold(f64::INFINITY, f64::min)
     }
@@ -253,10 +236,10 @@ mod tests {
                 let de = edges_distance(&p, &tri);
                 // The documented error: eps l^2 / h through the plane, below
                 // sqrt(eps) l through the edges.
-                let len = |x: &[f64; 3], y: &[f64; 3]| dot(&sub(x, y), &sub(x, y)).sqrt();
+                let len = |x: &[f64; 3], y: &[f64; 3]| dot(sub(*x, *y), sub(*x, *y)).sqrt();
                 let l = len(&a, &b).max(len(&b, &c)).max(len(&c, &a));
-                let n = cross(&sub(&b, &a), &sub(&c, &a));
-                let height = dot(&n, &n).sqrt() / l;
+                let n = cross(sub(b, a), sub(c, a));
+                let height = dot(n, n).sqrt() / l;
                 let tol = 1e-15 + 4.0 * f64::EPSILON * l * l / height.max(f64::EPSILON.sqrt() * l);
                 assert!(d <= de + tol, "h {h}: {d} > edges {de}");
                 assert!(d >= de - h - tol, "h {h}: {d} << edges {de}");

@@ -3,6 +3,7 @@
 
 use super::surface::{validate, Surface};
 use super::MetricsError;
+use crate::linalg::sub;
 use crate::parallel;
 use crate::random::unit;
 
@@ -43,7 +44,7 @@ pub fn sample_surface_with_faces<S: Surface + ?Sized>(
     let mut total = 0.0f64;
     for f in faces {
         let [a, b, c] = f.map(|i| surface.vertex(i as usize));
-        let (u, v) = (sub(&b, &a), sub(&c, &a));
+        let (u, v) = (sub(b, a), sub(c, a));
         let n = [
             u[1] * v[2] - u[2] * v[1],
             u[2] * v[0] - u[0] * v[2],
@@ -112,10 +113,6 @@ pub fn referenced_vertices<S: Surface + ?Sized>(surface: &S) -> Vec<[f64; 3]> {
         .filter(|&i| used[i])
         .map(|i| surface.vertex(i))
         .collect()
-}
-
-fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! Normals from the triangles of a range mesh: area-weighted average of face normals.
 
-use super::{cross, normalize, sub};
+use crate::linalg::{cross, sub_widened, unit_f32};
 
 /// `#P by 3` unit normals, the sum of the normals of the incident triangles weighted by
 /// their area (the unnormalised cross product), following the triangles' winding;
@@ -9,7 +9,7 @@ pub fn face_normals(points: &[[f32; 3]], faces: &[[u32; 3]]) -> Vec<[f32; 3]> {
     let mut acc = vec![[0.0f64; 3]; points.len()];
     for f in faces {
         let [a, b, c] = f.map(|i| points[i as usize]);
-        let n = cross(sub(b, a), sub(c, a));
+        let n = cross(sub_widened(b, a), sub_widened(c, a));
         for &i in f {
             for k in 0..3 {
                 acc[i as usize][k] += n[k];
@@ -17,6 +17,6 @@ pub fn face_normals(points: &[[f32; 3]], faces: &[[u32; 3]]) -> Vec<[f32; 3]> {
         }
     }
     acc.into_iter()
-        .map(|v| normalize(v).unwrap_or([0.0; 3]))
+        .map(|v| unit_f32(v).unwrap_or([0.0; 3]))
         .collect()
 }

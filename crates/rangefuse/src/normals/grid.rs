@@ -1,7 +1,7 @@
 //! Normals from the raster of a range map: the cross product of the central
 //! differences along the row and the column.
 
-use super::{cross, normalize, sub};
+use crate::linalg::{cross, sub_widened, unit_f32};
 use crate::parallel;
 use crate::scan::Grid;
 
@@ -27,14 +27,14 @@ pub fn grid_normals(points: &[[f32; 3]], grid: &Grid, max_step: f32) -> Vec<[f32
                 grid.at(c as isize + dc, r as isize + dr)
                     .map(|j| points[j as usize])
                     .filter(|q| {
-                        let d = sub(*q, p);
+                        let d = sub_widened(*q, p);
                         d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= limit2
                     })
             };
             let diff = |a: Option<[f32; 3]>, b: Option<[f32; 3]>| match (a, b) {
-                (Some(a), Some(b)) => Some(sub(a, b)),
-                (Some(a), None) => Some(sub(a, p)),
-                (None, Some(b)) => Some(sub(p, b)),
+                (Some(a), Some(b)) => Some(sub_widened(a, b)),
+                (Some(a), None) => Some(sub_widened(a, p)),
+                (None, Some(b)) => Some(sub_widened(p, b)),
                 (None, None) => None,
             };
             let (Some(du), Some(dv)) =
@@ -43,7 +43,7 @@ pub fn grid_normals(points: &[[f32; 3]], grid: &Grid, max_step: f32) -> Vec<[f32
                 continue;
             };
             // Rows go down the raster: dv points down, so -dv is "up".
-            if let Some(n) = normalize(cross(du, [-dv[0], -dv[1], -dv[2]])) {
+            if let Some(n) = unit_f32(cross(du, [-dv[0], -dv[1], -dv[2]])) {
                 row_out.push((i, n));
             }
         }
@@ -64,7 +64,7 @@ fn median_step(points: &[[f32; 3]], grid: &Grid) -> f64 {
     for r in 0..grid.height as isize {
         for c in 0..grid.width as isize - 1 {
             if let (Some(a), Some(b)) = (grid.at(c, r), grid.at(c + 1, r)) {
-                let v = sub(points[a as usize], points[b as usize]);
+                let v = sub_widened(points[a as usize], points[b as usize]);
                 d.push(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
             }
         }

@@ -104,34 +104,14 @@ pub fn estimate_all(set: &mut ScanSet, params: &NormalParams, progress: &dyn Pro
     progress.finish();
 }
 
-pub(crate) fn normalize(v: [f64; 3]) -> Option<[f32; 3]> {
-    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    (l > 0.0 && l.is_finite()).then(|| [(v[0] / l) as f32, (v[1] / l) as f32, (v[2] / l) as f32])
-}
-
-pub(crate) fn sub(a: [f32; 3], b: [f32; 3]) -> [f64; 3] {
-    [
-        a[0] as f64 - b[0] as f64,
-        a[1] as f64 - b[1] as f64,
-        a[2] as f64 - b[2] as f64,
-    ]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn dot32(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
+/// Old names of the 3-vector helpers, kept for `pipeline/streamed_merge.rs`; new code
+/// imports from [`crate::linalg`].
+pub(crate) use crate::linalg::{cross, sub_widened as sub, unit_f32 as normalize};
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::dot32;
     use crate::scan::{Grid, Viewpoint};
 
     /// A grid scan of the sphere of radius 1 seen from +z (orthographic).

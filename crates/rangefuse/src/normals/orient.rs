@@ -3,7 +3,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use super::dot32;
+use crate::linalg::dot32;
 use crate::scan::Viewpoint;
 use crate::spatial::{KdTree, KnnGraph};
 

@@ -12,8 +12,8 @@
 
 use super::pairs::matches;
 use super::params::AlignParams;
-use super::surface::{cross, Motion, ScanSurface};
-use crate::linalg::{rotation_from_vector, solve_truncated};
+use super::surface::{Motion, ScanSurface};
+use crate::linalg::{cross, rotation_from_vector, solve_truncated};
 
 /// Directions of the 6 x 6 system with an eigenvalue below this fraction of the largest
 /// are left unchanged (see [`icp_pair`]).

@@ -1,6 +1,7 @@
 //! Which range maps overlap, and how far apart their surfaces are where they do.
 
-use super::surface::{dot, sub, Motion, ScanSurface};
+use super::surface::{Motion, ScanSurface};
+use crate::linalg::{dot, sub};
 use crate::parallel;
 
 /// Two range maps that overlap.

@@ -18,8 +18,8 @@
 //! 500 range maps, so a campaign of thousands would want a sparse solver here.
 
 use super::icp::STABLE;
-use super::surface::{cross, dot, sub, Motion};
-use crate::linalg::{rotation_from_vector, solve_truncated};
+use super::surface::Motion;
+use crate::linalg::{cross, dot, rotation_from_vector, solve_truncated, sub};
 
 /// The virtual point pairs of one aligned pair: `G_a pa[k]` should meet `G_b pb[k]`.
 #[derive(Debug, Clone, Default)]
@@ -157,7 +157,7 @@ pub fn solve_poses(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::register::surface::dist;
+    use crate::linalg::distance;
 
     /// Three range maps on a ring, each pair's points related by a known motion: the
     /// solve recovers the motions that undo them, with the first held.
@@ -222,7 +222,7 @@ mod tests {
         for k in 1..3 {
             for x in &world {
                 let y = g[k].apply(seen(k, *x));
-                assert!(dist(y, *x) < 1e-7, "map {k}: {}", dist(y, *x));
+                assert!(distance(y, *x) < 1e-7, "map {k}: {}", distance(y, *x));
             }
         }
         // A free map with no pair: undetermined.

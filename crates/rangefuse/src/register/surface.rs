@@ -1,6 +1,7 @@
 //! One range map prepared for matching: its kd-tree, normals, the samples usable for
 //! matching, and a seeded subset of them; and the rigid motions that move it.
 
+use crate::linalg::distance;
 use crate::random::Stream;
 use crate::scan::{Aabb, RangeMap, Transform};
 use crate::spatial::KdTree;
@@ -90,7 +91,7 @@ impl Motion {
         for k in 0..8 {
             let p = [0, 1, 2].map(|a| if k >> a & 1 == 0 { b.min[a] } else { b.max[a] });
             let q = self.apply(p);
-            worst = worst.max(dist(p, q));
+            worst = worst.max(distance(p, q));
         }
         worst
     }
@@ -106,26 +107,6 @@ impl Motion {
 
 fn mul(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
-}
-
-pub(crate) fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// One range map prepared for matching (stored frame, f64 where it is computed with).
@@ -194,7 +175,7 @@ impl ScanSurface {
     /// range map's border region: no match).
     pub fn nearest_usable(&self, q: [f64; 3], radius: f64) -> Option<(u32, f64)> {
         let n = self.tree.nearest_one(&q.map(|v| v as f32))?;
-        let d = dist(q, self.point(n.index));
+        let d = distance(q, self.point(n.index));
         (d <= radius && self.usable[n.index as usize]).then_some((n.index, d))
     }
 }
@@ -209,7 +190,7 @@ mod tests {
         let m = Motion::about(r, [1.0, 2.0, 3.0], [0.5, 0.0, 0.0]);
         // The centre moves by the translation only.
         let c = m.apply([1.0, 2.0, 3.0]);
-        assert!(dist(c, [1.5, 2.0, 3.0]) < 1e-15);
+        assert!(distance(c, [1.5, 2.0, 3.0]) < 1e-15);
         assert!((m.angle() - 0.1).abs() < 1e-12);
         let back = Motion::about(
             crate::linalg::rotation_from_vector([0.0, 0.0, -0.1]),
@@ -217,7 +198,9 @@ mod tests {
             [-0.5, 0.0, 0.0],
         );
         let id = back.after(&m);
-        assert!(id.angle() < 1e-12 && dist(id.apply([7.0, -3.0, 2.0]), [7.0, -3.0, 2.0]) < 1e-12);
+        assert!(
+            id.angle() < 1e-12 && distance(id.apply([7.0, -3.0, 2.0]), [7.0, -3.0, 2.0]) < 1e-12
+        );
         // The world transform agrees with the stored-frame motion.
         let o = [1000.0, -20.0, 5.0];
         let p = [0.3, 0.4, -0.2];
@@ -225,7 +208,7 @@ mod tests {
             .to_world(o)
             .apply_point([p[0] + o[0], p[1] + o[1], p[2] + o[2]]);
         let s = m.apply(p);
-        assert!(dist(w, [s[0] + o[0], s[1] + o[1], s[2] + o[2]]) < 1e-9);
+        assert!(distance(w, [s[0] + o[0], s[1] + o[1], s[2] + o[2]]) < 1e-9);
         let b = Aabb {
             min: [0.0; 3],
             max: [1.0; 3],

@@ -6,6 +6,7 @@
 //! Stanford scans' frame) and a front direction perpendicular to it.
 
 use super::error::RenderError;
+use crate::linalg::{cross, dot, normalize};
 use crate::scan::Aabb;
 
 /// Where the camera looks from.
@@ -291,33 +292,6 @@ fn basis(view: View, o: &Orientation) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let right = normalize(cross(hint, to_camera));
     let up = cross(to_camera, right);
     (right, up, to_camera.map(|c| -c))
-}
-
-/// Dot product.
-#[inline]
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-/// Cross product.
-#[inline]
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-/// `a` scaled to unit length (`a` itself when its length is 0 or not finite).
-#[inline]
-pub(crate) fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let n = dot(a, a).sqrt();
-    if n > 0.0 && n.is_finite() {
-        a.map(|c| c / n)
-    } else {
-        a
-    }
 }
 
 #[cfg(test)]

@@ -13,13 +13,14 @@
 //! ties by primitive index ([`super::raster`]), so the picture is the same bytes for
 //! any number of threads.
 
-use super::camera::{dot, normalize, Camera, Orientation, View};
+use super::camera::{Camera, Orientation, View};
 use super::error::RenderError;
 use super::font::{draw_text, text_height};
 use super::image::Image;
 use super::legend::Legend;
 use super::ramp::Ramp;
 use super::raster::ZBuffer;
+use crate::linalg::{cross, dot, normalize};
 use crate::metrics::Position;
 use crate::parallel;
 use crate::scan::Aabb;
@@ -453,7 +454,7 @@ fn vertex_normals<P: Position>(pos: &[P], faces: &[[u32; 3]]) -> Vec<[f32; 3]> {
     let mut acc = vec![[0.0f64; 3]; pos.len()];
     for f in faces {
         let [a, b, c] = f.map(|i| pos[i as usize].to_f64());
-        let n = super::camera::cross(
+        let n = cross(
             [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
             [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
         );
@@ -578,7 +579,7 @@ impl<P: Position> Context<'_, '_, P> {
             }
             _ => {
                 let [p, q, r] = t.map(|i| self.scene.positions[i].to_f64());
-                normalize(super::camera::cross(
+                normalize(cross(
                     [q[0] - p[0], q[1] - p[1], q[2] - p[2]],
                     [r[0] - p[0], r[1] - p[1], r[2] - p[2]],
                 ))

@@ -19,6 +19,7 @@
 //! in parallel, each half into its own array, joined in a fixed order) so that the same
 //! mesh gives the same tree, and the same hits, for any thread count.
 
+use crate::linalg::{cross, cross32, dot, dot32};
 use crate::metrics::surface::{validate, Surface};
 use crate::metrics::MetricsError;
 use crate::parallel;
@@ -236,12 +237,12 @@ impl RayBvh {
         let a = [0, 1, 2].map(|k| tri.a[k] as f64 + self.center[k]);
         let e1 = tri.e1.map(f64::from);
         let e2 = tri.e2.map(f64::from);
-        let n = cross(&e1, &e2);
-        let len = dot(&n, &n).sqrt();
+        let n = cross(e1, e2);
+        let len = dot(n, n).sqrt();
         let normal = n.map(|v| v / len);
         // The plane's intersection: exact up to f64 rounding for the triangle as stored.
         let w = [0, 1, 2].map(|k| a[k] - origin[k]);
-        let t = dot(&normal, &w) / dot(&normal, dir);
+        let t = dot(normal, w) / dot(normal, *dir);
         RayHit {
             t,
             face: self.face_ids[i],
@@ -266,16 +267,16 @@ pub fn intersect_brute<S: Surface + ?Sized>(
         let [a, b, c] = f.map(|i| surface.vertex(i as usize));
         let e1 = [0, 1, 2].map(|k| b[k] - a[k]);
         let e2 = [0, 1, 2].map(|k| c[k] - a[k]);
-        let p = cross(&dir, &e2);
-        let det = dot(&e1, &p);
+        let p = cross(dir, e2);
+        let det = dot(e1, p);
         if det == 0.0 {
             continue;
         }
         let s = [0, 1, 2].map(|k| origin[k] - a[k]);
-        let u = dot(&s, &p) / det;
-        let q = cross(&s, &e1);
-        let v = dot(&dir, &q) / det;
-        let t = dot(&e2, &q) / det;
+        let u = dot(s, p) / det;
+        let q = cross(s, e1);
+        let v = dot(dir, q) / det;
+        let t = dot(e2, q) / det;
         if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 && best.is_none_or(|(bt, _)| t < bt) {
             best = Some((t, fi as u32));
         }
@@ -305,23 +306,23 @@ fn slab(n: &Node, o: &[f32; 3], inv: &[f32; 3], t_max: f32) -> Option<f32> {
 
 #[inline]
 fn moller_trumbore(tri: &Tri, o: &[f32; 3], d: &[f32; 3]) -> Option<f32> {
-    let p = cross32(d, &tri.e2);
-    let det = dot32(&tri.e1, &p);
+    let p = cross32(*d, tri.e2);
+    let det = dot32(tri.e1, p);
     if det == 0.0 || !det.is_finite() {
         return None;
     }
     let inv = 1.0 / det;
     let s = [o[0] - tri.a[0], o[1] - tri.a[1], o[2] - tri.a[2]];
-    let u = dot32(&s, &p) * inv;
+    let u = dot32(s, p) * inv;
     if !(-EDGE_TOLERANCE..=1.0 + EDGE_TOLERANCE).contains(&u) {
         return None;
     }
-    let q = cross32(&s, &tri.e1);
-    let v = dot32(d, &q) * inv;
+    let q = cross32(s, tri.e1);
+    let v = dot32(*d, q) * inv;
     if v < -EDGE_TOLERANCE || u + v > 1.0 + EDGE_TOLERANCE {
         return None;
     }
-    let t = dot32(&tri.e2, &q) * inv;
+    let t = dot32(tri.e2, q) * inv;
     (t > 0.0).then_some(t)
 }
 
@@ -515,37 +516,10 @@ fn area(lo: &[f32; 3], hi: &[f32; 3]) -> f32 {
     d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
 }
 
-#[inline]
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline]
-fn dot32(a: &[f32; 3], b: &[f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn cross32(a: &[f32; 3], b: &[f32; 3]) -> [f32; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::normalize;
     use crate::metrics::MeshView;
     use crate::random::Stream;
 
@@ -571,11 +545,6 @@ mod tests {
             }
         }
         (v, f)
-    }
-
-    fn normalize(d: [f64; 3]) -> [f64; 3] {
-        let l = dot(&d, &d).sqrt();
-        d.map(|x| x / l)
     }
 
     #[test]
@@ -684,7 +653,7 @@ mod tests {
             let tri = f[h.face as usize].map(|i| v[i as usize]);
             assert!(crate::metrics::point_triangle_distance(&p, &tri) < 1e-6);
             // The first hit faces the ray.
-            assert!(dot(&h.normal, &d) < 0.0);
+            assert!(dot(h.normal, d) < 0.0);
             let inner = bvh.intersect([0.0; 3], r.direction(q + 20_000), f64::INFINITY);
             assert!(inner.is_some_and(|h| (h.t - 1.0).abs() < 0.01));
         }

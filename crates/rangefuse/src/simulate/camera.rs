@@ -5,7 +5,7 @@
 //! the scanner, the convention of the Stanford scans that [`crate::io::load()`] assumes
 //! for range grids). Row 0 of the grid is the top of the image.
 
-use super::params::unit;
+use crate::linalg::{cross, dot, unit};
 use crate::scan::Transform;
 
 /// A perspective pinhole range camera.
@@ -39,10 +39,10 @@ impl Camera {
     ) -> Camera {
         let back = unit([0, 1, 2].map(|k| position[k] - target[k])).unwrap_or([0.0, 0.0, 1.0]);
         let pick_up = |u: [f64; 3]| {
-            let x = cross(&u, &back);
+            let x = cross(u, back);
             unit(x)
-                .filter(|_| dot(&x, &x) > 1e-12 * dot(&u, &u))
-                .map(|x| (x, cross(&back, &x)))
+                .filter(|_| dot(x, x) > 1e-12 * dot(u, u))
+                .map(|x| (x, cross(back, x)))
         };
         let (x, y) = pick_up(up)
             .or_else(|| pick_up([0.0, 0.0, 1.0]))
@@ -87,7 +87,7 @@ impl Camera {
             (self.cy - row as f64 - 0.5) / self.focal,
             -1.0,
         ];
-        let l = dot(&d, &d).sqrt();
+        let l = dot(d, d).sqrt();
         d.map(|v| v / l)
     }
 
@@ -103,18 +103,6 @@ impl Camera {
             (0.5 * self.height as f64 / self.focal).atan(),
         )
     }
-}
-
-pub(crate) fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! Parameters of the virtual range scanner, with their defaults and checks.
 
+use crate::linalg::unit;
 use crate::weights::ParamError;
 
 /// One viewpoint given explicitly (world units, the input mesh's frame).
@@ -312,12 +313,6 @@ impl SimulateParams {
         }
         Ok(())
     }
-}
-
-/// `v / |v|`, or `None` for a zero or non-finite vector.
-pub(crate) fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
-    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    (l > 0.0 && l.is_finite()).then(|| v.map(|x| x / l))
 }
 
 #[cfg(test)]

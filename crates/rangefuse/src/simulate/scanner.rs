@@ -12,13 +12,13 @@
 use thiserror::Error;
 
 use super::bvh::RayBvh;
-use super::camera::{dot, Camera};
+use super::camera::Camera;
 use super::misalignment::Misalignment;
 use super::params::{
-    unit, Layout, SimulateParams, ViewSpec, DEFAULT_NOISE, DEFAULT_OUTLIER_RANGE,
-    DEFAULT_TRANSLATION,
+    Layout, SimulateParams, ViewSpec, DEFAULT_NOISE, DEFAULT_OUTLIER_RANGE, DEFAULT_TRANSLATION,
 };
 use super::viewpoints::{sphere_viewpoints, turntable_viewpoints};
+use crate::linalg::{dot, unit};
 use crate::metrics::{MetricsError, Surface};
 use crate::parallel;
 use crate::progress::Progress;
@@ -272,7 +272,7 @@ impl Scanner {
                     match self.bvh.intersect(origin, d, f64::INFINITY) {
                         Some(hit) => Pixel {
                             t: hit.t,
-                            cos: dot(&hit.normal, &d).abs(),
+                            cos: dot(hit.normal, d).abs(),
                         },
                         None => Pixel::MISS,
                     }
@@ -303,7 +303,7 @@ impl Scanner {
         let sigma0 = p.noise.unwrap_or(0.0);
         let ref_distance = {
             let d = [0, 1, 2].map(|k| target[k] - origin[k]);
-            dot(&d, &d).sqrt().max(f64::MIN_POSITIVE)
+            dot(d, d).sqrt().max(f64::MIN_POSITIVE)
         };
         let noise = Stream::new(p.seed, &[v as u64, NOISE]);
         let outlier = Stream::new(p.seed, &[v as u64, OUTLIER]);

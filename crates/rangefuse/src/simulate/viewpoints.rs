@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use super::camera::{cross, dot};
-use super::params::{unit, ViewSpec};
+use super::params::ViewSpec;
 use crate::io::LoadError;
+use crate::linalg::{cross, dot, unit};
 
 /// Two unit vectors that make a right-handed frame `(u1, u2, up)` with `up` (unit).
 /// For `up = +y`, `u1 = +z`: azimuth 0 looks at the front of a y-up model.
@@ -15,8 +15,8 @@ fn basis(up: [f64; 3]) -> ([f64; 3], [f64; 3]) {
         .unwrap_or(0);
     let mut e = [0.0; 3];
     e[axis] = 1.0;
-    let u1 = unit(cross(&e, &up)).unwrap_or([1.0, 0.0, 0.0]);
-    let u2 = cross(&up, &u1);
+    let u1 = unit(cross(e, up)).unwrap_or([1.0, 0.0, 0.0]);
+    let u2 = cross(up, u1);
     (u1, u2)
 }
 
@@ -113,7 +113,7 @@ pub fn read_viewpoints(path: &Path) -> Result<Vec<ViewSpec>, LoadError> {
         let triple = |k: usize| [v[k], v[k + 1], v[k + 2]];
         let up = (v.len() == 9).then(|| triple(6));
         if let Some(u) = up {
-            if dot(&u, &u) == 0.0 {
+            if dot(u, u) == 0.0 {
                 return Err(err("up vector is zero".into()));
             }
         }
@@ -142,21 +142,19 @@ pub fn read_viewpoints(path: &Path) -> Result<Vec<ViewSpec>, LoadError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-        let d = [0, 1, 2].map(|k| a[k] - b[k]);
-        dot(&d, &d).sqrt()
-    }
+    use crate::linalg::distance;
 
     #[test]
     fn sphere_is_even_and_turntable_is_a_ring() {
         let c = [1.0, 2.0, 3.0];
         let v = sphere_viewpoints(200, c, 2.0, [0.0, 0.0, 3.0]);
         assert_eq!(v.len(), 200);
-        assert!(v.iter().all(|s| (dist(s.position, c) - 2.0).abs() < 1e-12));
+        assert!(v
+            .iter()
+            .all(|s| (distance(s.position, c) - 2.0).abs() < 1e-12));
         // Balanced: the mean direction is near zero, half above the equator.
         let m = [0, 1, 2].map(|k| v.iter().map(|s| s.position[k] - c[k]).sum::<f64>() / 200.0);
-        assert!(dot(&m, &m).sqrt() < 0.02, "{m:?}");
+        assert!(dot(m, m).sqrt() < 0.02, "{m:?}");
         assert_eq!(v.iter().filter(|s| s.position[2] > c[2]).count(), 100);
         // Nearest-neighbour distances are all alike (no clusters, no gaps).
         let nn: Vec<f64> = v
@@ -164,7 +162,7 @@ mod tests {
             .map(|a| {
                 v.iter()
                     .filter(|b| *b != a)
-                    .map(|b| dist(a.position, b.position))
+                    .map(|b| distance(a.position, b.position))
                     .fold(f64::INFINITY, f64::min)
             })
             .collect();
@@ -184,7 +182,7 @@ mod tests {
             .iter()
             .all(|s| (s.position[1] - 60f64.to_radians().sin()).abs() < 1e-12));
         // Ring views 60 degrees apart.
-        assert!((dist(t[0].position, t[1].position) - 1.0).abs() < 1e-12);
+        assert!((distance(t[0].position, t[1].position) - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -27,7 +27,7 @@
 
 use std::f64::consts::PI;
 
-use crate::linalg::symmetric_eigen3;
+use crate::linalg::{dot, symmetric_eigen3};
 use crate::parallel;
 use crate::spatial::KnnGraph;
 
@@ -138,7 +138,6 @@ fn sample_criteria(points: &[[f32; 3]], graph: &KnnGraph, i: usize) -> ([f32; 3]
     let (u, v) = (vecs[2], vecs[1]);
 
     // Angle criterion.
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let mut ang: Vec<(f64, u32)> = d
         .iter()
         .zip(nb)

@@ -1,4 +1,5 @@
-//! Small dense linear algebra: the one place that touches `nalgebra`.
+//! Small dense linear algebra (eigen-decomposition, SPD and truncated solves, rotations):
+//! the one place that touches `nalgebra`, so the crate can be swapped here alone.
 
 use nalgebra::{DMatrix, DVector, Matrix3, SymmetricEigen};
 
