@@ -5,10 +5,12 @@ pub mod emc;
 pub mod marching_cubes;
 pub mod tables;
 
+/// The lattice hasher, now in [`crate::spatial::lattice_hash`]; re-exported here for the
+/// code that still names it by its old path.
+pub use crate::spatial::{LatticeBuildHasher, LatticeHasher};
 pub use emc::{
     extended_marching_cubes, extended_marching_cubes_from, tangent_plane_point, EmcMesh, EmcParams,
 };
 pub use marching_cubes::{
-    lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues,
-    LatticeBuildHasher, LatticeHasher, VertexKey,
+    lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues, VertexKey,
 };

@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use crate::extract::LatticeBuildHasher;
+use super::lattice_hash::LatticeBuildHasher;
 
 /// Cells per brick along each axis.
 pub const BRICK: i32 = 8;

@@ -1,12 +1,15 @@
-//! Spatial search: k-d tree, its brute-force reference, the symmetric kNN graph.
+//! Spatial search: k-d tree, its brute-force reference, the symmetric kNN graph, and
+//! the sparse-lattice hashing and brick grids they and the later stages share.
 
 pub mod brick_grid;
 pub mod brute;
 pub mod kdtree;
 pub mod knn_graph;
+pub mod lattice_hash;
 pub mod spacing;
 
 pub use brick_grid::BrickGrid;
 pub use kdtree::{KdTree, Neighbor};
 pub use knn_graph::KnnGraph;
+pub use lattice_hash::{LatticeBuildHasher, LatticeHasher};
 pub use spacing::median_spacing;

@@ -24,11 +24,11 @@
 use std::collections::HashMap;
 use std::time::Instant;
 
-use crate::extract::LatticeBuildHasher;
 use crate::parallel;
 use crate::progress::Progress;
 use crate::random::Stream;
 use crate::scan::ScanSet;
+use crate::spatial::LatticeBuildHasher;
 use crate::spatial::{KdTree, Neighbor};
 
 use super::ParamError;
