@@ -5,10 +5,10 @@ use std::io::Write;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use rangefuse::io::weights_ply::{write_weights_ply, ColorBy};
 use rangefuse::weights::{
     attach_misalignment, compute_weights, BorderMode, DensityMode, WeightParams,
 };
+use rangefuse::weights::{write_weights_ply, ColorBy};
 use rangefuse::Progress;
 
 use crate::args::{BorderArg, Cli, ColorArg, DensityArg, WeightsArgs};

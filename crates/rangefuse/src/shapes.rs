@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use crate::io::mesh::MeshData;
+use crate::io::MeshData;
 
 /// The sphere of `radius` about the origin as an icosahedron whose triangles are split
 /// in four `levels` times, vertices pushed onto the sphere: `10 * 4^levels + 2`

@@ -43,7 +43,7 @@ struct ScanSpec {
 
 /// The scans named by `inputs`, checked (every file exists, every transform is a
 /// valid rigid motion) but not read: for reading one at a time when the whole set does
-/// not fit in memory (the out-of-core path, [`crate::pipeline::out_of_core`]).
+/// not fit in memory (the out-of-core reconstruction reads its scans this way).
 #[derive(Debug, Clone)]
 pub struct ScanList {
     specs: Vec<ScanSpec>,

@@ -1,43 +1,14 @@
 //! Triangle meshes read from PLY, OFF or OBJ files, chosen by extension: the input of
-//! `simulate` and `compare`.
+//! `simulate` and `compare`. The readers know nothing of this dispatcher; they share
+//! [`super::mesh_data`] and [`super::mesh_text`] below it.
 
 use std::path::Path;
 
 use super::error::LoadError;
-use super::ply::{read_ply, PlyData};
-
-/// A triangle mesh as read from a file, in the file's frame (no transform applied).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct MeshData {
-    /// `#V by 3` vertex positions (f64 whatever the stored type), file units.
-    pub vertices: Vec<[f64; 3]>,
-    /// `#F by 3` triangles, 0-based (polygons fan-triangulated).
-    pub faces: Vec<[u32; 3]>,
-    /// Polygons with fewer than 3 vertices that were skipped.
-    pub degenerate_faces: usize,
-}
-
-impl MeshData {
-    /// Number of vertices.
-    pub fn num_vertices(&self) -> usize {
-        self.vertices.len()
-    }
-
-    /// Number of triangles.
-    pub fn num_faces(&self) -> usize {
-        self.faces.len()
-    }
-}
-
-impl From<PlyData> for MeshData {
-    fn from(d: PlyData) -> Self {
-        MeshData {
-            vertices: d.points,
-            faces: d.faces,
-            degenerate_faces: d.degenerate_faces,
-        }
-    }
-}
+pub use super::mesh_data::MeshData;
+use super::obj::read_obj;
+use super::off::read_off;
+use super::ply::read_ply;
 
 /// The mesh formats [`read_mesh`] knows, by lowercase extension.
 pub const MESH_EXTENSIONS: [&str; 3] = ["ply", "off", "obj"];
@@ -55,53 +26,11 @@ pub fn read_mesh(path: &Path) -> Result<MeshData, LoadError> {
         .unwrap_or_default();
     match ext.as_str() {
         "ply" => Ok(read_ply(path)?.into()),
-        "off" => super::off::read_off(path),
-        "obj" => super::obj::read_obj(path),
+        "off" => read_off(path),
+        "obj" => read_obj(path),
         _ => Err(LoadError::UnsupportedMesh {
             path: path.to_path_buf(),
         }),
-    }
-}
-
-/// Reads a whole file, mapping failures to [`LoadError::Read`].
-pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
-    std::fs::read(path).map_err(|source| LoadError::Read {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-/// Whitespace-separated tokens of one line (ASCII whitespace; a `#` starts a comment).
-pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
-    let end = line.iter().position(|&c| c == b'#').unwrap_or(line.len());
-    line[..end]
-        .split(|c| c.is_ascii_whitespace())
-        .filter(|t| !t.is_empty())
-}
-
-/// A token shown in an error message: at most 40 characters, lossy UTF-8.
-pub(crate) fn shown(t: &[u8]) -> String {
-    String::from_utf8_lossy(&t[..t.len().min(40)]).into_owned()
-}
-
-/// A finite f64 from a token.
-pub(crate) fn finite(t: &[u8]) -> Option<f64> {
-    std::str::from_utf8(t)
-        .ok()?
-        .parse::<f64>()
-        .ok()
-        .filter(|v| v.is_finite())
-}
-
-/// Fan triangulation of a polygon of 0-based indices onto `faces`; polygons of fewer
-/// than 3 vertices count as degenerate.
-pub(crate) fn push_polygon(poly: &[u32], faces: &mut Vec<[u32; 3]>, degenerate: &mut usize) {
-    if poly.len() < 3 {
-        *degenerate += 1;
-        return;
-    }
-    for k in 1..poly.len() - 1 {
-        faces.push([poly[0], poly[k], poly[k + 1]]);
     }
 }
 

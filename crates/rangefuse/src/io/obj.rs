@@ -10,7 +10,8 @@
 use std::path::Path;
 
 use super::error::LoadError;
-use super::mesh::{finite, push_polygon, read_bytes, shown, tokens, MeshData};
+use super::mesh_data::{push_polygon, MeshData};
+use super::mesh_text::{finite, read_bytes, shown, tokens};
 
 /// Reads an OBJ file.
 ///

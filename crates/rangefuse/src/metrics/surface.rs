@@ -5,8 +5,8 @@
 //! exact. [`Surface`] is implemented for [`TriMesh`], for [`PlyData`], for [`MeshData`] and for
 //! [`MeshView`], a borrowed pair of vertex and face arrays.
 
-use crate::io::mesh::MeshData;
 use crate::io::ply::PlyData;
+use crate::io::MeshData;
 use crate::mesh::TriMesh;
 
 /// A 3D position stored as f32 or f64 (world units), read as f64.

@@ -1,13 +1,16 @@
 //! One PLY per range map with its weights as named vertex properties and colours, so
 //! that MeshLab or CloudCompare show the pictures of the paper's Figures 1, 4 and 8.
+//!
+//! It maps [`Weights`] onto the generic named-float-property PLY writer of
+//! [`crate::io::ply`]; the mapping lives here so that `io` knows nothing of the weights.
 
 use std::path::Path;
 
-use super::error::WriteError;
-use super::ply::{write_ply, Encoding, PlyOutput, Positions};
+use super::Weights;
 use crate::color::{colorize, robust_range};
+use crate::io::ply::{write_ply, Encoding, PlyOutput, Positions};
+use crate::io::WriteError;
 use crate::scan::{RangeMap, ScanSet};
-use crate::weights::Weights;
 
 /// The attribute shown by the vertex colours.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
