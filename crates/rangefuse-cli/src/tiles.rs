@@ -126,9 +126,15 @@ pub fn run_reconstruct(
     print_footer(cli, &timings, err)
 }
 
-/// `rangefuse plan`.
-pub fn run_plan(a: &PlanArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
-    let params = crate::reconstruct::params(&a.params);
+/// `rangefuse plan`, with `params` the reconstruction parameters of `a.params` (mapped
+/// by the caller, so that this module does not depend on `reconstruct`, which calls it).
+pub fn run_plan(
+    a: &PlanArgs,
+    params: ReconstructParams,
+    cli: &Cli,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<()> {
     params.validate()?;
     let bars = Bars::new(cli.quiet);
     let work = WorkDir::new(&a.work_dir);

@@ -10,6 +10,7 @@
 pub mod bvh;
 pub mod camera;
 pub mod misalignment;
+pub mod names;
 pub mod output;
 pub mod params;
 pub mod report;

@@ -15,6 +15,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::names;
 use super::report::simulation_json;
 use super::scanner::{SimulatedScan, Simulation};
 use crate::io::align::{aln_text, conf_text};
@@ -24,20 +25,6 @@ use crate::io::ply::{write_ply, Encoding, PlyCamera, PlyOutput, Positions};
 use crate::metrics::Surface;
 use crate::parallel;
 use crate::progress::Progress;
-
-/// Names of the files written by [`write_simulation`], relative to its folder.
-pub mod names {
-    /// Stanford alignment with the registered poses.
-    pub const CONF: &str = "scans.conf";
-    /// MeshLab alignment with the registered poses.
-    pub const ALN: &str = "scans.aln";
-    /// Stanford alignment with the true poses.
-    pub const TRUE_CONF: &str = "true_poses.conf";
-    /// The ground-truth mesh.
-    pub const TRUTH: &str = "truth.ply";
-    /// Parameters and poses.
-    pub const JSON: &str = "simulation.json";
-}
 
 /// The files written by [`write_simulation`].
 #[derive(Debug, Clone, PartialEq)]

@@ -6,6 +6,7 @@
 
 use std::path::Path;
 
+use super::names;
 use super::params::{Layout, SimulateParams};
 use super::scanner::Simulation;
 use crate::io::json::Json;
@@ -92,10 +93,10 @@ pub fn simulation_json(
         .with(
             "files",
             Json::object()
-                .with("conf", super::output::names::CONF)
-                .with("aln", super::output::names::ALN)
-                .with("true_conf", super::output::names::TRUE_CONF)
-                .with("truth", super::output::names::TRUTH),
+                .with("conf", names::CONF)
+                .with("aln", names::ALN)
+                .with("true_conf", names::TRUE_CONF)
+                .with("truth", names::TRUTH),
         )
         .with("samples", samples)
         .with("views", Json::Array(views))
