@@ -1,6 +1,6 @@
 //! Naive O(N) neighbour search: the reference that the k-d tree is tested against.
 
-use super::kdtree::Neighbor;
+use super::neighbor::Neighbor;
 
 fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f32 {
     let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];

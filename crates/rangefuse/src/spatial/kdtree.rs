@@ -9,17 +9,8 @@ use std::num::NonZero;
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
+use super::neighbor::Neighbor;
 use crate::parallel;
-
-/// One neighbour found by a query: its index in the indexed point array and its squared
-/// Euclidean distance to the query point (world units squared).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Neighbor {
-    /// Index of the neighbour in the point array the tree was built from.
-    pub index: u32,
-    /// Squared distance from the query point.
-    pub dist2: f32,
-}
 
 /// A static k-d tree over `#P by 3` points (f32, world units relative to the scan set's
 /// origin).

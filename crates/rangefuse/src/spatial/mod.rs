@@ -6,10 +6,12 @@ pub mod brute;
 pub mod kdtree;
 pub mod knn_graph;
 pub mod lattice_hash;
+pub mod neighbor;
 pub mod spacing;
 
 pub use brick_grid::BrickGrid;
-pub use kdtree::{KdTree, Neighbor};
+pub use kdtree::KdTree;
 pub use knn_graph::KnnGraph;
 pub use lattice_hash::{LatticeBuildHasher, LatticeHasher};
+pub use neighbor::Neighbor;
 pub use spacing::median_spacing;
