@@ -1,0 +1,165 @@
+//! Tests of `e57.rs`, kept out of it so that the file holds only the algorithm.
+
+use super::*;
+
+fn same(a: &[RawScan], b: &[RawScan]) {
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b) {
+        assert_eq!(x.len(), y.len());
+        for (p, q) in x.points.iter().zip(&y.points) {
+            assert_eq!(p.map(f64::to_bits), q.map(f64::to_bits), "{p:?} {q:?}");
+        }
+        assert_eq!(x.attributes.len(), y.attributes.len());
+        for ((n, u), (m, v)) in x.attributes.iter().zip(&y.attributes) {
+            assert_eq!(n, m);
+            assert!(
+                u.iter().zip(v).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{n}"
+            );
+        }
+        assert_eq!(x.grid, y.grid);
+        assert_eq!(x.pose, y.pose);
+    }
+}
+
+/// A file exercising every field type: spherical coordinates with invalid states,
+/// a zero-bit field, 13-bit and 61-bit integers, a scaled-integer intensity with
+/// its own invalid flag, and enough records for many packets.
+fn write_odd(path: &Path, n: usize) {
+    let int = |min, max| RecordDataType::Integer { min, max };
+    let proto = vec![
+        Record {
+            name: RecordName::SphericalAzimuth,
+            data_type: RecordDataType::Single {
+                min: None,
+                max: None,
+            },
+        },
+        Record {
+            name: RecordName::SphericalRange,
+            data_type: RecordDataType::ScaledInteger {
+                min: -(1 << 60),
+                max: 1 << 60,
+                scale: 1e-9,
+                offset: 2.0,
+            },
+        },
+        Record {
+            name: RecordName::SphericalElevation,
+            data_type: RecordDataType::Double {
+                min: None,
+                max: None,
+            },
+        },
+        Record {
+            name: RecordName::SphericalInvalidState,
+            data_type: int(0, 2),
+        },
+        Record {
+            name: RecordName::Intensity,
+            data_type: RecordDataType::ScaledInteger {
+                min: 0,
+                max: 4095,
+                scale: 0.5,
+                offset: -3.0,
+            },
+        },
+        Record {
+            name: RecordName::IsIntensityInvalid,
+            data_type: int(0, 1),
+        },
+        Record {
+            name: RecordName::RowIndex,
+            data_type: int(0, 5000),
+        },
+        Record {
+            name: RecordName::ColumnIndex,
+            data_type: int(7, 7),
+        },
+    ];
+    let mut w = E57Writer::from_file(path, "odd").unwrap();
+    let mut pc = w.add_pointcloud("odd-0", proto).unwrap();
+    for i in 0..n {
+        pc.add_point(vec![
+            RecordValue::Single(i as f32 * 1e-3),
+            RecordValue::ScaledInteger((i as i64 * 7919) % (1 << 40) - (1 << 39)),
+            RecordValue::Double(0.3 - i as f64 * 1e-5),
+            RecordValue::Integer(if i % 17 == 0 { 2 } else { 0 }),
+            RecordValue::ScaledInteger((i * 37 % 4096) as i64),
+            RecordValue::Integer((i % 5 == 0) as i64),
+            RecordValue::Integer((i % 5001) as i64),
+            RecordValue::Integer(7),
+        ])
+        .unwrap();
+    }
+    pc.finalize().unwrap();
+    w.finalize().unwrap();
+}
+
+#[test]
+fn fast_decoder_matches_the_crate_on_every_field_type() {
+    let d = tempfile::tempdir().unwrap();
+    let odd = d.path().join("odd.e57");
+    write_odd(&odd, 30_011);
+    let a = read_e57_with(&odd, Decoder::Fast).unwrap();
+    let b = read_e57_with(&odd, Decoder::Crate).unwrap();
+    assert_eq!(a[0].len(), 30_011 - 30_011usize.div_ceil(17));
+    same(&a, &b);
+    // The fast decoder did the work (no fallback): it decodes every record.
+    {
+        let file = &odd;
+        let r = E57Reader::from_file(file).unwrap();
+        let (pcs, page) = (r.pointclouds(), r.header().page_size);
+        let logical = LogicalFile::new(std::fs::read(file).unwrap(), page).unwrap();
+        let kinds: Vec<FieldKind> = pcs[0]
+            .prototype
+            .iter()
+            .map(|r| field_kind(&r.data_type))
+            .collect();
+        let mut n = 0u64;
+        e57_vector::decode(
+            &logical,
+            pcs[0].file_offset,
+            pcs[0].records,
+            &kinds,
+            |_, k| n += k as u64,
+        )
+        .unwrap();
+        assert_eq!(n, pcs[0].records);
+    }
+    assert!(a[0].grid.is_some());
+    let scans: Vec<E57Scan> = (0..3)
+        .map(|k| E57Scan {
+            name: format!("s{k}"),
+            points: (0..5000)
+                .map(|i| [i as f64 * 0.01, k as f64, (i % 7) as f64 * 1e-3])
+                .collect(),
+            intensity: (0..5000).map(|i| (i % 100) as f32 / 100.0).collect(),
+            row_column: (0..5000)
+                .map(|i| [(i % 50) as u32, (i / 50) as u32])
+                .collect(),
+            rotation: [0.0, 0.0, 0.0, 1.0],
+            translation: [1.0, 2.0, 3.0],
+            step: (k == 1).then_some(1e-4),
+            ..Default::default()
+        })
+        .collect();
+    let p = d.path().join("plain.e57");
+    write_e57(&p, &scans).unwrap();
+    same(
+        &read_e57_with(&p, Decoder::Fast).unwrap(),
+        &read_e57_with(&p, Decoder::Crate).unwrap(),
+    );
+}
+
+#[test]
+fn a_damaged_page_falls_back_to_the_crate_which_names_the_error() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("odd.e57");
+    write_odd(&p, 2000);
+    let mut b = std::fs::read(&p).unwrap();
+    b[1024 + 100] ^= 0xff;
+    std::fs::write(&p, &b).unwrap();
+    let e = read_e57(&p).unwrap_err().to_string();
+    assert!(e.contains("odd.e57: data3D 0"), "{e}");
+}
