@@ -58,15 +58,16 @@
 //! cell order.
 
 use std::collections::HashMap;
-use std::sync::OnceLock;
 
+use super::cell_patches::case_patches;
+use super::feature_flips::flip_feature_edges;
 use super::marching_cubes::{
     corner_values, crossing, cube_case, marching_cubes_keyed, offset, pack, CornerField, VertexKey,
     CELLS_PER_TASK,
 };
 use super::tables::{EDGE_TABLE, TRI_TABLE};
-use crate::linalg::symmetric_eigen3;
-use crate::linalg::{cross, dot, sub};
+use super::tangent_plane::{tangent_plane_point, weighted_tangent_plane_point};
+use crate::linalg::{cross, dot, sub, unit};
 use crate::mesh::TriMesh;
 use crate::parallel;
 
@@ -649,12 +650,6 @@ impl Context<'_> {
     }
 }
 
-/// `v / |v|`, `None` when `v` is zero or not finite.
-fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
-    let l = dot(v, v).sqrt();
-    (l > 0.0 && l.is_finite()).then(|| v.map(|c| c / l))
-}
-
 /// The Marching Cubes vertices around a patch's loop, with consecutive repeats (two
 /// crossings that collapsed onto one lattice point) merged.
 fn distinct_ring(ring: &[u8], vertex: &[u32; 12]) -> Vec<u32> {
@@ -667,231 +662,6 @@ fn distinct_ring(ring: &[u8], vertex: &[u32; 12]) -> Vec<u32> {
     }
     while out.len() > 1 && out.first() == out.last() {
         out.pop();
-    }
-    out
-}
-
-/// The least-squares intersection of the planes through `p[j]` with normals `n[j]`
-/// (unit), by a truncated SVD relative to the mean of the points: singular values below
-/// `threshold` times the largest dropped. Returns the point and the number of singular
-/// values kept; `None` when the system is empty or not finite.
-pub fn tangent_plane_point(
-    p: &[[f64; 3]],
-    n: &[[f64; 3]],
-    threshold: f64,
-) -> Option<([f64; 3], usize)> {
-    weighted_tangent_plane_point(p, n, &vec![1.0; p.len()], threshold)
-}
-
-/// [`tangent_plane_point`] with a weight `w[j] >= 0` on each plane (rows of `A` and
-/// `b` times `sqrt(w[j])`, the mean weighted).
-fn weighted_tangent_plane_point(
-    p: &[[f64; 3]],
-    n: &[[f64; 3]],
-    w: &[f64],
-    threshold: f64,
-) -> Option<([f64; 3], usize)> {
-    if p.is_empty() || p.len() != n.len() || p.len() != w.len() {
-        return None;
-    }
-    let k: f64 = w.iter().sum();
-    if k.is_nan() || k <= 0.0 {
-        return None;
-    }
-    let mut m = [0.0f64; 3];
-    for (q, wj) in p.iter().zip(w) {
-        for a in 0..3 {
-            m[a] += wj * q[a] / k;
-        }
-    }
-    // Normal equations: A^T A = V S^2 V^T and A^T b; the pseudo-inverse solution is
-    // sum over kept k of v_k (v_k . A^T b) / s_k^2.
-    let mut ata = [[0.0f64; 3]; 3];
-    let mut atb = [0.0f64; 3];
-    for ((q, v), wj) in p.iter().zip(n).zip(w) {
-        let b = dot(*v, sub(*q, m));
-        for r in 0..3 {
-            atb[r] += wj * v[r] * b;
-            for c in 0..3 {
-                ata[r][c] += wj * v[r] * v[c];
-            }
-        }
-    }
-    let (vals, vecs) = symmetric_eigen3(ata);
-    let s_max = vals[2].max(0.0).sqrt();
-    if !s_max.is_finite() || s_max <= 0.0 {
-        return None;
-    }
-    let mut x = m;
-    let mut rank = 0;
-    for i in 0..3 {
-        let s = vals[i].max(0.0).sqrt();
-        if s < threshold * s_max {
-            continue;
-        }
-        rank += 1;
-        let c = dot(vecs[i], atb) / vals[i];
-        for a in 0..3 {
-            x[a] += c * vecs[i][a];
-        }
-    }
-    x.iter().all(|c| c.is_finite()).then_some((x, rank))
-}
-
-/// Flips the crossing edges between fan triangles of neighbouring feature cells (see
-/// the module docs); vertices `features..` are the feature vertices. Returns the number
-/// of flips.
-fn flip_feature_edges(mesh: &mut TriMesh, features: usize) -> usize {
-    let is_feature = |v: u32| v as usize >= features;
-    // The fan triangles (one feature apex, rotated to the front) by their crossing edge.
-    let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
-    for (i, f) in mesh.faces.iter().enumerate() {
-        let apex: Vec<usize> = (0..3).filter(|&k| is_feature(f[k])).collect();
-        if apex.len() == 1 {
-            let k = apex[0];
-            let (a, b) = (f[(k + 1) % 3], f[(k + 2) % 3]);
-            by_edge.entry((a.min(b), a.max(b))).or_default().push(i);
-        }
-    }
-    let mut candidates: Vec<((u32, u32), [usize; 2])> = by_edge
-        .into_iter()
-        .filter_map(|(e, fs)| (fs.len() == 2).then(|| (e, [fs[0], fs[1]])))
-        .collect();
-    candidates.sort_unstable();
-    // Feature-to-feature edges made so far (none before: feature vertices only meet
-    // crossings).
-    let mut linked: std::collections::HashSet<(u32, u32)> = Default::default();
-    let mut used = vec![false; mesh.faces.len()];
-    let mut flips = 0;
-    let pos = |v: u32, m: &TriMesh| m.vertices[v as usize].map(f64::from);
-    for ((_, _), [i, j]) in candidates {
-        if used[i] || used[j] {
-            continue;
-        }
-        let rotate = |f: [u32; 3]| {
-            let k = (0..3).find(|&k| f[k] as usize >= features).unwrap_or(0);
-            [f[k], f[(k + 1) % 3], f[(k + 2) % 3]]
-        };
-        let [f, a, b] = rotate(mesh.faces[i]);
-        let [g, b2, a2] = rotate(mesh.faces[j]);
-        if (a2, b2) != (a, b) || f == g {
-            continue;
-        }
-        let link = (f.min(g), f.max(g));
-        if linked.contains(&link) {
-            continue;
-        }
-        let (pf, pa, pb, pg) = (pos(f, mesh), pos(a, mesh), pos(b, mesh), pos(g, mesh));
-        let normal = |p: [f64; 3], q: [f64; 3], r: [f64; 3]| {
-            let t = cross(sub(q, p), sub(r, p));
-            let l = dot(t, t).sqrt();
-            (l > 0.0).then(|| t.map(|c| c / l))
-        };
-        let (Some(o1), Some(o2)) = (normal(pf, pa, pb), normal(pg, pb, pa)) else {
-            continue;
-        };
-        let (Some(n1), Some(n2)) = (normal(pf, pa, pg), normal(pf, pg, pb)) else {
-            continue;
-        };
-        let old = [0, 1, 2].map(|a| o1[a] + o2[a]);
-        // Both new triangles face the way the two old ones did, and they do not fold
-        // onto each other.
-        if dot(n1, old) <= 0.0 || dot(n2, old) <= 0.0 || dot(n1, n2) < -0.5 {
-            continue;
-        }
-        mesh.faces[i] = [f, a, g];
-        mesh.faces[j] = [f, g, b];
-        used[i] = true;
-        used[j] = true;
-        linked.insert(link);
-        flips += 1;
-    }
-    flips
-}
-
-/// One patch of a cell's surface: the loop of cube edges around it, in the
-/// triangles' orientation.
-#[derive(Debug, Clone)]
-struct Patch {
-    ring: Vec<u8>,
-}
-
-/// The patches of every case, from the triangle table: its triangles grouped by shared
-/// edges, each group's boundary chained into a loop.
-fn case_patches() -> &'static [Vec<Patch>; 256] {
-    static TABLE: OnceLock<[Vec<Patch>; 256]> = OnceLock::new();
-    TABLE.get_or_init(|| std::array::from_fn(patches_of_case))
-}
-
-fn patches_of_case(case: usize) -> Vec<Patch> {
-    let tris: Vec<[u8; 3]> = TRI_TABLE[case]
-        .chunks_exact(3)
-        .take_while(|t| t[0] >= 0)
-        .map(|t| [t[0] as u8, t[1] as u8, t[2] as u8])
-        .collect();
-    // Group triangles that share an edge (union-find over a handful of triangles).
-    let mut group: Vec<usize> = (0..tris.len()).collect();
-    fn root(g: &mut [usize], mut i: usize) -> usize {
-        while g[i] != i {
-            i = g[i];
-        }
-        i
-    }
-    for i in 0..tris.len() {
-        for j in i + 1..tris.len() {
-            let shared = tris[i].iter().filter(|e| tris[j].contains(e)).count();
-            if shared >= 2 {
-                let (a, b) = (root(&mut group, i), root(&mut group, j));
-                group[a] = b;
-            }
-        }
-    }
-    let mut roots: Vec<usize> = (0..tris.len()).map(|i| root(&mut group, i)).collect();
-    let members = roots.clone();
-    roots.sort_unstable();
-    roots.dedup();
-    let mut out = Vec::new();
-    for r in roots {
-        let mine: Vec<[u8; 3]> = (0..tris.len())
-            .filter(|&i| members[i] == r)
-            .map(|i| tris[i])
-            .collect();
-        // Directed edges whose reverse is not in the group: the boundary.
-        let mut next: HashMap<u8, u8> = HashMap::new();
-        let mut ok = true;
-        for t in &mine {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                let reversed = mine
-                    .iter()
-                    .any(|u| (0..3).any(|m| u[m] == b && u[(m + 1) % 3] == a));
-                if !reversed && next.insert(a, b).is_some() {
-                    ok = false;
-                }
-            }
-        }
-        let Some(&start) = next.keys().min() else {
-            continue;
-        };
-        let mut ring = vec![start];
-        let mut x = next[&start];
-        while x != start && ring.len() <= 12 {
-            ring.push(x);
-            x = match next.get(&x) {
-                Some(&y) => y,
-                None => {
-                    ok = false;
-                    break;
-                }
-            };
-        }
-        // A patch is a disk: one boundary loop through all its boundary edges.
-        if ok && ring.len() == next.len() {
-            out.push(Patch { ring });
-        } else {
-            // Never used as a fan: keep it as a non-fannable patch (an empty ring).
-            out.push(Patch { ring: Vec::new() });
-        }
     }
     out
 }

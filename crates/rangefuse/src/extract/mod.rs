@@ -1,16 +1,18 @@
 //! Surface extraction: the zero level set of a field sampled at the corners of a sparse
 //! lattice, as one welded triangle mesh.
 
+mod cell_patches;
 pub mod emc;
+mod feature_flips;
 pub mod marching_cubes;
 pub mod tables;
+pub mod tangent_plane;
 
 /// The lattice hasher, now in [`crate::spatial::lattice_hash`]; re-exported here for the
 /// code that still names it by its old path.
 pub use crate::spatial::{LatticeBuildHasher, LatticeHasher};
-pub use emc::{
-    extended_marching_cubes, extended_marching_cubes_from, tangent_plane_point, EmcMesh, EmcParams,
-};
+pub use emc::{extended_marching_cubes, extended_marching_cubes_from, EmcMesh, EmcParams};
 pub use marching_cubes::{
     lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues, VertexKey,
 };
+pub use tangent_plane::tangent_plane_point;

@@ -1,4 +1,4 @@
-//! Tests of `emc.rs`, kept out of it so that the file holds only the algorithm.
+//! Tests of `emc.rs`, in their own file so that the source stays short and reads top to bottom.
 
 use super::*;
 use crate::extract::marching_cubes;

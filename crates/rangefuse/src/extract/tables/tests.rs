@@ -1,4 +1,4 @@
-//! Tests of `tables.rs`, kept out of it so that the file holds only the algorithm.
+//! Tests of `tables.rs`, in their own file so that the source stays short and reads top to bottom.
 
 use super::*;
 use std::collections::HashMap;

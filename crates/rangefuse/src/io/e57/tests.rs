@@ -1,4 +1,4 @@
-//! Tests of `e57.rs`, kept out of it so that the file holds only the algorithm.
+//! Tests of `e57.rs`, in their own file so that the source stays short and reads top to bottom.
 
 use super::*;
 
