@@ -1,7 +1,10 @@
 //! The PLY format: header, reader, writer.
 
 pub mod camera;
+mod decode;
+mod element;
 pub mod header;
+mod range_grid;
 pub mod read;
 pub mod write;
 
