@@ -11,7 +11,7 @@ use rangefuse::weights::{compute_weights, WeightParams};
 use rangefuse::ScanSet;
 
 use crate::args::{AlignArgs, Cli};
-use crate::perturb::name_for;
+use crate::pose_names::named_poses;
 use crate::progress::Bars;
 use crate::report::Timings;
 
@@ -48,17 +48,7 @@ fn outputs(output: &Path) -> Result<(PathBuf, PathBuf)> {
 /// files relative to the output's folder; returns the two paths.
 pub fn write_poses(set: &ScanSet, output: &Path) -> Result<(PathBuf, PathBuf)> {
     let (aln, conf) = outputs(output)?;
-    let dir: PathBuf = match output.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let mut scans = Vec::with_capacity(set.range_maps.len());
-    for rm in &set.range_maps {
-        let Some(path) = &rm.path else {
-            bail!("range map {} has no file to name in the output", rm.name);
-        };
-        scans.push((name_for(path, &dir), rm.transform));
-    }
+    let scans = named_poses(set, output)?;
     let mut files = Vec::new();
     for (path, text) in [(&aln, aln_text(&scans)), (&conf, conf_text(&scans))] {
         let mut f = AtomicFile::create(path)?;

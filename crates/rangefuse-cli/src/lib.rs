@@ -8,6 +8,7 @@ pub mod html_report;
 pub mod info;
 pub mod inputs;
 pub mod perturb;
+pub mod pose_names;
 pub mod progress;
 pub mod reconstruct;
 pub mod render;

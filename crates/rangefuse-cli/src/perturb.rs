@@ -2,27 +2,15 @@
 //! motion, written as a MeshLab `.aln` or a Stanford `.conf` naming the same scan files.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use rangefuse::io::{aln_text, conf_text, AtomicFile};
 use rangefuse::scan::{perturb, Perturbation};
 
 use crate::args::{Cli, PerturbArgs};
+use crate::pose_names::named_poses;
 use crate::progress::Bars;
 use crate::report::Timings;
-
-/// How the output names a scan file: relative to the output's folder when the file
-/// lies below it, else absolute.
-pub(crate) fn name_for(scan: &Path, out_dir: &Path) -> String {
-    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let (s, d) = (abs(scan), abs(out_dir));
-    s.strip_prefix(&d)
-        .map(Path::to_path_buf)
-        .unwrap_or(s)
-        .to_string_lossy()
-        .into_owned()
-}
 
 /// Runs `rangefuse perturb`.
 pub fn run(a: &PerturbArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
@@ -57,17 +45,7 @@ pub fn run(a: &PerturbArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
         set.range_maps[0] = rm;
         motions[0] = rangefuse::Transform::identity();
     }
-    let out_dir: PathBuf = match a.output.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let mut scans = Vec::with_capacity(set.range_maps.len());
-    for rm in &set.range_maps {
-        let Some(path) = &rm.path else {
-            bail!("range map {} has no file to name in the output", rm.name);
-        };
-        scans.push((name_for(path, &out_dir), rm.transform));
-    }
+    let scans = named_poses(&set, &a.output)?;
     let text = if conf {
         conf_text(&scans)
     } else {

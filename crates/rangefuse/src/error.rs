@@ -31,7 +31,7 @@ pub enum Error {
     Register(#[from] crate::register::RegisterError),
     /// A weight parameter is out of range.
     #[error(transparent)]
-    WeightParam(#[from] crate::weights::ParamError),
+    WeightParam(#[from] crate::param_error::ParamError),
 }
 
 /// Result with [`enum@Error`].

@@ -21,6 +21,7 @@ pub mod metrics;
 pub mod mls;
 pub mod normals;
 pub mod parallel;
+pub mod param_error;
 pub mod pipeline;
 pub mod progress;
 pub mod random;

@@ -47,6 +47,29 @@ pub fn remove_unfinished() -> usize {
     n
 }
 
+/// A hidden temporary file `.rangefuse-*<suffix>` in the folder of `path`, for writers
+/// that need a seekable file (E57, LAS) and persist it over `path` themselves when done.
+///
+/// # Errors
+/// [`WriteError::Io`] naming `path` when the folder cannot hold a new file.
+pub(crate) fn temp_beside(
+    path: &Path,
+    suffix: &str,
+) -> Result<tempfile::NamedTempFile, WriteError> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    tempfile::Builder::new()
+        .prefix(".rangefuse-")
+        .suffix(suffix)
+        .tempfile_in(dir)
+        .map_err(|source| WriteError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
 /// A file being written: bytes go to a hidden temporary file beside `path`; `commit`
 /// renames it over `path`. Dropping it without `commit` removes the temporary.
 pub struct AtomicFile {

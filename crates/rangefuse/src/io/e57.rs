@@ -39,6 +39,7 @@ use e57::{
     Translation,
 };
 
+use super::atomic::temp_beside;
 use super::e57_vector::{self, Column, FieldKind, LogicalFile};
 use super::error::{LoadError, WriteError};
 use super::raw_scan::RawScan;
@@ -556,15 +557,7 @@ pub fn write_e57(path: &Path, scans: &[E57Scan]) -> Result<(), WriteError> {
         path: path.to_path_buf(),
         message,
     };
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let tmp = tempfile::Builder::new()
-        .prefix(".rangefuse-")
-        .suffix(".e57.part")
-        .tempfile_in(dir)
-        .map_err(io)?;
+    let tmp = temp_beside(path, ".e57.part")?;
     // The writer needs Read + Write + Seek: a second handle on the temporary file.
     let file = tmp.reopen().map_err(io)?;
     let e = |e: e57::Error| invalid(e.to_string());

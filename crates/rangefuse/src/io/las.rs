@@ -14,6 +14,7 @@ use std::path::Path;
 
 use las::{Builder, Point, Reader, Writer};
 
+use super::atomic::temp_beside;
 use super::error::{LoadError, WriteError};
 use super::raw_scan::RawScan;
 
@@ -126,18 +127,7 @@ pub fn write_las(
     }
     let e = |e: las::Error| invalid(e.to_string());
     let header = b.into_header().map_err(e)?;
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let tmp = tempfile::Builder::new()
-        .prefix(".rangefuse-")
-        .suffix(".las.part")
-        .tempfile_in(dir)
-        .map_err(|source| WriteError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+    let tmp = temp_beside(path, ".las.part")?;
     let file = tmp.reopen().map_err(|source| WriteError::Io {
         path: path.to_path_buf(),
         source,

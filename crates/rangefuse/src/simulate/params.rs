@@ -1,7 +1,7 @@
 //! Parameters of the virtual range scanner, with their defaults and checks.
 
 use crate::linalg::unit;
-use crate::weights::ParamError;
+use crate::param_error::ParamError;
 
 /// One viewpoint given explicitly (world units, the input mesh's frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -180,13 +180,7 @@ impl SimulateParams {
     /// # Errors
     /// [`ParamError`] naming the first parameter out of range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let bad = |name, value: String, expected| {
-            Err(ParamError {
-                name,
-                value,
-                expected,
-            })
-        };
+        let bad = ParamError::reject;
         let views = match &self.layout {
             Layout::Given(v) => v.len(),
             _ => self.views,

@@ -21,10 +21,10 @@ use super::viewpoints::{sphere_viewpoints, turntable_viewpoints};
 use crate::linalg::{dot, unit};
 use crate::metrics::{MetricsError, Surface};
 use crate::parallel;
+use crate::param_error::ParamError;
 use crate::progress::Progress;
 use crate::random::Stream;
 use crate::scan::{Grid, Transform};
-use crate::weights::ParamError;
 
 /// Why a simulation could not run. The message is one line saying what to change.
 #[derive(Debug, Error)]

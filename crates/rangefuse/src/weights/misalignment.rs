@@ -31,7 +31,7 @@ use crate::scan::ScanSet;
 use crate::spatial::LatticeBuildHasher;
 use crate::spatial::{KdTree, Neighbor};
 
-use super::ParamError;
+use crate::param_error::ParamError;
 
 /// Key of the [`crate::random`] stream that picks the measured samples.
 const SUBSET_STREAM: u64 = 0x6d69_7361_6c69_676e;
@@ -69,13 +69,7 @@ impl Default for MisalignParams {
 impl MisalignParams {
     /// Checks every parameter before any work is done.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let bad = |name, value: String, expected| {
-            Err(ParamError {
-                name,
-                value,
-                expected,
-            })
-        };
+        let bad = ParamError::reject;
         if !(self.fraction.is_finite() && self.fraction > 0.0 && self.fraction <= 1.0) {
             return bad(
                 "misalign_fraction",

@@ -17,6 +17,7 @@ use crate::progress::Progress;
 use crate::scan::{RangeMap, ScanSet};
 use crate::spatial::{KdTree, KnnGraph};
 
+pub use crate::param_error::ParamError;
 pub use border::{detect_border, Border, BorderMode};
 pub use border_points::PointBorderParams;
 pub use border_topology::TopologyBorderParams;
@@ -65,28 +66,10 @@ pub struct WeightParams {
     pub density_clamp: f32,
 }
 
-/// A weight parameter out of its range. Fix the value named.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("parameter {name} = {value}: {expected}")]
-pub struct ParamError {
-    /// The parameter (as its CLI flag / Python keyword is called).
-    pub name: &'static str,
-    /// The value given.
-    pub value: String,
-    /// What is allowed.
-    pub expected: &'static str,
-}
-
 impl WeightParams {
     /// Checks every parameter before any work is done.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let bad = |name, value: String, expected| {
-            Err(ParamError {
-                name,
-                value,
-                expected,
-            })
-        };
+        let bad = ParamError::reject;
         if self.k == 0 || self.k > 256 {
             return bad("k", self.k.to_string(), "must be between 1 and 256");
         }

@@ -67,18 +67,7 @@ pub(super) struct Ascii<'a> {
 
 impl Ascii<'_> {
     pub(super) fn number(&mut self) -> Result<f64, String> {
-        while self.pos < self.b.len() && self.b[self.pos].is_ascii_whitespace() {
-            if self.b[self.pos] == b'\n' {
-                self.line += 1;
-            }
-            self.pos += 1;
-        }
-        if self.pos >= self.b.len() {
-            return Err(
-                "file ends early (truncated, or the header announces more rows than there are)"
-                    .into(),
-            );
-        }
+        self.skip_whitespace()?;
         match fast_float2::parse_partial::<f64, _>(&self.b[self.pos..]) {
             Ok((v, n))
                 if self.pos + n == self.b.len() || self.b[self.pos + n].is_ascii_whitespace() =>
@@ -101,8 +90,9 @@ impl Ascii<'_> {
 }
 
 impl Ascii<'_> {
-    /// The next whitespace-separated token as an integer.
-    pub(super) fn integer(&mut self) -> Result<i64, String> {
+    /// Moves to the next token, counting lines; the end of the data is an error (a
+    /// token was expected).
+    fn skip_whitespace(&mut self) -> Result<(), String> {
         while self.pos < self.b.len() && self.b[self.pos].is_ascii_whitespace() {
             if self.b[self.pos] == b'\n' {
                 self.line += 1;
@@ -115,6 +105,12 @@ impl Ascii<'_> {
                     .into(),
             );
         }
+        Ok(())
+    }
+
+    /// The next whitespace-separated token as an integer.
+    pub(super) fn integer(&mut self) -> Result<i64, String> {
+        self.skip_whitespace()?;
         let start = self.pos;
         let neg = self.b[self.pos] == b'-';
         if neg || self.b[self.pos] == b'+' {
