@@ -23,7 +23,7 @@
 //! written to its own slot, so results are identical for any thread count.
 
 use super::point_triangle::closest_point_triangle;
-use super::surface::{validate, MeshView, Position, Surface};
+use super::surface::{faces_center, validate, MeshView, Position, Surface};
 use super::MetricsError;
 use crate::parallel;
 
@@ -132,19 +132,7 @@ impl MeshDistance {
         let centroids: Vec<[f64; 3]> = parallel::map_slice(&tris, |t| {
             [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0)
         });
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for v in tris.iter().flatten() {
-            for k in 0..3 {
-                lo[k] = lo[k].min(v[k]);
-                hi[k] = hi[k].max(v[k]);
-            }
-        }
-        let center = if faces.is_empty() {
-            [0.0; 3]
-        } else {
-            [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
-        };
+        let center = faces_center(surface);
         let mut order: Vec<u32> = (0..faces.len() as u32).collect();
         let nodes = if faces.is_empty() {
             Vec::new()

@@ -124,9 +124,9 @@ impl<P: Position> Surface for MeshView<'_, P> {
     }
 }
 
-/// Diagonal of the bounding box of the vertices used by faces (world units); 0 without
-/// faces. Out-of-range indices are skipped.
-pub fn faces_diagonal<S: Surface + ?Sized>(s: &S) -> f64 {
+/// Bounding box `(lo, hi)` of the vertices used by faces (world units); `None` when no
+/// face has a vertex. Out-of-range indices are skipped.
+pub(crate) fn faces_bounds<S: Surface + ?Sized>(s: &S) -> Option<([f64; 3], [f64; 3])> {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     let n = s.num_vertices();
@@ -141,9 +141,22 @@ pub fn faces_diagonal<S: Surface + ?Sized>(s: &S) -> f64 {
             }
         }
     }
-    if lo[0] > hi[0] {
+    (lo[0] <= hi[0]).then_some((lo, hi))
+}
+
+/// Centre of [`faces_bounds`]; the origin when there are no faces.
+pub(crate) fn faces_center<S: Surface + ?Sized>(s: &S) -> [f64; 3] {
+    faces_bounds(s).map_or([0.0; 3], |(lo, hi)| {
+        [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
+    })
+}
+
+/// Diagonal of the bounding box of the vertices used by faces (world units); 0 without
+/// faces. Out-of-range indices are skipped.
+pub fn faces_diagonal<S: Surface + ?Sized>(s: &S) -> f64 {
+    let Some((lo, hi)) = faces_bounds(s) else {
         return 0.0;
-    }
+    };
     (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt()
 }
 

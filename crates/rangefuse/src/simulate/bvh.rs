@@ -20,7 +20,7 @@
 //! mesh gives the same tree, and the same hits, for any thread count.
 
 use crate::linalg::{cross, cross32, dot, dot32};
-use crate::metrics::surface::{validate, Surface};
+use crate::metrics::surface::{faces_center, validate, Surface};
 use crate::metrics::MetricsError;
 use crate::parallel;
 
@@ -93,22 +93,7 @@ impl RayBvh {
     pub fn new<S: Surface + ?Sized>(surface: &S) -> Result<Self, MetricsError> {
         validate(surface)?;
         let faces = surface.faces();
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for f in faces {
-            for &i in f {
-                let p = surface.vertex(i as usize);
-                for k in 0..3 {
-                    lo[k] = lo[k].min(p[k]);
-                    hi[k] = hi[k].max(p[k]);
-                }
-            }
-        }
-        let center = if faces.is_empty() {
-            [0.0; 3]
-        } else {
-            [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
-        };
+        let center = faces_center(surface);
         let rel = |i: u32| {
             let p = surface.vertex(i as usize);
             [0, 1, 2].map(|k| (p[k] - center[k]) as f32)

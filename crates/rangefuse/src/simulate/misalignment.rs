@@ -1,6 +1,7 @@
 //! The registration error injected into each view's pose: a small rotation about the
 //! centroid of the view's samples and a translation.
 
+use crate::linalg::rotation_about_axis;
 use crate::random::Stream;
 use crate::scan::Transform;
 
@@ -45,25 +46,13 @@ impl Misalignment {
 
     /// The motion as a transform (`p_moved = M p`).
     pub fn transform(&self) -> Transform {
-        let r = rotation_matrix(self.axis, self.angle.to_radians());
+        let r = rotation_about_axis(self.axis, self.angle.to_radians());
         let c = self.center;
         // R (p - c) + c + t = R p + (c + t - R c).
         let rc = [0, 1, 2].map(|i| (0..3).map(|j| r[i][j] * c[j]).sum::<f64>());
         let t = [0, 1, 2].map(|i| c[i] + self.translation[i] - rc[i]);
         Transform::from_rotation_translation(r, t)
     }
-}
-
-/// Rotation by `angle` radians about the unit `axis` (Rodrigues' formula).
-pub fn rotation_matrix(axis: [f64; 3], angle: f64) -> [[f64; 3]; 3] {
-    let [x, y, z] = axis;
-    let (s, c) = angle.sin_cos();
-    let k = 1.0 - c;
-    [
-        [c + x * x * k, x * y * k - z * s, x * z * k + y * s],
-        [y * x * k + z * s, c + y * y * k, y * z * k - x * s],
-        [z * x * k - y * s, z * y * k + x * s, c + z * z * k],
-    ]
 }
 
 #[cfg(test)]
