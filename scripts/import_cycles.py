@@ -4,7 +4,9 @@
 A module is a source file (`foo.rs` or `foo/mod.rs`); it depends on another when it
 names it in a `use` or a path (`crate::a::b`, `super::x`, `rangefuse_cli::...` is not
 followed across crates). Prints every strongly connected set of two or more modules and
-exits 1 when there is one; prints `no import cycle` and exits 0 otherwise. Test modules
+exits 1 when there is one; in the core crate, also a low layer (io, scan, spatial, ...)
+that uses a stage (weights, mls, extract, pipeline, ...). Prints `no import cycle` and
+exits 0 otherwise. Test modules
 (`#[cfg(test)] mod tests { ... }` at the end of a file, and `tests.rs` files) are left
 out: a test may use anything.
 
@@ -14,6 +16,11 @@ Usage: python3 scripts/import_cycles.py [crate_src_dir ...]
 import pathlib
 import re
 import sys
+
+
+# The core crate's low layers, and the stages and workflows above them.
+LOW = ["linalg", "parallel", "random", "params", "progress", "memory", "color", "scan", "mesh", "io", "spatial"]
+STAGES = ["normals", "weights", "mls", "extract", "register", "metrics", "simulate", "render", "pipeline"]
 
 
 def module_path(src: pathlib.Path, f: pathlib.Path):
@@ -142,6 +149,12 @@ def main():
         for comp in sccs(top):
             found = True
             print(f"{src}: cycle between top-level modules: " + " <-> ".join(c for c in comp))
+        # the low layers of the core crate reach no stage (docs/design.md section 11)
+        if src.parent.name == "rangefuse":
+            for low in LOW:
+                for up in sorted(top.get(low, set()) & set(STAGES)):
+                    found = True
+                    print(f"{src}: {low} uses the stage {up}")
     if not found:
         print("no import cycle")
     return 1 if found else 0

@@ -152,7 +152,7 @@ pub static SCAN_NOT_FOUND_ERROR: ExceptionClass = ExceptionClass::new(
     },
 );
 
-/// `weights::ParamError` and other out-of-range parameters.
+/// `params::ParamError` and other out-of-range parameters.
 pub static PARAMETER_ERROR: ExceptionClass = ExceptionClass::new(
     "ParameterError",
     "A parameter is out of its range (for example a negative blend distance or k = 0). \
@@ -170,7 +170,7 @@ pub static SIMULATION_ERROR: ExceptionClass = ExceptionClass::new(
 );
 
 /// The Python exception of an out-of-range parameter.
-pub fn parameter_error(py: Python<'_>, e: &rangefuse::weights::ParamError) -> PyErr {
+pub fn parameter_error(py: Python<'_>, e: &rangefuse::params::ParamError) -> PyErr {
     PARAMETER_ERROR.new_err(py, e.to_string())
 }
 

@@ -14,6 +14,22 @@ pub struct ParamError {
     pub expected: &'static str,
 }
 
+impl ParamError {
+    /// `Err` of the parameter `name` given as `value`, with what is `expected`; the form
+    /// every `validate` returns.
+    pub fn reject<T>(
+        name: &'static str,
+        value: String,
+        expected: &'static str,
+    ) -> Result<T, ParamError> {
+        Err(ParamError {
+            name,
+            value,
+            expected,
+        })
+    }
+}
+
 /// `Ok` when `ok`, else the [`ParamError`] naming `name` with value `v`.
 pub fn check(
     name: &'static str,
@@ -24,10 +40,6 @@ pub fn check(
     if ok {
         Ok(())
     } else {
-        Err(ParamError {
-            name,
-            value: v.to_string(),
-            expected,
-        })
+        ParamError::reject(name, v.to_string(), expected)
     }
 }

@@ -43,7 +43,7 @@ struct ScanSpec {
 
 /// The scans named by `inputs`, checked (every file exists, every transform is a
 /// valid rigid motion) but not read: for reading one at a time when the whole set does
-/// not fit in memory (the out-of-core path, [`crate::pipeline::out_of_core`]).
+/// not fit in memory (the out-of-core reconstruction reads its scans this way).
 #[derive(Debug, Clone)]
 pub struct ScanList {
     specs: Vec<ScanSpec>,
@@ -490,7 +490,7 @@ fn place(
         };
         let rotated: Vec<Option<[f32; 3]>> = ns
             .iter()
-            .map(|v| crate::normals::normalize(t.apply_vector(v.map(f64::from))))
+            .map(|v| crate::linalg::unit_f32(t.apply_vector(v.map(f64::from))))
             .collect();
         let bad = rotated.iter().filter(|v| v.is_none()).count();
         if bad == 0 {

@@ -25,7 +25,7 @@ use std::time::Instant;
 use super::field::FieldSetup;
 use super::reconstruct::prepare;
 use super::{ReconstructError, ReconstructParams};
-use crate::extract::{LatticeBuildHasher, VertexKey};
+use crate::extract::VertexKey;
 use crate::mesh::trim_by_quality;
 use crate::mesh::TriMesh;
 use crate::mls::vertex_normals::fill_missing_normals;
@@ -34,6 +34,7 @@ use crate::progress::Progress;
 use crate::scan::ScanSet;
 use crate::spatial::brick_grid::{corners_of_cells, BRICK};
 use crate::spatial::BrickGrid;
+use crate::spatial::LatticeBuildHasher;
 
 /// Why the tiled path refuses adaptive support, and what to use instead: the
 /// misalignment measure spreads its values over the whole scan set (max-spreading

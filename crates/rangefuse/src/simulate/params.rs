@@ -1,6 +1,7 @@
 //! Parameters of the virtual range scanner, with their defaults and checks.
 
-use crate::weights::ParamError;
+use crate::linalg::unit;
+use crate::params::ParamError;
 
 /// One viewpoint given explicitly (world units, the input mesh's frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -179,13 +180,7 @@ impl SimulateParams {
     /// # Errors
     /// [`ParamError`] naming the first parameter out of range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let bad = |name, value: String, expected| {
-            Err(ParamError {
-                name,
-                value,
-                expected,
-            })
-        };
+        let bad = ParamError::reject;
         let views = match &self.layout {
             Layout::Given(v) => v.len(),
             _ => self.views,
@@ -312,12 +307,6 @@ impl SimulateParams {
         }
         Ok(())
     }
-}
-
-/// `v / |v|`, or `None` for a zero or non-finite vector.
-pub(crate) fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
-    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    (l > 0.0 && l.is_finite()).then(|| v.map(|x| x / l))
 }
 
 #[cfg(test)]

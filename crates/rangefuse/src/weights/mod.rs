@@ -8,6 +8,7 @@ pub mod border_topology;
 pub mod density;
 pub mod geodesic;
 pub mod misalignment;
+pub mod weights_ply;
 
 use std::time::Instant;
 
@@ -16,12 +17,14 @@ use crate::progress::Progress;
 use crate::scan::{RangeMap, ScanSet};
 use crate::spatial::{KdTree, KnnGraph};
 
+pub use crate::params::ParamError;
 pub use border::{detect_border, Border, BorderMode};
 pub use border_points::PointBorderParams;
 pub use border_topology::TopologyBorderParams;
 pub use density::DensityMode;
 pub use geodesic::{geodesic_distance, geodesic_weight, smoothstep};
 pub use misalignment::{adaptive_radii, misalignment, MisalignParams, Misalignment};
+pub use weights_ply::{write_weights_ply, ColorBy, WEIGHT_PROPERTIES};
 
 /// Parameters of the weights. Lengths are multiples of the sample spacing unless
 /// stated otherwise.
@@ -63,18 +66,10 @@ pub struct WeightParams {
     pub density_clamp: f32,
 }
 
-pub use crate::params::ParamError;
-
 impl WeightParams {
     /// Checks every parameter before any work is done.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let bad = |name, value: String, expected| {
-            Err(ParamError {
-                name,
-                value,
-                expected,
-            })
-        };
+        let bad = ParamError::reject;
         if self.k == 0 || self.k > 256 {
             return bad("k", self.k.to_string(), "must be between 1 and 256");
         }

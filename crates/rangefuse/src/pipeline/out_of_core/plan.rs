@@ -24,7 +24,6 @@ use super::tile_file::{push_sample, read_all, read_samples, sample_point, Sample
 use super::weight_spool::{read_spool, write_spool};
 use super::work_dir::fingerprint;
 use super::{OutOfCoreError, OutOfCoreParams, StoredPlan, WorkDir};
-use crate::extract::LatticeBuildHasher;
 use crate::io::{origin_for, scan_list, ScanList};
 use crate::mls::usable_samples;
 use crate::pipeline::scale::lattice_setup;
@@ -32,6 +31,7 @@ use crate::pipeline::tiles::{plan_tiles, BrickCounts, ADAPTIVE_REFUSED};
 use crate::pipeline::{ReconstructError, ReconstructParams, TilePlan, WeightUse};
 use crate::progress::Progress;
 use crate::scan::{Aabb, RangeMap};
+use crate::spatial::LatticeBuildHasher;
 use crate::weights::{
     combine, confidence_factors, density_median, density_weight, map_spacing, map_weights,
     DensityMode, WeightParams,

@@ -13,7 +13,7 @@ use super::vertex_cursor::Cursor;
 use super::vertex_map::{tile_faces, MapEntry, MapWriter};
 use crate::extract::VertexKey;
 use crate::io::AtomicFile;
-use crate::normals::{cross, normalize, sub};
+use crate::linalg::{cross, sub_widened, unit_f32};
 use crate::pipeline::out_of_core::error::{bad_tile, io_err};
 use crate::pipeline::out_of_core::le_bytes::{f32s, push_f32s};
 use crate::pipeline::out_of_core::tile_file::{TileVertex, TILE_VERTEX};
@@ -266,7 +266,7 @@ impl FacePass {
             for f in &faces {
                 if !unnormalled.is_empty() {
                     let [a, b, c] = f.map(|i| map[i as usize].2);
-                    let nr = cross(sub(b, a), sub(c, a));
+                    let nr = cross(sub_widened(b, a), sub_widened(c, a));
                     for &i in f {
                         if let Ok(s) = unnormalled.binary_search(&map[i as usize].0) {
                             for k in 0..3 {
@@ -287,7 +287,7 @@ impl FacePass {
         }
         pass.filled = acc
             .into_iter()
-            .map(|v| normalize(v).unwrap_or([0.0; 3]))
+            .map(|v| unit_f32(v).unwrap_or([0.0; 3]))
             .collect();
         if let Some(u) = &mut pass.used {
             pass.vertices = u.count();
