@@ -126,7 +126,7 @@ impl PyMesh {
 /// (`"surfel"` or `"imls"`); `weights` (`"all"`, `"geodesic"`, `"sampling"`,
 /// `"none"`); `min_quality` (drop triangles with a vertex below it); `support`
 /// (coverage fraction below which the surface is undefined, 0.2); `adaptive` (False:
-/// widen the support where range maps disagree, DESIGN.md section 4) with `kappa` (6)
+/// widen the support where range maps disagree, docs/design.md section 5) with `kappa` (6)
 /// and `max_support` (2, multiples of h) and the measure's `misalign_fraction`,
 /// `misalign_seed`, `misalign_neighbors`, `misalign_iterations`; `threads`.
 /// Sharp features: `operator = "rimls"` (robust implicit MLS, Oztireli et al. 2009)

@@ -1,4 +1,4 @@
-//! The weighted Gaussian kernel of the MLS surface (DESIGN.md section 5):
+//! The weighted Gaussian kernel of the MLS surface (docs/design.md section 6):
 //! `phi_i(p) = w_i * exp(-|p - x_i|^2 / h_i^2)`, cut off at `3 h_i`; with per-sample
 //! radii (adaptive support) also scaled by `(h_min / h_i)^2`, so that every sample's
 //! kernel carries the same total weight over the surface whatever its width. Measured

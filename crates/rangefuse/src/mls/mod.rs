@@ -1,4 +1,4 @@
-//! The weighted MLS surface (DESIGN.md section 5): samples with per-sample weights and
+//! The weighted MLS surface (docs/design.md section 6): samples with per-sample weights and
 //! support radii, the Gaussian kernel, and the operators behind one trait.
 
 pub mod imls;
@@ -58,7 +58,7 @@ impl SupportParams {
     /// Thresholds for samples of spacing `s` and support radius `h`: an unweighted
     /// kernel coverage of at least `fraction` of what one scan gives at its nominal
     /// spacing (`pi h^2 / s^2`, the integral of the Gaussian over a plane sampled at
-    /// density `1/s^2`), and a sample within `2 h`. DESIGN.md section 10: a fraction of
+    /// density `1/s^2`), and a sample within `2 h`. docs/design.md section 12: a fraction of
     /// 0.2 removed stray samples without opening holes on the real bunny. The test is on
     /// coverage, not on the weighted sum: with the weighted sum, the low weights near
     /// scan borders opened holes (1.6 % of the reference farther than 1 mm on the bunny

@@ -11,7 +11,7 @@ pub struct MlsSamples {
     pub points: Vec<[f32; 3]>,
     /// `#P by 3` unit normals.
     pub normals: Vec<[f32; 3]>,
-    /// `#P` sample weights `w_i` (DESIGN.md section 5), >= 0.
+    /// `#P` sample weights `w_i` (docs/design.md section 6), >= 0.
     pub weights: Vec<f32>,
     /// `#P` support radii `h_i` (world units).
     pub radii: Vec<f32>,

@@ -1,4 +1,4 @@
-//! Per-sample normals of range maps (DESIGN.md section 2).
+//! Per-sample normals of range maps (docs/design.md section 3).
 //!
 //! In order of preference: from the file; from the grid (cross product of neighbouring
 //! cells); from the triangles (area-weighted); else PCA of the k nearest samples,

@@ -56,7 +56,7 @@ pub enum WeightUse {
     All,
 }
 
-/// Locally adaptive MLS support (DESIGN.md section 4): per-sample radii
+/// Locally adaptive MLS support (docs/design.md section 5): per-sample radii
 /// `h_i = clamp(kappa * m_i, h, max_factor * h)` from the misalignment measure `m_i`,
 /// wide where range maps disagree so that one surface passes through both sheets.
 #[derive(Debug, Clone)]
@@ -107,7 +107,7 @@ impl AdaptiveSupport {
 pub struct ReconstructParams {
     /// Cell size. Default one median sample spacing.
     pub voxel: VoxelSize,
-    /// Support radius h, in median sample spacings. Default 1.5 (DESIGN.md section 10).
+    /// Support radius h, in median sample spacings. Default 1.5 (docs/design.md section 12).
     pub smoothing: f64,
     /// MLS operator. Default the surfel projection.
     pub operator: OperatorKind,

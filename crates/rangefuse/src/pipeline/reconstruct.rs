@@ -1,5 +1,5 @@
 //! The main job: aligned range maps to one mesh through the weighted MLS surface
-//! (DESIGN.md sections 3 to 6): per-range-map weights, the MLS signed distance at the
+//! (docs/design.md sections 4 to 7): per-range-map weights, the MLS signed distance at the
 //! corners of a sparse grid near the samples, Marching Cubes, and per-vertex normals
 //! and quality from the field.
 

@@ -1,4 +1,4 @@
-//! Tiled reconstruction (DESIGN.md section 7): the bricks of the sparse grid are grouped
+//! Tiled reconstruction (docs/design.md section 9): the bricks of the sparse grid are grouped
 //! into cubic tiles of `tile_bricks`^3 bricks; each tile is reconstructed from the
 //! samples inside its own region grown by a halo, and emits the triangles of the cells
 //! it owns; the tiles' meshes are welded by global lattice edge id.

@@ -1,5 +1,5 @@
 //! The virtual range scanner: ray-casts a mesh from each viewpoint into an organised
-//! range grid and applies the scanner's imperfections (DESIGN.md section 9, issue 6).
+//! range grid and applies the scanner's imperfections.
 //!
 //! Per view, in order: one ray through the centre of every pixel; samples whose ray
 //! meets the surface at more than `max_angle` from its normal are dropped; pixels at

@@ -1,4 +1,4 @@
-//! The sparse grid of cells near the samples (DESIGN.md section 6): fixed-size bricks
+//! The sparse grid of cells near the samples (docs/design.md section 7): fixed-size bricks
 //! of 8^3 cells in a hash keyed by brick coordinate, each a 512-bit mask of its active
 //! cells. Only cells within a few cells of a sample are active, so the work and memory
 //! follow the surface area, not the volume.

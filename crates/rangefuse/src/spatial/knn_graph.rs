@@ -1,7 +1,7 @@
 //! The symmetric k-nearest-neighbour graph of a point set, in CSR arrays.
 //!
 //! Edge i-j exists when j is among the k nearest of i, or i among the k nearest of j
-//! (DESIGN.md section 3). Symmetrising removes the asymmetry plain kNN has where the
+//! (docs/design.md section 4). Symmetrising removes the asymmetry plain kNN has where the
 //! density varies: a sparse sample near a dense patch keeps the dense samples that chose
 //! it. Each edge carries its Euclidean length. Rows are sorted by neighbour index, so the
 //! graph is the same for any thread count.

@@ -46,7 +46,7 @@ pub fn smoothstep(t: f32) -> f32 {
 }
 
 /// The geodesic weight `max(smoothstep(min(g / blend, 1)), floor)` of each distance
-/// (DESIGN.md section 3): 0 at the border rising smoothly to 1 at `blend` (world units)
+/// (docs/design.md section 4): 0 at the border rising smoothly to 1 at `blend` (world units)
 /// and beyond; `floor` keeps thin scans from vanishing. Infinite distances give 1.
 pub fn geodesic_weight(distance: &[f32], blend: f32, floor: f32) -> Vec<f32> {
     distance

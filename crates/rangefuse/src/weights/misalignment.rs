@@ -1,4 +1,4 @@
-//! The global misalignment measure (DESIGN.md section 4; paper section 4.3): how far the
+//! The global misalignment measure (docs/design.md section 5; paper section 4.3): how far the
 //! unweighted MLS operator moves a sample. Where two range maps of the same surface
 //! disagree, projecting a sample of either sheet lands between them, so the shift is
 //! about half their distance; where they agree (or where only one range map covers the
@@ -341,7 +341,7 @@ fn fill(points: &[[f32; 3]], value: &mut [f32], leaf: f64) -> (usize, usize) {
     (from_leaf, orphans.len())
 }
 
-/// Per-sample support radii `h_i = clamp(kappa * m_i, h, h_max)` (DESIGN.md section 4).
+/// Per-sample support radii `h_i = clamp(kappa * m_i, h, h_max)` (docs/design.md section 5).
 pub fn adaptive_radii(m: &[f32], kappa: f64, h: f64, h_max: f64) -> Vec<f32> {
     m.iter()
         .map(|&v| {

@@ -1,4 +1,4 @@
-//! Per-range-map sample weights (DESIGN.md section 3; paper sections 4.1 and 4.2):
+//! Per-range-map sample weights (docs/design.md section 4; paper sections 4.1 and 4.2):
 //! border detection, geodesic distance to the border, sampling quality, and the
 //! combined weight `w_i = w_geo(i) * w_den(i) * confidence(i)`.
 

@@ -1,4 +1,4 @@
-//! Out-of-core reconstruction (DESIGN.md section 7): the scans are streamed one range
+//! Out-of-core reconstruction (docs/design.md section 9): the scans are streamed one range
 //! map at a time into tile files in a work folder, each tile is reconstructed on its
 //! own (any process, any machine that sees the folder), and the tiles' meshes are
 //! welded into one PLY. The result is the in-core mesh of [`super::reconstruct()`]
