@@ -28,6 +28,9 @@ if [ ! -x /usr/bin/chromium ]; then
   fi
 fi
 
+echo "== module layering: no import cycle, low layers import no stage"
+"$PY" scripts/import_cycles.py
+
 echo "== Rust: cargo test (workspace default members)"
 cargo test --workspace --exclude rangefuse-py
 
