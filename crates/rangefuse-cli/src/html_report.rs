@@ -16,7 +16,7 @@ use rangefuse::mesh::TriMesh;
 use rangefuse::metrics::{compare_meshes, CompareParams, MeshComparison, MeshDistance, MeshView};
 use rangefuse::pipeline::{ReconstructParams, ReconstructReport};
 use rangefuse::render::{encode_png, render, Image, RenderParams, Scene, View};
-use rangefuse::weights::{attach_misalignment, compute_weights, Weights};
+use rangefuse::weights::{compute_weights, misalignment, scan_set_spacing, Misalignment, Weights};
 use rangefuse::{Progress, ScanSet};
 
 use crate::report::thousands;
@@ -50,7 +50,8 @@ pub struct ReportSummary {
     pub pictures: usize,
     /// Bytes of the HTML file.
     pub bytes: usize,
-    /// Wall time of the report's own stages (weights again, pictures, comparison).
+    /// Wall time of the report's own stages (the misalignment measure when the
+    /// reconstruction did not compute it, pictures, comparison).
     pub stages: Vec<(String, Duration)>,
 }
 
@@ -174,17 +175,33 @@ pub fn write_report(
 ) -> Result<ReportSummary> {
     let mut stages = Vec::new();
     let set = input.set;
+    // The reconstruction's own weights and misalignment measure; the measure is
+    // computed here only when adaptive support did not need it (and the weights only
+    // for a report that does not carry them).
     let t = Instant::now();
-    let mut weights = compute_weights(set, &input.params.weight_params, progress);
-    let measure = input
-        .params
-        .adaptive
-        .as_ref()
-        .map(|a| a.measure.clone())
-        .unwrap_or_default();
-    let misalign = attach_misalignment(set, &mut weights, &measure, progress)
-        .context("report: misalignment measure")?;
-    stages.push(("report weights".to_string(), t.elapsed()));
+    let own;
+    let weights: &[Weights] = if input.report.weights.len() == set.range_maps.len() {
+        &input.report.weights
+    } else {
+        own = compute_weights(set, &input.params.weight_params, progress);
+        &own
+    };
+    let measured;
+    let misalign: &Misalignment = match &input.report.misalignment {
+        Some(m) => m,
+        None => {
+            let measure = input
+                .params
+                .adaptive
+                .as_ref()
+                .map(|a| a.measure.clone())
+                .unwrap_or_default();
+            measured = misalignment(set, scan_set_spacing(weights), &measure, progress)
+                .context("report: misalignment measure")?;
+            stages.push(("report misalignment".to_string(), t.elapsed()));
+            &measured
+        }
+    };
 
     let mut doc = Doc {
         html: String::with_capacity(1 << 22),
@@ -253,7 +270,7 @@ pub fn write_report(
     let rows: Vec<Vec<String>> = set
         .range_maps
         .iter()
-        .zip(&weights)
+        .zip(weights)
         .map(|(rm, w)| {
             let nb = w.is_border.iter().filter(|b| **b).count();
             vec![
@@ -344,7 +361,7 @@ pub fn write_report(
     );
     let mut sum = [0.0f64; 3];
     let mut trows: Vec<Vec<String>> = Vec::new();
-    for (rm, w) in set.range_maps.iter().zip(&weights) {
+    for (rm, w) in set.range_maps.iter().zip(weights) {
         let t = [w.timings.graph, w.timings.geodesic, w.timings.sampling];
         for k in 0..3 {
             sum[k] += t[k];
@@ -386,7 +403,7 @@ pub fn write_report(
         thousands(misalign.measured),
         misalign.seconds
     )?;
-    weight_pictures(&mut doc, set, &weights)?;
+    weight_pictures(&mut doc, set, weights, &misalign.values)?;
     doc.html.push_str("</div>\n");
 
     // Vertex quality.
@@ -425,7 +442,8 @@ pub fn write_report(
     writeln!(
         doc.html,
         "<p>Peak memory of the reconstruction: {}. {} threads. The report's own work \
-         (weights again for the pictures, pictures{}) is not in the table above.</p>",
+         (the misalignment measure without adaptive support, pictures{}) is not in the \
+         table above.</p>",
         input
             .peak_mib
             .map(|m| format!("{m:.0} MiB"))
@@ -451,14 +469,22 @@ pub fn write_report(
     })
 }
 
-/// Each range map coloured by its geodesic weight, sampling quality and misalignment.
-fn weight_pictures(doc: &mut Doc, set: &ScanSet, weights: &[Weights]) -> Result<()> {
+/// Each range map coloured by its geodesic weight, sampling quality and misalignment
+/// (`misalignment[r]`: range map `r`'s values).
+fn weight_pictures(
+    doc: &mut Doc,
+    set: &ScanSet,
+    weights: &[Weights],
+    misalignment: &[Vec<f32>],
+) -> Result<()> {
     let all = |f: &dyn Fn(&Weights) -> &[f32]| -> Vec<f32> {
         weights.iter().flat_map(|w| f(w).iter().copied()).collect()
     };
     let sampling = rangefuse::color::robust_range(&all(&|w| &w.sampling_quality));
-    let misalign = rangefuse::color::robust_range(&all(&|w| &w.misalignment));
-    for (rm, w) in set.range_maps.iter().zip(weights) {
+    let misalign = rangefuse::color::robust_range(
+        &misalignment.iter().flatten().copied().collect::<Vec<f32>>(),
+    );
+    for ((rm, w), m) in set.range_maps.iter().zip(weights).zip(misalignment) {
         let mut mean = [0.0f64; 3];
         for n in &rm.normals {
             for k in 0..3 {
@@ -468,7 +494,7 @@ fn weight_pictures(doc: &mut Doc, set: &ScanSet, weights: &[Weights]) -> Result<
         let attrs: [(&str, &[f32], (f32, f32)); 3] = [
             ("geodesic weight", &w.geodesic_weight, (0.0, 1.0)),
             ("sampling quality", &w.sampling_quality, sampling),
-            ("misalignment", &w.misalignment, misalign),
+            ("misalignment", m, misalign),
         ];
         for (name, values, range) in attrs {
             doc.html.push_str("<figure>");

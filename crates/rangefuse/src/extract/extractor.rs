@@ -1,4 +1,13 @@
-//! Which surface extraction turns the corner field into a mesh.
+//! Which surface extraction turns the corner field into a mesh, and the one place
+//! where the choice is made: [`Extractor::extract`] runs Marching Cubes or Extended
+//! Marching Cubes, gives the vertices their normals and quality (including the
+//! feature vertices Extended Marching Cubes adds) and counts what the extractor did,
+//! so that adding an extractor means adding a variant here (and its own file).
+
+use super::emc::{extended_marching_cubes_from, EmcParams};
+use super::marching_cubes::{marching_cubes_keyed, CornerField, VertexKey};
+use crate::mesh::TriMesh;
+use crate::parallel;
 
 /// Which surface extraction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -9,4 +18,91 @@ pub enum Extractor {
     /// Extended Marching Cubes (Kobbelt et al. 2001): an extra vertex on sharp edges
     /// and corners ([`crate::extract::emc`]). In-core only.
     Extended,
+}
+
+/// What an extractor did besides the mesh: the Extended Marching Cubes figures (all 0
+/// with Marching Cubes).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FeatureCounts {
+    /// Feature vertices: the last `features` vertices of the mesh.
+    pub features: usize,
+    /// Feature vertices on corners (three plane directions).
+    pub corners: usize,
+    /// Edges flipped onto feature lines.
+    pub flips: usize,
+}
+
+/// The mesh of [`Extractor::extract`].
+pub struct Extraction {
+    /// Mesh with per-vertex normals and quality from the caller's field (`#V` each).
+    pub mesh: TriMesh,
+    /// `#V` global vertex ids ([`marching_cubes_keyed`]; feature vertices after them).
+    pub keys: Vec<VertexKey>,
+    /// What the extractor did besides the mesh.
+    pub counts: FeatureCounts,
+}
+
+/// Normal and quality of the field at a vertex position (world units).
+pub type VertexField<'a> = dyn Fn(&[f32; 3]) -> ([f32; 3], f32) + Sync + 'a;
+
+impl Extractor {
+    /// True when the extractor places vertices on sharp features, so that the field's
+    /// normals at its vertices should keep the two sides of an edge apart (the robust
+    /// operator's gradient rather than the MLS vector field).
+    pub fn sharp(self) -> bool {
+        self == Extractor::Extended
+    }
+
+    /// True when the tiled and out-of-core paths can use this extractor: they weld
+    /// tiles by lattice vertex ids, which feature vertices and edge flips do not have
+    /// across tile seams.
+    pub fn tiles(self) -> bool {
+        self == Extractor::MarchingCubes
+    }
+
+    /// Extracts the zero set of `field` over `cells` (`#C by 3` lattice indices), with
+    /// each vertex's normal and quality from `at` (`emc` for Extended Marching Cubes:
+    /// its crossings' normals are those of `at` too).
+    pub fn extract(
+        self,
+        field: &CornerField,
+        cells: &[[i32; 3]],
+        emc: &EmcParams,
+        at: &VertexField<'_>,
+    ) -> Extraction {
+        let (mut mesh, keys) = marching_cubes_keyed(field, cells);
+        let at_vertices = parallel::map_slice(&mesh.vertices, at);
+        mesh.normals = at_vertices.iter().map(|e| e.0).collect();
+        mesh.quality = at_vertices.iter().map(|e| e.1).collect();
+        drop(at_vertices);
+        match self {
+            Extractor::MarchingCubes => Extraction {
+                mesh,
+                keys,
+                counts: FeatureCounts::default(),
+            },
+            Extractor::Extended => {
+                let mut quality = std::mem::take(&mut mesh.quality);
+                let normals = std::mem::take(&mut mesh.normals);
+                let e = extended_marching_cubes_from(field, cells, mesh, keys, normals, emc);
+                let counts = FeatureCounts {
+                    features: e.num_features(),
+                    corners: e.corners,
+                    flips: e.flips,
+                };
+                let mut mesh = e.mesh;
+                // The feature vertices are new: their normals and quality from `at`.
+                let extra = parallel::map_slice(&mesh.vertices[e.feature_start..], at);
+                mesh.normals.truncate(e.feature_start);
+                mesh.normals.extend(extra.iter().map(|x| x.0));
+                quality.extend(extra.iter().map(|x| x.1));
+                mesh.quality = quality;
+                Extraction {
+                    mesh,
+                    keys: e.keys,
+                    counts,
+                }
+            }
+        }
+    }
 }

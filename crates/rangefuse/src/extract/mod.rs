@@ -9,7 +9,7 @@ pub mod tables;
 pub use emc::{
     extended_marching_cubes, extended_marching_cubes_from, tangent_plane_point, EmcMesh, EmcParams,
 };
-pub use extractor::Extractor;
+pub use extractor::{Extraction, Extractor, FeatureCounts, VertexField};
 pub use marching_cubes::{
     lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues,
     LatticeBuildHasher, LatticeHasher, VertexKey,

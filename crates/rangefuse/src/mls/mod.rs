@@ -1,8 +1,10 @@
 //! The weighted MLS surface (DESIGN.md section 5): samples with per-sample weights and
-//! support radii, the Gaussian kernel, and the operators behind one trait.
+//! support radii, the Gaussian kernel, and the operators behind one trait
+//! ([`MlsOperator`]) and one choice ([`Operator`]).
 
 pub mod imls;
 pub mod kernel;
+pub mod operator;
 pub mod rimls;
 pub mod samples;
 pub mod surfel;
@@ -10,6 +12,7 @@ pub mod vertex_normals;
 
 pub use imls::Imls;
 pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUTOFF};
+pub use operator::{Operator, OperatorKind};
 pub use rimls::{Rimls, RimlsFit, RimlsParams};
 pub use samples::{usable_samples, MlsSamples, RadiusClass, CLASS_RATIO};
 pub use surfel::{Surfel, SurfelParams};
@@ -31,18 +34,6 @@ pub struct Evaluation {
 pub trait MlsOperator: Sync {
     /// Evaluates at `q` (scan set frame).
     fn evaluate(&self, q: [f64; 3]) -> Option<Evaluation>;
-}
-
-/// Which operator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum OperatorKind {
-    /// Surfel projection (Amenta and Kil 2004), the paper's.
-    Surfel,
-    /// One-pass implicit (Kolluri 2005).
-    Imls,
-    /// Robust implicit MLS (Oztireli et al. 2009, [`rimls`]), with
-    /// [`RimlsParams`]: keeps sharp edges and corners.
-    Rimls,
 }
 
 /// Where the surface is defined.

@@ -87,8 +87,8 @@ impl MlsSamples {
     /// support radii (`radii[r]` likewise; `None` = `h` for every sample).
     pub fn from_scan_set(
         set: &ScanSet,
-        weights: Option<&[Vec<f32>]>,
-        radii: Option<&[Vec<f32>]>,
+        weights: Option<&[&[f32]]>,
+        radii: Option<&[&[f32]]>,
         h: f32,
     ) -> Self {
         let mut p = Vec::with_capacity(set.num_samples());
@@ -102,11 +102,11 @@ impl MlsSamples {
             p.extend_from_slice(&rm.points);
             n.extend_from_slice(&rm.normals);
             match weights {
-                Some(ws) => w.extend_from_slice(&ws[m]),
+                Some(ws) => w.extend_from_slice(ws[m]),
                 None => w.extend(std::iter::repeat_n(1.0f32, rm.len())),
             }
             match radii {
-                Some(rs) => r.extend_from_slice(&rs[m]),
+                Some(rs) => r.extend_from_slice(rs[m]),
                 None => r.extend(std::iter::repeat_n(h, rm.len())),
             }
         }

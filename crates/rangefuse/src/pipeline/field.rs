@@ -4,16 +4,10 @@
 
 use std::time::Instant;
 
-use crate::extract::{
-    extended_marching_cubes_from, marching_cubes_keyed, CornerField, EmcParams, Extractor,
-    VertexKey,
-};
+use crate::extract::{CornerField, EmcParams, Extractor, VertexKey};
 use crate::mesh::TriMesh;
-use crate::mls::vertex_normals::{field_normal, robust_normal};
-use crate::mls::{
-    Imls, MlsOperator, MlsSamples, OperatorKind, Rimls, RimlsParams, SupportParams, Surfel,
-    SurfelParams,
-};
+use crate::mls::SurfelParams;
+use crate::mls::{MlsOperator, MlsSamples, Operator, OperatorKind, RimlsParams, SupportParams};
 use crate::parallel;
 use crate::progress::Progress;
 
@@ -89,23 +83,13 @@ impl FieldSetup {
         progress: &dyn Progress,
     ) -> Extracted {
         let (origin, voxel) = (self.origin, self.voxel);
-        let imls;
-        let surfel;
-        let rimls;
-        let op: &dyn MlsOperator = match self.operator {
-            OperatorKind::Rimls => {
-                rimls = Rimls::new(samples, self.support, self.rimls);
-                &rimls
-            }
-            OperatorKind::Imls => {
-                imls = Imls::new(samples, self.support);
-                &imls
-            }
-            OperatorKind::Surfel => {
-                surfel = Surfel::new(samples, self.support, self.surfel);
-                &surfel
-            }
-        };
+        let op = Operator::new(
+            self.operator,
+            samples,
+            self.support,
+            self.surfel,
+            self.rimls,
+        );
         let t = Instant::now();
         progress.start("field", corners.len() as u64);
         let chunk = 4096;
@@ -137,49 +121,20 @@ impl FieldSetup {
         let t_field = t.elapsed().as_secs_f64();
 
         let t = Instant::now();
-        let (mut mesh, mut keys) = marching_cubes_keyed(&field, cells);
-        // Normals and quality from the field at the vertices: the MLS vector field
-        // n(v) = normalize(sum phi_i n_i) (the vertices lie on the surface, where n(p*) is
-        // the operator's normal) and the sum of kernel weights phi_i; with the robust
-        // operator and Extended Marching Cubes, its normalised gradient.
-        let robust = match (extractor, self.operator) {
-            (Extractor::Extended, OperatorKind::Rimls) => {
-                Some(Rimls::new(samples, self.support, self.rimls))
-            }
-            _ => None,
-        };
-        let at = |v: &[f32; 3]| match &robust {
-            Some(r) => robust_normal(r, samples, *v),
-            None => field_normal(samples, *v),
-        };
-        let at_vertices = parallel::map_slice(&mesh.vertices, at);
-        mesh.normals = at_vertices.iter().map(|e| e.0).collect();
-        mesh.quality = at_vertices.iter().map(|e| e.1).collect();
-        let (mut features, mut feature_corners, mut flips) = (0, 0, 0);
-        if extractor == Extractor::Extended {
-            let quality = std::mem::take(&mut mesh.quality);
-            let normals = std::mem::take(&mut mesh.normals);
-            let emc = extended_marching_cubes_from(&field, cells, mesh, keys, normals, emc_params);
-            features = emc.num_features();
-            feature_corners = emc.corners;
-            flips = emc.flips;
-            mesh = emc.mesh;
-            keys = emc.keys;
-            let extra = parallel::map_slice(&mesh.vertices[emc.feature_start..], at);
-            mesh.normals.truncate(emc.feature_start);
-            mesh.normals.extend(extra.iter().map(|e| e.0));
-            mesh.quality = quality;
-            mesh.quality.extend(extra.iter().map(|e| e.1));
-        }
+        // Normals and quality from the field at the vertices: the operator's normal
+        // there (the vertices lie on the surface) and the sum of kernel weights.
+        let sharp = extractor.sharp();
+        let at = |v: &[f32; 3]| op.vertex_normal(samples, *v, sharp);
+        let ex = extractor.extract(&field, cells, emc_params, &at);
         drop(field);
         Extracted {
-            mesh,
-            keys,
+            mesh: ex.mesh,
+            keys: ex.keys,
             undefined,
             seconds: (t_field, t.elapsed().as_secs_f64()),
-            features,
-            feature_corners,
-            flips,
+            features: ex.counts.features,
+            feature_corners: ex.counts.corners,
+            flips: ex.counts.flips,
         }
     }
 }

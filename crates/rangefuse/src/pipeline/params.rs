@@ -181,10 +181,7 @@ impl ReconstructParams {
                 "must be a finite number >= 0",
             )?;
         }
-        self.surfel.validate()?;
-        if self.operator == OperatorKind::Rimls {
-            self.rimls.validate()?;
-        }
+        self.operator.validate(&self.surfel, &self.rimls)?;
         self.emc.validate()?;
         if let Some(a) = &self.adaptive {
             a.validate()?;

@@ -9,14 +9,14 @@ use super::error::ReconstructError;
 use super::field::FieldSetup;
 use super::params::{ReconstructParams, WeightUse};
 use super::report::ReconstructReport;
-use super::scale::{lattice_setup_in_core, refuse_sharp};
+use super::scale::{refuse_sharp, Scale};
 use crate::mesh::{trim_by_quality_kept, TriMesh};
 use crate::mls::vertex_normals::fill_missing_normals;
 use crate::mls::MlsSamples;
 use crate::progress::Progress;
-use crate::scan::ScanSet;
-use crate::spatial::BrickGrid;
-use crate::weights::{adaptive_radii, compute_weights, misalignment, scan_set_spacing};
+use crate::scan::{Aabb, ScanSet};
+use crate::weights::misalignment::measure_misalignment;
+use crate::weights::{adaptive_radii, compute_weights, scan_set_spacing, Misalignment, Weights};
 
 /// Reconstructs one mesh from `set`, whose range maps must have normals
 /// ([`crate::normals::estimate_all`]). The mesh is in the scan set's frame.
@@ -25,33 +25,18 @@ pub fn reconstruct(
     params: &ReconstructParams,
     progress: &dyn Progress,
 ) -> Result<(TriMesh, ReconstructReport), ReconstructError> {
-    let prep = prepare_in_core(set, params, progress)?;
+    params.validate()?;
     let Prepared {
         samples,
-        spacing,
-        h,
-        dilate,
+        scale,
         setup,
         mut stages,
-    } = prep;
+        weights,
+        misalignment,
+        ..
+    } = prepare_checked(set, params, progress)?;
     let t = Instant::now();
-    let (origin, voxel) = (setup.origin, setup.voxel);
-    let grid = if samples.h_max as f64 > 1.0001 * h {
-        // Where the support is wider the surface may lie farther from the samples
-        // (between misaligned sheets): reach farther there.
-        let per: Vec<i32> = samples
-            .radii
-            .iter()
-            .map(|&r| {
-                (((r as f64 - h).max(0.0) + spacing) / voxel)
-                    .ceil()
-                    .clamp(1.0, 8.0) as i32
-            })
-            .collect();
-        BrickGrid::around_points_dilated(&samples.points, origin, voxel, &per)
-    } else {
-        BrickGrid::around_points(&samples.points, origin, voxel, dilate)
-    };
+    let grid = scale.grid(&samples);
     let cells = grid.cells();
     let corners = grid.corners();
     stages.push(report_stage("grid", t));
@@ -79,24 +64,26 @@ pub fn reconstruct(
         ex.seconds.1 + t.elapsed().as_secs_f64(),
     ));
     let report = ReconstructReport {
-        spacing,
-        voxel,
-        h,
+        spacing: scale.spacing,
+        voxel: scale.voxel,
+        h: scale.h,
         samples: samples.len(),
         bricks: grid.num_bricks(),
         cells: cells.len(),
         corners: corners.len(),
         undefined_corners: ex.undefined,
-        h_max: samples.h_max as f64,
+        h_max: scale.h_max,
         widened: samples
             .radii
             .iter()
-            .filter(|&&r| r as f64 > 1.0001 * h)
+            .filter(|&&r| scale.is_wide(r as f64))
             .count(),
         stages,
         features,
         feature_corners: ex.feature_corners,
         flips: ex.flips,
+        weights,
+        misalignment,
     };
     Ok((mesh, report))
 }
@@ -106,87 +93,105 @@ pub fn reconstruct(
 pub(crate) struct Prepared {
     /// Every usable sample, in scan set order (range map, then sample).
     pub samples: MlsSamples,
-    /// Median sample spacing, world units.
+    /// The scales, computed once.
+    pub scale: Scale,
+    /// Median sample spacing, world units (`scale.spacing`, for the tiled path).
     pub spacing: f64,
-    /// Support radius h, world units.
+    /// Support radius h, world units (`scale.h`, for the tiled path).
     pub h: f64,
-    /// Cells of dilation around the cells holding samples.
+    /// Cells of dilation around the cells holding samples (`scale.dilate`, for the
+    /// tiled path).
     pub dilate: i32,
     /// Lattice and operator.
     pub setup: FieldSetup,
     /// Stages so far.
     pub stages: Vec<(String, f64)>,
+    /// The weights of each range map (empty in the tiled path, which does not report
+    /// them).
+    pub weights: Vec<Weights>,
+    /// The misalignment measure, when adaptive support computed it.
+    pub misalignment: Option<Misalignment>,
 }
 
 /// Weights, samples, voxel and lattice origin, operator parameters, for the tiled
-/// path: refuses the options only the in-core path has.
+/// path: checks the parameters and refuses the options only the in-core path has.
 pub(crate) fn prepare(
     set: &ScanSet,
     params: &ReconstructParams,
     progress: &dyn Progress,
 ) -> Result<Prepared, ReconstructError> {
     refuse_sharp(params)?;
-    prepare_in_core(set, params, progress)
+    params.validate()?;
+    let mut prep = prepare_checked(set, params, progress)?;
+    prep.weights = Vec::new();
+    Ok(prep)
 }
 
-/// [`prepare`] for the in-core path.
-fn prepare_in_core(
+/// [`prepare`] for parameters already checked, with any operator and extractor.
+fn prepare_checked(
     set: &ScanSet,
     params: &ReconstructParams,
     progress: &dyn Progress,
 ) -> Result<Prepared, ReconstructError> {
-    params.validate()?;
     let t = Instant::now();
     let ws = compute_weights(set, &params.weight_params, progress);
     let spacing = scan_set_spacing(&ws);
-    let per_map: Option<Vec<Vec<f32>>> = match params.weights {
+    let per_map: Option<Vec<&[f32]>> = match params.weights {
         WeightUse::None => None,
-        WeightUse::Geodesic => Some(ws.iter().map(|w| w.geodesic_weight.clone()).collect()),
-        WeightUse::Sampling => Some(ws.iter().map(|w| w.density_weight.clone()).collect()),
-        WeightUse::All => Some(ws.iter().map(|w| w.weight.clone()).collect()),
+        WeightUse::Geodesic => Some(ws.iter().map(|w| &w.geodesic_weight[..]).collect()),
+        WeightUse::Sampling => Some(ws.iter().map(|w| &w.density_weight[..]).collect()),
+        WeightUse::All => Some(ws.iter().map(|w| &w.weight[..]).collect()),
     };
-    drop(ws);
     let mut stages = vec![report_stage("weights", t)];
     if spacing <= 0.0 {
         return Err(ReconstructError::NoSamples);
     }
-    let h = params.smoothing * spacing;
-    let radii = match &params.adaptive {
+    let h = Scale::support_radius(params, spacing);
+    let (misalignment, radii) = match &params.adaptive {
         Some(a) => {
             let t = Instant::now();
-            let m = misalignment(set, spacing, &a.measure, progress)?;
+            let m = measure_misalignment(set, spacing, &a.measure, progress);
             let r: Vec<Vec<f32>> = m
                 .values
                 .iter()
                 .map(|v| adaptive_radii(v, a.kappa, h, a.max_factor * h))
                 .collect();
             stages.push(report_stage("misalignment", t));
-            Some(r)
+            (Some(m), Some(r))
         }
-        None => None,
+        None => (None, None),
     };
     let t = Instant::now();
-    let samples = MlsSamples::from_scan_set(set, per_map.as_deref(), radii.as_deref(), h as f32);
+    let radii_per_map: Option<Vec<&[f32]>> =
+        radii.as_ref().map(|r| r.iter().map(|v| &v[..]).collect());
+    let samples =
+        MlsSamples::from_scan_set(set, per_map.as_deref(), radii_per_map.as_deref(), h as f32);
+    drop(per_map);
+    drop(radii_per_map);
     drop(radii);
     if samples.is_empty() {
         return Err(ReconstructError::NoSamples);
     }
-    let bounds = crate::scan::Aabb::of_f32(&samples.points).expect("samples");
-    let (setup, dilate) = lattice_setup_in_core(
+    let bounds = Aabb::of_f32(&samples.points).expect("samples");
+    let scale = Scale::new(
         params,
         spacing,
         samples.h_max as f64,
         &bounds,
         samples.len(),
     )?;
+    let setup = scale.field_setup(params);
     stages.push(report_stage("samples", t));
     Ok(Prepared {
         samples,
-        spacing,
-        h,
-        dilate,
+        spacing: scale.spacing,
+        h: scale.h,
+        dilate: scale.dilate,
+        scale,
         setup,
         stages,
+        weights: ws,
+        misalignment,
     })
 }
 

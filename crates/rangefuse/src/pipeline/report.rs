@@ -1,5 +1,8 @@
-//! What a reconstruction did: the scales it used, the grid, the work counted and the
-//! time of each stage.
+//! What a reconstruction did: the scales it used, the grid, the work counted, the time
+//! of each stage, and what it computed on the way (the per-range-map weights, the
+//! misalignment measure) so that reports need not compute them again.
+
+use crate::weights::{Misalignment, Weights};
 
 /// What a reconstruction did, for reports.
 #[derive(Debug, Clone, Default)]
@@ -33,4 +36,11 @@ pub struct ReconstructReport {
     pub feature_corners: usize,
     /// Extended Marching Cubes: edges flipped onto feature lines.
     pub flips: usize,
+    /// The weights of each range map, in scan set order, as
+    /// [`crate::weights::compute_weights`] gave them (with their per-stage times;
+    /// `misalignment` empty: the measure is in [`Self::misalignment`]).
+    pub weights: Vec<Weights>,
+    /// The global misalignment measure (values per range map, figures and time) when
+    /// adaptive support computed it.
+    pub misalignment: Option<Misalignment>,
 }

@@ -1,12 +1,16 @@
-//! The lattice of a reconstruction: voxel, cell dilation, origin, the operator's bounds
-//! derived from the voxel and the support radius, and the guard on the grid's size.
+//! The scales of a reconstruction, computed once from the parameters, the scan set's
+//! spacing, the samples' bounds, count and largest radius: support radius, voxel, cell
+//! dilation, lattice origin, the operator's bounds, the support thresholds, the halo a
+//! tile needs and the guard on the grid's size. Every path (in-core, tiled, out of
+//! core) derives its lattice from [`Scale`], so that they agree to the bit.
 
 use super::error::ReconstructError;
 use super::field::FieldSetup;
 use super::params::{ReconstructParams, VoxelSize};
-use crate::extract::Extractor;
 use crate::memory::available_memory;
-use crate::mls::{OperatorKind, SupportParams, SurfelParams};
+use crate::mls::{MlsSamples, OperatorKind, SupportParams, SurfelParams, CUTOFF};
+use crate::scan::Aabb;
+use crate::spatial::BrickGrid;
 
 /// Bytes of memory per active cell of the in-core path, an upper estimate: a cell's
 /// coordinates in the cell list (12), about one corner per cell in the corner list (12),
@@ -14,47 +18,164 @@ use crate::mls::{OperatorKind, SupportParams, SurfelParams};
 /// the brick masks and the mesh.
 const BYTES_PER_CELL: u64 = 96;
 
-/// The lattice over samples of bounds `bounds` (`count` of them, largest radius
-/// `h_max`) and the operator set-up: voxel, cell dilation, origin, support thresholds,
-/// surfel bounds. Shared by the in-core, tiled and out-of-core paths so that they
-/// agree to the bit; this entry (the tiled paths') refuses the sharp-feature options.
-pub(crate) fn lattice_setup(
-    params: &ReconstructParams,
-    spacing: f64,
-    h_max: f64,
-    bounds: &crate::scan::Aabb,
-    count: usize,
-) -> Result<(FieldSetup, i32), ReconstructError> {
-    refuse_sharp(params)?;
-    lattice_setup_in_core(params, spacing, h_max, bounds, count)
+/// Radii within this factor of h count as h (adaptive support leaves most samples at
+/// h; `f32` radii round).
+const WIDE: f64 = 1.0001;
+
+/// The scales of one reconstruction (world units unless stated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scale {
+    /// Median sample spacing of the scan set.
+    pub spacing: f64,
+    /// Cell edge.
+    pub voxel: f64,
+    /// Support radius h ([`Scale::support_radius`]).
+    pub h: f64,
+    /// Largest per-sample support radius (h without adaptive support).
+    pub h_max: f64,
+    /// Cells of dilation around the cells holding samples (radius h), in cells.
+    pub dilate: i32,
+    /// World position of lattice point (0, 0, 0): two cells below the samples' bounds.
+    pub origin: [f64; 3],
+    /// Corners farther than this from the surface only need their sign (the surfel
+    /// projection's `far`, at most two cells).
+    pub far: f64,
+    /// Farthest a surfel iterate may wander from its corner (at most `far + 3 h_max`).
+    pub max_travel: f64,
+    /// Where the surface is defined.
+    pub support: SupportParams,
+    /// The halo a tile needs around its region ([`tile_halo`]).
+    pub halo: f64,
 }
 
-pub(crate) fn lattice_setup_in_core(
+impl Scale {
+    /// The support radius h for the scan set's median spacing `spacing`: the first
+    /// scale, needed before the samples (their default radius) and so before the rest.
+    pub fn support_radius(params: &ReconstructParams, spacing: f64) -> f64 {
+        params.smoothing * spacing
+    }
+
+    /// The scales over `count` samples of bounds `bounds` and largest radius `h_max`,
+    /// with `spacing` the scan set's median spacing; refuses grids larger than the cell
+    /// budget or than what the available memory holds.
+    pub fn new(
+        params: &ReconstructParams,
+        spacing: f64,
+        h_max: f64,
+        bounds: &Aabb,
+        count: usize,
+    ) -> Result<Self, ReconstructError> {
+        let h = Self::support_radius(params, spacing);
+        let voxel = match params.voxel {
+            VoxelSize::Spacings(v) => v * spacing,
+            VoxelSize::World(v) => v,
+            VoxelSize::Resolution(n) => {
+                bounds.extent().iter().cloned().fold(0.0, f64::max) / n as f64
+            }
+        };
+        // The band of active cells must bridge the gaps between samples: grow the cells
+        // holding samples by about one sample spacing (at least one cell).
+        let dilate = (spacing / voxel).ceil().clamp(1.0, 8.0) as i32;
+        check_cells(params, spacing, voxel, count)?;
+        let origin = [0, 1, 2].map(|a| bounds.min[a] - 2.0 * voxel);
+        // Corners farther than two cells from the surface only need their sign. An
+        // iterate that wanders farther than that plus 3 h from its corner has lost the
+        // surface; the bound also fixes the halo a tile needs.
+        let far = params.surfel.far.min(2.0 * voxel);
+        let max_travel = params.surfel.max_travel.min(far + 3.0 * h_max);
+        Ok(Scale {
+            spacing,
+            voxel,
+            h,
+            h_max,
+            dilate,
+            origin,
+            far,
+            max_travel,
+            support: SupportParams::for_spacing(spacing, h, params.support_fraction),
+            halo: tile_halo(params.operator, max_travel, h_max, dilate, voxel),
+        })
+    }
+
+    /// The lattice and operator set-up of the field stage.
+    pub fn field_setup(&self, params: &ReconstructParams) -> FieldSetup {
+        FieldSetup {
+            origin: self.origin,
+            voxel: self.voxel,
+            support: self.support,
+            operator: params.operator,
+            surfel: SurfelParams {
+                far: self.far,
+                max_travel: self.max_travel,
+                ..params.surfel
+            },
+            rimls: params.rimls,
+        }
+    }
+
+    /// True when a sample of radius `r` has a wider support than h.
+    pub fn is_wide(&self, r: f64) -> bool {
+        r > WIDE * self.h
+    }
+
+    /// The dilation (cells) around a sample of radius `r`: where the support is wider
+    /// the surface may lie farther from the samples (between misaligned sheets), so
+    /// the band reaches farther there.
+    pub fn dilation_of(&self, r: f64) -> i32 {
+        (((r - self.h).max(0.0) + self.spacing) / self.voxel)
+            .ceil()
+            .clamp(1.0, 8.0) as i32
+    }
+
+    /// The sparse grid of active cells around `samples`: [`Self::dilate`] cells around
+    /// each, or [`Self::dilation_of`] its radius when some radius is wide.
+    pub fn grid(&self, samples: &MlsSamples) -> BrickGrid {
+        if self.is_wide(self.h_max) {
+            let per: Vec<i32> = samples
+                .radii
+                .iter()
+                .map(|&r| self.dilation_of(r as f64))
+                .collect();
+            BrickGrid::around_points_dilated(&samples.points, self.origin, self.voxel, &per)
+        } else {
+            BrickGrid::around_points(&samples.points, self.origin, self.voxel, self.dilate)
+        }
+    }
+}
+
+/// The halo a tile needs around its region (world units): the farthest a sample can
+/// be from a corner of the region and still change the corner's value (the kernel
+/// reach `CUTOFF h_max` plus how far `operator` travels, [`OperatorKind::travel`], with
+/// the surfel bound `max_travel`), the mesh vertices' normals, or whether a cell is
+/// active (`dilate + 1` cells of `voxel`), plus one cell against rounding.
+pub fn tile_halo(
+    operator: OperatorKind,
+    max_travel: f64,
+    h_max: f64,
+    dilate: i32,
+    voxel: f64,
+) -> f64 {
+    let kernel = CUTOFF as f64 * h_max;
+    let travel = operator.travel(max_travel, kernel);
+    let active = f64::from(dilate + 1) * voxel;
+    (kernel + travel).max(active) + voxel
+}
+
+/// Guard before allocating: the surface area is at most #samples x spacing^2 (less
+/// where scans overlap), so the band holds at most about area / voxel^2 x
+/// (2 dilate + 1) cells; the limit is the cell budget, or what the memory available
+/// holds at about [`BYTES_PER_CELL`] per active cell (cell list, corner list, corner
+/// values and their hash), whichever is smaller.
+fn check_cells(
     params: &ReconstructParams,
     spacing: f64,
-    h_max: f64,
-    bounds: &crate::scan::Aabb,
+    voxel: f64,
     count: usize,
-) -> Result<(FieldSetup, i32), ReconstructError> {
-    let h = params.smoothing * spacing;
-    let voxel = match params.voxel {
-        VoxelSize::Spacings(v) => v * spacing,
-        VoxelSize::World(v) => v,
-        VoxelSize::Resolution(n) => bounds.extent().iter().cloned().fold(0.0, f64::max) / n as f64,
-    };
-    // The band of active cells must bridge the gaps between samples: grow the cells
-    // holding samples by about one sample spacing (at least one cell).
-    let dilate = (spacing / voxel).ceil().clamp(1.0, 8.0) as i32;
-    // Guard before allocating: the surface area is at most #samples x spacing^2 (less
-    // where scans overlap), so the band holds at most about area / voxel^2 x
-    // (2 dilate + 1) cells.
+) -> Result<(), ReconstructError> {
     let estimate = |v: f64| {
         let d = (spacing / v).ceil().clamp(1.0, 8.0);
         count as f64 * (spacing / v).max(1.0).powi(2) * (2.0 * d + 1.0)
     };
-    // The limit: the cell budget, or what the memory available holds at about
-    // BYTES_PER_CELL per active cell (cell list, corner list, corner values and their
-    // hash), whichever is smaller.
     let (limit, reason) = match available_memory() {
         Some(bytes) if (bytes / BYTES_PER_CELL) < params.max_cells as u64 => (
             (bytes / BYTES_PER_CELL) as usize,
@@ -75,36 +196,65 @@ pub(crate) fn lattice_setup_in_core(
             suggested,
         });
     }
-    let origin = [0, 1, 2].map(|a| bounds.min[a] - 2.0 * voxel);
-    // Corners farther than two cells from the surface only need their sign. An iterate
-    // that wanders farther than that plus 3 h from its corner has lost the surface;
-    // the bound also fixes the halo a tile needs.
-    let far = params.surfel.far.min(2.0 * voxel);
-    let surfel = SurfelParams {
-        far,
-        max_travel: params.surfel.max_travel.min(far + 3.0 * h_max),
-        ..params.surfel
-    };
-    let setup = FieldSetup {
-        origin,
-        voxel,
-        support: SupportParams::for_spacing(spacing, h, params.support_fraction),
-        operator: params.operator,
-        surfel,
-        rimls: params.rimls,
-    };
-    Ok((setup, dilate))
+    Ok(())
+}
+
+/// The lattice over samples of bounds `bounds` (`count` of them, largest radius
+/// `h_max`) and the operator set-up, with the cell dilation: [`Scale::new`] for the
+/// tiled and out-of-core paths, which refuse the sharp-feature options.
+pub(crate) fn lattice_setup(
+    params: &ReconstructParams,
+    spacing: f64,
+    h_max: f64,
+    bounds: &Aabb,
+    count: usize,
+) -> Result<(FieldSetup, i32), ReconstructError> {
+    refuse_sharp(params)?;
+    let scale = Scale::new(params, spacing, h_max, bounds, count)?;
+    Ok((scale.field_setup(params), scale.dilate))
 }
 
 /// The tiled and out-of-core paths weld tiles by lattice vertex ids, which the feature
 /// vertices and edge flips of Extended Marching Cubes do not have across tile seams,
 /// and their halo is sized for the surfel and one-pass operators.
 pub(crate) fn refuse_sharp(params: &ReconstructParams) -> Result<(), ReconstructError> {
-    if params.operator != OperatorKind::Rimls && params.extractor == Extractor::MarchingCubes {
+    if params.operator.tiles() && params.extractor.tiles() {
         Ok(())
     } else {
         Err(ReconstructError::Unsupported(
             "the rimls operator and the emc extractor are not available in the tiled path yet; run without --memory-limit",
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::tiles::halo;
+
+    /// The tiles' own halo (`tiles::halo`, until the tiled path reads [`Scale`]) is
+    /// the scale's, for every operator and with or without wide radii.
+    #[test]
+    fn tile_halo_is_the_tiles_halo() {
+        let bounds = Aabb {
+            min: [0.0, -0.1, 0.2],
+            max: [0.3, 0.1, 0.25],
+        };
+        for operator in OperatorKind::ALL {
+            for (spacing, h_max_factor) in [(0.001, 1.0), (0.0005, 2.0), (0.002, 3.5)] {
+                let params = ReconstructParams {
+                    operator,
+                    ..Default::default()
+                };
+                let h_max = h_max_factor * Scale::support_radius(&params, spacing);
+                let s = Scale::new(&params, spacing, h_max, &bounds, 1000).unwrap();
+                let setup = s.field_setup(&params);
+                assert_eq!(s.halo, halo(&setup, h_max, s.dilate));
+                assert_eq!(
+                    s.halo,
+                    tile_halo(operator, setup.surfel.max_travel, h_max, s.dilate, s.voxel)
+                );
+            }
+        }
     }
 }

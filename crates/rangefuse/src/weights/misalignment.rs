@@ -149,6 +149,17 @@ pub fn misalignment(
     progress: &dyn Progress,
 ) -> Result<Misalignment, ParamError> {
     params.validate()?;
+    Ok(measure_misalignment(set, spacing, params, progress))
+}
+
+/// [`misalignment`] with `params` already checked (by the caller's own parameters'
+/// `validate`, so that a run checks them once).
+pub(crate) fn measure_misalignment(
+    set: &ScanSet,
+    spacing: f64,
+    params: &MisalignParams,
+    progress: &dyn Progress,
+) -> Misalignment {
     let t = Instant::now();
     let mut points = Vec::with_capacity(set.num_samples());
     let mut normals = Vec::with_capacity(set.num_samples());
@@ -218,7 +229,7 @@ pub fn misalignment(
         }
     }
     out.seconds = t.elapsed().as_secs_f64();
-    Ok(out)
+    out
 }
 
 /// Distance from `x` to the tangent plane of its projection with the unweighted surfel

@@ -1,0 +1,121 @@
+//! Which MLS operator a reconstruction uses, and the one place where the choice turns
+//! into an operator: the lattice field, the vertex normals, the tiles' halo and the
+//! plan files all go through [`Operator`] and [`OperatorKind`], so that adding an
+//! operator means adding a variant here (and its own file).
+
+use super::vertex_normals::{field_normal, robust_normal};
+use super::{Evaluation, Imls, MlsOperator, MlsSamples, Rimls, RimlsParams, SupportParams};
+use super::{Surfel, SurfelParams};
+use crate::params::ParamError;
+
+/// Which operator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OperatorKind {
+    /// Surfel projection (Amenta and Kil 2004), the paper's.
+    Surfel,
+    /// One-pass implicit (Kolluri 2005).
+    Imls,
+    /// Robust implicit MLS (Oztireli et al. 2009, [`super::rimls`]), with
+    /// [`RimlsParams`]: keeps sharp edges and corners.
+    Rimls,
+}
+
+impl OperatorKind {
+    /// Every kind, in the order of the command line's choices.
+    pub const ALL: [OperatorKind; 3] = [
+        OperatorKind::Surfel,
+        OperatorKind::Imls,
+        OperatorKind::Rimls,
+    ];
+
+    /// The name on the command line and in plan files (`surfel`, `imls`, `rimls`).
+    pub fn name(self) -> &'static str {
+        match self {
+            OperatorKind::Surfel => "surfel",
+            OperatorKind::Imls => "imls",
+            OperatorKind::Rimls => "rimls",
+        }
+    }
+
+    /// The kind called `name` ([`Self::name`]).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// Checks the parameters this kind uses (the surfel bounds are checked for every
+    /// kind: they bound the lattice whatever the operator).
+    pub fn validate(self, surfel: &SurfelParams, rimls: &RimlsParams) -> Result<(), ParamError> {
+        surfel.validate()?;
+        match self {
+            OperatorKind::Rimls => rimls.validate(),
+            OperatorKind::Surfel | OperatorKind::Imls => Ok(()),
+        }
+    }
+
+    /// The farthest (world units) an evaluation at `q` may look from `q` besides its
+    /// kernel: the surfel projection walks up to `max_travel` (its bound); the one-pass
+    /// operators look from the foot point `q - d n` with `|d|` at most the kernel reach
+    /// `kernel` (d is a weighted mean of `(q - x_i) . n_i`). Sizes a tile's halo.
+    pub fn travel(self, max_travel: f64, kernel: f64) -> f64 {
+        match self {
+            OperatorKind::Surfel => max_travel,
+            OperatorKind::Imls | OperatorKind::Rimls => kernel,
+        }
+    }
+
+    /// True when the tiled and out-of-core paths can use this kind: their halo and
+    /// seams are sized for the surfel and one-pass operators.
+    pub fn tiles(self) -> bool {
+        self != OperatorKind::Rimls
+    }
+}
+
+/// An operator of any kind over some samples, from [`Operator::new`].
+pub enum Operator<'a> {
+    /// Surfel projection.
+    Surfel(Surfel<'a>),
+    /// One-pass implicit.
+    Imls(Imls<'a>),
+    /// Robust implicit MLS.
+    Rimls(Rimls<'a>),
+}
+
+impl<'a> Operator<'a> {
+    /// The operator of kind `kind` over `samples`, defined where `support` says, with
+    /// the parameters of its kind (the others are ignored).
+    pub fn new(
+        kind: OperatorKind,
+        samples: &'a MlsSamples,
+        support: SupportParams,
+        surfel: SurfelParams,
+        rimls: RimlsParams,
+    ) -> Self {
+        match kind {
+            OperatorKind::Surfel => Operator::Surfel(Surfel::new(samples, support, surfel)),
+            OperatorKind::Imls => Operator::Imls(Imls::new(samples, support)),
+            OperatorKind::Rimls => Operator::Rimls(Rimls::new(samples, support, rimls)),
+        }
+    }
+
+    /// Normal and quality (sum of kernel weights) at a mesh vertex `v` on the surface:
+    /// the MLS vector field `normalize(sum phi_i n_i)`, which is the operator's normal
+    /// on the surface; with `sharp` (an extractor that places vertices on sharp
+    /// features), the robust operator's own normalised gradient, which keeps the two
+    /// sides of an edge apart.
+    pub fn vertex_normal(&self, samples: &MlsSamples, v: [f32; 3], sharp: bool) -> ([f32; 3], f32) {
+        match self {
+            Operator::Rimls(r) if sharp => robust_normal(r, samples, v),
+            _ => field_normal(samples, v),
+        }
+    }
+}
+
+impl MlsOperator for Operator<'_> {
+    fn evaluate(&self, q: [f64; 3]) -> Option<Evaluation> {
+        match self {
+            Operator::Surfel(o) => o.evaluate(q),
+            Operator::Imls(o) => o.evaluate(q),
+            Operator::Rimls(o) => o.evaluate(q),
+        }
+    }
+}
