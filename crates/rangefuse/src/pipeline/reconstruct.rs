@@ -95,13 +95,6 @@ pub(crate) struct Prepared {
     pub samples: MlsSamples,
     /// The scales, computed once.
     pub scale: Scale,
-    /// Median sample spacing, world units (`scale.spacing`, for the tiled path).
-    pub spacing: f64,
-    /// Support radius h, world units (`scale.h`, for the tiled path).
-    pub h: f64,
-    /// Cells of dilation around the cells holding samples (`scale.dilate`, for the
-    /// tiled path).
-    pub dilate: i32,
     /// Lattice and operator.
     pub setup: FieldSetup,
     /// Stages so far.
@@ -184,9 +177,6 @@ fn prepare_checked(
     stages.push(report_stage("samples", t));
     Ok(Prepared {
         samples,
-        spacing: scale.spacing,
-        h: scale.h,
-        dilate: scale.dilate,
         scale,
         setup,
         stages,

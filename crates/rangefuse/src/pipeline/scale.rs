@@ -199,21 +199,6 @@ fn check_cells(
     Ok(())
 }
 
-/// The lattice over samples of bounds `bounds` (`count` of them, largest radius
-/// `h_max`) and the operator set-up, with the cell dilation: [`Scale::new`] for the
-/// tiled and out-of-core paths, which refuse the sharp-feature options.
-pub(crate) fn lattice_setup(
-    params: &ReconstructParams,
-    spacing: f64,
-    h_max: f64,
-    bounds: &Aabb,
-    count: usize,
-) -> Result<(FieldSetup, i32), ReconstructError> {
-    refuse_sharp(params)?;
-    let scale = Scale::new(params, spacing, h_max, bounds, count)?;
-    Ok((scale.field_setup(params), scale.dilate))
-}
-
 /// The tiled and out-of-core paths weld tiles by lattice vertex ids, which the feature
 /// vertices and edge flips of Extended Marching Cubes do not have across tile seams,
 /// and their halo is sized for the surfel and one-pass operators.
@@ -230,12 +215,13 @@ pub(crate) fn refuse_sharp(params: &ReconstructParams) -> Result<(), Reconstruct
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::tiles::halo;
 
-    /// The tiles' own halo (`tiles::halo`, until the tiled path reads [`Scale`]) is
-    /// the scale's, for every operator and with or without wide radii.
+    /// The halo is the kernel reach 3 h_max plus how far the operator travels (the
+    /// surfel bound for the surfel projection, the kernel reach for the one-pass
+    /// operators), at least the active band, plus one cell: for every operator and with
+    /// or without wide radii.
     #[test]
-    fn tile_halo_is_the_tiles_halo() {
+    fn the_halo_covers_the_kernel_the_travel_and_the_band() {
         let bounds = Aabb {
             min: [0.0, -0.1, 0.2],
             max: [0.3, 0.1, 0.25],
@@ -248,12 +234,14 @@ mod tests {
                 };
                 let h_max = h_max_factor * Scale::support_radius(&params, spacing);
                 let s = Scale::new(&params, spacing, h_max, &bounds, 1000).unwrap();
-                let setup = s.field_setup(&params);
-                assert_eq!(s.halo, halo(&setup, h_max, s.dilate));
-                assert_eq!(
-                    s.halo,
-                    tile_halo(operator, setup.surfel.max_travel, h_max, s.dilate, s.voxel)
-                );
+                let kernel = 3.0 * h_max;
+                let travel = match operator {
+                    OperatorKind::Surfel => s.max_travel,
+                    OperatorKind::Imls | OperatorKind::Rimls => kernel,
+                };
+                let band = f64::from(s.dilate + 1) * s.voxel;
+                assert_eq!(s.halo, (kernel + travel).max(band) + s.voxel);
+                assert_eq!(s.max_travel, (2.0 * s.voxel).min(s.far + 3.0 * h_max));
             }
         }
     }

@@ -24,12 +24,13 @@ use std::time::Instant;
 
 use super::field::FieldSetup;
 use super::reconstruct::prepare;
+use super::scale::Scale;
 use super::{ReconstructError, ReconstructParams};
 use crate::extract::VertexKey;
 use crate::mesh::trim_by_quality;
 use crate::mesh::TriMesh;
 use crate::mls::vertex_normals::fill_missing_normals;
-use crate::mls::{MlsSamples, OperatorKind, CUTOFF};
+use crate::mls::MlsSamples;
 use crate::progress::Progress;
 use crate::scan::ScanSet;
 use crate::spatial::brick_grid::{corners_of_cells, BRICK};
@@ -98,20 +99,6 @@ pub struct TilePlan {
     pub estimated_bytes: u64,
     /// Triangles with a vertex of quality below this are dropped at the merge.
     pub min_quality: Option<f32>,
-}
-
-/// The halo a tile needs around its region (world units): the farthest a sample can
-/// be from a corner of the region and still change the corner's value, the mesh
-/// vertices' normals, or whether a cell is active, plus one cell against rounding.
-pub fn halo(setup: &FieldSetup, h_max: f64, dilate: i32) -> f64 {
-    let kernel = CUTOFF as f64 * h_max;
-    let travel = match setup.operator {
-        OperatorKind::Surfel => setup.surfel.max_travel,
-        // The foot point q - d n, |d| <= 3 h (d is a weighted mean of (q - x_i) . n_i).
-        OperatorKind::Imls | OperatorKind::Rimls => kernel,
-    };
-    let active = f64::from(dilate + 1) * setup.voxel;
-    (kernel + travel).max(active) + setup.voxel
 }
 
 impl TilePlan {
@@ -201,21 +188,19 @@ impl BrickCounts {
     }
 }
 
-/// Chooses the tiles for samples counted per brick (`bricks`, from [`BrickCounts`];
-/// `spacing` the median sample spacing, world units):
+/// Chooses the tiles for samples counted per brick (`bricks`, from [`BrickCounts`]),
+/// with the scales of the reconstruction (`scale`: spacing, dilation, halo) and its
+/// field set-up:
 /// the largest tile edge whose largest tile fits `params.memory_limit` (or
 /// `params.tile_bricks` when set).
-#[allow(clippy::too_many_arguments)]
 pub fn plan_tiles(
     bricks: &[([i32; 3], u64)],
-    spacing: f64,
+    scale: &Scale,
     setup: FieldSetup,
-    dilate: i32,
-    h_max: f64,
     params: &TileParams,
     min_quality: Option<f32>,
 ) -> Result<TilePlan, ReconstructError> {
-    let halo = halo(&setup, h_max, dilate);
+    let (spacing, dilate, halo) = (scale.spacing, scale.dilate, scale.halo);
     let brick = f64::from(BRICK) * setup.voxel;
     // Cells per sample: what the in-core guard assumes (area / voxel^2 x band width).
     // Cells per sample, as the in-core guard assumes (area / voxel^2 x band width, each
@@ -471,10 +456,8 @@ pub fn reconstruct_tiled(
     counts.add(&prep.samples.points);
     let plan = plan_tiles(
         &counts.sorted(),
-        prep.spacing,
+        &prep.scale,
         prep.setup.clone(),
-        prep.dilate,
-        prep.samples.h_max as f64,
         tiles,
         params.min_quality,
     )?;
@@ -497,9 +480,9 @@ pub fn reconstruct_tiled(
         tile_bricks: plan.tile_bricks,
         halo: plan.halo,
         estimated_bytes: plan.estimated_bytes,
-        spacing: prep.spacing,
+        spacing: prep.scale.spacing,
         voxel: plan.setup.voxel,
-        h: prep.h,
+        h: prep.scale.h,
         samples: prep.samples.len(),
         ..Default::default()
     };

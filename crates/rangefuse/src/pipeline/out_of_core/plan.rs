@@ -26,7 +26,7 @@ use super::work_dir::fingerprint;
 use super::{OutOfCoreError, OutOfCoreParams, StoredPlan, WorkDir};
 use crate::io::{origin_for, scan_list, ScanList};
 use crate::mls::usable_samples;
-use crate::pipeline::scale::lattice_setup;
+use crate::pipeline::scale::{refuse_sharp, Scale};
 use crate::pipeline::tiles::{plan_tiles, BrickCounts, ADAPTIVE_REFUSED};
 use crate::pipeline::{ReconstructError, ReconstructParams, TilePlan, WeightUse};
 use crate::progress::Progress;
@@ -97,7 +97,7 @@ pub fn plan(
         params,
     };
     let weights = spool_weights(&maps, work, &mut warnings, progress)?;
-    let h = rp.smoothing * weights.spacing;
+    let h = Scale::support_radius(rp, weights.spacing);
     timed("weights", t);
 
     let t = Instant::now();
@@ -355,18 +355,17 @@ fn choose_tiles(
 ) -> Result<TilePlan, OutOfCoreError> {
     let rp = &params.reconstruct;
     let h_max = kept.h_max as f64;
-    let (setup, dilate) =
-        lattice_setup(rp, set.spacing, h_max, &kept.bounds, kept.samples as usize)?;
+    refuse_sharp(rp)?;
+    let scale = Scale::new(rp, set.spacing, h_max, &kept.bounds, kept.samples as usize)?;
+    let setup = scale.field_setup(rp);
     let mut counts = BrickCounts::new(setup.origin, setup.voxel);
     for &i in &set.spooled {
         counts.add(&read_samples(&work.map_spool(i, "kept"))?.0);
     }
     Ok(plan_tiles(
         &counts.sorted(),
-        set.spacing,
+        &scale,
         setup,
-        dilate,
-        h_max,
         &params.tiles,
         rp.min_quality,
     )?)

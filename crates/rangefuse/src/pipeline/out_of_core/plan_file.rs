@@ -39,14 +39,6 @@ pub struct StoredPlan {
 /// The first line of a plan file.
 const FIRST_LINE: &str = "rangefuse-plan 1";
 
-fn operator_name(o: OperatorKind) -> &'static str {
-    match o {
-        OperatorKind::Surfel => "surfel",
-        OperatorKind::Imls => "imls",
-        OperatorKind::Rimls => "rimls",
-    }
-}
-
 /// The text of `plan.txt` for `s`.
 fn plan_text(s: &StoredPlan) -> String {
     let p = &s.plan;
@@ -69,7 +61,7 @@ fn plan_text(s: &StoredPlan) -> String {
             "support {} {}",
             f.support.min_weight_sum, f.support.max_nearest
         ),
-        format!("operator {}", operator_name(f.operator)),
+        format!("operator {}", OperatorKind::name(f.operator)),
         format!(
             "surfel {} {} {} {} {}",
             su.c, su.tolerance, su.max_iterations, su.far, su.max_travel
@@ -208,12 +200,11 @@ impl<'a> Fields<'a> {
     }
 
     fn operator(&self) -> Result<OperatorKind, OutOfCoreError> {
-        match self.word("operator")? {
-            (_, "surfel") => Ok(OperatorKind::Surfel),
-            (_, "imls") => Ok(OperatorKind::Imls),
-            (_, "rimls") => Ok(OperatorKind::Rimls),
-            (n, o) => Err(self.bad(n, format!("operator '{o}': expected surfel, imls or rimls"))),
-        }
+        let (n, o) = self.word("operator")?;
+        // Only the operators the tiled path runs: the others' parameters are not stored.
+        OperatorKind::from_name(o)
+            .filter(|k| k.tiles())
+            .ok_or_else(|| self.bad(n, format!("operator '{o}': expected surfel or imls")))
     }
 
     fn min_quality(&self) -> Result<Option<f32>, OutOfCoreError> {

@@ -1,5 +1,5 @@
 use super::*;
-use crate::mls::{SupportParams, SurfelParams};
+use crate::mls::{OperatorKind, SupportParams, SurfelParams};
 
 #[test]
 fn every_tile_whose_halo_holds_a_point_is_visited() {
@@ -15,7 +15,13 @@ fn every_tile_whose_halo_holds_a_point_is_visited() {
         },
         rimls: crate::mls::RimlsParams::default(),
     };
-    let h = halo(&setup, 0.015, 1);
+    let h = crate::pipeline::scale::tile_halo(
+        setup.operator,
+        setup.surfel.max_travel,
+        0.015,
+        1,
+        setup.voxel,
+    );
     // Kernel 3 h, travel, one cell of margin.
     assert!((h - (0.045 + 0.065 + 0.01)).abs() < 1e-12, "{h}");
     let plan = TilePlan {

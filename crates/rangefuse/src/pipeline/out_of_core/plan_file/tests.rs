@@ -97,6 +97,11 @@ fn a_damaged_plan_is_one_error_naming_the_line() {
         e.contains("line 13: operator 'rimls': expected surfel or imls"),
         "{e}"
     );
+    let e = damaged("operator imls", "operator apss");
+    assert!(
+        e.contains("line 13: operator 'apss': expected surfel or imls"),
+        "{e}"
+    );
     let e = damaged("tile 2 -3 0 5 0", "tile 2 -3 0 5");
     assert!(e.contains("line 22: tile needs 5 numbers"), "{e}");
     let e = damaged("tile -1 0 7", "tile -1 z 7");
