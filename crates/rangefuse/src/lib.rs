@@ -21,6 +21,7 @@ pub mod mesh;
 pub mod metrics;
 pub mod mls;
 pub mod normals;
+pub mod options;
 pub mod parallel;
 pub mod params;
 pub mod pipeline;

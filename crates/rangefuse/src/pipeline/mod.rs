@@ -2,6 +2,7 @@
 
 pub mod error;
 pub mod field;
+pub mod options;
 pub mod out_of_core;
 pub mod params;
 pub mod reconstruct;
@@ -13,6 +14,7 @@ pub mod tiles;
 pub use crate::extract::Extractor;
 pub use error::ReconstructError;
 pub use field::{Extracted, FieldSetup};
+pub use options::{BuiltParams, ReconstructOptions};
 pub use out_of_core::{
     merge, plan, read_plan, reconstruct_out_of_core, run_tile, OutOfCoreError, OutOfCoreParams,
     OutOfCoreReport, PlanSummary, StoredPlan, TileOutcome, WorkDir,

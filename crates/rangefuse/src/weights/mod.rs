@@ -8,6 +8,7 @@ pub mod border_topology;
 pub mod density;
 pub mod geodesic;
 pub mod misalignment;
+pub mod options;
 
 use std::time::Instant;
 
@@ -21,6 +22,7 @@ pub use border_points::PointBorderParams;
 pub use border_topology::TopologyBorderParams;
 pub use density::DensityMode;
 pub use geodesic::{geodesic_distance, geodesic_weight, smoothstep};
+pub use options::check_options;
 pub use misalignment::{adaptive_radii, misalignment, MisalignParams, Misalignment};
 
 /// Parameters of the weights. Lengths are multiples of the sample spacing unless

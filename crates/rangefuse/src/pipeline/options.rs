@@ -1,0 +1,570 @@
+//! The one mapping from user options to a reconstruction's parameters: options by
+//! their library names (the Python keywords; the CLI's flags without `--` and with `_`)
+//! and string values, every cross-option rule in one place, and the entries in a
+//! canonical order (for a plan file to store and parse again).
+//!
+//! ```
+//! use rangefuse::pipeline::ReconstructOptions;
+//! let mut o = ReconstructOptions::new();
+//! o.set("operator", "rimls")?.set("sigma_r", "0.4")?;
+//! let built = o.build()?;
+//! assert_eq!(built.params.rimls.sigma_r, 0.4);
+//! assert!(built.align.is_none());
+//! # Ok::<(), rangefuse::options::OptionError>(())
+//! ```
+
+use std::str::FromStr;
+
+use crate::extract::Extractor;
+use crate::mls::OperatorKind;
+use crate::options::{OptionError, Setting};
+use crate::register::AlignParams;
+use crate::weights::MisalignParams;
+
+use super::params::{AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
+
+/// The type of an option's value.
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    /// A 64-bit float.
+    Real,
+    /// A 32-bit float.
+    Real32,
+    /// A count or an index.
+    Count,
+    /// A 64-bit seed.
+    Seed,
+    /// `true` or `false`.
+    Flag,
+    /// One of these words.
+    Choice(&'static [&'static str], &'static str),
+}
+
+const OPERATORS: Kind = Kind::Choice(
+    &["surfel", "imls", "rimls"],
+    "expected 'surfel', 'imls' or 'rimls'",
+);
+const WEIGHTS: Kind = Kind::Choice(
+    &["all", "geodesic", "sampling", "none"],
+    "expected 'all', 'geodesic', 'sampling' or 'none'",
+);
+const EXTRACTORS: Kind = Kind::Choice(&["mc", "emc"], "expected 'mc' or 'emc'");
+
+/// Every option, in the canonical order.
+const OPTIONS: [(&str, Kind); 28] = [
+    ("voxel", Kind::Real),
+    ("resolution", Kind::Count),
+    ("smoothing", Kind::Real),
+    ("operator", OPERATORS),
+    ("weights", WEIGHTS),
+    ("min_quality", Kind::Real32),
+    ("support", Kind::Real),
+    ("adaptive", Kind::Flag),
+    ("kappa", Kind::Real),
+    ("max_support", Kind::Real),
+    ("misalign_fraction", Kind::Real),
+    ("misalign_seed", Kind::Seed),
+    ("misalign_neighbors", Kind::Count),
+    ("misalign_iterations", Kind::Count),
+    ("extractor", EXTRACTORS),
+    ("feature_angle", Kind::Real),
+    ("sigma_r", Kind::Real),
+    ("sigma_n", Kind::Real),
+    ("rimls_iterations", Kind::Count),
+    ("align", Kind::Flag),
+    ("align_rounds", Kind::Count),
+    ("align_samples", Kind::Count),
+    ("max_motion", Kind::Real),
+    ("align_max_distance", Kind::Real),
+    ("min_overlap", Kind::Real),
+    ("align_min_weight", Kind::Real32),
+    ("fixed", Kind::Count),
+    ("align_seed", Kind::Seed),
+];
+
+/// Options that have an effect only with another set: (option, the setting it needs).
+const NEEDS: [(&str, Setting); 15] = [
+    ("kappa", Setting::to("adaptive", "true")),
+    ("max_support", Setting::to("adaptive", "true")),
+    ("misalign_fraction", Setting::to("adaptive", "true")),
+    ("misalign_seed", Setting::to("adaptive", "true")),
+    ("misalign_neighbors", Setting::to("adaptive", "true")),
+    ("misalign_iterations", Setting::to("adaptive", "true")),
+    ("feature_angle", Setting::to("extractor", "emc")),
+    ("sigma_r", Setting::to("operator", "rimls")),
+    ("sigma_n", Setting::to("operator", "rimls")),
+    ("rimls_iterations", Setting::to("operator", "rimls")),
+    ("align_rounds", Setting::to("align", "true")),
+    ("align_samples", Setting::to("align", "true")),
+    ("max_motion", Setting::to("align", "true")),
+    ("align_max_distance", Setting::to("align", "true")),
+    ("min_overlap", Setting::to("align", "true")),
+];
+
+/// The rest of the registration options, which need `align` too.
+const NEEDS_ALIGN: [&str; 3] = ["align_min_weight", "fixed", "align_seed"];
+
+/// The parameters built from the options.
+#[derive(Debug, Clone)]
+pub struct BuiltParams {
+    /// The reconstruction's parameters, validated.
+    pub params: ReconstructParams,
+    /// The registration refinement's parameters, validated: `Some` with `align`.
+    pub align: Option<AlignParams>,
+}
+
+/// Options of a reconstruction (and of its registration refinement) by name, with
+/// string values; unset options keep the library's defaults. [`build`](Self::build)
+/// applies every cross-option rule and validates the parameters.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReconstructOptions {
+    /// The value of each option of [`OPTIONS`], by position.
+    values: Vec<Option<String>>,
+}
+
+impl Default for ReconstructOptions {
+    fn default() -> Self {
+        ReconstructOptions::new()
+    }
+}
+
+fn position(name: &str) -> Option<usize> {
+    OPTIONS.iter().position(|(n, _)| *n == name)
+}
+
+/// Checks that `value` parses as `kind`.
+fn check_value(name: &'static str, kind: Kind, value: &str) -> Result<(), OptionError> {
+    let bad = |expected| {
+        Err(OptionError::Value {
+            name,
+            value: value.to_string(),
+            expected,
+        })
+    };
+    match kind {
+        Kind::Real if value.parse::<f64>().is_err() => bad("expected a number"),
+        Kind::Real32 if value.parse::<f32>().is_err() => bad("expected a number"),
+        Kind::Count if value.parse::<usize>().is_err() => bad("expected a whole number >= 0"),
+        Kind::Seed if value.parse::<u64>().is_err() => bad("expected a whole number >= 0"),
+        Kind::Flag if value.parse::<bool>().is_err() => bad("expected 'true' or 'false'"),
+        Kind::Choice(words, expected) if !words.contains(&value) => bad(expected),
+        _ => Ok(()),
+    }
+}
+
+impl ReconstructOptions {
+    /// No option set: the library's defaults.
+    pub fn new() -> Self {
+        ReconstructOptions {
+            values: vec![None; OPTIONS.len()],
+        }
+    }
+
+    /// Every option name, in the canonical order.
+    pub fn names() -> impl Iterator<Item = &'static str> {
+        OPTIONS.iter().map(|(n, _)| *n)
+    }
+
+    /// Sets option `name` to `value` (numbers as Rust parses them, flags `true` or
+    /// `false`, choices by their word). Fails on an unknown name or a value that does
+    /// not parse, naming it.
+    pub fn set(&mut self, name: &str, value: &str) -> Result<&mut Self, OptionError> {
+        let i = position(name).ok_or_else(|| OptionError::Unknown {
+            name: name.to_string(),
+        })?;
+        let (name, kind) = OPTIONS[i];
+        check_value(name, kind, value)?;
+        self.values[i] = Some(value.to_string());
+        Ok(self)
+    }
+
+    /// The value of option `name`, when set.
+    pub fn get(&self, name: &str) -> Option<&str> {
+        position(name).and_then(|i| self.values.get(i)?.as_deref())
+    }
+
+    /// The options set, in the canonical order (that of [`names`](Self::names)): setting
+    /// them again in any order gives the same options.
+    pub fn entries(&self) -> Vec<(&'static str, &str)> {
+        OPTIONS
+            .iter()
+            .zip(&self.values)
+            .filter_map(|((n, _), v)| Some((*n, v.as_deref()?)))
+            .collect()
+    }
+
+    /// The value of `name` parsed (it was checked by `set`).
+    fn value<T: FromStr>(&self, name: &'static str) -> Result<Option<T>, OptionError> {
+        match self.get(name) {
+            None => Ok(None),
+            Some(v) => v.parse().map(Some).map_err(|_| OptionError::Value {
+                name,
+                value: v.to_string(),
+                expected: "a value of the option's type",
+            }),
+        }
+    }
+
+    fn flag(&self, name: &'static str) -> Result<bool, OptionError> {
+        Ok(self.value::<bool>(name)?.unwrap_or(false))
+    }
+
+    /// The first option given that has no effect with the others, as the error naming
+    /// both.
+    fn check_rules(&self) -> Result<(), OptionError> {
+        if self.get("voxel").is_some() && self.get("resolution").is_some() {
+            return Err(OptionError::Conflicts {
+                option: "voxel",
+                with: Setting::given("resolution"),
+            });
+        }
+        let needs_align = NEEDS_ALIGN
+            .iter()
+            .map(|n| (*n, Setting::to("align", "true")));
+        for (option, needs) in NEEDS.iter().copied().chain(needs_align) {
+            if self.get(option).is_none() {
+                continue;
+            }
+            let have = match (needs.name, needs.value) {
+                (n, Some("true")) => self.flag(n)?,
+                (n, Some(v)) => self.get(n) == Some(v),
+                (n, None) => self.get(n).is_some(),
+            };
+            if !have {
+                return Err(OptionError::Needs { option, needs });
+            }
+        }
+        Ok(())
+    }
+
+    /// The parameters: every cross-option rule checked (an option with no effect with
+    /// the others is an [`OptionError::Needs`] or [`OptionError::Conflicts`] naming
+    /// both), then every parameter validated.
+    pub fn build(&self) -> Result<BuiltParams, OptionError> {
+        self.check_rules()?;
+        let mut p = ReconstructParams::default();
+        if let Some(v) = self.value("voxel")? {
+            p.voxel = VoxelSize::World(v);
+        }
+        if let Some(n) = self.value("resolution")? {
+            p.voxel = VoxelSize::Resolution(n);
+        }
+        if let Some(s) = self.value("smoothing")? {
+            p.smoothing = s;
+        }
+        p.operator = match self.get("operator") {
+            Some("imls") => OperatorKind::Imls,
+            Some("rimls") => OperatorKind::Rimls,
+            _ => OperatorKind::Surfel,
+        };
+        p.weights = match self.get("weights") {
+            Some("geodesic") => WeightUse::Geodesic,
+            Some("sampling") => WeightUse::Sampling,
+            Some("none") => WeightUse::None,
+            _ => WeightUse::All,
+        };
+        p.min_quality = self.value("min_quality")?;
+        if let Some(s) = self.value("support")? {
+            p.support_fraction = s;
+        }
+        if self.flag("adaptive")? {
+            let mut measure = MisalignParams::default();
+            if let Some(v) = self.value("misalign_fraction")? {
+                measure.fraction = v;
+            }
+            if let Some(v) = self.value("misalign_seed")? {
+                measure.seed = v;
+            }
+            if let Some(v) = self.value("misalign_neighbors")? {
+                measure.neighbors = v;
+            }
+            if let Some(v) = self.value("misalign_iterations")? {
+                measure.iterations = v;
+            }
+            let mut a = AdaptiveSupport {
+                measure,
+                ..Default::default()
+            };
+            if let Some(k) = self.value("kappa")? {
+                a.kappa = k;
+            }
+            if let Some(m) = self.value("max_support")? {
+                a.max_factor = m;
+            }
+            p.adaptive = Some(a);
+        }
+        p.extractor = match self.get("extractor") {
+            Some("emc") => Extractor::Extended,
+            _ => Extractor::MarchingCubes,
+        };
+        if let Some(f) = self.value("feature_angle")? {
+            p.emc.feature_angle = f;
+        }
+        if let Some(s) = self.value("sigma_r")? {
+            p.rimls.sigma_r = s;
+        }
+        if let Some(s) = self.value("sigma_n")? {
+            p.rimls.sigma_n = s;
+        }
+        if let Some(n) = self.value("rimls_iterations")? {
+            p.rimls.iterations = n;
+        }
+        p.validate()?;
+        let align = if self.flag("align")? {
+            let a = self.align_params()?;
+            a.validate()?;
+            Some(a)
+        } else {
+            None
+        };
+        Ok(BuiltParams { params: p, align })
+    }
+
+    fn align_params(&self) -> Result<AlignParams, OptionError> {
+        let mut p = AlignParams::default();
+        if let Some(v) = self.value("align_rounds")? {
+            p.rounds = v;
+        }
+        if let Some(v) = self.value("align_samples")? {
+            p.samples = v;
+        }
+        if let Some(v) = self.value("max_motion")? {
+            p.max_motion = v;
+        }
+        if let Some(v) = self.value::<f64>("align_max_distance")? {
+            p.max_distance = v;
+            p.min_distance = p.min_distance.min(v);
+        }
+        if let Some(v) = self.value("min_overlap")? {
+            p.min_overlap = v;
+        }
+        if let Some(v) = self.value("align_min_weight")? {
+            p.min_weight = v;
+        }
+        if let Some(v) = self.value("fixed")? {
+            p.fixed = v;
+        }
+        if let Some(v) = self.value("align_seed")? {
+            p.seed = v;
+        }
+        Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn options(pairs: &[(&str, &str)]) -> Result<ReconstructOptions, OptionError> {
+        let mut o = ReconstructOptions::new();
+        for (n, v) in pairs {
+            o.set(n, v)?;
+        }
+        Ok(o)
+    }
+
+    fn needs(pairs: &[(&str, &str)]) -> (String, String) {
+        match options(pairs).unwrap().build() {
+            Err(OptionError::Needs { option, needs }) => (
+                option.to_string(),
+                format!("{}={}", needs.name, needs.value.unwrap_or("")),
+            ),
+            other => panic!("{pairs:?}: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn no_options_are_the_defaults() {
+        let b = ReconstructOptions::new().build().unwrap();
+        let d = ReconstructParams::default();
+        assert_eq!(b.params.voxel, d.voxel);
+        assert_eq!(b.params.operator, d.operator);
+        assert_eq!(b.params.extractor, d.extractor);
+        assert!(b.params.adaptive.is_none());
+        assert!(b.align.is_none());
+    }
+
+    #[test]
+    fn options_reach_their_fields() {
+        let b = options(&[
+            ("resolution", "120"),
+            ("smoothing", "2.5"),
+            ("operator", "rimls"),
+            ("weights", "geodesic"),
+            ("min_quality", "0.1"),
+            ("support", "0.3"),
+            ("adaptive", "true"),
+            ("kappa", "8"),
+            ("max_support", "3"),
+            ("misalign_fraction", "0.2"),
+            ("misalign_seed", "7"),
+            ("misalign_neighbors", "20"),
+            ("misalign_iterations", "2"),
+            ("extractor", "emc"),
+            ("feature_angle", "40"),
+            ("sigma_r", "0.4"),
+            ("sigma_n", "0.6"),
+            ("rimls_iterations", "3"),
+        ])
+        .unwrap()
+        .build()
+        .unwrap();
+        let p = b.params;
+        assert_eq!(p.voxel, VoxelSize::Resolution(120));
+        assert_eq!(p.smoothing, 2.5);
+        assert_eq!(p.operator, OperatorKind::Rimls);
+        assert_eq!(p.weights, WeightUse::Geodesic);
+        assert_eq!(p.min_quality, Some(0.1f32));
+        assert_eq!(p.support_fraction, 0.3);
+        let a = p.adaptive.unwrap();
+        assert_eq!((a.kappa, a.max_factor), (8.0, 3.0));
+        assert_eq!(a.measure.fraction, 0.2);
+        assert_eq!(a.measure.seed, 7);
+        assert_eq!(a.measure.neighbors, 20);
+        assert_eq!(a.measure.iterations, 2);
+        assert_eq!(p.extractor, Extractor::Extended);
+        assert_eq!(p.emc.feature_angle, 40.0);
+        assert_eq!((p.rimls.sigma_r, p.rimls.sigma_n), (0.4, 0.6));
+        assert_eq!(p.rimls.iterations, 3);
+        let v = options(&[("voxel", "0.002")]).unwrap().build().unwrap();
+        assert_eq!(v.params.voxel, VoxelSize::World(0.002));
+    }
+
+    #[test]
+    fn align_options_reach_the_registration() {
+        let b = options(&[
+            ("align", "true"),
+            ("align_rounds", "2"),
+            ("align_samples", "500"),
+            ("max_motion", "4"),
+            ("align_max_distance", "1"),
+            ("min_overlap", "0.1"),
+            ("align_min_weight", "0.25"),
+            ("fixed", "1"),
+            ("align_seed", "9"),
+        ])
+        .unwrap()
+        .build()
+        .unwrap();
+        let a = b.align.unwrap();
+        assert_eq!((a.rounds, a.samples, a.fixed, a.seed), (2, 500, 1, 9));
+        assert_eq!((a.max_motion, a.max_distance), (4.0, 1.0));
+        // The smallest match distance follows a largest one below it.
+        assert_eq!(a.min_distance, 1.0);
+        assert_eq!((a.min_overlap, a.min_weight), (0.1, 0.25));
+        let d = options(&[("align", "true")]).unwrap().build().unwrap();
+        assert_eq!(d.align.unwrap().rounds, AlignParams::default().rounds);
+        let off = options(&[("align", "false")]).unwrap().build().unwrap();
+        assert!(off.align.is_none());
+    }
+
+    #[test]
+    fn unknown_names_and_bad_values_are_named() {
+        let mut o = ReconstructOptions::new();
+        let e = o.set("sigma", "1").unwrap_err();
+        assert!(matches!(&e, OptionError::Unknown { name } if name == "sigma"), "{e}");
+        for (n, v) in [
+            ("sigma_r", "wide"),
+            ("operator", "robust"),
+            ("align", "yes"),
+            ("resolution", "-3"),
+            ("misalign_seed", "1.5"),
+        ] {
+            let e = o.set(n, v).unwrap_err();
+            assert!(matches!(&e, OptionError::Value { name, .. } if *name == n), "{e}");
+            assert!(e.to_string().contains(n) && e.to_string().contains(v), "{e}");
+        }
+        assert_eq!(o, ReconstructOptions::new().clone());
+        assert!(o.entries().is_empty());
+    }
+
+    #[test]
+    fn options_without_effect_name_both() {
+        for (o, v, needs_) in [
+            ("kappa", "6", "adaptive=true"),
+            ("max_support", "2", "adaptive=true"),
+            ("misalign_fraction", "0.1", "adaptive=true"),
+            ("misalign_seed", "1", "adaptive=true"),
+            ("misalign_neighbors", "16", "adaptive=true"),
+            ("misalign_iterations", "2", "adaptive=true"),
+            ("feature_angle", "30", "extractor=emc"),
+            ("sigma_r", "0.5", "operator=rimls"),
+            ("sigma_n", "0.5", "operator=rimls"),
+            ("rimls_iterations", "2", "operator=rimls"),
+            ("align_rounds", "2", "align=true"),
+            ("align_samples", "100", "align=true"),
+            ("max_motion", "3", "align=true"),
+            ("align_max_distance", "3", "align=true"),
+            ("min_overlap", "0.1", "align=true"),
+            ("align_min_weight", "0.1", "align=true"),
+            ("fixed", "1", "align=true"),
+            ("align_seed", "3", "align=true"),
+        ] {
+            assert_eq!(needs(&[(o, v)]), (o.to_string(), needs_.to_string()));
+        }
+        // An explicit `false` does not count as the flag.
+        assert_eq!(
+            needs(&[("adaptive", "false"), ("kappa", "6")]),
+            ("kappa".into(), "adaptive=true".into())
+        );
+        assert_eq!(
+            needs(&[("operator", "imls"), ("sigma_r", "0.5")]),
+            ("sigma_r".into(), "operator=rimls".into())
+        );
+        let e = options(&[("voxel", "0.1"), ("resolution", "10")])
+            .unwrap()
+            .build()
+            .unwrap_err();
+        assert_eq!(e.to_string(), "voxel cannot be used with resolution");
+        assert_eq!(
+            needs(&[("align_seed", "3")]),
+            ("align_seed".into(), "align=true".into())
+        );
+    }
+
+    #[test]
+    fn out_of_range_values_are_parameter_errors() {
+        let e = options(&[("adaptive", "true"), ("kappa", "-1")])
+            .unwrap()
+            .build()
+            .unwrap_err();
+        assert!(matches!(e, OptionError::Param(_)), "{e}");
+        assert!(e.to_string().contains("parameter kappa = -1"), "{e}");
+        let e = options(&[("align", "true"), ("align_rounds", "0")])
+            .unwrap()
+            .build()
+            .unwrap_err();
+        assert!(matches!(e, OptionError::Align(_)), "{e}");
+    }
+
+    #[test]
+    fn entries_come_back_in_canonical_order_and_parse_again() {
+        let o = options(&[
+            ("align_seed", "4"),
+            ("sigma_r", "0.25"),
+            ("align", "true"),
+            ("operator", "rimls"),
+            ("voxel", "0.001"),
+        ])
+        .unwrap();
+        let e = o.entries();
+        assert_eq!(
+            e,
+            vec![
+                ("voxel", "0.001"),
+                ("operator", "rimls"),
+                ("sigma_r", "0.25"),
+                ("align", "true"),
+                ("align_seed", "4"),
+            ]
+        );
+        let mut again = ReconstructOptions::new();
+        for (n, v) in e.iter().rev() {
+            again.set(n, v).unwrap();
+        }
+        assert_eq!(again, o);
+        let names: Vec<_> = ReconstructOptions::names().collect();
+        assert_eq!(names.len(), OPTIONS.len());
+        assert_eq!(names[0], "voxel");
+    }
+}
