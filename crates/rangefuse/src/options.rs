@@ -172,7 +172,10 @@ mod tests {
             option: "voxel",
             with: Setting::given("resolution"),
         };
-        assert_eq!(e.describe(&Flags), "--voxel cannot be used with --resolution");
+        assert_eq!(
+            e.describe(&Flags),
+            "--voxel cannot be used with --resolution"
+        );
         let m = [
             Piece::Text("raise "),
             Piece::Param(Setting::given("memory_limit")),

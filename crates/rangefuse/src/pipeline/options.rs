@@ -462,7 +462,10 @@ mod tests {
     fn unknown_names_and_bad_values_are_named() {
         let mut o = ReconstructOptions::new();
         let e = o.set("sigma", "1").unwrap_err();
-        assert!(matches!(&e, OptionError::Unknown { name } if name == "sigma"), "{e}");
+        assert!(
+            matches!(&e, OptionError::Unknown { name } if name == "sigma"),
+            "{e}"
+        );
         for (n, v) in [
             ("sigma_r", "wide"),
             ("operator", "robust"),
@@ -471,8 +474,14 @@ mod tests {
             ("misalign_seed", "1.5"),
         ] {
             let e = o.set(n, v).unwrap_err();
-            assert!(matches!(&e, OptionError::Value { name, .. } if *name == n), "{e}");
-            assert!(e.to_string().contains(n) && e.to_string().contains(v), "{e}");
+            assert!(
+                matches!(&e, OptionError::Value { name, .. } if *name == n),
+                "{e}"
+            );
+            assert!(
+                e.to_string().contains(n) && e.to_string().contains(v),
+                "{e}"
+            );
         }
         assert_eq!(o, ReconstructOptions::new().clone());
         assert!(o.entries().is_empty());

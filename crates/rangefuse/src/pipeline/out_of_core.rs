@@ -105,10 +105,7 @@ pub enum OutOfCoreError {
     /// One range map alone needs more memory than the budget allows: range maps are
     /// processed whole (their weights need the whole map), so the budget must hold the
     /// largest one. Raise the budget or split the range map.
-    #[error(
-        "{}: range map of {samples} samples needs about {} MiB for its weights, more than the memory limit of {} MiB (range maps are processed whole); raise --memory-limit to at least {} MiB or split the range map",
-        path.display(), needed >> 20, limit >> 20, needed.div_ceil(1 << 20)
-    )]
+    #[error("{}", super::error::range_map_too_large(path, *samples, *needed, *limit, &crate::options::LibraryNames))]
     RangeMapTooLarge {
         /// The range map's file.
         path: PathBuf,

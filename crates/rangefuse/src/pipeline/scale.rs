@@ -103,8 +103,6 @@ pub(crate) fn refuse_sharp(params: &ReconstructParams) -> Result<(), Reconstruct
     if params.operator != OperatorKind::Rimls && params.extractor == Extractor::MarchingCubes {
         Ok(())
     } else {
-        Err(ReconstructError::Unsupported(
-            "the rimls operator and the emc extractor are not available in the tiled path yet; run without --memory-limit",
-        ))
+        Err(ReconstructError::Unsupported(super::error::SHARP_REFUSED))
     }
 }

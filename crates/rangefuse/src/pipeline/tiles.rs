@@ -38,7 +38,20 @@ use crate::spatial::BrickGrid;
 /// Why the tiled path refuses adaptive support, and what to use instead: the
 /// misalignment measure spreads its values over the whole scan set (max-spreading
 /// sweeps), so a tile cannot compute its samples' radii from its halo alone.
-pub const ADAPTIVE_REFUSED: &str = "adaptive support is not available in the tiled path: its misalignment measure needs every sample at once; reconstruct in core (without --memory-limit) to use --adaptive, or keep --memory-limit and drop --adaptive (fixed support)";
+pub const ADAPTIVE_REFUSED: &[crate::options::Piece] = {
+    use crate::options::{Piece::*, Setting};
+    &[
+        Text("adaptive support is not available in the tiled path: its misalignment measure needs every sample at once; reconstruct in core (without "),
+        Param(Setting::given("memory_limit")),
+        Text(") to use "),
+        Param(Setting::to("adaptive", "true")),
+        Text(", or keep "),
+        Param(Setting::given("memory_limit")),
+        Text(" and drop "),
+        Param(Setting::to("adaptive", "true")),
+        Text(" (fixed support)"),
+    ]
+};
 
 /// Parameters of the tiled path.
 #[derive(Debug, Clone)]

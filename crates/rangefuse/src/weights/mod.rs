@@ -22,8 +22,8 @@ pub use border_points::PointBorderParams;
 pub use border_topology::TopologyBorderParams;
 pub use density::DensityMode;
 pub use geodesic::{geodesic_distance, geodesic_weight, smoothstep};
-pub use options::check_options;
 pub use misalignment::{adaptive_radii, misalignment, MisalignParams, Misalignment};
+pub use options::check_options;
 
 /// Parameters of the weights. Lengths are multiples of the sample spacing unless
 /// stated otherwise.

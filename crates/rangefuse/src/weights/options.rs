@@ -55,7 +55,10 @@ mod tests {
         let d = WeightParams::default();
         for n in MISALIGN_OPTIONS {
             let e = check_options(&d, false, &[n]).unwrap_err();
-            assert_eq!(e.to_string(), format!("{n} cannot be used with misalignment=false"));
+            assert_eq!(
+                e.to_string(),
+                format!("{n} cannot be used with misalignment=false")
+            );
             assert!(check_options(&d, true, &[n]).is_ok());
         }
         let e = check_options(&d, true, &["density_h"]).unwrap_err();
