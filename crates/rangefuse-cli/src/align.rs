@@ -147,8 +147,7 @@ pub fn print_report(out: &mut dyn Write, set: &ScanSet, rep: &AlignReport) -> st
 /// Runs `rangefuse align`.
 pub fn run(a: &AlignArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     outputs(&a.output)?;
-    let params = a.align.params();
-    params.validate()?;
+    let params = crate::reconstruct::align_params(&a.align)?;
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;

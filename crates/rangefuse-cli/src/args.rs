@@ -113,9 +113,9 @@ pub struct RenderArgs {
     /// Attribute range mapped onto the ramp, 'low,high' [default: 2nd to 98th percentile].
     #[arg(long)]
     pub range: Option<String>,
-    /// Colour ramp.
-    #[arg(long, value_enum, default_value = "viridis")]
-    pub ramp: RampArg,
+    /// Colour ramp [default: viridis].
+    #[arg(long, value_enum)]
+    pub ramp: Option<RampArg>,
     /// Supersampling per axis (1 to 4) for anti-aliasing.
     #[arg(long, default_value_t = 2)]
     pub supersample: usize,
@@ -222,39 +222,6 @@ pub struct AlignOptions {
     /// Seed of the drawn samples [default: 1].
     #[arg(long)]
     pub align_seed: Option<u64>,
-}
-
-impl AlignOptions {
-    /// The library's parameters.
-    pub fn params(&self) -> rangefuse::register::AlignParams {
-        let mut p = rangefuse::register::AlignParams::default();
-        if let Some(v) = self.align_rounds {
-            p.rounds = v;
-        }
-        if let Some(v) = self.align_samples {
-            p.samples = v;
-        }
-        if let Some(v) = self.max_motion {
-            p.max_motion = v;
-        }
-        if let Some(v) = self.align_max_distance {
-            p.max_distance = v;
-            p.min_distance = p.min_distance.min(v);
-        }
-        if let Some(v) = self.min_overlap {
-            p.min_overlap = v;
-        }
-        if let Some(v) = self.align_min_weight {
-            p.min_weight = v;
-        }
-        if let Some(v) = self.fixed {
-            p.fixed = v;
-        }
-        if let Some(v) = self.align_seed {
-            p.seed = v;
-        }
-        p
-    }
 }
 
 /// Arguments of `rangefuse align`.
@@ -582,7 +549,7 @@ pub fn parse_size(s: &str) -> Result<u64, String> {
 #[derive(Debug, Args)]
 pub struct ParamArgs {
     /// Cell size in world units [default: the median sample spacing].
-    #[arg(long, conflicts_with = "resolution")]
+    #[arg(long)]
     pub voxel: Option<f64>,
     /// Cells along the longest side of the bounding box (instead of --voxel).
     #[arg(long)]
@@ -607,10 +574,10 @@ pub struct ParamArgs {
     #[arg(long)]
     pub adaptive: bool,
     /// Adaptive support: radius per unit of misalignment [default: 6].
-    #[arg(long, requires = "adaptive")]
+    #[arg(long)]
     pub kappa: Option<f64>,
     /// Adaptive support: largest radius, in multiples of h [default: 2].
-    #[arg(long, requires = "adaptive")]
+    #[arg(long)]
     pub max_support: Option<f64>,
     /// Misalignment measure parameters.
     #[command(flatten)]

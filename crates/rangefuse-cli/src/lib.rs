@@ -4,6 +4,7 @@
 pub mod align;
 pub mod args;
 pub mod compare;
+pub mod flags;
 pub mod html_report;
 pub mod info;
 pub mod inputs;
@@ -71,10 +72,11 @@ where
         Ok(()) => 0,
         Err(e) => {
             // One line: the error and its causes, joined.
-            let mut line = e.to_string();
+            // Parameters named by the library are written as flags.
+            let mut line = flags::message(e.as_ref());
             for cause in e.chain().skip(1) {
                 line.push_str(": ");
-                line.push_str(&cause.to_string());
+                line.push_str(&flags::message(cause));
             }
             let _ = writeln!(err, "error: {line}");
             1

@@ -4,95 +4,125 @@ use std::io::Write;
 use std::time::Instant;
 
 use anyhow::Result;
+use clap::ValueEnum;
 use rangefuse::io::ply::{write_mesh, Positions};
-use rangefuse::mls::OperatorKind;
+use rangefuse::options::OptionError;
 use rangefuse::pipeline::Extractor;
-use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
+use rangefuse::pipeline::{reconstruct, ReconstructOptions, ReconstructParams};
+use rangefuse::register::AlignParams;
 
-use crate::args::{Cli, ExtractorArg, OperatorArg, ParamArgs, ReconstructArgs, WeightUseArg};
+use crate::args::{AlignOptions, Cli, ParamArgs, ReconstructArgs};
 use crate::progress::Bars;
 use crate::report::{peak_memory_mib, thousands, Timings};
 
-/// The library's parameters from the flags.
-pub fn params(a: &ParamArgs) -> ReconstructParams {
-    let mut p = ReconstructParams {
-        operator: match a.operator {
-            OperatorArg::Surfel => OperatorKind::Surfel,
-            OperatorArg::Imls => OperatorKind::Imls,
-            OperatorArg::Rimls => OperatorKind::Rimls,
-        },
-        weights: match a.weights {
-            WeightUseArg::None => WeightUse::None,
-            WeightUseArg::Geodesic => WeightUse::Geodesic,
-            WeightUseArg::Sampling => WeightUse::Sampling,
-            WeightUseArg::All => WeightUse::All,
-        },
-        min_quality: a.min_quality,
-        ..Default::default()
-    };
-    if let Some(v) = a.voxel {
-        p.voxel = VoxelSize::World(v);
-    }
-    if let Some(n) = a.resolution {
-        p.voxel = VoxelSize::Resolution(n);
-    }
-    if let Some(s) = a.smoothing {
-        p.smoothing = s;
-    }
-    if let Some(s) = a.support {
-        p.support_fraction = s;
-    }
-    if a.adaptive {
-        let mut ad = AdaptiveSupport {
-            measure: a.misalign.params(),
-            ..Default::default()
-        };
-        if let Some(k) = a.kappa {
-            ad.kappa = k;
-        }
-        if let Some(m) = a.max_support {
-            ad.max_factor = m;
-        }
-        p.adaptive = Some(ad);
-    }
-    p.extractor = match a.extractor {
-        ExtractorArg::Mc => Extractor::MarchingCubes,
-        ExtractorArg::Emc => Extractor::Extended,
-    };
-    if let Some(f) = a.feature_angle {
-        p.emc.feature_angle = f;
-    }
-    if let OperatorArg::Rimls = a.operator {
-        if let Some(s) = a.sigma_r {
-            p.rimls.sigma_r = s;
-        }
-        if let Some(s) = a.sigma_n {
-            p.rimls.sigma_n = s;
-        }
-        if let Some(n) = a.rimls_iterations {
-            p.rimls.iterations = n;
+/// The library's options from the flags: each flag given, by its library name (the
+/// registration's only with `align_options`).
+pub fn options(
+    a: &ParamArgs,
+    align: bool,
+    align_options: Option<&AlignOptions>,
+) -> Result<ReconstructOptions, OptionError> {
+    let mut o = ReconstructOptions::new();
+    let m = &a.misalign;
+    let given: [(&str, Option<String>); 19] = [
+        ("voxel", a.voxel.map(|v| v.to_string())),
+        ("resolution", a.resolution.map(|v| v.to_string())),
+        ("smoothing", a.smoothing.map(|v| v.to_string())),
+        ("operator", Some(word(&a.operator))),
+        ("weights", Some(word(&a.weights))),
+        ("min_quality", a.min_quality.map(|v| v.to_string())),
+        ("support", a.support.map(|v| v.to_string())),
+        ("adaptive", a.adaptive.then(|| "true".to_string())),
+        ("kappa", a.kappa.map(|v| v.to_string())),
+        ("max_support", a.max_support.map(|v| v.to_string())),
+        (
+            "misalign_fraction",
+            m.misalign_fraction.map(|v| v.to_string()),
+        ),
+        ("misalign_seed", m.misalign_seed.map(|v| v.to_string())),
+        (
+            "misalign_neighbors",
+            m.misalign_neighbors.map(|v| v.to_string()),
+        ),
+        (
+            "misalign_iterations",
+            m.misalign_iterations.map(|v| v.to_string()),
+        ),
+        ("extractor", Some(word(&a.extractor))),
+        ("feature_angle", a.feature_angle.map(|v| v.to_string())),
+        ("sigma_r", a.sigma_r.map(|v| v.to_string())),
+        ("sigma_n", a.sigma_n.map(|v| v.to_string())),
+        (
+            "rimls_iterations",
+            a.rimls_iterations.map(|v| v.to_string()),
+        ),
+    ];
+    for (name, value) in given {
+        if let Some(v) = value {
+            o.set(name, &v)?;
         }
     }
-    p
+    if align {
+        o.set("align", "true")?;
+    }
+    if let Some(ao) = align_options {
+        align_entries(ao, &mut o)?;
+    }
+    Ok(o)
 }
 
-/// The robust operator's and Extended Marching Cubes' flags only with them.
-pub fn check_sharp_flags(a: &ParamArgs) -> Result<()> {
-    let rimls = matches!(a.operator, OperatorArg::Rimls);
-    if !rimls && (a.sigma_r.is_some() || a.sigma_n.is_some() || a.rimls_iterations.is_some()) {
-        anyhow::bail!("--sigma-r, --sigma-n and --rimls-iterations need --operator rimls");
-    }
-    if a.feature_angle.is_some() && !matches!(a.extractor, ExtractorArg::Emc) {
-        anyhow::bail!("--feature-angle needs --extractor emc");
+/// The word of a value of a choice flag (`rimls`, `emc`), which is the library's.
+fn word<T: ValueEnum>(v: &T) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
+}
+
+/// The registration options given, into `o`.
+pub fn align_entries(a: &AlignOptions, o: &mut ReconstructOptions) -> Result<(), OptionError> {
+    let given: [(&str, Option<String>); 8] = [
+        ("align_rounds", a.align_rounds.map(|v| v.to_string())),
+        ("align_samples", a.align_samples.map(|v| v.to_string())),
+        ("max_motion", a.max_motion.map(|v| v.to_string())),
+        (
+            "align_max_distance",
+            a.align_max_distance.map(|v| v.to_string()),
+        ),
+        ("min_overlap", a.min_overlap.map(|v| v.to_string())),
+        (
+            "align_min_weight",
+            a.align_min_weight.map(|v| v.to_string()),
+        ),
+        ("fixed", a.fixed.map(|v| v.to_string())),
+        ("align_seed", a.align_seed.map(|v| v.to_string())),
+    ];
+    for (name, value) in given {
+        if let Some(v) = value {
+            o.set(name, &v)?;
+        }
     }
     Ok(())
 }
 
+/// The registration's parameters from its flags alone (`rangefuse align`), through the
+/// library's builder.
+pub fn align_params(a: &AlignOptions) -> Result<AlignParams> {
+    let mut o = ReconstructOptions::new();
+    o.set("align", "true")?;
+    align_entries(a, &mut o)?;
+    Ok(o.build()?.align.unwrap_or_default())
+}
+
+/// The reconstruction's parameters from the flags (without registration), through the
+/// library's builder: its cross-option rules and validation.
+pub fn params(a: &ParamArgs) -> Result<ReconstructParams> {
+    Ok(options(a, false, None)?.build()?.params)
+}
+
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
-    check_sharp_flags(&a.params)?;
-    let params = params(&a.params);
-    params.validate()?;
+    let built = options(&a.params, a.align, Some(&a.align_options))?.build()?;
+    let params = built.params;
     if a.align && a.memory_limit.is_some() {
         anyhow::bail!(
             "--align needs every range map in memory and cannot run with --memory-limit: refine the poses first with `rangefuse align ... -o refined.aln` and reconstruct refined.aln with --memory-limit"
@@ -100,10 +130,6 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     }
     if let Some(limit) = a.memory_limit {
         return crate::tiles::run_reconstruct(a, params, limit, cli, out, err);
-    }
-    let align_params = a.align_options.params();
-    if a.align {
-        align_params.validate()?;
     }
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
@@ -119,8 +145,8 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         None => None,
     };
     let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
-    if a.align {
-        let rep = crate::align::refine(&mut set, &align_params, &bars, &mut timings)?;
+    if let Some(align_params) = &built.align {
+        let rep = crate::align::refine(&mut set, align_params, &bars, &mut timings)?;
         if !cli.quiet {
             crate::align::print_report(err, &set, &rep)?;
             for w in &rep.warnings {

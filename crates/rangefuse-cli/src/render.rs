@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use rangefuse::io::ply::{parse_ply_with, Header, PlyData};
 use rangefuse::io::read_mesh;
+use rangefuse::options::{OptionError, Setting};
 use rangefuse::render::{render, write_png, Orientation, Ramp, RenderParams, Scene, Shading, View};
 
 use crate::args::{Cli, RampArg, RenderArgs, ShadingArg};
@@ -147,7 +148,7 @@ pub fn params(a: &RenderArgs) -> Result<RenderParams> {
         },
         point_size: a.point_size,
         range: a.range.as_deref().map(parse_range).transpose()?,
-        ramp: match a.ramp {
+        ramp: match a.ramp.unwrap_or(RampArg::Viridis) {
             RampArg::Viridis => Ramp::Viridis,
             RampArg::Grey => Ramp::Grey,
         },
@@ -157,8 +158,22 @@ pub fn params(a: &RenderArgs) -> Result<RenderParams> {
     })
 }
 
+/// The attribute's range and ramp only with an attribute (without one the picture is
+/// shaded, not coloured).
+fn check_options(a: &RenderArgs) -> Result<(), OptionError> {
+    let given = [("range", a.range.is_some()), ("ramp", a.ramp.is_some())];
+    match given.into_iter().find(|(_, g)| *g) {
+        Some((option, _)) if a.attribute.is_none() => Err(OptionError::Needs {
+            option,
+            needs: Setting::given("attribute"),
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Runs `rangefuse render`.
 pub fn run(a: &RenderArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    check_options(a)?;
     let params = params(a)?;
     params.validate()?;
     let mut timings = Timings::default();

@@ -128,8 +128,7 @@ pub fn run_reconstruct(
 
 /// `rangefuse plan`.
 pub fn run_plan(a: &PlanArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
-    let params = crate::reconstruct::params(&a.params);
-    params.validate()?;
+    let params = crate::reconstruct::params(&a.params)?;
     let bars = Bars::new(cli.quiet);
     let work = WorkDir::new(&a.work_dir);
     let s = plan(

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use rangefuse::io::weights_ply::{write_weights_ply, ColorBy};
 use rangefuse::weights::{
-    attach_misalignment, compute_weights, BorderMode, DensityMode, WeightParams,
+    attach_misalignment, check_options, compute_weights, BorderMode, DensityMode, WeightParams,
 };
 use rangefuse::Progress;
 
@@ -60,6 +60,17 @@ pub fn params(a: &WeightsArgs) -> WeightParams {
 /// Runs `rangefuse weights`.
 pub fn run(a: &WeightsArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     let params = params(a);
+    let m = &a.misalign;
+    let given = [
+        ("misalign_fraction", m.misalign_fraction.is_some()),
+        ("misalign_seed", m.misalign_seed.is_some()),
+        ("misalign_neighbors", m.misalign_neighbors.is_some()),
+        ("misalign_iterations", m.misalign_iterations.is_some()),
+        ("density_h", a.density_h.is_some()),
+        ("border_threshold", a.border_threshold.is_some()),
+    ];
+    let given: Vec<&str> = given.iter().filter(|(_, g)| *g).map(|(n, _)| *n).collect();
+    check_options(&params, !a.no_misalignment, &given)?;
     params.validate()?;
     let misalign = a.misalign.params();
     misalign.validate()?;
