@@ -184,3 +184,63 @@ def test_errors_are_raised_with_pickleable_classes(tmp_path):
     err = FormatError("f.ply: line 3: bad")
     back = pickle.loads(pickle.dumps(err))
     assert type(back) is FormatError and str(back) == str(err)
+
+
+@pytest.fixture
+def plane_scan(tmp_path, ply, plane_points):
+    """A one-range-map scan set (the option errors come before any work)."""
+    return rangefuse.load(ply(tmp_path / "plane.ply", plane_points(6)))
+
+
+def _refused(call, message):
+    with pytest.raises(rangefuse.ParameterError) as e:
+        call()
+    assert isinstance(e.value, ValueError)
+    assert str(e.value) == message
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"misalign_fraction": 0.2}, "misalign_fraction needs adaptive=True"),
+        ({"misalign_seed": 2}, "misalign_seed needs adaptive=True"),
+        ({"misalign_neighbors": 16}, "misalign_neighbors needs adaptive=True"),
+        ({"misalign_iterations": 2}, "misalign_iterations needs adaptive=True"),
+        ({"kappa": 4.0}, "kappa needs adaptive=True"),
+        ({"max_support": 3.0}, "max_support needs adaptive=True"),
+        ({"adaptive": False, "kappa": 4.0}, "kappa needs adaptive=True"),
+        ({"sigma_r": 0.4}, "sigma_r needs operator='rimls'"),
+        ({"sigma_n": 0.5}, "sigma_n needs operator='rimls'"),
+        ({"operator": "imls", "rimls_iterations": 2}, "rimls_iterations needs operator='rimls'"),
+        ({"feature_angle": 40.0}, "feature_angle needs extractor='emc'"),
+        ({"voxel": 0.01, "resolution": 100}, "voxel cannot be used with resolution"),
+    ],
+)
+def test_reconstruct_keyword_without_effect_names_both(plane_scan, kwargs, message):
+    _refused(lambda: rangefuse.reconstruct(plane_scan, **kwargs), message)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"misalignment": False, "misalign_fraction": 0.2},
+         "misalign_fraction cannot be used with misalignment=False"),
+        ({"misalignment": False, "misalign_seed": 2}, "misalign_seed cannot be used with misalignment=False"),
+        ({"misalignment": False, "misalign_neighbors": 16},
+         "misalign_neighbors cannot be used with misalignment=False"),
+        ({"misalignment": False, "misalign_iterations": 2},
+         "misalign_iterations cannot be used with misalignment=False"),
+        ({"density_h": 3.0}, "density_h needs density='paper'"),
+        ({"border": "topology", "border_threshold": 0.4},
+         "border_threshold cannot be used with border='topology'"),
+    ],
+)
+def test_weights_keyword_without_effect_names_both(plane_scan, kwargs, message):
+    _refused(lambda: rangefuse.compute_weights(plane_scan, **kwargs), message)
+
+
+def test_unknown_choice_is_a_parameter_error_naming_it(plane_scan):
+    _refused(
+        lambda: rangefuse.reconstruct(plane_scan, operator="poisson"),
+        "parameter operator = 'poisson': expected 'surfel', 'imls' or 'rimls'",
+    )

@@ -376,8 +376,8 @@ fn reconstruct_adaptive_reports_the_widened_samples() {
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("parameter kappa = -1"), "{err}");
-    // --kappa without --adaptive is a usage error.
-    let (code, _, _) = run(&[
+    // --kappa without --adaptive has no effect: an error naming both.
+    let (code, _, err) = run(&[
         "reconstruct",
         a.to_str().unwrap(),
         "-o",
@@ -385,7 +385,8 @@ fn reconstruct_adaptive_reports_the_widened_samples() {
         "--kappa",
         "4",
     ]);
-    assert_eq!(code, 2);
+    assert_eq!(code, 1);
+    assert_eq!(err.trim_end(), "error: --kappa needs --adaptive");
 }
 
 /// Issue 9, point 4: the same bytes for 1, 2 and 4 threads and across runs, for the

@@ -16,6 +16,7 @@
 //! | `SimulateError::Mesh`, `MetricsError::FaceIndex` / `NonFinite` | `FormatError` | `RangefuseError`, `ValueError` |
 //! | `SimulateError::EmptyMesh`, `SimulateError::EmptyView` | `SimulationError` | `RangefuseError`, `ValueError` |
 //! | `RegisterError::Param`, `RegisterError::NoSuchFixed` | `ParameterError` | `RangefuseError`, `ValueError` |
+//! | `OptionError` (unknown, unparsable, an option without effect with the others) | `ParameterError` | `RangefuseError`, `ValueError` |
 //! | `RegisterError::TooFewRangeMaps`, `RegisterError::NoNormals` | `UnsupportedInputError` | `RangefuseError`, `ValueError` |
 //!
 //! The message is the core error's one-line `Display`. `ScanReadError` also carries the
@@ -172,6 +173,35 @@ pub static SIMULATION_ERROR: ExceptionClass = ExceptionClass::new(
 /// The Python exception of an out-of-range parameter.
 pub fn parameter_error(py: Python<'_>, e: &rangefuse::weights::ParamError) -> PyErr {
     PARAMETER_ERROR.new_err(py, e.to_string())
+}
+
+/// Python's spelling of the library's parameter names: the keywords as they are, a
+/// setting as `align=True`, `misalignment=False` or `operator='rimls'`.
+pub struct Keywords;
+
+impl rangefuse::options::Spelling for Keywords {
+    fn name(&self, name: &str) -> String {
+        name.to_string()
+    }
+
+    fn setting(&self, name: &str, value: &str) -> String {
+        match value {
+            "true" => format!("{name}=True"),
+            "false" => format!("{name}=False"),
+            v => format!("{name}='{v}'"),
+        }
+    }
+}
+
+/// The Python exception of an option error: `ParameterError` naming the keyword (both
+/// keywords for an option without effect with the others), or the registration's.
+pub fn option_error(py: Python<'_>, e: &rangefuse::options::OptionError) -> PyErr {
+    use rangefuse::options::OptionError;
+    match e {
+        OptionError::Param(p) => parameter_error(py, p),
+        OptionError::Align(r) => register_error(py, r),
+        _ => PARAMETER_ERROR.new_err(py, e.describe(&Keywords)),
+    }
 }
 
 /// A `ParameterError` with a message of the binding's own.

@@ -7,12 +7,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mesh::TriMesh;
-use rangefuse::mls::OperatorKind;
-use rangefuse::pipeline::Extractor;
-use rangefuse::pipeline::{
-    reconstruct as core_reconstruct, AdaptiveSupport, ReconstructError, ReconstructParams,
-    VoxelSize, WeightUse,
-};
+use rangefuse::pipeline::{reconstruct as core_reconstruct, ReconstructError, ReconstructOptions};
 
 use crate::arrays;
 use crate::errors;
@@ -134,7 +129,8 @@ impl PyMesh {
 /// `rimls_iterations` (4); `extractor` (`"mc"` or `"emc"`, Extended Marching Cubes,
 /// Kobbelt et al. 2001) with `feature_angle` (30 degrees). Both in-core only.
 /// `progress` (True: tqdm bars; or a callable receiving `(stage, done, total)`).
-/// Raises `ParameterError` for out-of-range parameters.
+/// Raises `ParameterError` for out-of-range parameters and for a keyword that has no
+/// effect with the others (`kappa` without `adaptive=True`, naming both).
 #[pyfunction]
 #[pyo3(signature = (scanset, *, voxel = None, resolution = None, smoothing = None, operator = "surfel",
     weights = "all", min_quality = None, support = None, adaptive = false, kappa = None,
@@ -167,106 +163,39 @@ pub fn reconstruct(
     rimls_iterations: Option<usize>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyMesh> {
-    let mut p = ReconstructParams {
-        operator: match operator {
-            "surfel" => OperatorKind::Surfel,
-            "imls" => OperatorKind::Imls,
-            "rimls" => OperatorKind::Rimls,
-            _ => return Err(errors::parameter_message(py, format!("parameter operator = '{operator}': expected 'surfel', 'imls' or 'rimls'"))),
-        },
-        weights: match weights {
-            "all" => WeightUse::All,
-            "geodesic" => WeightUse::Geodesic,
-            "sampling" => WeightUse::Sampling,
-            "none" => WeightUse::None,
-            _ => {
-                return Err(errors::parameter_message(
-                    py,
-                    format!("parameter weights = '{weights}': expected 'all', 'geodesic', 'sampling' or 'none'"),
-                ))
-            }
-        },
-        min_quality,
-        ..Default::default()
-    };
-    if voxel.is_some() && resolution.is_some() {
-        return Err(errors::parameter_message(
-            py,
-            "give voxel or resolution, not both".into(),
-        ));
-    }
-    if let Some(v) = voxel {
-        p.voxel = VoxelSize::World(v);
-    }
-    if let Some(n) = resolution {
-        p.voxel = VoxelSize::Resolution(n);
-    }
-    if let Some(s) = smoothing {
-        p.smoothing = s;
-    }
-    if let Some(s) = support {
-        p.support_fraction = s;
-    }
-    if !adaptive && (kappa.is_some() || max_support.is_some()) {
-        return Err(errors::parameter_message(
-            py,
-            "kappa and max_support need adaptive=True".into(),
-        ));
-    }
-    if adaptive {
-        let mut a = AdaptiveSupport {
-            measure: crate::weights::misalign_params(
-                misalign_fraction,
-                misalign_seed,
-                misalign_neighbors,
-                misalign_iterations,
-            ),
-            ..Default::default()
-        };
-        if let Some(k) = kappa {
-            a.kappa = k;
+    let given: [(&str, Option<String>); 19] = [
+        ("voxel", voxel.map(|v| v.to_string())),
+        ("resolution", resolution.map(|v| v.to_string())),
+        ("smoothing", smoothing.map(|v| v.to_string())),
+        ("operator", Some(operator.to_string())),
+        ("weights", Some(weights.to_string())),
+        ("min_quality", min_quality.map(|v| v.to_string())),
+        ("support", support.map(|v| v.to_string())),
+        ("adaptive", Some(adaptive.to_string())),
+        ("kappa", kappa.map(|v| v.to_string())),
+        ("max_support", max_support.map(|v| v.to_string())),
+        ("misalign_fraction", misalign_fraction.map(|v| v.to_string())),
+        ("misalign_seed", misalign_seed.map(|v| v.to_string())),
+        ("misalign_neighbors", misalign_neighbors.map(|v| v.to_string())),
+        ("misalign_iterations", misalign_iterations.map(|v| v.to_string())),
+        ("extractor", Some(extractor.to_string())),
+        ("feature_angle", feature_angle.map(|v| v.to_string())),
+        ("sigma_r", sigma_r.map(|v| v.to_string())),
+        ("sigma_n", sigma_n.map(|v| v.to_string())),
+        ("rimls_iterations", rimls_iterations.map(|v| v.to_string())),
+    ];
+    let mut options = ReconstructOptions::new();
+    for (name, value) in given {
+        if let Some(v) = value {
+            options
+                .set(name, &v)
+                .map_err(|e| errors::option_error(py, &e))?;
         }
-        if let Some(m) = max_support {
-            a.max_factor = m;
-        }
-        p.adaptive = Some(a);
     }
-    p.extractor = match extractor {
-        "mc" => Extractor::MarchingCubes,
-        "emc" => Extractor::Extended,
-        _ => {
-            return Err(errors::parameter_message(
-                py,
-                format!("parameter extractor = '{extractor}': expected 'mc' or 'emc'"),
-            ))
-        }
-    };
-    if let Some(f) = feature_angle {
-        if p.extractor != Extractor::Extended {
-            return Err(errors::parameter_message(
-                py,
-                "feature_angle needs extractor='emc'".into(),
-            ));
-        }
-        p.emc.feature_angle = f;
-    }
-    if operator == "rimls" {
-        if let Some(s) = sigma_r {
-            p.rimls.sigma_r = s;
-        }
-        if let Some(s) = sigma_n {
-            p.rimls.sigma_n = s;
-        }
-        if let Some(n) = rimls_iterations {
-            p.rimls.iterations = n;
-        }
-    } else if sigma_r.is_some() || sigma_n.is_some() || rimls_iterations.is_some() {
-        return Err(errors::parameter_message(
-            py,
-            "sigma_r, sigma_n and rimls_iterations need operator='rimls'".into(),
-        ));
-    }
-    p.validate().map_err(|e| errors::parameter_error(py, &e))?;
+    let p = options
+        .build()
+        .map_err(|e| errors::option_error(py, &e))?
+        .params;
     let reporter = PyProgress::from_arg(py, progress)?;
     let set = Arc::clone(scanset.inner());
     let origin = set.origin;

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rangefuse::weights::{
-    attach_misalignment, compute_weights as core_compute, BorderMode, DensityMode, MisalignParams,
+    attach_misalignment, check_options, compute_weights as core_compute, BorderMode, DensityMode, MisalignParams,
     WeightParams,
 };
 
@@ -33,7 +33,10 @@ use crate::scan_set::PyScanSet;
 /// array `is_border`; `misalignment` (world units; absent with `misalignment=False`);
 /// floats `spacing` and `blend` (world units); bool
 /// `topological_border`; and `timings`, a dict of seconds (`graph`, `geodesic`,
-/// `sampling`). Raises `ParameterError` for out-of-range parameters.
+/// `sampling`). Raises `ParameterError` for out-of-range parameters and for a keyword
+/// that has no effect with the others (`density_h` without `density='paper'`, the
+/// `misalign_*` with `misalignment=False`, `border_threshold` with
+/// `border='topology'`), naming both.
 #[pyfunction]
 #[pyo3(signature = (scanset, *, k = None, epsilon = None, border = "auto", border_threshold = None,
     coherence = true, depth_jump = None, blend = None, blend_world = None, floor = None,
@@ -110,6 +113,16 @@ pub fn compute_weights<'py>(
     if let Some(v) = density_h {
         p.density_h = v;
     }
+    let given = [
+        ("misalign_fraction", misalign_fraction.is_some()),
+        ("misalign_seed", misalign_seed.is_some()),
+        ("misalign_neighbors", misalign_neighbors.is_some()),
+        ("misalign_iterations", misalign_iterations.is_some()),
+        ("density_h", density_h.is_some()),
+        ("border_threshold", border_threshold.is_some()),
+    ];
+    let given: Vec<&str> = given.iter().filter(|(_, g)| *g).map(|(n, _)| *n).collect();
+    check_options(&p, misalignment, &given).map_err(|e| errors::option_error(py, &e))?;
     p.validate().map_err(|e| errors::parameter_error(py, &e))?;
     let reporter = PyProgress::from_arg(py, progress)?;
     let set = Arc::clone(scanset.inner());
