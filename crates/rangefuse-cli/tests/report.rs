@@ -241,7 +241,10 @@ fn render_and_report_refuse_bad_input_in_one_line() {
         (&["--size", "huge"], "--size 'huge'"),
         (&["--size", "8x8"], "image size 8x8"),
         (&["--view", "diagonal"], "view 'diagonal'"),
-        (&["--range", "1,1"], "parameter range = 1,1"),
+        (
+            &["--attribute", "quality", "--range", "1,1"],
+            "parameter range = 1,1",
+        ),
     ];
     for (extra, want) in cases {
         let mut args = vec!["render", s(&mesh), "-o", s(&o)];
