@@ -174,10 +174,19 @@ pub fn reconstruct(
         ("adaptive", Some(adaptive.to_string())),
         ("kappa", kappa.map(|v| v.to_string())),
         ("max_support", max_support.map(|v| v.to_string())),
-        ("misalign_fraction", misalign_fraction.map(|v| v.to_string())),
+        (
+            "misalign_fraction",
+            misalign_fraction.map(|v| v.to_string()),
+        ),
         ("misalign_seed", misalign_seed.map(|v| v.to_string())),
-        ("misalign_neighbors", misalign_neighbors.map(|v| v.to_string())),
-        ("misalign_iterations", misalign_iterations.map(|v| v.to_string())),
+        (
+            "misalign_neighbors",
+            misalign_neighbors.map(|v| v.to_string()),
+        ),
+        (
+            "misalign_iterations",
+            misalign_iterations.map(|v| v.to_string()),
+        ),
         ("extractor", Some(extractor.to_string())),
         ("feature_angle", feature_angle.map(|v| v.to_string())),
         ("sigma_r", sigma_r.map(|v| v.to_string())),

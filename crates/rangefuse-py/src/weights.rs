@@ -5,8 +5,8 @@ use std::sync::Arc;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rangefuse::weights::{
-    attach_misalignment, check_options, compute_weights as core_compute, BorderMode, DensityMode, MisalignParams,
-    WeightParams,
+    attach_misalignment, check_options, compute_weights as core_compute, BorderMode, DensityMode,
+    MisalignParams, WeightParams,
 };
 
 use crate::arrays;
