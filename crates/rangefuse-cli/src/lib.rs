@@ -4,9 +4,11 @@
 pub mod align;
 pub mod args;
 pub mod compare;
+pub mod flags;
 pub mod html_report;
 pub mod info;
 pub mod inputs;
+pub mod options;
 pub mod perturb;
 pub mod pose_names;
 pub mod progress;
@@ -72,10 +74,11 @@ where
         Ok(()) => 0,
         Err(e) => {
             // One line: the error and its causes, joined.
-            let mut line = e.to_string();
+            // Parameters named by the library are written as flags.
+            let mut line = flags::message(e.as_ref());
             for cause in e.chain().skip(1) {
                 line.push_str(": ");
-                line.push_str(&cause.to_string());
+                line.push_str(&flags::message(cause));
             }
             let _ = writeln!(err, "error: {line}");
             1
@@ -90,7 +93,7 @@ fn dispatch(cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Resu
         Command::Reconstruct(a) => reconstruct::run(a, cli, out, err),
         Command::Perturb(a) => perturb::run(a, cli, out, err),
         Command::Align(a) => align::run(a, cli, out, err),
-        Command::Plan(a) => tiles::run_plan(a, reconstruct::params(&a.params), cli, out, err),
+        Command::Plan(a) => tiles::run_plan(a, options::params(&a.params)?, cli, out, err),
         Command::Tile(a) => tiles::run_tile(a, cli, out, err),
         Command::Merge(a) => tiles::run_merge(a, cli, out, err),
         Command::Simulate(a) => simulate::run(a, cli, out, err),

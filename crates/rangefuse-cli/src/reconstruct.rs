@@ -5,94 +5,18 @@ use std::time::Instant;
 
 use anyhow::Result;
 use rangefuse::io::ply::{write_mesh, Positions};
-use rangefuse::mls::OperatorKind;
+use rangefuse::pipeline::reconstruct;
 use rangefuse::pipeline::Extractor;
-use rangefuse::pipeline::{reconstruct, AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
 
-use crate::args::{Cli, ExtractorArg, OperatorArg, ParamArgs, ReconstructArgs, WeightUseArg};
+use crate::args::{Cli, ReconstructArgs};
+use crate::options::options;
 use crate::progress::Bars;
 use crate::report::{peak_memory_mib, thousands, Timings};
 
-/// The library's parameters from the flags.
-pub fn params(a: &ParamArgs) -> ReconstructParams {
-    let mut p = ReconstructParams {
-        operator: match a.operator {
-            OperatorArg::Surfel => OperatorKind::Surfel,
-            OperatorArg::Imls => OperatorKind::Imls,
-            OperatorArg::Rimls => OperatorKind::Rimls,
-        },
-        weights: match a.weights {
-            WeightUseArg::None => WeightUse::None,
-            WeightUseArg::Geodesic => WeightUse::Geodesic,
-            WeightUseArg::Sampling => WeightUse::Sampling,
-            WeightUseArg::All => WeightUse::All,
-        },
-        min_quality: a.min_quality,
-        ..Default::default()
-    };
-    if let Some(v) = a.voxel {
-        p.voxel = VoxelSize::World(v);
-    }
-    if let Some(n) = a.resolution {
-        p.voxel = VoxelSize::Resolution(n);
-    }
-    if let Some(s) = a.smoothing {
-        p.smoothing = s;
-    }
-    if let Some(s) = a.support {
-        p.support_fraction = s;
-    }
-    if a.adaptive {
-        let mut ad = AdaptiveSupport {
-            measure: a.misalign.params(),
-            ..Default::default()
-        };
-        if let Some(k) = a.kappa {
-            ad.kappa = k;
-        }
-        if let Some(m) = a.max_support {
-            ad.max_factor = m;
-        }
-        p.adaptive = Some(ad);
-    }
-    p.extractor = match a.extractor {
-        ExtractorArg::Mc => Extractor::MarchingCubes,
-        ExtractorArg::Emc => Extractor::Extended,
-    };
-    if let Some(f) = a.feature_angle {
-        p.emc.feature_angle = f;
-    }
-    if let OperatorArg::Rimls = a.operator {
-        if let Some(s) = a.sigma_r {
-            p.rimls.sigma_r = s;
-        }
-        if let Some(s) = a.sigma_n {
-            p.rimls.sigma_n = s;
-        }
-        if let Some(n) = a.rimls_iterations {
-            p.rimls.iterations = n;
-        }
-    }
-    p
-}
-
-/// The robust operator's and Extended Marching Cubes' flags only with them.
-pub fn check_sharp_flags(a: &ParamArgs) -> Result<()> {
-    let rimls = matches!(a.operator, OperatorArg::Rimls);
-    if !rimls && (a.sigma_r.is_some() || a.sigma_n.is_some() || a.rimls_iterations.is_some()) {
-        anyhow::bail!("--sigma-r, --sigma-n and --rimls-iterations need --operator rimls");
-    }
-    if a.feature_angle.is_some() && !matches!(a.extractor, ExtractorArg::Emc) {
-        anyhow::bail!("--feature-angle needs --extractor emc");
-    }
-    Ok(())
-}
-
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
-    check_sharp_flags(&a.params)?;
-    let params = params(&a.params);
-    params.validate()?;
+    let built = options(&a.params, a.align, Some(&a.align_options))?.build()?;
+    let params = built.params;
     if a.align && a.memory_limit.is_some() {
         anyhow::bail!(
             "--align needs every range map in memory and cannot run with --memory-limit: refine the poses first with `rangefuse align ... -o refined.aln` and reconstruct refined.aln with --memory-limit"
@@ -100,10 +24,6 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     }
     if let Some(limit) = a.memory_limit {
         return crate::tiles::run_reconstruct(a, params, limit, cli, out, err);
-    }
-    let align_params = a.align_options.params();
-    if a.align {
-        align_params.validate()?;
     }
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
@@ -119,8 +39,8 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         None => None,
     };
     let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
-    if a.align {
-        let rep = crate::align::refine(&mut set, &align_params, &bars, &mut timings)?;
+    if let Some(align_params) = &built.align {
+        let rep = crate::align::refine(&mut set, align_params, &bars, &mut timings)?;
         if !cli.quiet {
             crate::align::print_report(err, &set, &rep)?;
             for w in &rep.warnings {

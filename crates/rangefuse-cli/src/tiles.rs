@@ -135,7 +135,6 @@ pub fn run_plan(
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<()> {
-    params.validate()?;
     let bars = Bars::new(cli.quiet);
     let work = WorkDir::new(&a.work_dir);
     let s = plan(

@@ -10,7 +10,7 @@ use rangefuse::metrics::{compare_meshes, CompareParams, MeshComparison, MeshDist
 use rangefuse::render::{render, RenderParams, Scene, View};
 
 use super::html_doc::{escape, Doc};
-use super::write_report::ReportInput;
+use super::report_input::ReportInput;
 use crate::report::thousands;
 
 /// The `compare` figures and a picture of the distances to the reference.

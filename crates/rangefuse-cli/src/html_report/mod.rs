@@ -9,8 +9,10 @@
 pub mod compare_section;
 pub mod histogram;
 pub mod html_doc;
+pub mod report_input;
 pub mod write_report;
 
 pub use histogram::histogram;
 pub use html_doc::{base64, escape};
-pub use write_report::{write_report, ReportInput, ReportSummary};
+pub use report_input::ReportInput;
+pub use write_report::{write_report, ReportSummary};

@@ -1,4 +1,4 @@
-//! Writing the report: what goes in ([`ReportInput`]), the sections in reading order
+//! Writing the report: the sections in reading order
 //! (result, inputs, parameters, weights, vertex quality, stages, comparison) and the
 //! pictures of the per-range-map weights.
 
@@ -7,9 +7,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use rangefuse::io::{AtomicFile, MeshData};
-use rangefuse::mesh::TriMesh;
-use rangefuse::pipeline::{ReconstructParams, ReconstructReport};
+use rangefuse::io::AtomicFile;
 use rangefuse::render::{render, RenderParams, Scene, View};
 use rangefuse::weights::{compute_weights, misalignment, scan_set_spacing, Misalignment, Weights};
 use rangefuse::{Progress, ScanSet};
@@ -17,29 +15,8 @@ use rangefuse::{Progress, ScanSet};
 use super::compare_section::compare_section;
 use super::histogram::histogram;
 use super::html_doc::{escape, Doc, CHECK, STYLE};
+use super::report_input::ReportInput;
 use crate::report::thousands;
-
-/// What the report is made of.
-pub struct ReportInput<'a> {
-    /// The command line's inputs (scan and alignment files), for the header.
-    pub inputs: &'a [std::path::PathBuf],
-    /// The mesh file written.
-    pub output: &'a Path,
-    /// The range maps, with normals.
-    pub set: &'a ScanSet,
-    /// The parameters used.
-    pub params: &'a ReconstructParams,
-    /// The mesh, in the scan set's frame.
-    pub mesh: &'a TriMesh,
-    /// What the reconstruction did.
-    pub report: &'a ReconstructReport,
-    /// Per-stage wall times of the command so far.
-    pub stages: &'a [(String, Duration)],
-    /// Peak resident memory of the reconstruction, MiB.
-    pub peak_mib: Option<f64>,
-    /// The reference mesh (world frame) and its path, when given.
-    pub reference: Option<(&'a Path, &'a MeshData)>,
-}
 
 /// What writing the report cost and produced.
 #[derive(Debug, Clone)]

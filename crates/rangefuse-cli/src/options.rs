@@ -1,0 +1,115 @@
+//! The flags of `reconstruct`, `plan` and `align`, by their library names, into the
+//! library's options builder ([`rangefuse::pipeline::ReconstructOptions`]), which holds
+//! every cross-option rule; its errors are spelt as flags by [`crate::flags`].
+
+use anyhow::Result;
+use clap::ValueEnum;
+use rangefuse::options::OptionError;
+use rangefuse::pipeline::{ReconstructOptions, ReconstructParams};
+use rangefuse::register::AlignParams;
+
+use crate::args::{AlignOptions, ParamArgs};
+
+/// The library's options from the flags: each flag given, by its library name (the
+/// registration's only with `align_options`).
+pub fn options(
+    a: &ParamArgs,
+    align: bool,
+    align_options: Option<&AlignOptions>,
+) -> Result<ReconstructOptions, OptionError> {
+    let mut o = ReconstructOptions::new();
+    let m = &a.misalign;
+    let given: [(&str, Option<String>); 19] = [
+        ("voxel", a.voxel.map(|v| v.to_string())),
+        ("resolution", a.resolution.map(|v| v.to_string())),
+        ("smoothing", a.smoothing.map(|v| v.to_string())),
+        ("operator", Some(word(&a.operator))),
+        ("weights", Some(word(&a.weights))),
+        ("min_quality", a.min_quality.map(|v| v.to_string())),
+        ("support", a.support.map(|v| v.to_string())),
+        ("adaptive", a.adaptive.then(|| "true".to_string())),
+        ("kappa", a.kappa.map(|v| v.to_string())),
+        ("max_support", a.max_support.map(|v| v.to_string())),
+        (
+            "misalign_fraction",
+            m.misalign_fraction.map(|v| v.to_string()),
+        ),
+        ("misalign_seed", m.misalign_seed.map(|v| v.to_string())),
+        (
+            "misalign_neighbors",
+            m.misalign_neighbors.map(|v| v.to_string()),
+        ),
+        (
+            "misalign_iterations",
+            m.misalign_iterations.map(|v| v.to_string()),
+        ),
+        ("extractor", Some(word(&a.extractor))),
+        ("feature_angle", a.feature_angle.map(|v| v.to_string())),
+        ("sigma_r", a.sigma_r.map(|v| v.to_string())),
+        ("sigma_n", a.sigma_n.map(|v| v.to_string())),
+        (
+            "rimls_iterations",
+            a.rimls_iterations.map(|v| v.to_string()),
+        ),
+    ];
+    for (name, value) in given {
+        if let Some(v) = value {
+            o.set(name, &v)?;
+        }
+    }
+    if align {
+        o.set("align", "true")?;
+    }
+    if let Some(ao) = align_options {
+        align_entries(ao, &mut o)?;
+    }
+    Ok(o)
+}
+
+/// The word of a value of a choice flag (`rimls`, `emc`), which is the library's.
+fn word<T: ValueEnum>(v: &T) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
+}
+
+/// The registration options given, into `o`.
+pub fn align_entries(a: &AlignOptions, o: &mut ReconstructOptions) -> Result<(), OptionError> {
+    let given: [(&str, Option<String>); 8] = [
+        ("align_rounds", a.align_rounds.map(|v| v.to_string())),
+        ("align_samples", a.align_samples.map(|v| v.to_string())),
+        ("max_motion", a.max_motion.map(|v| v.to_string())),
+        (
+            "align_max_distance",
+            a.align_max_distance.map(|v| v.to_string()),
+        ),
+        ("min_overlap", a.min_overlap.map(|v| v.to_string())),
+        (
+            "align_min_weight",
+            a.align_min_weight.map(|v| v.to_string()),
+        ),
+        ("fixed", a.fixed.map(|v| v.to_string())),
+        ("align_seed", a.align_seed.map(|v| v.to_string())),
+    ];
+    for (name, value) in given {
+        if let Some(v) = value {
+            o.set(name, &v)?;
+        }
+    }
+    Ok(())
+}
+
+/// The registration's parameters from its flags alone (`rangefuse align`), through the
+/// library's builder.
+pub fn align_params(a: &AlignOptions) -> Result<AlignParams> {
+    let mut o = ReconstructOptions::new();
+    o.set("align", "true")?;
+    align_entries(a, &mut o)?;
+    Ok(o.build()?.align.unwrap_or_default())
+}
+
+/// The reconstruction's parameters from the flags (without registration), through the
+/// library's builder: its cross-option rules and validation.
+pub fn params(a: &ParamArgs) -> Result<ReconstructParams> {
+    Ok(options(a, false, None)?.build()?.params)
+}
