@@ -503,12 +503,12 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
     let truth = cuboid([0.5; 3], 2);
     let set = campaign(&truth, 3, 0.001);
     let mut p = sharp(Extractor::Extended, true);
-    p.emc.feature_angle = 0.0;
+    p.extractors.emc.feature_angle = 0.0;
     assert!(
         matches!(reconstruct(&set, &p, &NoProgress), Err(ReconstructError::Param(e)) if e.name == "feature_angle")
     );
     let mut p = sharp(Extractor::MarchingCubes, true);
-    p.rimls.sigma_n = f64::NAN;
+    p.operators.rimls.sigma_n = f64::NAN;
     assert!(
         matches!(reconstruct(&set, &p, &NoProgress), Err(ReconstructError::Param(e)) if e.name == "sigma_n")
     );

@@ -8,6 +8,7 @@ use super::emc::{extended_marching_cubes_from, EmcParams};
 use super::marching_cubes::{marching_cubes_keyed, CornerField, VertexKey};
 use crate::mesh::TriMesh;
 use crate::parallel;
+use crate::params::ParamError;
 
 /// Which surface extraction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -45,6 +46,22 @@ pub struct Extraction {
 /// Normal and quality of the field at a vertex position (world units).
 pub type VertexField<'a> = dyn Fn(&[f32; 3]) -> ([f32; 3], f32) + Sync + 'a;
 
+/// The parameters of every extractor, each read by its own kind: what a
+/// reconstruction's parameters carry, so that an extractor with parameters of its own
+/// adds a field here and nowhere else.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ExtractorParams {
+    /// Extended Marching Cubes parameters (with [`Extractor::Extended`]).
+    pub emc: EmcParams,
+}
+
+impl ExtractorParams {
+    /// Checks the parameters (all of them, as before: their defaults are valid).
+    pub fn validate(&self, _kind: Extractor) -> Result<(), ParamError> {
+        self.emc.validate()
+    }
+}
+
 impl Extractor {
     /// True when the extractor places vertices on sharp features, so that the field's
     /// normals at its vertices should keep the two sides of an edge apart (the robust
@@ -67,7 +84,7 @@ impl Extractor {
         self,
         field: &CornerField,
         cells: &[[i32; 3]],
-        emc: &EmcParams,
+        params: &ExtractorParams,
         at: &VertexField<'_>,
     ) -> Extraction {
         let (mut mesh, keys) = marching_cubes_keyed(field, cells);
@@ -84,7 +101,8 @@ impl Extractor {
             Extractor::Extended => {
                 let mut quality = std::mem::take(&mut mesh.quality);
                 let normals = std::mem::take(&mut mesh.normals);
-                let e = extended_marching_cubes_from(field, cells, mesh, keys, normals, emc);
+                let e =
+                    extended_marching_cubes_from(field, cells, mesh, keys, normals, &params.emc);
                 let counts = FeatureCounts {
                     features: e.num_features(),
                     corners: e.corners,

@@ -10,7 +10,7 @@ pub mod tables;
 pub mod tangent_plane;
 
 pub use emc::{extended_marching_cubes, extended_marching_cubes_from, EmcMesh, EmcParams};
-pub use extractor::{Extraction, Extractor, FeatureCounts, VertexField};
+pub use extractor::{Extraction, Extractor, ExtractorParams, FeatureCounts, VertexField};
 pub use marching_cubes::{
     lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues, VertexKey,
 };

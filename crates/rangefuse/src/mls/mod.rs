@@ -12,7 +12,7 @@ pub mod vertex_normals;
 
 pub use imls::Imls;
 pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUTOFF};
-pub use operator::{Operator, OperatorKind};
+pub use operator::{Operator, OperatorKind, OperatorParams};
 pub use rimls::{Rimls, RimlsFit, RimlsParams};
 pub use samples::{usable_samples, MlsSamples, RadiusClass, CLASS_RATIO};
 pub use surfel::{Surfel, SurfelParams};

@@ -42,16 +42,6 @@ impl OperatorKind {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
-    /// Checks the parameters this kind uses (the surfel bounds are checked for every
-    /// kind: they bound the lattice whatever the operator).
-    pub fn validate(self, surfel: &SurfelParams, rimls: &RimlsParams) -> Result<(), ParamError> {
-        surfel.validate()?;
-        match self {
-            OperatorKind::Rimls => rimls.validate(),
-            OperatorKind::Surfel | OperatorKind::Imls => Ok(()),
-        }
-    }
-
     /// The farthest (world units) an evaluation at `q` may look from `q` besides its
     /// kernel: the surfel projection walks up to `max_travel` (its bound); the one-pass
     /// operators look from the foot point `q - d n` with `|d|` at most the kernel reach
@@ -67,6 +57,30 @@ impl OperatorKind {
     /// seams are sized for the surfel and one-pass operators.
     pub fn tiles(self) -> bool {
         self != OperatorKind::Rimls
+    }
+}
+
+/// The parameters of every operator, each read by its own kind: what a reconstruction's
+/// parameters and the field stage's set-up carry, so that an operator with parameters of
+/// its own adds a field here and nowhere else.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct OperatorParams {
+    /// Surfel projection parameters (with [`OperatorKind::Surfel`]; their `far` and
+    /// `max_travel` bound the lattice for every kind).
+    pub surfel: SurfelParams,
+    /// Robust implicit MLS parameters (with [`OperatorKind::Rimls`]).
+    pub rimls: RimlsParams,
+}
+
+impl OperatorParams {
+    /// Checks the parameters `kind` uses (the surfel bounds are checked for every kind:
+    /// they bound the lattice whatever the operator).
+    pub fn validate(&self, kind: OperatorKind) -> Result<(), ParamError> {
+        self.surfel.validate()?;
+        match kind {
+            OperatorKind::Rimls => self.rimls.validate(),
+            OperatorKind::Surfel | OperatorKind::Imls => Ok(()),
+        }
     }
 }
 
@@ -87,13 +101,12 @@ impl<'a> Operator<'a> {
         kind: OperatorKind,
         samples: &'a MlsSamples,
         support: SupportParams,
-        surfel: SurfelParams,
-        rimls: RimlsParams,
+        params: &OperatorParams,
     ) -> Self {
         match kind {
-            OperatorKind::Surfel => Operator::Surfel(Surfel::new(samples, support, surfel)),
+            OperatorKind::Surfel => Operator::Surfel(Surfel::new(samples, support, params.surfel)),
             OperatorKind::Imls => Operator::Imls(Imls::new(samples, support)),
-            OperatorKind::Rimls => Operator::Rimls(Rimls::new(samples, support, rimls)),
+            OperatorKind::Rimls => Operator::Rimls(Rimls::new(samples, support, params.rimls)),
         }
     }
 

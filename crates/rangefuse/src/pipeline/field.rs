@@ -4,10 +4,9 @@
 
 use std::time::Instant;
 
-use crate::extract::{CornerField, EmcParams, Extractor, VertexKey};
+use crate::extract::{CornerField, Extractor, ExtractorParams, VertexKey};
 use crate::mesh::TriMesh;
-use crate::mls::SurfelParams;
-use crate::mls::{MlsOperator, MlsSamples, Operator, OperatorKind, RimlsParams, SupportParams};
+use crate::mls::{MlsOperator, MlsSamples, Operator, OperatorKind, OperatorParams, SupportParams};
 use crate::parallel;
 use crate::progress::Progress;
 
@@ -23,10 +22,9 @@ pub struct FieldSetup {
     pub support: SupportParams,
     /// Which operator.
     pub operator: OperatorKind,
-    /// Surfel projection parameters (with `far` and `max_travel` set for the lattice).
-    pub surfel: SurfelParams,
-    /// Robust implicit MLS parameters (with [`OperatorKind::Rimls`]).
-    pub rimls: RimlsParams,
+    /// The operators' parameters (the surfel bounds `far` and `max_travel` set for the
+    /// lattice).
+    pub operators: OperatorParams,
 }
 
 /// The mesh of some cells, from [`FieldSetup::extract`].
@@ -65,7 +63,7 @@ impl FieldSetup {
             cells,
             corners,
             Extractor::MarchingCubes,
-            &EmcParams::default(),
+            &ExtractorParams::default(),
             progress,
         )
     }
@@ -79,17 +77,11 @@ impl FieldSetup {
         cells: &[[i32; 3]],
         corners: &[[i32; 3]],
         extractor: Extractor,
-        emc_params: &EmcParams,
+        extractors: &ExtractorParams,
         progress: &dyn Progress,
     ) -> Extracted {
         let (origin, voxel) = (self.origin, self.voxel);
-        let op = Operator::new(
-            self.operator,
-            samples,
-            self.support,
-            self.surfel,
-            self.rimls,
-        );
+        let op = Operator::new(self.operator, samples, self.support, &self.operators);
         let t = Instant::now();
         progress.start("field", corners.len() as u64);
         let chunk = 4096;
@@ -125,7 +117,7 @@ impl FieldSetup {
         // there (the vertices lie on the surface) and the sum of kernel weights.
         let sharp = extractor.sharp();
         let at = |v: &[f32; 3]| op.vertex_normal(samples, *v, sharp);
-        let ex = extractor.extract(&field, cells, emc_params, &at);
+        let ex = extractor.extract(&field, cells, extractors, &at);
         drop(field);
         Extracted {
             mesh: ex.mesh,

@@ -8,7 +8,7 @@
 //! let mut o = ReconstructOptions::new();
 //! o.set("operator", "rimls")?.set("sigma_r", "0.4")?;
 //! let built = o.build()?;
-//! assert_eq!(built.params.rimls.sigma_r, 0.4);
+//! assert_eq!(built.params.operators.rimls.sigma_r, 0.4);
 //! assert!(built.align.is_none());
 //! # Ok::<(), rangefuse::options::OptionError>(())
 //! ```
@@ -298,16 +298,16 @@ impl ReconstructOptions {
             _ => Extractor::MarchingCubes,
         };
         if let Some(f) = self.value("feature_angle")? {
-            p.emc.feature_angle = f;
+            p.extractors.emc.feature_angle = f;
         }
         if let Some(s) = self.value("sigma_r")? {
-            p.rimls.sigma_r = s;
+            p.operators.rimls.sigma_r = s;
         }
         if let Some(s) = self.value("sigma_n")? {
-            p.rimls.sigma_n = s;
+            p.operators.rimls.sigma_n = s;
         }
         if let Some(n) = self.value("rimls_iterations")? {
-            p.rimls.iterations = n;
+            p.operators.rimls.iterations = n;
         }
         p.validate()?;
         let align = if self.flag("align")? {
@@ -423,9 +423,12 @@ mod tests {
         assert_eq!(a.measure.neighbors, 20);
         assert_eq!(a.measure.iterations, 2);
         assert_eq!(p.extractor, Extractor::Extended);
-        assert_eq!(p.emc.feature_angle, 40.0);
-        assert_eq!((p.rimls.sigma_r, p.rimls.sigma_n), (0.4, 0.6));
-        assert_eq!(p.rimls.iterations, 3);
+        assert_eq!(p.extractors.emc.feature_angle, 40.0);
+        assert_eq!(
+            (p.operators.rimls.sigma_r, p.operators.rimls.sigma_n),
+            (0.4, 0.6)
+        );
+        assert_eq!(p.operators.rimls.iterations, 3);
         let v = options(&[("voxel", "0.002")]).unwrap().build().unwrap();
         assert_eq!(v.params.voxel, VoxelSize::World(0.002));
     }

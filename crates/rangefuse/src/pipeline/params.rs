@@ -1,8 +1,8 @@
 //! The parameters of a reconstruction ([`super::reconstruct()`]): one struct composed of
 //! the stages' own parameter structs, each of which checks itself.
 
-use crate::extract::{EmcParams, Extractor};
-use crate::mls::{OperatorKind, RimlsParams, SurfelParams};
+use crate::extract::{Extractor, ExtractorParams};
+use crate::mls::{OperatorKind, OperatorParams};
 use crate::params::{check, ParamError};
 use crate::weights::{MisalignParams, WeightParams};
 
@@ -111,14 +111,12 @@ pub struct ReconstructParams {
     pub smoothing: f64,
     /// MLS operator. Default the surfel projection.
     pub operator: OperatorKind,
-    /// Surfel projection parameters (with [`OperatorKind::Surfel`]).
-    pub surfel: SurfelParams,
-    /// Robust implicit MLS parameters (with [`OperatorKind::Rimls`]).
-    pub rimls: RimlsParams,
+    /// The operators' parameters, each read by its own kind.
+    pub operators: OperatorParams,
     /// Surface extraction. Default Marching Cubes.
     pub extractor: Extractor,
-    /// Extended Marching Cubes parameters (with [`Extractor::Extended`]).
-    pub emc: EmcParams,
+    /// The extractors' parameters, each read by its own kind.
+    pub extractors: ExtractorParams,
     /// Which weights. Default all.
     pub weights: WeightUse,
     /// Weight parameters.
@@ -140,10 +138,9 @@ impl Default for ReconstructParams {
             voxel: VoxelSize::Spacings(1.0),
             smoothing: 1.5,
             operator: OperatorKind::Surfel,
-            surfel: SurfelParams::default(),
-            rimls: RimlsParams::default(),
+            operators: OperatorParams::default(),
             extractor: Extractor::MarchingCubes,
-            emc: EmcParams::default(),
+            extractors: ExtractorParams::default(),
             weights: WeightUse::All,
             weight_params: WeightParams::default(),
             support_fraction: 0.2,
@@ -181,8 +178,8 @@ impl ReconstructParams {
                 "must be a finite number >= 0",
             )?;
         }
-        self.operator.validate(&self.surfel, &self.rimls)?;
-        self.emc.validate()?;
+        self.operators.validate(self.operator)?;
+        self.extractors.validate(self.extractor)?;
         if let Some(a) = &self.adaptive {
             a.validate()?;
         }

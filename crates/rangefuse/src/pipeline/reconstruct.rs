@@ -46,7 +46,7 @@ pub fn reconstruct(
         &cells,
         &corners,
         params.extractor,
-        &params.emc,
+        &params.extractors,
         progress,
     );
     stages.push(("field".to_string(), ex.seconds.0));

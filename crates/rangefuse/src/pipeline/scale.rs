@@ -8,7 +8,7 @@ use super::error::ReconstructError;
 use super::field::FieldSetup;
 use super::params::{ReconstructParams, VoxelSize};
 use crate::memory::available_memory;
-use crate::mls::{MlsSamples, OperatorKind, SupportParams, SurfelParams, CUTOFF};
+use crate::mls::{MlsSamples, OperatorKind, OperatorParams, SupportParams, SurfelParams, CUTOFF};
 use crate::scan::Aabb;
 use crate::spatial::BrickGrid;
 
@@ -81,8 +81,8 @@ impl Scale {
         // Corners farther than two cells from the surface only need their sign. An
         // iterate that wanders farther than that plus 3 h from its corner has lost the
         // surface; the bound also fixes the halo a tile needs.
-        let far = params.surfel.far.min(2.0 * voxel);
-        let max_travel = params.surfel.max_travel.min(far + 3.0 * h_max);
+        let far = params.operators.surfel.far.min(2.0 * voxel);
+        let max_travel = params.operators.surfel.max_travel.min(far + 3.0 * h_max);
         Ok(Scale {
             spacing,
             voxel,
@@ -104,12 +104,14 @@ impl Scale {
             voxel: self.voxel,
             support: self.support,
             operator: params.operator,
-            surfel: SurfelParams {
-                far: self.far,
-                max_travel: self.max_travel,
-                ..params.surfel
+            operators: OperatorParams {
+                surfel: SurfelParams {
+                    far: self.far,
+                    max_travel: self.max_travel,
+                    ..params.operators.surfel
+                },
+                ..params.operators
             },
-            rimls: params.rimls,
         }
     }
 

@@ -10,7 +10,7 @@ use std::str::FromStr;
 use super::error::io_err;
 use super::{OutOfCoreError, WorkDir};
 use crate::io::AtomicFile;
-use crate::mls::{OperatorKind, RimlsParams, SupportParams, SurfelParams};
+use crate::mls::{OperatorKind, OperatorParams, RimlsParams, SupportParams, SurfelParams};
 use crate::pipeline::{FieldSetup, TilePlan, TileSpec};
 
 /// A plan as stored in `plan.txt`.
@@ -44,7 +44,7 @@ fn plan_text(s: &StoredPlan) -> String {
     let p = &s.plan;
     let f = &p.setup;
     let v3 = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
-    let su = &f.surfel;
+    let su = &f.operators.surfel;
     let mut lines = vec![
         FIRST_LINE.to_string(),
         format!("fingerprint {:016x}", s.fingerprint),
@@ -226,15 +226,18 @@ impl<'a> Fields<'a> {
                 max_nearest: sup[1],
             },
             operator: self.operator()?,
-            surfel: SurfelParams {
-                c: f(0)?,
-                tolerance: f(1)?,
-                max_iterations: self.number(sf[2], n, "surfel")?,
-                far: f(3)?,
-                max_travel: f(4)?,
+            operators: OperatorParams {
+                surfel: SurfelParams {
+                    c: f(0)?,
+                    tolerance: f(1)?,
+                    max_iterations: self.number(sf[2], n, "surfel")?,
+                    far: f(3)?,
+                    max_travel: f(4)?,
+                },
+                // The tiled path refuses the robust operator: its parameters are not
+                // stored.
+                rimls: RimlsParams::default(),
             },
-            // The tiled path refuses the robust operator: its parameters are not stored.
-            rimls: RimlsParams::default(),
         })
     }
 

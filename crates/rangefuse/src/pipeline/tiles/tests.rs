@@ -8,16 +8,18 @@ fn every_tile_whose_halo_holds_a_point_is_visited() {
         voxel: 0.01,
         support: SupportParams::for_spacing(0.01, 0.015, 0.2),
         operator: OperatorKind::Surfel,
-        surfel: SurfelParams {
-            far: 0.02,
-            max_travel: 0.02 + 0.045,
+        operators: crate::mls::OperatorParams {
+            surfel: SurfelParams {
+                far: 0.02,
+                max_travel: 0.02 + 0.045,
+                ..Default::default()
+            },
             ..Default::default()
         },
-        rimls: crate::mls::RimlsParams::default(),
     };
     let h = crate::pipeline::scale::tile_halo(
         setup.operator,
-        setup.surfel.max_travel,
+        setup.operators.surfel.max_travel,
         0.015,
         1,
         setup.voxel,

@@ -19,14 +19,16 @@ fn stored() -> StoredPlan {
                     max_nearest: 2.0f64.sqrt(),
                 },
                 operator: OperatorKind::Imls,
-                surfel: SurfelParams {
-                    c: 0.1 + 0.2,
-                    tolerance: 1e-300,
-                    max_iterations: 17,
-                    far: 0.001,
-                    max_travel: 0.003_3,
+                operators: crate::mls::OperatorParams {
+                    surfel: SurfelParams {
+                        c: 0.1 + 0.2,
+                        tolerance: 1e-300,
+                        max_iterations: 17,
+                        far: 0.001,
+                        max_travel: 0.003_3,
+                    },
+                    rimls: crate::mls::RimlsParams::default(),
                 },
-                rimls: crate::mls::RimlsParams::default(),
             },
             dilate: 2,
             tile_bricks: 3,
