@@ -148,12 +148,7 @@ pub fn run(a: &AlignArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -
         writeln!(out, "{}", rep.to_json(&names).pretty())?;
     } else {
         print_report(out, &set, &rep)?;
-        writeln!(
-            out,
-            "refined poses written to {} and {}",
-            aln.display(),
-            conf.display()
-        )?;
+        print_poses_written(out, &aln, &conf)?;
     }
     if !cli.quiet {
         for w in &rep.warnings {
@@ -161,5 +156,20 @@ pub fn run(a: &AlignArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -
         }
         timings.print(err)?;
     }
+    Ok(())
+}
+
+/// The line saying where the refined poses went.
+pub fn print_poses_written(
+    out: &mut dyn Write,
+    aln: &std::path::Path,
+    conf: &std::path::Path,
+) -> Result<()> {
+    writeln!(
+        out,
+        "refined poses written to {} and {}",
+        aln.display(),
+        conf.display()
+    )?;
     Ok(())
 }

@@ -49,12 +49,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         }
         if let Some(p) = &a.aligned_poses {
             let (aln, conf) = crate::align::write_poses(&set, p)?;
-            writeln!(
-                out,
-                "refined poses written to {} and {}",
-                aln.display(),
-                conf.display()
-            )?;
+            crate::align::print_poses_written(out, &aln, &conf)?;
         }
     }
     let (mesh, report) = reconstruct(&set, &params, &bars)?;

@@ -58,13 +58,6 @@ impl MlsOperator for Imls<'_> {
         } else {
             neighborhood(s, foot)
         };
-        if !self.support.supported(&at_foot) {
-            return None;
-        }
-        Some(Evaluation {
-            distance: d,
-            normal: normal.map(|v| v as f32),
-            weight_sum: at_foot.sum as f32,
-        })
+        Evaluation::where_supported(&self.support, d, normal, &at_foot)
     }
 }

@@ -29,6 +29,24 @@ pub struct Evaluation {
     pub weight_sum: f32,
 }
 
+impl Evaluation {
+    /// The evaluation of signed distance `d` and normal `normal` when the
+    /// neighbourhood of the foot point, `at_foot`, supports a surface (`support`);
+    /// `None` otherwise.
+    pub fn where_supported(
+        support: &SupportParams,
+        d: f64,
+        normal: [f64; 3],
+        at_foot: &Neighborhood,
+    ) -> Option<Self> {
+        support.supported(at_foot).then(|| Evaluation {
+            distance: d,
+            normal: normal.map(|v| v as f32),
+            weight_sum: at_foot.sum as f32,
+        })
+    }
+}
+
 /// An MLS operator: signed distance and normal at a point, `None` where the surface is
 /// undefined (too little support: holes stay holes).
 pub trait MlsOperator: Sync {

@@ -213,14 +213,7 @@ impl MlsOperator for Rimls<'_> {
             let c = candidates(s, foot, 0.0);
             neighborhood_among(s, foot, &c)
         };
-        if !self.support.supported(&at_foot) {
-            return None;
-        }
-        Some(Evaluation {
-            distance: d,
-            normal: normal.map(|v| v as f32),
-            weight_sum: at_foot.sum as f32,
-        })
+        Evaluation::where_supported(&self.support, d, normal, &at_foot)
     }
 }
 

@@ -150,19 +150,28 @@ impl OptionError {
     }
 }
 
+/// A command line's spelling, for the tests of the messages: `--name`, `--name value`
+/// (a flag set to `true` is the flag alone).
 #[cfg(test)]
-mod tests {
-    use super::*;
+pub(crate) struct Flags;
 
-    struct Flags;
-    impl Spelling for Flags {
-        fn name(&self, name: &str) -> String {
-            format!("--{}", name.replace('_', "-"))
-        }
-        fn setting(&self, name: &str, value: &str) -> String {
+#[cfg(test)]
+impl Spelling for Flags {
+    fn name(&self, name: &str) -> String {
+        format!("--{}", name.replace('_', "-"))
+    }
+    fn setting(&self, name: &str, value: &str) -> String {
+        if value == "true" {
+            self.name(name)
+        } else {
             format!("{} {value}", self.name(name))
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
 
     #[test]
     fn messages_spell_their_parameters() {

@@ -105,17 +105,8 @@ impl OutOfCoreError {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::options::Flags;
     use crate::pipeline::tiles::ADAPTIVE_REFUSED;
-
-    struct Flags;
-    impl Spelling for Flags {
-        fn name(&self, name: &str) -> String {
-            format!("--{}", name.replace('_', "-"))
-        }
-        fn setting(&self, name: &str, _value: &str) -> String {
-            self.name(name)
-        }
-    }
 
     #[test]
     fn messages_name_parameters_not_flags() {
