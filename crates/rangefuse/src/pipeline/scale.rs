@@ -235,9 +235,10 @@ mod tests {
                 let h_max = h_max_factor * Scale::support_radius(&params, spacing);
                 let s = Scale::new(&params, spacing, h_max, &bounds, 1000).unwrap();
                 let kernel = 3.0 * h_max;
-                let travel = match operator {
-                    OperatorKind::Surfel => s.max_travel,
-                    OperatorKind::Imls | OperatorKind::Rimls => kernel,
+                let travel = if operator == OperatorKind::Surfel {
+                    s.max_travel
+                } else {
+                    kernel
                 };
                 let band = f64::from(s.dilate + 1) * s.voxel;
                 assert_eq!(s.halo, (kernel + travel).max(band) + s.voxel);
