@@ -242,7 +242,8 @@ mod tests {
                 };
                 let band = f64::from(s.dilate + 1) * s.voxel;
                 assert_eq!(s.halo, (kernel + travel).max(band) + s.voxel);
-                assert_eq!(s.max_travel, (2.0 * s.voxel).min(s.far + 3.0 * h_max));
+                assert_eq!(s.far, 2.0 * s.voxel);
+                assert_eq!(s.max_travel, s.far + 3.0 * h_max);
             }
         }
     }
