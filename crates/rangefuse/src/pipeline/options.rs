@@ -252,11 +252,11 @@ impl ReconstructOptions {
         if let Some(s) = self.value("smoothing")? {
             p.smoothing = s;
         }
-        p.operator = match self.get("operator") {
-            Some("imls") => OperatorKind::Imls,
-            Some("rimls") => OperatorKind::Rimls,
-            _ => OperatorKind::Surfel,
-        };
+        // The word was checked against OPERATORS, which names every OperatorKind.
+        p.operator = self
+            .get("operator")
+            .and_then(OperatorKind::from_name)
+            .unwrap_or(OperatorKind::Surfel);
         p.weights = match self.get("weights") {
             Some("geodesic") => WeightUse::Geodesic,
             Some("sampling") => WeightUse::Sampling,
@@ -354,6 +354,16 @@ impl ReconstructOptions {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The operator words the options accept are the operators' own names.
+    #[test]
+    fn operator_words_are_the_operator_names() {
+        let Kind::Choice(words, _) = OPERATORS else {
+            panic!("operator is a choice")
+        };
+        let names: Vec<&str> = OperatorKind::ALL.iter().map(|k| k.name()).collect();
+        assert_eq!(words, &names[..]);
+    }
 
     fn options(pairs: &[(&str, &str)]) -> Result<ReconstructOptions, OptionError> {
         let mut o = ReconstructOptions::new();
