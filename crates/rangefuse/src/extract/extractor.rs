@@ -7,7 +7,6 @@
 use super::emc::{extended_marching_cubes_from, EmcParams};
 use super::marching_cubes::{marching_cubes_keyed, CornerField, VertexKey};
 use crate::mesh::TriMesh;
-use crate::parallel;
 use crate::params::ParamError;
 
 /// Which surface extraction.
@@ -43,8 +42,9 @@ pub struct Extraction {
     pub counts: FeatureCounts,
 }
 
-/// Normal and quality of the field at a vertex position (world units).
-pub type VertexField<'a> = dyn Fn(&[f32; 3]) -> ([f32; 3], f32) + Sync + 'a;
+/// Normal and quality of the field at vertex positions (world units): one per
+/// position, in their order.
+pub type VertexField<'a> = dyn Fn(&[[f32; 3]]) -> Vec<([f32; 3], f32)> + Sync + 'a;
 
 /// The parameters of every extractor, each read by its own kind: what a
 /// reconstruction's parameters carry, so that an extractor with parameters of its own
@@ -88,7 +88,7 @@ impl Extractor {
         at: &VertexField<'_>,
     ) -> Extraction {
         let (mut mesh, keys) = marching_cubes_keyed(field, cells);
-        let at_vertices = parallel::map_slice(&mesh.vertices, at);
+        let at_vertices = at(&mesh.vertices);
         mesh.normals = at_vertices.iter().map(|e| e.0).collect();
         mesh.quality = at_vertices.iter().map(|e| e.1).collect();
         drop(at_vertices);
@@ -110,7 +110,7 @@ impl Extractor {
                 };
                 let mut mesh = e.mesh;
                 // The feature vertices are new: their normals and quality from `at`.
-                let extra = parallel::map_slice(&mesh.vertices[e.feature_start..], at);
+                let extra = at(&mesh.vertices[e.feature_start..]);
                 mesh.normals.truncate(e.feature_start);
                 mesh.normals.extend(extra.iter().map(|x| x.0));
                 quality.extend(extra.iter().map(|x| x.1));

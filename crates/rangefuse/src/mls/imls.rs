@@ -6,8 +6,8 @@
 //! Its support is tested at the foot of the point on the surface, at the cost of a
 //! second neighbourhood query.
 
-use super::kernel::neighborhood;
 use super::samples::MlsSamples;
+use super::source::{KernelSource, ScalarSource};
 use super::{Evaluation, MlsOperator, SupportParams};
 
 /// The Kolluri IMLS operator.
@@ -23,41 +23,37 @@ impl<'a> Imls<'a> {
     }
 }
 
-impl MlsOperator for Imls<'_> {
-    fn evaluate(&self, q: [f64; 3]) -> Option<Evaluation> {
+impl Imls<'_> {
+    /// The signed distance and normal at `q` with the kernel sums from `src`.
+    pub fn evaluate_with(&self, src: &mut impl KernelSource, q: [f64; 3]) -> Option<Evaluation> {
         let s = self.samples;
-        let nb = neighborhood(s, q);
-        if nb.sum <= 0.0 {
+        src.gather(q, 0.0);
+        let k = src.sums(q);
+        if k.sum <= 0.0 {
             return None;
         }
-        let mut f = 0.0;
-        let mut n = [0.0f64; 3];
-        for (&i, &phi) in nb.index.iter().zip(&nb.phi) {
-            let (x, ni) = (s.points[i as usize], s.normals[i as usize]);
-            let d = [q[0] - x[0] as f64, q[1] - x[1] as f64, q[2] - x[2] as f64];
-            f += phi * (d[0] * ni[0] as f64 + d[1] * ni[1] as f64 + d[2] * ni[2] as f64);
-            for a in 0..3 {
-                n[a] += phi * ni[a] as f64;
-            }
-        }
+        let n = k.normal;
         let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         if l.is_nan() || l <= 0.0 {
             return None;
         }
-        let d = f / nb.sum;
+        let d = k.plane / k.sum;
         let normal = n.map(|v| v / l);
         // The support test is made at the foot of q on the surface (q - d n), so that a
         // corner a voxel or two from a well-sampled surface still gets its distance.
-        let foot = [
-            q[0] - d * normal[0],
-            q[1] - d * normal[1],
-            q[2] - d * normal[2],
-        ];
         let at_foot = if d.abs() < 1e-3 * s.h_min as f64 {
-            nb
+            k
         } else {
-            neighborhood(s, foot)
+            let foot = [0, 1, 2].map(|a| q[a] - d * normal[a]);
+            src.gather(foot, 0.0);
+            src.sums(foot)
         };
         Evaluation::where_supported(&self.support, d, normal, &at_foot)
+    }
+}
+
+impl MlsOperator for Imls<'_> {
+    fn evaluate(&self, q: [f64; 3]) -> Option<Evaluation> {
+        self.evaluate_with(&mut ScalarSource::new(self.samples), q)
     }
 }

@@ -2,19 +2,23 @@
 //! support radii, the Gaussian kernel, and the operators behind one trait
 //! ([`MlsOperator`]) and one choice ([`Operator`]).
 
+pub mod block;
 pub mod imls;
 pub mod kernel;
 pub mod operator;
 pub mod rimls;
 pub mod samples;
+pub mod source;
 pub mod surfel;
 pub mod vertex_normals;
 
+pub use block::{KernelSums, SampleBlock};
 pub use imls::Imls;
 pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUTOFF};
 pub use operator::{Operator, OperatorKind, OperatorParams};
 pub use rimls::{Rimls, RimlsFit, RimlsParams};
 pub use samples::{usable_samples, MlsSamples, RadiusClass, CLASS_RATIO};
+pub use source::{BlockSource, KernelSource, ScalarSource};
 pub use surfel::{Surfel, SurfelParams};
 
 /// What an operator says at a point.
@@ -30,16 +34,15 @@ pub struct Evaluation {
 }
 
 impl Evaluation {
-    /// The evaluation of signed distance `d` and normal `normal` when the
-    /// neighbourhood of the foot point, `at_foot`, supports a surface (`support`);
-    /// `None` otherwise.
+    /// The evaluation of signed distance `d` and normal `normal` when the kernel at
+    /// the foot point, `at_foot`, supports a surface (`support`); `None` otherwise.
     pub fn where_supported(
         support: &SupportParams,
         d: f64,
         normal: [f64; 3],
-        at_foot: &Neighborhood,
+        at_foot: &KernelSums,
     ) -> Option<Self> {
-        support.supported(at_foot).then(|| Evaluation {
+        support.supported_by(at_foot).then(|| Evaluation {
             distance: d,
             normal: normal.map(|v| v as f32),
             weight_sum: at_foot.sum as f32,
@@ -81,7 +84,16 @@ impl SupportParams {
 
     /// True when `nb` supports a surface.
     pub fn supported(&self, nb: &Neighborhood) -> bool {
-        nb.coverage >= self.min_weight_sum && nb.nearest <= self.max_nearest && nb.sum > 0.0
+        self.supports(nb.coverage, nb.nearest, nb.sum)
+    }
+
+    /// True when the kernel sums `k` support a surface.
+    pub fn supported_by(&self, k: &KernelSums) -> bool {
+        self.supports(k.coverage, k.nearest, k.sum)
+    }
+
+    fn supports(&self, coverage: f64, nearest: f64, sum: f64) -> bool {
+        coverage >= self.min_weight_sum && nearest <= self.max_nearest && sum > 0.0
     }
 }
 

@@ -3,7 +3,8 @@
 //! plan files all go through [`Operator`] and [`OperatorKind`], so that adding an
 //! operator means adding a variant here (and its own file).
 
-use super::vertex_normals::{field_normal, robust_normal};
+use super::source::KernelSource;
+use super::vertex_normals::field_normal;
 use super::{Evaluation, Imls, MlsOperator, MlsSamples, Rimls, RimlsParams, SupportParams};
 use super::{Surfel, SurfelParams};
 use crate::params::ParamError;
@@ -43,12 +44,14 @@ impl OperatorKind {
     }
 
     /// The farthest (world units) an evaluation at `q` may look from `q` besides its
-    /// kernel: the surfel projection walks up to `max_travel` (its bound); the one-pass
-    /// operators look from the foot point `q - d n` with `|d|` at most the kernel reach
-    /// `kernel` (d is a weighted mean of `(q - x_i) . n_i`). Sizes a tile's halo.
-    pub fn travel(self, max_travel: f64, kernel: f64) -> f64 {
+    /// kernel: the surfel projection walks up to `max_travel` (its bound) and gathers
+    /// its candidates for [`super::surfel::REACH`] radii (at most `h_max`) around the
+    /// iterate; the one-pass operators look from the foot point `q - d n` with `|d|` at
+    /// most the kernel reach `kernel` (d is a weighted mean of `(q - x_i) . n_i`).
+    /// Sizes a tile's halo.
+    pub fn travel(self, max_travel: f64, kernel: f64, h_max: f64) -> f64 {
         match self {
-            OperatorKind::Surfel => max_travel,
+            OperatorKind::Surfel => max_travel + super::surfel::REACH * h_max,
             OperatorKind::Imls | OperatorKind::Rimls => kernel,
         }
     }
@@ -110,15 +113,29 @@ impl<'a> Operator<'a> {
         }
     }
 
-    /// Normal and quality (sum of kernel weights) at a mesh vertex `v` on the surface:
-    /// the MLS vector field `normalize(sum phi_i n_i)`, which is the operator's normal
-    /// on the surface; with `sharp` (an extractor that places vertices on sharp
-    /// features), the robust operator's own normalised gradient, which keeps the two
-    /// sides of an edge apart.
-    pub fn vertex_normal(&self, samples: &MlsSamples, v: [f32; 3], sharp: bool) -> ([f32; 3], f32) {
+    /// The signed distance and normal at `q` with the kernel sums from `src`.
+    pub fn evaluate_with(&self, src: &mut impl KernelSource, q: [f64; 3]) -> Option<Evaluation> {
         match self {
-            Operator::Rimls(r) if sharp => robust_normal(r, samples, v),
-            _ => field_normal(samples, v),
+            Operator::Surfel(o) => o.evaluate_with(src, q),
+            Operator::Imls(o) => o.evaluate_with(src, q),
+            Operator::Rimls(o) => o.evaluate_with(src, q),
+        }
+    }
+
+    /// Normal and quality (sum of kernel weights) at a mesh vertex `v` on the surface,
+    /// the sums from `src`: the MLS vector field `normalize(sum phi_i n_i)`, which is
+    /// the operator's normal on the surface; with `sharp` (an extractor that places
+    /// vertices on sharp features), the robust operator's own normalised gradient,
+    /// which keeps the two sides of an edge apart.
+    pub fn vertex_normal(
+        &self,
+        src: &mut impl KernelSource,
+        v: [f32; 3],
+        sharp: bool,
+    ) -> ([f32; 3], f32) {
+        match self {
+            Operator::Rimls(r) if sharp => r.normal_with(src, v.map(f64::from)),
+            _ => field_normal(src, v),
         }
     }
 }

@@ -31,8 +31,9 @@
 //! The support test is that of [`super::Imls`]: made at the foot `q - f n` of the point
 //! on the surface.
 
-use super::kernel::{candidates, neighborhood_among, Neighborhood};
+use super::kernel::{neighborhood_among, Neighborhood};
 use super::samples::MlsSamples;
+use super::source::{KernelSource, ScalarSource};
 use super::{Evaluation, MlsOperator, SupportParams};
 use crate::params::{check, ParamError};
 
@@ -189,11 +190,13 @@ impl<'a> Rimls<'a> {
     }
 }
 
-impl MlsOperator for Rimls<'_> {
-    fn evaluate(&self, q: [f64; 3]) -> Option<Evaluation> {
+impl Rimls<'_> {
+    /// The signed distance and normal at `q`, the candidates from `src` (the refits run
+    /// over them in `f64`).
+    pub fn evaluate_with(&self, src: &mut impl KernelSource, q: [f64; 3]) -> Option<Evaluation> {
         let s = self.samples;
-        let cand = candidates(s, q, 0.0);
-        let nb = neighborhood_among(s, q, &cand);
+        src.gather(q, 0.0);
+        let nb = neighborhood_among(s, q, src.candidates());
         if nb.sum <= 0.0 {
             return None;
         }
@@ -206,14 +209,41 @@ impl MlsOperator for Rimls<'_> {
         let normal = g.map(|v| v / l);
         let d = fit.value;
         // Support at the foot of q on the surface, as for the one-pass implicit.
-        let foot = [0, 1, 2].map(|a| q[a] - d * normal[a]);
-        let at_foot = if d.abs() < 1e-3 * s.h_min as f64 {
-            nb
+        let foot = if d.abs() < 1e-3 * s.h_min as f64 {
+            q
         } else {
-            let c = candidates(s, foot, 0.0);
-            neighborhood_among(s, foot, &c)
+            [0, 1, 2].map(|a| q[a] - d * normal[a])
         };
+        src.gather(foot, 0.0);
+        let at_foot = src.sums(foot);
         Evaluation::where_supported(&self.support, d, normal, &at_foot)
+    }
+
+    /// The normalised gradient at `v` (zero where the fit is undefined) and the sum of
+    /// the kernel weights there, the candidates from `src`.
+    pub fn normal_with(&self, src: &mut impl KernelSource, q: [f64; 3]) -> ([f32; 3], f32) {
+        src.gather(q, 0.0);
+        let nb = neighborhood_among(self.samples, q, src.candidates());
+        let sum = nb.sum as f32;
+        let normal = match self.fit(q, &nb) {
+            Some(f) => {
+                let g = f.gradient;
+                let l = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+                if l > 0.0 {
+                    g.map(|x| (x / l) as f32)
+                } else {
+                    [0.0; 3]
+                }
+            }
+            None => [0.0; 3],
+        };
+        (normal, sum)
+    }
+}
+
+impl MlsOperator for Rimls<'_> {
+    fn evaluate(&self, q: [f64; 3]) -> Option<Evaluation> {
+        self.evaluate_with(&mut ScalarSource::new(self.samples), q)
     }
 }
 

@@ -19,10 +19,15 @@
 //! zero set is Kolluri's IMLS) is outward by `h^2 / 2R`, `c = 1` (the centroid) inward
 //! by as much, and `c = 1/2` is unbiased. The default is 1/2; a test checks it.
 
-use super::kernel::{candidates, neighborhood_among};
 use super::samples::MlsSamples;
+use super::source::{KernelSource, ScalarSource};
 use super::{Evaluation, MlsOperator, SupportParams};
 use crate::params::{check, ParamError};
+
+/// The candidates of a projection are gathered for every point within this many
+/// (smallest) support radii of where they were gathered, and gathered again when the
+/// iterate moves farther: about one step of a corner next to the surface.
+pub const REACH: f64 = 0.75;
 
 /// Parameters of the surfel projection.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,98 +98,84 @@ impl<'a> Surfel<'a> {
     /// Projects `q` on the surface: `(p*, n*, sum of kernel weights at q)`, `None`
     /// where no sample reaches or where the surface at `p*` has too little support.
     pub fn project(&self, q: [f64; 3]) -> Option<([f64; 3], [f64; 3], f64)> {
+        self.project_with(&mut ScalarSource::new(self.samples), q)
+    }
+
+    /// [`Self::project`] with the kernel sums from `src`.
+    pub fn project_with(
+        &self,
+        src: &mut impl KernelSource,
+        q: [f64; 3],
+    ) -> Option<([f64; 3], [f64; 3], f64)> {
         let s = self.samples;
         let c = self.params.c;
         let tol = self.params.tolerance * s.h_min as f64;
         let mut p = q;
         let mut first_sum = None;
-        // One tree query for all iterations while the point stays within `reach` of
-        // where the candidates were gathered; a new query when it moves farther.
-        let reach = 0.75 * s.h_min as f64;
-        let mut centre = q;
-        let mut cand = candidates(s, centre, reach);
+        // One gathering of candidates for all iterations while the point stays within
+        // `reach` of where they were gathered (the source gathers again when it moves
+        // farther).
+        src.gather(q, REACH * s.h_min as f64);
         for it in 0..=self.params.max_iterations {
             let travelled =
                 ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
             if travelled > self.params.max_travel {
                 return None;
             }
-            let moved = ((p[0] - centre[0]).powi(2)
-                + (p[1] - centre[1]).powi(2)
-                + (p[2] - centre[2]).powi(2))
-            .sqrt();
-            if moved > reach {
-                centre = p;
-                cand = candidates(s, centre, reach);
-            }
-            let nb = neighborhood_among(s, p, &cand);
+            let k = src.sums(p);
             // Iterate wherever some sample reaches; the support test is made where the
             // point lands on the surface (below), so that a corner a voxel or two away
             // from a well-sampled surface still gets its distance.
-            if nb.sum <= 0.0 {
+            if k.sum <= 0.0 {
                 return None;
             }
-            first_sum.get_or_insert(nb.sum);
-            let mut n = [0.0f64; 3];
-            for (&i, &phi) in nb.index.iter().zip(&nb.phi) {
-                let ni = s.normals[i as usize];
-                for a in 0..3 {
-                    n[a] += phi * ni[a] as f64;
-                }
-            }
+            first_sum.get_or_insert(k.sum);
+            let n = k.normal;
             let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
             if l.is_nan() || l <= 0.0 {
                 return None;
             }
-            n = n.map(|v| v / l);
+            let n = n.map(|v| v / l);
+            let landed = |p| {
+                self.support
+                    .supported_by(&k)
+                    .then(|| (p, n, first_sum.unwrap_or(0.0)))
+            };
             if it == self.params.max_iterations {
-                return self
-                    .support
-                    .supported(&nb)
-                    .then(|| (p, n, first_sum.unwrap_or(0.0)));
+                return landed(p);
             }
-            let (mut num, mut den) = (0.0, 0.0);
-            for (&i, &phi) in nb.index.iter().zip(&nb.phi) {
-                let (x, ni) = (s.points[i as usize], s.normals[i as usize]);
-                let d = [p[0] - x[0] as f64, p[1] - x[1] as f64, p[2] - x[2] as f64];
-                let a = d[0] * ni[0] as f64 + d[1] * ni[1] as f64 + d[2] * ni[2] as f64;
-                let b = n[0] * ni[0] as f64 + n[1] * ni[1] as f64 + n[2] * ni[2] as f64;
-                let dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
-                num += phi * ((1.0 - c) * a * b + c * dn);
-                den += phi * ((1.0 - c) * b * b + c);
-            }
+            let (num, den) = src.surfel_step(p, n, c);
             if den.is_nan() || den <= 0.0 {
                 return None;
             }
             let t = -num / den;
             p = [p[0] + t * n[0], p[1] + t * n[1], p[2] + t * n[2]];
             if it == 0 && t.abs() > self.params.far {
-                return self
-                    .support
-                    .supported(&nb)
-                    .then(|| (p, n, first_sum.unwrap_or(0.0)));
+                return landed(p);
             }
             if t.abs() < tol {
                 // Converged: the field's direction at p* is the last n within tolerance,
-                // and p* is within the tolerance of where `nb` was gathered.
-                return self
-                    .support
-                    .supported(&nb)
-                    .then(|| (p, n, first_sum.unwrap_or(0.0)));
+                // and p* is within the tolerance of where the sums were taken.
+                return landed(p);
             }
         }
         None
     }
-}
 
-impl MlsOperator for Surfel<'_> {
-    fn evaluate(&self, q: [f64; 3]) -> Option<Evaluation> {
-        let (p, n, sum) = self.project(q)?;
+    /// The signed distance and normal at `q` with the kernel sums from `src`.
+    pub fn evaluate_with(&self, src: &mut impl KernelSource, q: [f64; 3]) -> Option<Evaluation> {
+        let (p, n, sum) = self.project_with(src, q)?;
         let d = (q[0] - p[0]) * n[0] + (q[1] - p[1]) * n[1] + (q[2] - p[2]) * n[2];
         Some(Evaluation {
             distance: d,
             normal: n.map(|v| v as f32),
             weight_sum: sum as f32,
         })
+    }
+}
+
+impl MlsOperator for Surfel<'_> {
+    fn evaluate(&self, q: [f64; 3]) -> Option<Evaluation> {
+        self.evaluate_with(&mut ScalarSource::new(self.samples), q)
     }
 }

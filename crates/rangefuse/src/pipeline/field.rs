@@ -6,9 +6,10 @@ use std::time::Instant;
 
 use crate::extract::{CornerField, Extractor, ExtractorParams, VertexKey};
 use crate::mesh::TriMesh;
-use crate::mls::{MlsOperator, MlsSamples, Operator, OperatorKind, OperatorParams, SupportParams};
+use crate::mls::{BlockSource, MlsSamples, Operator, OperatorKind, OperatorParams, SupportParams};
 use crate::parallel;
 use crate::progress::Progress;
+use crate::spatial::brick_grid::BRICK;
 
 /// The lattice and the MLS operator: everything that decides the field's value at a
 /// lattice corner besides the samples.
@@ -84,25 +85,23 @@ impl FieldSetup {
         let op = Operator::new(self.operator, samples, self.support, &self.operators);
         let t = Instant::now();
         progress.start("field", corners.len() as u64);
-        let chunk = 4096;
-        let chunks: Vec<usize> = (0..corners.len().div_ceil(chunk)).collect();
-        let values: Vec<Vec<Option<f32>>> = parallel::map_slice(&chunks, |&c| {
-            let part = &corners[c * chunk..((c + 1) * chunk).min(corners.len())];
-            let v = part
-                .iter()
-                .map(|k| {
-                    op.evaluate(lattice_at(origin, voxel, *k))
-                        .map(|e| e.distance as f32)
-                })
-                .collect();
-            progress.advance(part.len() as u64);
-            v
-        });
+        let points: Vec<[f64; 3]> = corners
+            .iter()
+            .map(|k| lattice_at(origin, voxel, *k))
+            .collect();
+        let values = self.by_brick(
+            samples,
+            &points,
+            0.5,
+            |src, q| op.evaluate_with(src, q).map(|e| e.distance as f32),
+            &|n| progress.advance(n as u64),
+        );
         progress.finish();
+        drop(points);
         let mut field = CornerField::new(origin, voxel);
         field.values.reserve(corners.len());
         let mut undefined = 0;
-        for (k, v) in corners.iter().zip(values.into_iter().flatten()) {
+        for (k, v) in corners.iter().zip(values) {
             match v {
                 Some(d) if d.is_finite() => {
                     field.values.insert(*k, d);
@@ -116,7 +115,16 @@ impl FieldSetup {
         // Normals and quality from the field at the vertices: the operator's normal
         // there (the vertices lie on the surface) and the sum of kernel weights.
         let sharp = extractor.sharp();
-        let at = |v: &[f32; 3]| op.vertex_normal(samples, *v, sharp);
+        let at = |vs: &[[f32; 3]]| {
+            let points: Vec<[f64; 3]> = vs.iter().map(|v| v.map(f64::from)).collect();
+            self.by_brick(
+                samples,
+                &points,
+                1.0,
+                |src, q| op.vertex_normal(src, q.map(|x| x as f32), sharp),
+                &|_| {},
+            )
+        };
         let ex = extractor.extract(&field, cells, extractors, &at);
         drop(field);
         Extracted {
@@ -129,6 +137,103 @@ impl FieldSetup {
             flips: ex.counts.flips,
         }
     }
+}
+
+/// Points are evaluated in groups of two lattice steps along each axis (the eight
+/// corners of a cell), four groups along each axis making a brick.
+const GROUP: f64 = 2.0;
+
+/// Groups along each axis of a brick.
+const GROUPS_PER_BRICK: i32 = BRICK / GROUP as i32;
+
+/// How far beyond the kernel's reach a point's evaluation may read samples through its
+/// group ([`BlockSource::set_group`]), world units, for cells of edge `voxel` and
+/// support radii up to `h_max`: the group's half-diagonal for points anywhere in its
+/// cube (`sqrt(3) voxel`), the distance of a point from it (as much again) and one
+/// support radius for the moves of an iterate. Part of a tile's halo.
+pub fn group_reach(voxel: f64, h_max: f64) -> f64 {
+    2.0 * 3f64.sqrt() * voxel + h_max
+}
+
+impl FieldSetup {
+    /// `f` at every point of `points` (world units; `done` told of each brick's count
+    /// when it is evaluated), with the sums from a [`BlockSource`]: the points grouped
+    /// by cubes of [`GROUP`] cells and those by bricks, each brick's samples gathered
+    /// once and each group's selected once. `spread` is how far (in cells, along each
+    /// axis) a point may lie from its group's centre: 0.5 for lattice corners, 1 for
+    /// any point. In parallel over the bricks, the results in the order of `points`
+    /// and the same for any number of threads: which samples a point's sums run over
+    /// depends on its position and the lattice only.
+    fn by_brick<T: Send + Sync + Clone + Default>(
+        &self,
+        samples: &MlsSamples,
+        points: &[[f64; 3]],
+        spread: f64,
+        f: impl Fn(&mut BlockSource<'_>, [f64; 3]) -> T + Sync + Send,
+        done: &(dyn Fn(usize) + Sync),
+    ) -> Vec<T> {
+        let (origin, voxel) = (self.origin, self.voxel);
+        // Group g holds lattice steps 2g and 2g + 1 (and points within half a step).
+        let group_of = |p: &[f64; 3]| {
+            [0, 1, 2].map(|a| ((p[a] - origin[a]) / (GROUP * voxel) + 0.25).floor() as i32)
+        };
+        let mut order: Vec<([i32; 3], u32)> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (group_of(p), i as u32))
+            .collect();
+        let brick_of = |g: &[i32; 3]| g.map(|v| v.div_euclid(GROUPS_PER_BRICK));
+        let key = |g: &[i32; 3]| {
+            let b = brick_of(g);
+            (b[2], b[1], b[0], g[2], g[1], g[0])
+        };
+        parallel::sort_unstable_by(&mut order, |a, b| (key(&a.0), a.1).cmp(&(key(&b.0), b.1)));
+        let runs = runs_by(&order, |a, b| brick_of(&a.0) == brick_of(&b.0));
+        let h_max = samples.h_max as f64;
+        let group_extent = 3f64.sqrt() * spread * voxel + h_max;
+        // Group centres lie within 3 cells of the brick's along each axis.
+        let extent = 3.0 * 3f64.sqrt() * voxel + group_extent;
+        let centre_of = |g: [i32; 3], steps: f64| {
+            [0, 1, 2].map(|a| origin[a] + voxel * (GROUP * g[a] as f64 + steps))
+        };
+        let results: Vec<Vec<T>> = parallel::map_slice(&runs, |r| {
+            let b = brick_of(&order[r.start].0);
+            let mut src = BlockSource::new(samples);
+            src.set_region(centre_of(b.map(|v| v * GROUPS_PER_BRICK), 3.5), extent);
+            let part = &order[r.clone()];
+            let mut vals = Vec::with_capacity(part.len());
+            for g in runs_by(part, |a, b| a.0 == b.0) {
+                src.set_group(centre_of(part[g.start].0, 0.5), group_extent);
+                vals.extend(
+                    part[g]
+                        .iter()
+                        .map(|&(_, i)| f(&mut src, points[i as usize])),
+                );
+            }
+            done(vals.len());
+            vals
+        });
+        let mut out = vec![T::default(); points.len()];
+        for (r, vals) in runs.iter().zip(results) {
+            for (&(_, i), v) in order[r.clone()].iter().zip(vals) {
+                out[i as usize] = v;
+            }
+        }
+        out
+    }
+}
+
+/// The runs of consecutive items of `items` that `same` says belong together.
+fn runs_by<T>(items: &[T], same: impl Fn(&T, &T) -> bool) -> Vec<std::ops::Range<usize>> {
+    let mut runs = Vec::new();
+    let mut start = 0;
+    for i in 1..=items.len() {
+        if i == items.len() || !same(&items[i], &items[start]) {
+            runs.push(start..i);
+            start = i;
+        }
+    }
+    runs
 }
 
 fn lattice_at(origin: [f64; 3], voxel: f64, k: [i32; 3]) -> [f64; 3] {

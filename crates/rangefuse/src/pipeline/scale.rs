@@ -5,7 +5,7 @@
 //! core) derives its lattice from [`Scale`], so that they agree to the bit.
 
 use super::error::ReconstructError;
-use super::field::FieldSetup;
+use super::field::{group_reach, FieldSetup};
 use super::params::{ReconstructParams, VoxelSize};
 use crate::memory::available_memory;
 use crate::mls::{MlsSamples, OperatorKind, OperatorParams, SupportParams, SurfelParams, CUTOFF};
@@ -158,9 +158,9 @@ pub fn tile_halo(
     voxel: f64,
 ) -> f64 {
     let kernel = CUTOFF as f64 * h_max;
-    let travel = operator.travel(max_travel, kernel);
+    let travel = operator.travel(max_travel, kernel, h_max);
     let active = f64::from(dilate + 1) * voxel;
-    (kernel + travel).max(active) + voxel
+    (kernel + travel.max(group_reach(voxel, h_max))).max(active) + voxel
 }
 
 /// Guard before allocating: the surface area is at most #samples x spacing^2 (less
@@ -235,13 +235,17 @@ mod tests {
                 let h_max = h_max_factor * Scale::support_radius(&params, spacing);
                 let s = Scale::new(&params, spacing, h_max, &bounds, 1000).unwrap();
                 let kernel = 3.0 * h_max;
+                // The surfel's iterates gather their candidates 0.75 h around them;
+                // the field's groups of corners read up to group_reach beyond the
+                // kernel.
                 let travel = if operator == OperatorKind::Surfel {
-                    s.max_travel
+                    s.max_travel + 0.75 * h_max
                 } else {
                     kernel
                 };
+                let group = 2.0 * 3f64.sqrt() * s.voxel + h_max;
                 let band = f64::from(s.dilate + 1) * s.voxel;
-                assert_eq!(s.halo, (kernel + travel).max(band) + s.voxel);
+                assert_eq!(s.halo, (kernel + travel.max(group)).max(band) + s.voxel);
                 assert_eq!(s.far, 2.0 * s.voxel);
                 assert_eq!(s.max_travel, s.far + 3.0 * h_max);
             }

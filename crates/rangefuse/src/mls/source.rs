@@ -1,0 +1,276 @@
+//! Where an operator gets its kernel sums from: the one interface between the MLS
+//! operators and the samples, so that each operator's logic (the surfel projection's
+//! iterations, the implicit's foot point, the robust refits) is written once and runs
+//! over either source:
+//!
+//! - [`ScalarSource`]: one k-d tree query per point and `f64` sums over the samples in
+//!   their order ([`super::kernel`]): the reference, used for single evaluations
+//!   ([`super::MlsOperator::evaluate`]) and by the tests;
+//! - [`BlockSource`]: the samples of one brick gathered once ([`SampleBlock`]), each
+//!   point's candidates picked from them, the sums in `f32` lanes: the field stage's.
+//!
+//! An accelerator back end would be a third source (or evaluate a whole brick's
+//! corners against [`BlockSource::block`] at once): the pipeline only hands over a
+//! brick's corners and its samples ([`crate::pipeline::field`]).
+
+use super::block::{KernelScratch, KernelSums, SampleBlock};
+use super::kernel::{candidates, neighborhood_among, Neighborhood};
+use super::samples::MlsSamples;
+
+/// Kernel sums at points, from some layout of the samples.
+pub trait KernelSource {
+    /// The samples.
+    fn samples(&self) -> &MlsSamples;
+    /// Prepares for points within `reach` of `c` (world units), forgetting earlier
+    /// points (an evaluation starts with it).
+    fn gather(&mut self, c: [f64; 3], reach: f64);
+    /// The kernel sums at `p`; when `p` lies farther than the reach of the last
+    /// [`Self::gather`] from where the candidates were gathered, they are gathered
+    /// again around `p` with the same reach.
+    fn sums(&mut self, p: [f64; 3]) -> KernelSums;
+    /// After [`Self::sums`] at `p`: the surfel step's sums along the unit normal `n`
+    /// with tangential weight `c` ([`super::surfel`]).
+    fn surfel_step(&mut self, p: [f64; 3], n: [f64; 3], c: f64) -> (f64, f64);
+    /// The samples whose kernel may reach the points of the last [`Self::gather`], in
+    /// the samples' order (for operators with loops of their own).
+    fn candidates(&self) -> &[u32];
+}
+
+/// The reference source: a tree query per [`KernelSource::gather`], `f64` sums.
+pub struct ScalarSource<'a> {
+    s: &'a MlsSamples,
+    centre: [f64; 3],
+    reach: f64,
+    cand: Vec<u32>,
+    nb: Neighborhood,
+}
+
+impl<'a> ScalarSource<'a> {
+    /// Over `s`.
+    pub fn new(s: &'a MlsSamples) -> Self {
+        ScalarSource {
+            s,
+            centre: [0.0; 3],
+            reach: -1.0,
+            cand: Vec::new(),
+            nb: Neighborhood {
+                index: Vec::new(),
+                phi: Vec::new(),
+                sum: 0.0,
+                coverage: 0.0,
+                nearest: f64::INFINITY,
+            },
+        }
+    }
+}
+
+impl KernelSource for ScalarSource<'_> {
+    fn samples(&self) -> &MlsSamples {
+        self.s
+    }
+
+    fn gather(&mut self, c: [f64; 3], reach: f64) {
+        self.cand = candidates(self.s, c, reach);
+        self.centre = c;
+        self.reach = reach;
+    }
+
+    fn sums(&mut self, p: [f64; 3]) -> KernelSums {
+        if distance(p, self.centre) > self.reach {
+            self.gather(p, self.reach);
+        }
+        let s = self.s;
+        self.nb = neighborhood_among(s, p, &self.cand);
+        let mut n = [0.0f64; 3];
+        let mut plane = 0.0;
+        for (&i, &phi) in self.nb.index.iter().zip(&self.nb.phi) {
+            let (x, ni) = (s.points[i as usize], s.normals[i as usize]);
+            let d = [p[0] - x[0] as f64, p[1] - x[1] as f64, p[2] - x[2] as f64];
+            plane += phi * (d[0] * ni[0] as f64 + d[1] * ni[1] as f64 + d[2] * ni[2] as f64);
+            for a in 0..3 {
+                n[a] += phi * ni[a] as f64;
+            }
+        }
+        KernelSums {
+            sum: self.nb.sum,
+            coverage: self.nb.coverage,
+            nearest: self.nb.nearest,
+            normal: n,
+            plane,
+        }
+    }
+
+    fn surfel_step(&mut self, p: [f64; 3], n: [f64; 3], c: f64) -> (f64, f64) {
+        let s = self.s;
+        let (mut num, mut den) = (0.0, 0.0);
+        for (&i, &phi) in self.nb.index.iter().zip(&self.nb.phi) {
+            let (x, ni) = (s.points[i as usize], s.normals[i as usize]);
+            let d = [p[0] - x[0] as f64, p[1] - x[1] as f64, p[2] - x[2] as f64];
+            let a = d[0] * ni[0] as f64 + d[1] * ni[1] as f64 + d[2] * ni[2] as f64;
+            let b = n[0] * ni[0] as f64 + n[1] * ni[1] as f64 + n[2] * ni[2] as f64;
+            let dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+            num += phi * ((1.0 - c) * a * b + c * dn);
+            den += phi * ((1.0 - c) * b * b + c);
+        }
+        (num, den)
+    }
+
+    fn candidates(&self) -> &[u32] {
+        &self.cand
+    }
+}
+
+/// The field stage's source, in two levels: the samples a region (a brick of the
+/// lattice) can reach, gathered once from the tree ([`Self::set_region`]); among them,
+/// those a group of nearby points (eight corners of a cell) can reach
+/// ([`Self::set_group`]), over which the kernel runs for every point of the group while
+/// the point and its reach stay within the group's extent. A point that wandered
+/// farther (an iterate that moved) gets its own candidates, selected from the region or,
+/// beyond it, gathered from the tree; both ways pick the same samples by the same test
+/// ([`SampleBlock::select`]), and whether a point is served by its group, the region or
+/// the tree depends only on its position and on the lattice, so that the sums are the
+/// same bits wherever the samples within reach are the same.
+pub struct BlockSource<'a> {
+    s: &'a MlsSamples,
+    region: SampleBlock,
+    extent: f64,
+    group: SampleBlock,
+    group_centre: [f64; 3],
+    group_extent: f64,
+    own: SampleBlock,
+    own_centre: [f64; 3],
+    own_reach: f64,
+    spill: SampleBlock,
+    reach: f64,
+    on_group: bool,
+    scratch: KernelScratch,
+    keep: Vec<u32>,
+}
+
+impl<'a> BlockSource<'a> {
+    /// Over `s`, with no region yet.
+    pub fn new(s: &'a MlsSamples) -> Self {
+        BlockSource {
+            s,
+            region: SampleBlock::default(),
+            extent: -1.0,
+            group: SampleBlock::default(),
+            group_centre: [0.0; 3],
+            group_extent: -1.0,
+            own: SampleBlock::default(),
+            own_centre: [0.0; 3],
+            own_reach: -1.0,
+            spill: SampleBlock::default(),
+            reach: 0.0,
+            on_group: false,
+            scratch: KernelScratch::default(),
+            keep: Vec::new(),
+        }
+    }
+
+    /// Gathers the samples whose kernel reaches within `extent` of `centre` (world
+    /// units): the groups to come and their reach should lie there.
+    pub fn set_region(&mut self, centre: [f64; 3], extent: f64) {
+        self.region.gather(self.s, centre, extent);
+        self.extent = extent;
+        self.group_extent = -1.0;
+    }
+
+    /// Selects from the region the samples whose kernel reaches within `extent` of
+    /// `centre` (world units), for the points to come and their reach.
+    pub fn set_group(&mut self, centre: [f64; 3], extent: f64) {
+        let from = if distance(centre, self.region.centre()) + extent <= self.extent {
+            &self.region
+        } else {
+            self.spill.gather(self.s, centre, extent);
+            &self.spill
+        };
+        self.group
+            .select(from, from.relative(centre), extent as f32, &mut self.keep);
+        self.group_centre = centre;
+        self.group_extent = extent;
+    }
+
+    /// The region's samples.
+    pub fn block(&self) -> &SampleBlock {
+        &self.region
+    }
+
+    fn current(&self) -> &SampleBlock {
+        if self.on_group {
+            &self.group
+        } else {
+            &self.own
+        }
+    }
+}
+
+impl BlockSource<'_> {
+    /// Selects the candidates of points within `reach` of `c`: from the region when
+    /// they lie within its extent, gathered from the tree otherwise.
+    fn select_own(&mut self, c: [f64; 3], reach: f64) {
+        let from = if distance(c, self.region.centre()) + reach <= self.extent {
+            &self.region
+        } else {
+            self.spill.gather(self.s, c, reach);
+            &self.spill
+        };
+        self.own
+            .select(from, from.relative(c), reach as f32, &mut self.keep);
+        self.own_centre = c;
+        self.own_reach = reach;
+    }
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+impl KernelSource for BlockSource<'_> {
+    fn samples(&self) -> &MlsSamples {
+        self.s
+    }
+
+    fn gather(&mut self, c: [f64; 3], reach: f64) {
+        self.reach = reach;
+        self.own_reach = -1.0;
+        self.on_group = distance(c, self.group_centre) + reach <= self.group_extent;
+        if !self.on_group {
+            self.select_own(c, reach);
+        }
+    }
+
+    fn sums(&mut self, p: [f64; 3]) -> KernelSums {
+        // The group's candidates serve any point within its extent; a point outside
+        // it uses candidates of its own, selected again when it moves beyond their
+        // reach.
+        self.on_group = distance(p, self.group_centre) <= self.group_extent;
+        if !self.on_group && distance(p, self.own_centre) > self.own_reach {
+            self.select_own(p, self.reach);
+        }
+        let b = if self.on_group {
+            &self.group
+        } else {
+            &self.own
+        };
+        b.kernel(b.relative(p), &mut self.scratch)
+    }
+
+    fn surfel_step(&mut self, p: [f64; 3], n: [f64; 3], c: f64) -> (f64, f64) {
+        let b = if self.on_group {
+            &self.group
+        } else {
+            &self.own
+        };
+        b.surfel_step(
+            b.relative(p),
+            n.map(|v| v as f32),
+            &mut self.scratch,
+            c as f32,
+        )
+    }
+
+    fn candidates(&self) -> &[u32] {
+        self.current().indices()
+    }
+}
