@@ -93,6 +93,24 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         thousands(report.corners),
         thousands(report.undefined_corners)
     )?;
+    let w = report.field_work;
+    let field_seconds = report
+        .stages
+        .iter()
+        .find(|(name, _)| name == "field")
+        .map_or(0.0, |s| s.1);
+    writeln!(
+        out,
+        "field work: {} kernel evaluations in {} sums ({:.1} ns each per thread on {} threads), {} selections testing {}, {} tree queries",
+        thousands(w.kernel_evaluations as usize),
+        thousands(w.sums as usize),
+        field_seconds * 1e9 * rangefuse::parallel::current_threads() as f64
+            / (w.kernel_evaluations.max(1) as f64),
+        rangefuse::parallel::current_threads(),
+        thousands(w.selections as usize),
+        thousands(w.selection_tests as usize),
+        thousands(w.tree_queries as usize)
+    )?;
     if params.adaptive.is_some() {
         writeln!(
             out,

@@ -85,6 +85,11 @@ impl SampleBlock {
         self.len
     }
 
+    /// Number of entries with the padding (what the kernel loops run over).
+    pub fn padded_len(&self) -> usize {
+        self.index.len()
+    }
+
     /// True when the block holds no sample.
     pub fn is_empty(&self) -> bool {
         self.len == 0

@@ -18,7 +18,7 @@ pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUT
 pub use operator::{Operator, OperatorKind, OperatorParams};
 pub use rimls::{Rimls, RimlsFit, RimlsParams};
 pub use samples::{usable_samples, MlsSamples, RadiusClass, CLASS_RATIO};
-pub use source::{BlockSource, KernelSource, ScalarSource};
+pub use source::{BlockSource, FieldWork, KernelSource, ScalarSource};
 pub use surfel::{Surfel, SurfelParams};
 
 /// What an operator says at a point.

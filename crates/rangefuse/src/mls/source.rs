@@ -120,6 +120,36 @@ impl KernelSource for ScalarSource<'_> {
     }
 }
 
+/// The work a [`BlockSource`] did, counted for the benchmarks.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FieldWork {
+    /// k-d tree queries (one per region, and one per point that left its region).
+    pub tree_queries: u64,
+    /// Candidate selections by a linear scan of a block (one per group, and one per
+    /// point that left its group).
+    pub selections: u64,
+    /// Entries those scans tested.
+    pub selection_tests: u64,
+    /// Kernel sums taken (one per point and iteration).
+    pub sums: u64,
+    /// Kernel evaluations `phi_i(p)` of those sums (candidates tested, padding
+    /// included).
+    pub kernel_evaluations: u64,
+}
+
+impl FieldWork {
+    /// The sum of two counts.
+    pub fn add(self, o: FieldWork) -> FieldWork {
+        FieldWork {
+            tree_queries: self.tree_queries + o.tree_queries,
+            selections: self.selections + o.selections,
+            selection_tests: self.selection_tests + o.selection_tests,
+            sums: self.sums + o.sums,
+            kernel_evaluations: self.kernel_evaluations + o.kernel_evaluations,
+        }
+    }
+}
+
 /// The field stage's source, in two levels: the samples a region (a brick of the
 /// lattice) can reach, gathered once from the tree ([`Self::set_region`]); among them,
 /// those a group of nearby points (eight corners of a cell) can reach
@@ -145,6 +175,7 @@ pub struct BlockSource<'a> {
     on_group: bool,
     scratch: KernelScratch,
     keep: Vec<u32>,
+    work: FieldWork,
 }
 
 impl<'a> BlockSource<'a> {
@@ -165,6 +196,7 @@ impl<'a> BlockSource<'a> {
             on_group: false,
             scratch: KernelScratch::default(),
             keep: Vec::new(),
+            work: FieldWork::default(),
         }
     }
 
@@ -172,6 +204,7 @@ impl<'a> BlockSource<'a> {
     /// units): the groups to come and their reach should lie there.
     pub fn set_region(&mut self, centre: [f64; 3], extent: f64) {
         self.region.gather(self.s, centre, extent);
+        self.work.tree_queries += 1;
         self.extent = extent;
         self.group_extent = -1.0;
     }
@@ -183,8 +216,11 @@ impl<'a> BlockSource<'a> {
             &self.region
         } else {
             self.spill.gather(self.s, centre, extent);
+            self.work.tree_queries += 1;
             &self.spill
         };
+        self.work.selections += 1;
+        self.work.selection_tests += from.len() as u64;
         self.group
             .select(from, from.relative(centre), extent as f32, &mut self.keep);
         self.group_centre = centre;
@@ -194,6 +230,11 @@ impl<'a> BlockSource<'a> {
     /// The region's samples.
     pub fn block(&self) -> &SampleBlock {
         &self.region
+    }
+
+    /// The work done so far.
+    pub fn work(&self) -> FieldWork {
+        self.work
     }
 
     fn current(&self) -> &SampleBlock {
@@ -213,8 +254,11 @@ impl BlockSource<'_> {
             &self.region
         } else {
             self.spill.gather(self.s, c, reach);
+            self.work.tree_queries += 1;
             &self.spill
         };
+        self.work.selections += 1;
+        self.work.selection_tests += from.len() as u64;
         self.own
             .select(from, from.relative(c), reach as f32, &mut self.keep);
         self.own_centre = c;
@@ -253,6 +297,8 @@ impl KernelSource for BlockSource<'_> {
         } else {
             &self.own
         };
+        self.work.sums += 1;
+        self.work.kernel_evaluations += b.padded_len() as u64;
         b.kernel(b.relative(p), &mut self.scratch)
     }
 

@@ -6,7 +6,9 @@ use std::time::Instant;
 
 use crate::extract::{CornerField, Extractor, ExtractorParams, VertexKey};
 use crate::mesh::TriMesh;
-use crate::mls::{BlockSource, MlsSamples, Operator, OperatorKind, OperatorParams, SupportParams};
+use crate::mls::{
+    BlockSource, FieldWork, MlsSamples, Operator, OperatorKind, OperatorParams, SupportParams,
+};
 use crate::parallel;
 use crate::progress::Progress;
 use crate::spatial::brick_grid::BRICK;
@@ -37,6 +39,8 @@ pub struct Extracted {
     pub keys: Vec<VertexKey>,
     /// Corners where the surface is undefined.
     pub undefined: usize,
+    /// The work of the field's evaluation (not of the vertex normals).
+    pub work: FieldWork,
     /// Seconds of the field and of the extraction.
     pub seconds: (f64, f64),
     /// Extended Marching Cubes: feature vertices, the last ones of `mesh` (0 with
@@ -89,7 +93,7 @@ impl FieldSetup {
             .iter()
             .map(|k| lattice_at(origin, voxel, *k))
             .collect();
-        let values = self.by_brick(
+        let (values, work) = self.by_brick(
             samples,
             &points,
             0.5,
@@ -124,6 +128,7 @@ impl FieldSetup {
                 |src, q| op.vertex_normal(src, q.map(|x| x as f32), sharp),
                 &|_| {},
             )
+            .0
         };
         let ex = extractor.extract(&field, cells, extractors, &at);
         drop(field);
@@ -131,6 +136,7 @@ impl FieldSetup {
             mesh: ex.mesh,
             keys: ex.keys,
             undefined,
+            work,
             seconds: (t_field, t.elapsed().as_secs_f64()),
             features: ex.counts.features,
             feature_corners: ex.counts.corners,
@@ -163,7 +169,7 @@ impl FieldSetup {
     /// axis) a point may lie from its group's centre: 0.5 for lattice corners, 1 for
     /// any point. In parallel over the bricks, the results in the order of `points`
     /// and the same for any number of threads: which samples a point's sums run over
-    /// depends on its position and the lattice only.
+    /// depends on its position and the lattice only. Also returns the work counted.
     fn by_brick<T: Send + Sync + Clone + Default>(
         &self,
         samples: &MlsSamples,
@@ -171,7 +177,7 @@ impl FieldSetup {
         spread: f64,
         f: impl Fn(&mut BlockSource<'_>, [f64; 3]) -> T + Sync + Send,
         done: &(dyn Fn(usize) + Sync),
-    ) -> Vec<T> {
+    ) -> (Vec<T>, FieldWork) {
         let (origin, voxel) = (self.origin, self.voxel);
         // Group g holds lattice steps 2g and 2g + 1 (and points within half a step).
         let group_of = |p: &[f64; 3]| {
@@ -196,7 +202,7 @@ impl FieldSetup {
         let centre_of = |g: [i32; 3], steps: f64| {
             [0, 1, 2].map(|a| origin[a] + voxel * (GROUP * g[a] as f64 + steps))
         };
-        let results: Vec<Vec<T>> = parallel::map_slice(&runs, |r| {
+        let results: Vec<(Vec<T>, FieldWork)> = parallel::map_slice(&runs, |r| {
             let b = brick_of(&order[r.start].0);
             let mut src = BlockSource::new(samples);
             src.set_region(centre_of(b.map(|v| v * GROUPS_PER_BRICK), 3.5), extent);
@@ -211,15 +217,17 @@ impl FieldSetup {
                 );
             }
             done(vals.len());
-            vals
+            (vals, src.work())
         });
         let mut out = vec![T::default(); points.len()];
-        for (r, vals) in runs.iter().zip(results) {
+        let mut work = FieldWork::default();
+        for (r, (vals, w)) in runs.iter().zip(results) {
+            work = work.add(w);
             for (&(_, i), v) in order[r.clone()].iter().zip(vals) {
                 out[i as usize] = v;
             }
         }
-        out
+        (out, work)
     }
 }
 

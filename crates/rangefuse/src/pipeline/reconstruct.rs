@@ -72,6 +72,7 @@ pub fn reconstruct(
         cells: cells.len(),
         corners: corners.len(),
         undefined_corners: ex.undefined,
+        field_work: ex.work,
         h_max: scale.h_max,
         widened: samples
             .radii

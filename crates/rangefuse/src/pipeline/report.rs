@@ -23,6 +23,8 @@ pub struct ReconstructReport {
     pub corners: usize,
     /// Corners where the surface is undefined.
     pub undefined_corners: usize,
+    /// The field's work: tree queries, selections, kernel sums and evaluations.
+    pub field_work: crate::mls::FieldWork,
     /// Largest support radius used, world units (h without adaptive support).
     pub h_max: f64,
     /// Samples whose radius is larger than h (adaptive support).

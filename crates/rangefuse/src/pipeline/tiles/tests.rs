@@ -26,7 +26,10 @@ fn every_tile_whose_halo_holds_a_point_is_visited() {
     );
     // Kernel 3 h, travel and the candidates' reach around the iterate (0.75 h), one
     // cell of margin.
-    assert!((h - (0.045 + 0.065 + 0.75 * 0.015 + 0.01)).abs() < 1e-12, "{h}");
+    assert!(
+        (h - (0.045 + 0.065 + 0.75 * 0.015 + 0.01)).abs() < 1e-12,
+        "{h}"
+    );
     let plan = TilePlan {
         setup,
         dilate: 1,
