@@ -5,7 +5,7 @@
 use anyhow::Result;
 use clap::ValueEnum;
 use rangefuse::options::OptionError;
-use rangefuse::pipeline::{ReconstructOptions, ReconstructParams};
+use rangefuse::pipeline::ReconstructOptions;
 use rangefuse::register::AlignParams;
 
 use crate::args::{AlignOptions, ParamArgs};
@@ -106,10 +106,4 @@ pub fn align_params(a: &AlignOptions) -> Result<AlignParams> {
     o.set("align", "true")?;
     align_entries(a, &mut o)?;
     Ok(o.build()?.align.unwrap_or_default())
-}
-
-/// The reconstruction's parameters from the flags (without registration), through the
-/// library's builder: its cross-option rules and validation.
-pub fn params(a: &ParamArgs) -> Result<ReconstructParams> {
-    Ok(options(a, false, None)?.build()?.params)
 }

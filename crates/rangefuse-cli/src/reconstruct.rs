@@ -15,7 +15,8 @@ use crate::report::{peak_memory_mib, thousands, Timings};
 
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
-    let built = options(&a.params, a.align, Some(&a.align_options))?.build()?;
+    let options = options(&a.params, a.align, Some(&a.align_options))?;
+    let built = options.build()?;
     let params = built.params;
     if a.align && a.memory_limit.is_some() {
         anyhow::bail!(
@@ -23,7 +24,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         );
     }
     if let Some(limit) = a.memory_limit {
-        return crate::tiles::run_reconstruct(a, params, limit, cli, out, err);
+        return crate::tiles::run_reconstruct(a, options, limit, cli, out, err);
     }
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use rangefuse::pipeline::{
     merge, plan, read_plan, reconstruct_out_of_core, run_tile as library_tile, OutOfCoreParams,
-    PlanSummary, ReconstructParams, TileParams, WorkDir,
+    PlanSummary, ReconstructOptions, TileParams, WorkDir,
 };
 
 use crate::args::{Cli, MergeArgs, PlanArgs, ReconstructArgs, TileArgs};
@@ -28,9 +28,15 @@ fn work_of(plan: &Path) -> WorkDir {
     }
 }
 
-fn ooc_params(params: ReconstructParams, limit: u64, tile_bricks: Option<i32>) -> OutOfCoreParams {
+/// The out-of-core parameters: the reconstruction options as the flags gave them (the
+/// library builds the parameters from them and records them in the plan file).
+fn ooc_params(
+    options: ReconstructOptions,
+    limit: u64,
+    tile_bricks: Option<i32>,
+) -> OutOfCoreParams {
     OutOfCoreParams {
-        reconstruct: params,
+        options,
         tiles: TileParams {
             memory_limit: limit,
             tile_bricks,
@@ -71,7 +77,7 @@ fn print_footer(cli: &Cli, timings: &Timings, err: &mut dyn Write) -> Result<()>
 /// (the given one, kept; or a temporary one, removed at the end).
 pub fn run_reconstruct(
     a: &ReconstructArgs,
-    params: ReconstructParams,
+    options: ReconstructOptions,
     limit: u64,
     cli: &Cli,
     out: &mut dyn Write,
@@ -90,7 +96,7 @@ pub fn run_reconstruct(
         }
     };
     let work = WorkDir::new(&root);
-    let p = ooc_params(params, limit, a.tile_bricks);
+    let p = ooc_params(options, limit, a.tile_bricks);
     let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, &bars);
     if temporary {
         let _ = std::fs::remove_dir_all(&root);
@@ -126,11 +132,11 @@ pub fn run_reconstruct(
     print_footer(cli, &timings, err)
 }
 
-/// `rangefuse plan`, with `params` the reconstruction parameters of `a.params` (mapped
-/// by the caller, so that this module does not depend on `reconstruct`, which calls it).
+/// `rangefuse plan`, with `options` the reconstruction options of `a.params`, mapped
+/// by the caller (as for [`run_reconstruct`]).
 pub fn run_plan(
     a: &PlanArgs,
-    params: ReconstructParams,
+    options: ReconstructOptions,
     cli: &Cli,
     out: &mut dyn Write,
     err: &mut dyn Write,
@@ -139,7 +145,7 @@ pub fn run_plan(
     let work = WorkDir::new(&a.work_dir);
     let s = plan(
         &a.inputs,
-        &ooc_params(params, a.memory_limit, a.tile_bricks),
+        &ooc_params(options, a.memory_limit, a.tile_bricks),
         &work,
         &bars,
     )?;

@@ -237,6 +237,35 @@ fn tiled_commands_reject_bad_input_in_one_line() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("tile 0 is not done"), "{err}");
     assert!(!out_ply.exists());
+    // The plan records the options given; a hand-edited one is the options builder's
+    // error on its line, in the plan file's spelling (the library's names).
+    let plan_file = work.join("plan.txt");
+    let text = std::fs::read_to_string(&plan_file).unwrap();
+    assert!(
+        text.contains(&format!("\noption voxel {VOXEL}\n")),
+        "{text}"
+    );
+    assert!(text.contains("\noption weights all\n"), "{text}");
+    let line = 1 + text
+        .lines()
+        .position(|l| l == "option weights all")
+        .unwrap();
+    std::fs::write(
+        &plan_file,
+        text.replace("option weights all", "option weights most"),
+    )
+    .unwrap();
+    let (code, _, err) = run(&["tile", w, "0", "-q"]);
+    assert_eq!(code, 1);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains(&format!(
+            "plan.txt: line {line}: parameter weights = 'most'"
+        )),
+        "{err}"
+    );
+    assert_eq!(err.matches("'most'").count(), 1, "{err}");
+    std::fs::write(&plan_file, text).unwrap();
     // Adaptive support is refused in the tiled path.
     let (code, _, err) = run(&[
         "reconstruct",

@@ -9,8 +9,8 @@ use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mesh::TriMesh;
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
-    reconstruct, reconstruct_out_of_core, reconstruct_tiled, OutOfCoreParams, ReconstructParams,
-    TileParams, VoxelSize, WorkDir,
+    reconstruct, reconstruct_out_of_core, reconstruct_tiled, OutOfCoreParams, ReconstructOptions,
+    ReconstructParams, TileParams, VoxelSize, WorkDir,
 };
 use rangefuse::{load, LoadOptions, NoProgress};
 
@@ -97,9 +97,13 @@ fn tiled_bunny_is_the_in_core_bunny() {
     let dir = tempfile::tempdir().unwrap();
     let work = WorkDir::new(&dir.path().join("work"));
     let out = dir.path().join("bunny.ply");
-    // The same tiles; a budget that holds each range map (refused otherwise).
+    // The same tiles; a budget that holds each range map (refused otherwise). The
+    // out-of-core path takes options: the in-core voxel in world units (written in
+    // the shortest round-trip form, so the same bits) is the voxel of 2 spacings.
+    let mut options = ReconstructOptions::new();
+    options.set("voxel", &ra.voxel.to_string()).unwrap();
     let ooc = OutOfCoreParams {
-        reconstruct: params.clone(),
+        options,
         tiles: TileParams {
             memory_limit: 64_000_000,
             tile_bricks: Some(rb.tile_bricks),

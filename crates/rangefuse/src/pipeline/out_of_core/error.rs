@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 use crate::io::{LoadError, WriteError};
+use crate::options::OptionError;
 use crate::pipeline::ReconstructError;
 
 /// Why an out-of-core step failed. Messages are one line naming the file.
@@ -18,6 +19,9 @@ pub enum OutOfCoreError {
     /// The parameters or the data do not allow a reconstruction.
     #[error(transparent)]
     Reconstruct(#[from] ReconstructError),
+    /// The reconstruction options do not build into parameters.
+    #[error(transparent)]
+    Options(#[from] OptionError),
     /// An output could not be written.
     #[error(transparent)]
     Write(#[from] WriteError),
@@ -38,6 +42,20 @@ pub enum OutOfCoreError {
         line: usize,
         /// What is wrong.
         message: String,
+    },
+    /// An option line of the plan file that the options builder refuses (an unknown
+    /// option, a bad value, an option without effect with the others): the options
+    /// builder's error, with the line.
+    #[error("{}: line {line}: {error}", path.display())]
+    PlanOption {
+        /// The plan.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// The builder's error, naming the option by its library name, as the plan
+        /// file spells it. In the message, not a `source`: a front end that joins the
+        /// causes would write it twice, and spell it its own way the second time.
+        error: OptionError,
     },
     /// A tile file is truncated or not a tile file.
     #[error("{}: {message}; delete it and run the tile again", path.display())]

@@ -1,16 +1,54 @@
 //! The parameters of an out-of-core run, gathered in one struct because all of them
 //! enter the work folder's fingerprint: a change to any of them makes the plan stale.
+//! The reconstruction's are user options ([`ReconstructOptions`]), because the plan
+//! file records them as such and rebuilds the parameters from them.
 
+use super::OutOfCoreError;
 use crate::normals::NormalParams;
-use crate::pipeline::{ReconstructParams, TileParams};
+use crate::options::{Piece, Setting};
+use crate::pipeline::tiles::ADAPTIVE_REFUSED;
+use crate::pipeline::TileParams;
+use crate::pipeline::{BuiltParams, ReconstructError, ReconstructOptions, ReconstructParams};
+
+/// Why the out-of-core path refuses the registration refinement.
+pub const ALIGN_REFUSED: &[Piece] = &[
+    Piece::Text("the registration refinement ("),
+    Piece::Param(Setting::to("align", "true")),
+    Piece::Text(") needs every range map in memory and is not available in the out-of-core path; refine the poses first and reconstruct the refined alignment with "),
+    Piece::Param(Setting::given("memory_limit")),
+];
 
 /// Everything that decides the result.
 #[derive(Debug, Clone, Default)]
 pub struct OutOfCoreParams {
-    /// Reconstruction parameters (`adaptive` must be `None`).
-    pub reconstruct: ReconstructParams,
+    /// Reconstruction options, by name (`adaptive` and `align` are refused); the
+    /// parameters are built from them ([`Self::reconstruct_params`]).
+    pub options: ReconstructOptions,
     /// Normal estimation, for range maps without normals.
     pub normals: NormalParams,
     /// Tile size and memory budget.
     pub tiles: TileParams,
+}
+
+impl OutOfCoreParams {
+    /// The reconstruction parameters of [`Self::options`], through the options builder
+    /// (its cross-option rules and validation); refuses the options the out-of-core
+    /// path cannot run (registration, adaptive support).
+    pub fn reconstruct_params(&self) -> Result<ReconstructParams, OutOfCoreError> {
+        let built = self.options.build()?;
+        supported(&built)?;
+        Ok(built.params)
+    }
+}
+
+/// Refuses built parameters the out-of-core path cannot run: the registration
+/// refinement and adaptive support, which need every range map at once.
+pub(super) fn supported(built: &BuiltParams) -> Result<(), ReconstructError> {
+    if built.align.is_some() {
+        return Err(ReconstructError::Unsupported(ALIGN_REFUSED));
+    }
+    if built.params.adaptive.is_some() {
+        return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
+    }
+    Ok(())
 }

@@ -27,7 +27,7 @@ use super::{OutOfCoreError, OutOfCoreParams, StoredPlan, WorkDir};
 use crate::io::{origin_for, scan_list, ScanList};
 use crate::mls::usable_samples;
 use crate::pipeline::scale::{refuse_sharp, Scale};
-use crate::pipeline::tiles::{plan_tiles, BrickCounts, ADAPTIVE_REFUSED};
+use crate::pipeline::tiles::{plan_tiles, BrickCounts};
 use crate::pipeline::{ReconstructError, ReconstructParams, TilePlan, WeightUse};
 use crate::progress::Progress;
 use crate::scan::{Aabb, RangeMap};
@@ -63,11 +63,7 @@ pub fn plan(
     work: &WorkDir,
     progress: &dyn Progress,
 ) -> Result<PlanSummary, OutOfCoreError> {
-    let rp = &params.reconstruct;
-    rp.validate().map_err(ReconstructError::from)?;
-    if rp.adaptive.is_some() {
-        return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED).into());
-    }
+    let rp = &params.reconstruct_params()?;
     let fp = fingerprint(inputs, params)?;
     if let Ok(stored) = super::read_plan(work) {
         if stored.fingerprint == fp {
@@ -95,6 +91,7 @@ pub fn plan(
         list: &list,
         origin: scan_origin,
         params,
+        weights: &rp.weight_params,
     };
     let weights = spool_weights(&maps, work, &mut warnings, progress)?;
     let h = Scale::support_radius(rp, weights.spacing);
@@ -105,7 +102,7 @@ pub fn plan(
     timed("filter", t);
 
     let t = Instant::now();
-    let tile_plan = choose_tiles(work, &weights, &filtered, params)?;
+    let tile_plan = choose_tiles(work, &weights, &filtered, rp, params)?;
     timed("plan", t);
 
     let t = Instant::now();
@@ -114,6 +111,7 @@ pub fn plan(
 
     let stored = StoredPlan {
         fingerprint: fp,
+        options: params.options.clone(),
         scan_origin,
         spacing: weights.spacing,
         h,
@@ -164,6 +162,7 @@ struct MapReader<'a> {
     list: &'a ScanList,
     origin: [f64; 3],
     params: &'a OutOfCoreParams,
+    weights: &'a WeightParams,
 }
 
 impl MapReader<'_> {
@@ -172,7 +171,7 @@ impl MapReader<'_> {
     }
 
     fn weight_params(&self) -> &WeightParams {
-        &self.params.reconstruct.weight_params
+        self.weights
     }
 
     /// Range map `i` in the scan set frame, with normals estimated where it has none,
@@ -351,9 +350,9 @@ fn choose_tiles(
     work: &WorkDir,
     set: &SpooledSet,
     kept: &Filtered,
+    rp: &ReconstructParams,
     params: &OutOfCoreParams,
 ) -> Result<TilePlan, OutOfCoreError> {
-    let rp = &params.reconstruct;
     let h_max = kept.h_max as f64;
     refuse_sharp(rp)?;
     let scale = Scale::new(rp, set.spacing, h_max, &kept.bounds, kept.samples as usize)?;

@@ -1,6 +1,9 @@
 //! `plan.txt`, the plan as the tile and merge steps read it: a text file, so that a
 //! person can see what a work folder holds and a step on another machine needs nothing
-//! else. One `key values...` line per field, then one `tile` line per tile; floats are
+//! else. One `option name value` line per reconstruction option set (the options
+//! builder's [`ReconstructOptions::entries`], from which reading rebuilds the
+//! parameters, so that a hand-edited option is checked as any front end's), one
+//! `key values...` line per derived field, then one `tile` line per tile; floats are
 //! written in Rust's shortest round-trip form, so that reading gives back every bit.
 
 use std::collections::HashMap;
@@ -8,16 +11,24 @@ use std::path::Path;
 use std::str::FromStr;
 
 use super::error::io_err;
+use super::params::supported;
 use super::{OutOfCoreError, WorkDir};
 use crate::io::AtomicFile;
 use crate::mls::{OperatorKind, OperatorParams, RimlsParams, SupportParams, SurfelParams};
-use crate::pipeline::{FieldSetup, TilePlan, TileSpec};
+use crate::options::OptionError;
+use crate::pipeline::scale::refuse_sharp;
+use crate::pipeline::{
+    BuiltParams, FieldSetup, ReconstructError, ReconstructOptions, TilePlan, TileSpec,
+};
 
 /// A plan as stored in `plan.txt`.
 #[derive(Debug, Clone)]
 pub struct StoredPlan {
     /// Fingerprint of the inputs and parameters that made it.
     pub fingerprint: u64,
+    /// The reconstruction options that made it (the derived fields below follow from
+    /// them and the data).
+    pub options: ReconstructOptions,
     /// World position of the scan set frame's zero.
     pub scan_origin: [f64; 3],
     /// Median sample spacing, world units.
@@ -36,8 +47,11 @@ pub struct StoredPlan {
     pub plan: TilePlan,
 }
 
+/// The plan file's version: 2 records the reconstruction options.
+const VERSION: &str = "2";
+
 /// The first line of a plan file.
-const FIRST_LINE: &str = "rangefuse-plan 1";
+const FIRST_LINE: &str = "rangefuse-plan 2";
 
 /// The text of `plan.txt` for `s`.
 fn plan_text(s: &StoredPlan) -> String {
@@ -48,6 +62,11 @@ fn plan_text(s: &StoredPlan) -> String {
     let mut lines = vec![
         FIRST_LINE.to_string(),
         format!("fingerprint {:016x}", s.fingerprint),
+    ];
+    for (name, value) in s.options.entries() {
+        lines.push(format!("option {name} {value}"));
+    }
+    lines.extend([
         format!("scan_origin {}", v3(s.scan_origin)),
         format!("spacing {}", s.spacing),
         format!("h {}", s.h),
@@ -75,7 +94,7 @@ fn plan_text(s: &StoredPlan) -> String {
             p.min_quality.map_or("none".to_string(), |q| q.to_string())
         ),
         format!("tiles {}", p.tiles.len()),
-    ];
+    ]);
     for t in &p.tiles {
         lines.push(format!(
             "tile {} {} {} {} {}",
@@ -95,11 +114,12 @@ pub(super) fn write_plan(work: &WorkDir, s: &StoredPlan) -> Result<(), OutOfCore
     Ok(())
 }
 
-/// The lines of a plan file by key: line number (1-based) and values; the `tile`
-/// lines apart, in order.
+/// The lines of a plan file by key: line number (1-based) and values; the `option`
+/// and `tile` lines apart, in order.
 struct Fields<'a> {
     path: &'a Path,
     lines: HashMap<&'a str, (usize, Vec<&'a str>)>,
+    options: Vec<(usize, Vec<&'a str>)>,
     tiles: Vec<TileSpec>,
 }
 
@@ -108,6 +128,7 @@ impl<'a> Fields<'a> {
         let mut f = Fields {
             path,
             lines: HashMap::new(),
+            options: Vec::new(),
             tiles: Vec::new(),
         };
         for (n, l) in text.lines().enumerate() {
@@ -116,17 +137,26 @@ impl<'a> Fields<'a> {
             let rest: Vec<&str> = w.collect();
             if k == "tile" {
                 f.tiles.push(f.tile(n + 1, &rest)?);
+            } else if k == "option" {
+                f.options.push((n + 1, rest));
             } else {
                 f.lines.insert(k, (n + 1, rest));
             }
         }
-        if !f.lines.contains_key("rangefuse-plan") {
-            return Err(f.bad(
+        match f.lines.get("rangefuse-plan") {
+            None => Err(f.bad(
                 1,
                 format!("not a rangefuse plan (first line '{FIRST_LINE}')"),
-            ));
+            )),
+            Some((n, v)) if v[..] != [VERSION] => Err(f.bad(
+                *n,
+                format!(
+                    "a plan of version {}, this version reads '{FIRST_LINE}': make the plan again",
+                    v.join(" ")
+                ),
+            )),
+            Some(_) => Ok(f),
         }
-        Ok(f)
     }
 
     /// The error for line `line` (0 when the whole file is at fault).
@@ -194,6 +224,107 @@ impl<'a> Fields<'a> {
         Ok((n, v[0]))
     }
 
+    /// The error of the options builder for line `line`.
+    fn bad_option(&self, line: usize, error: OptionError) -> OutOfCoreError {
+        OutOfCoreError::PlanOption {
+            path: self.path.to_path_buf(),
+            line,
+            error,
+        }
+    }
+
+    /// The line of option `name` (0 when it is not set: a default is at fault).
+    fn option_line(&self, name: &str) -> usize {
+        self.options
+            .iter()
+            .find(|(_, v)| v.first() == Some(&name))
+            .map_or(0, |(n, _)| *n)
+    }
+
+    /// The `option` lines through the options builder: the options and the parameters
+    /// they build. An unknown option, a bad value or an option twice is an error naming
+    /// its line; a cross-option rule or a range check names the line of the option it
+    /// names; options the out-of-core path does not run (a plan cannot have been made
+    /// with them) name the line of the option refused.
+    fn options(&self) -> Result<(ReconstructOptions, BuiltParams), OutOfCoreError> {
+        let mut o = ReconstructOptions::new();
+        for (n, v) in &self.options {
+            let [name, value] = v[..] else {
+                return Err(self.bad(*n, "option needs a name and a value".into()));
+            };
+            let first = self.option_line(name);
+            if first != *n {
+                let message = format!("option {name} is given on line {first} already");
+                return Err(self.bad(*n, message));
+            }
+            o.set(name, value).map_err(|e| self.bad_option(*n, e))?;
+        }
+        let built = o.build().map_err(|e| {
+            let named = match &e {
+                OptionError::Value { name, .. } => Some(*name),
+                OptionError::Needs { option, .. } | OptionError::Conflicts { option, .. } => {
+                    Some(*option)
+                }
+                OptionError::Param(p) => Some(p.name),
+                _ => None,
+            };
+            self.bad_option(named.map_or(0, |m| self.option_line(m)), e)
+        })?;
+        let refused = |e: ReconstructError, name: &str| {
+            self.bad(
+                self.option_line(name),
+                format!("not an option of a plan: {e}"),
+            )
+        };
+        supported(&built).map_err(|e| {
+            refused(
+                e,
+                if built.align.is_some() {
+                    "align"
+                } else {
+                    "adaptive"
+                },
+            )
+        })?;
+        refuse_sharp(&built.params).map_err(|e| {
+            refused(
+                e,
+                if built.params.operator.tiles() {
+                    "extractor"
+                } else {
+                    "operator"
+                },
+            )
+        })?;
+        Ok((o, built))
+    }
+
+    /// Checks that the derived setup that follows from the options (the operator, the
+    /// quality trim) is what the options rebuild.
+    fn agrees(&self, plan: &TilePlan, built: &BuiltParams) -> Result<(), OutOfCoreError> {
+        let p = &built.params;
+        if plan.setup.operator != p.operator {
+            let (n, _) = self.word("operator")?;
+            let message = format!(
+                "operator {}, but the options give operator {}",
+                plan.setup.operator.name(),
+                p.operator.name()
+            );
+            return Err(self.bad(n, message));
+        }
+        if plan.min_quality != p.min_quality {
+            let (n, _) = self.word("min_quality")?;
+            let q = |q: Option<f32>| q.map_or("none".to_string(), |q| q.to_string());
+            let message = format!(
+                "min_quality {}, but the options give min_quality {}",
+                q(plan.min_quality),
+                q(p.min_quality)
+            );
+            return Err(self.bad(n, message));
+        }
+        Ok(())
+    }
+
     fn fingerprint(&self) -> Result<u64, OutOfCoreError> {
         let (n, fp) = self.word("fingerprint")?;
         u64::from_str_radix(fp, 16).map_err(|_| self.bad(n, "fingerprint: not hex".into()))
@@ -241,20 +372,26 @@ impl<'a> Fields<'a> {
         })
     }
 
-    fn tile_plan(self) -> Result<TilePlan, OutOfCoreError> {
+    /// The tile plan, checked against the parameters the options `built`.
+    fn tile_plan(self, built: &BuiltParams) -> Result<TilePlan, OutOfCoreError> {
         let count: usize = self.one("tiles")?;
         if count != self.tiles.len() {
             let message = format!("{} tile lines for 'tiles {count}'", self.tiles.len());
             return Err(self.bad(0, message));
         }
-        Ok(TilePlan {
+        let plan = TilePlan {
             setup: self.setup()?,
             dilate: self.one("dilate")?,
             tile_bricks: self.one("tile_bricks")?,
             halo: self.one("halo")?,
             estimated_bytes: self.one("estimated_bytes")?,
             min_quality: self.min_quality()?,
+            tiles: Vec::new(),
+        };
+        self.agrees(&plan, built)?;
+        Ok(TilePlan {
             tiles: self.tiles,
+            ..plan
         })
     }
 }
@@ -264,8 +401,10 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
     let path = work.plan();
     let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
     let f = Fields::parse(&path, &text)?;
+    let (options, built) = f.options()?;
     Ok(StoredPlan {
         fingerprint: f.fingerprint()?,
+        options,
         scan_origin: f.v3("scan_origin")?,
         spacing: f.one("spacing")?,
         h: f.one("h")?,
@@ -273,7 +412,7 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
         h_max: f.one("h_max")?,
         samples: f.one("samples")?,
         range_maps: f.one("range_maps")?,
-        plan: f.tile_plan()?,
+        plan: f.tile_plan(&built)?,
     })
 }
 

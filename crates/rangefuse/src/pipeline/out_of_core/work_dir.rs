@@ -60,12 +60,16 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 /// Fingerprint of a run: the inputs (name, size, modification time of every scan) and
-/// every parameter.
+/// every parameter (the reconstruction's as built from the options).
 pub fn fingerprint(inputs: &[PathBuf], params: &OutOfCoreParams) -> Result<u64, OutOfCoreError> {
     let list = scan_list(inputs)?;
+    // The built parameters rather than the options' text, so that options that
+    // build the same parameters (`0.5`, `.5`) are the same run.
     let mut text = format!(
         "{:?}|{:?}|{:?}",
-        params.reconstruct, params.normals, params.tiles
+        params.reconstruct_params()?,
+        params.normals,
+        params.tiles
     );
     for i in 0..list.len() {
         let p = list.path(i);

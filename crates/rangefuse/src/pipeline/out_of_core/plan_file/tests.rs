@@ -1,8 +1,26 @@
 use super::*;
 
+/// Options from `(name, value)` pairs.
+fn options(pairs: &[(&str, &str)]) -> ReconstructOptions {
+    let mut o = ReconstructOptions::new();
+    for (n, v) in pairs {
+        o.set(n, v).unwrap();
+    }
+    o
+}
+
+/// A plan whose options (lines 3 to 7) agree with its setup (the operator, the quality
+/// trim).
 fn stored() -> StoredPlan {
     StoredPlan {
         fingerprint: 0xdead_beef_0123_4567,
+        options: options(&[
+            ("min_quality", "0.25"),
+            ("operator", "imls"),
+            ("weights", "geodesic"),
+            ("smoothing", "2"),
+            ("resolution", "300"),
+        ]),
         scan_origin: [1e6, -2.5, 0.0],
         spacing: 0.000_499_1,
         h: 1.5 * 0.000_499_1,
@@ -69,12 +87,36 @@ fn plan_file_round_trips_every_field() {
     let mut other = s.clone();
     other.h_min = f32::from_bits(other.h_min.to_bits() + 1);
     assert_ne!(format!("{other:?}"), format!("{s:?}"));
-    // The other operator, no quality trim, no tiles.
+    // The options come back in the canonical order.
+    let text = std::fs::read_to_string(work.plan()).unwrap();
+    let lines: Vec<&str> = text.lines().skip(2).take(5).collect();
+    assert_eq!(
+        lines,
+        [
+            "option resolution 300",
+            "option smoothing 2",
+            "option operator imls",
+            "option weights geodesic",
+            "option min_quality 0.25",
+        ]
+    );
+    // The other operator, no quality trim, no tiles; the options of the CLI's defaults.
     s.plan.setup.operator = OperatorKind::Surfel;
     s.plan.min_quality = None;
     s.plan.tiles.clear();
+    s.options = options(&[
+        ("operator", "surfel"),
+        ("weights", "all"),
+        ("extractor", "mc"),
+    ]);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
+    // No option at all: the library's defaults.
+    s.options = ReconstructOptions::new();
+    write_plan(&work, &s).unwrap();
+    let back = read_plan(&work).unwrap();
+    assert_same(&back, &s);
+    assert!(back.options.entries().is_empty());
 }
 
 /// The error reading the plan of `stored()` with `from` replaced by `to`.
@@ -91,29 +133,97 @@ fn damaged(from: &str, to: &str) -> String {
 #[test]
 fn a_damaged_plan_is_one_error_naming_the_line() {
     let e = damaged("voxel 0.", "voxel x0.");
-    assert!(e.contains("plan.txt: line 11: voxel: 'x0.000548"), "{e}");
+    assert!(e.contains("plan.txt: line 16: voxel: 'x0.000548"), "{e}");
     let e = damaged("support ", "support 1 ");
-    assert!(e.contains("line 12: support needs 2 values"), "{e}");
-    let e = damaged("operator imls", "operator rimls");
+    assert!(e.contains("line 17: support needs 2 values"), "{e}");
+    // The setup's operator line, not the option's.
+    let e = damaged("\noperator imls", "\noperator rimls");
     assert!(
-        e.contains("line 13: operator 'rimls': expected surfel or imls"),
+        e.contains("line 18: operator 'rimls': expected surfel or imls"),
         "{e}"
     );
-    let e = damaged("operator imls", "operator apss");
+    let e = damaged("\noperator imls", "\noperator apss");
     assert!(
-        e.contains("line 13: operator 'apss': expected surfel or imls"),
+        e.contains("line 18: operator 'apss': expected surfel or imls"),
         "{e}"
     );
     let e = damaged("tile 2 -3 0 5 0", "tile 2 -3 0 5");
-    assert!(e.contains("line 22: tile needs 5 numbers"), "{e}");
+    assert!(e.contains("line 27: tile needs 5 numbers"), "{e}");
     let e = damaged("tile -1 0 7", "tile -1 z 7");
-    assert!(e.contains("line 21: tile: invalid digit"), "{e}");
+    assert!(e.contains("line 26: tile: invalid digit"), "{e}");
     let e = damaged("fingerprint dead", "fingerprint zead");
     assert!(e.contains("line 2: fingerprint: not hex"), "{e}");
     let e = damaged("h_max ", "hmax ");
     assert!(e.contains("line 0: missing line 'h_max'"), "{e}");
     let e = damaged("tiles 2", "tiles 3");
     assert!(e.contains("line 0: 2 tile lines for 'tiles 3'"), "{e}");
-    let e = damaged("rangefuse-plan 1", "something else");
+    let e = damaged("rangefuse-plan 2", "something else");
     assert!(e.contains("line 1: not a rangefuse plan"), "{e}");
+    let e = damaged("rangefuse-plan 2", "rangefuse-plan 1");
+    assert!(
+        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 2'"),
+        "{e}"
+    );
+}
+
+/// A hand-edited option is refused as the options builder refuses it, on its line.
+#[test]
+fn a_bad_option_line_is_the_builders_error_naming_the_line() {
+    let e = damaged("option weights geodesic", "option weight geodesic");
+    assert!(
+        e.ends_with("plan.txt: line 6: unknown option weight"),
+        "{e}"
+    );
+    assert_eq!(e.lines().count(), 1, "{e}");
+    let e = damaged("option smoothing 2", "option smoothing wide");
+    assert!(
+        e.ends_with("line 4: parameter smoothing = 'wide': expected a number"),
+        "{e}"
+    );
+    let e = damaged("option weights geodesic", "option weights most");
+    assert!(e.contains("line 6: parameter weights = 'most'"), "{e}");
+    let e = damaged("option smoothing 2", "option smoothing -1");
+    assert!(e.contains("line 4: parameter smoothing = -1"), "{e}");
+    // A cross-option rule names the line of the option without effect.
+    let e = damaged("option weights geodesic", "option sigma_r 0.5");
+    assert!(e.ends_with("line 6: sigma_r needs operator=rimls"), "{e}");
+    let e = damaged("option smoothing 2", "option smoothing 2 3");
+    assert!(
+        e.ends_with("line 4: option needs a name and a value"),
+        "{e}"
+    );
+    let e = damaged("option weights geodesic", "option smoothing 3");
+    assert!(
+        e.ends_with("line 6: option smoothing is given on line 4 already"),
+        "{e}"
+    );
+    // Options a plan cannot have been made with.
+    let e = damaged("option weights geodesic", "option adaptive true");
+    assert!(
+        e.contains("line 6: not an option of a plan: adaptive support is not available"),
+        "{e}"
+    );
+    let e = damaged("option operator imls", "option operator rimls");
+    assert!(
+        e.contains("line 5: not an option of a plan: the rimls operator"),
+        "{e}"
+    );
+    let e = damaged("option weights geodesic", "option extractor emc");
+    assert!(e.contains("line 6: not an option of a plan"), "{e}");
+    let e = damaged("option weights geodesic", "option align true");
+    assert!(
+        e.contains("line 6: not an option of a plan: the registration refinement"),
+        "{e}"
+    );
+    // The setup that follows from the options agrees with them.
+    let e = damaged("option operator imls", "option operator surfel");
+    assert!(
+        e.ends_with("line 18: operator imls, but the options give operator surfel"),
+        "{e}"
+    );
+    let e = damaged("option min_quality 0.25", "option min_quality 0.5");
+    assert!(
+        e.ends_with("line 24: min_quality 0.25, but the options give min_quality 0.5"),
+        "{e}"
+    );
 }
