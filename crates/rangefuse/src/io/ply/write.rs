@@ -281,45 +281,29 @@ impl Writer<'_> {
             self.buf.push(b' ');
         }
     }
-    fn f32(&mut self, v: f32) {
+    /// One value: its text in ascii (`{}` prints a float's shortest representation
+    /// that reads back exactly), else its bytes in the encoding's order.
+    fn value<const N: usize>(&mut self, text: impl std::fmt::Display, le: [u8; N], be: [u8; N]) {
         match self.enc {
             Encoding::Ascii => {
                 self.sep();
-                // `{}` prints the shortest representation that reads back exactly.
-                self.buf.extend_from_slice(format!("{v}").as_bytes());
+                self.buf.extend_from_slice(text.to_string().as_bytes());
             }
-            Encoding::BinaryLittleEndian => self.buf.extend_from_slice(&v.to_le_bytes()),
-            Encoding::BinaryBigEndian => self.buf.extend_from_slice(&v.to_be_bytes()),
+            Encoding::BinaryLittleEndian => self.buf.extend_from_slice(&le),
+            Encoding::BinaryBigEndian => self.buf.extend_from_slice(&be),
         }
+    }
+    fn f32(&mut self, v: f32) {
+        self.value(v, v.to_le_bytes(), v.to_be_bytes());
     }
     fn f64(&mut self, v: f64) {
-        match self.enc {
-            Encoding::Ascii => {
-                self.sep();
-                self.buf.extend_from_slice(format!("{v}").as_bytes());
-            }
-            Encoding::BinaryLittleEndian => self.buf.extend_from_slice(&v.to_le_bytes()),
-            Encoding::BinaryBigEndian => self.buf.extend_from_slice(&v.to_be_bytes()),
-        }
+        self.value(v, v.to_le_bytes(), v.to_be_bytes());
     }
     fn i32(&mut self, v: i32) {
-        match self.enc {
-            Encoding::Ascii => {
-                self.sep();
-                self.buf.extend_from_slice(v.to_string().as_bytes());
-            }
-            Encoding::BinaryLittleEndian => self.buf.extend_from_slice(&v.to_le_bytes()),
-            Encoding::BinaryBigEndian => self.buf.extend_from_slice(&v.to_be_bytes()),
-        }
+        self.value(v, v.to_le_bytes(), v.to_be_bytes());
     }
     fn u8(&mut self, v: u8) {
-        match self.enc {
-            Encoding::Ascii => {
-                self.sep();
-                self.buf.extend_from_slice(v.to_string().as_bytes());
-            }
-            _ => self.buf.push(v),
-        }
+        self.value(v, [v], [v]);
     }
     fn end_row(&mut self) {
         if self.enc == Encoding::Ascii {
