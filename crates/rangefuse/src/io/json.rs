@@ -152,35 +152,23 @@ impl From<bool> for Json {
         Json::Bool(b)
     }
 }
-impl From<f64> for Json {
-    fn from(x: f64) -> Self {
-        Json::Number(x)
-    }
+/// `From` a number type: the variant it becomes, through the type it is widened to.
+macro_rules! json_from_number {
+    ($($t:ty => $variant:ident as $wide:ty),* $(,)?) => {
+        $(impl From<$t> for Json {
+            fn from(x: $t) -> Self {
+                Json::$variant(x as $wide)
+            }
+        })*
+    };
 }
-impl From<f32> for Json {
-    fn from(x: f32) -> Self {
-        Json::Number(x as f64)
-    }
-}
-impl From<i64> for Json {
-    fn from(i: i64) -> Self {
-        Json::Int(i)
-    }
-}
-impl From<u64> for Json {
-    fn from(i: u64) -> Self {
-        Json::UInt(i)
-    }
-}
-impl From<usize> for Json {
-    fn from(i: usize) -> Self {
-        Json::Int(i as i64)
-    }
-}
-impl From<u32> for Json {
-    fn from(i: u32) -> Self {
-        Json::Int(i as i64)
-    }
+json_from_number! {
+    f64 => Number as f64,
+    f32 => Number as f64,
+    i64 => Int as i64,
+    u64 => UInt as u64,
+    usize => Int as i64,
+    u32 => Int as i64,
 }
 impl From<&str> for Json {
     fn from(t: &str) -> Self {
