@@ -4,31 +4,37 @@
 
 use super::header::Scalar;
 
-pub(super) fn scalar_le(b: &[u8], s: Scalar) -> f64 {
-    match s {
-        Scalar::I8 => b[0] as i8 as f64,
-        Scalar::U8 => b[0] as f64,
-        Scalar::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
-        Scalar::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
-        Scalar::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-        Scalar::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-        Scalar::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-        Scalar::F64 => f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]),
-    }
+/// A decoder of one scalar of type `s` at the start of `b`, as f64, with the bytes read
+/// by `$from` (`from_le_bytes` or `from_be_bytes`): one body for both byte orders,
+/// each its own function (no branch on the order per value).
+macro_rules! scalar_decoder {
+    ($(#[$doc:meta])* $name:ident, $from:ident) => {
+        $(#[$doc])*
+        pub(super) fn $name(b: &[u8], s: Scalar) -> f64 {
+            match s {
+                Scalar::I8 => b[0] as i8 as f64,
+                Scalar::U8 => b[0] as f64,
+                Scalar::I16 => i16::$from([b[0], b[1]]) as f64,
+                Scalar::U16 => u16::$from([b[0], b[1]]) as f64,
+                Scalar::I32 => i32::$from([b[0], b[1], b[2], b[3]]) as f64,
+                Scalar::U32 => u32::$from([b[0], b[1], b[2], b[3]]) as f64,
+                Scalar::F32 => f32::$from([b[0], b[1], b[2], b[3]]) as f64,
+                Scalar::F64 => f64::$from([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]),
+            }
+        }
+    };
 }
 
-pub(super) fn scalar_be(b: &[u8], s: Scalar) -> f64 {
-    match s {
-        Scalar::I8 => b[0] as i8 as f64,
-        Scalar::U8 => b[0] as f64,
-        Scalar::I16 => i16::from_be_bytes([b[0], b[1]]) as f64,
-        Scalar::U16 => u16::from_be_bytes([b[0], b[1]]) as f64,
-        Scalar::I32 => i32::from_be_bytes([b[0], b[1], b[2], b[3]]) as f64,
-        Scalar::U32 => u32::from_be_bytes([b[0], b[1], b[2], b[3]]) as f64,
-        Scalar::F32 => f32::from_be_bytes([b[0], b[1], b[2], b[3]]) as f64,
-        Scalar::F64 => f64::from_be_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]),
-    }
-}
+scalar_decoder!(
+    /// One little-endian scalar of type `s` at the start of `b`.
+    scalar_le,
+    from_le_bytes
+);
+scalar_decoder!(
+    /// One big-endian scalar of type `s` at the start of `b`.
+    scalar_be,
+    from_be_bytes
+);
 
 pub(super) enum Source<'a> {
     Ascii(Ascii<'a>),
