@@ -7,10 +7,18 @@
 
 use std::num::NonZero;
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use kiddo::{ImmutableKdTree, QueryResultItem, SquaredEuclidean};
 
 use super::neighbor::Neighbor;
 use crate::parallel;
+
+/// A result of a `kiddo` query as a [`Neighbor`].
+fn neighbor<P>(r: QueryResultItem<P, u32, f32>) -> Neighbor {
+    Neighbor {
+        index: r.item,
+        dist2: r.distance,
+    }
+}
 
 /// A static k-d tree over `#P by 3` points (f32, world units relative to the scan set's
 /// origin).
@@ -53,10 +61,7 @@ impl KdTree {
             .nearest_n::<SquaredEuclidean<f32>>(k)
             .execute()
             .into_iter()
-            .map(|r| Neighbor {
-                index: r.item,
-                dist2: r.distance,
-            })
+            .map(neighbor)
             .collect()
     }
 
@@ -68,10 +73,7 @@ impl KdTree {
             .query(q)
             .nearest_one::<SquaredEuclidean<f32>>()
             .execute();
-        Some(Neighbor {
-            index: r.item,
-            dist2: r.distance,
-        })
+        Some(neighbor(r))
     }
 
     /// All indexed points within `radius` of `q` (inclusive), nearest first.
@@ -92,10 +94,7 @@ impl KdTree {
             .unsorted()
             .execute()
             .into_iter()
-            .map(|r| Neighbor {
-                index: r.item,
-                dist2: r.distance,
-            })
+            .map(neighbor)
             .collect()
     }
 
