@@ -26,6 +26,7 @@ use super::point_triangle::closest_point_triangle;
 use super::surface::{faces_center, validate, MeshView, Position, Surface};
 use super::MetricsError;
 use crate::parallel;
+use crate::spatial::bvh_node::{append_subtree, BvhNode as Node};
 
 /// Most triangles in one leaf of the hierarchy.
 pub const LEAF_SIZE: usize = 4;
@@ -40,65 +41,6 @@ pub struct MeshClosest {
     /// Index, in the surface's face array, of a triangle holding `point` (ties go to
     /// the first found).
     pub face: u32,
-}
-
-/// One box of the hierarchy. A leaf (`count > 0`) holds `tris[first..first + count]`;
-/// an inner node (`count == 0`) has its first child right after it in `nodes` and its
-/// second child at `first`. The bounds are f32 offsets from the hierarchy's centre,
-/// rounded outward, so that the stored box contains the exact one (its distance stays
-/// a lower bound, and the search exact) in half the memory of f64 bounds: the search is
-/// bound by memory traffic.
-#[derive(Debug, Clone, Copy)]
-struct Node {
-    lo: [f32; 3],
-    hi: [f32; 3],
-    first: u32,
-    count: u32,
-}
-
-impl Node {
-    /// The node of the exact box `[lo, hi]` (world units) relative to `center`.
-    fn new(lo: [f64; 3], hi: [f64; 3], center: &[f64; 3], first: u32, count: u32) -> Self {
-        let down = |x: f64| {
-            let y = x as f32;
-            if y as f64 > x {
-                y.next_down()
-            } else {
-                y
-            }
-        };
-        let up = |x: f64| {
-            let y = x as f32;
-            if (y as f64) < x {
-                y.next_up()
-            } else {
-                y
-            }
-        };
-        Node {
-            lo: [0, 1, 2].map(|k| down(lo[k] - center[k])),
-            hi: [0, 1, 2].map(|k| up(hi[k] - center[k])),
-            first,
-            count,
-        }
-    }
-
-    /// Squared distance from `q` (relative to the centre) to the box (0 inside).
-    /// Plain comparisons rather than `f64::max`, whose NaN handling costs several
-    /// instructions in the hottest loop (the query is finite, checked by the caller).
-    #[inline]
-    fn distance_squared(&self, q: &[f64; 3]) -> f64 {
-        let mut d2 = 0.0;
-        for k in 0..3 {
-            let below = self.lo[k] as f64 - q[k];
-            let above = q[k] - self.hi[k] as f64;
-            let d = if below > above { below } else { above };
-            if d > 0.0 {
-                d2 += d * d;
-            }
-        }
-        d2
-    }
 }
 
 /// Point-to-surface distance queries over one triangle surface, built once and queried
@@ -368,7 +310,13 @@ fn build(
         }
     }
     if order.len() <= LEAF_SIZE {
-        return vec![Node::new(lo, hi, center, offset as u32, order.len() as u32)];
+        return vec![Node::outward(
+            lo,
+            hi,
+            center,
+            offset as u32,
+            order.len() as u32,
+        )];
     }
     let axis = (0..3)
         .max_by(|&a, &b| (chi[a] - clo[a]).total_cmp(&(chi[b] - clo[b])))
@@ -393,16 +341,9 @@ fn build(
         )
     };
     let mut nodes = Vec::with_capacity(1 + a.len() + b.len());
-    nodes.push(Node::new(lo, hi, center, (1 + a.len()) as u32, 0));
-    for sub in [a, b] {
-        let base = nodes.len() as u32;
-        nodes.extend(sub.into_iter().map(|mut n| {
-            if n.count == 0 {
-                n.first += base;
-            }
-            n
-        }));
-    }
+    nodes.push(Node::outward(lo, hi, center, (1 + a.len()) as u32, 0));
+    append_subtree(&mut nodes, a);
+    append_subtree(&mut nodes, b);
     nodes
 }
 

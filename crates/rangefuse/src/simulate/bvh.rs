@@ -23,6 +23,7 @@ use crate::linalg::{cross, cross32, dot, dot32};
 use crate::metrics::surface::{faces_center, validate, Surface};
 use crate::metrics::MetricsError;
 use crate::parallel;
+use crate::spatial::bvh_node::{append_subtree as append, BvhNode as Node};
 
 /// Most triangles in one leaf.
 pub const MAX_LEAF: usize = 8;
@@ -53,16 +54,6 @@ pub struct RayHit {
     pub face: u32,
     /// The triangle's unit normal (`(b - a) x (c - a)`, normalised), world frame.
     pub normal: [f64; 3],
-}
-
-/// One box. A leaf (`count > 0`) holds `tris[first..first + count]`; an inner node has
-/// its first child right after it and its second child at `first`.
-#[derive(Debug, Clone, Copy)]
-struct Node {
-    lo: [f32; 3],
-    hi: [f32; 3],
-    first: u32,
-    count: u32,
 }
 
 /// A triangle ready for the Moller-Trumbore test: corner `a` and the edges `b - a`,
@@ -383,17 +374,6 @@ fn build(prims: &[Prim], order: &mut [u32], offset: usize, depth: usize) -> Vec<
     append(&mut nodes, a);
     append(&mut nodes, b);
     nodes
-}
-
-/// Appends a subtree built with local node indices, shifting its inner links.
-fn append(nodes: &mut Vec<Node>, sub: Vec<Node>) {
-    let base = nodes.len() as u32;
-    nodes.extend(sub.into_iter().map(|mut n| {
-        if n.count == 0 {
-            n.first += base;
-        }
-        n
-    }));
 }
 
 enum Split {
