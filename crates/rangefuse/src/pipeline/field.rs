@@ -97,6 +97,7 @@ impl FieldSetup {
             samples,
             &points,
             0.5,
+            1.0,
             |src, q| op.evaluate_with(src, q).map(|e| e.distance as f32),
             &|n| progress.advance(n as u64),
         );
@@ -125,6 +126,7 @@ impl FieldSetup {
                 samples,
                 &points,
                 1.0,
+                0.0,
                 |src, q| op.vertex_normal(src, q.map(|x| x as f32), sharp),
                 &|_| {},
             )
@@ -167,7 +169,11 @@ impl FieldSetup {
     /// by cubes of [`GROUP`] cells and those by bricks, each brick's samples gathered
     /// once and each group's selected once. `spread` is how far (in cells, along each
     /// axis) a point may lie from its group's centre: 0.5 for lattice corners, 1 for
-    /// any point. In parallel over the bricks, the results in the order of `points`
+    /// any point; `moves` how many support radii its evaluation may move it (1 for
+    /// the surfel iterates and the foot points, 0 for a vertex normal) while its
+    /// group's candidates still serve it: with less, many more iterates need
+    /// candidates of their own (measured on the bunny: half a radius selects 6.7
+    /// times as often and is slower). In parallel over the bricks, the results in the order of `points`
     /// and the same for any number of threads: which samples a point's sums run over
     /// depends on its position and the lattice only. Also returns the work counted.
     fn by_brick<T: Send + Sync + Clone + Default>(
@@ -175,6 +181,7 @@ impl FieldSetup {
         samples: &MlsSamples,
         points: &[[f64; 3]],
         spread: f64,
+        moves: f64,
         f: impl Fn(&mut BlockSource<'_>, [f64; 3]) -> T + Sync + Send,
         done: &(dyn Fn(usize) + Sync),
     ) -> (Vec<T>, FieldWork) {
@@ -183,33 +190,37 @@ impl FieldSetup {
         let group_of = |p: &[f64; 3]| {
             [0, 1, 2].map(|a| ((p[a] - origin[a]) / (GROUP * voxel) + 0.25).floor() as i32)
         };
-        let mut order: Vec<([i32; 3], u32)> = points
+        let brick_of = |g: &[i32; 3]| g.map(|v| v.div_euclid(GROUPS_PER_BRICK));
+        // Sorted by brick, then group, then position in `points`.
+        let mut order: Vec<((i32, i32, i32, i32, i32, i32), u32)> = points
             .iter()
             .enumerate()
-            .map(|(i, p)| (group_of(p), i as u32))
+            .map(|(i, p)| {
+                let g = group_of(p);
+                let b = brick_of(&g);
+                ((b[2], b[1], b[0], g[2], g[1], g[0]), i as u32)
+            })
             .collect();
-        let brick_of = |g: &[i32; 3]| g.map(|v| v.div_euclid(GROUPS_PER_BRICK));
-        let key = |g: &[i32; 3]| {
-            let b = brick_of(g);
-            (b[2], b[1], b[0], g[2], g[1], g[0])
-        };
-        parallel::sort_unstable_by(&mut order, |a, b| (key(&a.0), a.1).cmp(&(key(&b.0), b.1)));
-        let runs = runs_by(&order, |a, b| brick_of(&a.0) == brick_of(&b.0));
+        parallel::sort_unstable(&mut order);
+        let group = |e: &((i32, i32, i32, i32, i32, i32), u32)| [e.0 .5, e.0 .4, e.0 .3];
+        let brick = |e: &((i32, i32, i32, i32, i32, i32), u32)| [e.0 .2, e.0 .1, e.0 .0];
+        let runs = runs_by(&order, |a, b| brick(a) == brick(b));
         let h_max = samples.h_max as f64;
-        let group_extent = 3f64.sqrt() * spread * voxel + h_max;
-        // Group centres lie within 3 cells of the brick's along each axis.
-        let extent = 3.0 * 3f64.sqrt() * voxel + group_extent;
+        let group_extent = 3f64.sqrt() * spread * voxel + moves * h_max;
+        // Group centres lie within 3 cells of the brick's along each axis; one more
+        // support radius for the iterates that leave their group.
+        let extent = 3.0 * 3f64.sqrt() * voxel + group_extent + h_max;
         let centre_of = |g: [i32; 3], steps: f64| {
             [0, 1, 2].map(|a| origin[a] + voxel * (GROUP * g[a] as f64 + steps))
         };
         let results: Vec<(Vec<T>, FieldWork)> = parallel::map_slice(&runs, |r| {
-            let b = brick_of(&order[r.start].0);
+            let b = brick(&order[r.start]);
             let mut src = BlockSource::new(samples);
             src.set_region(centre_of(b.map(|v| v * GROUPS_PER_BRICK), 3.5), extent);
             let part = &order[r.clone()];
             let mut vals = Vec::with_capacity(part.len());
             for g in runs_by(part, |a, b| a.0 == b.0) {
-                src.set_group(centre_of(part[g.start].0, 0.5), group_extent);
+                src.set_group(centre_of(group(&part[g.start]), 0.5), group_extent);
                 vals.extend(
                     part[g]
                         .iter()

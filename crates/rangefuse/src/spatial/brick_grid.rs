@@ -155,6 +155,46 @@ impl BrickGrid {
 
 /// The corners of `cells` (`#C by 3`), each once, sorted by (z, y, x).
 pub fn corners_of_cells(cells: &[[i32; 3]]) -> Vec<[i32; 3]> {
+    if cells.is_empty() {
+        return Vec::new();
+    }
+    // Sorted as one integer key per corner, in parallel: the corners packed
+    // (z, y, x) into 64 bits above the smallest coordinate of each axis, which keeps
+    // their (z, y, x) order.
+    let lo = [0, 1, 2].map(|a| cells.iter().map(|c| c[a]).min().unwrap_or(0));
+    let hi = [0, 1, 2].map(|a| i64::from(cells.iter().map(|c| c[a]).max().unwrap_or(0)) + 1);
+    let bits = |a: usize| 64 - ((hi[a] - i64::from(lo[a])) as u64).leading_zeros();
+    let (bx, by) = (bits(0), bits(1));
+    if bx + by + bits(2) > 64 {
+        return corners_by_tuple(cells);
+    }
+    let mut keys: Vec<u64> = Vec::with_capacity(cells.len() * 8);
+    for cell in cells {
+        let base = [0, 1, 2].map(|a| (i64::from(cell[a]) - i64::from(lo[a])) as u64);
+        for k in 0..8u64 {
+            let x = base[0] + (k & 1);
+            let y = base[1] + ((k >> 1) & 1);
+            let z = base[2] + ((k >> 2) & 1);
+            keys.push((z << (bx + by)) | (y << bx) | x);
+        }
+    }
+    crate::parallel::sort_unstable(&mut keys);
+    keys.dedup();
+    let (mx, my) = ((1u64 << bx) - 1, (1u64 << by) - 1);
+    keys.into_iter()
+        .map(|k| {
+            [
+                ((k & mx) as i64 + i64::from(lo[0])) as i32,
+                (((k >> bx) & my) as i64 + i64::from(lo[1])) as i32,
+                ((k >> (bx + by)) as i64 + i64::from(lo[2])) as i32,
+            ]
+        })
+        .collect()
+}
+
+/// [`corners_of_cells`] by sorting the coordinates themselves (lattices too wide for
+/// one 64-bit key).
+fn corners_by_tuple(cells: &[[i32; 3]]) -> Vec<[i32; 3]> {
     let mut c: Vec<[i32; 3]> = Vec::with_capacity(cells.len() * 2);
     for cell in cells {
         for k in 0..8 {
@@ -173,6 +213,16 @@ pub fn corners_of_cells(cells: &[[i32; 3]]) -> Vec<[i32; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn packed_and_tuple_corners_agree() {
+        let cells: Vec<[i32; 3]> = (0..500)
+            .map(|i: i32| [(i * 37) % 23 - 5, (i * 11) % 17 - 9, (i * 7) % 13])
+            .collect();
+        assert_eq!(corners_of_cells(&cells), corners_by_tuple(&cells));
+        let wide = [[-2_000_000_000, 0, 5], [2_000_000_000, 3, -1_000_000_000]];
+        assert_eq!(corners_of_cells(&wide), corners_by_tuple(&wide));
+    }
 
     #[test]
     fn bricks_cells_and_shared_corners() {
