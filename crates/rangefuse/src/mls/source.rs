@@ -212,17 +212,7 @@ impl<'a> BlockSource<'a> {
     /// Selects from the region the samples whose kernel reaches within `extent` of
     /// `centre` (world units), for the points to come and their reach.
     pub fn set_group(&mut self, centre: [f64; 3], extent: f64) {
-        let from = if distance(centre, self.region.centre()) + extent <= self.extent {
-            &self.region
-        } else {
-            self.spill.gather(self.s, centre, extent);
-            self.work.tree_queries += 1;
-            &self.spill
-        };
-        self.work.selections += 1;
-        self.work.selection_tests += from.len() as u64;
-        self.group
-            .select(from, from.relative(centre), extent as f32, &mut self.keep);
+        self.select_into(Level::Group, centre, extent);
         self.group_centre = centre;
         self.group_extent = extent;
     }
@@ -246,10 +236,17 @@ impl<'a> BlockSource<'a> {
     }
 }
 
+/// Which list a selection fills.
+#[derive(Clone, Copy)]
+enum Level {
+    Group,
+    Own,
+}
+
 impl BlockSource<'_> {
-    /// Selects the candidates of points within `reach` of `c`: from the region when
-    /// they lie within its extent, gathered from the tree otherwise.
-    fn select_own(&mut self, c: [f64; 3], reach: f64) {
+    /// Selects into `level` the candidates of points within `reach` of `c`: from the
+    /// region when they lie within its extent, gathered from the tree otherwise.
+    fn select_into(&mut self, level: Level, c: [f64; 3], reach: f64) {
         let from = if distance(c, self.region.centre()) + reach <= self.extent {
             &self.region
         } else {
@@ -259,8 +256,16 @@ impl BlockSource<'_> {
         };
         self.work.selections += 1;
         self.work.selection_tests += from.len() as u64;
-        self.own
-            .select(from, from.relative(c), reach as f32, &mut self.keep);
+        let to = match level {
+            Level::Group => &mut self.group,
+            Level::Own => &mut self.own,
+        };
+        to.select(from, from.relative(c), reach as f32, &mut self.keep);
+    }
+
+    /// Selects the candidates of the point `c` itself and of points within `reach`.
+    fn select_own(&mut self, c: [f64; 3], reach: f64) {
+        self.select_into(Level::Own, c, reach);
         self.own_centre = c;
         self.own_reach = reach;
     }
