@@ -41,6 +41,12 @@ pub fn sort_unstable_by<T: Send>(v: &mut [T], cmp: impl Fn(&T, &T) -> std::cmp::
     v.par_sort_unstable_by(cmp);
 }
 
+/// Sorts `v` in parallel by `key`, keeping the order of equal keys (stable: the result
+/// does not depend on the number of threads).
+pub fn sort_by_key<T: Send, K: Ord>(v: &mut [T], key: impl Fn(&T) -> K + Sync) {
+    v.par_sort_by_key(key);
+}
+
 /// `(0..n).map(f)` evaluated in parallel, results in index order.
 pub fn map_indexed<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
     (0..n).into_par_iter().map(f).collect()

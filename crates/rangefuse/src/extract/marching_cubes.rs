@@ -113,7 +113,7 @@ pub fn marching_cubes(field: &CornerField, cells: &[[i32; 3]]) -> TriMesh {
 /// [`crate::pipeline::tiles`]).
 pub fn marching_cubes_keyed(field: &CornerField, cells: &[[i32; 3]]) -> (TriMesh, Vec<VertexKey>) {
     let mut cells = cells.to_vec();
-    cells.sort_unstable();
+    parallel::sort_unstable(&mut cells);
     cells.dedup();
     let runs: Vec<&[[i32; 3]]> = cells.chunks(CELLS_PER_TASK).collect();
     let parts = parallel::map_slice(&runs, |run| Part::extract(field, run));
@@ -124,7 +124,7 @@ pub fn marching_cubes_keyed(field: &CornerField, cells: &[[i32; 3]]) -> (TriMesh
         .iter()
         .flat_map(|p| p.vertices.iter().copied())
         .collect();
-    vertices.sort_by_key(|v| v.0);
+    parallel::sort_by_key(&mut vertices, |v| v.0);
     vertices.dedup_by_key(|v| v.0);
     let faces = parallel::map_slice(&parts, |p| p.faces_in(&vertices)).concat();
     let keys = vertices.iter().map(|v| v.0).collect();
