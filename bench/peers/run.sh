@@ -23,16 +23,8 @@ for tool in cargo python3 /usr/bin/time; do
   fi
 done
 
-venv=bench/.venv-peers
-if [ ! -x "$venv/bin/python" ]; then
-  python3 -m venv "$venv"
-fi
-pip="$venv/bin/python -m pip --disable-pip-version-check -q"
-$pip install "pymeshlab>=2023.12" "open3d>=0.18" scipy numpy "maturin>=1.9,<2"
-if ! "$venv/bin/python" -c "import rangefuse" 2>/dev/null || [ -n "${RANGEFUSE_PEERS_REINSTALL:-}" ]; then
-  echo "building the rangefuse Python package into $venv ..." >&2
-  $pip install --force-reinstall --no-deps .
-fi
+# The virtualenv bench/.venv-peers (shared with bench/speed.sh).
+source bench/peers/venv.sh "pymeshlab>=2023.12" "open3d>=0.18" scipy numpy
 
 if ! command -v pcl_mls_smoothing >/dev/null 2>&1; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
