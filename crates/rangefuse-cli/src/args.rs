@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use clap::builder::{PossibleValue, PossibleValuesParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// rangefuse: one triangle mesh from the aligned range maps of a 3D scanning campaign.
@@ -384,16 +385,14 @@ pub struct CompareArgs {
     pub distances: Option<PathBuf>,
 }
 
-/// MLS operator.
-#[derive(Debug, Clone, Copy, ValueEnum)]
-pub enum OperatorArg {
-    /// Surfel projection (Amenta and Kil 2004), as in the paper.
-    Surfel,
-    /// One-pass implicit MLS (Kolluri 2005): faster, sits outward on curved parts.
-    Imls,
-    /// Robust implicit MLS (Oztireli, Guennebaud, Gross 2009): keeps sharp edges
-    /// (in-core only).
-    Rimls,
+/// The MLS operators' names, each with its summary: the choices of `--operator` come
+/// from the core's list ([`rangefuse::mls::OperatorKind::ALL`]), so that a new operator
+/// needs no change here.
+fn operator_names() -> PossibleValuesParser {
+    PossibleValuesParser::new(
+        rangefuse::mls::OperatorKind::ALL
+            .map(|k| PossibleValue::new(k.name()).help(k.summary())),
+    )
 }
 
 /// Surface extraction.
@@ -558,8 +557,8 @@ pub struct ParamArgs {
     #[arg(long)]
     pub smoothing: Option<f64>,
     /// MLS operator.
-    #[arg(long, value_enum, default_value = "surfel")]
-    pub operator: OperatorArg,
+    #[arg(long, default_value = "surfel", value_parser = operator_names())]
+    pub operator: String,
     /// Which per-sample weights the kernel uses.
     #[arg(long, value_enum, default_value = "all")]
     pub weights: WeightUseArg,

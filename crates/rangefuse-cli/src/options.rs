@@ -23,7 +23,7 @@ pub fn options(
         ("voxel", a.voxel.map(|v| v.to_string())),
         ("resolution", a.resolution.map(|v| v.to_string())),
         ("smoothing", a.smoothing.map(|v| v.to_string())),
-        ("operator", Some(word(&a.operator))),
+        ("operator", Some(a.operator.clone())),
         ("weights", Some(word(&a.weights))),
         ("min_quality", a.min_quality.map(|v| v.to_string())),
         ("support", a.support.map(|v| v.to_string())),

@@ -38,6 +38,19 @@ impl OperatorKind {
         }
     }
 
+    /// One line on what the operator is, for the command line's help.
+    pub fn summary(self) -> &'static str {
+        match self {
+            OperatorKind::Surfel => "Surfel projection (Amenta and Kil 2004), as in the paper",
+            OperatorKind::Imls => {
+                "One-pass implicit MLS (Kolluri 2005): faster, sits outward on curved parts"
+            }
+            OperatorKind::Rimls => {
+                "Robust implicit MLS (Oztireli, Guennebaud, Gross 2009): keeps sharp edges (in-core only)"
+            }
+        }
+    }
+
     /// The kind called `name` ([`Self::name`]).
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == name)
