@@ -390,8 +390,7 @@ pub struct CompareArgs {
 /// needs no change here.
 fn operator_names() -> PossibleValuesParser {
     PossibleValuesParser::new(
-        rangefuse::mls::OperatorKind::ALL
-            .map(|k| PossibleValue::new(k.name()).help(k.summary())),
+        rangefuse::mls::OperatorKind::ALL.map(|k| PossibleValue::new(k.name()).help(k.summary())),
     )
 }
 

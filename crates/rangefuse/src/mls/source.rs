@@ -325,3 +325,104 @@ impl KernelSource for BlockSource<'_> {
         self.current().indices()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mls::{
+        MlsOperator, Operator, OperatorKind, OperatorParams, SupportParams, SurfelParams,
+    };
+
+    /// A sphere of radius 1 sampled by a Fibonacci lattice, radius h.
+    fn sphere(count: usize, h: f32) -> MlsSamples {
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let pts: Vec<[f32; 3]> = (0..count)
+            .map(|i| {
+                let y = 1.0 - 2.0 * (i as f64 + 0.5) / count as f64;
+                let r = (1.0 - y * y).sqrt();
+                let t = golden * i as f64;
+                [(r * t.cos()) as f32, y as f32, (r * t.sin()) as f32]
+            })
+            .collect();
+        let w: Vec<f32> = (0..count)
+            .map(|i| 0.4 + 0.6 * ((i % 7) as f32 / 6.0))
+            .collect();
+        MlsSamples::new(&pts, &pts, &w, &vec![h; count])
+    }
+
+    /// The block source's evaluations are the scalar reference's to within the f32
+    /// arithmetic (the same for the robust operator), for every operator and wherever its candidates come from: the group,
+    /// the region, or the tree (a region set far away).
+    #[test]
+    fn block_evaluations_are_the_references() {
+        let h = 0.06f32;
+        let m = sphere(20000, h);
+        let s = (4.0 * std::f64::consts::PI / 20000.0).sqrt();
+        let support = SupportParams::for_spacing(s, h as f64, 0.2);
+        let params = OperatorParams {
+            surfel: SurfelParams {
+                far: 0.05,
+                max_travel: 0.05 + 3.0 * h as f64,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let centre = [0.3f64, 0.5, 0.8];
+        let l = (centre[0] * centre[0] + centre[1] * centre[1] + centre[2] * centre[2]).sqrt();
+        let on = centre.map(|v| v / l);
+        for kind in OperatorKind::ALL {
+            let op = Operator::new(kind, &m, support, &params);
+            for far_region in [false, true] {
+                let mut src = BlockSource::new(&m);
+                let region = if far_region { [5.0, 5.0, 5.0] } else { on };
+                src.set_region(region, 0.2);
+                src.set_group(on, 0.05);
+                let (mut defined, mut worst) = (0, 0.0f64);
+                for i in 0..60 {
+                    let t = i as f64 / 60.0;
+                    let off = [0.03 * (7.0 * t).sin(), 0.03 * (5.0 * t).cos(), 0.02 * t];
+                    let r = 1.0 + 0.08 * (t - 0.5);
+                    let q = [0, 1, 2].map(|a| on[a] * r + off[a]);
+                    let want = op.evaluate(q);
+                    let got = op.evaluate_with(&mut src, q);
+                    match (want, got) {
+                        (Some(a), Some(b)) => {
+                            defined += 1;
+                            worst = worst.max((a.distance - b.distance).abs());
+                            assert!((a.normal[0] - b.normal[0]).abs() < 1e-4);
+                        }
+                        (None, None) => {}
+                        _ => panic!("{kind:?} at {q:?}: {want:?} against {got:?}"),
+                    }
+                }
+                assert!(defined > 50, "{kind:?}: {defined} defined");
+                println!(
+                    "{kind:?} far region {far_region}: {defined} defined, worst {:.2e} h, {:?}",
+                    worst / h as f64,
+                    src.work()
+                );
+                // Measured: about 1e-7 h for the f32 sums; the robust refits run in f64
+                // over the same samples, so they agree exactly.
+                if kind == OperatorKind::Rimls {
+                    assert_eq!(worst, 0.0);
+                } else {
+                    assert!(worst < 5e-7 * h as f64, "{kind:?}: {worst}");
+                }
+                let w = src.work();
+                assert!(w.sums > 0 && w.kernel_evaluations >= w.sums);
+                if far_region {
+                    assert!(w.tree_queries > 1, "the group came from the tree");
+                }
+            }
+            // Vertex normals.
+            let mut src = BlockSource::new(&m);
+            src.set_region(on, 0.2);
+            src.set_group(on, 0.05);
+            let v = on.map(|x| x as f32);
+            let (a, sa) = op.vertex_normal(&mut ScalarSource::new(&m), v, true);
+            let (b, sb) = op.vertex_normal(&mut src, v, true);
+            assert!((a[0] - b[0]).abs() < 1e-5 && (a[2] - b[2]).abs() < 1e-5);
+            assert!((sa - sb).abs() < 1e-4 * sa);
+        }
+    }
+}
