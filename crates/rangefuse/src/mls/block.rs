@@ -156,7 +156,7 @@ impl SampleBlock {
 
     fn pad(&mut self) {
         self.len = self.index.len();
-        while self.index.len() % LANES != 0 {
+        while !self.index.len().is_multiple_of(LANES) {
             self.push([0.0; 3], [0.0; 3], 0.0, 0.0, 0.0, -1.0, u32::MAX);
         }
     }
@@ -413,7 +413,7 @@ pub fn exp_neg(x: f32) -> f32 {
         (((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
             + 1.666_666_5e-1)
             * r
-            + 5.000_000_1e-1)
+            + 0.5)
             * r2
             + r
             + 1.0;
@@ -466,7 +466,7 @@ mod tests {
             near.select(&block, block.relative(q), 0.0, &mut Vec::new());
             let k = near.kernel(near.relative(q), &mut scratch);
             let nb = neighborhood(&m, q);
-            assert_eq!(near.indices().len() >= nb.index.len(), true);
+            assert!(near.indices().len() >= nb.index.len());
             assert!(
                 (k.sum - nb.sum).abs() < 1e-5 * nb.sum,
                 "{} {}",

@@ -137,9 +137,11 @@ pub struct FieldWork {
     pub kernel_evaluations: u64,
 }
 
-impl FieldWork {
+impl std::ops::Add for FieldWork {
+    type Output = FieldWork;
+
     /// The sum of two counts.
-    pub fn add(self, o: FieldWork) -> FieldWork {
+    fn add(self, o: FieldWork) -> FieldWork {
         FieldWork {
             tree_queries: self.tree_queries + o.tree_queries,
             selections: self.selections + o.selections,

@@ -151,6 +151,10 @@ impl FieldSetup {
 /// corners of a cell), four groups along each axis making a brick.
 const GROUP: f64 = 2.0;
 
+/// A point's place in the order of evaluation: its brick (z, y, x), its group
+/// (z, y, x), its index.
+type Ordered = ((i32, i32, i32, i32, i32, i32), u32);
+
 /// Groups along each axis of a brick.
 const GROUPS_PER_BRICK: i32 = BRICK / GROUP as i32;
 
@@ -192,7 +196,7 @@ impl FieldSetup {
         };
         let brick_of = |g: &[i32; 3]| g.map(|v| v.div_euclid(GROUPS_PER_BRICK));
         // Sorted by brick, then group, then position in `points`.
-        let mut order: Vec<((i32, i32, i32, i32, i32, i32), u32)> = points
+        let mut order: Vec<Ordered> = points
             .iter()
             .enumerate()
             .map(|(i, p)| {
@@ -202,8 +206,8 @@ impl FieldSetup {
             })
             .collect();
         parallel::sort_unstable(&mut order);
-        let group = |e: &((i32, i32, i32, i32, i32, i32), u32)| [e.0 .5, e.0 .4, e.0 .3];
-        let brick = |e: &((i32, i32, i32, i32, i32, i32), u32)| [e.0 .2, e.0 .1, e.0 .0];
+        let group = |e: &Ordered| [e.0 .5, e.0 .4, e.0 .3];
+        let brick = |e: &Ordered| [e.0 .2, e.0 .1, e.0 .0];
         let runs = runs_by(&order, |a, b| brick(a) == brick(b));
         let h_max = samples.h_max as f64;
         let group_extent = 3f64.sqrt() * spread * voxel + moves * h_max;
@@ -233,7 +237,7 @@ impl FieldSetup {
         let mut out = vec![T::default(); points.len()];
         let mut work = FieldWork::default();
         for (r, (vals, w)) in runs.iter().zip(results) {
-            work = work.add(w);
+            work = work + w;
             for (&(_, i), v) in order[r.clone()].iter().zip(vals) {
                 out[i as usize] = v;
             }
