@@ -24,10 +24,12 @@
 //! printed once per input before it is timed, so that the time per kernel evaluation
 //! can be worked out from the figures.
 
+mod common;
+
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use common::bunny_conf;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rangefuse::mls::MlsSamples;
 use rangefuse::normals::{estimate_all, NormalParams};
@@ -36,33 +38,6 @@ use rangefuse::pipeline::{FieldSetup, ReconstructParams, WeightUse};
 use rangefuse::spatial::brick_grid::corners_of_cells;
 use rangefuse::weights::{compute_weights, scan_set_spacing};
 use rangefuse::{load, Aabb, LoadOptions, NoProgress, ScanSet};
-
-/// `$RANGEFUSE_BUNNY_CONF` when set, else the repository's copy, else the shared data
-/// folder beside the repository; `Err` says what was looked for.
-fn bunny_conf() -> Result<PathBuf, String> {
-    if let Some(p) = std::env::var_os("RANGEFUSE_BUNNY_CONF").map(PathBuf::from) {
-        return if p.is_file() {
-            Ok(p)
-        } else {
-            Err(format!(
-                "RANGEFUSE_BUNNY_CONF {}: no such file",
-                p.display()
-            ))
-        };
-    }
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let tried = [
-        repo.join("data/bunny/bun.conf"),
-        repo.join("../shared/data/stanford-bunny-range/bun.conf"),
-    ];
-    tried.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
-        format!(
-            "no bunny data set at {} or {} (set RANGEFUSE_BUNNY_CONF)",
-            tried[0].display(),
-            tried[1].display()
-        )
-    })
-}
 
 /// The field stage's inputs, as `pipeline::reconstruct` builds them (in-core path,
 /// no adaptive support).

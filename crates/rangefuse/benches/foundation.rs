@@ -16,10 +16,12 @@
 //! Whole-pipeline figures (load vs raw read, 1 vs 2 threads, ...) come from the
 //! `bench_foundation` example instead; see `bench/README.md`.
 
+mod common;
+
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use common::bunny_conf;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use rangefuse::io::ply::{parse_ply, write_ply, Encoding, PlyOutput, Positions};
 use rangefuse::normals::{estimate, NormalParams};
@@ -53,33 +55,6 @@ fn sphere_scan(w: usize) -> RangeMap {
     });
     rm.viewpoint = Some(Viewpoint::Direction([0.0, 0.0, 1.0]));
     rm
-}
-
-/// `$RANGEFUSE_BUNNY_CONF` when set, else the repository's copy, else the shared data
-/// folder beside the repository; `Err` says what was looked for.
-fn bunny_conf() -> Result<PathBuf, String> {
-    if let Some(p) = std::env::var_os("RANGEFUSE_BUNNY_CONF").map(PathBuf::from) {
-        return if p.is_file() {
-            Ok(p)
-        } else {
-            Err(format!(
-                "RANGEFUSE_BUNNY_CONF {}: no such file",
-                p.display()
-            ))
-        };
-    }
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let tried = [
-        repo.join("data/bunny/bun.conf"),
-        repo.join("../shared/data/stanford-bunny-range/bun.conf"),
-    ];
-    tried.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
-        format!(
-            "no bunny data set at {} or {} (set RANGEFUSE_BUNNY_CONF)",
-            tried[0].display(),
-            tried[1].display()
-        )
-    })
 }
 
 /// The kd-tree, its batched queries, symmetrisation and the whole graph on `points`.

@@ -97,6 +97,21 @@ impl SupportParams {
     }
 }
 
+/// `count` points of the unit sphere on a Fibonacci lattice (the test fixture of the
+/// operators' tests).
+#[cfg(test)]
+pub(crate) fn fibonacci_sphere(count: usize) -> Vec<[f32; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..count)
+        .map(|i| {
+            let y = 1.0 - 2.0 * (i as f64 + 0.5) / count as f64;
+            let r = (1.0 - y * y).sqrt();
+            let t = golden * i as f64;
+            [(r * t.cos()) as f32, y as f32, (r * t.sin()) as f32]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -117,15 +132,7 @@ mod tests {
     }
 
     fn sphere(count: usize, h: f32) -> MlsSamples {
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        let pts: Vec<[f32; 3]> = (0..count)
-            .map(|i| {
-                let y = 1.0 - 2.0 * (i as f64 + 0.5) / count as f64;
-                let r = (1.0 - y * y).sqrt();
-                let t = golden * i as f64;
-                [(r * t.cos()) as f32, y as f32, (r * t.sin()) as f32]
-            })
-            .collect();
+        let pts = fibonacci_sphere(count);
         MlsSamples::new(&pts, &pts, &vec![1.0; count], &vec![h; count])
     }
 

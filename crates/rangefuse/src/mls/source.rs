@@ -337,15 +337,7 @@ mod tests {
 
     /// A sphere of radius 1 sampled by a Fibonacci lattice, radius h.
     fn sphere(count: usize, h: f32) -> MlsSamples {
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        let pts: Vec<[f32; 3]> = (0..count)
-            .map(|i| {
-                let y = 1.0 - 2.0 * (i as f64 + 0.5) / count as f64;
-                let r = (1.0 - y * y).sqrt();
-                let t = golden * i as f64;
-                [(r * t.cos()) as f32, y as f32, (r * t.sin()) as f32]
-            })
-            .collect();
+        let pts = crate::mls::fibonacci_sphere(count);
         let w: Vec<f32> = (0..count)
             .map(|i| 0.4 + 0.6 * ((i % 7) as f32 / 6.0))
             .collect();
