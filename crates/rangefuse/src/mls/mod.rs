@@ -1,6 +1,8 @@
 //! The weighted MLS surface (docs/design.md section 6): samples with per-sample weights and
 //! support radii, the Gaussian kernel, and the operators behind one trait
-//! ([`MlsOperator`]) and one choice ([`Operator`]).
+//! ([`MlsOperator`]) and one choice ([`Operator`]). Each operator's logic runs over a
+//! [`KernelSource`]: the `f64` reference ([`ScalarSource`]) or the field stage's brick
+//! batches of `f32` sample blocks ([`BlockSource`], [`SampleBlock`]; section 6.1).
 
 pub mod block;
 pub mod imls;
