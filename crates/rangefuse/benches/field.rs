@@ -33,14 +33,11 @@ use common::bunny_conf;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rangefuse::mls::MlsSamples;
 use rangefuse::normals::{estimate_all, NormalParams};
-use rangefuse::pipeline::scale::Scale;
-use rangefuse::pipeline::{FieldSetup, ReconstructParams, WeightUse};
+use rangefuse::pipeline::{reconstruct, FieldSetup, ReconstructParams};
 use rangefuse::spatial::brick_grid::corners_of_cells;
-use rangefuse::weights::{compute_weights, scan_set_spacing};
-use rangefuse::{load, Aabb, LoadOptions, NoProgress, ScanSet};
+use rangefuse::{load, LoadOptions, NoProgress, ScanSet};
 
-/// The field stage's inputs, as `pipeline::reconstruct` builds them (in-core path,
-/// no adaptive support).
+/// The field stage's inputs, as `pipeline::reconstruct` builds them (its `prepare`).
 struct FieldInput {
     samples: MlsSamples,
     setup: FieldSetup,
@@ -53,39 +50,13 @@ struct FieldInput {
 /// Weights, samples, scales, lattice and grid of `set` with `params` (the steps of
 /// `pipeline::reconstruct` before the field, for a non-adaptive `params`).
 fn prepare(set: &ScanSet, params: &ReconstructParams) -> Result<FieldInput, String> {
-    assert!(
-        params.adaptive.is_none(),
-        "adaptive support is not prepared here"
-    );
-    let ws = compute_weights(set, &params.weight_params, &NoProgress);
-    let spacing = scan_set_spacing(&ws);
-    if spacing <= 0.0 {
-        return Err("no spacing (no samples)".into());
-    }
-    let per_map: Option<Vec<&[f32]>> = match params.weights {
-        WeightUse::None => None,
-        WeightUse::Geodesic => Some(ws.iter().map(|w| &w.geodesic_weight[..]).collect()),
-        WeightUse::Sampling => Some(ws.iter().map(|w| &w.density_weight[..]).collect()),
-        WeightUse::All => Some(ws.iter().map(|w| &w.weight[..]).collect()),
-    };
-    let h = Scale::support_radius(params, spacing);
-    let samples = MlsSamples::from_scan_set(set, per_map.as_deref(), None, h as f32);
-    let bounds = Aabb::of_f32(&samples.points).ok_or("no usable samples")?;
-    let scale = Scale::new(
-        params,
-        spacing,
-        samples.h_max as f64,
-        &bounds,
-        samples.len(),
-    )
-    .map_err(|e| e.to_string())?;
-    let setup = scale.field_setup(params);
-    let grid = scale.grid(&samples);
+    let prep = reconstruct::prepare(set, params, &NoProgress).map_err(|e| e.to_string())?;
+    let grid = prep.scale.grid(&prep.samples);
     Ok(FieldInput {
-        samples,
-        setup,
         cells: grid.cells(),
         corners: grid.corners(),
+        samples: prep.samples,
+        setup: prep.setup,
     })
 }
 

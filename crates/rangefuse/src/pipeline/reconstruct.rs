@@ -90,8 +90,8 @@ pub fn reconstruct(
 }
 
 /// The weighted samples and the lattice set-up, shared by the in-core and the tiled
-/// paths.
-pub(crate) struct Prepared {
+/// paths (and the field's benchmark, which starts where the field starts).
+pub struct Prepared {
     /// Every usable sample, in scan set order (range map, then sample).
     pub samples: MlsSamples,
     /// The scales, computed once.
@@ -109,7 +109,7 @@ pub(crate) struct Prepared {
 
 /// Weights, samples, voxel and lattice origin, operator parameters, for the tiled
 /// path: checks the parameters and refuses the options only the in-core path has.
-pub(crate) fn prepare(
+pub fn prepare(
     set: &ScanSet,
     params: &ReconstructParams,
     progress: &dyn Progress,
