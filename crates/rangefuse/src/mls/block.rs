@@ -20,9 +20,10 @@
 //! which subtract nearly equal means.
 //!
 //! Determinism. The loops run over [`LANES`] entries at a time with one accumulator per
-//! lane, and the lanes are summed in a fixed order at the end: the compiler vectorises
-//! them without reordering any addition, so a sum is the same bits on every machine and
-//! for any number of threads. A corner's candidates are exactly the samples that pass
+//! lane and quantity, and the lanes are summed in a fixed order at the end: on x86-64
+//! with AVX2 the loops are written in AVX2 registers (`simd`, chosen at run time),
+//! elsewhere in portable code doing the same operations in the same order, so a sum is
+//! the same bits on every machine and for any number of threads. A corner's candidates are exactly the samples that pass
 //! [`SampleBlock::select`]'s test, in the samples' order, whatever superset they were
 //! picked from; a tile holding every sample within its halo therefore computes the same
 //! bits as the whole set ([`crate::pipeline::tiles`]).
@@ -269,130 +270,141 @@ fn select_mask(from: &SampleBlock, c: [f32; 3], reach: f32, keep: &mut Vec<u32>)
 pub struct KernelScratch {
     /// `phi_i` of the last [`SampleBlock::kernel`], per entry (0 beyond the kernel).
     pub phi: Vec<f32>,
-    g: Vec<f32>,
-    dot: Vec<f32>,
-    near: Vec<f32>,
-    num: Vec<f32>,
-    den: Vec<f32>,
 }
 
 impl KernelScratch {
     fn resize(&mut self, n: usize) {
-        for v in [
-            &mut self.phi,
-            &mut self.g,
-            &mut self.dot,
-            &mut self.near,
-            &mut self.num,
-            &mut self.den,
-        ] {
-            // Every entry is written before it is read: no need to clear.
-            if v.len() < n {
-                v.resize(n, 0.0);
-            }
+        // Every entry is written before it is read: no need to clear.
+        if self.phi.len() < n {
+            self.phi.resize(n, 0.0);
         }
     }
 }
 
-/// [`SampleBlock::kernel`]'s loops: one element-wise pass (the kernel, the distances,
-/// the plane distances), then one sum per quantity over [`LANES`] accumulators.
-/// Compiled for AVX2 too and chosen at run time: the same operations in the same order
-/// either way, so the same bits (no fused multiply-add is enabled).
-#[multiversion(targets("x86_64+avx2"))]
+/// `LANES` entries of `v` from `o`, as an array (one bounds check per chunk).
+#[inline(always)]
+fn lanes(v: &[f32], o: usize) -> &[f32; LANES] {
+    v[o..o + LANES]
+        .try_into()
+        .expect("a chunk of LANES entries")
+}
+
+/// The `f64` sum of the lanes, in order.
+fn total(acc: &[f32; LANES]) -> f64 {
+    acc.iter().map(|&v| v as f64).sum()
+}
+
+/// The per-lane accumulators of [`kernel_sums`]: lane `l` holds the sum over the
+/// entries `l, l + LANES, l + 2 LANES, ...` in that order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct KernelLanes {
+    sum: [f32; LANES],
+    coverage: [f32; LANES],
+    near: [f32; LANES],
+    normal: [[f32; LANES]; 3],
+    plane: [f32; LANES],
+}
+
+impl KernelLanes {
+    fn sums(&self) -> KernelSums {
+        KernelSums {
+            sum: total(&self.sum),
+            coverage: total(&self.coverage),
+            nearest: (self.near.iter().cloned().fold(f32::INFINITY, f32::min) as f64).sqrt(),
+            normal: self.normal.map(|a| total(&a)),
+            plane: total(&self.plane),
+        }
+    }
+}
+
+/// [`SampleBlock::kernel`]'s loop: one pass over the entries, [`LANES`] at a time,
+/// one accumulator per lane and quantity (independent chains, so that no addition
+/// waits on the one before), the lanes added in order at the end. On x86-64 with AVX2
+/// (detected at run time) the pass is [`simd`]'s, elsewhere [`kernel_lanes`]: the same
+/// operations in the same order (no fused multiply-add), so the same bits.
 fn kernel_sums(b: &SampleBlock, p: [f32; 3], t: &mut KernelScratch) -> KernelSums {
     let n = b.index.len();
     t.resize(n);
-    let (x, y, z) = (&b.x[..n], &b.y[..n], &b.z[..n]);
-    let (nx, ny, nz) = (&b.nx[..n], &b.ny[..n], &b.nz[..n]);
-    let (wm, ih2, cut2) = (&b.wm[..n], &b.inv_h2[..n], &b.cut2[..n]);
-    let (phi, g, dot, near) = (
-        &mut t.phi[..n],
-        &mut t.g[..n],
-        &mut t.dot[..n],
-        &mut t.near[..n],
-    );
-    for k in 0..n {
-        let d = [p[0] - x[k], p[1] - y[k], p[2] - z[k]];
-        let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        let inside = d2 <= cut2[k];
-        let e = exp_neg(-d2 * ih2[k]);
-        let gk = if inside { e } else { 0.0 };
-        g[k] = gk;
-        phi[k] = wm[k] * gk;
-        dot[k] = d[0] * nx[k] + d[1] * ny[k] + d[2] * nz[k];
-        near[k] = if inside { d2 } else { f32::INFINITY };
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is available (checked just above).
+        return unsafe { simd::kernel_lanes(b, p, &mut t.phi[..n]) }.sums();
     }
-    let (phi, g, dot, near) = (&t.phi[..n], &t.g[..n], &t.dot[..n], &t.near[..n]);
-    KernelSums {
-        sum: lane_sum(phi),
-        coverage: lane_sum(g),
-        nearest: (lane_min(near) as f64).sqrt(),
-        normal: [lane_dot(phi, nx), lane_dot(phi, ny), lane_dot(phi, nz)],
-        plane: lane_dot(phi, dot),
-    }
+    kernel_lanes(b, p, &mut t.phi[..n]).sums()
 }
 
-/// [`SampleBlock::surfel_step`]'s loops, compiled like [`kernel_sums`].
-#[multiversion(targets("x86_64+avx2"))]
-fn surfel_sums(
+/// [`kernel_sums`]'s pass in portable code, `phi_i` written to `phi`.
+fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> KernelLanes {
+    let mut a = KernelLanes {
+        sum: [0.0; LANES],
+        coverage: [0.0; LANES],
+        near: [f32::INFINITY; LANES],
+        normal: [[0.0; LANES]; 3],
+        plane: [0.0; LANES],
+    };
+    for o in (0..phi.len()).step_by(LANES) {
+        let (x, y, z) = (lanes(&b.x, o), lanes(&b.y, o), lanes(&b.z, o));
+        let (nx, ny, nz) = (lanes(&b.nx, o), lanes(&b.ny, o), lanes(&b.nz, o));
+        let (wm, ih2, cut2) = (lanes(&b.wm, o), lanes(&b.inv_h2, o), lanes(&b.cut2, o));
+        for l in 0..LANES {
+            let d = [p[0] - x[l], p[1] - y[l], p[2] - z[l]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let inside = d2 <= cut2[l];
+            let e = exp_neg(-d2 * ih2[l]);
+            let g = if inside { e } else { 0.0 };
+            let f = wm[l] * g;
+            phi[o + l] = f;
+            a.sum[l] += f;
+            a.coverage[l] += g;
+            let dn = if inside { d2 } else { f32::INFINITY };
+            a.near[l] = if dn < a.near[l] { dn } else { a.near[l] };
+            a.normal[0][l] += f * nx[l];
+            a.normal[1][l] += f * ny[l];
+            a.normal[2][l] += f * nz[l];
+            a.plane[l] += f * (d[0] * nx[l] + d[1] * ny[l] + d[2] * nz[l]);
+        }
+    }
+    a
+}
+
+/// [`SampleBlock::surfel_step`]'s loop, dispatched like [`kernel_sums`].
+fn surfel_sums(b: &SampleBlock, p: [f32; 3], n: [f32; 3], t: &KernelScratch, c: f32) -> (f64, f64) {
+    let phi = &t.phi[..b.index.len()];
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is available (checked just above).
+        let (num, den) = unsafe { simd::surfel_lanes(b, p, n, phi, c) };
+        return (total(&num), total(&den));
+    }
+    let (num, den) = surfel_lanes(b, p, n, phi, c);
+    (total(&num), total(&den))
+}
+
+/// [`surfel_sums`]'s pass in portable code.
+fn surfel_lanes(
     b: &SampleBlock,
     p: [f32; 3],
     n: [f32; 3],
-    t: &mut KernelScratch,
+    phi: &[f32],
     c: f32,
-) -> (f64, f64) {
-    let len = b.index.len();
-    let (x, y, z) = (&b.x[..len], &b.y[..len], &b.z[..len]);
-    let (nx, ny, nz) = (&b.nx[..len], &b.ny[..len], &b.nz[..len]);
-    let phi = &t.phi[..len];
-    let (num, den) = (&mut t.num[..len], &mut t.den[..len]);
+) -> ([f32; LANES], [f32; LANES]) {
     let k1 = 1.0 - c;
-    for k in 0..len {
-        let d = [p[0] - x[k], p[1] - y[k], p[2] - z[k]];
-        let a = d[0] * nx[k] + d[1] * ny[k] + d[2] * nz[k];
-        let bb = n[0] * nx[k] + n[1] * ny[k] + n[2] * nz[k];
-        let dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
-        num[k] = phi[k] * (k1 * a * bb + c * dn);
-        den[k] = phi[k] * (k1 * bb * bb + c);
-    }
-    (lane_sum(&t.num[..len]), lane_sum(&t.den[..len]))
-}
-
-/// The sum of `a` (a multiple of [`LANES`] long) over one accumulator per lane, the
-/// lanes added in order in `f64`.
-#[inline(always)]
-fn lane_sum(a: &[f32]) -> f64 {
-    let mut acc = [0.0f32; LANES];
-    for c in a.chunks_exact(LANES) {
+    let mut num = [0.0f32; LANES];
+    let mut den = [0.0f32; LANES];
+    for o in (0..phi.len()).step_by(LANES) {
+        let (x, y, z) = (lanes(&b.x, o), lanes(&b.y, o), lanes(&b.z, o));
+        let (nx, ny, nz) = (lanes(&b.nx, o), lanes(&b.ny, o), lanes(&b.nz, o));
+        let f = lanes(phi, o);
         for l in 0..LANES {
-            acc[l] += c[l];
+            let d = [p[0] - x[l], p[1] - y[l], p[2] - z[l]];
+            let a = d[0] * nx[l] + d[1] * ny[l] + d[2] * nz[l];
+            let bb = n[0] * nx[l] + n[1] * ny[l] + n[2] * nz[l];
+            let dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+            num[l] += f[l] * (k1 * a * bb + c * dn);
+            den[l] += f[l] * (k1 * bb * bb + c);
         }
     }
-    acc.iter().map(|&v| v as f64).sum()
-}
-
-/// `sum a_i b_i` like [`lane_sum`].
-#[inline(always)]
-fn lane_dot(a: &[f32], b: &[f32]) -> f64 {
-    let mut acc = [0.0f32; LANES];
-    for (c, d) in a.chunks_exact(LANES).zip(b.chunks_exact(LANES)) {
-        for l in 0..LANES {
-            acc[l] += c[l] * d[l];
-        }
-    }
-    acc.iter().map(|&v| v as f64).sum()
-}
-
-/// The smallest of `a` (+inf for none).
-#[inline(always)]
-fn lane_min(a: &[f32]) -> f32 {
-    let mut acc = [f32::INFINITY; LANES];
-    for c in a.chunks_exact(LANES) {
-        for l in 0..LANES {
-            acc[l] = if c[l] < acc[l] { c[l] } else { acc[l] };
-        }
-    }
-    acc.iter().cloned().fold(f32::INFINITY, f32::min)
+    (num, den)
 }
 
 /// `exp(x)` for `x <= 0` (arguments below -87 give `exp(-87)`), as a polynomial the
@@ -401,25 +413,35 @@ fn lane_min(a: &[f32]) -> f32 {
 /// library's `expf`, and `2^k` put in the exponent bits.
 #[inline(always)]
 pub fn exp_neg(x: f32) -> f32 {
-    const SHIFT: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer.
-    const LN2_HI: f32 = 0.693_359_4;
-    const LN2_LO: f32 = -2.121_944_4e-4;
-    let x = if x < -87.0 { -87.0 } else { x };
+    let x = if x < EXP_MIN { EXP_MIN } else { x };
     let t = x * std::f32::consts::LOG2_E + SHIFT;
     let k = t - SHIFT;
     let r = x - k * LN2_HI - k * LN2_LO;
     let r2 = r * r;
-    let poly =
-        (((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
-            + 1.666_666_5e-1)
-            * r
-            + 0.5)
-            * r2
-            + r
-            + 1.0;
+    let [c0, c1, c2, c3, c4] = EXP_POLY;
+    let poly = (((((c0 * r + c1) * r + c2) * r + c3) * r + c4) * r + 0.5) * r2 + r + 1.0;
     let e = (t.to_bits() as i32 - SHIFT.to_bits() as i32 + 127) << 23;
     poly * f32::from_bits(e as u32)
 }
+
+/// [`exp_neg`]'s smallest argument.
+const EXP_MIN: f32 = -87.0;
+/// `1.5 * 2^23`: adding it rounds to an integer.
+const SHIFT: f32 = 12_582_912.0;
+/// `ln 2` in two parts (Cody and Waite).
+const LN2_HI: f32 = 0.693_359_4;
+const LN2_LO: f32 = -2.121_944_4e-4;
+/// The polynomial's coefficients of `r^7 ... r^3` (then `0.5 r^2 + r + 1`).
+const EXP_POLY: [f32; 5] = [
+    1.987_569_1e-4,
+    1.398_199_9e-3,
+    8.333_452e-3,
+    4.166_579_6e-2,
+    1.666_666_5e-1,
+];
+
+#[cfg(target_arch = "x86_64")]
+mod simd;
 
 #[cfg(test)]
 mod tests {
@@ -483,6 +505,32 @@ mod tests {
                 .map(|(&i, _)| i)
                 .collect();
             assert_eq!(kept, nb.index);
+        }
+    }
+
+    #[test]
+    fn the_avx2_loops_are_the_portable_loops_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            let m = plane(0.01);
+            let mut block = SampleBlock::default();
+            block.gather(&m, [0.2, 0.2, 0.02], 0.06);
+            assert!(block.padded_len() > 8 * LANES);
+            let n = block.padded_len();
+            for q in [[0.21, 0.19, 0.03], [0.2, 0.2, 0.02], [0.25, 0.2, 0.2]] {
+                let p = block.relative(q);
+                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                let portable = kernel_lanes(&block, p, &mut a);
+                // SAFETY: AVX2 is available (checked above).
+                let vector = unsafe { simd::kernel_lanes(&block, p, &mut b) };
+                assert_eq!(portable, vector);
+                assert_eq!(a, b);
+                let dir = [0.1, -0.2, 0.97];
+                let portable = surfel_lanes(&block, p, dir, &a, 0.3);
+                // SAFETY: as above.
+                let vector = unsafe { simd::surfel_lanes(&block, p, dir, &a, 0.3) };
+                assert_eq!(portable, vector);
+            }
         }
     }
 
