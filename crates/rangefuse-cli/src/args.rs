@@ -383,6 +383,11 @@ pub struct CompareArgs {
     /// --attribute distance`).
     #[arg(long, value_name = "PLY")]
     pub distances: Option<PathBuf>,
+    /// Score the mesh after moving it rigidly onto the reference (robust point-to-plane
+    /// ICP), and report that motion: the gauge-free score of a registered result, whose
+    /// frame is that of the range map the registration held fixed.
+    #[arg(long)]
+    pub rigid: bool,
 }
 
 /// The MLS operators' names, each with its summary: the choices of `--operator` come
@@ -443,14 +448,19 @@ pub struct ReconstructArgs {
     /// end].
     #[arg(long, requires = "memory_limit")]
     pub work_dir: Option<PathBuf>,
-    /// Refine the registration before merging (as `rangefuse align` does, with its
-    /// `--align-*`, `--max-motion`, `--min-overlap` and `--fixed` options).
+    /// Registration before merging: `auto` checks the poses against each range map's
+    /// own noise and refines them (as `rangefuse align` does) only when overlapping
+    /// range maps disagree clearly beyond it; `on` always refines, `off` never checks.
+    /// `--align` alone means `on`. With `--memory-limit` the default runs as `off`.
+    /// [default: auto]
+    #[arg(long, value_name = "MODE", num_args = 0..=1, default_missing_value = "on",
+          value_parser = ["off", "auto", "on"])]
+    pub align: Option<String>,
+    /// Write the poses the merge used here too (.aln or .conf; both are written): the
+    /// refined ones, or the input ones when `auto` kept them.
     #[arg(long)]
-    pub align: bool,
-    /// Write the refined poses here too (.aln or .conf; both are written).
-    #[arg(long, requires = "align")]
     pub aligned_poses: Option<PathBuf>,
-    /// Registration refinement parameters (with `--align`).
+    /// Registration parameters (of the check and the refinement).
     #[command(flatten)]
     pub align_options: AlignOptions,
     /// Also write a self-contained HTML report: inputs, parameters, per-range-map

@@ -47,6 +47,24 @@ pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
     if reference.faces.is_empty() {
         bail!("{}: the reference has no triangles", a.reference.display());
     }
+    let fit = if a.rigid {
+        let fit = timings.time("rigid fit", || {
+            rangefuse::metrics::fit_rigid(&mesh, &reference)
+        });
+        if let Some(why) = &fit.failure {
+            bail!(
+                "{}: no rigid fit onto the reference: {why}",
+                a.mesh.display()
+            );
+        }
+        Some(fit)
+    } else {
+        None
+    };
+    let mesh = match &fit {
+        Some(f) => rangefuse::metrics::rigid::moved(&mesh, f),
+        None => mesh,
+    };
     let r = timings
         .time("compare", || {
             compare_meshes(&mesh, &reference, &params, &bars)
@@ -56,8 +74,19 @@ pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
         timings.time("distance map", || write_distances(path, &mesh, &reference))?;
     }
     if a.json {
-        writeln!(out, "{}", r.to_json().pretty())?;
+        let mut j = r.to_json();
+        if let Some(f) = &fit {
+            j = j.with("rigid_fit", rigid_json(f));
+        }
+        writeln!(out, "{}", j.pretty())?;
     } else {
+        if let Some(f) = &fit {
+            writeln!(
+                out,
+                "rigid fit onto the reference: translation {:.6e}, rotation {:.4} deg, largest displacement {:.6e} ({} ICP iterations); scores of the moved mesh:",
+                f.translation, f.rotation_deg, f.displacement, f.iterations
+            )?;
+        }
         print_table(out, a, &r)?;
     }
     if !cli.quiet {
@@ -158,4 +187,31 @@ fn print_table(out: &mut dyn Write, a: &CompareArgs, r: &MeshComparison) -> std:
         t.euler_characteristic,
         if t.is_watertight() { "; watertight" } else { "" }
     )
+}
+
+/// A rigid fit as JSON: the motion (row-major rotation, translation) and its size.
+fn rigid_json(f: &rangefuse::metrics::RigidFit) -> rangefuse::io::json::Json {
+    use rangefuse::io::json::Json;
+    let rows: Vec<Json> = f
+        .motion
+        .r
+        .iter()
+        .map(|r| Json::from(r.iter().map(|&v| Json::from(v)).collect::<Vec<_>>()))
+        .collect();
+    Json::object()
+        .with("rotation", Json::from(rows))
+        .with(
+            "translation",
+            Json::from(
+                f.motion
+                    .t
+                    .iter()
+                    .map(|&v| Json::from(v))
+                    .collect::<Vec<_>>(),
+            ),
+        )
+        .with("translation_length", f.translation)
+        .with("rotation_deg", f.rotation_deg)
+        .with("largest_displacement", f.displacement)
+        .with("iterations", f.iterations)
 }

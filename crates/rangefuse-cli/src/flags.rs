@@ -48,11 +48,14 @@ mod tests {
 
     #[test]
     fn parameters_become_flags() {
-        let e = OptionError::Needs {
+        let e = OptionError::Conflicts {
             option: "align_rounds",
-            needs: Setting::to("align", "true"),
+            with: Setting::to("align", "off"),
         };
-        assert_eq!(message(&e), "--align-rounds needs --align");
+        assert_eq!(
+            message(&e),
+            "--align-rounds cannot be used with --align off"
+        );
         let e = OptionError::Conflicts {
             option: "misalign_seed",
             with: Setting::to("misalignment", "false"),

@@ -94,7 +94,7 @@ fn dispatch(cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Resu
         Command::Perturb(a) => perturb::run(a, cli, out, err),
         Command::Align(a) => align::run(a, cli, out, err),
         Command::Plan(a) => {
-            tiles::run_plan(a, options::options(&a.params, false, None)?, cli, out, err)
+            tiles::run_plan(a, options::options(&a.params, None, None)?, cli, out, err)
         }
         Command::Tile(a) => tiles::run_tile(a, cli, out, err),
         Command::Merge(a) => tiles::run_merge(a, cli, out, err),

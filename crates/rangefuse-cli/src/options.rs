@@ -14,7 +14,7 @@ use crate::args::{AlignOptions, ParamArgs};
 /// registration's only with `align_options`).
 pub fn options(
     a: &ParamArgs,
-    align: bool,
+    align: Option<&str>,
     align_options: Option<&AlignOptions>,
 ) -> Result<ReconstructOptions, OptionError> {
     let mut o = ReconstructOptions::new();
@@ -57,8 +57,8 @@ pub fn options(
             o.set(name, &v)?;
         }
     }
-    if align {
-        o.set("align", "true")?;
+    if let Some(mode) = align {
+        o.set("align", mode)?;
     }
     if let Some(ao) = align_options {
         align_entries(ao, &mut o)?;
@@ -103,7 +103,7 @@ pub fn align_entries(a: &AlignOptions, o: &mut ReconstructOptions) -> Result<(),
 /// library's builder.
 pub fn align_params(a: &AlignOptions) -> Result<AlignParams> {
     let mut o = ReconstructOptions::new();
-    o.set("align", "true")?;
+    o.set("align", "on")?;
     align_entries(a, &mut o)?;
     Ok(o.build()?.align.unwrap_or_default())
 }

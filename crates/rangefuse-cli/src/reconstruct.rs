@@ -5,8 +5,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use rangefuse::io::ply::{write_mesh, Positions};
-use rangefuse::pipeline::reconstruct;
-use rangefuse::pipeline::Extractor;
+use rangefuse::pipeline::{reconstruct_with_weights, register, AlignMode, Extractor};
 
 use crate::args::{Cli, ReconstructArgs};
 use crate::options::options;
@@ -15,13 +14,17 @@ use crate::report::{peak_memory_mib, thousands, Timings};
 
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
-    let options = options(&a.params, a.align, Some(&a.align_options))?;
+    let options = options(&a.params, a.align.as_deref(), Some(&a.align_options))?;
     let built = options.build()?;
-    let params = built.params;
-    if a.align && a.memory_limit.is_some() {
+    let params = built.params.clone();
+    if built.align_requested() && a.memory_limit.is_some() {
         anyhow::bail!(
             "--align needs every range map in memory and cannot run with --memory-limit: refine the poses first with `rangefuse align ... -o refined.aln` and reconstruct refined.aln with --memory-limit"
         );
+    }
+    if a.aligned_poses.is_some() && (built.align_mode == AlignMode::Off || a.memory_limit.is_some())
+    {
+        anyhow::bail!("--aligned-poses needs the registration step (--align auto or on, without --memory-limit)");
     }
     if let Some(limit) = a.memory_limit {
         return crate::tiles::run_reconstruct(a, options, limit, cli, out, err);
@@ -40,20 +43,39 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         None => None,
     };
     let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
-    if let Some(align_params) = &built.align {
-        let rep = crate::align::refine(&mut set, align_params, &bars, &mut timings)?;
+    let (registration, weights) = register(
+        &mut set,
+        built.align_mode,
+        &built.align.clone().unwrap_or_default(),
+        &params.weight_params,
+        &bars,
+    )?;
+    for (name, s) in &registration.stages {
+        timings.push(name, std::time::Duration::from_secs_f64(*s));
+    }
+    if let Some(check) = &registration.assessment {
+        writeln!(out, "registration: {}", check.reason)?;
+    }
+    if let Some(rep) = &registration.refined {
         if !cli.quiet {
-            crate::align::print_report(err, &set, &rep)?;
+            crate::align::print_report(err, &set, rep)?;
             for w in &rep.warnings {
                 writeln!(err, "warning: {w}")?;
             }
         }
-        if let Some(p) = &a.aligned_poses {
-            let (aln, conf) = crate::align::write_poses(&set, p)?;
-            crate::align::print_poses_written(out, &aln, &conf)?;
-        }
+        writeln!(
+            out,
+            "registration refined: median pair residual {:.3e} -> {:.3e}, largest motion {:.3e}",
+            rep.residual_before.median,
+            rep.residual_after.median,
+            rep.scans.iter().map(|s| s.displacement).fold(0.0, f64::max)
+        )?;
     }
-    let (mesh, report) = reconstruct(&set, &params, &bars)?;
+    if let Some(p) = &a.aligned_poses {
+        let (aln, conf) = crate::align::write_poses(&set, p)?;
+        crate::align::print_poses_written(out, &aln, &conf)?;
+    }
+    let (mesh, report) = reconstruct_with_weights(&set, &params, weights, &bars)?;
     for (name, s) in &report.stages {
         timings.push(name, std::time::Duration::from_secs_f64(*s));
     }

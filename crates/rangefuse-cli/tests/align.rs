@@ -140,6 +140,8 @@ fn reconstruct_with_align_refines_then_merges() {
         scan.join("scans.conf").to_str().unwrap(),
         "-o",
         plain.to_str().unwrap(),
+        "--align",
+        "off",
         "-q",
     ]);
     assert_eq!(code, 0, "{err}");
@@ -158,9 +160,36 @@ fn reconstruct_with_align_refines_then_merges() {
         let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
         j["chamfer"].as_f64().unwrap()
     };
+    // The default checks the registration, finds the pairs far apart beyond their
+    // noise and refines: the mesh of --align.
+    let auto = dir.path().join("auto.ply");
+    let (code, stdout, err) = run(&[
+        "reconstruct",
+        scan.join("scans.conf").to_str().unwrap(),
+        "-o",
+        auto.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("registration: aligning each overlapping pair")
+            && stdout.contains("refining the registration"),
+        "{stdout}"
+    );
+    assert_eq!(std::fs::read(&auto).unwrap(), std::fs::read(&mesh).unwrap());
+    // At the true poses it keeps them.
+    let (code, stdout, err) = run(&[
+        "reconstruct",
+        scan.join("true_poses.conf").to_str().unwrap(),
+        "-o",
+        auto.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("the registration is kept"), "{stdout}");
     let (with, without) = (chamfer(&mesh), chamfer(&plain));
     println!(
-        "virtual bumpy sphere, 6 views: Chamfer {without:.3e} without --align, {with:.3e} with"
+        "virtual bumpy sphere, 6 views: Chamfer {without:.3e} with --align off, {with:.3e} with --align"
     );
     assert!(with < 0.7 * without, "{with} vs {without}");
 }

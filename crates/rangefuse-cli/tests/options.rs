@@ -26,7 +26,7 @@ fn reconstruct(extra: &[&'static str]) -> Vec<&'static str> {
 }
 
 #[test]
-fn align_options_need_align() {
+fn align_options_cannot_be_used_with_align_off() {
     for (flag, value) in [
         ("--align-rounds", "2"),
         ("--align-samples", "100"),
@@ -37,9 +37,21 @@ fn align_options_need_align() {
         ("--fixed", "1"),
         ("--align-seed", "3"),
     ] {
-        let (_, _, err) = run(&reconstruct(&[flag, value]));
-        assert_eq!(err.trim_end(), format!("error: {flag} needs --align"));
-        refused(&reconstruct(&[flag, value]), flag, "--align");
+        let args = reconstruct(&["--align", "off", flag, value]);
+        let (_, _, err) = run(&args);
+        assert_eq!(
+            err.trim_end(),
+            format!("error: {flag} cannot be used with --align off")
+        );
+        refused(&args, flag, "--align off");
+        // With the default (auto) and with on they serve the registration.
+        for mode in [&[][..], &["--align", "on"][..]] {
+            let mut a = reconstruct(mode);
+            a.extend_from_slice(&[flag, value]);
+            let (code, _, err) = run(&a);
+            assert_eq!(code, 1, "{err}");
+            assert!(err.contains("missing.ply"), "{a:?}: {err}");
+        }
     }
 }
 

@@ -295,3 +295,79 @@ fn perturbed_real_bunny_residual_returns_to_the_unperturbed_one() {
     assert!(ratio < 1.1, "{ratio}");
     assert!(rep.residual_before.median > 2.0 * unperturbed.residual_before.median);
 }
+
+/// The geodesic weights of `set` with the default parameters.
+fn weights_of(set: &ScanSet) -> Vec<rangefuse::weights::Weights> {
+    rangefuse::weights::compute_weights(
+        set,
+        &rangefuse::weights::WeightParams::default(),
+        &NoProgress,
+    )
+}
+
+#[test]
+fn the_check_keeps_true_poses_and_refines_misaligned_ones() {
+    use rangefuse::register::{assess_alignment, REFINE_RATIO};
+    let truth = campaign(8);
+    let w = weights_of(&truth);
+    let kept = assess_alignment(&truth, &w, &AlignParams::default(), &NoProgress).unwrap();
+    let worst = kept
+        .scans
+        .iter()
+        .filter_map(|s| s.ratio)
+        .fold(0.0, f64::max);
+    println!("true poses: {}", kept.reason);
+    assert!(!kept.needed, "{}", kept.reason);
+    assert!(!kept.pairs.is_empty());
+    // A registered pair: the pair's own alignment finds almost nothing to remove.
+    assert!(worst < 1.2, "{worst}");
+    // Slightly misaligned: 0.05 degrees and 2 noise deviations of translation.
+    let moved = misalign(&truth, 0.05, 1e-3, 11);
+    let found = assess_alignment(&moved, &w, &AlignParams::default(), &NoProgress).unwrap();
+    println!("misaligned: {}", found.reason);
+    assert!(found.needed, "{}", found.reason);
+    let worst = found
+        .scans
+        .iter()
+        .filter_map(|s| s.ratio)
+        .fold(0.0, f64::max);
+    assert!(worst >= REFINE_RATIO, "{worst}");
+    assert_eq!(found.worst.map(|k| found.scans[k].ratio), Some(Some(worst)));
+    // The set is not changed by the check; one range map: nothing to register.
+    assert_eq!(rms_offset(&moved, &misalign(&truth, 0.05, 1e-3, 11)), 0.0);
+    let mut one = truth.clone();
+    one.range_maps.truncate(1);
+    let w1 = weights_of(&one);
+    let single = assess_alignment(&one, &w1, &AlignParams::default(), &NoProgress).unwrap();
+    assert!(!single.needed && single.pairs.is_empty());
+}
+
+#[test]
+fn the_registration_step_refines_only_when_needed_and_hands_on_the_weights() {
+    use rangefuse::pipeline::{register, AlignMode};
+    let truth = campaign(8);
+    let diag = truth.world_bounds().unwrap().diagonal();
+    let wp = rangefuse::weights::WeightParams::default();
+    let ap = AlignParams::default();
+    // Off: nothing done.
+    let mut set = truth.clone();
+    let (r, w) = register(&mut set, AlignMode::Off, &ap, &wp, &NoProgress).unwrap();
+    assert!(r.assessment.is_none() && r.refined.is_none() && w.is_none());
+    // Auto at the true poses: checked, kept, the weights handed on.
+    let (r, w) = register(&mut set, AlignMode::Auto, &ap, &wp, &NoProgress).unwrap();
+    assert!(!r.assessment.as_ref().unwrap().needed && r.refined.is_none());
+    assert_eq!(w.map(|w| w.len()), Some(8));
+    assert_eq!(rms_offset(&set, &truth), 0.0);
+    // Auto when misaligned: refined like On, same poses.
+    let moved = misalign(&truth, 0.3, 0.002 * diag, 7);
+    let (mut a, mut b) = (moved.clone(), moved.clone());
+    let (ra, wa) = register(&mut a, AlignMode::Auto, &ap, &wp, &NoProgress).unwrap();
+    let (rb, wb) = register(&mut b, AlignMode::On, &ap, &wp, &NoProgress).unwrap();
+    assert!(ra.assessment.unwrap().needed && rb.assessment.is_none());
+    assert!(wa.is_none() && wb.is_none());
+    assert_eq!(rms_offset(&a, &b), 0.0);
+    let (before, after) = (rms_offset(&moved, &truth), rms_offset(&a, &truth));
+    println!("offset from the true poses {before:.3e} -> {after:.3e}");
+    // As in misaligned_virtual_scans_return_to_their_true_poses (a near-sphere).
+    assert!(after < 0.5 * before, "{before} -> {after}");
+}

@@ -8,6 +8,7 @@ pub mod mesh_checks;
 pub mod mesh_compare;
 pub mod mesh_distance;
 pub mod point_triangle;
+pub mod rigid;
 pub mod sampling;
 pub mod stats;
 pub mod surface;
@@ -21,6 +22,7 @@ pub use point_triangle::{
     closest_point_segment, closest_point_triangle, point_triangle_distance,
     point_triangle_distance_squared, TriangleClosest,
 };
+pub use rigid::{fit_rigid, RigidFit};
 pub use sampling::{referenced_vertices, sample_surface, sample_surface_with_faces};
 pub use stats::{percentile, DistanceStats};
 pub use surface::{faces_diagonal, MeshView, Position, Surface};

@@ -136,8 +136,8 @@ mod tests {
         let e = ReconstructError::Unsupported(SHARP_REFUSED);
         assert!(e.to_string().ends_with("run without memory_limit"), "{e}");
         let e = ReconstructError::Unsupported(crate::pipeline::out_of_core::params::ALIGN_REFUSED);
-        assert!(e.to_string().contains("(align=true) needs every"), "{e}");
-        assert!(e.describe(&Flags).contains("(--align) needs every"));
+        assert!(e.to_string().contains("(align=on) needs every"), "{e}");
+        assert!(e.describe(&Flags).contains("(--align on) needs every"));
         assert!(e.describe(&Flags).ends_with("with --memory-limit"));
         let e = OutOfCoreError::RangeMapTooLarge {
             path: "a.ply".into(),

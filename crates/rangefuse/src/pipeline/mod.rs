@@ -6,6 +6,7 @@ pub mod options;
 pub mod out_of_core;
 pub mod params;
 pub mod reconstruct;
+pub mod registration;
 pub mod report;
 pub mod scale;
 pub mod tiles;
@@ -19,8 +20,9 @@ pub use out_of_core::{
     merge, merge_streamed, plan, read_plan, reconstruct_out_of_core, run_tile, OutOfCoreError,
     OutOfCoreParams, OutOfCoreReport, PlanSummary, StoredPlan, TileOutcome, WorkDir,
 };
-pub use params::{AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
-pub use reconstruct::reconstruct;
+pub use params::{AdaptiveSupport, AlignMode, ReconstructParams, VoxelSize, WeightUse};
+pub use reconstruct::{reconstruct, reconstruct_with_weights};
+pub use registration::{check_registration, register, Registration};
 pub use report::ReconstructReport;
 pub use tiles::{
     merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, BrickCounts, MergeReport,

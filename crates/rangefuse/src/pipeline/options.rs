@@ -9,7 +9,7 @@
 //! o.set("operator", "rimls")?.set("sigma_r", "0.4")?;
 //! let built = o.build()?;
 //! assert_eq!(built.params.operators.rimls.sigma_r, 0.4);
-//! assert!(built.align.is_none());
+//! assert_eq!(built.align_mode, rangefuse::pipeline::AlignMode::Auto);
 //! # Ok::<(), rangefuse::options::OptionError>(())
 //! ```
 
@@ -21,7 +21,7 @@ use crate::options::{OptionError, Setting};
 use crate::register::AlignParams;
 use crate::weights::MisalignParams;
 
-use super::params::{AdaptiveSupport, ReconstructParams, VoxelSize, WeightUse};
+use super::params::{AdaptiveSupport, AlignMode, ReconstructParams, VoxelSize, WeightUse};
 
 /// The type of an option's value.
 #[derive(Debug, Clone, Copy)]
@@ -49,6 +49,7 @@ const WEIGHTS: Kind = Kind::Choice(
     "expected 'all', 'geodesic', 'sampling' or 'none'",
 );
 const EXTRACTORS: Kind = Kind::Choice(&["mc", "emc"], "expected 'mc' or 'emc'");
+const ALIGN: Kind = Kind::Choice(&["off", "auto", "on"], "expected 'off', 'auto' or 'on'");
 
 /// Every option, in the canonical order.
 const OPTIONS: [(&str, Kind); 28] = [
@@ -71,7 +72,7 @@ const OPTIONS: [(&str, Kind); 28] = [
     ("sigma_r", Kind::Real),
     ("sigma_n", Kind::Real),
     ("rimls_iterations", Kind::Count),
-    ("align", Kind::Flag),
+    ("align", ALIGN),
     ("align_rounds", Kind::Count),
     ("align_samples", Kind::Count),
     ("max_motion", Kind::Real),
@@ -83,7 +84,7 @@ const OPTIONS: [(&str, Kind); 28] = [
 ];
 
 /// Options that have an effect only with another set: (option, the setting it needs).
-const NEEDS: [(&str, Setting); 15] = [
+const NEEDS: [(&str, Setting); 10] = [
     ("kappa", Setting::to("adaptive", "true")),
     ("max_support", Setting::to("adaptive", "true")),
     ("misalign_fraction", Setting::to("adaptive", "true")),
@@ -94,23 +95,40 @@ const NEEDS: [(&str, Setting); 15] = [
     ("sigma_r", Setting::to("operator", "rimls")),
     ("sigma_n", Setting::to("operator", "rimls")),
     ("rimls_iterations", Setting::to("operator", "rimls")),
-    ("align_rounds", Setting::to("align", "true")),
-    ("align_samples", Setting::to("align", "true")),
-    ("max_motion", Setting::to("align", "true")),
-    ("align_max_distance", Setting::to("align", "true")),
-    ("min_overlap", Setting::to("align", "true")),
 ];
 
-/// The rest of the registration options, which need `align` too.
-const NEEDS_ALIGN: [&str; 3] = ["align_min_weight", "fixed", "align_seed"];
+/// The registration's options, which have no effect with `align off`.
+const ALIGN_OPTIONS: [&str; 8] = [
+    "align_rounds",
+    "align_samples",
+    "max_motion",
+    "align_max_distance",
+    "min_overlap",
+    "align_min_weight",
+    "fixed",
+    "align_seed",
+];
 
 /// The parameters built from the options.
 #[derive(Debug, Clone)]
 pub struct BuiltParams {
     /// The reconstruction's parameters, validated.
     pub params: ReconstructParams,
-    /// The registration refinement's parameters, validated: `Some` with `align`.
+    /// The registration's parameters, validated: `Some` unless `align` is `off`
+    /// (`auto` uses them to check the registration, and to refine it when needed).
     pub align: Option<AlignParams>,
+    /// Whether to check and refine the registration before merging.
+    pub align_mode: AlignMode,
+    /// True when `align` was given (not the default): the out-of-core path, which
+    /// cannot register, refuses a request but runs the default as `off`.
+    pub align_given: bool,
+}
+
+impl BuiltParams {
+    /// True when a registration was requested explicitly (`align` `auto` or `on`).
+    pub fn align_requested(&self) -> bool {
+        self.align_given && self.align_mode != AlignMode::Off
+    }
 }
 
 /// Options of a reconstruction (and of its registration refinement) by name, with
@@ -218,10 +236,15 @@ impl ReconstructOptions {
                 with: Setting::given("resolution"),
             });
         }
-        let needs_align = NEEDS_ALIGN
-            .iter()
-            .map(|n| (*n, Setting::to("align", "true")));
-        for (option, needs) in NEEDS.iter().copied().chain(needs_align) {
+        if self.get("align") == Some("off") {
+            if let Some(option) = ALIGN_OPTIONS.iter().find(|o| self.get(o).is_some()) {
+                return Err(OptionError::Conflicts {
+                    option,
+                    with: Setting::to("align", "off"),
+                });
+            }
+        }
+        for (option, needs) in NEEDS.iter().copied() {
             if self.get(option).is_none() {
                 continue;
             }
@@ -310,14 +333,24 @@ impl ReconstructOptions {
             p.operators.rimls.iterations = n;
         }
         p.validate()?;
-        let align = if self.flag("align")? {
+        let align_mode = match self.get("align") {
+            Some("off") => AlignMode::Off,
+            Some("on") => AlignMode::On,
+            _ => AlignMode::Auto,
+        };
+        let align = if align_mode == AlignMode::Off {
+            None
+        } else {
             let a = self.align_params()?;
             a.validate()?;
             Some(a)
-        } else {
-            None
         };
-        Ok(BuiltParams { params: p, align })
+        Ok(BuiltParams {
+            params: p,
+            align,
+            align_mode,
+            align_given: self.get("align").is_some(),
+        })
     }
 
     fn align_params(&self) -> Result<AlignParams, OptionError> {
@@ -391,7 +424,8 @@ mod tests {
         assert_eq!(b.params.operator, d.operator);
         assert_eq!(b.params.extractor, d.extractor);
         assert!(b.params.adaptive.is_none());
-        assert!(b.align.is_none());
+        assert_eq!((b.align_mode, b.align_given), (AlignMode::Auto, false));
+        assert_eq!(b.align, Some(AlignParams::default()));
     }
 
     #[test]
@@ -446,7 +480,7 @@ mod tests {
     #[test]
     fn align_options_reach_the_registration() {
         let b = options(&[
-            ("align", "true"),
+            ("align", "on"),
             ("align_rounds", "2"),
             ("align_samples", "500"),
             ("max_motion", "4"),
@@ -459,16 +493,23 @@ mod tests {
         .unwrap()
         .build()
         .unwrap();
-        let a = b.align.unwrap();
+        let a = b.align.clone().unwrap();
         assert_eq!((a.rounds, a.samples, a.fixed, a.seed), (2, 500, 1, 9));
         assert_eq!((a.max_motion, a.max_distance), (4.0, 1.0));
         // The smallest match distance follows a largest one below it.
         assert_eq!(a.min_distance, 1.0);
         assert_eq!((a.min_overlap, a.min_weight), (0.1, 0.25));
-        let d = options(&[("align", "true")]).unwrap().build().unwrap();
-        assert_eq!(d.align.unwrap().rounds, AlignParams::default().rounds);
-        let off = options(&[("align", "false")]).unwrap().build().unwrap();
-        assert!(off.align.is_none());
+        assert_eq!(b.align_mode, AlignMode::On);
+        assert!(b.align_given && b.align_requested());
+        let d = options(&[("align", "auto")]).unwrap().build().unwrap();
+        assert_eq!(
+            d.align.as_ref().unwrap().rounds,
+            AlignParams::default().rounds
+        );
+        assert!(d.align_requested());
+        let off = options(&[("align", "off")]).unwrap().build().unwrap();
+        assert!(off.align.is_none() && !off.align_requested());
+        assert_eq!(off.align_mode, AlignMode::Off);
     }
 
     #[test]
@@ -513,16 +554,31 @@ mod tests {
             ("sigma_r", "0.5", "operator=rimls"),
             ("sigma_n", "0.5", "operator=rimls"),
             ("rimls_iterations", "2", "operator=rimls"),
-            ("align_rounds", "2", "align=true"),
-            ("align_samples", "100", "align=true"),
-            ("max_motion", "3", "align=true"),
-            ("align_max_distance", "3", "align=true"),
-            ("min_overlap", "0.1", "align=true"),
-            ("align_min_weight", "0.1", "align=true"),
-            ("fixed", "1", "align=true"),
-            ("align_seed", "3", "align=true"),
         ] {
             assert_eq!(needs(&[(o, v)]), (o.to_string(), needs_.to_string()));
+        }
+        // The registration's options serve `auto` (the default) and `on`, not `off`.
+        for (o, v) in [
+            ("align_rounds", "2"),
+            ("align_samples", "100"),
+            ("max_motion", "3"),
+            ("align_max_distance", "3"),
+            ("min_overlap", "0.1"),
+            ("align_min_weight", "0.1"),
+            ("fixed", "1"),
+            ("align_seed", "3"),
+        ] {
+            assert!(options(&[(o, v)]).unwrap().build().is_ok());
+            assert!(options(&[("align", "on"), (o, v)]).unwrap().build().is_ok());
+            let e = options(&[("align", "off"), (o, v)])
+                .unwrap()
+                .build()
+                .unwrap_err();
+            assert!(
+                matches!(&e, OptionError::Conflicts { option, with }
+                    if *option == o && with.name == "align" && with.value == Some("off")),
+                "{e}"
+            );
         }
         // An explicit `false` does not count as the flag.
         assert_eq!(
@@ -538,10 +594,11 @@ mod tests {
             .build()
             .unwrap_err();
         assert_eq!(e.to_string(), "voxel cannot be used with resolution");
-        assert_eq!(
-            needs(&[("align_seed", "3")]),
-            ("align_seed".into(), "align=true".into())
-        );
+        let e = options(&[("align", "off"), ("align_seed", "3")])
+            .unwrap()
+            .build()
+            .unwrap_err();
+        assert_eq!(e.to_string(), "align_seed cannot be used with align=off");
     }
 
     #[test]
@@ -552,7 +609,7 @@ mod tests {
             .unwrap_err();
         assert!(matches!(e, OptionError::Param(_)), "{e}");
         assert!(e.to_string().contains("parameter kappa = -1"), "{e}");
-        let e = options(&[("align", "true"), ("align_rounds", "0")])
+        let e = options(&[("align", "on"), ("align_rounds", "0")])
             .unwrap()
             .build()
             .unwrap_err();
@@ -564,7 +621,7 @@ mod tests {
         let o = options(&[
             ("align_seed", "4"),
             ("sigma_r", "0.25"),
-            ("align", "true"),
+            ("align", "on"),
             ("operator", "rimls"),
             ("voxel", "0.001"),
         ])
@@ -576,7 +633,7 @@ mod tests {
                 ("voxel", "0.001"),
                 ("operator", "rimls"),
                 ("sigma_r", "0.25"),
-                ("align", "true"),
+                ("align", "on"),
                 ("align_seed", "4"),
             ]
         );

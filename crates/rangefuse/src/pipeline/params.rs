@@ -102,6 +102,31 @@ impl AdaptiveSupport {
     }
 }
 
+/// Whether a reconstruction checks and refines the registration first
+/// ([`crate::pipeline::registration`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AlignMode {
+    /// The poses as given.
+    Off,
+    /// The poses refined when the range maps disagree clearly beyond their noise
+    /// ([`crate::register::assess_alignment`]).
+    #[default]
+    Auto,
+    /// The poses always refined.
+    On,
+}
+
+impl AlignMode {
+    /// The option's word.
+    pub fn name(self) -> &'static str {
+        match self {
+            AlignMode::Off => "off",
+            AlignMode::Auto => "auto",
+            AlignMode::On => "on",
+        }
+    }
+}
+
 /// Parameters of [`reconstruct`].
 #[derive(Debug, Clone)]
 pub struct ReconstructParams {

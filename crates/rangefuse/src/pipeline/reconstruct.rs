@@ -25,6 +25,19 @@ pub fn reconstruct(
     params: &ReconstructParams,
     progress: &dyn Progress,
 ) -> Result<(TriMesh, ReconstructReport), ReconstructError> {
+    reconstruct_with_weights(set, params, None, progress)
+}
+
+/// [`reconstruct`] with the range maps' weights already computed (with
+/// `params.weight_params`, at any poses: a weight is a property of one range map's
+/// grid), as the registration step hands them on ([`super::registration`]); `None`
+/// computes them.
+pub fn reconstruct_with_weights(
+    set: &ScanSet,
+    params: &ReconstructParams,
+    weights: Option<Vec<Weights>>,
+    progress: &dyn Progress,
+) -> Result<(TriMesh, ReconstructReport), ReconstructError> {
     params.validate()?;
     let Prepared {
         samples,
@@ -34,7 +47,7 @@ pub fn reconstruct(
         weights,
         misalignment,
         ..
-    } = prepare_checked(set, params, progress)?;
+    } = prepare_checked(set, params, weights, progress)?;
     let t = Instant::now();
     let grid = scale.grid(&samples);
     let cells = grid.cells();
@@ -116,7 +129,7 @@ pub fn prepare(
 ) -> Result<Prepared, ReconstructError> {
     refuse_sharp(params)?;
     params.validate()?;
-    let mut prep = prepare_checked(set, params, progress)?;
+    let mut prep = prepare_checked(set, params, None, progress)?;
     prep.weights = Vec::new();
     Ok(prep)
 }
@@ -125,10 +138,18 @@ pub fn prepare(
 fn prepare_checked(
     set: &ScanSet,
     params: &ReconstructParams,
+    weights: Option<Vec<Weights>>,
     progress: &dyn Progress,
 ) -> Result<Prepared, ReconstructError> {
     let t = Instant::now();
-    let ws = compute_weights(set, &params.weight_params, progress);
+    let computed = weights.is_none();
+    let ws = match weights {
+        Some(w) => {
+            assert_eq!(w.len(), set.range_maps.len(), "one Weights per range map");
+            w
+        }
+        None => compute_weights(set, &params.weight_params, progress),
+    };
     let spacing = scan_set_spacing(&ws);
     let per_map: Option<Vec<&[f32]>> = match params.weights {
         WeightUse::None => None,
@@ -136,7 +157,12 @@ fn prepare_checked(
         WeightUse::Sampling => Some(ws.iter().map(|w| &w.density_weight[..]).collect()),
         WeightUse::All => Some(ws.iter().map(|w| &w.weight[..]).collect()),
     };
-    let mut stages = vec![report_stage("weights", t)];
+    // Weights handed on were timed where they were computed.
+    let mut stages = if computed {
+        vec![report_stage("weights", t)]
+    } else {
+        Vec::new()
+    };
     if spacing <= 0.0 {
         return Err(ReconstructError::NoSamples);
     }

@@ -79,7 +79,11 @@ pub struct AlignReport {
     pub seconds: f64,
 }
 
-fn surfaces(set: &ScanSet, weights: &[Weights], params: &AlignParams) -> Vec<ScanSurface> {
+pub(super) fn surfaces(
+    set: &ScanSet,
+    weights: &[Weights],
+    params: &AlignParams,
+) -> Vec<ScanSurface> {
     let idx: Vec<usize> = (0..set.range_maps.len()).collect();
     parallel::map_slice(&idx, |&i| {
         ScanSurface::new(
@@ -93,7 +97,7 @@ fn surfaces(set: &ScanSet, weights: &[Weights], params: &AlignParams) -> Vec<Sca
     })
 }
 
-fn residuals(
+pub(super) fn residuals(
     s: &[ScanSurface],
     pairs: &[Overlap],
     radius: f64,

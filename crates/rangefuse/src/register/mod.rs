@@ -17,6 +17,7 @@
 //! [`AlignParams::max_motion`] is held at its input pose and reported.
 
 mod align;
+mod assess;
 mod error;
 mod icp;
 mod pairs;
@@ -25,6 +26,7 @@ mod pose_graph;
 mod surface;
 
 pub use align::{align, align_with_weights, AlignReport, PairReport, PairStatus, ScanReport};
+pub use assess::{assess_alignment, AlignAssessment, PairEvidence, ScanEvidence, REFINE_RATIO};
 pub use error::RegisterError;
 pub use icp::{icp_pair, IcpResult};
 pub use pairs::{find_pairs, pair_residual, residual_summary, Overlap, ResidualSummary};

@@ -116,7 +116,7 @@ pub struct ResidualSummary {
     pub count: usize,
 }
 
-fn summary(mut r: Vec<f64>) -> Option<ResidualSummary> {
+pub(crate) fn summary(mut r: Vec<f64>) -> Option<ResidualSummary> {
     if r.is_empty() {
         return None;
     }

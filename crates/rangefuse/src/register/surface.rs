@@ -170,6 +170,19 @@ impl ScanSurface {
         self.normals[i as usize].map(f64::from)
     }
 
+    /// The nearest sample of this range map to its own sample `i` other than `i`, if it
+    /// lies within `radius` and is usable (the self-match of [`super::assess`]).
+    pub fn nearest_other_usable(&self, i: u32, radius: f64) -> Option<(u32, f64)> {
+        let q = self.points[i as usize];
+        let n = self
+            .tree
+            .nearest(&q, 2)
+            .into_iter()
+            .find(|n| n.index != i)?;
+        let d = distance(self.point(i), self.point(n.index));
+        (d <= radius && self.usable[n.index as usize]).then_some((n.index, d))
+    }
+
     /// The nearest sample to `q` and its distance, if it lies within `radius` and is
     /// usable for matching (a nearest sample that is not usable means `q` faces this
     /// range map's border region: no match).

@@ -13,7 +13,7 @@ use crate::pipeline::{BuiltParams, ReconstructError, ReconstructOptions, Reconst
 /// Why the out-of-core path refuses the registration refinement.
 pub const ALIGN_REFUSED: &[Piece] = &[
     Piece::Text("the registration refinement ("),
-    Piece::Param(Setting::to("align", "true")),
+    Piece::Param(Setting::to("align", "on")),
     Piece::Text(") needs every range map in memory and is not available in the out-of-core path; refine the poses first and reconstruct the refined alignment with "),
     Piece::Param(Setting::given("memory_limit")),
 ];
@@ -44,7 +44,7 @@ impl OutOfCoreParams {
 /// Refuses built parameters the out-of-core path cannot run: the registration
 /// refinement and adaptive support, which need every range map at once.
 pub(super) fn supported(built: &BuiltParams) -> Result<(), ReconstructError> {
-    if built.align.is_some() {
+    if built.align_requested() {
         return Err(ReconstructError::Unsupported(ALIGN_REFUSED));
     }
     if built.params.adaptive.is_some() {

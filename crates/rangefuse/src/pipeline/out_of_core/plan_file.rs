@@ -279,7 +279,7 @@ impl<'a> Fields<'a> {
         supported(&built).map_err(|e| {
             refused(
                 e,
-                if built.align.is_some() {
+                if built.align_requested() {
                     "align"
                 } else {
                     "adaptive"

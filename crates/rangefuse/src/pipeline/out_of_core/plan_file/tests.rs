@@ -210,7 +210,7 @@ fn a_bad_option_line_is_the_builders_error_naming_the_line() {
     );
     let e = damaged("option weights geodesic", "option extractor emc");
     assert!(e.contains("line 6: not an option of a plan"), "{e}");
-    let e = damaged("option weights geodesic", "option align true");
+    let e = damaged("option weights geodesic", "option align on");
     assert!(
         e.contains("line 6: not an option of a plan: the registration refinement"),
         "{e}"

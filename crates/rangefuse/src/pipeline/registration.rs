@@ -1,0 +1,89 @@
+//! The registration step of a reconstruction (`align` `off`, `auto` or `on`): the
+//! poses checked against the range maps' own noise ([`assess_alignment`]) and refined
+//! ([`align_with_weights`]) when they disagree clearly beyond it, or always, before
+//! the merge. The CLI's `reconstruct` and Python's `rangefuse.reconstruct` both run it.
+//!
+//! The weights computed for the check are the reconstruction's own (every weight is a
+//! property of one range map's grid, which a rigid motion does not change); when the
+//! poses are kept they are handed on to the merge ([`super::reconstruct_with_weights`])
+//! so that `auto` costs only the check. When the poses move, the merge computes them
+//! again at the refined poses, so that `auto` deciding to refine gives the bytes of
+//! `on`.
+
+use std::time::Instant;
+
+use super::params::AlignMode;
+use crate::progress::Progress;
+use crate::register::{
+    align_with_weights, assess_alignment, AlignAssessment, AlignParams, AlignReport, RegisterError,
+};
+use crate::scan::ScanSet;
+use crate::weights::{compute_weights, WeightParams, Weights};
+
+/// What the registration step did.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Registration {
+    /// The evidence and the decision (`auto` only).
+    pub assessment: Option<AlignAssessment>,
+    /// The refinement's report, when the poses were refined.
+    pub refined: Option<AlignReport>,
+    /// Stages run.
+    pub stages: Stages,
+}
+
+/// Stages run, `(name, seconds)`.
+pub type Stages = Vec<(String, f64)>;
+
+/// The check of `auto` on `set` as it lies: the assessment, the weights (with
+/// `weight_params`) and the stages.
+pub fn check_registration(
+    set: &ScanSet,
+    params: &AlignParams,
+    weight_params: &WeightParams,
+    progress: &dyn Progress,
+) -> Result<(AlignAssessment, Vec<Weights>, Stages), RegisterError> {
+    let t = Instant::now();
+    let weights = compute_weights(set, weight_params, progress);
+    let mut stages = vec![("weights".to_string(), t.elapsed().as_secs_f64())];
+    let a = assess_alignment(set, &weights, params, progress)?;
+    stages.push(("alignment check".to_string(), a.seconds));
+    Ok((a, weights, stages))
+}
+
+/// Runs the registration step on `set` (moved in place when refined). Returns what it
+/// did and, when the poses were kept, the weights it computed for the merge to reuse.
+pub fn register(
+    set: &mut ScanSet,
+    mode: AlignMode,
+    params: &AlignParams,
+    weight_params: &WeightParams,
+    progress: &dyn Progress,
+) -> Result<(Registration, Option<Vec<Weights>>), RegisterError> {
+    let mut r = Registration::default();
+    let weights = match mode {
+        AlignMode::Off => return Ok((r, None)),
+        AlignMode::On => {
+            let t = Instant::now();
+            let w = compute_weights(set, weight_params, progress);
+            r.stages
+                .push(("align weights".to_string(), t.elapsed().as_secs_f64()));
+            w
+        }
+        AlignMode::Auto => {
+            let (a, w, stages) = check_registration(set, params, weight_params, progress)?;
+            r.stages = stages;
+            let needed = a.needed;
+            r.assessment = Some(a);
+            if !needed {
+                return Ok((r, Some(w)));
+            }
+            w
+        }
+    };
+    let t = Instant::now();
+    let rep = align_with_weights(set, &weights, params, progress)?;
+    r.stages
+        .push(("align".to_string(), t.elapsed().as_secs_f64()));
+    r.refined = Some(rep);
+    Ok((r, None))
+}
