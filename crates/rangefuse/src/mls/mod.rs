@@ -19,7 +19,7 @@ pub use imls::Imls;
 pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUTOFF};
 pub use operator::{Operator, OperatorKind, OperatorParams};
 pub use rimls::{Rimls, RimlsFit, RimlsParams};
-pub use samples::{usable_samples, MlsSamples, RadiusClass, CLASS_RATIO};
+pub use samples::{usable_bounds, usable_samples, MlsSamples, RadiusClass, CLASS_RATIO};
 pub use source::{BlockSource, FieldWork, KernelSource, ScalarSource};
 pub use surfel::{Surfel, SurfelParams};
 

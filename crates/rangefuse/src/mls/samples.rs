@@ -1,7 +1,7 @@
 //! The samples an MLS operator works on: all range maps merged, each sample keeping its
 //! own weight and support radius.
 
-use crate::scan::ScanSet;
+use crate::scan::{Aabb, ScanSet};
 use crate::spatial::KdTree;
 
 /// Oriented, weighted samples with per-sample support radii, indexed for neighbour
@@ -168,6 +168,38 @@ impl MlsSamples {
     }
 }
 
+/// True when a sample of position `p`, normal `n` and weight `w` is usable (with any
+/// finite radius > 0): finite, a non-zero normal and a weight > 0.
+fn is_usable(p: &[f32; 3], n: &[f32; 3], w: f32) -> bool {
+    let l = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    p.iter().all(|v| v.is_finite()) && l.is_finite() && l > 1e-12 && w.is_finite() && w > 0.0
+}
+
+/// The bounds of the samples [`MlsSamples::from_scan_set`] keeps from `set` with the
+/// per-range-map `weights` (any radius > 0), without building them: what the voxel of a
+/// `--resolution` is measured on, needed before the support radius and so before the
+/// samples. `None` when it keeps none.
+pub fn usable_bounds(set: &ScanSet, weights: Option<&[&[f32]]>) -> Option<Aabb> {
+    let mut b: Option<Aabb> = None;
+    for (m, rm) in set.range_maps.iter().enumerate() {
+        if !rm.has_normals() {
+            continue;
+        }
+        for (i, (p, n)) in rm.points.iter().zip(&rm.normals).enumerate() {
+            let w = weights.map_or(1.0, |ws| ws[m][i]);
+            if !is_usable(p, n, w) {
+                continue;
+            }
+            let q = p.map(f64::from);
+            match &mut b {
+                Some(b) => b.grow(q),
+                None => b = Some(Aabb { min: q, max: q }),
+            }
+        }
+    }
+    b
+}
+
 /// The samples [`MlsSamples::new`] keeps, in order, with unit normals: those with a
 /// finite position, normal and weight, a non-zero normal, a weight > 0 and a radius > 0.
 /// Each sample is judged alone, so the samples of a set can be filtered range map by
@@ -181,15 +213,7 @@ pub fn usable_samples(
 ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>, Vec<f32>) {
     let keep: Vec<usize> = (0..points.len())
         .filter(|&i| {
-            let n = normals[i];
-            let l = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
-            points[i].iter().all(|v| v.is_finite())
-                && l.is_finite()
-                && l > 1e-12
-                && weights[i].is_finite()
-                && weights[i] > 0.0
-                && radii[i].is_finite()
-                && radii[i] > 0.0
+            is_usable(&points[i], &normals[i], weights[i]) && radii[i].is_finite() && radii[i] > 0.0
         })
         .collect();
     let points: Vec<[f32; 3]> = keep.iter().map(|&i| points[i]).collect();

@@ -18,6 +18,16 @@ pub enum VoxelSize {
 }
 
 impl VoxelSize {
+    /// The cell edge for the median spacing `spacing` when it does not depend on the
+    /// samples' bounds, `None` for a resolution (see `Scale::voxel_size`).
+    pub fn without_bounds(&self, spacing: f64) -> Option<f64> {
+        match *self {
+            VoxelSize::Spacings(v) => Some(v * spacing),
+            VoxelSize::World(v) => Some(v),
+            VoxelSize::Resolution(_) => None,
+        }
+    }
+
     /// Checks the value.
     pub fn validate(&self) -> Result<(), ParamError> {
         match *self {

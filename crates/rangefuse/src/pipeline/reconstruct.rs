@@ -12,7 +12,7 @@ use super::report::ReconstructReport;
 use super::scale::{refuse_sharp, Scale};
 use crate::mesh::{trim_by_quality_kept, TriMesh};
 use crate::mls::vertex_normals::fill_missing_normals;
-use crate::mls::MlsSamples;
+use crate::mls::{usable_bounds, MlsSamples};
 use crate::progress::Progress;
 use crate::scan::{Aabb, ScanSet};
 use crate::weights::misalignment::measure_misalignment;
@@ -140,7 +140,10 @@ fn prepare_checked(
     if spacing <= 0.0 {
         return Err(ReconstructError::NoSamples);
     }
-    let h = Scale::support_radius(params, spacing);
+    // The voxel of a resolution is measured on the samples' bounds, and h follows the
+    // voxel: both are needed before the samples (their radii).
+    let bounds = usable_bounds(set, per_map.as_deref()).ok_or(ReconstructError::NoSamples)?;
+    let h = Scale::support_radius(params, spacing, Scale::voxel_size(params, spacing, &bounds));
     let (misalignment, radii) = match &params.adaptive {
         Some(a) => {
             let t = Instant::now();
@@ -166,7 +169,7 @@ fn prepare_checked(
     if samples.is_empty() {
         return Err(ReconstructError::NoSamples);
     }
-    let bounds = Aabb::of_f32(&samples.points).expect("samples");
+    debug_assert_eq!(Aabb::of_f32(&samples.points), Some(bounds));
     let scale = Scale::new(
         params,
         spacing,

@@ -22,6 +22,16 @@ const BYTES_PER_CELL: u64 = 96;
 /// h; `f32` radii round).
 const WIDE: f64 = 1.0001;
 
+/// The support radius is at least this many cell edges, so that a voxel coarser than
+/// the spacing still gives every corner of the cells the surface crosses a value
+/// (docs/design.md section 8). Measured on the real bunny and on two simulated
+/// campaigns at 50, 100 and 200 cells: 0.5 left 190 to 1,900 boundary loops (a corner
+/// farther than about 1.27 h from the surface has less than the support threshold's
+/// coverage), 0.6 was sound; 0.75 keeps a margin of 1.5 over the failure for 2 to 17 %
+/// of the Chamfer distance against 0.6; 1.0 and 1.5 smoothed more (Chamfer 1.6 and 2.7
+/// times 0.6's at 50 cells on the bunny) for 1.7 and 3.7 times the kernel evaluations.
+pub const SUPPORT_PER_VOXEL: f64 = 0.75;
+
 /// The scales of one reconstruction (world units unless stated).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scale {
@@ -49,10 +59,23 @@ pub struct Scale {
 }
 
 impl Scale {
-    /// The support radius h for the scan set's median spacing `spacing`: the first
-    /// scale, needed before the samples (their default radius) and so before the rest.
-    pub fn support_radius(params: &ReconstructParams, spacing: f64) -> f64 {
-        params.smoothing * spacing
+    /// The cell edge for the scan set's median spacing `spacing` and the bounds of the
+    /// samples `bounds` (which only `--resolution` reads).
+    pub fn voxel_size(params: &ReconstructParams, spacing: f64, bounds: &Aabb) -> f64 {
+        match params.voxel {
+            VoxelSize::Resolution(n) => {
+                bounds.extent().iter().cloned().fold(0.0, f64::max) / n as f64
+            }
+            v => v.without_bounds(spacing).expect("not a resolution"),
+        }
+    }
+
+    /// The support radius h for the scan set's median spacing `spacing` and the cell
+    /// edge `voxel`: `smoothing` spacings, and at least [`SUPPORT_PER_VOXEL`] cells, so
+    /// that the corners of the cells the surface crosses have support however coarse
+    /// the voxel. Needed before the samples (their default radius).
+    pub fn support_radius(params: &ReconstructParams, spacing: f64, voxel: f64) -> f64 {
+        (params.smoothing * spacing).max(SUPPORT_PER_VOXEL * voxel)
     }
 
     /// The scales over `count` samples of bounds `bounds` and largest radius `h_max`,
@@ -65,14 +88,8 @@ impl Scale {
         bounds: &Aabb,
         count: usize,
     ) -> Result<Self, ReconstructError> {
-        let h = Self::support_radius(params, spacing);
-        let voxel = match params.voxel {
-            VoxelSize::Spacings(v) => v * spacing,
-            VoxelSize::World(v) => v,
-            VoxelSize::Resolution(n) => {
-                bounds.extent().iter().cloned().fold(0.0, f64::max) / n as f64
-            }
-        };
+        let voxel = Self::voxel_size(params, spacing, bounds);
+        let h = Self::support_radius(params, spacing, voxel);
         // The band of active cells must bridge the gaps between samples: grow the cells
         // holding samples by about one sample spacing (at least one cell).
         let dilate = (spacing / voxel).ceil().clamp(1.0, 8.0) as i32;
@@ -216,23 +233,100 @@ pub(crate) fn refuse_sharp(params: &ReconstructParams) -> Result<(), Reconstruct
 mod tests {
     use super::*;
 
+    fn bounds() -> Aabb {
+        Aabb {
+            min: [0.0, -0.1, 0.2],
+            max: [0.3, 0.1, 0.25],
+        }
+    }
+
+    /// h is `smoothing` spacings until the voxel is coarser than `smoothing /
+    /// SUPPORT_PER_VOXEL` = 2 spacings, then 0.75 voxel; the default (a voxel of one
+    /// spacing) keeps exactly `smoothing * spacing`.
+    #[test]
+    fn the_support_follows_a_coarse_voxel() {
+        let spacing = 0.001;
+        let default = ReconstructParams::default();
+        let s = Scale::new(&default, spacing, 1.5 * spacing, &bounds(), 1000).unwrap();
+        assert_eq!(s.voxel, spacing);
+        assert_eq!(s.h, default.smoothing * spacing);
+        for (voxel, h) in [(0.5, 1.5), (1.0, 1.5), (2.0, 1.5), (3.0, 2.25), (8.0, 6.0)] {
+            let params = ReconstructParams {
+                voxel: VoxelSize::Spacings(voxel),
+                ..Default::default()
+            };
+            let got = Scale::support_radius(&params, spacing, voxel * spacing);
+            assert!((got - h * spacing).abs() <= 1e-15, "voxel {voxel}: h {got}");
+        }
+        // A resolution: 50 cells along the longest side (0.3) is a voxel of 0.006, 6
+        // spacings, so h = 0.0045; the support thresholds and the halo follow h.
+        let params = ReconstructParams {
+            voxel: VoxelSize::Resolution(50),
+            ..Default::default()
+        };
+        let h0 = Scale::support_radius(&params, spacing, spacing);
+        assert_eq!(h0, 1.5 * spacing);
+        let voxel = Scale::voxel_size(&params, spacing, &bounds());
+        let h = Scale::support_radius(&params, spacing, voxel);
+        let s = Scale::new(&params, spacing, h, &bounds(), 1000).unwrap();
+        assert_eq!(s.voxel, 0.3 / 50.0);
+        assert_eq!(s.h, SUPPORT_PER_VOXEL * s.voxel);
+        assert_eq!(s.support, SupportParams::for_spacing(spacing, s.h, 0.2));
+        assert_eq!(s.dilate, 1);
+        assert!(s.halo >= CUTOFF as f64 * s.h + s.max_travel);
+    }
+
+    /// A corner up to 0.9 cells from a plane scanned once at spacing s has the support
+    /// threshold's coverage and a sample within 2 h for any voxel (so every edge the
+    /// surface crosses has two values): the Gaussian kernel cut at 3 h summed over the
+    /// plane's samples, as the field's coverage is. With h fixed at 1.5 s, such a corner
+    /// of a voxel of 4 s had none.
+    #[test]
+    fn corners_a_cell_from_the_surface_have_support_at_any_voxel() {
+        let spacing = 1.0;
+        let coverage = |h: f64, d: f64| {
+            let n = (CUTOFF as f64 * h / spacing).ceil() as i64 + 1;
+            let mut sum = 0.0;
+            for i in -n..=n {
+                for j in -n..=n {
+                    let r2 = (i * i + j * j) as f64 * spacing * spacing + d * d;
+                    if r2 < (CUTOFF as f64 * h).powi(2) {
+                        sum += (-r2 / (h * h)).exp();
+                    }
+                }
+            }
+            sum
+        };
+        for voxel in [1.0, 2.0, 3.0, 4.0, 8.0, 16.0] {
+            let params = ReconstructParams {
+                voxel: VoxelSize::Spacings(voxel),
+                ..Default::default()
+            };
+            let h = Scale::support_radius(&params, spacing, voxel * spacing);
+            let s = Scale::new(&params, spacing, h, &bounds(), 1000).unwrap();
+            let d = 0.9 * s.voxel;
+            let c = coverage(s.h, d);
+            assert!(c >= s.support.min_weight_sum, "voxel {voxel}: coverage {c}");
+            assert!(d <= s.support.max_nearest, "voxel {voxel}");
+        }
+        let old = SupportParams::for_spacing(spacing, 1.5 * spacing, 0.2);
+        assert!(coverage(1.5 * spacing, 0.9 * 4.0 * spacing) < old.min_weight_sum);
+    }
+
     /// The halo is the kernel reach 3 h_max plus how far the operator travels (the
     /// surfel bound for the surfel projection, the kernel reach for the one-pass
     /// operators), at least the active band, plus one cell: for every operator and with
     /// or without wide radii.
     #[test]
     fn the_halo_covers_the_kernel_the_travel_and_the_band() {
-        let bounds = Aabb {
-            min: [0.0, -0.1, 0.2],
-            max: [0.3, 0.1, 0.25],
-        };
+        let bounds = bounds();
         for operator in OperatorKind::ALL {
             for (spacing, h_max_factor) in [(0.001, 1.0), (0.0005, 2.0), (0.002, 3.5)] {
                 let params = ReconstructParams {
                     operator,
                     ..Default::default()
                 };
-                let h_max = h_max_factor * Scale::support_radius(&params, spacing);
+                let h_max = h_max_factor * Scale::support_radius(&params, spacing, spacing);
                 let s = Scale::new(&params, spacing, h_max, &bounds, 1000).unwrap();
                 let kernel = 3.0 * h_max;
                 // The surfel's iterates gather their candidates 0.75 h around them;

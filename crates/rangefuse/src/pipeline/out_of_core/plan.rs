@@ -21,7 +21,7 @@ use super::error::io_err;
 use super::plan_file::write_plan;
 use super::tile_file::SAMPLE_RECORD;
 use super::tile_file::{push_sample, read_all, read_samples, sample_point, SampleWriters};
-use super::weight_spool::{read_spool, write_spool};
+use super::weight_spool::{read_spool, write_spool, SpooledWeights};
 use super::work_dir::fingerprint;
 use super::{OutOfCoreError, OutOfCoreParams, StoredPlan, WorkDir};
 use crate::io::{origin_for, scan_list, ScanList};
@@ -94,7 +94,7 @@ pub fn plan(
         weights: &rp.weight_params,
     };
     let weights = spool_weights(&maps, work, &mut warnings, progress)?;
-    let h = Scale::support_radius(rp, weights.spacing);
+    let h = plan_support(work, &weights, rp)?;
     timed("weights", t);
 
     let t = Instant::now();
@@ -274,6 +274,49 @@ fn spool_weights(
     })
 }
 
+/// The support radius h: it follows the voxel, and the voxel of a resolution is
+/// measured on the kept samples' bounds, which then take a pass over the spooled range
+/// maps before the filter pass ([`Scale::voxel_size`], [`Scale::support_radius`]).
+fn plan_support(
+    work: &WorkDir,
+    set: &SpooledSet,
+    rp: &ReconstructParams,
+) -> Result<f64, OutOfCoreError> {
+    let voxel = match rp.voxel.without_bounds(set.spacing) {
+        Some(v) => v,
+        None => {
+            let mut bounds: Option<Aabb> = None;
+            for &i in &set.spooled {
+                let s = read_spool(&work.map_spool(i, "raw"))?;
+                let w = final_weights(&s, set, rp);
+                let r = vec![1.0f32; s.points.len()];
+                if let Some(bb) = Aabb::of_f32(&usable_samples(&s.points, &s.normals, &w, &r).0) {
+                    bounds = Some(bounds.map_or(bb, |a| a.union(&bb)));
+                }
+            }
+            let bounds = bounds.ok_or(ReconstructError::NoSamples)?;
+            Scale::voxel_size(rp, set.spacing, &bounds)
+        }
+    };
+    Ok(Scale::support_radius(rp, set.spacing, voxel))
+}
+
+/// The final weights of one spooled range map (`#S`, before the sample filter).
+fn final_weights(s: &SpooledWeights, set: &SpooledSet, rp: &ReconstructParams) -> Vec<f32> {
+    let wp = &rp.weight_params;
+    let d: Vec<f32> = s
+        .density
+        .iter()
+        .map(|&q| density_weight(q, set.density_median, wp.density, wp.density_clamp))
+        .collect();
+    match rp.weights {
+        WeightUse::None => vec![1.0; s.points.len()],
+        WeightUse::Geodesic => s.geodesic.clone(),
+        WeightUse::Sampling => d,
+        WeightUse::All => combine(&s.geodesic, &d, &s.confidence),
+    }
+}
+
 /// What the filter pass kept.
 struct Filtered {
     /// Bounds of the kept samples.
@@ -294,7 +337,6 @@ fn filter_samples(
     h: f64,
     rp: &ReconstructParams,
 ) -> Result<Filtered, OutOfCoreError> {
-    let wp = &rp.weight_params;
     let mut bounds: Option<Aabb> = None;
     let mut samples = 0u64;
     let (mut h_min, mut h_max) = (f32::INFINITY, 0.0f32);
@@ -302,17 +344,7 @@ fn filter_samples(
         let raw_path = work.map_spool(i, "raw");
         let s = read_spool(&raw_path)?;
         let n = s.points.len();
-        let d: Vec<f32> = s
-            .density
-            .iter()
-            .map(|&q| density_weight(q, set.density_median, wp.density, wp.density_clamp))
-            .collect();
-        let w = match rp.weights {
-            WeightUse::None => vec![1.0; n],
-            WeightUse::Geodesic => s.geodesic,
-            WeightUse::Sampling => d,
-            WeightUse::All => combine(&s.geodesic, &d, &s.confidence),
-        };
+        let w = final_weights(&s, set, rp);
         let r = vec![h as f32; n];
         let (p, nn, w, r) = usable_samples(&s.points, &s.normals, &w, &r);
         if let Some(bb) = Aabb::of_f32(&p) {
