@@ -552,7 +552,8 @@ pub struct ParamArgs {
     /// Cells along the longest side of the bounding box (instead of --voxel).
     #[arg(long)]
     pub resolution: Option<usize>,
-    /// Support radius h as a multiple of the sample spacing [default: 1.5].
+    /// Support radius h as a multiple of the sample spacing [default: 1.5]; h is at
+    /// least 0.75 voxel when the voxel is coarser.
     #[arg(long)]
     pub smoothing: Option<f64>,
     /// MLS operator.

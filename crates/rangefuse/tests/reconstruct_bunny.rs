@@ -5,7 +5,7 @@ mod common;
 
 use rangefuse::metrics::{check_mesh, CompareParams, Comparer, MeshView};
 use rangefuse::normals::{estimate_all, NormalParams};
-use rangefuse::pipeline::{reconstruct, ReconstructParams};
+use rangefuse::pipeline::{reconstruct, ReconstructParams, VoxelSize};
 use rangefuse::{load, LoadOptions, NoProgress};
 
 #[test]
@@ -63,4 +63,62 @@ fn bunny_mesh_is_clean_and_close_to_the_reference() {
     assert!(c.accuracy.median <= 0.035e-3 && c.accuracy.p95 <= 0.145e-3);
     assert!(c.completeness.p95 <= 0.14e-3);
     assert!(c.completeness.far_fraction <= 0.01);
+}
+
+/// Issue 21: a voxel several spacings coarse (50 and 100 cells along the longest side,
+/// 6.4 and 3.2 spacings) still gives one surface, with holes only where no scan saw it:
+/// the support follows the voxel (docs/design.md section 8). Measured: one component and
+/// 6 boundary loops at both (with h fixed at 1.5 spacings: 161 components at 50 cells,
+/// 2,000 loops at 100); Chamfer 0.042 mm at 100 cells, 0.17 mm at 50 (the default
+/// resolution's 0.040 mm).
+#[test]
+fn bunny_at_coarse_resolutions_is_one_surface() {
+    let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    let reference = common::shared_data("stanford-bunny-zipper-reconstruction/bun_zipper.ply")
+        .map(|p| rangefuse::io::ply::read_ply(&p).unwrap());
+    for (cells, max_chamfer) in [(100, 0.05e-3), (50, 0.2e-3)] {
+        let params = ReconstructParams {
+            voxel: VoxelSize::Resolution(cells),
+            ..Default::default()
+        };
+        let (mesh, rep) = reconstruct(&set, &params, &NoProgress).unwrap();
+        let view = MeshView::new(&mesh.vertices, &mesh.faces).with_origin(set.origin);
+        let r = check_mesh(&view).unwrap();
+        println!(
+            "{cells} cells: voxel {:.6}, {} triangles, {} components, {} boundary loops, {} non-manifold edges, {} non-manifold vertices",
+            rep.voxel,
+            mesh.faces.len(),
+            r.components,
+            r.boundary_loops,
+            r.non_manifold_edges,
+            r.non_manifold_vertices
+        );
+        assert_eq!(r.components, 1, "{cells} cells");
+        assert!(
+            r.boundary_loops <= 10,
+            "{cells} cells: {}",
+            r.boundary_loops
+        );
+        assert_eq!(r.non_manifold_edges, 0);
+        assert_eq!(r.inconsistently_oriented_edges, 0);
+        assert!(mesh.faces.len() > 10_000, "{}", mesh.faces.len());
+        let Some(reference) = &reference else {
+            continue;
+        };
+        let c = Comparer::new(reference, &CompareParams::default())
+            .unwrap()
+            .compare(&view)
+            .unwrap();
+        println!(
+            "{cells} cells against bun_zipper.ply (mm): Chamfer {:.4}, accuracy median {:.4}",
+            c.chamfer * 1e3,
+            c.accuracy.median * 1e3
+        );
+        assert!(
+            c.chamfer <= max_chamfer,
+            "{cells} cells: Chamfer {}",
+            c.chamfer
+        );
+    }
 }

@@ -190,3 +190,71 @@ fn tiled_path_refuses_adaptive_support_and_tiny_limits() {
     assert!(e.to_string().contains("memory limit"), "{e}");
     assert!(!e.to_string().contains('\n'));
 }
+
+/// A coarse resolution (100 cells, 3.2 spacings), where h follows the voxel (0.75 voxel,
+/// docs/design.md section 8): the tiled path and the out-of-core path, which measures the
+/// resolution's voxel on the spooled samples before the filter pass, give the in-core
+/// mesh, bit for bit.
+#[test]
+fn tiled_bunny_at_a_coarse_resolution_is_the_in_core_bunny() {
+    let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    let params = ReconstructParams {
+        voxel: VoxelSize::Resolution(100),
+        ..Default::default()
+    };
+    let (a, ra) = reconstruct(&set, &params, &NoProgress).unwrap();
+    assert!(ra.h > 2.0 * ra.spacing, "h {} spacing {}", ra.h, ra.spacing);
+    let tiles = TileParams {
+        memory_limit: 12_000_000,
+        tile_bricks: Some(2),
+    };
+    let (b, rb) = reconstruct_tiled(&set, &params, &tiles, &NoProgress).unwrap();
+    println!(
+        "in-core: {} faces, h {:.6}; tiled: {} tiles ({} with faces), {} seam vertices",
+        a.num_faces(),
+        ra.h,
+        rb.tiles,
+        rb.tiles_with_faces,
+        rb.merge.seam_vertices
+    );
+    assert!(rb.tiles_with_faces >= 8, "{} tiles", rb.tiles_with_faces);
+    assert_eq!(rb.merge.mismatched, 0);
+    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
+    assert_eq!(a.normals, b.normals);
+    assert_eq!(a.quality, b.quality);
+    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+
+    let dir = tempfile::tempdir().unwrap();
+    let work = WorkDir::new(&dir.path().join("work"));
+    let out = dir.path().join("bunny.ply");
+    let mut options = ReconstructOptions::new();
+    options.set("resolution", "100").unwrap();
+    let ooc = OutOfCoreParams {
+        options,
+        tiles: TileParams {
+            memory_limit: 64_000_000,
+            tile_bricks: Some(2),
+        },
+        ..Default::default()
+    };
+    let rc =
+        reconstruct_out_of_core(&[common::demo_conf()], &ooc, &work, &out, &NoProgress).unwrap();
+    assert_eq!(rc.plan.stored.h, ra.h);
+    assert_eq!(rc.plan.stored.plan.tiles.len(), rb.tiles);
+    assert_eq!(rc.merge.mismatched, 0);
+    let c = rangefuse::io::ply::read_ply(&out).unwrap();
+    let world: Vec<[f64; 3]> = a.vertices.iter().map(|v| set.to_world(*v)).collect();
+    let read: Vec<[f64; 3]> = c
+        .points
+        .iter()
+        .map(|p| p.map(|x| x as f32 as f64))
+        .collect();
+    let expected: Vec<[f64; 3]> = world.iter().map(|p| p.map(|x| x as f32 as f64)).collect();
+    assert_eq!(read, expected, "positions");
+    let faces = TriMesh {
+        faces: c.faces.clone(),
+        ..Default::default()
+    };
+    assert_eq!(sorted_faces(&faces), sorted_faces(&a));
+}

@@ -118,6 +118,8 @@ pub struct ReconstructParams {
     /// Cell size. Default one median sample spacing.
     pub voxel: VoxelSize,
     /// Support radius h, in median sample spacings. Default 1.5 (docs/design.md section 12).
+    /// h is at least `SUPPORT_PER_VOXEL` (0.75) voxel when the voxel is coarser
+    /// (docs/design.md section 8).
     pub smoothing: f64,
     /// MLS operator. Default the surfel projection.
     pub operator: OperatorKind,
