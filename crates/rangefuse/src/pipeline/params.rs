@@ -18,6 +18,16 @@ pub enum VoxelSize {
 }
 
 impl VoxelSize {
+    /// The cell edge for the median spacing `spacing` when it does not depend on the
+    /// samples' bounds, `None` for a resolution (see `Scale::voxel_size`).
+    pub fn without_bounds(&self, spacing: f64) -> Option<f64> {
+        match *self {
+            VoxelSize::Spacings(v) => Some(v * spacing),
+            VoxelSize::World(v) => Some(v),
+            VoxelSize::Resolution(_) => None,
+        }
+    }
+
     /// Checks the value.
     pub fn validate(&self) -> Result<(), ParamError> {
         match *self {
@@ -133,6 +143,8 @@ pub struct ReconstructParams {
     /// Cell size. Default one median sample spacing.
     pub voxel: VoxelSize,
     /// Support radius h, in median sample spacings. Default 1.5 (docs/design.md section 12).
+    /// h is at least `SUPPORT_PER_VOXEL` (0.75) voxel when the voxel is coarser
+    /// (docs/design.md section 8).
     pub smoothing: f64,
     /// MLS operator. Default the surfel projection.
     pub operator: OperatorKind,
