@@ -1,7 +1,9 @@
 //! Triangle meshes, as produced by surface extraction.
 
+mod manifold_split;
 mod trim;
 
+pub use manifold_split::{split_non_manifold, vertex_fans, Corner, ManifoldSplit};
 pub use trim::{trim_by_quality, trim_by_quality_kept};
 
 /// An indexed triangle mesh. Coordinates are in the scan set's frame (world minus the

@@ -10,7 +10,7 @@ use super::field::FieldSetup;
 use super::params::{ReconstructParams, WeightUse};
 use super::report::ReconstructReport;
 use super::scale::{refuse_sharp, Scale};
-use crate::mesh::{trim_by_quality_kept, TriMesh};
+use crate::mesh::{split_non_manifold, trim_by_quality_kept, TriMesh};
 use crate::mls::vertex_normals::fill_missing_normals;
 use crate::mls::MlsSamples;
 use crate::progress::Progress;
@@ -59,6 +59,9 @@ pub fn reconstruct(
         let kept = trim_by_quality_kept(&mut mesh, q);
         features = kept[first_feature..].iter().filter(|&&k| k).count();
     }
+    // Last, so that the trim's pinches are split too; the copies come after the
+    // feature vertices.
+    let split = split_non_manifold(&mut mesh);
     stages.push((
         "extraction".to_string(),
         ex.seconds.1 + t.elapsed().as_secs_f64(),
@@ -83,6 +86,7 @@ pub fn reconstruct(
         features,
         feature_corners: ex.feature_corners,
         flips: ex.flips,
+        split,
         weights,
         misalignment,
     };

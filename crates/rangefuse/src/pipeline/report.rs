@@ -31,13 +31,16 @@ pub struct ReconstructReport {
     pub widened: usize,
     /// Wall time of each stage, seconds.
     pub stages: Vec<(String, f64)>,
-    /// Extended Marching Cubes: the feature vertices, the last `features` vertices of
-    /// the mesh (0 with Marching Cubes).
+    /// Extended Marching Cubes: the feature vertices, the `features` vertices of the
+    /// mesh before the copies of [`Self::split`] (0 with Marching Cubes).
     pub features: usize,
     /// Extended Marching Cubes: feature vertices on corners (three plane directions).
     pub feature_corners: usize,
     /// Extended Marching Cubes: edges flipped onto feature lines.
     pub flips: usize,
+    /// The non-manifold vertices split into one vertex per fan, and the copies that
+    /// made, the last vertices of the mesh ([`crate::mesh::split_non_manifold`]).
+    pub split: crate::mesh::ManifoldSplit,
     /// The weights of each range map, in scan set order, as
     /// [`crate::weights::compute_weights`] gave them (with their per-stage times;
     /// `misalignment` empty: the measure is in [`Self::misalignment`]).

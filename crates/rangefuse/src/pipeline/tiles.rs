@@ -27,8 +27,8 @@ use super::reconstruct::prepare;
 use super::scale::Scale;
 use super::{ReconstructError, ReconstructParams};
 use crate::extract::VertexKey;
-use crate::mesh::trim_by_quality;
 use crate::mesh::TriMesh;
+use crate::mesh::{split_non_manifold, trim_by_quality, ManifoldSplit};
 use crate::mls::vertex_normals::fill_missing_normals;
 use crate::mls::MlsSamples;
 use crate::progress::Progress;
@@ -346,15 +346,18 @@ pub struct MergeReport {
     /// the tiles are consistent; the first tile's copy is kept).
     pub mismatched: usize,
     /// Vertices of the final mesh (after the quality trim, which drops the vertices no
-    /// kept triangle uses).
+    /// kept triangle uses, and the manifold split, which adds copies).
     pub mesh_vertices: usize,
     /// Triangles of the final mesh.
     pub mesh_faces: usize,
+    /// The non-manifold vertices split, last of all ([`split_non_manifold`]).
+    pub split: ManifoldSplit,
 }
 
 /// Welds tile meshes by global vertex id into one mesh, vertices in id order (as
 /// [`crate::extract::marching_cubes()`] numbers them), faces tile after tile. Then fills
-/// missing normals and drops triangles below `min_quality`, as the in-core path does.
+/// missing normals, drops triangles below `min_quality` and splits the non-manifold
+/// vertices, as the in-core path does.
 pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, MergeReport) {
     let mut all: Vec<(VertexKey, u32, u32)> = Vec::new();
     for (t, m) in tiles.iter().enumerate() {
@@ -409,6 +412,7 @@ pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, Me
     if let Some(q) = min_quality {
         trim_by_quality(&mut mesh, q);
     }
+    report.split = split_non_manifold(&mut mesh);
     report.mesh_vertices = mesh.vertices.len();
     report.mesh_faces = mesh.faces.len();
     (mesh, report)

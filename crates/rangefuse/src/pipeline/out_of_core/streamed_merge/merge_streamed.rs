@@ -14,6 +14,7 @@ use super::vertex_map::{tile_faces, MapEntry, MapWriter};
 use crate::extract::VertexKey;
 use crate::io::AtomicFile;
 use crate::linalg::{cross, sub_widened, unit_f32};
+use crate::mesh::{vertex_fans, Corner, ManifoldSplit};
 use crate::pipeline::out_of_core::error::{bad_tile, io_err};
 use crate::pipeline::out_of_core::le_bytes::{f32s, push_f32s};
 use crate::pipeline::out_of_core::tile_file::{TileVertex, TILE_VERTEX};
@@ -29,8 +30,9 @@ const OUTPUT_CHUNK: usize = 1 << 16;
 /// Welds the tile meshes `tiles` (files written by [`crate::pipeline::run_tile`], in
 /// tile order) and writes the mesh to `output` (binary PLY; positions plus `origin`, as
 /// f64 when `origin` is not zero), dropping the triangles with a vertex of quality below
-/// `min_quality`. `scratch` is a folder for the intermediate files (created, then
-/// removed). The output appears only when complete.
+/// `min_quality`, and splitting the non-manifold vertices
+/// ([`crate::mesh::split_non_manifold`]). `scratch` is a folder for the intermediate
+/// files (created, then removed). The output appears only when complete.
 pub fn merge_streamed(
     tiles: &[PathBuf],
     scratch: &Path,
@@ -47,15 +49,17 @@ pub fn merge_streamed(
         file: AtomicFile::create(output)?,
         buf: Vec::with_capacity(OUTPUT_CHUNK),
     };
+    let vertices = faces.vertices + faces.split.counts.copies;
     out.file
-        .write_all(header(faces.vertices, faces.faces, wide).as_bytes())?;
+        .write_all(header(vertices, faces.faces, wide).as_bytes())?;
     write_vertices(&mut out, &scratch, &welded, &faces, wide.then_some(origin))?;
     write_faces(&mut out, tiles, &scratch, &faces)?;
     out.file.write_all(&out.buf)?;
     out.file.commit()?;
     let mut report = welded.report;
-    report.mesh_vertices = faces.vertices;
+    report.mesh_vertices = vertices;
     report.mesh_faces = faces.faces;
+    report.split = faces.split.counts;
     Ok(report)
 }
 
@@ -114,6 +118,8 @@ struct Welded {
     count: usize,
     /// Welded ids of the vertices without a normal from the field, ascending.
     unnormalled: Vec<u32>,
+    /// The vertices found in more than one tile.
+    seams: Used,
     /// Vertices, seams and mismatches.
     report: MergeReport,
 }
@@ -176,6 +182,7 @@ fn weld_vertices(
     }
     let mut report = MergeReport::default();
     let mut unnormalled: Vec<u32> = Vec::new();
+    let mut seams: Vec<u32> = Vec::new();
     let mut count: u64 = 0;
     let mut record = Vec::with_capacity(WELDED);
     while let Some(Reverse((key, t0))) = h.heap.pop() {
@@ -211,6 +218,7 @@ fn weld_vertices(
         }
         if copies > 1 {
             report.seam_vertices += 1;
+            seams.push(g);
         }
     }
     welded
@@ -221,9 +229,14 @@ fn weld_vertices(
         m.flush()?;
     }
     report.vertices = count as usize;
+    let mut seam_bits = Used::new(count as usize);
+    for g in seams {
+        seam_bits.set(g);
+    }
     Ok(Welded {
         count: count as usize,
         unnormalled,
+        seams: seam_bits,
         report,
     })
 }
@@ -241,6 +254,84 @@ struct FacePass {
     vertices: usize,
     /// Triangles of the output.
     faces: usize,
+    /// The manifold split.
+    split: Split,
+}
+
+/// The manifold split of the streamed merge: the decisions of
+/// [`crate::mesh::split_non_manifold`], vertex by vertex from the triangles around it.
+/// A vertex in one tile only has all its triangles, and all those of its edges, in
+/// that tile (a triangle of another tile on one of its edges would put it in that tile
+/// too), so its fans are found with the tile's faces; the corners at seam vertices are
+/// gathered over all tiles and their fans found at the end.
+#[derive(Default)]
+struct Split {
+    /// Corners of kept triangles at seam vertices: (welded id, corner), the corner's id
+    /// `3 * output face + slot`.
+    seam_corners: Vec<(u32, Corner)>,
+    /// Vertices with more than one fan: (welded id, fans), sorted at the end.
+    vertices: Vec<(u32, u32)>,
+    /// Corners that move to a copy: (corner id, welded id, fan rank); after
+    /// [`Self::finish`], sorted by corner id with the output index of the copy in
+    /// place of the welded id.
+    moved: Vec<(u64, u32, u32)>,
+    /// The figures.
+    counts: ManifoldSplit,
+}
+
+impl Split {
+    /// The fans of each vertex of `corners` (sorted by vertex).
+    fn add_fans(&mut self, corners: &[(u32, Corner)]) {
+        let mut start = 0;
+        let mut run: Vec<Corner> = Vec::new();
+        while start < corners.len() {
+            let g = corners[start].0;
+            let mut end = start + 1;
+            while end < corners.len() && corners[end].0 == g {
+                end += 1;
+            }
+            run.clear();
+            run.extend(corners[start..end].iter().map(|c| c.1));
+            let (ranks, fans) = vertex_fans(&run);
+            if fans > 1 {
+                self.vertices.push((g, fans as u32));
+                for (c, &r) in run.iter().zip(&ranks) {
+                    if r > 0 {
+                        self.moved.push((c.id, g, r));
+                    }
+                }
+            }
+            start = end;
+        }
+    }
+
+    /// The seam vertices' fans, then the copies numbered from `first` (the vertices
+    /// of the output before them) in the order of the vertex and the rank.
+    fn finish(&mut self, first: usize) {
+        let mut seam = std::mem::take(&mut self.seam_corners);
+        crate::parallel::sort_unstable(&mut seam);
+        self.add_fans(&seam);
+        drop(seam);
+        self.vertices.sort_unstable();
+        let mut start = Vec::with_capacity(self.vertices.len());
+        let mut next = first as u32;
+        for &(_, fans) in &self.vertices {
+            start.push(next);
+            next += fans - 1;
+        }
+        for m in &mut self.moved {
+            let i = self
+                .vertices
+                .binary_search_by_key(&m.1, |v| v.0)
+                .unwrap_or_default();
+            m.1 = start[i] + m.2 - 1;
+        }
+        self.moved.sort_unstable();
+        self.counts = ManifoldSplit {
+            vertices: self.vertices.len(),
+            copies: (next as usize) - first,
+        };
+    }
 }
 
 impl FacePass {
@@ -260,9 +351,12 @@ impl FacePass {
             used: min_quality.map(|_| Used::new(welded.count)),
             vertices: welded.count,
             faces: 0,
+            split: Split::default(),
         };
+        let mut local: Vec<(u32, Corner)> = Vec::new();
         for (t, path) in tiles.iter().enumerate() {
             let (faces, map) = tile_faces(path, &scratch.map(t))?;
+            local.clear();
             for f in &faces {
                 if !unnormalled.is_empty() {
                     let [a, b, c] = f.map(|i| map[i as usize].2);
@@ -276,6 +370,21 @@ impl FacePass {
                     }
                 }
                 if pass.keeps(f, &map) {
+                    let g = f.map(|i| map[i as usize].0);
+                    if g[0] != g[1] && g[1] != g[2] && g[0] != g[2] {
+                        for k in 0..3 {
+                            let c = Corner {
+                                a: g[(k + 1) % 3],
+                                b: g[(k + 2) % 3],
+                                id: 3 * pass.faces as u64 + k as u64,
+                            };
+                            if welded.seams.get(g[k]) {
+                                pass.split.seam_corners.push((g[k], c));
+                            } else {
+                                local.push((g[k], c));
+                            }
+                        }
+                    }
                     pass.faces += 1;
                     if let Some(u) = &mut pass.used {
                         for &i in f {
@@ -284,6 +393,8 @@ impl FacePass {
                     }
                 }
             }
+            crate::parallel::sort_unstable(&mut local);
+            pass.split.add_fans(&local);
         }
         pass.filled = acc
             .into_iter()
@@ -292,6 +403,9 @@ impl FacePass {
         if let Some(u) = &mut pass.used {
             pass.vertices = u.count();
         }
+        // The welded ids order the corners as the output indices do (the trim's
+        // renumbering keeps the order), so the fans rank as in the in-memory merge.
+        pass.split.finish(pass.vertices);
         Ok(pass)
     }
 
@@ -313,7 +427,8 @@ impl FacePass {
 }
 
 /// Pass (3): the vertices, read back in order, with the filled normals, without the
-/// trimmed ones; positions plus `origin` as f64 when there is one.
+/// trimmed ones, then the copies of the split ones; positions plus `origin` as f64
+/// when there is one.
 fn write_vertices(
     out: &mut Output,
     scratch: &Scratch,
@@ -326,6 +441,10 @@ fn write_vertices(
     let mut reader = BufReader::with_capacity(1 << 20, rf);
     let mut record = [0u8; WELDED];
     let mut next_unnormalled = 0usize;
+    // The copies of the split vertices, written after the others.
+    let split = &faces.split.vertices;
+    let mut next_split = 0usize;
+    let mut copies: Vec<u8> = Vec::new();
     for g in 0..welded.count as u32 {
         reader
             .read_exact(&mut record)
@@ -339,6 +458,7 @@ fn write_vertices(
         if faces.drops(g) {
             continue;
         }
+        let at = out.buf.len();
         match origin {
             Some(origin) => {
                 for (a, v) in [x, y, z].into_iter().enumerate() {
@@ -350,25 +470,43 @@ fn write_vertices(
         }
         push_f32s(&mut out.buf, &normal);
         push_f32s(&mut out.buf, &[q]);
+        if split.get(next_split).is_some_and(|s| s.0 == g) {
+            let written = &out.buf[at..];
+            for _ in 1..split[next_split].1 {
+                copies.extend_from_slice(written);
+            }
+            next_split += 1;
+        }
         out.flush_full()?;
     }
+    out.buf.extend_from_slice(&copies);
+    out.flush_full()?;
     Ok(())
 }
 
-/// Pass (4): the kept faces, tile by tile, renumbered.
+/// Pass (4): the kept faces, tile by tile, renumbered, the corners of the split
+/// vertices' other fans on their copies.
 fn write_faces(
     out: &mut Output,
     tiles: &[PathBuf],
     scratch: &Scratch,
     pass: &FacePass,
 ) -> Result<(), OutOfCoreError> {
+    let moved = &pass.split.moved;
+    let mut next_moved = 0usize;
+    let mut corner = 0u64;
     for (t, path) in tiles.iter().enumerate() {
         let (faces, map) = tile_faces(path, &scratch.map(t))?;
         for f in faces.iter().filter(|f| pass.keeps(f, &map)) {
             out.buf.push(3);
             for &i in f {
-                let id = pass.index(map[i as usize].0);
+                let mut id = pass.index(map[i as usize].0);
+                if moved.get(next_moved).is_some_and(|m| m.0 == corner) {
+                    id = moved[next_moved].1;
+                    next_moved += 1;
+                }
                 out.buf.extend_from_slice(&(id as i32).to_le_bytes());
+                corner += 1;
             }
             out.flush_full()?;
         }

@@ -4,6 +4,8 @@ use super::merge_streamed;
 use crate::extract::VertexKey;
 use crate::io::ply::{write_mesh, Positions};
 use crate::mesh::TriMesh;
+use crate::metrics::surface::MeshView;
+use crate::metrics::MeshReport;
 use crate::pipeline::out_of_core::tile_file::encode_tile;
 use crate::pipeline::tiles::{merge_tiles, MergeReport, TileMesh};
 use crate::random::Stream;
@@ -121,12 +123,16 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
             assert!(ra.seam_vertices > 10, "{ra:?}");
         }
         assert_eq!(
-            (rb.mesh_vertices, rb.mesh_faces),
-            (ra.mesh_vertices, ra.mesh_faces)
+            (rb.mesh_vertices, rb.mesh_faces, rb.split),
+            (ra.mesh_vertices, ra.mesh_faces, ra.split)
         );
+        // The random triangles pinch everywhere: many vertices split, some on seams.
+        if ra.mesh_faces > 0 {
+            assert!(ra.split.copies > 0, "{ra:?}");
+        }
         if q == Some(0.3) {
             assert!(
-                ra.mesh_vertices < ra.vertices && ra.mesh_faces > 0,
+                ra.mesh_vertices - ra.split.copies < ra.vertices && ra.mesh_faces > 0,
                 "{ra:?}"
             );
         }
@@ -138,6 +144,9 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
             std::fs::read(&b).unwrap(),
             "seed {seed}"
         );
+        let read = crate::io::ply::read_ply(&b).unwrap();
+        let t = MeshReport::new(&MeshView::new(&read.points, &read.faces)).unwrap();
+        assert!(t.is_manifold(), "seed {seed}: {t:?}");
     }
 }
 
