@@ -32,6 +32,10 @@ def test_reconstruct_bunny_scan_and_save(tmp_path: Path) -> None:
     assert not list(tmp_path.glob(".*"))
     trimmed = rangefuse.reconstruct(scans, voxel=0.001, min_quality=float(np.median(mesh.quality)))
     assert len(trimmed) < len(mesh)
+    # Manifold, trimmed or not: no vertex with two fans, no edge of three triangles.
+    for m in (mesh, trimmed):
+        topo = rangefuse.compare(m, m, samples=1000)["topology"]
+        assert (topo["non_manifold_vertices"], topo["non_manifold_edges"]) == (0, 0)
     assert "Mesh" in repr(mesh)
 
 

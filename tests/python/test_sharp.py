@@ -37,6 +37,8 @@ def test_rimls_with_emc_is_closer_to_the_cube_than_the_defaults(scans: rangefuse
     assert s["hausdorff"] < 0.6 * d["hausdorff"]
     assert s["chamfer"] < d["chamfer"]
     assert s["topology"]["non_manifold_edges"] == 0
+    assert s["topology"]["non_manifold_vertices"] == 0
+    assert d["topology"]["non_manifold_vertices"] == 0
     # Extended Marching Cubes adds vertices on the edges: more vertices than Marching
     # Cubes over the same field.
     mc = rangefuse.reconstruct(scans, operator="rimls", extractor="mc")

@@ -144,6 +144,7 @@ def test_compare_self_scaled_and_reconstructed(tmp_path: Path) -> None:
     assert r["relative"]["chamfer"] < 5e-4
     assert r["normal_consistency"] > 0.99
     assert r["topology"]["non_manifold_edges"] == 0
+    assert r["topology"]["non_manifold_vertices"] == 0
 
 
 def test_compare_errors_are_specific(tmp_path: Path) -> None:

@@ -184,6 +184,7 @@ fn reconstruct_writes_a_mesh_with_normals_and_quality() {
     assert!(d.faces.len() > 5_000, "{}", d.faces.len());
     assert!(d.normals.is_some());
     assert_eq!(d.attributes[0].0, "quality");
+    common::assert_manifold(&out);
     // Trimming by quality keeps fewer triangles.
     let trimmed = dir.path().join("t.ply");
     let (code, _, _) = run(&[
@@ -199,6 +200,7 @@ fn reconstruct_writes_a_mesh_with_normals_and_quality() {
     ]);
     assert_eq!(code, 0);
     assert!(rangefuse::io::ply::read_ply(&trimmed).unwrap().faces.len() < d.faces.len());
+    common::assert_manifold(&trimmed);
     // A voxel far too small is refused with a suggestion, before any work, and nothing is written.
     let tiny = dir.path().join("tiny.ply");
     let (code, _, err) = run(&[
@@ -414,6 +416,7 @@ fn outputs_are_byte_identical_for_any_thread_count() {
             "-q",
         ]);
         assert_eq!(code, 0, "{err}");
+        common::assert_manifold(&out);
         meshes.push(std::fs::read(&out).unwrap());
         let wdir = dir.path().join(format!("w{run_no}"));
         let (code, _, err) = run(&[

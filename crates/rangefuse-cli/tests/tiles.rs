@@ -72,6 +72,7 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
     let (code, _, err) = run(&a);
     assert_eq!(code, 0, "{err}");
     let reference = mesh_of(Path::new(&incore));
+    common::assert_manifold(Path::new(&incore));
     assert!(reference.1.len() > 10_000);
 
     // --memory-limit with a temporary work folder.
@@ -125,6 +126,7 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("seam vertices welded"), "{out}");
     assert_eq!(mesh_of(Path::new(&merged)), reference);
+    common::assert_manifold(Path::new(&merged));
     // The same plan again: reused.
     let (code, out, _) = run(&a);
     assert_eq!(code, 0);

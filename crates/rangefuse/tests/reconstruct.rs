@@ -1,6 +1,7 @@
 //! Reconstruction on analytic surfaces and on the paper's two-plane experiments.
 
 use rangefuse::mesh::TriMesh;
+use rangefuse::metrics::{check_mesh, MeshView};
 use rangefuse::mls::OperatorKind;
 use rangefuse::pipeline::{reconstruct, ReconstructParams, WeightUse};
 use rangefuse::scan::{Grid, RangeMap, ScanSet, Viewpoint};
@@ -34,6 +35,13 @@ fn topology(m: &TriMesh) -> (usize, usize, i64) {
         nonmanifold,
         m.vertices.len() as i64 - unique as i64 + m.faces.len() as i64,
     )
+}
+
+/// True when every vertex has one fan and every edge one or two triangles.
+fn manifold(m: &TriMesh) -> bool {
+    check_mesh(&MeshView::new(&m.vertices, &m.faces))
+        .unwrap()
+        .is_manifold()
 }
 
 /// A grid range map of a sphere of radius `r` seen from direction `dir` (orthographic).
@@ -122,6 +130,7 @@ fn sphere_from_six_views_is_closed_and_accurate() {
         );
         assert!(worst < 0.01 * r, "{op:?}: max error {worst}");
         assert_eq!((boundary, nonmanifold, euler), (0, 0, 2), "{op:?}");
+        assert!(manifold(&mesh), "{op:?}");
         assert!(mesh.quality.iter().all(|q| *q > 0.0 && q.is_finite()));
         for (v, n) in mesh.vertices.iter().zip(&mesh.normals) {
             assert!(
@@ -170,7 +179,7 @@ fn plane_is_flat_and_open() {
         mesh.faces.len()
     );
     assert!(worst < 0.01 * 0.3, "{worst}");
-    assert!(boundary > 0 && nonmanifold == 0);
+    assert!(boundary > 0 && nonmanifold == 0 && manifold(&mesh));
     assert!(mesh.faces.len() > 2 * 50 * 50);
     // Unweighted too.
     let p = ReconstructParams {

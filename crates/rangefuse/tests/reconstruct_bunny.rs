@@ -3,9 +3,10 @@
 
 mod common;
 
+use rangefuse::extract::Extractor;
 use rangefuse::metrics::{check_mesh, CompareParams, Comparer, MeshView};
 use rangefuse::normals::{estimate_all, NormalParams};
-use rangefuse::pipeline::{reconstruct, ReconstructParams};
+use rangefuse::pipeline::{reconstruct, ReconstructParams, VoxelSize};
 use rangefuse::{load, LoadOptions, NoProgress};
 
 #[test]
@@ -16,19 +17,24 @@ fn bunny_mesh_is_clean_and_close_to_the_reference() {
     let view = MeshView::new(&mesh.vertices, &mesh.faces).with_origin(set.origin);
     let r = check_mesh(&view).unwrap();
     println!(
-        "bunny: {} vertices, {} triangles, voxel {:.6}; duplicated vertices {}, degenerate faces {}, non-manifold edges {}, boundary edges {}, components {}",
+        "bunny: {} vertices, {} triangles, voxel {:.6}; duplicated vertices {}, degenerate faces {}, non-manifold edges {}, non-manifold vertices {}, split {:?}, boundary edges {}, boundary loops {}, components {}",
         mesh.vertices.len(),
         mesh.faces.len(),
         rep.voxel,
         r.duplicated_vertices,
         r.degenerate_faces,
         r.non_manifold_edges,
+        r.non_manifold_vertices,
+        rep.split,
         r.boundary_edges,
+        r.boundary_loops,
         r.components
     );
-    assert_eq!(r.duplicated_vertices, 0);
+    // The only positions that appear twice are the copies of the split vertices.
+    assert_eq!(r.duplicated_vertices, rep.split.copies);
     assert_eq!(r.degenerate_faces, 0);
     assert_eq!(r.non_manifold_edges, 0);
+    assert_eq!(r.non_manifold_vertices, 0);
     assert_eq!(r.inconsistently_oriented_edges, 0);
     assert!(mesh.faces.len() > 400_000, "{}", mesh.faces.len());
     assert!(mesh.vertices.iter().flatten().all(|v| v.is_finite()));
@@ -63,4 +69,40 @@ fn bunny_mesh_is_clean_and_close_to_the_reference() {
     assert!(c.accuracy.median <= 0.035e-3 && c.accuracy.p95 <= 0.145e-3);
     assert!(c.completeness.p95 <= 0.14e-3);
     assert!(c.completeness.far_fraction <= 0.01);
+}
+
+/// Coarse lattices leave the defined region pinched at many lattice edges (149
+/// non-manifold vertices at 100 cells before the split), and Extended Marching Cubes
+/// adds its feature vertices and flips: every mesh is manifold all the same.
+#[test]
+fn coarse_and_extended_bunnies_are_manifold() {
+    let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    for (resolution, extractor) in [
+        (100, Extractor::MarchingCubes),
+        (50, Extractor::MarchingCubes),
+        (100, Extractor::Extended),
+    ] {
+        let params = ReconstructParams {
+            voxel: VoxelSize::Resolution(resolution),
+            extractor,
+            ..Default::default()
+        };
+        let (mesh, rep) = reconstruct(&set, &params, &NoProgress).unwrap();
+        let r = check_mesh(&MeshView::new(&mesh.vertices, &mesh.faces)).unwrap();
+        println!(
+            "{resolution} cells, {extractor:?}: {} vertices, {} triangles, split {:?}, {} boundary loops, {} components",
+            mesh.vertices.len(),
+            mesh.faces.len(),
+            rep.split,
+            r.boundary_loops,
+            r.components
+        );
+        assert!(r.is_manifold(), "{resolution} {extractor:?}: {r:?}");
+        assert_eq!(r.duplicated_vertices, rep.split.copies);
+        assert_eq!(r.degenerate_faces, 0);
+        if resolution == 100 {
+            assert!(rep.split.copies > 10, "{:?}", rep.split);
+        }
+    }
 }

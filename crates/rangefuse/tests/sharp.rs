@@ -359,6 +359,7 @@ fn cube_edges_stay_sharp() {
     for r in &runs {
         let t = &r.cmp.topology;
         assert_eq!((t.non_manifold_edges, t.components), (0, 1), "{}", r.name);
+        assert_eq!(t.non_manifold_vertices, 0, "{}", r.name);
     }
     let crossings = self_intersections(&best.mesh);
     println!("cube: {crossings} self-intersecting triangle pairs with emc + rimls");
@@ -495,6 +496,7 @@ fn chamfered_block_keeps_its_dihedral_angles() {
     assert!(e("emc + rimls") < 0.6 * e("mc + surfel"));
     assert!(best.rms < base.rms, "rms {} vs {}", best.rms, base.rms);
     assert_eq!(best.cmp.topology.non_manifold_edges, 0);
+    assert_eq!(best.cmp.topology.non_manifold_vertices, 0);
     assert_eq!(self_intersections(&best.mesh), 0);
 }
 

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 
 use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mesh::TriMesh;
+use rangefuse::metrics::{check_mesh, MeshView};
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
     reconstruct, reconstruct_out_of_core, reconstruct_tiled, OutOfCoreParams, ReconstructOptions,
@@ -89,6 +90,12 @@ fn tiled_bunny_is_the_in_core_bunny() {
     assert_eq!(a.normals, b.normals);
     assert_eq!(a.quality, b.quality);
     assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    // Both split the same non-manifold vertices, into the same copies.
+    assert_eq!(ra.split, rb.merge.split);
+    for m in [&a, &b] {
+        let t = check_mesh(&MeshView::new(&m.vertices, &m.faces)).unwrap();
+        assert!(t.is_manifold(), "{t:?}");
+    }
     let (ea, eb) = (boundary_edges(&a), boundary_edges(&b));
     println!("boundary edges: {} in-core, {} tiled", ea.len(), eb.len());
     assert_eq!(ea, eb);

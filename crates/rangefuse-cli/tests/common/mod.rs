@@ -25,3 +25,13 @@ pub fn run(args: &[&str]) -> (i32, String, String) {
         String::from_utf8(err).unwrap(),
     )
 }
+
+/// The topology of the PLY mesh at `path`, checked: no non-manifold vertex or edge
+/// (every output mesh is manifold). Returns the check's report.
+pub fn assert_manifold(path: &std::path::Path) -> rangefuse::metrics::MeshReport {
+    let d = rangefuse::io::ply::read_ply(path).unwrap();
+    let r = rangefuse::metrics::check_mesh(&rangefuse::metrics::MeshView::new(&d.points, &d.faces))
+        .unwrap();
+    assert!(r.is_manifold(), "{}: {r:?}", path.display());
+    r
+}

@@ -82,7 +82,11 @@ pub fn lattice_point(field: &CornerField, ijk: [i32; 3]) -> [f64; 3] {
 /// triangle has zero area (unless neighbouring corner values differ by a factor beyond
 /// 2^24, where `f32` rounding can line three vertices up along an edge). Where the
 /// field only touches zero at a corner, without changing sign across it, the sheets on
-/// either side share that one vertex, as the level set itself does.
+/// either side share that one vertex, as the level set itself does; and where the
+/// defined region pinches (two cells diagonally across a lattice edge defined, the two
+/// between them not), their patches share the crossing on that edge. The
+/// reconstruction's last step, [`crate::mesh::split_non_manifold`], gives each fan of
+/// such a vertex its own copy (docs/design.md section 7).
 ///
 /// Watertight: every edge between two defined cells is in exactly two triangles, in
 /// opposite directions. Cells run in parallel (see [`crate::parallel`]); the output is

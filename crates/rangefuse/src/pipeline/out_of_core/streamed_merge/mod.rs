@@ -12,13 +12,19 @@
 //!    [`vertex_map`]);
 //! 2. the faces, tile by tile: the normals of the vertices the field gave none (the
 //!    area-weighted sum of their triangles' normals, added in the in-core order: tile
-//!    after tile, triangle after triangle), the quality trim, the counts;
-//! 3. the header (the counts are known now) and the vertices, read back in order;
-//! 4. the faces, tile by tile again, renumbered ([`used`]).
+//!    after tile, triangle after triangle), the quality trim, the counts, and the fans
+//!    of the kept triangles around each vertex for the manifold split
+//!    ([`crate::mesh::split_non_manifold`]): within the tile for a vertex of one tile,
+//!    over all tiles, at the end, for a seam vertex;
+//! 3. the header (the counts are known now) and the vertices, read back in order, then
+//!    the copies of the split vertices;
+//! 4. the faces, tile by tile again, renumbered ([`used`]), the corners of a split
+//!    vertex's other fans on its copies.
 //!
 //! Memory: one tile's faces and vertex map, a read buffer per tile, one bit per welded
-//! vertex when triangles are trimmed by quality (the renumbering), and 32 bytes per
-//! vertex without a normal from the field (rare).
+//! vertex for the seams and another when triangles are trimmed by quality (the
+//! renumbering), 24 bytes per triangle corner at a seam vertex, 32 bytes per vertex
+//! without a normal from the field (rare) and per corner moved by the split (rare).
 
 pub mod merge_streamed;
 mod ply_header;
