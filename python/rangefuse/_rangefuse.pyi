@@ -140,6 +140,7 @@ class Mesh:
         """Writes binary PLY with normals and quality (complete or not at all)."""
     def __len__(self) -> int: ...
 
+@overload
 def reconstruct(
     scanset: ScanSet,
     *,
@@ -163,7 +164,9 @@ def reconstruct(
     sigma_r: Union[float, None] = None,
     sigma_n: Union[float, None] = None,
     rimls_iterations: Union[int, None] = None,
+    align: Literal["off", "auto", "on"] = "auto",
     progress: _Progress = None,
+    return_report: Literal[False] = False,
 ) -> Mesh:
     """One mesh from the range maps through the weighted MLS surface and Marching Cubes.
 
@@ -174,8 +177,42 @@ def reconstruct(
     ``operator="rimls"`` (robust implicit MLS; ``sigma_r`` 0.5 support radii,
     ``sigma_n`` 0.75, ``rimls_iterations`` 4) and ``extractor="emc"`` (Extended Marching
     Cubes; ``feature_angle`` 30 degrees). Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
+    ``align``: ``"auto"`` checks the registration against the range maps' own noise and
+    refines it (on a copy) when overlapping range maps disagree clearly beyond it;
+    ``"on"`` always refines, ``"off"`` never checks. ``return_report=True`` returns
+    ``(Mesh, dict)``, the dict's ``"registration"`` holding the mode, the check's
+    evidence and decision and the refinement's report.
     ``progress``: True draws a tqdm bar per stage; a callable receives ``(stage, done, total)``.
     """
+
+@overload
+def reconstruct(
+    scanset: ScanSet,
+    *,
+    voxel: Union[float, None] = None,
+    resolution: Union[int, None] = None,
+    smoothing: Union[float, None] = None,
+    operator: Literal["surfel", "imls", "rimls"] = "surfel",
+    weights: Literal["all", "geodesic", "sampling", "none"] = "all",
+    min_quality: Union[float, None] = None,
+    support: Union[float, None] = None,
+    adaptive: bool = False,
+    kappa: Union[float, None] = None,
+    max_support: Union[float, None] = None,
+    misalign_fraction: Union[float, None] = None,
+    misalign_seed: Union[int, None] = None,
+    misalign_neighbors: Union[int, None] = None,
+    misalign_iterations: Union[int, None] = None,
+    threads: Union[int, None] = None,
+    extractor: Literal["mc", "emc"] = "mc",
+    feature_angle: Union[float, None] = None,
+    sigma_r: Union[float, None] = None,
+    sigma_n: Union[float, None] = None,
+    rimls_iterations: Union[int, None] = None,
+    align: Literal["off", "auto", "on"] = "auto",
+    progress: _Progress = None,
+    return_report: Literal[True],
+) -> tuple[Mesh, dict[str, Any]]: ...
 
 def perturb(
     scanset: ScanSet, *, rotation: float, translation: float, seed: int = 0

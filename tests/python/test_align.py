@@ -51,3 +51,31 @@ def test_align_refuses_bad_input(campaign: Path) -> None:
     one = rangefuse.load(campaign / "scan_000.ply")
     with pytest.raises(rangefuse.UnsupportedInputError, match="at least two range maps"):
         rangefuse.align(one)
+
+
+def test_reconstruct_checks_the_registration_by_default(campaign: Path) -> None:
+    scans = rangefuse.load(campaign / "scans.conf")
+    mesh, report = rangefuse.reconstruct(scans, return_report=True)
+    reg = report["registration"]
+    assert reg["mode"] == "auto"
+    check = reg["check"]
+    assert check["needed"] is True and check["threshold"] == 2.0
+    assert "refining the registration" in check["reason"]
+    assert max(s["ratio"] for s in check["scans"]) >= 2.0
+    assert reg["refined"]["residual_after"]["median"] < 0.2 * reg["refined"]["residual_before"]["median"]
+    # auto refining gives the mesh of align="on"; the scanset is not moved.
+    on = rangefuse.reconstruct(scans, align="on")
+    assert np.array_equal(on.vertices, mesh.vertices) and np.array_equal(on.faces, mesh.faces)
+    assert np.array_equal(rangefuse.load(campaign / "scans.conf")[3].points, scans[3].points)
+    off, report = rangefuse.reconstruct(scans, align="off", return_report=True)
+    assert report["registration"] == {"mode": "off", "refined": None}
+    assert not np.array_equal(off.vertices.shape, mesh.vertices.shape) or not np.array_equal(off.vertices, mesh.vertices)
+    # At the true poses the check keeps them, and the mesh is that of align="off".
+    truth = rangefuse.load(campaign / "true_poses.conf")
+    kept, report = rangefuse.reconstruct(truth, return_report=True)
+    assert report["registration"]["check"]["needed"] is False
+    assert report["registration"]["refined"] is None
+    plain = rangefuse.reconstruct(truth, align="off")
+    assert np.array_equal(kept.vertices, plain.vertices) and np.array_equal(kept.faces, plain.faces)
+    with pytest.raises(rangefuse.ParameterError, match="align"):
+        rangefuse.reconstruct(truth, align="yes")

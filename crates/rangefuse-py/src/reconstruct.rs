@@ -5,9 +5,16 @@ use std::sync::Arc;
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+use pyo3::IntoPyObjectExt;
+use rangefuse::io::json::Json;
 use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mesh::TriMesh;
-use rangefuse::pipeline::{reconstruct as core_reconstruct, ReconstructError, ReconstructOptions};
+use rangefuse::pipeline::{
+    check_registration, reconstruct as core_reconstruct, reconstruct_with_weights, register,
+    AlignMode, BuiltParams, ReconstructError, ReconstructOptions,
+};
+use rangefuse::ScanSet;
 
 use crate::arrays;
 use crate::errors;
@@ -128,6 +135,12 @@ impl PyMesh {
 /// with `sigma_r` (0.5, multiples of the support radius), `sigma_n` (0.75) and
 /// `rimls_iterations` (4); `extractor` (`"mc"` or `"emc"`, Extended Marching Cubes,
 /// Kobbelt et al. 2001) with `feature_angle` (30 degrees). Both in-core only.
+/// `align` (`"auto"`: the registration checked against the range maps' own noise and
+/// refined when overlapping range maps disagree clearly beyond it, as the CLI's
+/// `--align auto`; `"on"`: always refined; `"off"`); the scanset itself is never
+/// moved (a refined copy is merged). `return_report=True` returns `(Mesh, dict)`, the
+/// dict's `"registration"` holding the mode, the check's evidence and decision
+/// (`"check"`) and the refinement's report (`"refined"`), as the CLI prints them.
 /// `progress` (True: tqdm bars; or a callable receiving `(stage, done, total)`).
 /// Raises `ParameterError` for out-of-range parameters and for a keyword that has no
 /// effect with the others (`kappa` without `adaptive=True`, naming both).
@@ -136,10 +149,11 @@ impl PyMesh {
     weights = "all", min_quality = None, support = None, adaptive = false, kappa = None,
     max_support = None, misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
     misalign_iterations = None, threads = None, extractor = "mc", feature_angle = None,
-    sigma_r = None, sigma_n = None, rimls_iterations = None, progress = None))]
+    sigma_r = None, sigma_n = None, rimls_iterations = None, align = "auto", return_report = false,
+    progress = None))]
 #[allow(clippy::too_many_arguments)]
-pub fn reconstruct(
-    py: Python<'_>,
+pub fn reconstruct<'py>(
+    py: Python<'py>,
     scanset: &PyScanSet,
     voxel: Option<f64>,
     resolution: Option<usize>,
@@ -161,9 +175,11 @@ pub fn reconstruct(
     sigma_r: Option<f64>,
     sigma_n: Option<f64>,
     rimls_iterations: Option<usize>,
+    align: &str,
+    return_report: bool,
     progress: Option<&Bound<'_, PyAny>>,
-) -> PyResult<PyMesh> {
-    let given: [(&str, Option<String>); 19] = [
+) -> PyResult<Bound<'py, PyAny>> {
+    let given: [(&str, Option<String>); 20] = [
         ("voxel", voxel.map(|v| v.to_string())),
         ("resolution", resolution.map(|v| v.to_string())),
         ("smoothing", smoothing.map(|v| v.to_string())),
@@ -192,6 +208,7 @@ pub fn reconstruct(
         ("sigma_r", sigma_r.map(|v| v.to_string())),
         ("sigma_n", sigma_n.map(|v| v.to_string())),
         ("rimls_iterations", rimls_iterations.map(|v| v.to_string())),
+        ("align", Some(align.to_string())),
     ];
     let mut options = ReconstructOptions::new();
     for (name, value) in given {
@@ -201,34 +218,99 @@ pub fn reconstruct(
                 .map_err(|e| errors::option_error(py, &e))?;
         }
     }
-    let p = options
-        .build()
-        .map_err(|e| errors::option_error(py, &e))?
-        .params;
+    let built = options.build().map_err(|e| errors::option_error(py, &e))?;
     let reporter = PyProgress::from_arg(py, progress)?;
     let set = Arc::clone(scanset.inner());
     let origin = set.origin;
     let result = py.detach(|| {
         with_progress(&reporter, |bar| {
-            let run = || core_reconstruct(&set, &p, bar);
+            let run = || merge(&set, &built, bar);
             match threads {
                 Some(n) => rangefuse::parallel::with_threads(n, run),
                 None => run(),
             }
         })
     })?;
-    match result {
-        Ok((mesh, _)) => Ok(PyMesh {
-            mesh: Arc::new(mesh),
-            origin,
-        }),
-        Err(ReconstructError::Param(e)) => Err(errors::parameter_error(py, &e)),
-        // The grid would not fit: a voxel too small for the data, a parameter problem.
-        Err(e @ (ReconstructError::TooManyCells { .. } | ReconstructError::MemoryLimit { .. })) => {
-            Err(errors::parameter_message(py, e.to_string()))
+    let (mesh, registration) = match result {
+        Ok(r) => r,
+        Err(Failure::Register(e)) => return Err(errors::register_error(py, &e)),
+        Err(Failure::Reconstruct(e)) => return Err(reconstruct_error(py, e)),
+    };
+    let mesh = PyMesh {
+        mesh: Arc::new(mesh),
+        origin,
+    }
+    .into_bound_py_any(py)?;
+    if !return_report {
+        return Ok(mesh);
+    }
+    let report = errors::json_dict(py, &registration.pretty())?;
+    PyTuple::new(py, [mesh, report.into_any()])?.into_bound_py_any(py)
+}
+
+/// Why [`merge`] failed.
+enum Failure {
+    Register(rangefuse::register::RegisterError),
+    Reconstruct(ReconstructError),
+}
+
+/// The registration step (on a copy of `set` when the poses move) and the merge; the
+/// mesh and the report's JSON (`{"registration": ...}`).
+fn merge(
+    set: &ScanSet,
+    built: &BuiltParams,
+    bar: &dyn rangefuse::Progress,
+) -> Result<(TriMesh, Json), Failure> {
+    let p = &built.params;
+    let ap = built.align.clone().unwrap_or_default();
+    let mut reg = Json::object().with("mode", built.align_mode.name());
+    let refine = |reg: Json| -> Result<(TriMesh, Json), Failure> {
+        let mut moved = set.clone();
+        let (r, _) = register(&mut moved, AlignMode::On, &ap, &p.weight_params, bar)
+            .map_err(Failure::Register)?;
+        let names: Vec<String> = moved.range_maps.iter().map(|r| r.name.clone()).collect();
+        let refined = r.refined.map_or(Json::Null, |a| a.to_json(&names));
+        let (mesh, _) = core_reconstruct(&moved, p, bar).map_err(Failure::Reconstruct)?;
+        Ok((mesh, reg.with("refined", refined)))
+    };
+    let mesh = match built.align_mode {
+        AlignMode::Off => {
+            core_reconstruct(set, p, bar)
+                .map_err(Failure::Reconstruct)?
+                .0
         }
-        Err(e @ (ReconstructError::NoSamples | ReconstructError::Unsupported(_))) => {
-            Err(errors::RangefuseError::new_err(e.to_string()))
+        AlignMode::On => {
+            let (m, r) = refine(reg.with("check", Json::Null))?;
+            return Ok((m, Json::object().with("registration", r)));
+        }
+        AlignMode::Auto => {
+            let (a, w, _) =
+                check_registration(set, &ap, &p.weight_params, bar).map_err(Failure::Register)?;
+            reg = reg.with("check", a.to_json());
+            if a.needed {
+                return refine(reg).map(|(m, r)| (m, Json::object().with("registration", r)));
+            }
+            reconstruct_with_weights(set, p, Some(w), bar)
+                .map_err(Failure::Reconstruct)?
+                .0
+        }
+    };
+    Ok((
+        mesh,
+        Json::object().with("registration", reg.with("refined", Json::Null)),
+    ))
+}
+
+/// The Python exception of a failed merge.
+fn reconstruct_error(py: Python<'_>, e: ReconstructError) -> PyErr {
+    match e {
+        ReconstructError::Param(e) => errors::parameter_error(py, &e),
+        // The grid would not fit: a voxel too small for the data, a parameter problem.
+        e @ (ReconstructError::TooManyCells { .. } | ReconstructError::MemoryLimit { .. }) => {
+            errors::parameter_message(py, e.to_string())
+        }
+        e @ (ReconstructError::NoSamples | ReconstructError::Unsupported(_)) => {
+            errors::RangefuseError::new_err(e.to_string())
         }
     }
 }

@@ -20,12 +20,14 @@
 //!
 //! A range map's ratio is the median of the ratios of its pairs, so that one pair on a
 //! thin overlap does not decide; the campaign needs refining when some range map's
-//! ratio reaches [`REFINE_RATIO`], 1.5: the part of the residual that a rigid motion
-//! removes is then about as large as what remains (a constant offset `d` between two
-//! sheets of residual deviation `s` moves the median of `|r|` from `0.674 s` to
-//! `1.5 x 0.674 s` at `d = 0.8 s`), which the weighted merge cannot average away (it
-//! averages the noise of tens of samples, not an offset). The figures measured on real
-//! and simulated campaigns are in `docs/design.md` section 9.
+//! ratio reaches [`REFINE_RATIO`], 2. Pairwise ICP on registered real range maps lowers
+//! their residuals by up to about 1.5x by absorbing their own non-rigid error (1.53 on
+//! the Stanford bunny as Stanford registered it, where refining makes the merge worse),
+//! so the threshold sits above that; a rigid offset of about the residual's own scale
+//! already gives 1.5 to 2 (a constant offset `d` between two sheets of residual
+//! deviation `s` moves the median of `|r|` from `0.674 s` to `1.01 s` at `d = 0.8 s`),
+//! and a misregistration that visibly degrades the merge far more. The figures measured
+//! on real and simulated campaigns are in `docs/design.md` section 5.1.
 
 use std::time::Instant;
 
@@ -230,4 +232,48 @@ pub fn assess_alignment(
         reason,
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+impl AlignAssessment {
+    /// The assessment as JSON (the CLI's and Python's report): the decision, its
+    /// reason and threshold, each range map's ratio and each pair's figures.
+    pub fn to_json(&self) -> crate::io::json::Json {
+        use crate::io::json::Json;
+        let name = |k: usize| self.scans.get(k).map_or(k.to_string(), |s| s.name.clone());
+        let pairs = self
+            .pairs
+            .iter()
+            .map(|p| {
+                Json::object()
+                    .with("a", name(p.a))
+                    .with("b", name(p.b))
+                    .with("overlap", p.overlap)
+                    .with("before", p.before.median)
+                    .with("after", p.after.median)
+                    .with("ratio", p.ratio)
+                    .with("motion", p.motion)
+            })
+            .collect();
+        let scans = self
+            .scans
+            .iter()
+            .map(|s| {
+                Json::object()
+                    .with("name", s.name.as_str())
+                    .with("ratio", s.ratio.map_or(Json::Null, Json::from))
+            })
+            .collect();
+        Json::object()
+            .with("needed", self.needed)
+            .with("reason", self.reason.as_str())
+            .with("threshold", self.threshold)
+            .with(
+                "worst",
+                self.worst.map_or(Json::Null, |k| Json::from(name(k))),
+            )
+            .with("spacing", self.spacing)
+            .with("scans", Json::Array(scans))
+            .with("pairs", Json::Array(pairs))
+            .with("seconds", self.seconds)
+    }
 }
