@@ -228,10 +228,17 @@ def num(s):
 def parse_rangefuse(text):
     """Stage seconds, rangefuse's own peak memory and the field's work from its output."""
     stages = {}
-    for m in re.finditer(r"^(load|normals|weights|misalignment|samples|grid|field|extraction|write|total)\s+([0-9.]+)\s*$",
-                         text, re.M):
-        stages[m.group(1)] = float(m.group(2))
+    table = text[text.find("\nstage "):] if "\nstage " in text else ""
+    for m in re.finditer(r"^([a-z][a-z ]*?)\s{2,}([0-9.]+)\s*$", table, re.M):
+        name = m.group(1)
+        # The registration step computes the weights for its check; when it refines the
+        # poses, the merge computes them again at the new poses.
+        if name in stages:
+            name += " (again)"
+        stages[name] = float(m.group(2))
     r = {"stages": stages}
+    m = re.search(r"^registration: (.*)$", text, re.M)
+    r["registration"] = m.group(1) if m else None
     m = re.search(r"peak memory (\d+) MiB", text)
     r["own_peak_mib"] = int(m.group(1)) if m else None
     m = re.search(r"([\d,]+) bricks, ([\d,]+) cells, ([\d,]+) corners \(([\d,]+) undefined\)", text)
@@ -318,12 +325,19 @@ def report_case(res):
     L.append("")
     L.append("| stage | median | runs |")
     L.append("|---|---:|---|")
-    names = [s for s in ["load", "normals", "weights", "misalignment", "samples", "grid", "field", "extraction",
-                         "write", "total"] if all(s in r["stages"] for r in rf)]
+    names = [s for s in rf[0]["stages"] if all(s in r["stages"] for r in rf)]
     for s in names:
         v = [r["stages"][s] for r in rf]
         L.append(f"| {s} | {med(v):.3f} | {fmt_list(v, '{:.3f}')} |")
     L.append("")
+    if rf[0].get("registration"):
+        reg = [k for k in names if k in ("alignment check", "align weights", "align", "weights (again)")]
+        rest = [r["stages"]["total"] - sum(r["stages"][k] for k in reg) for r in rf]
+        L.append(f"Registration step (`--align auto`, the default): {rf[0]['registration']}. "
+                 f"Its stages ({', '.join(reg) or 'none'}) take {med([sum(r['stages'][k] for k in reg) for r in rf]):.3f} s "
+                 f"(median); the rest of the total {med(rest):.3f} s, "
+                 f"{med([a / b['wall'] for a, b in zip(rest, po)]):.2f}x Poisson's wall time.")
+        L.append("")
     L.append("Whole processes (`/usr/bin/time -v`: wall seconds, peak RSS MiB), in the order run:")
     L.append("")
     L.append("| pair | rangefuse wall | Poisson wall | rangefuse / Poisson | Poisson filter alone | rangefuse total / Poisson filter | rangefuse peak | Poisson peak | other CPU during rangefuse / Poisson | load after pair |")
@@ -402,19 +416,23 @@ def main():
         except FileNotFoundError as e:
             log(f"case {case}: SKIPPED: {e}")
             body += [f"### {case}: SKIPPED", "", str(e), ""]
-            summary.append(f"| {case} | skipped | | | | |")
+            summary.append(f"| {case} | skipped | | | | | |")
             continue
         L, r = report_case(res)
         body += L
         rf, po = res["rf"], res["po"]
-        summary.append(f"| {case} | {res['samples']:,} | {med([x['wall'] for x in rf]):.2f} | "
+        reg = rf[0].get("registration") or ""
+        decision = "refined" if "refining" in reg else ("kept" if "kept" in reg else "-")
+        summary.append(f"| {case} | {res['samples']:,} | {decision} | {med([x['wall'] for x in rf]):.2f} | "
                        f"{med([x['wall'] for x in po]):.2f} | {fmt_list([x['wall'] / y['wall'] for x, y in zip(rf, po)])} | **{r:.2f}** |")
         with open(os.path.join(a.work, f"{case}.json"), "w") as f:
             json.dump(res, f, indent=1)
     header += ["## Summary", "",
                f"Medians of {a.runs} runs, wall seconds of the whole processes.", "",
-               "| case | samples | rangefuse | Poisson depth 8 | rangefuse / Poisson per pair | median ratio |",
-               "|---|---:|---:|---:|---|---:|"] + summary + [""]
+               "Registration: the default `--align auto` decision (\"refined\": the poses were refined before "
+               "merging, which the wall time includes; each case's section gives the time without it).", "",
+               "| case | samples | registration | rangefuse | Poisson depth 8 | rangefuse / Poisson per pair | median ratio |",
+               "|---|---:|---|---:|---:|---|---:|"] + summary + [""]
     footer = [f"Load average after: {loadavg()}.", ""]
     text = "\n".join(header + ["## Cases", ""] + body + footer)
     print(text)
