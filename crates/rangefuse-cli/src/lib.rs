@@ -77,8 +77,13 @@ where
             // Parameters named by the library are written as flags.
             let mut line = flags::message(e.as_ref());
             for cause in e.chain().skip(1) {
-                line.push_str(": ");
-                line.push_str(&flags::message(cause));
+                // An error whose message already quotes its cause (the system's reason
+                // in "x: cannot read: <reason>") is not followed by it again.
+                let m = flags::message(cause);
+                if !line.contains(&m) {
+                    line.push_str(": ");
+                    line.push_str(&m);
+                }
             }
             let _ = writeln!(err, "error: {line}");
             1

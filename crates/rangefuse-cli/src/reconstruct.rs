@@ -26,6 +26,14 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     {
         anyhow::bail!("--aligned-poses needs the registration step (--align auto or on, without --memory-limit)");
     }
+    // The outputs are checked before the long work: a folder that is missing or
+    // refuses new files fails now, not after the reconstruction.
+    for p in [Some(&a.output), a.report.as_ref(), a.aligned_poses.as_ref()]
+        .into_iter()
+        .flatten()
+    {
+        rangefuse::io::atomic::check_writable(p)?;
+    }
     if let Some(limit) = a.memory_limit {
         return crate::tiles::run_reconstruct(a, options, limit, cli, out, err);
     }

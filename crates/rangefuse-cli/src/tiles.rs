@@ -194,6 +194,7 @@ pub fn run_tile(a: &TileArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Writ
 
 /// `rangefuse merge`.
 pub fn run_merge(a: &MergeArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    rangefuse::io::atomic::check_writable(&a.output)?;
     let work = work_of(&a.plan);
     let stored = read_plan(&work)?;
     let t = Instant::now();

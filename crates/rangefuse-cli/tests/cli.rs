@@ -69,6 +69,46 @@ fn bad_input_is_one_line_and_exit_1() {
     let (code, _, err) = run(&["info", dir.path().join("missing.conf").to_str().unwrap()]);
     assert_eq!(code, 1);
     assert!(err.contains("missing.conf: cannot read"), "{err}");
+    // The system's reason once, not repeated by the cause chain.
+    assert_eq!(err.matches("os error 2").count(), 1, "{err}");
+}
+
+#[test]
+fn an_output_that_cannot_be_written_fails_before_the_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("no/such/folder/m.ply");
+    let demo = common::repo().join("data/bunny/bun.conf");
+    for extra in [&[][..], &["--memory-limit", "300MB"][..]] {
+        let mut a = vec![
+            "reconstruct",
+            demo.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        let (code, stdout, err) = run(&a);
+        assert_eq!(code, 1, "{err}");
+        // Nothing was loaded or computed: no registration line, no mesh line.
+        assert!(stdout.is_empty(), "{stdout}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains("m.ply: cannot write: no folder") && !err.contains(".partial"),
+            "{err}"
+        );
+    }
+    let report = dir.path().join("missing/r.html");
+    let ok = dir.path().join("m.ply");
+    let (code, _, err) = run(&[
+        "reconstruct",
+        demo.to_str().unwrap(),
+        "-o",
+        ok.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("r.html: cannot write: no folder"), "{err}");
+    assert!(!ok.exists());
 }
 
 #[test]

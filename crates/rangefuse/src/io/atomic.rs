@@ -64,10 +64,33 @@ pub(crate) fn temp_beside(
         .prefix(".rangefuse-")
         .suffix(suffix)
         .tempfile_in(dir)
-        .map_err(|source| WriteError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+        .map_err(|e| creation_error(path, dir, e))
+}
+
+/// The error of a temporary file that could not be created beside `path` (in `dir`):
+/// the folder named when it is missing, and the system's reason without the
+/// temporary's own name (which the user never asked for).
+fn creation_error(path: &Path, dir: &Path, e: std::io::Error) -> WriteError {
+    let source = if !dir.is_dir() {
+        std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!("no folder {}", dir.display()),
+        )
+    } else {
+        let text = e.to_string();
+        let reason = text.split(" at path ").next().unwrap_or(&text).to_string();
+        std::io::Error::new(e.kind(), reason)
+    };
+    WriteError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Checks before a long job that `path` can be written: a temporary file is created
+/// beside it and removed again (the folder exists and takes new files).
+pub fn check_writable(path: &Path) -> Result<(), WriteError> {
+    AtomicFile::create(path).map(drop)
 }
 
 /// A file being written: bytes go to a hidden temporary file beside `path`; `commit`
@@ -99,10 +122,9 @@ impl AtomicFile {
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(std::fs::Permissions::from_mode(0o644));
         }
-        let tmp = builder.tempfile_in(&dir).map_err(|source| WriteError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let tmp = builder
+            .tempfile_in(&dir)
+            .map_err(|e| creation_error(path, &dir, e))?;
         Ok(AtomicFile {
             path: path.to_path_buf(),
             _live: Registered::new(tmp.path()),
