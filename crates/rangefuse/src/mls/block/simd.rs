@@ -80,6 +80,18 @@ fn dot(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
     )
 }
 
+/// `p - x_i` and `n_i` of the `LANES` entries of `b` from `o`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn offsets(pv: [__m256; 3], b: &SampleBlock, o: usize) -> ([__m256; 3], [__m256; 3]) {
+    let d = [
+        _mm256_sub_ps(pv[0], load(&b.x, o)),
+        _mm256_sub_ps(pv[1], load(&b.y, o)),
+        _mm256_sub_ps(pv[2], load(&b.z, o)),
+    ];
+    (d, [load(&b.nx, o), load(&b.ny, o), load(&b.nz, o)])
+}
+
 /// [`super::kernel_lanes`] in AVX2.
 #[target_feature(enable = "avx2")]
 pub(super) fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> KernelLanes {
@@ -90,12 +102,7 @@ pub(super) fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> Ker
     let (mut sum, mut coverage, mut near, mut plane) = (zero, zero, inf, zero);
     let mut normal = [zero; 3];
     for o in (0..phi.len()).step_by(LANES) {
-        let d = [
-            _mm256_sub_ps(pv[0], load(&b.x, o)),
-            _mm256_sub_ps(pv[1], load(&b.y, o)),
-            _mm256_sub_ps(pv[2], load(&b.z, o)),
-        ];
-        let nv = [load(&b.nx, o), load(&b.ny, o), load(&b.nz, o)];
+        let (d, nv) = offsets(pv, b, o);
         let d2 = dot(d, d);
         let inside = _mm256_cmp_ps::<_CMP_LE_OQ>(d2, load(&b.cut2, o));
         let e = exp_neg(_mm256_mul_ps(_mm256_xor_ps(d2, sign), load(&b.inv_h2, o)));
@@ -142,12 +149,7 @@ pub(super) fn surfel_lanes(
     let (k1, cv) = (_mm256_set1_ps(1.0 - c), _mm256_set1_ps(c));
     let (mut num, mut den) = (_mm256_setzero_ps(), _mm256_setzero_ps());
     for o in (0..phi.len()).step_by(LANES) {
-        let d = [
-            _mm256_sub_ps(pv[0], load(&b.x, o)),
-            _mm256_sub_ps(pv[1], load(&b.y, o)),
-            _mm256_sub_ps(pv[2], load(&b.z, o)),
-        ];
-        let nv = [load(&b.nx, o), load(&b.ny, o), load(&b.nz, o)];
+        let (d, nv) = offsets(pv, b, o);
         let f = load(phi, o);
         let a = dot(d, nv);
         let bb = dot(nn, nv);
