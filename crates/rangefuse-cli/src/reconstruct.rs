@@ -174,6 +174,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
                 stages: timings.stages(),
                 peak_mib: peak,
                 reference: a.reference.as_deref().zip(reference.as_ref()),
+                registration: (built.align_mode, &registration),
             },
             &bars,
         )?;

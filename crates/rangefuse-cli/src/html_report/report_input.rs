@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use rangefuse::io::MeshData;
 use rangefuse::mesh::TriMesh;
-use rangefuse::pipeline::{ReconstructParams, ReconstructReport};
+use rangefuse::pipeline::{AlignMode, ReconstructParams, ReconstructReport, Registration};
 use rangefuse::ScanSet;
 
 /// What the report is made of.
@@ -29,4 +29,6 @@ pub struct ReportInput<'a> {
     pub peak_mib: Option<f64>,
     /// The reference mesh (world frame) and its path, when given.
     pub reference: Option<(&'a Path, &'a MeshData)>,
+    /// The registration step's mode and what it found and did.
+    pub registration: (AlignMode, &'a Registration),
 }

@@ -223,6 +223,8 @@ pub fn write_report(
         escape(&format!("{p:#?}"))
     )?;
 
+    registration_section(&mut doc, input)?;
+
     // Weights: Table 1 and the pictures.
     doc.html.push_str(
         "<h2>Per-range-map weights</h2><p>Wall time of each stage per range map, the \
@@ -396,6 +398,91 @@ fn weight_pictures(
                 escape(&rm.name)
             )?;
         }
+    }
+    Ok(())
+}
+
+/// The registration step: its mode, the check's evidence and decision, and how far the
+/// refinement moved each range map.
+fn registration_section(doc: &mut Doc, input: &ReportInput) -> Result<()> {
+    let (mode, reg) = input.registration;
+    let names: Vec<&str> = input
+        .set
+        .range_maps
+        .iter()
+        .map(|r| r.name.as_str())
+        .collect();
+    let name = |k: usize| names.get(k).copied().unwrap_or("?").to_string();
+    doc.html.push_str("<h2>Registration</h2>\n");
+    writeln!(doc.html, "<p>--align {}.", mode.name())?;
+    if let Some(a) = &reg.assessment {
+        writeln!(
+            doc.html,
+            " Each overlapping pair aligned on its own; a range map's ratio is the median \
+             over its pairs of the residual before over after (docs/design.md section \
+             5.1): {}.</p>",
+            escape(&a.reason)
+        )?;
+        let rows: Vec<Vec<String>> = a
+            .scans
+            .iter()
+            .map(|s| {
+                vec![
+                    s.name.clone(),
+                    s.ratio.map_or("-".into(), |r| format!("{r:.2}")),
+                ]
+            })
+            .collect();
+        doc.table(&["range map", "ratio"], &rows)?;
+        let rows: Vec<Vec<String>> = a
+            .pairs
+            .iter()
+            .map(|p| {
+                vec![
+                    name(p.a),
+                    name(p.b),
+                    format!("{:.3}", p.overlap),
+                    fmt_len(p.before.median),
+                    fmt_len(p.after.median),
+                    format!("{:.2}", p.ratio),
+                ]
+            })
+            .collect();
+        doc.table(
+            &[
+                "range map",
+                "range map",
+                "overlap",
+                "residual",
+                "after the pair's ICP",
+                "ratio",
+            ],
+            &rows,
+        )?;
+    } else {
+        doc.html.push_str("</p>\n");
+    }
+    if let Some(r) = &reg.refined {
+        writeln!(
+            doc.html,
+            "<p>Refined: median pair residual {} -> {}, {} rounds.</p>",
+            fmt_len(r.residual_before.median),
+            fmt_len(r.residual_after.median),
+            r.rounds
+        )?;
+        let rows: Vec<Vec<String>> = r
+            .scans
+            .iter()
+            .map(|s| {
+                vec![
+                    s.name.clone(),
+                    fmt_len(s.displacement),
+                    format!("{:.4}", s.rotation_deg),
+                    s.held.clone().unwrap_or_else(|| "refined".into()),
+                ]
+            })
+            .collect();
+        doc.table(&["range map", "moved by", "rotation (deg)", "pose"], &rows)?;
     }
     Ok(())
 }
