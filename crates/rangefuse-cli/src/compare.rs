@@ -38,6 +38,9 @@ pub fn params(a: &CompareArgs) -> Result<CompareParams> {
 /// Runs `rangefuse compare`.
 pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     let params = params(a)?;
+    if let Some(p) = &a.distances {
+        rangefuse::io::atomic::check_writable(p)?;
+    }
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     let (mesh, reference) = timings.time("read meshes", || {

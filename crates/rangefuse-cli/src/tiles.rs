@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use rangefuse::pipeline::{
     merge, plan, read_plan, reconstruct_out_of_core, run_tile as library_tile, OutOfCoreParams,
     PlanSummary, ReconstructOptions, TileParams, WorkDir,
@@ -95,6 +95,20 @@ pub fn run_reconstruct(
             std::env::temp_dir().join(format!("rangefuse-work-{}-{nanos}", std::process::id()))
         }
     };
+    // The work folder is made and tried before the work (the output was tried already).
+    let tried = std::fs::create_dir_all(&root)
+        .with_context(|| format!("{}: cannot create the work folder", root.display()))
+        .and_then(|()| {
+            Ok(rangefuse::io::atomic::check_writable(
+                &root.join("plan.txt"),
+            )?)
+        });
+    if let Err(e) = tried {
+        if temporary {
+            let _ = std::fs::remove_dir_all(&root);
+        }
+        return Err(e);
+    }
     let work = WorkDir::new(&root);
     let p = ooc_params(options, limit, a.tile_bricks);
     let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, &bars);

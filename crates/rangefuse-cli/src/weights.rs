@@ -84,6 +84,10 @@ pub fn run(a: &WeightsArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
         ColorArg::Weight => ColorBy::Weight,
         ColorArg::Misalignment => ColorBy::Misalignment,
     };
+    // The output folder is made and tried before the work.
+    std::fs::create_dir_all(&a.output)
+        .with_context(|| format!("{}: cannot create the output folder", a.output.display()))?;
+    rangefuse::io::atomic::check_writable(&a.output.join("weights.ply"))?;
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     let set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
@@ -100,8 +104,6 @@ pub fn run(a: &WeightsArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
         Some(m)
     };
 
-    std::fs::create_dir_all(&a.output)
-        .with_context(|| format!("{}: cannot create the output folder", a.output.display()))?;
     let mut used = HashSet::new();
     let t = Instant::now();
     bars.start("writing", set.range_maps.len() as u64);

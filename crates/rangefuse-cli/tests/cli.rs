@@ -109,6 +109,43 @@ fn an_output_that_cannot_be_written_fails_before_the_work() {
     assert_eq!(code, 1);
     assert!(err.contains("r.html: cannot write: no folder"), "{err}");
     assert!(!ok.exists());
+    // Folders that cannot be made (a file stands where a folder would go), and the
+    // distance map, before any input is read (the inputs here do not even exist).
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let under = |name: &str| file.join(name).to_str().unwrap().to_string();
+    let (w, wd, d) = (under("w"), under("wd"), under("d.ply"));
+    for (args, msg) in [
+        (
+            vec!["weights", "missing.conf", "-o", &w],
+            "w: cannot create the output folder",
+        ),
+        (
+            vec![
+                "reconstruct",
+                "missing.conf",
+                "-o",
+                ok.to_str().unwrap(),
+                "--memory-limit",
+                "300MB",
+                "--work-dir",
+                &wd,
+            ],
+            "wd: cannot create the work folder",
+        ),
+        (
+            vec!["compare", "missing.ply", "missing.ply", "--distances", &d],
+            "d.ply: cannot write",
+        ),
+    ] {
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains(msg) && !err.contains("missing"),
+            "{args:?}: {err}"
+        );
+    }
 }
 
 #[test]
@@ -861,4 +898,34 @@ fn absurd_sizes_are_refused_before_any_work() {
         );
         assert!(!out.exists());
     }
+}
+
+/// A write beyond the file-size limit (`ulimit -f`, EFBIG) is one line naming the
+/// output, exit 1, and leaves neither the output nor its temporary (SIGXFSZ would
+/// otherwise kill the process mid-write).
+#[cfg(unix)]
+#[test]
+fn a_file_size_limit_is_one_line_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.ply");
+    let demo = common::repo().join("data/bunny/bun.conf");
+    let script = format!(
+        "ulimit -f 200; exec '{}' reconstruct '{}' -o '{}' -q --align off",
+        env!("CARGO_BIN_EXE_rangefuse"),
+        demo.display(),
+        out.display()
+    );
+    let r = std::process::Command::new("sh")
+        .args(["-c", &script])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("m.ply: cannot write: File too large") && !err.contains(".partial"),
+        "{err}"
+    );
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert!(left.is_empty(), "{left:?}");
 }

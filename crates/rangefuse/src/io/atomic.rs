@@ -77,13 +77,21 @@ fn creation_error(path: &Path, dir: &Path, e: std::io::Error) -> WriteError {
             format!("no folder {}", dir.display()),
         )
     } else {
-        let text = e.to_string();
-        let reason = text.split(" at path ").next().unwrap_or(&text).to_string();
-        std::io::Error::new(e.kind(), reason)
+        reason(e)
     };
     WriteError::Io {
         path: path.to_path_buf(),
         source,
+    }
+}
+
+/// The system's reason of a failed write to a temporary file, without the temporary's
+/// name (which `tempfile` appends and the user never asked for).
+fn reason(e: std::io::Error) -> std::io::Error {
+    let text = e.to_string();
+    match text.split_once(" at path ") {
+        Some((r, _)) => std::io::Error::new(e.kind(), r.to_string()),
+        None => e,
     }
 }
 
@@ -139,20 +147,18 @@ impl AtomicFile {
 
     /// Writes bytes.
     pub fn write_all(&mut self, bytes: &[u8]) -> Result<(), WriteError> {
-        self.writer
-            .write_all(bytes)
-            .map_err(|source| WriteError::Io {
-                path: self.path.clone(),
-                source,
-            })
+        self.writer.write_all(bytes).map_err(|e| WriteError::Io {
+            path: self.path.clone(),
+            source: reason(e),
+        })
     }
 
     /// Flushes, syncs and renames the temporary over the target.
     pub fn commit(self) -> Result<(), WriteError> {
         let path = self.path;
-        let err = |source| WriteError::Io {
+        let err = |e| WriteError::Io {
             path: path.clone(),
-            source,
+            source: reason(e),
         };
         let tmp = self.writer.into_inner().map_err(|e| err(e.into_error()))?;
         tmp.as_file().sync_all().map_err(err)?;
