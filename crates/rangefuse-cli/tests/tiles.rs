@@ -317,3 +317,37 @@ fn tiled_commands_reject_bad_input_in_one_line() {
     assert_eq!(code, 1);
     assert!(err.contains("not a rangefuse plan"), "{err}");
 }
+
+/// The tiled path gives the same bytes for any thread count (tiles, seams, the streamed
+/// merge), as the in-core path does.
+#[test]
+fn tiled_output_is_the_same_bytes_for_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scans();
+    let mut outputs = Vec::new();
+    for threads in ["1", "2", "4"] {
+        let out = dir.path().join(format!("t{threads}.ply"));
+        let out_s = out.to_string_lossy().into_owned();
+        let mut a: Vec<&str> = vec![
+            "reconstruct",
+            "--voxel",
+            VOXEL,
+            "--threads",
+            threads,
+            "-q",
+            "-o",
+            &out_s,
+            "--memory-limit",
+            LIMIT,
+            "--tile-bricks",
+            TILE_BRICKS,
+        ];
+        a.extend(s.iter().map(|x| x.as_str()));
+        let (code, stdout, err) = run(&a);
+        assert_eq!(code, 0, "{err}");
+        assert!(tiles_in(&stdout) >= 8, "{stdout}");
+        outputs.push(std::fs::read(&out).unwrap());
+    }
+    assert!(outputs[0].len() > 100_000);
+    assert!(outputs.iter().all(|o| *o == outputs[0]));
+}

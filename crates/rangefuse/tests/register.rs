@@ -158,6 +158,22 @@ fn same_result_for_any_thread_count() {
     let one = run(1);
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
+    assert_eq!(one, run(4));
+    // The check of --align auto too.
+    let w = weights_of(&start);
+    let check = |threads| {
+        parallel::with_threads(threads, || {
+            rangefuse::register::assess_alignment(&start, &w, &AlignParams::default(), &NoProgress)
+                .unwrap()
+        })
+    };
+    let mut first = check(1);
+    first.seconds = 0.0;
+    for t in [2, 4] {
+        let mut other = check(t);
+        other.seconds = 0.0;
+        assert_eq!(first, other, "{t} threads");
+    }
 }
 
 #[test]
