@@ -64,10 +64,21 @@ fn bunny_mesh_is_clean_and_close_to_the_reference() {
         100.0 * c.completeness.far_fraction,
         c.chamfer * 1e3
     );
-    // The goals (screened Poisson depth 8 on the same samples: Chamfer 0.063 mm).
-    assert!(c.chamfer <= 0.055e-3, "Chamfer {}", c.chamfer);
-    assert!(c.accuracy.median <= 0.035e-3 && c.accuracy.p95 <= 0.145e-3);
-    assert!(c.completeness.p95 <= 0.14e-3);
+    // Within 10 % of the figures measured here (2026-12-18: Chamfer 0.0406, accuracy
+    // median 0.0299 and p95 0.1174, completeness p95 0.1084 mm; screened Poisson depth 8
+    // on the same samples: Chamfer 0.063 mm).
+    assert!(c.chamfer <= 1.1 * 0.0406e-3, "Chamfer {}", c.chamfer);
+    assert!(
+        c.accuracy.median <= 1.1 * 0.0299e-3,
+        "{}",
+        c.accuracy.median
+    );
+    assert!(c.accuracy.p95 <= 1.1 * 0.1174e-3, "{}", c.accuracy.p95);
+    assert!(
+        c.completeness.p95 <= 1.1 * 0.1084e-3,
+        "{}",
+        c.completeness.p95
+    );
     assert!(c.completeness.far_fraction <= 0.01);
 }
 
