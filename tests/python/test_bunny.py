@@ -64,7 +64,9 @@ def test_bounds(bunny):
 
 def test_gil_is_released_while_loading(bunny_conf):
     # A Python thread keeps running while load reads and estimates: it records the
-    # times at which it ran, and some fall well inside the call.
+    # times at which it ran, and some fall well inside the calls. The bunny loads in a
+    # fraction of a second, so it is loaded again until the calls have lasted 0.6 s in
+    # all: long enough to tell, on any machine.
     import threading
     import time
 
@@ -78,15 +80,16 @@ def test_gil_is_released_while_loading(bunny_conf):
 
     t = threading.Thread(target=tick)
     t.start()
+    calls: list[tuple[float, float]] = []
     try:
-        start = time.perf_counter()
-        rangefuse.load(bunny_conf)
-        end = time.perf_counter()
+        while sum(e - s for s, e in calls) < 0.6:
+            start = time.perf_counter()
+            rangefuse.load(bunny_conf)
+            calls.append((start, time.perf_counter()))
     finally:
         stop.set()
         t.join()
-    if end - start < 0.2:
-        pytest.skip(f"load took only {end - start:.3f} s: too short to tell")
-    margin = 0.05 * (end - start)
-    inside = [x for x in ticks if start + margin < x < end - margin]
-    assert len(inside) > 10, f"{len(inside)} ticks during a {end - start:.3f} s load"
+    # Ticks within a call, away from its ends (where the thread may run between calls).
+    inside = [x for x in ticks if any(s + 0.05 * (e - s) < x < e - 0.05 * (e - s) for s, e in calls)]
+    total = sum(e - s for s, e in calls)
+    assert len(inside) > 10, f"{len(inside)} ticks during {len(calls)} loads of {total:.3f} s in all"
