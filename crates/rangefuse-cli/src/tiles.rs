@@ -120,6 +120,9 @@ pub fn run_reconstruct(
         for w in &r.plan.warnings {
             writeln!(err, "warning: {w}")?;
         }
+        for why in &r.tiles_replaced {
+            writeln!(err, "warning: {why}; reconstructed anew")?;
+        }
     }
     let mut timings = Timings::default();
     for (name, s) in &r.stages {
@@ -185,6 +188,11 @@ pub fn run_tile(a: &TileArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Writ
     let t = Instant::now();
     let o = library_tile(&work, &stored, a.index, &bars)?;
     let count = stored.plan.tiles.len();
+    if let Some(why) = &o.replaced {
+        if !cli.quiet {
+            writeln!(err, "warning: {why}; reconstructed anew")?;
+        }
+    }
     if o.reused {
         writeln!(
             out,

@@ -193,6 +193,103 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
     assert_eq!(mesh_of(Path::new(&killed)), reference);
 }
 
+/// The mesh files of the work folder `work`, in tile order.
+fn tile_files(work: &str) -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(Path::new(work).join("meshes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mesh"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// A restart finds the tile files that a crash cut short, that a disk fault damaged
+/// and that another plan left, says so, reconstructs them and gives the same mesh; the
+/// merge never welds them.
+#[test]
+fn cut_damaged_or_foreign_tiles_are_found_reported_and_recomputed() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scans();
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let (work, other) = (path("work"), path("other"));
+    let (first, again, merged) = (path("first.ply"), path("again.ply"), path("merged.ply"));
+    let args = |voxel: &'static str, work: &str, out: &str| {
+        let mut a: Vec<String> = ["reconstruct", "--voxel", voxel, "--threads", "2"]
+            .map(String::from)
+            .to_vec();
+        a.extend(s.iter().cloned());
+        a.extend(
+            [
+                "-o",
+                out,
+                "--memory-limit",
+                LIMIT,
+                "--tile-bricks",
+                TILE_BRICKS,
+                "--work-dir",
+                work,
+            ]
+            .map(String::from),
+        );
+        a
+    };
+    let run_args = |a: &[String]| run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let (code, _, err) = run_args(&args(VOXEL, &work, &first));
+    assert_eq!(code, 0, "{err}");
+    // Another plan (another voxel) in another folder, for a foreign tile.
+    let (code, _, err) = run_args(&args("0.0012", &other, &path("other.ply")));
+    assert_eq!(code, 0, "{err}");
+    // The three largest tiles of the first run (a tile can be empty).
+    let by_size = |mut v: Vec<std::path::PathBuf>| {
+        v.sort_by_key(|p| std::cmp::Reverse(std::fs::metadata(p).unwrap().len()));
+        v
+    };
+    let (mine, theirs) = (by_size(tile_files(&work)), tile_files(&other));
+    assert!(mine.len() >= 4 && theirs.len() >= 3);
+    let first_bad = mine[..3].iter().min().unwrap().clone();
+    // Cut short, a bit flipped in the middle, another plan's tile.
+    let b = std::fs::read(&mine[0]).unwrap();
+    std::fs::write(&mine[0], &b[..b.len() - 10]).unwrap();
+    let mut b = std::fs::read(&mine[1]).unwrap();
+    let mid = b.len() / 2;
+    b[mid] ^= 0x04;
+    std::fs::write(&mine[1], &b).unwrap();
+    std::fs::copy(&theirs[2], &mine[2]).unwrap();
+
+    // The merge refuses, naming the first bad tile, and writes nothing.
+    let plan = format!("{work}/plan.txt");
+    let (code, _, err) = run(&["merge", &plan, "-o", &merged]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains(&first_bad.to_string_lossy().into_owned()),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!Path::new(&merged).exists());
+
+    // The restart reports each, reconstructs the three, and gives the same mesh.
+    let (code, out, err) = run_args(&args(VOXEL, &work, &again));
+    assert_eq!(code, 0, "{err}");
+    for (f, why) in [
+        (&mine[0], "truncated"),
+        (&mine[1], "checksum mismatch (the file is damaged)"),
+        (&mine[2], "made by another plan"),
+    ] {
+        let line = format!("warning: {}: {why}", f.display());
+        assert!(err.contains(&line), "{line} not in {err}");
+    }
+    assert!(err.contains("reconstructed anew"), "{err}");
+    assert!(out.contains("tiles: 3 reconstructed, "), "{out}");
+    assert_eq!(mesh_of(Path::new(&again)), mesh_of(Path::new(&first)));
+    let (code, _, err) = run(&["merge", &plan, "-o", &merged, "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        std::fs::read(&first).unwrap()
+    );
+}
+
 #[test]
 fn tiled_commands_reject_bad_input_in_one_line() {
     let dir = tempfile::tempdir().unwrap();

@@ -415,11 +415,11 @@ pub(crate) fn decode(
     Ok(())
 }
 
-/// CRC-32C (Castagnoli) of `data`, through the `crc32c` crate (the one file that uses
-/// it): the processor's CRC instruction where there is one (SSE 4.2, ARMv8), many
-/// times the speed of a table, whose checksums were the largest part of reading.
+/// CRC-32C (Castagnoli) of `data` ([`super::checksum`]): with the processor's CRC
+/// instruction, many times the speed of a table, whose checksums were the largest part
+/// of reading.
 fn crc32c(data: &[u8]) -> u32 {
-    crc32c::crc32c(data)
+    super::checksum::crc32c(data)
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@
 pub mod align;
 mod ascii;
 pub mod atomic;
+pub mod checksum;
 pub mod e57;
 mod e57_vector;
 pub mod error;

@@ -1,10 +1,12 @@
 //! The merge step: once every tile of a plan is done, their meshes are welded into the
-//! output PLY. Checks first that no tile is missing, so that an unfinished work folder
-//! gives one error naming the tile to run rather than a mesh with holes.
+//! output PLY. Checks first that no tile is missing and that every tile file verifies
+//! (its size, the plan's fingerprint, its checksum), so that an unfinished or damaged
+//! work folder gives one error naming the tile to run rather than a mesh with holes.
 
 use std::path::Path;
 
 use super::streamed_merge::merge_streamed;
+use super::tile_file::verify_tile;
 use super::{OutOfCoreError, StoredPlan, WorkDir};
 use crate::pipeline::MergeReport;
 
@@ -23,6 +25,7 @@ pub fn merge(
         if !path.is_file() {
             return Err(OutOfCoreError::TileMissing { index: i, path });
         }
+        verify_tile(&path, stored.fingerprint)?;
         paths.push(path);
     }
     merge_streamed(

@@ -17,6 +17,9 @@ pub struct OutOfCoreReport {
     pub tiles_run: usize,
     /// Tiles whose mesh a previous run left.
     pub tiles_reused: usize,
+    /// Mesh files a previous run left that did not verify, reconstructed anew: the
+    /// one-line reason of each.
+    pub tiles_replaced: Vec<String>,
     /// Most samples one tile read.
     pub max_tile_samples: usize,
     /// The weld.
@@ -38,6 +41,7 @@ pub fn reconstruct_out_of_core(
     let mut stages = summary.stages.clone();
     let t = Instant::now();
     let (mut run, mut reused, mut most) = (0, 0, 0);
+    let mut replaced = Vec::new();
     let count = summary.stored.plan.tiles.len();
     for i in 0..count {
         let o = run_tile(work, &summary.stored, i, progress)?;
@@ -47,6 +51,7 @@ pub fn reconstruct_out_of_core(
             run += 1;
         }
         most = most.max(o.samples);
+        replaced.extend(o.replaced);
     }
     stages.push(("tiles".to_string(), t.elapsed().as_secs_f64()));
     let t = Instant::now();
@@ -56,6 +61,7 @@ pub fn reconstruct_out_of_core(
         plan: summary,
         tiles_run: run,
         tiles_reused: reused,
+        tiles_replaced: replaced,
         max_tile_samples: most,
         merge: report,
         stages,

@@ -1,8 +1,10 @@
 //! The tile step: one tile of a plan reconstructed from its sample file into its mesh
-//! file. Idempotent (a tile whose mesh file is there and reads back is not run again),
-//! so that any number of processes or machines can share the tiles of one work folder.
+//! file. Idempotent (a tile whose mesh file is there and verifies is not run again), so
+//! that any number of processes or machines can share the tiles of one work folder. A
+//! mesh file that does not verify (cut short, damaged, or made by another plan) is
+//! reported in the outcome and reconstructed anew.
 
-use super::tile_file::{decode_tile, encode_tile, read_samples};
+use super::tile_file::{encode_tile, read_samples, verify_tile};
 use super::{OutOfCoreError, StoredPlan, WorkDir};
 use crate::io::AtomicFile;
 use crate::mls::MlsSamples;
@@ -10,10 +12,13 @@ use crate::pipeline::tiles::reconstruct_tile;
 use crate::progress::Progress;
 
 /// What [`run_tile`] did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TileOutcome {
     /// True when the tile's mesh was there already.
     pub reused: bool,
+    /// Why a mesh file found there was not reused (it did not verify: the one-line
+    /// error), when the tile was reconstructed over it.
+    pub replaced: Option<String>,
     /// Samples the tile read (0 when reused).
     pub samples: usize,
     /// Triangles of the tile.
@@ -32,13 +37,21 @@ pub fn run_tile(
         return Err(OutOfCoreError::NoTile { index, count });
     }
     let out = work.mesh(index);
+    let mut replaced = None;
     if out.is_file() {
-        if let Ok(m) = decode_tile(&out) {
-            return Ok(TileOutcome {
-                reused: true,
-                samples: 0,
-                faces: m.mesh.faces.len(),
-            });
+        match verify_tile(&out, stored.fingerprint) {
+            Ok(l) => {
+                return Ok(TileOutcome {
+                    reused: true,
+                    replaced: None,
+                    samples: 0,
+                    faces: l.faces as usize,
+                })
+            }
+            Err(OutOfCoreError::BadTile { path, message }) => {
+                replaced = Some(format!("{}: {message}", path.display()));
+            }
+            Err(e) => return Err(e),
         }
     }
     let (p, n, w, r) = read_samples(&work.samples(index))?;
@@ -48,10 +61,11 @@ pub fn run_tile(
     let mesh = reconstruct_tile(&stored.plan, key, &samples, progress);
     let faces = mesh.mesh.faces.len();
     let mut a = AtomicFile::create(&out)?;
-    a.write_all(&encode_tile(&mesh))?;
+    a.write_all(&encode_tile(&mesh, stored.fingerprint))?;
     a.commit()?;
     Ok(TileOutcome {
         reused: false,
+        replaced,
         samples: samples.len(),
         faces,
     })

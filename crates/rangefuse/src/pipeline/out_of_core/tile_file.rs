@@ -7,8 +7,13 @@
 //!   record per sample, position, normal, weight, radius as 8 little-endian f32, in
 //!   global sample order.
 //! - Tile mesh file `meshes/NNNNNN.mesh`: magic, counts (vertices, faces, corners,
-//!   undefined corners, cells; u64), vertex ids (u128, sorted), positions, normals
-//!   (3 f32), quality (f32), faces (3 u32), all little endian.
+//!   undefined corners, cells; u64), the fingerprint of the plan that made it (u64),
+//!   vertex ids (u128, sorted), positions, normals (3 f32), quality (f32), faces
+//!   (3 u32), and last the CRC-32C of every byte before it (u32), all little endian.
+//!   A restart reuses a tile only when its file [`verify_tile`]s: the size its counts
+//!   give, the plan's fingerprint (not a tile of another plan left in the folder), the
+//!   checksum (not cut short or damaged by a crash or a full disk); the merge verifies
+//!   every tile the same way before it reads any.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
@@ -18,6 +23,8 @@ use super::error::{bad_tile, io_err};
 use super::le_bytes::{f32_at, f32s, push_f32s, u128_at, u32_at, u64_at};
 use super::OutOfCoreError;
 use crate::extract::VertexKey;
+use crate::io::checksum::{crc32c, crc32c_append};
+#[cfg(test)]
 use crate::mesh::TriMesh;
 use crate::pipeline::tiles::TileMesh;
 
@@ -25,9 +32,11 @@ use crate::pipeline::tiles::TileMesh;
 pub(super) const SAMPLE_RECORD: usize = 32;
 
 /// First bytes of a tile mesh file.
-pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE1\n";
-/// Bytes of a tile mesh file's header: magic and five counts.
-const HEADER: u64 = 48;
+pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE2\n";
+/// Bytes of a tile mesh file's header: magic, five counts and the plan's fingerprint.
+const HEADER: u64 = 56;
+/// Bytes after the data: the checksum.
+const TRAILER: u64 = 4;
 /// Bytes of one vertex of a tile mesh file: key, position, normal, quality.
 pub(super) const TILE_VERTEX: u64 = 16 + 12 + 12 + 4;
 
@@ -138,8 +147,8 @@ impl SampleWriters {
     }
 }
 
-/// The tile mesh file of `m`.
-pub(super) fn encode_tile(m: &TileMesh) -> Vec<u8> {
+/// The tile mesh file of `m`, made by the plan of fingerprint `fingerprint`.
+pub(super) fn encode_tile(m: &TileMesh, fingerprint: u64) -> Vec<u8> {
     let mut b = Vec::new();
     b.extend_from_slice(MESH_MAGIC);
     for n in [
@@ -151,6 +160,7 @@ pub(super) fn encode_tile(m: &TileMesh) -> Vec<u8> {
     ] {
         b.extend_from_slice(&(n as u64).to_le_bytes());
     }
+    b.extend_from_slice(&fingerprint.to_le_bytes());
     for k in &m.keys {
         b.extend_from_slice(&k.to_le_bytes());
     }
@@ -163,6 +173,8 @@ pub(super) fn encode_tile(m: &TileMesh) -> Vec<u8> {
             b.extend_from_slice(&i.to_le_bytes());
         }
     }
+    let crc = crc32c(&b);
+    b.extend_from_slice(&crc.to_le_bytes());
     b
 }
 
@@ -197,6 +209,8 @@ pub(super) struct TileLayout {
     pub(super) vertices: u64,
     /// Faces.
     pub(super) faces: u64,
+    /// Fingerprint of the plan that made the tile.
+    pub(super) fingerprint: u64,
 }
 
 impl TileLayout {
@@ -209,12 +223,13 @@ impl TileLayout {
         let l = TileLayout {
             vertices: u64_at(&h[8..], 0),
             faces: u64_at(&h[8..], 1),
+            fingerprint: u64_at(&h[8..], 5),
         };
         let need = l
             .vertices
             .checked_mul(TILE_VERTEX)
             .and_then(|v| l.faces.checked_mul(12).and_then(|f| v.checked_add(f)))
-            .and_then(|b| b.checked_add(HEADER));
+            .and_then(|b| b.checked_add(HEADER + TRAILER));
         if need != Some(len) {
             return Err(bad_tile(path, "truncated"));
         }
@@ -258,6 +273,42 @@ impl TileLayout {
             (self.quality(), 4),
         ]
     }
+}
+
+/// Checks the tile mesh file `path` whole, reading it a part at a time: its size,
+/// that the plan of fingerprint `fingerprint` made it, and its checksum. Returns its
+/// layout.
+///
+/// # Errors
+/// [`OutOfCoreError::BadTile`] saying which check failed; [`OutOfCoreError::Io`] when
+/// it cannot be read.
+pub(super) fn verify_tile(path: &Path, fingerprint: u64) -> Result<TileLayout, OutOfCoreError> {
+    let l = TileLayout::read(path)?;
+    if l.fingerprint != fingerprint {
+        return Err(bad_tile(
+            path,
+            &format!(
+                "made by another plan (fingerprint {:016x}, this plan's {fingerprint:016x})",
+                l.fingerprint
+            ),
+        ));
+    }
+    let mut f = BufReader::with_capacity(1 << 20, File::open(path).map_err(io_err(path))?);
+    let mut left = l.face_data() + 12 * l.faces;
+    let mut crc = 0;
+    let mut buf = vec![0u8; 1 << 20];
+    while left > 0 {
+        let n = left.min(buf.len() as u64) as usize;
+        f.read_exact(&mut buf[..n]).map_err(io_err(path))?;
+        crc = crc32c_append(crc, &buf[..n]);
+        left -= n as u64;
+    }
+    let mut stored = [0u8; 4];
+    f.read_exact(&mut stored).map_err(io_err(path))?;
+    if u32::from_le_bytes(stored) != crc {
+        return Err(bad_tile(path, "checksum mismatch (the file is damaged)"));
+    }
+    Ok(l)
 }
 
 /// `n` vertices from the vertex parts `parts` (ids, positions, normals, quality).
@@ -314,10 +365,15 @@ pub(super) fn read_faces(path: &Path) -> Result<(TileLayout, Vec<[u32; 3]>), Out
     Ok((l, decode_faces(path, &b, l.vertices)?))
 }
 
-/// The tile mesh of the file `path`, whole.
+/// The tile mesh of the file `path`, whole (its checksum checked).
+#[cfg(test)]
 pub(super) fn decode_tile(path: &Path) -> Result<TileMesh, OutOfCoreError> {
     let b = read_all(path)?;
     let l = TileLayout::of_header(path, &b, b.len() as u64)?;
+    let end = b.len() - TRAILER as usize;
+    if crc32c(&b[..end]) != u32_at(&b[end..], 0) {
+        return Err(bad_tile(path, "checksum mismatch (the file is damaged)"));
+    }
     let nv = l.vertices as usize;
     let parts = l
         .vertex_parts()
@@ -359,19 +415,72 @@ mod tests {
             cells: 8,
         };
         let path = dir.path().join("t.mesh");
-        std::fs::write(&path, encode_tile(&m)).unwrap();
+        let fp = 0x0123_4567_89ab_cdef;
+        std::fs::write(&path, encode_tile(&m, fp)).unwrap();
         assert_eq!(decode_tile(&path).unwrap(), m);
         let l = TileLayout::read(&path).unwrap();
+        assert_eq!((l.vertices, l.faces, l.fingerprint), (3, 1, fp));
+        assert_eq!(verify_tile(&path, fp).unwrap().faces, 1);
         let v = read_vertices(&path, &l, 1, 2).unwrap();
         assert_eq!(v.iter().map(|v| v.key).collect::<Vec<_>>(), m.keys[1..]);
         assert_eq!(read_faces(&path).unwrap().1, m.mesh.faces);
-        let b = encode_tile(&m);
+        let b = encode_tile(&m, fp);
         std::fs::write(&path, &b[..b.len() - 1]).unwrap();
         let e = decode_tile(&path).unwrap_err().to_string();
         assert!(e.contains("truncated") && e.contains("t.mesh"), "{e}");
+        let e = verify_tile(&path, fp).unwrap_err().to_string();
+        assert!(e.contains("truncated"), "{e}");
         std::fs::write(&path, &b[..20]).unwrap();
         let e = TileLayout::read(&path).unwrap_err().to_string();
         assert!(e.contains("not a rangefuse tile mesh"), "{e}");
+    }
+
+    #[test]
+    fn a_damaged_or_foreign_tile_file_does_not_verify() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = TileMesh {
+            keys: (0..40).collect(),
+            mesh: TriMesh {
+                vertices: (0..40).map(|i| [i as f32, 0.5, -1.0]).collect(),
+                faces: (0..38).map(|i| [i, i + 1, i + 2]).collect(),
+                normals: vec![[0.0, 0.0, 1.0]; 40],
+                quality: vec![1.0; 40],
+            },
+            corners: 100,
+            undefined_corners: 3,
+            cells: 20,
+        };
+        let path = dir.path().join("t.mesh");
+        let b = encode_tile(&m, 7);
+        // Every single-bit flip anywhere in the file is found (a CRC finds every
+        // error of fewer than 32 bits); the size, header and fingerprint checks
+        // find those of the header before the checksum is read.
+        for at in (0..b.len()).step_by(13).chain([b.len() - 1]) {
+            let mut d = b.clone();
+            d[at] ^= 0x10;
+            std::fs::write(&path, &d).unwrap();
+            assert!(
+                verify_tile(&path, 7).is_err(),
+                "flip at byte {at} not found"
+            );
+        }
+        std::fs::write(&path, &b).unwrap();
+        let e = verify_tile(&path, 8).unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "made by another plan (fingerprint 0000000000000007, this plan's 0000000000000008)"
+            ),
+            "{e}"
+        );
+        let mut d = b.clone();
+        let end = d.len() - 4;
+        d[end - 20] ^= 1; // a position bit
+        std::fs::write(&path, &d).unwrap();
+        let e = verify_tile(&path, 7).unwrap_err().to_string();
+        assert!(
+            e.contains("checksum mismatch") && e.contains("t.mesh"),
+            "{e}"
+        );
     }
 
     #[test]

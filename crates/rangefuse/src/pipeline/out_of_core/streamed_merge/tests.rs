@@ -106,7 +106,7 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
             .enumerate()
             .map(|(t, m)| {
                 let p = dir.path().join(format!("{seed}-{t}.mesh"));
-                std::fs::write(&p, encode_tile(m)).unwrap();
+                std::fs::write(&p, encode_tile(m, 0)).unwrap();
                 p
             })
             .collect();
@@ -155,7 +155,7 @@ fn damaged_tiles_are_errors_and_leave_no_output() {
     let dir = tempfile::tempdir().unwrap();
     let parts = tiles(5, 2);
     let p = dir.path().join("t.mesh");
-    let mut b = encode_tile(&parts[0]);
+    let mut b = encode_tile(&parts[0], 0);
     let out = dir.path().join("out.ply");
     let scratch = dir.path().join("scratch");
     b.pop();
@@ -165,7 +165,7 @@ fn damaged_tiles_are_errors_and_leave_no_output() {
     // Ids out of order.
     let mut m = parts[0].clone();
     m.keys.swap(0, 1);
-    std::fs::write(&p, encode_tile(&m)).unwrap();
+    std::fs::write(&p, encode_tile(&m, 0)).unwrap();
     let e = merge_streamed(std::slice::from_ref(&p), &scratch, [0.0; 3], None, &out).unwrap_err();
     assert!(e.to_string().contains("not sorted"), "{e}");
     assert!(!out.exists());
