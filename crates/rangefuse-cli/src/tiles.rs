@@ -84,7 +84,6 @@ pub fn run_reconstruct(
     err: &mut dyn Write,
 ) -> Result<()> {
     let bars = Bars::new(cli.quiet);
-    let temporary = a.work_dir.is_none();
     let root = match &a.work_dir {
         Some(d) => d.clone(),
         None => {
@@ -95,26 +94,19 @@ pub fn run_reconstruct(
             std::env::temp_dir().join(format!("rangefuse-work-{}-{nanos}", std::process::id()))
         }
     };
+    // A temporary work folder is registered so that a signal removes it too, and
+    // removed when this returns, whether the run succeeded or not.
+    let made = match &a.work_dir {
+        Some(_) => std::fs::create_dir_all(&root).map(|()| None),
+        None => rangefuse::io::atomic::TemporaryFolder::create(&root).map(Some),
+    };
     // The work folder is made and tried before the work (the output was tried already).
-    let tried = std::fs::create_dir_all(&root)
-        .with_context(|| format!("{}: cannot create the work folder", root.display()))
-        .and_then(|()| {
-            Ok(rangefuse::io::atomic::check_writable(
-                &root.join("plan.txt"),
-            )?)
-        });
-    if let Err(e) = tried {
-        if temporary {
-            let _ = std::fs::remove_dir_all(&root);
-        }
-        return Err(e);
-    }
+    let _temporary =
+        made.with_context(|| format!("{}: cannot create the work folder", root.display()))?;
+    rangefuse::io::atomic::check_writable(&root.join("plan.txt"))?;
     let work = WorkDir::new(&root);
     let p = ooc_params(options, limit, a.tile_bricks);
     let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, &bars);
-    if temporary {
-        let _ = std::fs::remove_dir_all(&root);
-    }
     let r = result?;
     if !cli.quiet {
         for w in &r.plan.warnings {

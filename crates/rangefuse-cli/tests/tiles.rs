@@ -290,6 +290,69 @@ fn cut_damaged_or_foreign_tiles_are_found_reported_and_recomputed() {
     );
 }
 
+/// A tiled run without `--work-dir` makes its work folder in `$TMPDIR`: SIGINT,
+/// SIGTERM or SIGHUP in the middle of the tiles exits 130 with one line and leaves
+/// neither the folder nor the output.
+#[cfg(unix)]
+#[test]
+fn a_signal_removes_the_temporary_work_folder() {
+    use std::process::{Command, Stdio};
+    let s = scans();
+    for signal in ["INT", "TERM", "HUP"] {
+        let dir = tempfile::tempdir().unwrap();
+        let tmp = dir.path().join("tmp");
+        std::fs::create_dir(&tmp).unwrap();
+        let out = dir.path().join("m.ply");
+        let child = Command::new(env!("CARGO_BIN_EXE_rangefuse"))
+            .arg("reconstruct")
+            .args(&s)
+            .args([
+                "--voxel",
+                VOXEL,
+                "--memory-limit",
+                LIMIT,
+                "--tile-bricks",
+                TILE_BRICKS,
+            ])
+            .args(["--threads", "2", "-q", "-o"])
+            .arg(&out)
+            .env("TMPDIR", &tmp)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Until the work folder holds a finished tile (the plan is done).
+        let start = Instant::now();
+        let tile_done = || {
+            std::fs::read_dir(&tmp).unwrap().flatten().any(|w| {
+                std::fs::read_dir(w.path().join("meshes"))
+                    .map(|m| {
+                        m.flatten()
+                            .any(|f| f.path().extension().is_some_and(|x| x == "mesh"))
+                    })
+                    .unwrap_or(false)
+            })
+        };
+        while !tile_done() && start.elapsed() < Duration::from_secs(120) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        assert!(tile_done(), "SIG{signal}: no tile finished in 120 s");
+        let killed = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let res = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&res.stderr);
+        assert_eq!(res.status.code(), Some(130), "SIG{signal}: {err}");
+        assert!(err.contains("error: interrupted"), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().collect();
+        assert!(left.is_empty(), "SIG{signal}: left {left:?}");
+        assert!(!out.exists(), "SIG{signal}: output left");
+    }
+}
+
 #[test]
 fn tiled_commands_reject_bad_input_in_one_line() {
     let dir = tempfile::tempdir().unwrap();

@@ -680,8 +680,7 @@ pub fn write_e57(path: &Path, scans: &[E57Scan]) -> Result<(), WriteError> {
     }
     w.finalize().map_err(e)?;
     drop(w);
-    tmp.persist(path).map_err(|p| io(p.error))?;
-    Ok(())
+    tmp.persist(path)
 }
 
 #[cfg(test)]

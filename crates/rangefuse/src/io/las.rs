@@ -145,11 +145,7 @@ pub fn write_las(
     }
     w.close().map_err(e)?;
     drop(w);
-    tmp.persist(path).map_err(|p| WriteError::Io {
-        path: path.to_path_buf(),
-        source: p.error,
-    })?;
-    Ok(())
+    tmp.persist(path)
 }
 
 #[cfg(test)]

@@ -23,6 +23,7 @@ use super::error::{bad_tile, io_err};
 use super::le_bytes::{f32_at, f32s, push_f32s, u128_at, u32_at, u64_at};
 use super::OutOfCoreError;
 use crate::extract::VertexKey;
+use crate::io::atomic::Registered;
 use crate::io::checksum::{crc32c, crc32c_append};
 #[cfg(test)]
 use crate::mesh::TriMesh;
@@ -94,11 +95,11 @@ pub(super) fn read_samples(path: &Path) -> Result<SampleArrays, OutOfCoreError> 
 }
 
 /// The sample files of a plan being written, one per tile, each created at its first
-/// sample (as `NNNNNN.bin.partial`) and renamed into place by [`Self::finish`], so that
-/// a sample file is there only when complete.
+/// sample (as `NNNNNN.bin.partial`, registered for the signal handler) and renamed into
+/// place by [`Self::finish`], so that a sample file is there only when complete.
 pub(super) struct SampleWriters {
     paths: Vec<PathBuf>,
-    writers: Vec<Option<BufWriter<File>>>,
+    writers: Vec<Option<(BufWriter<File>, Registered)>>,
 }
 
 impl SampleWriters {
@@ -115,11 +116,12 @@ impl SampleWriters {
     /// Appends the sample record `record` to file `i`.
     pub(super) fn write(&mut self, i: usize, record: &[u8]) -> Result<(), OutOfCoreError> {
         let path = self.partial(i);
-        let w = match &mut self.writers[i] {
+        let (w, _) = match &mut self.writers[i] {
             Some(w) => w,
             slot => {
+                let live = Registered::new(&path);
                 let f = File::create(&path).map_err(io_err(&path))?;
-                slot.insert(BufWriter::with_capacity(1 << 16, f))
+                slot.insert((BufWriter::with_capacity(1 << 16, f), live))
             }
         };
         w.write_all(record).map_err(io_err(&path))
@@ -130,18 +132,22 @@ impl SampleWriters {
     pub(super) fn finish(self) -> Result<(), OutOfCoreError> {
         for (i, w) in self.writers.into_iter().enumerate() {
             let path = self.paths[i].with_extension("bin.partial");
-            match w {
-                Some(w) => {
+            let live = match w {
+                Some((w, live)) => {
                     w.into_inner()
                         .map_err(|e| e.into_error())
                         .and_then(|f| f.sync_all())
                         .map_err(io_err(&path))?;
+                    live
                 }
                 None => {
+                    let live = Registered::new(&path);
                     File::create(&path).map_err(io_err(&path))?;
+                    live
                 }
-            }
+            };
             std::fs::rename(&path, &self.paths[i]).map_err(io_err(&path))?;
+            drop(live);
         }
         Ok(())
     }

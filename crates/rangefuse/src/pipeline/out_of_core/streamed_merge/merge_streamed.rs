@@ -12,6 +12,7 @@ use super::used::Used;
 use super::vertex_cursor::Cursor;
 use super::vertex_map::{tile_faces, MapEntry, MapWriter};
 use crate::extract::VertexKey;
+use crate::io::atomic::TemporaryFolder;
 use crate::io::AtomicFile;
 use crate::linalg::{cross, sub_widened, unit_f32};
 use crate::mesh::{vertex_fans, Corner, ManifoldSplit};
@@ -64,9 +65,10 @@ pub fn merge_streamed(
 }
 
 /// The scratch folder, emptied when made and removed when dropped (whether the merge
-/// succeeded or not).
+/// succeeded or not) or by the signal handler ([`TemporaryFolder`]).
 struct Scratch {
     root: PathBuf,
+    _folder: TemporaryFolder,
 }
 
 impl Scratch {
@@ -74,8 +76,8 @@ impl Scratch {
         if root.exists() {
             std::fs::remove_dir_all(root).map_err(io_err(root))?;
         }
-        std::fs::create_dir_all(root).map_err(io_err(root))?;
         Ok(Scratch {
+            _folder: TemporaryFolder::create(root).map_err(io_err(root))?,
             root: root.to_path_buf(),
         })
     }
@@ -86,12 +88,6 @@ impl Scratch {
     /// The vertex map of tile `t`.
     fn map(&self, t: usize) -> PathBuf {
         self.root.join(format!("{t:06}.map"))
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.root);
     }
 }
 
