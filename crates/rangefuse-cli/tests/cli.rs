@@ -906,26 +906,100 @@ fn absurd_sizes_are_refused_before_any_work() {
 #[cfg(unix)]
 #[test]
 fn a_file_size_limit_is_one_line_and_leaves_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("m.ply");
-    let demo = common::repo().join("data/bunny/bun.conf");
-    let script = format!(
-        "ulimit -f 200; exec '{}' reconstruct '{}' -o '{}' -q --align off",
-        env!("CARGO_BIN_EXE_rangefuse"),
-        demo.display(),
-        out.display()
-    );
-    let r = std::process::Command::new("sh")
-        .args(["-c", &script])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert_eq!(r.status.code(), Some(1), "{err}");
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(
-        err.contains("m.ply: cannot write: File too large") && !err.contains(".partial"),
-        "{err}"
-    );
-    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-    assert!(left.is_empty(), "{left:?}");
+    let bunny = common::repo().join("data/bunny");
+    let b = |f: &str| bunny.join(f).to_string_lossy().into_owned();
+    // (arguments after the command name, the output the error names)
+    let cases: [(Vec<String>, &str); 3] = [
+        (
+            vec![
+                "reconstruct".into(),
+                b("bun.conf"),
+                "-o".into(),
+                "OUT/m.ply".into(),
+                "--align".into(),
+                "off".into(),
+            ],
+            "OUT/m.ply: cannot write: File too large",
+        ),
+        (
+            // The tiled path in a temporary work folder: its first spool file is cut.
+            [
+                "reconstruct",
+                &b("bun000.ply"),
+                &b("bun045.ply"),
+                "--voxel",
+                "0.001",
+            ]
+            .into_iter()
+            .chain([
+                "--memory-limit",
+                "64MB",
+                "--tile-bricks",
+                "4",
+                "-o",
+                "OUT/t.ply",
+            ])
+            .map(String::from)
+            .collect(),
+            "File too large",
+        ),
+        (
+            vec![
+                "weights".into(),
+                b("bun000.ply"),
+                "-o".into(),
+                "OUT/w".into(),
+            ],
+            "OUT/w/bun000.ply: cannot write: File too large",
+        ),
+    ];
+    for (args, says) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let (out, tmp) = (dir.path().join("out"), dir.path().join("tmp"));
+        std::fs::create_dir_all(&out).unwrap();
+        std::fs::create_dir_all(&tmp).unwrap();
+        let o = out.to_string_lossy().into_owned();
+        let args: Vec<String> = args.iter().map(|a| a.replace("OUT", &o)).collect();
+        let script = format!(
+            "ulimit -f 200; exec '{}' {} -q",
+            env!("CARGO_BIN_EXE_rangefuse"),
+            args.iter()
+                .map(|a| format!("'{a}'"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        let r = std::process::Command::new("sh")
+            .args(["-c", &script])
+            .env("TMPDIR", &tmp)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        let says = says.replace("OUT", &o);
+        assert!(
+            err.contains(&says) && !err.contains(".partial"),
+            "{says} not in {err}"
+        );
+        // Nothing in the output folder but the (empty) folder a weights run was given,
+        // nothing in $TMPDIR.
+        let left: Vec<_> = walk(&out);
+        assert!(left.is_empty(), "{args:?}: left {left:?}");
+        let work: Vec<_> = std::fs::read_dir(&tmp).unwrap().collect();
+        assert!(work.is_empty(), "{args:?}: left in TMPDIR {work:?}");
+    }
+}
+
+/// The files under `dir`, at any depth.
+fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            files.extend(walk(&p));
+        } else {
+            files.push(p);
+        }
+    }
+    files
 }
