@@ -10,10 +10,10 @@
 #
 #   bash bench/register.sh > bench/results/register-<date>.md
 #
-# Needs ../shared/data (skipped with a message without it).
+# Measures against the bundled data/bunny/reconstruction/bun_zipper.ply.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-zipper=../shared/data/stanford-bunny-zipper-reconstruction/bun_zipper.ply
+zipper=data/bunny/reconstruction/bun_zipper.ply
 if [ ! -f "$zipper" ]; then
   echo "SKIPPED: $zipper not found (the shared scan data is not beside this checkout)"
   exit 0

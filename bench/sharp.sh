@@ -9,10 +9,10 @@
 # 3. The cube's Hausdorff ratio (emc + rimls / mc + surfel) on seeds 7, 1, 2, 3 of its
 #    campaign (an ignored test, about a minute per seed).
 #
-# Usage: bash bench/sharp.sh [bunny.conf]   (default: /work/shared/data/stanford-bunny-range/bun.conf)
+# Usage: bash bench/sharp.sh [bunny.conf]   (default: data/bunny/bun.conf)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-conf="${1:-/work/shared/data/stanford-bunny-range/bun.conf}"
+conf="${1:-data/bunny/bun.conf}"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 cargo build --release -q -p rangefuse-cli

@@ -11,7 +11,7 @@
 #   bash bench/simulate_compare.sh --save     # also write bench/results/simulate-compare-<date>.md
 #
 # Builds with the committed profile only (no target-cpu flags). The bunny case is
-# skipped with a message when ../shared/data is absent.
+# skipped with a message when data/bunny/reconstruction/bun_zipper.ply is absent.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -27,7 +27,7 @@ cargo build --release --quiet -p rangefuse-cli -p rangefuse --example bench_simu
 bin="${CARGO_TARGET_DIR:-target}/release"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-zipper=../shared/data/stanford-bunny-zipper-reconstruction/bun_zipper.ply
+zipper=data/bunny/reconstruction/bun_zipper.ply
 
 # Runs a command, prints it, its output in a code block, and its wall time and peak
 # memory from /usr/bin/time.

@@ -8,7 +8,8 @@
 #
 # Cases (--cases, comma list):
 #   bunny   data/bunny/bun.conf (in the repository)
-#   buddha  $RANGEFUSE_BUDDHA_CONF, else ../shared/data/stanford-happy-stand-range/happy5.conf
+#   buddha  $RANGEFUSE_BUDDHA_CONF, else data/happy/happy5.conf (bundled), else
+#           ../shared/data/stanford-happy-stand-range/happy5.conf
 #           beside the repository (or beside the main checkout of a git worktree);
 #           skipped with a message when absent
 #   sim2m   `rangefuse simulate` of Stanford's bun_zipper.ply (found like the buddha, or
@@ -86,14 +87,15 @@ def shared_roots():
     return roots
 
 
-def find_shared(env, rel):
-    """$env when set (it must exist), else the first `<root>/rel` that exists."""
+def find_shared(env, rel, bundled):
+    """$env when set (it must exist), else the repository's own copy `bundled`, else the
+    first `<root>/rel` that exists."""
     if os.environ.get(env):
         p = os.environ[env]
         if not os.path.exists(p):
             raise FileNotFoundError(f"{env}={p}: no such file")
         return p
-    tried = [os.path.join(r, rel) for r in shared_roots()]
+    tried = [os.path.join(REPO, bundled)] + [os.path.join(r, rel) for r in shared_roots()]
     for p in tried:
         if os.path.exists(p):
             return p
@@ -150,12 +152,14 @@ def case_input(case, work):
             raise FileNotFoundError(f"{p} not found")
         return p, "the 10 Stanford bunny range scans, `data/bunny/bun.conf`"
     if case == "buddha":
-        p = find_shared("RANGEFUSE_BUDDHA_CONF", os.path.join("stanford-happy-stand-range", "happy5.conf"))
+        p = find_shared("RANGEFUSE_BUDDHA_CONF", os.path.join("stanford-happy-stand-range", "happy5.conf"),
+                        os.path.join("data", "happy", "happy5.conf"))
         return p, f"Stanford happy buddha range scans, `{p}`"
     if case == "sim2m":
         d = os.path.join(work, "sim2m", "sim")
         try:
-            mesh = find_shared("RANGEFUSE_ZIPPER", os.path.join("stanford-bunny-zipper-reconstruction", "bun_zipper.ply"))
+            mesh = find_shared("RANGEFUSE_ZIPPER", os.path.join("stanford-bunny-zipper-reconstruction", "bun_zipper.ply"),
+                               os.path.join("data", "bunny", "reconstruction", "bun_zipper.ply"))
             what = f"`{mesh}`"
         except FileNotFoundError:
             mesh = os.path.join(work, "sim2m", "torus.obj")

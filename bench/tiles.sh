@@ -13,7 +13,7 @@
 #   bash bench/tiles.sh --save                # also bench/results/tiles-<date>-raw.md
 #   CASES="3 11 33" VIEWS=33 WIDTH=3000 HEIGHT=2250 LIMIT=1GB RESOLUTION=720 bash bench/tiles.sh
 #
-# Needs ../shared/data (skipped with a message when absent), about 3 GB of disk in
+# Needs data/bunny/reconstruction/bun_zipper.ply (bundled), about 3 GB of disk in
 # $BENCH_DIR (default: a temporary folder). Builds with the committed release profile.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -28,7 +28,7 @@ HEIGHT=${HEIGHT:-2250}
 CASES=${CASES:-"3 11 33"}
 LIMIT=${LIMIT:-1GB}
 RESOLUTION=${RESOLUTION:-720}
-zipper=../shared/data/stanford-bunny-zipper-reconstruction/bun_zipper.ply
+zipper=data/bunny/reconstruction/bun_zipper.ply
 if [ ! -f "$zipper" ]; then
   echo "bench/tiles.sh: SKIPPED: $zipper not found" >&2
   exit 0

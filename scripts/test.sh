@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test, Rust and Python, on a fresh machine. Creates .venv (maturin, numpy,
-# pytest, mypy for the stub check) on first use. Tests that need ../shared/data are skipped with a message when
-# that folder is absent.
+# pytest, mypy for the stub check) on first use. The scans and the reference meshes the
+# tests measure against are in data/: no test skips for want of them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if ! command -v cargo >/dev/null 2>&1; then
@@ -9,11 +9,6 @@ if ! command -v cargo >/dev/null 2>&1; then
   exit 1
 fi
 PY=${PYTHON:-python3}
-
-if [ ! -d ../shared/data ]; then
-  echo "NOTE: ../shared/data is absent: the tests that compare with Stanford's reconstruction"
-  echo "      and read the happy buddha scans are skipped (they pass without checking)."
-fi
 
 # The report's browser test needs Chromium: install Debian's package where we can
 # (root with apt-get); otherwise, or if that fails, the test skips with a message.

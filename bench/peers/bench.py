@@ -47,11 +47,9 @@ PEERS = [
     ("pcl-poisson", "pcl"),
 ]
 
-SHARED = os.path.join(os.path.dirname(REPO), "shared", "data")
-ZIPPER = os.path.join(SHARED, "stanford-bunny-zipper-reconstruction", "bun_zipper.ply")
-BUNNY_CONF = os.path.join(SHARED, "stanford-bunny-range", "bun.conf")
-if not os.path.exists(BUNNY_CONF):
-    BUNNY_CONF = os.path.join(REPO, "data", "bunny", "bun.conf")
+# The bundled scans and Stanford's reconstruction (byte for byte the repository's).
+ZIPPER = os.path.join(REPO, "data", "bunny", "reconstruction", "bun_zipper.ply")
+BUNNY_CONF = os.path.join(REPO, "data", "bunny", "bun.conf")
 
 CASES = {
     "a": "real Stanford bunny scans (10 range maps, bun.conf) against Stanford's bun_zipper.ply",

@@ -14,24 +14,14 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 
-#: Where the demo scans are looked for, in order: the repository's own copy, then the
-#: shared data folder beside the repository.
-BUNNY_CANDIDATES = [
-    REPO / "data" / "bunny" / "bun.conf",
-    REPO.parent / "shared" / "data" / "stanford-bunny-range" / "bun.conf",
-]
+#: The bundled demo scans (part of every checkout).
+BUNNY_CONF = REPO / "data" / "bunny" / "bun.conf"
 
 
 @pytest.fixture(scope="session")
 def bunny_conf() -> Path:
-    for p in BUNNY_CANDIDATES:
-        if p.is_file():
-            return p
-    pytest.skip(
-        "Stanford bunny range scans not found (looked for "
-        + ", ".join(str(p) for p in BUNNY_CANDIDATES)
-        + ")"
-    )
+    assert BUNNY_CONF.is_file(), f"{BUNNY_CONF} is missing from this checkout"
+    return BUNNY_CONF
 
 
 def _fmt(v: float) -> str:

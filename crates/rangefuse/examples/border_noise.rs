@@ -3,7 +3,7 @@
 //! of the geodesic weight (`WeightParams::blend`).
 //!
 //! Run: `cargo run --release -p rangefuse --example border_noise`
-//! Needs `../shared/data` (Stanford's bunny reconstruction); skips without it.
+//! Measures against `data/bunny/reconstruction/bun_zipper.ply` (Stanford's reconstruction, bundled).
 
 use std::path::PathBuf;
 
@@ -14,7 +14,7 @@ use rangefuse::{load, LoadOptions, NoProgress};
 
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let zipper = root.join("../shared/data/stanford-bunny-zipper-reconstruction/bun_zipper.ply");
+    let zipper = root.join("data/bunny/reconstruction/bun_zipper.ply");
     if !zipper.exists() {
         println!("SKIPPED: {} not found", zipper.display());
         return;

@@ -116,7 +116,7 @@ fn main() {
     );
 
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let zipper = root.join("../shared/data/stanford-bunny-zipper-reconstruction/bun_zipper.ply");
+    let zipper = root.join("data/bunny/reconstruction/bun_zipper.ply");
     if !zipper.exists() {
         println!("SKIPPED the bunny: {} not found", zipper.display());
         return;

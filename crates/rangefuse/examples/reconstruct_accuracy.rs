@@ -3,7 +3,7 @@
 //! (to the nearest point on the triangles), for several settings side by side.
 //!
 //! Run: `cargo run --release -p rangefuse --example reconstruct_accuracy [-- --quick]`
-//! (`--quick`: only the default setting). Needs `../shared/data`; skips without it.
+//! (`--quick`: only the default setting). Measures against the bundled `data/bunny/reconstruction/bun_zipper.ply`.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -24,7 +24,7 @@ fn area_params() -> ReconstructParams {
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let zipper = root.join("../shared/data/stanford-bunny-zipper-reconstruction/bun_zipper.ply");
+    let zipper = root.join("data/bunny/reconstruction/bun_zipper.ply");
     if !zipper.exists() {
         println!("SKIPPED: {} not found", zipper.display());
         return;

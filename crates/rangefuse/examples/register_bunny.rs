@@ -5,7 +5,7 @@
 //! alternative that only tolerates the misalignment).
 //!
 //! Run: `cargo run --release -p rangefuse --example register_bunny [-- --seed N]`.
-//! Needs `../shared/data` (skipped with a message without it).
+//! Measures against the bundled `data/bunny/reconstruction/bun_zipper.ply`.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -52,7 +52,7 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(2026u64);
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let zipper = root.join("../shared/data/stanford-bunny-zipper-reconstruction/bun_zipper.ply");
+    let zipper = root.join("data/bunny/reconstruction/bun_zipper.ply");
     if !zipper.exists() {
         println!("SKIPPED: {} not found", zipper.display());
         return;

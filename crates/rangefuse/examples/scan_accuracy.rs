@@ -5,7 +5,7 @@
 //! This is the noise floor a reconstruction from these scans is measured against.
 //!
 //! Run: `cargo run --release -p rangefuse --example scan_accuracy`
-//! Needs `../shared/data` (Stanford's bunny reconstruction); skips without it.
+//! Measures against `data/bunny/reconstruction/bun_zipper.ply` (Stanford's reconstruction, bundled).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -34,7 +34,7 @@ fn row(name: &str, s: &DistanceStats) {
 
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let zipper = root.join("../shared/data/stanford-bunny-zipper-reconstruction/bun_zipper.ply");
+    let zipper = root.join("data/bunny/reconstruction/bun_zipper.ply");
     if !zipper.exists() {
         println!("SKIPPED: {} not found", zipper.display());
         return;

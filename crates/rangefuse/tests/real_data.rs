@@ -29,10 +29,7 @@ fn median_to_reference(tree: &KdTree, points: impl Iterator<Item = [f64; 3]>) ->
 
 #[test]
 fn conf_convention_matches_reference_reconstruction() {
-    let Some(zipper) = common::shared_data("stanford-bunny-zipper-reconstruction/bun_zipper.ply")
-    else {
-        return;
-    };
+    let zipper = common::zipper();
     let conf = common::demo_conf();
     let reference = read_ply(&zipper).unwrap();
     let ref_pts: Vec<[f32; 3]> = reference
@@ -148,10 +145,7 @@ fn demo_sample_counts_match_the_ply_headers() {
 fn grid_normals_of_real_scans_face_outward() {
     // The reference mesh's faces are consistently oriented outward; the grid normals,
     // oriented toward each scan's scanner, must agree with them.
-    let Some(zipper) = common::shared_data("stanford-bunny-zipper-reconstruction/bun_zipper.ply")
-    else {
-        return;
-    };
+    let zipper = common::zipper();
     let reference = read_ply(&zipper).unwrap();
     let ref_pts: Vec<[f32; 3]> = reference
         .points
@@ -188,9 +182,7 @@ fn grid_normals_of_real_scans_face_outward() {
 
 #[test]
 fn happy_buddha_five_scans_with_stray_header_lines() {
-    let Some(dir) = common::shared_data("stanford-happy-stand-range") else {
-        return;
-    };
+    let dir = common::data("happy");
     let set = load(
         &[dir.join("happy5.conf")],
         &LoadOptions::default(),
@@ -228,9 +220,7 @@ fn happy_buddha_five_scans_with_stray_header_lines() {
 
 #[test]
 fn full_happy_conf_names_its_first_missing_scan() {
-    let Some(dir) = common::shared_data("stanford-happy-stand-range") else {
-        return;
-    };
+    let dir = common::data("happy");
     let conf = dir.join("happyStandRight.conf");
     let e = load(
         std::slice::from_ref(&conf),

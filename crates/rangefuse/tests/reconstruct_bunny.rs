@@ -38,10 +38,7 @@ fn bunny_mesh_is_clean_and_close_to_the_reference() {
     assert_eq!(r.inconsistently_oriented_edges, 0);
     assert!(mesh.faces.len() > 400_000, "{}", mesh.faces.len());
     assert!(mesh.vertices.iter().flatten().all(|v| v.is_finite()));
-    let Some(zipper) = common::shared_data("stanford-bunny-zipper-reconstruction/bun_zipper.ply")
-    else {
-        return;
-    };
+    let zipper = common::zipper();
     let reference = rangefuse::io::ply::read_ply(&zipper).unwrap();
     let c = Comparer::new(
         &reference,
@@ -92,8 +89,7 @@ fn bunny_mesh_is_clean_and_close_to_the_reference() {
 fn bunny_at_coarse_resolutions_is_one_surface() {
     let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
     estimate_all(&mut set, &NormalParams::default(), &NoProgress);
-    let reference = common::shared_data("stanford-bunny-zipper-reconstruction/bun_zipper.ply")
-        .map(|p| rangefuse::io::ply::read_ply(&p).unwrap());
+    let reference = rangefuse::io::ply::read_ply(&common::zipper()).unwrap();
     for (cells, max_chamfer) in [(100, 0.05e-3), (50, 0.2e-3)] {
         let params = ReconstructParams {
             voxel: VoxelSize::Resolution(cells),
@@ -120,10 +116,7 @@ fn bunny_at_coarse_resolutions_is_one_surface() {
         assert!(r.is_manifold(), "{cells} cells: {r:?}");
         assert_eq!(r.inconsistently_oriented_edges, 0);
         assert!(mesh.faces.len() > 10_000, "{}", mesh.faces.len());
-        let Some(reference) = &reference else {
-            continue;
-        };
-        let c = Comparer::new(reference, &CompareParams::default())
+        let c = Comparer::new(&reference, &CompareParams::default())
             .unwrap()
             .compare(&view)
             .unwrap();

@@ -10,19 +10,18 @@ pub fn repo_root() -> PathBuf {
     p.canonicalize().unwrap_or(p)
 }
 
-/// `../shared/data/<sub>` beside the repository, or `None` (with a message saying the
-/// test is skipped) when it is absent, as on a user's fresh clone.
-pub fn shared_data(sub: &str) -> Option<PathBuf> {
-    let p = repo_root().join("../shared/data").join(sub);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!(
-            "SKIPPED: {} not found (the shared scan data is not beside this checkout)",
-            p.display()
-        );
-        None
-    }
+/// `data/<sub>` of the repository: the bundled scans and Stanford's reconstruction
+/// (`data/bunny/reconstruction/bun_zipper.ply`, `data/happy/`). Part of every
+/// checkout, so no test that measures against them can pass without measuring.
+pub fn data(sub: &str) -> PathBuf {
+    let p = repo_root().join("data").join(sub);
+    assert!(p.exists(), "{} is missing from this checkout", p.display());
+    p
+}
+
+/// Stanford's reconstruction of the bunny, in the frame of the demo scans.
+pub fn zipper() -> PathBuf {
+    data("bunny/reconstruction/bun_zipper.ply")
 }
 
 /// The bundled demo: `data/bunny/bun.conf`.
