@@ -243,3 +243,151 @@ fn align_refuses_bad_input_in_one_line() {
     );
     assert!(!out.exists());
 }
+
+/// Two scans of a wavy patch in one E57 and in one PTX file, each with its own pose
+/// (rotated about z and y, moved): the containers whose poses `align` and `perturb`
+/// must write so that they reload to the same placement.
+fn two_scan_containers(dir: &Path) -> [std::path::PathBuf; 2] {
+    use rangefuse::io::ptx::ptx_text;
+    use rangefuse::io::{write_e57, E57Scan};
+    use rangefuse::Transform;
+    let (cols, rows) = (24usize, 20usize);
+    let patch = |shift: f64| -> Vec<[f64; 3]> {
+        (0..cols * rows)
+            .map(|i| {
+                let (c, r) = ((i / rows) as f64, (i % rows) as f64);
+                let (x, y) = (0.01 * c + shift, 0.01 * r);
+                [x, y, 1.0 + 0.02 * (7.0 * x).sin() * (5.0 * y).cos()]
+            })
+            .collect()
+    };
+    let poses = [
+        ([0.0, 0.0, 0.2588190451, 0.9659258263], [0.1, -0.2, 0.05]),
+        ([0.0, 0.3826834324, 0.0, 0.9238795325], [-0.3, 0.4, 1.5]),
+    ];
+    let scans: Vec<E57Scan> = poses
+        .iter()
+        .enumerate()
+        .map(|(k, (q, t))| E57Scan {
+            name: format!("station{k}"),
+            points: patch(0.1 * k as f64),
+            row_column: (0..cols * rows)
+                .map(|i| [(i % rows) as u32, (i / rows) as u32])
+                .collect(),
+            rotation: *q,
+            translation: *t,
+            ..Default::default()
+        })
+        .collect();
+    let e57 = dir.join("two.e57");
+    write_e57(&e57, &scans).unwrap();
+    let mut text = String::new();
+    for (k, (q, t)) in poses.iter().enumerate() {
+        let pose = Transform::from_rotation_translation(Transform::quaternion_matrix(*q), *t);
+        let cells: Vec<Option<[f64; 4]>> = patch(0.1 * k as f64)
+            .into_iter()
+            .map(|p| Some([p[0], p[1], p[2], 0.5]))
+            .collect();
+        text.push_str(&ptx_text(cols, rows, &pose, &cells));
+    }
+    let ptx = dir.join("two.ptx");
+    std::fs::write(&ptx, text).unwrap();
+    [e57, ptx]
+}
+
+/// The world-frame samples of every range map loaded from `input`, with their names.
+fn placed(input: &Path) -> Vec<(String, Vec<[f64; 3]>)> {
+    let set = rangefuse::load(
+        &[input.to_path_buf()],
+        &rangefuse::io::LoadOptions::default(),
+        &rangefuse::progress::NoProgress,
+    )
+    .unwrap();
+    set.range_maps
+        .iter()
+        .map(|rm| {
+            let w = rm
+                .points
+                .iter()
+                .map(|p| [0, 1, 2].map(|i| f64::from(p[i]) + set.origin[i]))
+                .collect();
+            (rm.name.clone(), w)
+        })
+        .collect()
+}
+
+/// Issue: poses of multi-scan files. `perturb` (no motion) and `align` write one entry
+/// per scan of an E57 or PTX container (`file#k`), with the pose that reloads to the
+/// same placement (the scan's own pose in the file is not applied twice).
+#[test]
+fn poses_of_multi_scan_files_reload_to_the_same_placement() {
+    let dir = tempfile::tempdir().unwrap();
+    for file in two_scan_containers(dir.path()) {
+        let before = placed(&file);
+        assert_eq!(before.len(), 2);
+        for ext in ["aln", "conf"] {
+            let out = dir.path().join(format!("still.{ext}"));
+            let (code, _, err) = run(&[
+                "perturb",
+                file.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--rotation",
+                "0",
+                "--translation",
+                "0",
+                "-q",
+            ]);
+            assert_eq!(code, 0, "{err}");
+            let text = std::fs::read_to_string(&out).unwrap();
+            let name = file.file_name().unwrap().to_string_lossy().into_owned();
+            assert!(
+                text.contains(&format!("{name}#0")) && text.contains(&format!("{name}#1")),
+                "{text}"
+            );
+            let after = placed(&out);
+            assert_eq!(after.len(), 2, "{ext}");
+            for ((n0, w0), (n1, w1)) in before.iter().zip(&after) {
+                assert_eq!(n0, n1);
+                assert_eq!(w0.len(), w1.len());
+                let worst = w0
+                    .iter()
+                    .zip(w1)
+                    .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max))
+                    .fold(0.0, f64::max);
+                assert!(
+                    worst < 1e-6,
+                    "{}: {ext}: {n0} moved by {worst}",
+                    file.display()
+                );
+            }
+        }
+        // align writes the same kind of entries, and they reload to its result.
+        let out = dir.path().join("aligned.aln");
+        let (code, _, err) = run(&[
+            "align",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains("#0\n") && text.contains("#1\n"), "{text}");
+        assert_eq!(placed(&out).len(), 2);
+    }
+    // An entry naming a scan the file does not hold is one error naming the entry.
+    let bad = dir.path().join("bad.aln");
+    std::fs::write(
+        &bad,
+        "1\ntwo.e57#5\n#\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n0\n",
+    )
+    .unwrap();
+    let (code, _, err) = run(&["info", bad.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("two.e57#5: the file holds 2 scan(s) (0 to 1)"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}

@@ -534,19 +534,35 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
 }
 
 /// The cube's acceptance ratio (Hausdorff emc + rimls / mc + surfel) on other seeds of
-/// the same campaign, printed (not asserted): that the fix is not fitted to seed 7.
-/// About a minute per seed; run with `--ignored --nocapture`.
+/// the same campaign (seed 7 is [`cube_edges_stay_sharp`]'s): that the fix is not
+/// fitted to one seed. Asserted on every seed against the figures measured on
+/// 2026-12-18 (within 5 %), with the mesh's topology:
+///
+/// | seed | mc + surfel | emc + rimls | ratio |
+/// |---|---:|---:|---:|
+/// | 1 | 0.01726 | 0.00670 | 0.388 |
+/// | 2 | 0.01629 | 0.00543 | 0.333 |
+/// | 3 | 0.01650 | 0.00505 | 0.306 |
+///
+/// The goal of 1/3 is not met on seed 1: its largest error is a crossing where few
+/// samples stand far apart, not at a corner (the surface-without-data case of the
+/// defaults issue), so the bound here is the figure reached, not the goal.
+/// `SHARP_SEEDS=7,1` runs other seeds, printed and asserted against the goal's 0.40.
 #[test]
-#[ignore]
 fn cube_hausdorff_ratio_over_seeds() {
     let truth = cuboid([0.5; 3], 4);
+    let measured: &[(u64, f64, f64)] = &[
+        (1, 0.00670, 0.388),
+        (2, 0.00543, 0.333),
+        (3, 0.00505, 0.306),
+    ];
     let seeds: Vec<u64> = match std::env::var("SHARP_SEEDS") {
         Ok(v) => v.split(',').map(|x| x.trim().parse().unwrap()).collect(),
-        Err(_) => vec![7, 1, 2, 3],
+        Err(_) => measured.iter().map(|m| m.0).collect(),
     };
     for seed in seeds {
         let set = campaign_seeded(&truth, 6, 0.001, seed);
-        let mut h = Vec::new();
+        let (mut h, mut rms_of) = (Vec::new(), Vec::new());
         for (name, ex, robust) in [
             ("mc + surfel", Extractor::MarchingCubes, false),
             ("emc + rimls", Extractor::Extended, true),
@@ -580,11 +596,23 @@ fn cube_hausdorff_ratio_over_seeds() {
                 run.mesh.vertices[at],
                 if at >= run.mesh.vertices.len() - run.report.features { "feature vertex" } else { "crossing" }
             );
+            let t = &run.cmp.topology;
+            assert_eq!(
+                (t.non_manifold_edges, t.non_manifold_vertices, t.components),
+                (0, 0, 1),
+                "seed {seed} {name}"
+            );
             h.push(run.cmp.comparison.hausdorff);
+            rms_of.push(run.rms);
         }
-        println!(
-            "seed {seed}: hausdorff emc + rimls / mc + surfel = {:.3}",
-            h[1] / h[0]
-        );
+        assert!(rms_of[1] < rms_of[0], "seed {seed}: rms {rms_of:?}");
+        let ratio = h[1] / h[0];
+        println!("seed {seed}: hausdorff emc + rimls / mc + surfel = {ratio:.3}");
+        let (best, most) = match measured.iter().find(|m| m.0 == seed) {
+            Some(&(_, hausdorff, ratio)) => (1.05 * hausdorff, 1.05 * ratio),
+            None => (f64::INFINITY, 0.40),
+        };
+        assert!(h[1] <= best, "seed {seed}: hausdorff {} > {best}", h[1]);
+        assert!(ratio <= most, "seed {seed}: ratio {ratio} > {most}");
     }
 }

@@ -6,7 +6,10 @@
 //! file's kind comes from its extension, checked against its first bytes
 //! ([`super::kind::detect`]). A file may hold several scans (E57, PTX, PTS): each is a
 //! range map, placed by its own pose in the file and then by the transform of the
-//! alignment file or `.xf`. Every named file is checked to exist before anything is
+//! alignment file or `.xf`. An alignment entry naming `file#k` places scan `k` alone
+//! (0-based, in the file's order) of a file of several scans, by its transform after
+//! that scan's own pose: what `align` and `perturb` write for such files, so that each
+//! scan reloads where it was. Every named file is checked to exist before anything is
 //! read, so a campaign with a missing scan fails at once, naming the first missing
 //! file. Files are read in parallel, and so are the scans of one E57 or PTX file.
 
@@ -39,6 +42,8 @@ struct ScanSpec {
     transform: Transform,
     /// Where the transform came from, for messages: (file, "line N").
     transform_from: Option<(PathBuf, String)>,
+    /// `Some(k)`: only scan `k` of the file (an entry `file#k`).
+    only: Option<usize>,
 }
 
 /// The scans named by `inputs`, checked (every file exists, every transform is a
@@ -103,7 +108,7 @@ impl ScanList {
     /// Reads and places scan `i`: a file of exactly one non-empty scan.
     fn read_one(&self, i: usize) -> Result<Placed, LoadError> {
         let s = &self.specs[i];
-        let mut scans = read_scans(s)?;
+        let mut scans = scans_of(s)?;
         if scans.len() != 1 {
             return Err(LoadError::format(
                 &s.path,
@@ -114,7 +119,8 @@ impl ScanList {
                 ),
             ));
         }
-        match place(s, scans.pop().expect("one scan"), false)? {
+        let (k, raw, many) = scans.pop().expect("one scan");
+        match place(s, raw, k, many)? {
             Ok(p) => Ok(p),
             Err(_) => Err(LoadError::Empty {
                 path: s.path.clone(),
@@ -157,21 +163,35 @@ pub fn load(
     // scans in parallel.
     progress.start("reading scans", specs.len() as u64);
     type Outcome = Result<Placed, Vec<String>>;
-    let read: Vec<Result<Vec<Outcome>, LoadError>> = parallel::map_slice(&specs, |s| {
-        let r = read_scans(s).and_then(|scans| {
-            let many = scans.len() > 1;
-            scans
+    // The entries `file#k` of one file are read together, the file once.
+    let groups = by_file(&specs);
+    let read: Vec<Result<Vec<Vec<Outcome>>, LoadError>> = parallel::map_slice(&groups, |g| {
+        let r = scans_of_group(&specs, g).and_then(|per_spec| {
+            per_spec
                 .into_iter()
-                .map(|raw| place(s, raw, many))
+                .zip(g)
+                .map(|(scans, &i)| {
+                    scans
+                        .into_iter()
+                        .map(|(k, raw, many)| place(&specs[i], raw, k, many))
+                        .collect::<Result<Vec<_>, _>>()
+                })
                 .collect::<Result<Vec<_>, _>>()
         });
-        progress.advance(1);
+        progress.advance(g.len() as u64);
         r
     });
     progress.finish();
+    // Back in the order of the inputs and entries.
+    let mut per_spec: Vec<Vec<Outcome>> = (0..specs.len()).map(|_| Vec::new()).collect();
+    for (g, r) in groups.iter().zip(read) {
+        for (&i, outcomes) in g.iter().zip(r?) {
+            per_spec[i] = outcomes;
+        }
+    }
     let mut placed = Vec::with_capacity(specs.len());
-    for r in read {
-        for p in r? {
+    for r in per_spec {
+        for p in r {
             match p {
                 Ok(p) => {
                     warnings.extend(p.warnings.iter().cloned());
@@ -248,7 +268,14 @@ fn resolve_inputs(
             _ => super::mlp::read_mlp(input)?,
         };
         warnings.extend(a.warnings);
-        for s in a.scans {
+        for mut s in a.scans {
+            let only = match scan_of_file(&s.path) {
+                Some((file, k)) if !s.path.is_file() => {
+                    s.path = file;
+                    Some(k)
+                }
+                _ => None,
+            };
             if !s.path.is_file() {
                 return Err(LoadError::MissingFile {
                     list: input.clone(),
@@ -282,6 +309,7 @@ fn resolve_inputs(
                 kind: scan_kind,
                 transform: s.transform,
                 transform_from: Some((input.clone(), format!("line {}", s.line))),
+                only,
             });
         }
     }
@@ -305,7 +333,96 @@ fn scan_spec(
         kind,
         transform,
         transform_from: from,
+        only: None,
     })
+}
+
+/// The specs in groups read together: each entry `file#k` with the other entries of
+/// the same file, every other spec alone; in the order of their first spec.
+fn by_file(specs: &[ScanSpec]) -> Vec<Vec<usize>> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut of_file: std::collections::HashMap<&Path, usize> = std::collections::HashMap::new();
+    for (i, s) in specs.iter().enumerate() {
+        if s.only.is_none() {
+            groups.push(vec![i]);
+            continue;
+        }
+        match of_file.get(s.path.as_path()) {
+            Some(&g) => groups[g].push(i),
+            None => {
+                of_file.insert(&s.path, groups.len());
+                groups.push(vec![i]);
+            }
+        }
+    }
+    groups
+}
+
+/// [`scans_of`] for each spec of the group `g` (indices into `specs`), reading a file
+/// of several entries `file#k` once.
+fn scans_of_group(
+    specs: &[ScanSpec],
+    g: &[usize],
+) -> Result<Vec<Vec<(usize, RawScan, bool)>>, LoadError> {
+    if g.len() == 1 {
+        return Ok(vec![scans_of(&specs[g[0]])?]);
+    }
+    let scans = read_scans(&specs[g[0]])?;
+    let many = scans.len() > 1;
+    g.iter()
+        .map(|&i| {
+            let k = specs[i].only.expect("grouped specs name one scan");
+            match scans.get(k) {
+                Some(s) => Ok(vec![(k, s.clone(), many)]),
+                None => Err(no_scan(&specs[i], k, scans.len())),
+            }
+        })
+        .collect()
+}
+
+/// The error of an entry `file#k` whose file holds fewer scans.
+fn no_scan(spec: &ScanSpec, k: usize, count: usize) -> LoadError {
+    let what = format!(
+        "{}#{k}: the file holds {count} scan(s) (0 to {})",
+        spec.path.display(),
+        count.saturating_sub(1)
+    );
+    match &spec.transform_from {
+        Some((list, at)) => LoadError::format(list, at.clone(), what),
+        None => LoadError::format(&spec.path, "scans", what),
+    }
+}
+
+/// `(file, k)` of an alignment entry's path `file#k`.
+fn scan_of_file(p: &Path) -> Option<(PathBuf, usize)> {
+    let s = p.to_str()?;
+    let (file, k) = s.rsplit_once('#')?;
+    let k = k
+        .parse()
+        .ok()
+        .filter(|_| k.bytes().all(|b| b.is_ascii_digit()))?;
+    Some((PathBuf::from(file), k))
+}
+
+/// The scans of one file that `spec` names, each with its index in the file and
+/// whether the file holds several: all of them, or scan `k` of an entry `file#k`.
+fn scans_of(spec: &ScanSpec) -> Result<Vec<(usize, RawScan, bool)>, LoadError> {
+    let scans = read_scans(spec)?;
+    let many = scans.len() > 1;
+    match spec.only {
+        None => Ok(scans
+            .into_iter()
+            .enumerate()
+            .map(|(i, s)| (i, s, many))
+            .collect()),
+        Some(k) => {
+            let count = scans.len();
+            match scans.into_iter().nth(k) {
+                Some(s) => Ok(vec![(k, s, many)]),
+                None => Err(no_scan(spec, k, count)),
+            }
+        }
+    }
 }
 
 /// Reads the scans of one file with the reader of its kind.
@@ -396,10 +513,12 @@ struct Placed {
 
 /// Applies the file's pose and then the spec's transform, drops non-finite samples,
 /// names the range map (`stem`, or `stem-scan` when the file holds several scans).
+/// `index` is the scan's place in its file, `many` whether the file holds several.
 /// `Ok(Err(warnings))` when the scan is skipped (an empty scan among several).
 fn place(
     spec: &ScanSpec,
     mut data: RawScan,
+    index: usize,
     many: bool,
 ) -> Result<Result<Placed, Vec<String>>, LoadError> {
     let mut warnings = std::mem::take(&mut data.warnings);
@@ -561,6 +680,8 @@ fn place(
             .map(|(k, v)| (k, select(v)))
             .collect(),
         transform: t,
+        file_pose: data.pose,
+        scan_in_file: many.then_some(index),
         viewpoint,
         dropped_nonfinite: dropped,
     };

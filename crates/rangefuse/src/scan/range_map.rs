@@ -113,6 +113,12 @@ pub struct RangeMap {
     pub attributes: Vec<(String, Vec<f32>)>,
     /// Scan-to-world transform that was applied.
     pub transform: Transform,
+    /// The scan's own pose in its file (E57, PTX), which `transform` includes (it is
+    /// the alignment's transform after this pose); identity for files without poses.
+    pub file_pose: Transform,
+    /// The index of the scan in its file (0-based, in the file's order), when the file
+    /// holds several scans: an alignment entry naming `file#index` places this one.
+    pub scan_in_file: Option<usize>,
     /// Scanner position or direction, in the scan set's frame, when known.
     pub viewpoint: Option<Viewpoint>,
     /// Samples dropped at load time for NaN or infinite coordinates.
@@ -132,6 +138,8 @@ impl RangeMap {
             faces: Vec::new(),
             attributes: Vec::new(),
             transform: Transform::identity(),
+            file_pose: Transform::identity(),
+            scan_in_file: None,
             viewpoint: None,
             dropped_nonfinite: 0,
         }

@@ -159,6 +159,29 @@ impl Transform {
         (self.translation(), q.map(|v| sign * v / n))
     }
 
+    /// The inverse of an affine transform (a rigid one, a pose), or `None` when its
+    /// linear part is singular.
+    pub fn affine_inverse(&self) -> Option<Transform> {
+        let a = &self.m;
+        let det = self.det3();
+        if !det.is_finite() || det.abs() < 1e-300 {
+            return None;
+        }
+        // The inverse of the 3 by 3 part by its adjugate.
+        let c = |r0: usize, r1: usize, c0: usize, c1: usize| {
+            a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]
+        };
+        let inv3 = [
+            [c(1, 2, 1, 2), -c(0, 2, 1, 2), c(0, 1, 1, 2)],
+            [-c(1, 2, 0, 2), c(0, 2, 0, 2), -c(0, 1, 0, 2)],
+            [c(1, 2, 0, 1), -c(0, 2, 0, 1), c(0, 1, 0, 1)],
+        ]
+        .map(|row| row.map(|v| v / det));
+        let t = self.translation();
+        let t_inv = [0, 1, 2].map(|r| -(0..3).map(|k| inv3[r][k] * t[k]).sum::<f64>());
+        Some(Transform::from_rotation_translation(inv3, t_inv))
+    }
+
     /// `self * other`: first `other`, then `self`.
     pub fn compose(&self, other: &Transform) -> Transform {
         let mut m = [[0.0; 4]; 4];
@@ -284,6 +307,27 @@ impl fmt::Display for Transform {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn affine_inverse_undoes_the_transform() {
+        let r = Transform::quaternion_matrix([0.1, -0.4, 0.3, 0.85]);
+        let mut t = Transform::from_rotation_translation(r, [0.5, -2.0, 3.25]);
+        t.m[0][0] *= 1.5; // not rigid: an affine inverse still
+        let i = t.affine_inverse().unwrap();
+        for (a, b) in [
+            (t.compose(&i), Transform::identity()),
+            (i.compose(&t), Transform::identity()),
+        ] {
+            for r in 0..4 {
+                for c in 0..4 {
+                    assert!((a.m[r][c] - b.m[r][c]).abs() < 1e-12, "{a:?}");
+                }
+            }
+        }
+        let mut flat = Transform::identity();
+        flat.m[2][2] = 0.0;
+        assert!(flat.affine_inverse().is_none());
+    }
 
     fn close(a: [f64; 3], b: [f64; 3]) -> bool {
         (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12)
