@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``rangefuse._rangefuse`` (re-exported by ``rangefuse``)."""
 
 import os
-from typing import Any, Callable, Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final, overload
+from typing import Any, Callable, Iterator, Literal, Sequence, TypedDict, Union, final, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,7 +68,13 @@ class _Timings(TypedDict):
     geodesic: float
     sampling: float
 
-class _RangeMapWeights(TypedDict):
+class _RangeMapWeightsOptional(TypedDict, total=False):
+    """The keys of ``_RangeMapWeights`` present only sometimes (``typing.NotRequired``
+    needs Python 3.11; ``total=False`` on a base class says the same on 3.9)."""
+
+    misalignment: NDArray[np.float32]
+
+class _RangeMapWeights(_RangeMapWeightsOptional):
     """Weights of one range map, as returned by ``compute_weights``."""
 
     border_probability: NDArray[np.float32]
@@ -78,7 +84,6 @@ class _RangeMapWeights(TypedDict):
     sampling_quality: NDArray[np.float32]
     density_weight: NDArray[np.float32]
     weight: NDArray[np.float32]
-    misalignment: NotRequired[NDArray[np.float32]]
     spacing: float
     blend: float
     topological_border: bool

@@ -71,3 +71,19 @@ def test_stubs_match_the_compiled_module():
         text=True,
     )
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mypy") is None, reason="mypy not installed")
+def test_stubs_type_check_for_older_pythons():
+    # The package supports Python 3.9 (pyproject's requires-python); the stubs use only
+    # what `typing` had then (no `NotRequired`, which is 3.11). mypy 2 checks for 3.10
+    # at the oldest, which has the same `typing` names as 3.9 for what the stubs use.
+    stub = PKG / "_rangefuse.pyi"
+    r = subprocess.run(
+        [sys.executable, "-m", "mypy", "--python-version", "3.10", "--follow-imports=silent",
+         "--ignore-missing-imports", str(stub)],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "NotRequired" not in stub.read_text()
