@@ -381,6 +381,10 @@ class ScanSet:
     def __getitem__(self, index: int, /) -> RangeMap:
         """The range map at ``index`` (negative counts from the end)."""
     def __iter__(self) -> Iterator[RangeMap]: ...
+    def save_alignment(self, path: _StrPath) -> None:
+        """Writes the range maps' poses to ``path`` (``.aln`` or ``.conf``), complete or
+        not at all, with the entry that reloads each where it is (``file#k`` for scan
+        ``k`` of a file of several)."""
 
 @final
 class RangeMap:

@@ -79,3 +79,23 @@ def test_reconstruct_checks_the_registration_by_default(campaign: Path) -> None:
     assert np.array_equal(kept.vertices, plain.vertices) and np.array_equal(kept.faces, plain.faces)
     with pytest.raises(rangefuse.ParameterError, match="align"):
         rangefuse.reconstruct(truth, align="yes")
+
+
+def test_save_alignment_writes_poses_that_reload_where_they_are(campaign: Path, tmp_path: Path) -> None:
+    scans = rangefuse.load(campaign / "scans.conf")
+    refined = rangefuse.align(scans)
+    for name in ["refined.aln", "refined.conf"]:
+        out = campaign.parent / name  # beside the scans: names relative to it
+        refined.save_alignment(out)
+        text = out.read_text()
+        assert "scan/scan_001.ply" in text, text
+        back = rangefuse.load(out)
+        assert len(back) == 6
+        for k in range(6):
+            assert np.allclose(back[k].transform, refined[k].transform, atol=1e-9), (name, k)
+            assert np.allclose(back[k].world_points(), refined[k].world_points(), atol=1e-6)
+    with pytest.raises(ValueError, match=r"x\.txt: .*must end in \.aln or \.conf"):
+        refined.save_alignment(tmp_path / "x.txt")
+    assert not (tmp_path / "x.txt").exists()
+    with pytest.raises(OSError, match="cannot write"):
+        refined.save_alignment(tmp_path / "no" / "such" / "x.aln")

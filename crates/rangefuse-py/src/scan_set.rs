@@ -74,6 +74,23 @@ impl PyScanSet {
         (o[0], o[1], o[2])
     }
 
+    /// Writes the range maps' poses to `path`, a MeshLab ``.aln`` or a Stanford ``.conf``
+    /// (from the extension), complete or not at all: each scan file named relative to
+    /// the pose file's folder when below it, ``file#k`` for scan ``k`` of a file of
+    /// several, with the matrix that reloads it where it is now (after ``align``, the
+    /// refined poses). Raises ``ValueError`` for another extension or a range map not
+    /// loaded from a file, ``OSError`` when the file cannot be written.
+    fn save_alignment(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        let set = Arc::clone(&self.set);
+        py.detach(move || rangefuse::io::pose_file::write_poses(&set, &path))
+            .map_err(|e| match e {
+                rangefuse::io::WriteError::Invalid { .. } => PyValueError::new_err(e.to_string()),
+                rangefuse::io::WriteError::Io { .. } => {
+                    pyo3::exceptions::PyOSError::new_err(e.to_string())
+                }
+            })
+    }
+
     /// Total number of samples over all range maps.
     #[getter]
     fn num_samples(&self) -> usize {

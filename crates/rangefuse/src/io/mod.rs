@@ -20,6 +20,7 @@ pub mod mlp;
 pub mod obj;
 pub mod off;
 pub mod ply;
+pub mod pose_file;
 pub mod ptx;
 pub mod raw_scan;
 pub mod xyz;
