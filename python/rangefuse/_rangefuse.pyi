@@ -381,6 +381,16 @@ class ScanSet:
     def __getitem__(self, index: int, /) -> RangeMap:
         """The range map at ``index`` (negative counts from the end)."""
     def __iter__(self) -> Iterator[RangeMap]: ...
+    @staticmethod
+    def from_arrays(
+        scans: Sequence[dict[str, Any]],
+        *,
+        origin: Union[tuple[float, float, float], Sequence[float], None] = None,
+        normals: bool = True,
+    ) -> ScanSet:
+        """A scan set of range maps given as numpy arrays, one dict per range map:
+        ``points`` (``(n, 3)`` or ``(rows, columns, 3)``), and optionally ``normals``,
+        ``confidence``, ``pose`` (4 x 4), ``viewpoint`` (3,) and ``name``."""
     def save_alignment(self, path: _StrPath) -> None:
         """Writes the range maps' poses to ``path`` (``.aln`` or ``.conf``), complete or
         not at all, with the entry that reloads each where it is (``file#k`` for scan

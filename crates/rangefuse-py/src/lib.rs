@@ -29,6 +29,7 @@ pub mod mesh_input;
 pub mod progress;
 pub mod range_map;
 pub mod reconstruct;
+pub mod scan_input;
 pub mod scan_set;
 pub mod simulate;
 pub mod weights;

@@ -38,6 +38,57 @@ impl PyScanSet {
 
 #[pymethods]
 impl PyScanSet {
+    /// A scan set of range maps given as numpy arrays: `scans` is a sequence of dicts,
+    /// one per range map, with the keys
+    ///
+    /// - `points` (required): float `(n, 3)`, or `(rows, columns, 3)` for an organised
+    ///   scan whose raster is kept (the weights use it); non-finite points are dropped
+    ///   (in a raster, they are its holes);
+    /// - `normals`: the same shape as `points`, unit normals (else estimated);
+    /// - `confidence`: one value per point, the scanner's confidence (0 or more);
+    /// - `pose`: `(4, 4)` scan-to-world rigid transform (default identity);
+    /// - `viewpoint`: `(3,)` the scanner's position in the scan frame (default its
+    ///   zero, as E57 and PTX scans have it), which orients the normals;
+    /// - `name` (default `scanK`).
+    ///
+    /// `origin` and `normals` as for `load`. The range maps have no file, so
+    /// `save_alignment` refuses them. Raises `ParameterError` naming the scan and the
+    /// key for a bad array, `TransformError` for a pose that is not rigid,
+    /// `EmptyScanError` for a scan without a finite point.
+    #[staticmethod]
+    #[pyo3(signature = (scans, *, origin = None, normals = true))]
+    fn from_arrays(
+        py: Python<'_>,
+        scans: &Bound<'_, PyAny>,
+        origin: Option<[f64; 3]>,
+        normals: bool,
+    ) -> PyResult<PyScanSet> {
+        if origin.is_some_and(|o| o.iter().any(|v| !v.is_finite())) {
+            return Err(PyValueError::new_err("origin must be three finite numbers"));
+        }
+        let raw = scans
+            .try_iter()?
+            .enumerate()
+            .map(|(k, item)| crate::scan_input::raw_scan(py, k, &item?))
+            .collect::<PyResult<Vec<_>>>()?;
+        let opts = rangefuse::LoadOptions { origin };
+        let set = py
+            .detach(move || {
+                let mut set = rangefuse::io::from_raw(raw, &opts)?;
+                if normals {
+                    rangefuse::normals::estimate_all(
+                        &mut set,
+                        &rangefuse::normals::NormalParams::default(),
+                        &rangefuse::NoProgress,
+                    );
+                }
+                Ok::<_, rangefuse::LoadError>(set)
+            })
+            .map_err(|e| crate::errors::load_error(py, &e))?;
+        crate::errors::emit_warnings(py, &set.warnings)?;
+        Ok(PyScanSet::new(set))
+    }
+
     /// The range maps, in input order.
     #[getter]
     fn range_maps(&self) -> Vec<PyRangeMap> {

@@ -208,6 +208,45 @@ pub fn load(
             dropped: 0,
         });
     }
+    Ok(assemble(placed, warnings, opts))
+}
+
+/// A scan set of scans given in memory (Python's `ScanSet.from_arrays`): each a name
+/// and a [`RawScan`] in its own frame (its `pose` places it), placed as [`load`]
+/// places the scans of files: non-finite samples dropped and the grid's cells made
+/// holes, normals and the scanner turned into the world frame, the origin chosen.
+/// The range maps have no file (`path` is `None`).
+///
+/// # Errors
+/// [`LoadError::NoInput`] for no scan, [`LoadError::Transform`] for a pose that is
+/// not a rigid motion, [`LoadError::Empty`] for a scan without a finite sample (each
+/// naming the scan).
+pub fn from_raw(scans: Vec<(String, RawScan)>, opts: &LoadOptions) -> Result<ScanSet, LoadError> {
+    if scans.is_empty() {
+        return Err(LoadError::NoInput);
+    }
+    let mut placed = Vec::with_capacity(scans.len());
+    let mut warnings = Vec::new();
+    for (name, raw) in scans {
+        let spec = ScanSpec {
+            path: PathBuf::from(&name),
+            kind: InputKind::Ply,
+            transform: Transform::identity(),
+            transform_from: None,
+            only: None,
+        };
+        let mut p = place(&spec, raw, 0, false)?.expect("a single scan is kept or an error");
+        p.range_map.name = name;
+        p.range_map.path = None;
+        warnings.append(&mut p.warnings);
+        placed.push(p);
+    }
+    Ok(assemble(placed, warnings, opts))
+}
+
+/// The scan set of the scans `placed` (at least one): the origin chosen (or `opts`'s),
+/// every scan moved into its frame.
+fn assemble(mut placed: Vec<Placed>, warnings: Vec<String>, opts: &LoadOptions) -> ScanSet {
     let origin = match opts.origin {
         Some(o) => o,
         None => {
@@ -227,7 +266,7 @@ pub fn load(
     parallel::for_each_mut(&mut placed, |p| to_frame(p, origin));
     set.range_maps = placed.into_iter().map(|p| p.range_map).collect();
     set.warnings = warnings;
-    Ok(set)
+    set
 }
 
 /// Moves a placed scan's points (and viewpoint) into the frame of `origin`, in

@@ -34,7 +34,7 @@ pub use align::{
 pub use atomic::AtomicFile;
 pub use error::{LoadError, WriteError};
 pub use kind::{detect, InputKind};
-pub use load::{load, origin_for, scan_list, LoadOptions, ScanList};
+pub use load::{from_raw, load, origin_for, scan_list, LoadOptions, ScanList};
 pub use mesh::read_mesh;
 pub use mesh_data::MeshData;
 pub use mlp::read_mlp;
