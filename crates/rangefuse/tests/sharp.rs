@@ -538,23 +538,25 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
 /// fitted to one seed. Asserted on every seed against the figures measured on
 /// 2026-12-18 (within 5 %), with the mesh's topology:
 ///
-/// | seed | mc + surfel | emc + rimls | ratio |
-/// |---|---:|---:|---:|
-/// | 1 | 0.01726 | 0.00670 | 0.388 |
-/// | 2 | 0.01629 | 0.00543 | 0.333 |
-/// | 3 | 0.01650 | 0.00505 | 0.306 |
+/// | seed | mc + surfel | emc + rimls | ratio | components (emc + rimls) |
+/// |---|---:|---:|---:|---:|
+/// | 1 | 0.01726 | 0.00670 | 0.388 | 2 |
+/// | 2 | 0.01629 | 0.00543 | 0.333 | 1 |
+/// | 3 | 0.01650 | 0.00505 | 0.306 | 1 |
 ///
 /// The goal of 1/3 is not met on seed 1: its largest error is a crossing where few
 /// samples stand far apart, not at a corner (the surface-without-data case of the
-/// defaults issue), so the bound here is the figure reached, not the goal.
+/// defaults issue), and the same sparse sampling leaves a stray piece beside the cube;
+/// so the bounds here are the figures reached, not the goals.
 /// `SHARP_SEEDS=7,1` runs other seeds, printed and asserted against the goal's 0.40.
 #[test]
 fn cube_hausdorff_ratio_over_seeds() {
     let truth = cuboid([0.5; 3], 4);
-    let measured: &[(u64, f64, f64)] = &[
-        (1, 0.00670, 0.388),
-        (2, 0.00543, 0.333),
-        (3, 0.00505, 0.306),
+    // (seed, emc + rimls Hausdorff, ratio, emc + rimls components)
+    let measured: &[(u64, f64, f64, usize)] = &[
+        (1, 0.00670, 0.388, 2),
+        (2, 0.00543, 0.333, 1),
+        (3, 0.00505, 0.306, 1),
     ];
     let seeds: Vec<u64> = match std::env::var("SHARP_SEEDS") {
         Ok(v) => v.split(',').map(|x| x.trim().parse().unwrap()).collect(),
@@ -610,10 +612,11 @@ fn cube_hausdorff_ratio_over_seeds() {
         assert!(rms_of[1] < rms_of[0], "seed {seed}: rms {rms_of:?}");
         let ratio = h[1] / h[0];
         println!("seed {seed}: hausdorff emc + rimls / mc + surfel = {ratio:.3}");
-        let (best, most) = match measured.iter().find(|m| m.0 == seed) {
-            Some(&(_, hausdorff, ratio)) => (1.05 * hausdorff, 1.05 * ratio),
-            None => (f64::INFINITY, 0.40),
+        let (best, most, pieces) = match measured.iter().find(|m| m.0 == seed) {
+            Some(&(_, hausdorff, ratio, pieces)) => (1.05 * hausdorff, 1.05 * ratio, pieces),
+            None => (f64::INFINITY, 0.40, 1),
         };
+        assert_eq!(components, [1, pieces], "seed {seed}: components");
         assert!(h[1] <= best, "seed {seed}: hausdorff {} > {best}", h[1]);
         assert!(ratio <= most, "seed {seed}: ratio {ratio} > {most}");
     }
