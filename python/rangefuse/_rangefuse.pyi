@@ -485,3 +485,7 @@ class SimulationError(RangefuseError, ValueError):
 
 class RangefuseWarning(UserWarning):
     """A problem found while loading that did not stop it (one line, naming the file)."""
+
+def _run_cli(argv: Sequence[str]) -> int:
+    """Runs the command line with ``argv`` (program name first): the ``rangefuse``
+    console script's entry point."""

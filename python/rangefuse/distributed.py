@@ -31,6 +31,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import sysconfig
 import subprocess
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Union
@@ -42,12 +43,16 @@ __all__ = ["reconstruct", "find_executable"]
 
 def find_executable(executable: Optional[PathLike] = None) -> str:
     """The ``rangefuse`` command: ``executable`` when given, else ``$RANGEFUSE_EXE``,
-    else ``rangefuse`` on ``PATH``. Raises ``FileNotFoundError`` when there is none."""
+    else the one this package installed (beside the Python interpreter's scripts), else
+    ``rangefuse`` on ``PATH``. Raises ``FileNotFoundError`` when there is none."""
     for c in (executable, os.environ.get("RANGEFUSE_EXE")):
         if c:
             if not Path(c).is_file():
                 raise FileNotFoundError(f"rangefuse executable {c} does not exist")
             return str(c)
+    packaged = Path(sysconfig.get_path("scripts")) / ("rangefuse.exe" if os.name == "nt" else "rangefuse")
+    if packaged.is_file():
+        return str(packaged)
     found = shutil.which("rangefuse")
     if found is None:
         raise FileNotFoundError(

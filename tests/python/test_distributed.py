@@ -1,11 +1,12 @@
 """rangefuse.distributed: the tiled reconstruction as Dask tasks on a LocalCluster of two
 worker processes gives the command line's mesh, byte for byte, and reuses finished
-tiles on a rerun. Skipped when dask.distributed or the rangefuse command is missing."""
+tiles on a rerun, with the ``rangefuse`` command that ``pip install`` put beside the
+interpreter. Skipped when dask.distributed is missing."""
 
 from __future__ import annotations
 
 import os
-import shutil
+import sysconfig
 import subprocess
 from pathlib import Path
 
@@ -20,16 +21,11 @@ SCANS = [REPO / "data" / "bunny" / "bun000.ply", REPO / "data" / "bunny" / "bun0
 
 
 def _exe() -> str:
-    """The rangefuse command: $RANGEFUSE_EXE, the one `cargo test` built, or PATH's."""
-    for c in (
-        os.environ.get("RANGEFUSE_EXE"),
-        REPO / "target" / "debug" / "rangefuse",
-        REPO / "target" / "release" / "rangefuse",
-        shutil.which("rangefuse"),
-    ):
-        if c and Path(c).is_file():
-            return str(c)
-    pytest.skip("the rangefuse command is not built (cargo build -p rangefuse-cli)")
+    """The rangefuse command the package installed (no other is needed)."""
+    os.environ.pop("RANGEFUSE_EXE", None)
+    exe = find_executable()
+    assert Path(exe).parent == Path(sysconfig.get_path("scripts")), exe
+    return exe
 
 
 def test_dask_run_gives_the_command_line_mesh_and_reuses_tiles(tmp_path: Path) -> None:

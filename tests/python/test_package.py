@@ -87,3 +87,28 @@ def test_stubs_type_check_for_older_pythons():
     )
     assert r.returncode == 0, r.stdout + r.stderr
     assert "NotRequired" not in stub.read_text()
+
+
+def test_pip_install_gives_the_rangefuse_command(tmp_path: Path) -> None:
+    import sysconfig
+
+    exe = Path(sysconfig.get_path("scripts")) / "rangefuse"
+    assert exe.is_file(), exe
+    repo = Path(__file__).resolve().parents[2]
+    bunny = repo / "data" / "bunny"
+    env = {"PATH": str(exe.parent), "HOME": str(tmp_path)}
+    out = tmp_path / "m.ply"
+    r = subprocess.run(
+        [str(exe), "reconstruct", str(bunny / "bun000.ply"), str(bunny / "bun045.ply"), "-o", str(out),
+         "--voxel", "0.002", "--align", "off", "-q"],
+        capture_output=True, text=True, env=env,
+    )
+    assert r.returncode == 0, r.stderr
+    mesh = rangefuse.reconstruct(rangefuse.load([bunny / "bun000.ply", bunny / "bun045.ply"]), voxel=0.002, align="off")
+    assert out.stat().st_size > 0 and rangefuse.compare(out, mesh)["chamfer"] == 0.0
+    r = subprocess.run([str(exe), "reconstruct", str(tmp_path / "none.ply"), "-o", str(tmp_path / "x.ply")],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 1 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "none.ply" in r.stderr and not (tmp_path / "x.ply").exists()
+    r = subprocess.run([str(exe), "--version"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0 and rangefuse.__version__ in r.stdout, r.stdout + r.stderr

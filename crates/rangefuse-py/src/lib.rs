@@ -22,6 +22,7 @@ use pyo3::prelude::*;
 
 pub mod align;
 pub mod arrays;
+pub mod cli;
 pub mod compare;
 pub mod errors;
 pub mod load;
@@ -46,6 +47,7 @@ fn _rangefuse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(align::align, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(cli::_run_cli, m)?)?;
     m.add_class::<reconstruct::PyMesh>()?;
     m.add_class::<scan_set::PyScanSet>()?;
     m.add_class::<range_map::PyRangeMap>()?;
