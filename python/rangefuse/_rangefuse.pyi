@@ -486,6 +486,11 @@ class SimulationError(RangefuseError, ValueError):
 class RangefuseWarning(UserWarning):
     """A problem found while loading that did not stop it (one line, naming the file)."""
 
+def info(scanset: ScanSet, *, spacing: bool = True) -> dict[str, Any]:
+    """What ``scanset`` holds, as ``rangefuse info`` prints it: ``"range_maps"`` (one dict
+    each: name, path, samples, grid, normals, confidence, bounds, spacing, transform,
+    ...) and the union's ``samples``, ``bounds``, ``diagonal``, ``spacing``, ``origin``."""
+
 def _run_cli(argv: Sequence[str]) -> int:
     """Runs the command line with ``argv`` (program name first): the ``rangefuse``
     console script's entry point."""

@@ -141,3 +141,25 @@ def test_accepts_any_pathlike(tmp_path, ply, plane_points):
 
     assert rangefuse.load(Custom()).num_samples == 4
     assert rangefuse.load(Path(p)).num_samples == 4
+
+
+def test_info_is_what_the_command_prints(bunny_conf) -> None:
+    import subprocess
+    import sysconfig
+    from pathlib import Path
+
+    scans = rangefuse.load(bunny_conf)
+    d = rangefuse.info(scans)
+    assert len(d["range_maps"]) == 10 and d["samples"] == scans.num_samples
+    first = d["range_maps"][0]
+    assert first["name"] == "bun000" and first["samples"] == len(scans[0])
+    assert first["grid"]["width"] == 512 and first["grid"]["height"] == 400
+    assert first["normals"].startswith("none in file") and first["confidence"] is False
+    assert first["transform"] == scans[0].transform.tolist()
+    assert 0.0004 < d["spacing"] < 0.0008 and d["diagonal"] > 0.1
+    assert rangefuse.info(scans, spacing=False)["range_maps"][0]["spacing"] is None
+    # The command prints the same figures.
+    exe = Path(sysconfig.get_path("scripts")) / "rangefuse"
+    out = subprocess.run([str(exe), "info", str(bunny_conf), "-q"], capture_output=True, text=True, check=True).stdout
+    assert f"  spacing     {first['spacing']:.6f} (median nearest-neighbour distance)" in out
+    assert f"  spacing     {d['spacing']:.6f} (median over range maps)" in out

@@ -60,7 +60,8 @@ def test_stubs_cover_every_public_name_and_are_typed():
     assert (PKG / "py.typed").is_file()
     assert set(rangefuse.__all__) <= _stub_names()
     public = {n for n in dir(native) if not n.startswith("_")} | {"__version__"}
-    assert public == set(rangefuse.__all__) == set(native.__all__)
+    # The console script's entry point (`_run_cli`) is private.
+    assert public == set(rangefuse.__all__) == {n for n in native.__all__ if n.startswith("__") or not n.startswith("_")}
 
 
 @pytest.mark.skipif(importlib.util.find_spec("mypy") is None, reason="mypy not installed")

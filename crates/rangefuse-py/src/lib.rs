@@ -25,6 +25,7 @@ pub mod arrays;
 pub mod cli;
 pub mod compare;
 pub mod errors;
+pub mod info;
 pub mod load;
 pub mod mesh_input;
 pub mod progress;
@@ -48,6 +49,7 @@ fn _rangefuse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_function(wrap_pyfunction!(cli::_run_cli, m)?)?;
+    m.add_function(wrap_pyfunction!(info::info, m)?)?;
     m.add_class::<reconstruct::PyMesh>()?;
     m.add_class::<scan_set::PyScanSet>()?;
     m.add_class::<range_map::PyRangeMap>()?;

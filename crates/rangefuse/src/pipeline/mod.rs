@@ -9,6 +9,7 @@ pub mod reconstruct;
 pub mod registration;
 pub mod report;
 pub mod scale;
+pub mod summary;
 pub mod tiles;
 
 pub use crate::extract::Extractor;
