@@ -111,6 +111,8 @@ def compute_weights(
     misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
     progress: _Progress = None,
+    output: Union[_StrPath, None] = None,
+    color: Literal["weight", "geodesic", "sampling", "border", "misalignment"] = "weight",
 ) -> list[_RangeMapWeights]:
     """Per-sample weights of every range map (border, geodesic distance, sampling quality).
 

@@ -81,14 +81,12 @@ def test_bad_parameters_raise_parameter_error(bunny: rangefuse.ScanSet, kwargs: 
 
 
 def _cli() -> Path:
-    for profile in ("release", "debug"):
-        exe = REPO / "target" / profile / "rangefuse"
-        if exe.exists():
-            return exe
-    if shutil.which("cargo") is None:
-        pytest.skip("no rangefuse binary and no cargo to build one")
-    subprocess.run(["cargo", "build", "-q", "-p", "rangefuse-cli"], cwd=REPO, check=True)
-    return REPO / "target" / "debug" / "rangefuse"
+    """The rangefuse command this package installed (the same build as the module)."""
+    import sysconfig
+
+    exe = Path(sysconfig.get_path("scripts")) / "rangefuse"
+    assert exe.is_file(), exe
+    return exe
 
 
 def test_weights_cli_writes_plys_a_generic_reader_opens(tmp_path: Path) -> None:
@@ -131,3 +129,27 @@ def test_weights_cli_bad_parameter_is_one_line(tmp_path: Path) -> None:
     assert r.stderr.strip().count("\n") == 0
     assert "blend = -3" in r.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_compute_weights_writes_the_plys_of_the_command(bunny: rangefuse.ScanSet, tmp_path: Path) -> None:
+    plyfile = pytest.importorskip("plyfile")
+    two = rangefuse.load([REPO / "data" / "bunny" / "bun000.ply", REPO / "data" / "bunny" / "bun045.ply"])
+    out = tmp_path / "w"
+    ws = rangefuse.compute_weights(two, output=out, color="geodesic", misalignment=False)
+    files = sorted(out.glob("*.ply"))
+    assert [f.stem for f in files] == ["bun000", "bun045"]
+    v = plyfile.PlyData.read(str(files[0]))["vertex"]
+    assert v.count == len(two[0])
+    assert np.array_equal(np.asarray(v["weight"], dtype=np.float32), ws[0]["weight"])
+    # The command line writes the same bytes.
+    cli = tmp_path / "cli"
+    r = subprocess.run([str(_cli()), "weights", *(str(REPO / "data" / "bunny" / f) for f in ["bun000.ply", "bun045.ply"]),
+                        "-o", str(cli), "--color", "geodesic", "--no-misalignment", "-q"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (cli / "bun000.ply").read_bytes() == files[0].read_bytes()
+    with pytest.raises(rangefuse.ParameterError, match="color has no effect without output"):
+        rangefuse.compute_weights(two, color="border")
+    with pytest.raises(rangefuse.ParameterError, match="expected 'weight'"):
+        rangefuse.compute_weights(two, output=out, color="red")
+    with pytest.raises(rangefuse.ParameterError, match="needs misalignment=True"):
+        rangefuse.compute_weights(two, output=out, color="misalignment", misalignment=False)

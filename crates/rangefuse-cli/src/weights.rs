@@ -1,6 +1,5 @@
 //! `rangefuse weights`: per-sample weights of each range map, one PLY each.
 
-use std::collections::HashSet;
 use std::io::Write;
 use std::time::Instant;
 
@@ -8,8 +7,7 @@ use anyhow::{Context, Result};
 use rangefuse::weights::{
     attach_misalignment, compute_weights, BorderMode, DensityMode, WeightParams,
 };
-use rangefuse::weights::{write_weights_ply, ColorBy};
-use rangefuse::Progress;
+use rangefuse::weights::{write_weights_folder, ColorBy};
 
 use crate::args::{BorderArg, Cli, ColorArg, DensityArg, WeightsArgs};
 use crate::progress::Bars;
@@ -104,19 +102,8 @@ pub fn run(a: &WeightsArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
         Some(m)
     };
 
-    let mut used = HashSet::new();
     let t = Instant::now();
-    bars.start("writing", set.range_maps.len() as u64);
-    for (i, (rm, w)) in set.range_maps.iter().zip(&weights).enumerate() {
-        let mut name = format!("{}.ply", rm.name);
-        if !used.insert(name.clone()) {
-            name = format!("{}-{i}.ply", rm.name);
-            used.insert(name.clone());
-        }
-        write_weights_ply(&a.output.join(&name), &set, rm, w, color)?;
-        bars.advance(1);
-    }
-    bars.finish();
+    write_weights_folder(&a.output, &set, &weights, color, &bars)?;
     timings.push("write", t.elapsed());
 
     writeln!(

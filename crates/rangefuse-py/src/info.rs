@@ -17,7 +17,11 @@ use crate::scan_set::PyScanSet;
 /// spacing (a k-d tree per range map). The GIL is released while measuring.
 #[pyfunction]
 #[pyo3(signature = (scanset, *, spacing = true))]
-pub fn info<'py>(py: Python<'py>, scanset: &PyScanSet, spacing: bool) -> PyResult<Bound<'py, PyDict>> {
+pub fn info<'py>(
+    py: Python<'py>,
+    scanset: &PyScanSet,
+    spacing: bool,
+) -> PyResult<Bound<'py, PyDict>> {
     let set = std::sync::Arc::clone(scanset.inner());
     let json = py.detach(move || summarize(&set, spacing, &NoProgress).to_json().pretty());
     errors::json_dict(py, &json)

@@ -25,7 +25,10 @@ use crate::scan_set::PyScanSet;
 /// (True), `misalignment` (True: also the global misalignment measure, over all range
 /// maps), `misalign_fraction` (0.1), `misalign_seed` (0), `misalign_neighbors` (32),
 /// `misalign_iterations` (3), `threads`, `progress` (True: tqdm bars; or a callable
-/// receiving `(stage, done, total)`).
+/// receiving `(stage, done, total)`). `output`: a folder to write one weights PLY per
+/// range map into, as `rangefuse weights -o` does (world coordinates, the weights as
+/// vertex properties, vertex colours of `color`: `"weight"` default, `"geodesic"`,
+/// `"sampling"`, `"border"`, `"misalignment"`).
 ///
 /// Returns one dict per range map, in order, with float32 arrays of shape `(n,)`:
 /// `border_probability`, `geodesic` (world units, +inf when the range map has no
@@ -42,7 +45,7 @@ use crate::scan_set::PyScanSet;
     coherence = true, depth_jump = None, blend = None, blend_world = None, floor = None,
     density = "area", density_h = None, use_confidence = true, misalignment = true,
     misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
-    misalign_iterations = None, threads = None, progress = None))]
+    misalign_iterations = None, threads = None, progress = None, output = None, color = "weight"))]
 #[allow(clippy::too_many_arguments)]
 pub fn compute_weights<'py>(
     py: Python<'py>,
@@ -66,7 +69,27 @@ pub fn compute_weights<'py>(
     misalign_iterations: Option<usize>,
     threads: Option<usize>,
     progress: Option<&Bound<'py, PyAny>>,
+    output: Option<std::path::PathBuf>,
+    color: &str,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let color_by = rangefuse::weights::ColorBy::parse(color).ok_or_else(|| {
+        errors::parameter_message(
+            py,
+            format!("parameter color = '{color}': expected 'weight', 'geodesic', 'sampling', 'border' or 'misalignment'"),
+        )
+    })?;
+    if output.is_none() && color != "weight" {
+        return Err(errors::parameter_message(
+            py,
+            "parameter color has no effect without output (it colours the PLYs written)".into(),
+        ));
+    }
+    if !misalignment && color_by == rangefuse::weights::ColorBy::Misalignment {
+        return Err(errors::parameter_message(
+            py,
+            "parameter color = 'misalignment' needs misalignment=True".into(),
+        ));
+    }
     let mp = misalign_params(
         misalign_fraction,
         misalign_seed,
@@ -127,22 +150,42 @@ pub fn compute_weights<'py>(
     p.validate().map_err(|e| errors::parameter_error(py, &e))?;
     let reporter = PyProgress::from_arg(py, progress)?;
     let set = Arc::clone(scanset.inner());
-    let weights = py.detach(|| {
-        with_progress(&reporter, |bar| {
-            let run = || {
-                let mut ws = core_compute(&set, &p, bar);
-                if misalignment {
-                    // Validated above: the measure cannot fail here.
-                    let _ = attach_misalignment(&set, &mut ws, &mp, bar);
+    if let Some(dir) = &output {
+        // Tried before the work, as the command does.
+        std::fs::create_dir_all(dir).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!(
+                "{}: cannot create the output folder: {e}",
+                dir.display()
+            ))
+        })?;
+        rangefuse::io::atomic::check_writable(&dir.join("weights.ply"))
+            .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
+    }
+    let weights = py
+        .detach(|| {
+            with_progress(&reporter, |bar| {
+                let run = || {
+                    let mut ws = core_compute(&set, &p, bar);
+                    if misalignment {
+                        // Validated above: the measure cannot fail here.
+                        let _ = attach_misalignment(&set, &mut ws, &mp, bar);
+                    }
+                    let written = match &output {
+                        Some(dir) => {
+                            rangefuse::weights::write_weights_folder(dir, &set, &ws, color_by, bar)
+                                .map(drop)
+                        }
+                        None => Ok(()),
+                    };
+                    written.map(|()| ws)
+                };
+                match threads {
+                    Some(n) => rangefuse::parallel::with_threads(n, run),
+                    None => run(),
                 }
-                ws
-            };
-            match threads {
-                Some(n) => rangefuse::parallel::with_threads(n, run),
-                None => run(),
-            }
-        })
-    })?;
+            })
+        })?
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
     weights
         .iter()
         .map(|w| {

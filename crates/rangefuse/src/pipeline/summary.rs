@@ -93,10 +93,17 @@ pub fn summarize(set: &ScanSet, spacing: bool, progress: &dyn Progress) -> ScanS
         .zip(&spacings)
         .map(|(rm, &spacing)| RangeMapSummary {
             name: rm.name.clone(),
-            path: rm.path.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+            path: rm
+                .path
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
             samples: rm.len(),
             dropped_nonfinite: rm.dropped_nonfinite,
-            grid: rm.grid.as_ref().map(|g| (g.width, g.height, g.valid_cells())),
+            grid: rm
+                .grid
+                .as_ref()
+                .map(|g| (g.width, g.height, g.valid_cells())),
             normals: normals_text(rm),
             faces: rm.faces.len(),
             confidence: rm.confidence().is_some(),

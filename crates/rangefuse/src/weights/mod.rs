@@ -24,7 +24,7 @@ pub use border_topology::TopologyBorderParams;
 pub use density::DensityMode;
 pub use geodesic::{geodesic_distance, geodesic_weight, smoothstep};
 pub use misalignment::{adaptive_radii, misalignment, MisalignParams, Misalignment};
-pub use weights_ply::{write_weights_ply, ColorBy, WEIGHT_PROPERTIES};
+pub use weights_ply::{write_weights_folder, write_weights_ply, ColorBy, WEIGHT_PROPERTIES};
 
 /// Parameters of the weights. Lengths are multiples of the sample spacing unless
 /// stated otherwise.

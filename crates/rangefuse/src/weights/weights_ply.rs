@@ -117,3 +117,46 @@ pub fn write_weights_ply(
     ));
     write_ply(path, &out, Encoding::BinaryLittleEndian)
 }
+
+/// Writes one weights PLY per range map of `set` into the folder `dir` (created when
+/// missing), named after the range map (`name.ply`, `name-i.ply` when two share a
+/// name), colours of `color`, with a `writing` stage on `progress`; returns the files
+/// written, in order.
+///
+/// # Errors
+/// [`WriteError`] naming the folder or the file that could not be written; files
+/// written before it stay (each is whole).
+pub fn write_weights_folder(
+    dir: &Path,
+    set: &ScanSet,
+    weights: &[Weights],
+    color: ColorBy,
+    progress: &dyn crate::progress::Progress,
+) -> Result<Vec<std::path::PathBuf>, WriteError> {
+    std::fs::create_dir_all(dir).map_err(|source| WriteError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    if color == ColorBy::Misalignment && weights.iter().any(|w| w.misalignment.is_empty()) {
+        return Err(WriteError::Invalid {
+            path: dir.to_path_buf(),
+            message: "colour by misalignment needs the misalignment measure".into(),
+        });
+    }
+    let mut used = std::collections::HashSet::new();
+    let mut written = Vec::with_capacity(weights.len());
+    progress.start("writing", weights.len() as u64);
+    for (i, (rm, w)) in set.range_maps.iter().zip(weights).enumerate() {
+        let mut name = format!("{}.ply", rm.name);
+        if !used.insert(name.clone()) {
+            name = format!("{}-{i}.ply", rm.name);
+            used.insert(name.clone());
+        }
+        let path = dir.join(&name);
+        write_weights_ply(&path, set, rm, w, color)?;
+        written.push(path);
+        progress.advance(1);
+    }
+    progress.finish();
+    Ok(written)
+}
