@@ -29,9 +29,9 @@ def test_from_arrays_places_organised_scans_like_files(bunny_conf: Path) -> None
     ])
     assert len(scans) == 2 and scans[0].name == "left" and scans[1].name == "scan1"
     assert scans[0].path is None
-    # The raster is kept; the 40 non-finite cells are its holes.
+    # The raster is kept; the 40 non-finite cells are its holes (not dropped samples).
     assert scans[0].grid_shape == (60, 80)
-    assert len(scans[0]) == 60 * 80 - 40 and scans[0].dropped_nonfinite == 40
+    assert len(scans[0]) == 60 * 80 - 40 and scans[0].dropped_nonfinite == 0
     grid = scans[0].grid
     assert grid is not None and int((grid < 0).sum()) == 40
     # Placed by the pose, in world coordinates.

@@ -154,7 +154,7 @@ def test_info_is_what_the_command_prints(bunny_conf) -> None:
     first = d["range_maps"][0]
     assert first["name"] == "bun000" and first["samples"] == len(scans[0])
     assert first["grid"]["width"] == 512 and first["grid"]["height"] == 400
-    assert first["normals"].startswith("none in file") and first["confidence"] is False
+    assert first["normals"] == "grid" and first["confidence"] is False
     assert first["transform"] == scans[0].transform.tolist()
     assert 0.0004 < d["spacing"] < 0.0008 and d["diagonal"] > 0.1
     assert rangefuse.info(scans, spacing=False)["range_maps"][0]["spacing"] is None

@@ -73,7 +73,39 @@ pub fn raw_scan(py: Python<'_>, k: usize, obj: &Bound<'_, PyAny>) -> PyResult<(S
         }
     };
     let points: Vec<[f64; 3]> = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let mut raw = RawScan::from_points(points);
+    // In a raster, a non-finite cell is a hole (no measurement there), not a dropped
+    // sample: the samples are the finite cells, in raster order.
+    let keep: Option<Vec<bool>> = grid.as_ref().map(|_| {
+        points
+            .iter()
+            .map(|p| p.iter().all(|c| c.is_finite()))
+            .collect()
+    });
+    let kept = |v: Vec<[f64; 3]>| -> Vec<[f64; 3]> {
+        match &keep {
+            Some(k) => v
+                .into_iter()
+                .zip(k)
+                .filter(|(_, k)| **k)
+                .map(|(p, _)| p)
+                .collect(),
+            None => v,
+        }
+    };
+    let grid = grid.map(|mut g| {
+        let k = keep.as_ref().expect("a raster has its cells' flags");
+        let mut next = 0u32;
+        for (c, &valid) in g.cells.iter_mut().zip(k) {
+            *c = if valid {
+                next += 1;
+                next - 1
+            } else {
+                Grid::HOLE
+            };
+        }
+        g
+    });
+    let mut raw = RawScan::from_points(kept(points));
     raw.grid = grid;
     if let Some((s, v)) = array("normals")? {
         if s != shape {
@@ -81,11 +113,8 @@ pub fn raw_scan(py: Python<'_>, k: usize, obj: &Bound<'_, PyAny>) -> PyResult<(S
                 "normals have shape {s:?}, the points {shape:?}"
             )));
         }
-        raw.normals = Some(
-            v.chunks_exact(3)
-                .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32])
-                .collect(),
-        );
+        let normals = kept(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect());
+        raw.normals = Some(normals.iter().map(|c| c.map(|x| x as f32)).collect());
     }
     if let Some((s, v)) = array("confidence")? {
         if s.iter().product::<usize>() != n || s.len() != shape.len() - 1 {
@@ -97,8 +126,16 @@ pub fn raw_scan(py: Python<'_>, k: usize, obj: &Bound<'_, PyAny>) -> PyResult<(S
         if v.iter().any(|c| !c.is_finite() || *c < 0.0) {
             return Err(bad("confidence must be finite and not negative".into()));
         }
-        raw.attributes
-            .push(("confidence".into(), v.iter().map(|&c| c as f32).collect()));
+        let c: Vec<f32> = match &keep {
+            Some(k) => v
+                .iter()
+                .zip(k)
+                .filter(|(_, k)| **k)
+                .map(|(&c, _)| c as f32)
+                .collect(),
+            None => v.iter().map(|&c| c as f32).collect(),
+        };
+        raw.attributes.push(("confidence".into(), c));
     }
     if let Some((s, v)) = array("pose")? {
         let m: [f64; 16] = v
