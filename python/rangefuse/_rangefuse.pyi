@@ -165,6 +165,21 @@ def reconstruct(
     sigma_n: Union[float, None] = None,
     rimls_iterations: Union[int, None] = None,
     align: Literal["off", "auto", "on"] = "auto",
+    border: Union[Literal["auto", "topology", "points"], None] = None,
+    k: Union[int, None] = None,
+    epsilon: Union[float, None] = None,
+    border_threshold: Union[float, None] = None,
+    coherence: Union[bool, None] = None,
+    depth_jump: Union[float, None] = None,
+    blend: Union[float, None] = None,
+    blend_world: Union[float, None] = None,
+    floor: Union[float, None] = None,
+    density: Union[Literal["paper", "area", "none"], None] = None,
+    density_h: Union[float, None] = None,
+    confidence: Union[bool, None] = None,
+    trim: Union[float, None] = None,
+    min_component: Union[float, None] = None,
+    target_faces: Union[int, None] = None,
     progress: _Progress = None,
     return_report: Literal[False] = False,
 ) -> Mesh:
@@ -183,6 +198,13 @@ def reconstruct(
     ``(Mesh, dict)``, the dict's ``"registration"`` holding the mode, the check's
     evidence and decision and the refinement's report.
     ``progress``: True draws a tqdm bar per stage; a callable receives ``(stage, done, total)``.
+    The weights' parameters are those of :func:`compute_weights` (``None``: its default;
+    ``confidence=False`` is its ``use_confidence=False``). Clean-up, in order: ``trim``
+    (percent: triangles with a vertex whose support is below that percentile of the mesh
+    vertices' go; not with ``min_quality``), ``min_component`` (pieces of less than that
+    fraction of the largest's area go), ``target_faces`` (quadric-error simplification
+    to that many triangles, boundaries kept, manifold); the report's ``"cleanup"`` says
+    what each did (``None`` for a step not run).
     """
 
 @overload
@@ -210,6 +232,21 @@ def reconstruct(
     sigma_n: Union[float, None] = None,
     rimls_iterations: Union[int, None] = None,
     align: Literal["off", "auto", "on"] = "auto",
+    border: Union[Literal["auto", "topology", "points"], None] = None,
+    k: Union[int, None] = None,
+    epsilon: Union[float, None] = None,
+    border_threshold: Union[float, None] = None,
+    coherence: Union[bool, None] = None,
+    depth_jump: Union[float, None] = None,
+    blend: Union[float, None] = None,
+    blend_world: Union[float, None] = None,
+    floor: Union[float, None] = None,
+    density: Union[Literal["paper", "area", "none"], None] = None,
+    density_h: Union[float, None] = None,
+    confidence: Union[bool, None] = None,
+    trim: Union[float, None] = None,
+    min_component: Union[float, None] = None,
+    target_faces: Union[int, None] = None,
     progress: _Progress = None,
     return_report: Literal[True],
 ) -> tuple[Mesh, dict[str, Any]]: ...

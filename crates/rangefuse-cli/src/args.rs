@@ -607,6 +607,73 @@ pub struct ParamArgs {
     /// Robust MLS: largest number of refits [default: 4].
     #[arg(long)]
     pub rimls_iterations: Option<usize>,
+    /// Parameters of the per-sample weights (those of `rangefuse weights`).
+    #[command(flatten)]
+    pub weight_args: WeightParamArgs,
+    /// Clean-up of the mesh (in-core only).
+    #[command(flatten)]
+    pub cleanup: CleanupArgs,
+}
+
+/// The weights' parameters of `reconstruct` and `plan`: the flags of `rangefuse
+/// weights` with the same names and defaults (unset: the library's defaults).
+#[derive(Debug, Args)]
+pub struct WeightParamArgs {
+    /// How borders are found [default: auto].
+    #[arg(long, value_enum)]
+    pub border: Option<BorderArg>,
+    /// Nearest neighbours per sample in the graph [default: 16].
+    #[arg(long)]
+    pub k: Option<usize>,
+    /// Radius of the k-epsilon graph's ball, in sample spacings (0: plain kNN) [default: 2].
+    #[arg(long)]
+    pub epsilon: Option<f32>,
+    /// Border probability threshold of the point criteria [default: 0.5].
+    #[arg(long)]
+    pub border_threshold: Option<f32>,
+    /// Skip the point border's coherence pass.
+    #[arg(long)]
+    pub no_coherence: bool,
+    /// Grid depth jump, in local spacings, that counts as border [default: 4].
+    #[arg(long)]
+    pub depth_jump: Option<f32>,
+    /// Blend distance of the geodesic weight, in sample spacings [default: 8].
+    #[arg(long)]
+    pub blend: Option<f32>,
+    /// Blend distance in world units (instead of --blend).
+    #[arg(long)]
+    pub blend_world: Option<f32>,
+    /// Smallest geodesic weight [default: 0.001].
+    #[arg(long)]
+    pub floor: Option<f32>,
+    /// Density measure in the weight (area: per unit area; paper: the sampling
+    /// quality) [default: area].
+    #[arg(long, value_enum)]
+    pub density: Option<DensityArg>,
+    /// Kernel width of the sampling quality, in scan-set spacings [default: 2].
+    #[arg(long)]
+    pub density_h: Option<f32>,
+    /// Ignore the scanner's per-sample confidence.
+    #[arg(long)]
+    pub no_confidence: bool,
+}
+
+/// Clean-up of the reconstructed mesh, in this order: trim, small pieces,
+/// simplification (whole-mesh steps: refused with --memory-limit).
+#[derive(Debug, Args)]
+pub struct CleanupArgs {
+    /// Drop triangles with a vertex whose support (quality, the kernel weight sum) is
+    /// below this percentile (0 to <100) of the mesh vertices' support: the relative
+    /// form of --min-quality, which it cannot be used with.
+    #[arg(long, value_name = "PERCENT")]
+    pub trim: Option<f64>,
+    /// Drop connected pieces whose area is below this fraction (0 to 1) of the largest
+    /// piece's area.
+    #[arg(long, value_name = "FRACTION")]
+    pub min_component: Option<f64>,
+    /// Simplify to this many triangles (quadric error, boundaries kept, manifold).
+    #[arg(long, value_name = "N")]
+    pub target_faces: Option<usize>,
 }
 
 /// Attribute shown by the vertex colours of `rangefuse weights`.
@@ -681,7 +748,7 @@ pub struct WeightsArgs {
     /// Blend distance of the geodesic weight, in sample spacings [default: 8].
     #[arg(long)]
     pub blend: Option<f32>,
-    /// Blend distance in world units (overrides --blend).
+    /// Blend distance in world units (instead of --blend).
     #[arg(long)]
     pub blend_world: Option<f32>,
     /// Smallest geodesic weight [default: 0.001].

@@ -52,6 +52,26 @@ pub fn options(
             a.rimls_iterations.map(|v| v.to_string()),
         ),
     ];
+    let w = &a.weight_args;
+    let c = &a.cleanup;
+    let more: [(&str, Option<String>); 15] = [
+        ("border", w.border.as_ref().map(word)),
+        ("k", w.k.map(|v| v.to_string())),
+        ("epsilon", w.epsilon.map(|v| v.to_string())),
+        ("border_threshold", w.border_threshold.map(|v| v.to_string())),
+        ("coherence", w.no_coherence.then(|| "false".to_string())),
+        ("depth_jump", w.depth_jump.map(|v| v.to_string())),
+        ("blend", w.blend.map(|v| v.to_string())),
+        ("blend_world", w.blend_world.map(|v| v.to_string())),
+        ("floor", w.floor.map(|v| v.to_string())),
+        ("density", w.density.as_ref().map(word)),
+        ("density_h", w.density_h.map(|v| v.to_string())),
+        ("confidence", w.no_confidence.then(|| "false".to_string())),
+        ("trim", c.trim.map(|v| v.to_string())),
+        ("min_component", c.min_component.map(|v| v.to_string())),
+        ("target_faces", c.target_faces.map(|v| v.to_string())),
+    ];
+    let given = given.into_iter().chain(more);
     for (name, value) in given {
         if let Some(v) = value {
             o.set(name, &v)?;

@@ -10,7 +10,7 @@ use rangefuse::pipeline::{reconstruct_with_weights, register, AlignMode, Extract
 use crate::args::{Cli, ReconstructArgs};
 use crate::options::options;
 use crate::progress::Bars;
-use crate::report::{peak_memory_mib, thousands, Timings};
+use crate::report::{cleanup_lines, peak_memory_mib, thousands, weight_parameters, Timings};
 
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
@@ -124,6 +124,10 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         thousands(report.corners),
         thousands(report.undefined_corners)
     )?;
+    writeln!(out, "{}", weight_parameters(&params))?;
+    for line in cleanup_lines(&report.cleanup) {
+        writeln!(out, "{line}")?;
+    }
     let w = report.field_work;
     let field_seconds = report
         .stages

@@ -60,6 +60,84 @@ pub fn thousands(n: usize) -> String {
     out
 }
 
+/// The weights' parameters used, one line (the library's names, as the flags spell
+/// them without `--`): `weights all: border auto, k 16, ...`.
+pub fn weight_parameters(p: &rangefuse::pipeline::ReconstructParams) -> String {
+    use rangefuse::pipeline::WeightUse;
+    use rangefuse::weights::{BorderMode, DensityMode};
+    let w = &p.weight_params;
+    let uses = match p.weights {
+        WeightUse::All => "all",
+        WeightUse::Geodesic => "geodesic",
+        WeightUse::Sampling => "sampling",
+        WeightUse::None => "none",
+    };
+    let border = match w.border {
+        BorderMode::Auto => "auto",
+        BorderMode::Topology => "topology",
+        BorderMode::Points => "points",
+    };
+    let density = match w.density {
+        DensityMode::Paper => "paper",
+        DensityMode::Area => "area",
+        DensityMode::None => "none",
+    };
+    let blend = match w.blend_world {
+        Some(b) => format!("blend_world {b}"),
+        None => format!("blend {} spacings", w.blend),
+    };
+    format!(
+        "weights {uses}: border {border}, k {}, epsilon {}, border_threshold {}, coherence {}, depth_jump {}, {blend}, floor {}, density {density}, density_h {}, confidence {}",
+        w.k,
+        w.epsilon,
+        w.point_border.threshold,
+        w.point_border.coherence,
+        w.topology_border.depth_jump,
+        w.geodesic_floor,
+        w.density_h,
+        w.use_confidence
+    )
+}
+
+/// What the clean-up did, one line per step run (none without clean-up).
+pub fn cleanup_lines(r: &rangefuse::mesh::CleanupReport) -> Vec<String> {
+    let mut lines = Vec::new();
+    if let Some(t) = &r.trim {
+        lines.push(format!(
+            "trim: support below the {} percentile ({:.6}) dropped {} triangles and {} vertices",
+            t.percent,
+            t.threshold,
+            thousands(t.faces_removed),
+            thousands(t.vertices_removed)
+        ));
+    }
+    if let Some((c, _)) = &r.components {
+        lines.push(format!(
+            "components: {} pieces, {} with less than {} of the largest's area ({:.6e}) dropped with {} triangles; {} left",
+            thousands(c.before),
+            thousands(c.removed),
+            c.fraction,
+            c.largest_area,
+            thousands(c.faces_removed),
+            thousands(c.before - c.removed)
+        ));
+    }
+    if let Some(s) = &r.simplify {
+        lines.push(format!(
+            "simplification: {} -> {} triangles (target {}) in {:.3} s; {} vertices locked (boundary, features), largest error {:.3e}; {} duplicate triangles dropped, {} vertices split",
+            thousands(s.faces_before),
+            thousands(s.faces_after),
+            thousands(s.target),
+            s.seconds,
+            thousands(s.locked),
+            s.error,
+            thousands(s.duplicates),
+            thousands(s.split.vertices)
+        ));
+    }
+    lines
+}
+
 /// A coordinate triple with 6 decimals.
 pub fn triple(v: [f64; 3]) -> String {
     format!("{:.6} {:.6} {:.6}", v[0], v[1], v[2])

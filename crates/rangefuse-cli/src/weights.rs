@@ -68,6 +68,8 @@ pub fn run(a: &WeightsArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
         ("misalign_iterations", m.misalign_iterations.is_some()),
         ("density_h", a.density_h.is_some()),
         ("border_threshold", a.border_threshold.is_some()),
+        ("blend", a.blend.is_some()),
+        ("blend_world", a.blend_world.is_some()),
     ];
     let given: Vec<&str> = given.iter().filter(|(_, g)| *g).map(|(n, _)| *n).collect();
     rangefuse::options::check_weight_options(&params, !a.no_misalignment, &given)?;

@@ -9,10 +9,10 @@ use pyo3::types::PyTuple;
 use pyo3::IntoPyObjectExt;
 use rangefuse::io::json::Json;
 use rangefuse::io::ply::{write_mesh, Positions};
-use rangefuse::mesh::TriMesh;
+use rangefuse::mesh::{CleanupReport, TriMesh};
 use rangefuse::pipeline::{
     check_registration, reconstruct as core_reconstruct, reconstruct_with_weights, register,
-    AlignMode, BuiltParams, ReconstructError, ReconstructOptions,
+    AlignMode, BuiltParams, ReconstructError, ReconstructOptions, ReconstructReport,
 };
 use rangefuse::ScanSet;
 
@@ -142,6 +142,15 @@ impl PyMesh {
 /// dict's `"registration"` holding the mode, the check's evidence and decision
 /// (`"check"`) and the refinement's report (`"refined"`), as the CLI prints them.
 /// `progress` (True: tqdm bars; or a callable receiving `(stage, done, total)`).
+/// The weights' parameters, as `compute_weights` takes them (`None`: the default):
+/// `border`, `k`, `epsilon`, `border_threshold`, `coherence`, `depth_jump`, `blend` or
+/// `blend_world`, `floor`, `density`, `density_h`, and `confidence` (False ignores the
+/// scanner's confidence; `compute_weights`' `use_confidence`).
+/// Clean-up (in order): `trim` (percent: drop triangles with a vertex whose support is
+/// below that percentile of the mesh vertices'; not with `min_quality`),
+/// `min_component` (drop pieces of less than that fraction of the largest's area),
+/// `target_faces` (quadric-error simplification to that many triangles, boundaries
+/// kept, manifold); the report's `"cleanup"` says what each did.
 /// Raises `ParameterError` for out-of-range parameters and for a keyword that has no
 /// effect with the others (`kappa` without `adaptive=True`, naming both).
 #[pyfunction]
@@ -149,7 +158,10 @@ impl PyMesh {
     weights = "all", min_quality = None, support = None, adaptive = false, kappa = None,
     max_support = None, misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
     misalign_iterations = None, threads = None, extractor = "mc", feature_angle = None,
-    sigma_r = None, sigma_n = None, rimls_iterations = None, align = "auto", return_report = false,
+    sigma_r = None, sigma_n = None, rimls_iterations = None, align = "auto", border = None, k = None,
+    epsilon = None, border_threshold = None, coherence = None, depth_jump = None, blend = None,
+    blend_world = None, floor = None, density = None, density_h = None, confidence = None,
+    trim = None, min_component = None, target_faces = None, return_report = false,
     progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct<'py>(
@@ -176,6 +188,21 @@ pub fn reconstruct<'py>(
     sigma_n: Option<f64>,
     rimls_iterations: Option<usize>,
     align: &str,
+    border: Option<&str>,
+    k: Option<usize>,
+    epsilon: Option<f32>,
+    border_threshold: Option<f32>,
+    coherence: Option<bool>,
+    depth_jump: Option<f32>,
+    blend: Option<f32>,
+    blend_world: Option<f32>,
+    floor: Option<f32>,
+    density: Option<&str>,
+    density_h: Option<f32>,
+    confidence: Option<bool>,
+    trim: Option<f64>,
+    min_component: Option<f64>,
+    target_faces: Option<usize>,
     return_report: bool,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -210,6 +237,24 @@ pub fn reconstruct<'py>(
         ("rimls_iterations", rimls_iterations.map(|v| v.to_string())),
         ("align", Some(align.to_string())),
     ];
+    let more: [(&str, Option<String>); 15] = [
+        ("border", border.map(str::to_string)),
+        ("k", k.map(|v| v.to_string())),
+        ("epsilon", epsilon.map(|v| v.to_string())),
+        ("border_threshold", border_threshold.map(|v| v.to_string())),
+        ("coherence", coherence.map(|v| v.to_string())),
+        ("depth_jump", depth_jump.map(|v| v.to_string())),
+        ("blend", blend.map(|v| v.to_string())),
+        ("blend_world", blend_world.map(|v| v.to_string())),
+        ("floor", floor.map(|v| v.to_string())),
+        ("density", density.map(str::to_string)),
+        ("density_h", density_h.map(|v| v.to_string())),
+        ("confidence", confidence.map(|v| v.to_string())),
+        ("trim", trim.map(|v| v.to_string())),
+        ("min_component", min_component.map(|v| v.to_string())),
+        ("target_faces", target_faces.map(|v| v.to_string())),
+    ];
+    let given = given.into_iter().chain(more);
     let mut options = ReconstructOptions::new();
     for (name, value) in given {
         if let Some(v) = value {
@@ -255,7 +300,7 @@ enum Failure {
 }
 
 /// The registration step (on a copy of `set` when the poses move) and the merge; the
-/// mesh and the report's JSON (`{"registration": ...}`).
+/// mesh and the report's JSON (`{"registration": ..., "cleanup": ...}`).
 fn merge(
     set: &ScanSet,
     built: &BuiltParams,
@@ -263,42 +308,79 @@ fn merge(
 ) -> Result<(TriMesh, Json), Failure> {
     let p = &built.params;
     let ap = built.align.clone().unwrap_or_default();
-    let mut reg = Json::object().with("mode", built.align_mode.name());
-    let refine = |reg: Json| -> Result<(TriMesh, Json), Failure> {
+    let reg = Json::object().with("mode", built.align_mode.name());
+    let refine = |reg: Json| -> Result<(TriMesh, ReconstructReport, Json), Failure> {
         let mut moved = set.clone();
         let (r, _) = register(&mut moved, AlignMode::On, &ap, &p.weight_params, bar)
             .map_err(Failure::Register)?;
         let names: Vec<String> = moved.range_maps.iter().map(|r| r.name.clone()).collect();
         let refined = r.refined.map_or(Json::Null, |a| a.to_json(&names));
-        let (mesh, _) = core_reconstruct(&moved, p, bar).map_err(Failure::Reconstruct)?;
-        Ok((mesh, reg.with("refined", refined)))
+        let (mesh, report) = core_reconstruct(&moved, p, bar).map_err(Failure::Reconstruct)?;
+        Ok((mesh, report, reg.with("refined", refined)))
     };
-    let mesh = match built.align_mode {
+    let (mesh, report, reg) = match built.align_mode {
         AlignMode::Off => {
-            core_reconstruct(set, p, bar)
-                .map_err(Failure::Reconstruct)?
-                .0
+            let (m, r) = core_reconstruct(set, p, bar).map_err(Failure::Reconstruct)?;
+            (m, r, reg.with("check", Json::Null).with("refined", Json::Null))
         }
-        AlignMode::On => {
-            let (m, r) = refine(reg.with("check", Json::Null))?;
-            return Ok((m, Json::object().with("registration", r)));
-        }
+        AlignMode::On => refine(reg.with("check", Json::Null))?,
         AlignMode::Auto => {
             let (a, w, _) =
                 check_registration(set, &ap, &p.weight_params, bar).map_err(Failure::Register)?;
-            reg = reg.with("check", a.to_json());
+            let reg = reg.with("check", a.to_json());
             if a.needed {
-                return refine(reg).map(|(m, r)| (m, Json::object().with("registration", r)));
+                refine(reg)?
+            } else {
+                let (m, r) = reconstruct_with_weights(set, p, Some(w), bar)
+                    .map_err(Failure::Reconstruct)?;
+                (m, r, reg.with("refined", Json::Null))
             }
-            reconstruct_with_weights(set, p, Some(w), bar)
-                .map_err(Failure::Reconstruct)?
-                .0
         }
     };
     Ok((
         mesh,
-        Json::object().with("registration", reg.with("refined", Json::Null)),
+        Json::object()
+            .with("registration", reg)
+            .with("cleanup", cleanup_json(&report.cleanup)),
     ))
+}
+
+/// What the clean-up did, step by step (`null`: the step was off).
+fn cleanup_json(c: &CleanupReport) -> Json {
+    let trim = c.trim.map_or(Json::Null, |t| {
+        Json::object()
+            .with("percent", t.percent)
+            .with("threshold", t.threshold)
+            .with("faces_removed", t.faces_removed)
+            .with("vertices_removed", t.vertices_removed)
+    });
+    let components = c.components.map_or(Json::Null, |(f, seconds)| {
+        Json::object()
+            .with("fraction", f.fraction)
+            .with("components", f.before)
+            .with("removed", f.removed)
+            .with("faces_removed", f.faces_removed)
+            .with("largest_area", f.largest_area)
+            .with("area_removed", f.area_removed)
+            .with("seconds", seconds)
+    });
+    let simplify = c.simplify.map_or(Json::Null, |s| {
+        Json::object()
+            .with("target", s.target)
+            .with("faces_before", s.faces_before)
+            .with("faces_after", s.faces_after)
+            .with("vertices_before", s.vertices_before)
+            .with("vertices_after", s.vertices_after)
+            .with("locked", s.locked)
+            .with("error", s.error)
+            .with("duplicates", s.duplicates)
+            .with("split_vertices", s.split.vertices)
+            .with("seconds", s.seconds)
+    });
+    Json::object()
+        .with("trim", trim)
+        .with("components", components)
+        .with("simplify", simplify)
 }
 
 /// The Python exception of a failed merge.

@@ -120,6 +120,8 @@ pub fn compute_weights<'py>(
         ("misalign_iterations", misalign_iterations.is_some()),
         ("density_h", density_h.is_some()),
         ("border_threshold", border_threshold.is_some()),
+        ("blend", blend.is_some()),
+        ("blend_world", blend_world.is_some()),
     ];
     let given: Vec<&str> = given.iter().filter(|(_, g)| *g).map(|(n, _)| *n).collect();
     rangefuse::options::check_weight_options(&p, misalignment, &given)

@@ -116,6 +116,14 @@ pub fn write_report(
         fmt_len(r.voxel),
         fmt_len(r.h)
     )?;
+    let cleanup = crate::report::cleanup_lines(&r.cleanup);
+    if !cleanup.is_empty() {
+        doc.html.push_str("<h3>Clean-up</h3><ul>");
+        for line in &cleanup {
+            writeln!(doc.html, "<li>{}</li>", escape(line))?;
+        }
+        doc.html.push_str("</ul>\n");
+    }
     if m.num_faces() > 0 {
         let img = render(
             &Scene {
@@ -206,8 +214,19 @@ pub fn write_report(
             format!("{}", p.weight_params.blend),
         ),
         prow("density", format!("{:?}", p.weight_params.density)),
+        prow(
+            "weight parameters",
+            crate::report::weight_parameters(p),
+        ),
         prow("support fraction", format!("{}", p.support_fraction)),
         prow("min quality", format!("{:?}", p.min_quality)),
+        prow(
+            "clean-up",
+            format!(
+                "trim {:?} (percentile), min component {:?} (of the largest area), target faces {:?}",
+                p.cleanup.trim, p.cleanup.min_component, p.cleanup.target_faces
+            ),
+        ),
         prow(
             "adaptive support",
             match &p.adaptive {

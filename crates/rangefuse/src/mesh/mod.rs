@@ -1,10 +1,21 @@
-//! Triangle meshes, as produced by surface extraction.
+//! Triangle meshes, as produced by surface extraction, and what is done to them after:
+//! trimming, the manifold split, connected components, simplification.
 
+mod cleanup;
+mod compact;
+mod components;
 mod manifold_split;
+mod simplify;
 mod trim;
 
+pub use cleanup::{clean_up_split, CleanupParams, CleanupReport};
+pub use compact::{compose_kept, remove_unused_vertices};
+pub use components::{components, remove_small_components, triangle_area, ComponentFilter, Components};
 pub use manifold_split::{split_non_manifold, vertex_fans, Corner, ManifoldSplit};
-pub use trim::{trim_by_quality, trim_by_quality_kept};
+pub use simplify::{boundary_vertices, simplify, Simplification};
+pub use trim::{
+    support_percentile, trim_by_percentile, trim_by_quality, trim_by_quality_kept, PercentileTrim,
+};
 
 /// An indexed triangle mesh. Coordinates are in the scan set's frame (world minus the
 /// origin), like the samples they come from.

@@ -14,8 +14,9 @@ const MISALIGN_OPTIONS: [&str; 4] = [
 
 /// Checks the options given (`given`: their library names, the Python keywords) against
 /// the weight parameters `p` and whether the misalignment measure runs: the measure's
-/// options need it, `density_h` needs `density=paper`, and `border_threshold` (the point
-/// criteria's) cannot be used with `border=topology`.
+/// options need it, `density_h` needs `density=paper`, `border_threshold` (the point
+/// criteria's) cannot be used with `border=topology`, and `blend` (in spacings) cannot
+/// be used with `blend_world` (in world units), which replaces it.
 pub fn check_weight_options(
     p: &WeightParams,
     misalignment: bool,
@@ -34,6 +35,12 @@ pub fn check_weight_options(
         return Err(OptionError::Needs {
             option: "density_h",
             needs: Setting::to("density", "paper"),
+        });
+    }
+    if has("blend") && has("blend_world") {
+        return Err(OptionError::Conflicts {
+            option: "blend",
+            with: Setting::given("blend_world"),
         });
     }
     if has("border_threshold") && p.border == BorderMode::Topology {
@@ -77,5 +84,8 @@ mod tests {
             "border_threshold cannot be used with border=topology"
         );
         assert!(check_weight_options(&d, true, &["border_threshold"]).is_ok());
+        let e = check_weight_options(&d, true, &["blend", "blend_world"]).unwrap_err();
+        assert_eq!(e.to_string(), "blend cannot be used with blend_world");
+        assert!(check_weight_options(&d, true, &["blend_world"]).is_ok());
     }
 }

@@ -17,9 +17,9 @@ use std::str::FromStr;
 
 use crate::extract::Extractor;
 use crate::mls::OperatorKind;
-use crate::options::{OptionError, Setting};
+use crate::options::{check_weight_options, OptionError, Setting};
 use crate::register::AlignParams;
-use crate::weights::MisalignParams;
+use crate::weights::{BorderMode, DensityMode, MisalignParams};
 
 use super::params::{AdaptiveSupport, AlignMode, ReconstructParams, VoxelSize, WeightUse};
 
@@ -50,15 +50,56 @@ const WEIGHTS: Kind = Kind::Choice(
 );
 const EXTRACTORS: Kind = Kind::Choice(&["mc", "emc"], "expected 'mc' or 'emc'");
 const ALIGN: Kind = Kind::Choice(&["off", "auto", "on"], "expected 'off', 'auto' or 'on'");
+const BORDERS: Kind = Kind::Choice(
+    &["auto", "topology", "points"],
+    "expected 'auto', 'topology' or 'points'",
+);
+const DENSITIES: Kind = Kind::Choice(
+    &["paper", "area", "none"],
+    "expected 'paper', 'area' or 'none'",
+);
+
+/// The weights' options (those of `rangefuse weights` and `compute_weights`, but
+/// `use_confidence`, which is `confidence` here so that `false` is spelt
+/// `--no-confidence` as the weights' flag is).
+const WEIGHT_OPTIONS: [&str; 12] = [
+    "border",
+    "k",
+    "epsilon",
+    "border_threshold",
+    "coherence",
+    "depth_jump",
+    "blend",
+    "blend_world",
+    "floor",
+    "density",
+    "density_h",
+    "confidence",
+];
 
 /// Every option, in the canonical order.
-const OPTIONS: [(&str, Kind); 28] = [
+const OPTIONS: [(&str, Kind); 43] = [
     ("voxel", Kind::Real),
     ("resolution", Kind::Count),
     ("smoothing", Kind::Real),
     ("operator", OPERATORS),
     ("weights", WEIGHTS),
+    ("border", BORDERS),
+    ("k", Kind::Count),
+    ("epsilon", Kind::Real32),
+    ("border_threshold", Kind::Real32),
+    ("coherence", Kind::Flag),
+    ("depth_jump", Kind::Real32),
+    ("blend", Kind::Real32),
+    ("blend_world", Kind::Real32),
+    ("floor", Kind::Real32),
+    ("density", DENSITIES),
+    ("density_h", Kind::Real32),
+    ("confidence", Kind::Flag),
     ("min_quality", Kind::Real32),
+    ("trim", Kind::Real),
+    ("min_component", Kind::Real),
+    ("target_faces", Kind::Count),
     ("support", Kind::Real),
     ("adaptive", Kind::Flag),
     ("kappa", Kind::Real),
@@ -236,6 +277,13 @@ impl ReconstructOptions {
                 with: Setting::given("resolution"),
             });
         }
+        // The percentile trim is the relative form of the absolute one: one of them.
+        if self.get("trim").is_some() && self.get("min_quality").is_some() {
+            return Err(OptionError::Conflicts {
+                option: "trim",
+                with: Setting::given("min_quality"),
+            });
+        }
         if self.get("align") == Some("off") {
             if let Some(option) = ALIGN_OPTIONS.iter().find(|o| self.get(o).is_some()) {
                 return Err(OptionError::Conflicts {
@@ -287,6 +335,10 @@ impl ReconstructOptions {
             _ => WeightUse::All,
         };
         p.min_quality = self.value("min_quality")?;
+        p.cleanup.trim = self.value("trim")?;
+        p.cleanup.min_component = self.value("min_component")?;
+        p.cleanup.target_faces = self.value("target_faces")?;
+        self.weight_params(&mut p.weight_params)?;
         if let Some(s) = self.value("support")? {
             p.support_fraction = s;
         }
@@ -351,6 +403,55 @@ impl ReconstructOptions {
             align_mode,
             align_given: self.get("align").is_some(),
         })
+    }
+
+    /// The weights' options into `w`, with their cross-option rules (those of
+    /// `rangefuse weights`: [`check_weight_options`]; the misalignment measure's options
+    /// are the adaptive support's here, checked with the others).
+    fn weight_params(&self, w: &mut crate::weights::WeightParams) -> Result<(), OptionError> {
+        match self.get("border") {
+            Some("topology") => w.border = BorderMode::Topology,
+            Some("points") => w.border = BorderMode::Points,
+            _ => {}
+        }
+        match self.get("density") {
+            Some("paper") => w.density = DensityMode::Paper,
+            Some("none") => w.density = DensityMode::None,
+            _ => {}
+        }
+        if let Some(v) = self.value("k")? {
+            w.k = v;
+        }
+        if let Some(v) = self.value("epsilon")? {
+            w.epsilon = v;
+        }
+        if let Some(v) = self.value("border_threshold")? {
+            w.point_border.threshold = v;
+        }
+        if let Some(v) = self.value("coherence")? {
+            w.point_border.coherence = v;
+        }
+        if let Some(v) = self.value("depth_jump")? {
+            w.topology_border.depth_jump = v;
+        }
+        if let Some(v) = self.value("blend")? {
+            w.blend = v;
+        }
+        w.blend_world = self.value("blend_world")?;
+        if let Some(v) = self.value("floor")? {
+            w.geodesic_floor = v;
+        }
+        if let Some(v) = self.value("density_h")? {
+            w.density_h = v;
+        }
+        if let Some(v) = self.value("confidence")? {
+            w.use_confidence = v;
+        }
+        let given: Vec<&str> = WEIGHT_OPTIONS
+            .into_iter()
+            .filter(|n| self.get(n).is_some())
+            .collect();
+        check_weight_options(w, true, &given)
     }
 
     fn align_params(&self) -> Result<AlignParams, OptionError> {
@@ -614,6 +715,100 @@ mod tests {
             .build()
             .unwrap_err();
         assert!(matches!(e, OptionError::Align(_)), "{e}");
+    }
+
+    #[test]
+    fn clean_up_options_build_and_the_two_trims_exclude_each_other() {
+        let b = options(&[("trim", "5"), ("min_component", "0.01"), ("target_faces", "50000")])
+            .unwrap()
+            .build()
+            .unwrap();
+        let c = b.params.cleanup;
+        assert_eq!(
+            (c.trim, c.min_component, c.target_faces),
+            (Some(5.0), Some(0.01), Some(50000))
+        );
+        assert!(ReconstructOptions::new().build().unwrap().params.cleanup == Default::default());
+        let e = options(&[("trim", "5"), ("min_quality", "0.1")])
+            .unwrap()
+            .build()
+            .unwrap_err();
+        assert_eq!(e.to_string(), "trim cannot be used with min_quality");
+        assert_eq!(
+            e.describe(&crate::options::Flags),
+            "--trim cannot be used with --min-quality"
+        );
+        for (n, v, m) in [
+            ("trim", "100", "parameter trim = 100: must be a percentile"),
+            ("min_component", "2", "parameter min_component = 2: must be a fraction"),
+            ("target_faces", "0", "parameter target_faces = 0: must be a whole number"),
+        ] {
+            let e = options(&[(n, v)]).unwrap().build().unwrap_err();
+            assert!(matches!(e, OptionError::Param(_)), "{e}");
+            assert!(e.to_string().starts_with(m), "{e}");
+        }
+        let e = ReconstructOptions::new().set("target_faces", "1.5").unwrap_err();
+        assert!(e.to_string().contains("target_faces"), "{e}");
+    }
+
+    #[test]
+    fn weight_options_are_those_of_the_weights() {
+        let d = ReconstructOptions::new().build().unwrap().params.weight_params;
+        let w = options(&[
+            ("border", "points"),
+            ("k", "12"),
+            ("epsilon", "1.5"),
+            ("border_threshold", "0.4"),
+            ("coherence", "false"),
+            ("depth_jump", "6"),
+            ("blend", "4"),
+            ("floor", "0.01"),
+            ("density", "paper"),
+            ("density_h", "3"),
+            ("confidence", "false"),
+        ])
+        .unwrap()
+        .build()
+        .unwrap()
+        .params
+        .weight_params;
+        assert_eq!((w.border, w.density), (BorderMode::Points, DensityMode::Paper));
+        assert_eq!((w.k, w.epsilon, w.point_border.threshold), (12, 1.5, 0.4));
+        assert!(!w.point_border.coherence && !w.use_confidence);
+        assert_eq!(
+            (w.topology_border.depth_jump, w.blend, w.geodesic_floor, w.density_h),
+            (6.0, 4.0, 0.01, 3.0)
+        );
+        assert_eq!(w.blend_world, None);
+        // Unset, the weights' own defaults.
+        let wd = crate::weights::WeightParams::default();
+        assert_eq!((d.k, d.blend, d.border, d.density), (wd.k, wd.blend, wd.border, wd.density));
+        let b = options(&[("blend_world", "0.002")]).unwrap().build().unwrap();
+        assert_eq!(b.params.weight_params.blend_world, Some(0.002));
+        // The weights' cross-option rules.
+        for (pairs, m) in [
+            (
+                vec![("density_h", "3")],
+                "density_h needs density=paper",
+            ),
+            (
+                vec![("border", "topology"), ("border_threshold", "0.3")],
+                "border_threshold cannot be used with border=topology",
+            ),
+            (
+                vec![("blend", "4"), ("blend_world", "0.002")],
+                "blend cannot be used with blend_world",
+            ),
+        ] {
+            let e = options(&pairs).unwrap().build().unwrap_err();
+            assert_eq!(e.to_string(), m);
+        }
+        let e = options(&[("k", "0")]).unwrap().build().unwrap_err();
+        assert!(e.to_string().starts_with("parameter k = 0"), "{e}");
+        let e = options(&[("floor", "2")]).unwrap().build().unwrap_err();
+        assert!(e.to_string().starts_with("parameter floor = 2"), "{e}");
+        let e = ReconstructOptions::new().set("border", "grid").unwrap_err();
+        assert!(e.to_string().contains("expected 'auto', 'topology' or 'points'"), "{e}");
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! the stages' own parameter structs, each of which checks itself.
 
 use crate::extract::{Extractor, ExtractorParams};
+use crate::mesh::CleanupParams;
 use crate::mls::{OperatorKind, OperatorParams};
 use crate::params::{check, ParamError};
 use crate::weights::{MisalignParams, WeightParams};
@@ -163,6 +164,9 @@ pub struct ReconstructParams {
     pub support_fraction: f64,
     /// Drop triangles with a vertex of quality (kernel weight sum) below this.
     pub min_quality: Option<f32>,
+    /// The clean-up after extraction: the percentile trim (the relative form of
+    /// `min_quality`, exclusive with it), small pieces, simplification. Default off.
+    pub cleanup: CleanupParams,
     /// Refuse grids with more active cells than this (memory guard). Default 2e8.
     pub max_cells: usize,
     /// Locally adaptive support; `None` (the default) keeps one radius h everywhere.
@@ -182,6 +186,7 @@ impl Default for ReconstructParams {
             weight_params: WeightParams::default(),
             support_fraction: 0.2,
             min_quality: None,
+            cleanup: CleanupParams::default(),
             max_cells: 200_000_000,
             adaptive: None,
         }
@@ -215,6 +220,7 @@ impl ReconstructParams {
                 "must be a finite number >= 0",
             )?;
         }
+        self.cleanup.validate()?;
         self.operators.validate(self.operator)?;
         self.extractors.validate(self.extractor)?;
         if let Some(a) = &self.adaptive {

@@ -10,7 +10,10 @@ use super::field::FieldSetup;
 use super::params::{ReconstructParams, WeightUse};
 use super::report::ReconstructReport;
 use super::scale::{refuse_sharp, Scale};
-use crate::mesh::{split_non_manifold, trim_by_quality_kept, TriMesh};
+use crate::mesh::{
+    clean_up_split, split_non_manifold, trim_by_percentile, trim_by_quality_kept, CleanupReport,
+    TriMesh,
+};
 use crate::mls::vertex_normals::fill_missing_normals;
 use crate::mls::{usable_bounds, MlsSamples};
 use crate::progress::Progress;
@@ -68,17 +71,47 @@ pub fn reconstruct_with_weights(
     fill_missing_normals(&mut mesh);
     let first_feature = mesh.vertices.len() - ex.features;
     let mut features = ex.features;
-    if let Some(q) = params.min_quality {
-        let kept = trim_by_quality_kept(&mut mesh, q);
+    let mut cleanup = CleanupReport::default();
+    // `min_quality` and `trim` cannot be given together (the options builder refuses
+    // it; `validate` does not see front ends, so the absolute one wins here).
+    let kept = if let Some(q) = params.min_quality {
+        Some(trim_by_quality_kept(&mut mesh, q))
+    } else if let Some(p) = params.cleanup.trim {
+        let (r, kept) = trim_by_percentile(&mut mesh, p);
+        cleanup.trim = Some(r);
+        Some(kept)
+    } else {
+        None
+    };
+    if let Some(kept) = kept {
         features = kept[first_feature..].iter().filter(|&&k| k).count();
     }
-    // Last, so that the trim's pinches are split too; the copies come after the
-    // feature vertices.
+    // After the trim, so that the trim's pinches are split too; the copies come after
+    // the feature vertices.
     let split = split_non_manifold(&mut mesh);
     stages.push((
         "extraction".to_string(),
         ex.seconds.1 + t.elapsed().as_secs_f64(),
     ));
+    if params.cleanup.min_component.is_some() || params.cleanup.target_faces.is_some() {
+        // The feature vertices (Extended Marching Cubes) stay through the
+        // simplification; they and the split's copies keep their places at the end.
+        let first_feature = mesh.vertices.len() - split.copies - features;
+        let locked: Vec<bool> = (0..mesh.vertices.len())
+            .map(|i| i >= first_feature && i < first_feature + features)
+            .collect();
+        let kept = clean_up_split(&mut mesh, &params.cleanup, &locked, &mut cleanup);
+        features = kept[first_feature..first_feature + features]
+            .iter()
+            .filter(|&&k| k)
+            .count();
+        if let Some((_, s)) = cleanup.components {
+            stages.push(("components".to_string(), s));
+        }
+        if let Some(s) = &cleanup.simplify {
+            stages.push(("simplification".to_string(), s.seconds));
+        }
+    }
     let report = ReconstructReport {
         spacing: scale.spacing,
         voxel: scale.voxel,
@@ -100,6 +133,7 @@ pub fn reconstruct_with_weights(
         feature_corners: ex.feature_corners,
         flips: ex.flips,
         split,
+        cleanup,
         weights,
         misalignment,
     };

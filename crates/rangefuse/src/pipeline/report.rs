@@ -41,6 +41,9 @@ pub struct ReconstructReport {
     /// The non-manifold vertices split into one vertex per fan, and the copies that
     /// made, the last vertices of the mesh ([`crate::mesh::split_non_manifold`]).
     pub split: crate::mesh::ManifoldSplit,
+    /// What the clean-up did (percentile trim, small pieces, simplification), step by
+    /// step; all `None` without clean-up.
+    pub cleanup: crate::mesh::CleanupReport,
     /// The weights of each range map, in scan set order, as
     /// [`crate::weights::compute_weights`] gave them (with their per-stage times;
     /// `misalignment` empty: the measure is in [`Self::misalignment`]).

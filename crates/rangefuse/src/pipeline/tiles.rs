@@ -55,6 +55,26 @@ pub const ADAPTIVE_REFUSED: &[crate::options::Piece] = {
     ]
 };
 
+/// Why the tiled path refuses the clean-up: each step works on the whole mesh (a
+/// percentile of every vertex's support, components that cross tiles, collapses that
+/// cross seams), and the out-of-core merge streams the mesh into its file without
+/// holding it. The merged mesh is the in-core one, so the clean-up could run after an
+/// in-memory merge; that is not done yet.
+pub const CLEANUP_REFUSED: &[crate::options::Piece] = {
+    use crate::options::{Piece::*, Setting};
+    &[
+        Text("the clean-up ("),
+        Param(Setting::given("trim")),
+        Text(", "),
+        Param(Setting::given("min_component")),
+        Text(", "),
+        Param(Setting::given("target_faces")),
+        Text(") works on the whole mesh and is not available in the tiled path, whose merge streams the mesh into the file; reconstruct in core (without "),
+        Param(Setting::given("memory_limit")),
+        Text(") to use it"),
+    ]
+};
+
 /// Parameters of the tiled path.
 #[derive(Debug, Clone)]
 pub struct TileParams {
@@ -465,6 +485,9 @@ pub fn reconstruct_tiled(
 ) -> Result<(TriMesh, TiledReport), ReconstructError> {
     if params.adaptive.is_some() {
         return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
+    }
+    if params.cleanup.any() {
+        return Err(ReconstructError::Unsupported(CLEANUP_REFUSED));
     }
     let prep = prepare(set, params, progress)?;
     let mut stages = prep.stages.clone();

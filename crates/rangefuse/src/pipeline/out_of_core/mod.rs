@@ -19,8 +19,9 @@
 //! [`tile`], [`streamed_merge`] and [`merge`](mod@merge)), and [`reconstruct`] over
 //! them. No lower module uses a higher one.
 //!
-//! Not available here: adaptive support (its misalignment measure is global) is
-//! refused.
+//! Not available here: adaptive support (its misalignment measure is global) and the
+//! mesh clean-up (`trim`, `min_component`, `target_faces`: whole-mesh operations, while
+//! the merge streams the mesh) are refused, one line each.
 
 pub mod error;
 mod le_bytes;

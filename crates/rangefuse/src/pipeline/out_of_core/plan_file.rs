@@ -277,12 +277,19 @@ impl<'a> Fields<'a> {
             )
         };
         supported(&built).map_err(|e| {
+            let c = &built.params.cleanup;
             refused(
                 e,
                 if built.align_requested() {
                     "align"
-                } else {
+                } else if built.params.adaptive.is_some() {
                     "adaptive"
+                } else if c.trim.is_some() {
+                    "trim"
+                } else if c.min_component.is_some() {
+                    "min_component"
+                } else {
+                    "target_faces"
                 },
             )
         })?;
