@@ -174,9 +174,10 @@ mod tests {
         // Interleave: a component's triangles need not be contiguous.
         m.faces.swap(1, 4);
         let c = components(&m);
-        assert_eq!(c.labels, vec![0, 1, 1, 1, 0, 2]);
+        // Faces: square 0, square 2, square 1, square 1, square 0, square 2.
+        assert_eq!(c.labels, vec![0, 1, 2, 2, 0, 1]);
         assert_eq!(c.faces, vec![2, 2, 2]);
-        let want = [1.0, 4.0, 0.25];
+        let want = [1.0, 0.25, 4.0];
         for (a, w) in c.areas.iter().zip(want) {
             assert!((a - w).abs() < 1e-9, "{a} {w}");
         }

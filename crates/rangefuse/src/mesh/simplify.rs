@@ -20,10 +20,13 @@
 //!   so the boundary edges come out identical (the holes keep their exact outline);
 //! - vertices the caller locks (Extended Marching Cubes' feature vertices, on sharp
 //!   edges and corners) stay;
-//! - the result is made manifold: identical triangles (the same three vertices,
-//!   which collapses can leave in narrow places) are dropped but one, and the manifold
-//!   split ([`super::split_non_manifold`]) cuts any vertex left with two fans. On the
-//!   bunny neither happened; both are counted in the report.
+//! - the result is made manifold. meshoptimizer does not test the link condition, so a
+//!   collapse in a narrow place can fold two triangles with the same three vertices
+//!   out of the surface, back to back (a fin whose edges have four triangles): such a
+//!   pair is dropped, which leaves the surface around it with two triangles per edge,
+//!   and of identical triangles one stays; then the manifold split
+//!   ([`super::split_non_manifold`]) cuts any vertex still left with two fans. Both are
+//!   counted in the report.
 
 use std::time::Instant;
 
@@ -131,25 +134,48 @@ pub fn simplify(mesh: &mut TriMesh, target: usize, locked: &[bool]) -> (Simplifi
     (report, kept)
 }
 
-/// Drops all but the first of the triangles with the same three vertices (either
-/// winding); returns how many went.
+/// Drops the triangles that repeat three vertices: a pair with opposite windings (the
+/// two sides of a fin, which a collapse that breaks the link condition folds out of
+/// the surface; each of its edges then has four triangles) goes whole, which leaves
+/// the surface around it with two triangles per edge; of those with the same winding
+/// one stays. Returns how many went.
 fn drop_duplicate_triangles(mesh: &mut TriMesh) -> usize {
-    let mut keys: Vec<([u32; 3], usize)> = mesh
+    // The sorted vertices, whether the winding is the sorted one's (an even rotation),
+    // and the face.
+    let mut keys: Vec<([u32; 3], bool, usize)> = mesh
         .faces
         .iter()
         .enumerate()
         .map(|(i, f)| {
             let mut k = *f;
             k.sort_unstable();
-            (k, i)
+            let even = [0, 1, 2].iter().any(|&r| [f[r], f[(r + 1) % 3], f[(r + 2) % 3]] == k);
+            (k, even, i)
         })
         .collect();
     keys.sort_unstable();
     let mut drop = vec![false; mesh.faces.len()];
-    for w in keys.windows(2) {
-        if w[0].0 == w[1].0 {
-            drop[w[1].1] = true;
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i + 1;
+        while j < keys.len() && keys[j].0 == keys[i].0 {
+            j += 1;
         }
+        if j - i > 1 {
+            let group = &keys[i..j];
+            let even = group.iter().filter(|k| k.1).count();
+            let odd = group.len() - even;
+            // Opposite windings cancel in pairs; one of the rest stays (the first).
+            let stays = match even.cmp(&odd) {
+                std::cmp::Ordering::Greater => group.iter().find(|k| k.1).map(|k| k.2),
+                std::cmp::Ordering::Less => group.iter().find(|k| !k.1).map(|k| k.2),
+                std::cmp::Ordering::Equal => None,
+            };
+            for k in group {
+                drop[k.2] = Some(k.2) != stays;
+            }
+        }
+        i = j;
     }
     let before = mesh.faces.len();
     let mut i = 0;
