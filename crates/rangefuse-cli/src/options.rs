@@ -58,7 +58,10 @@ pub fn options(
         ("border", w.border.as_ref().map(word)),
         ("k", w.k.map(|v| v.to_string())),
         ("epsilon", w.epsilon.map(|v| v.to_string())),
-        ("border_threshold", w.border_threshold.map(|v| v.to_string())),
+        (
+            "border_threshold",
+            w.border_threshold.map(|v| v.to_string()),
+        ),
         ("coherence", w.no_coherence.then(|| "false".to_string())),
         ("depth_jump", w.depth_jump.map(|v| v.to_string())),
         ("blend", w.blend.map(|v| v.to_string())),

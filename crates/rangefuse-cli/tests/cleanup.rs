@@ -5,7 +5,11 @@ mod common;
 use common::{assert_manifold, repo, run};
 
 fn scan() -> String {
-    repo().join("data/bunny/bun000.ply").to_str().unwrap().to_string()
+    repo()
+        .join("data/bunny/bun000.ply")
+        .to_str()
+        .unwrap()
+        .to_string()
 }
 
 #[test]
@@ -14,7 +18,16 @@ fn the_summary_prints_the_weight_parameters_used() {
     let out = dir.path().join("m.ply");
     let o = out.to_str().unwrap();
     let s = scan();
-    let base = ["reconstruct", &s, "-o", o, "--voxel", "0.001", "--align", "off"];
+    let base = [
+        "reconstruct",
+        &s,
+        "-o",
+        o,
+        "--voxel",
+        "0.001",
+        "--align",
+        "off",
+    ];
     let (code, stdout, err) = run(&base);
     assert_eq!(code, 0, "{err}");
     assert!(
@@ -97,8 +110,14 @@ fn the_clean_up_is_in_the_summary_the_report_and_the_mesh() {
     let trim = line("trim: support below the 5 percentile (");
     assert!(trim.contains("triangles and"), "{trim}");
     let comp = line("components: ");
-    assert!(comp.contains("with less than 0.01 of the largest's area"), "{comp}");
-    assert!(comp.ends_with("; 1 left") || comp.contains(" left"), "{comp}");
+    assert!(
+        comp.contains("with less than 0.01 of the largest's area"),
+        "{comp}"
+    );
+    assert!(
+        comp.ends_with("; 1 left") || comp.contains(" left"),
+        "{comp}"
+    );
     let simp = line("simplification: ");
     assert!(simp.contains("triangles (target 3,000) in "), "{simp}");
     assert!(err.contains("simplification"), "timing table: {err}");
@@ -106,14 +125,19 @@ fn the_clean_up_is_in_the_summary_the_report_and_the_mesh() {
     let off = (r.faces as f64 - 3000.0).abs() / 3000.0;
     assert!(off <= 0.01, "{} triangles", r.faces);
     let mesh_line = line(&format!("{}: ", out.display()));
-    assert!(mesh_line.contains(&format!("{} triangles", common_thousands(r.faces))), "{mesh_line}");
+    assert!(
+        mesh_line.contains(&format!("{} triangles", common_thousands(r.faces))),
+        "{mesh_line}"
+    );
     let html = std::fs::read_to_string(&report).unwrap();
     assert!(html.contains("<h3>Clean-up</h3>"), "no clean-up section");
     for l in [&trim, &comp, &simp] {
         let head: String = l.chars().take(20).collect();
         assert!(html.contains(&head), "{head}");
     }
-    assert!(html.contains("target faces Some(3000)"));
+    assert!(html.contains(
+        "trim 5 (percentile), min component 0.01 (of the largest&#39;s area), target faces 3000"
+    ));
 }
 
 fn common_thousands(n: usize) -> String {
@@ -174,7 +198,11 @@ fn the_tiled_path_refuses_the_clean_up_in_one_line() {
     let out = dir.path().join("m.ply");
     let work = dir.path().join("w");
     let s = scan();
-    for flag in [["--trim", "5"], ["--min-component", "0.01"], ["--target-faces", "100"]] {
+    for flag in [
+        ["--trim", "5"],
+        ["--min-component", "0.01"],
+        ["--target-faces", "100"],
+    ] {
         let (code, _, err) = run(&[
             "reconstruct",
             &s,

@@ -321,7 +321,11 @@ fn merge(
     let (mesh, report, reg) = match built.align_mode {
         AlignMode::Off => {
             let (m, r) = core_reconstruct(set, p, bar).map_err(Failure::Reconstruct)?;
-            (m, r, reg.with("check", Json::Null).with("refined", Json::Null))
+            (
+                m,
+                r,
+                reg.with("check", Json::Null).with("refined", Json::Null),
+            )
         }
         AlignMode::On => refine(reg.with("check", Json::Null))?,
         AlignMode::Auto => {
@@ -331,8 +335,8 @@ fn merge(
             if a.needed {
                 refine(reg)?
             } else {
-                let (m, r) = reconstruct_with_weights(set, p, Some(w), bar)
-                    .map_err(Failure::Reconstruct)?;
+                let (m, r) =
+                    reconstruct_with_weights(set, p, Some(w), bar).map_err(Failure::Reconstruct)?;
                 (m, r, reg.with("refined", Json::Null))
             }
         }

@@ -214,19 +214,18 @@ pub fn write_report(
             format!("{}", p.weight_params.blend),
         ),
         prow("density", format!("{:?}", p.weight_params.density)),
-        prow(
-            "weight parameters",
-            crate::report::weight_parameters(p),
-        ),
+        prow("weight parameters", crate::report::weight_parameters(p)),
         prow("support fraction", format!("{}", p.support_fraction)),
         prow("min quality", format!("{:?}", p.min_quality)),
-        prow(
-            "clean-up",
+        prow("clean-up", {
+            let or_off = |v: Option<String>| v.unwrap_or_else(|| "off".into());
             format!(
-                "trim {:?} (percentile), min component {:?} (of the largest area), target faces {:?}",
-                p.cleanup.trim, p.cleanup.min_component, p.cleanup.target_faces
-            ),
-        ),
+                "trim {} (percentile), min component {} (of the largest's area), target faces {}",
+                or_off(p.cleanup.trim.map(|v| v.to_string())),
+                or_off(p.cleanup.min_component.map(|v| v.to_string())),
+                or_off(p.cleanup.target_faces.map(|v| v.to_string()))
+            )
+        }),
         prow(
             "adaptive support",
             match &p.adaptive {

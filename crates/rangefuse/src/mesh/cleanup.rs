@@ -7,8 +7,8 @@
 
 use std::time::Instant;
 
-use super::components::{remove_small_components, ComponentFilter};
 use super::compact::compose_kept;
+use super::components::{remove_small_components, ComponentFilter};
 use super::simplify::{simplify, Simplification};
 use super::trim::PercentileTrim;
 use super::TriMesh;
@@ -95,7 +95,12 @@ pub fn clean_up_split(
         let (r, k) = remove_small_components(mesh, f);
         report.components = Some((r, t.elapsed().as_secs_f64()));
         if locked.len() == k.len() {
-            locked = locked.iter().zip(&k).filter(|(_, k)| **k).map(|(l, _)| *l).collect();
+            locked = locked
+                .iter()
+                .zip(&k)
+                .filter(|(_, k)| **k)
+                .map(|(l, _)| *l)
+                .collect();
         }
         kept = compose_kept(&kept, &k);
     }
@@ -118,21 +123,68 @@ mod tests {
         assert!(CleanupParams::default().validate().is_ok());
         assert!(!CleanupParams::default().any());
         for (p, name) in [
-            (CleanupParams { trim: Some(100.0), ..Default::default() }, "trim"),
-            (CleanupParams { trim: Some(-1.0), ..Default::default() }, "trim"),
-            (CleanupParams { trim: Some(f64::NAN), ..Default::default() }, "trim"),
-            (CleanupParams { min_component: Some(1.5), ..Default::default() }, "min_component"),
-            (CleanupParams { min_component: Some(-0.1), ..Default::default() }, "min_component"),
-            (CleanupParams { target_faces: Some(0), ..Default::default() }, "target_faces"),
+            (
+                CleanupParams {
+                    trim: Some(100.0),
+                    ..Default::default()
+                },
+                "trim",
+            ),
+            (
+                CleanupParams {
+                    trim: Some(-1.0),
+                    ..Default::default()
+                },
+                "trim",
+            ),
+            (
+                CleanupParams {
+                    trim: Some(f64::NAN),
+                    ..Default::default()
+                },
+                "trim",
+            ),
+            (
+                CleanupParams {
+                    min_component: Some(1.5),
+                    ..Default::default()
+                },
+                "min_component",
+            ),
+            (
+                CleanupParams {
+                    min_component: Some(-0.1),
+                    ..Default::default()
+                },
+                "min_component",
+            ),
+            (
+                CleanupParams {
+                    target_faces: Some(0),
+                    ..Default::default()
+                },
+                "target_faces",
+            ),
         ] {
             let e = p.validate().unwrap_err();
             assert_eq!(e.name, name);
             let m = e.to_string();
-            assert!(m.starts_with(&format!("parameter {name} = ")) && !m.contains('\n'), "{m}");
+            assert!(
+                m.starts_with(&format!("parameter {name} = ")) && !m.contains('\n'),
+                "{m}"
+            );
         }
         for p in [
-            CleanupParams { trim: Some(0.0), min_component: Some(0.0), target_faces: Some(1) },
-            CleanupParams { trim: Some(99.9), min_component: Some(1.0), target_faces: None },
+            CleanupParams {
+                trim: Some(0.0),
+                min_component: Some(0.0),
+                target_faces: Some(1),
+            },
+            CleanupParams {
+                trim: Some(99.9),
+                min_component: Some(1.0),
+                target_faces: None,
+            },
         ] {
             assert!(p.validate().is_ok() && p.any());
         }

@@ -10,7 +10,9 @@ mod trim;
 
 pub use cleanup::{clean_up_split, CleanupParams, CleanupReport};
 pub use compact::{compose_kept, remove_unused_vertices};
-pub use components::{components, remove_small_components, triangle_area, ComponentFilter, Components};
+pub use components::{
+    components, remove_small_components, triangle_area, ComponentFilter, Components,
+};
 pub use manifold_split::{split_non_manifold, vertex_fans, Corner, ManifoldSplit};
 pub use simplify::{boundary_vertices, simplify, Simplification};
 pub use trim::{

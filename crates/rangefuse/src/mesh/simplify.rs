@@ -149,7 +149,9 @@ fn drop_duplicate_triangles(mesh: &mut TriMesh) -> usize {
         .map(|(i, f)| {
             let mut k = *f;
             k.sort_unstable();
-            let even = [0, 1, 2].iter().any(|&r| [f[r], f[(r + 1) % 3], f[(r + 2) % 3]] == k);
+            let even = [0, 1, 2]
+                .iter()
+                .any(|&r| [f[r], f[(r + 1) % 3], f[(r + 2) % 3]] == k);
             (k, even, i)
         })
         .collect();

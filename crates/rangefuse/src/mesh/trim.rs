@@ -140,14 +140,24 @@ mod tests {
             // No kept vertex is below the threshold, and at most k vertices were.
             assert!(a.quality.iter().all(|&q| q >= r.threshold));
             let k = (p / 100.0 * 21.0).floor() as usize;
-            assert!(strip(10).quality.iter().filter(|&&q| q < r.threshold).count() <= k);
+            assert!(
+                strip(10)
+                    .quality
+                    .iter()
+                    .filter(|&&q| q < r.threshold)
+                    .count()
+                    <= k
+            );
         }
         let mut a = strip(10);
         let (r, _) = trim_by_percentile(&mut a, 0.0);
         assert_eq!((r.faces_removed, r.vertices_removed), (0, 0));
         // 10 %: threshold 1, the quad between x = 0 and 1 goes with the vertices at 0.
         let (r, kept) = trim_by_percentile(&mut a, 10.0);
-        assert_eq!((r.threshold, r.faces_removed, r.vertices_removed), (1.0, 2, 2));
+        assert_eq!(
+            (r.threshold, r.faces_removed, r.vertices_removed),
+            (1.0, 2, 2)
+        );
         assert_eq!(&kept[..3], &[false, false, true]);
     }
 

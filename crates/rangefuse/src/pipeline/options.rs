@@ -719,10 +719,14 @@ mod tests {
 
     #[test]
     fn clean_up_options_build_and_the_two_trims_exclude_each_other() {
-        let b = options(&[("trim", "5"), ("min_component", "0.01"), ("target_faces", "50000")])
-            .unwrap()
-            .build()
-            .unwrap();
+        let b = options(&[
+            ("trim", "5"),
+            ("min_component", "0.01"),
+            ("target_faces", "50000"),
+        ])
+        .unwrap()
+        .build()
+        .unwrap();
         let c = b.params.cleanup;
         assert_eq!(
             (c.trim, c.min_component, c.target_faces),
@@ -740,20 +744,34 @@ mod tests {
         );
         for (n, v, m) in [
             ("trim", "100", "parameter trim = 100: must be a percentile"),
-            ("min_component", "2", "parameter min_component = 2: must be a fraction"),
-            ("target_faces", "0", "parameter target_faces = 0: must be a whole number"),
+            (
+                "min_component",
+                "2",
+                "parameter min_component = 2: must be a fraction",
+            ),
+            (
+                "target_faces",
+                "0",
+                "parameter target_faces = 0: must be a whole number",
+            ),
         ] {
             let e = options(&[(n, v)]).unwrap().build().unwrap_err();
             assert!(matches!(e, OptionError::Param(_)), "{e}");
             assert!(e.to_string().starts_with(m), "{e}");
         }
-        let e = ReconstructOptions::new().set("target_faces", "1.5").unwrap_err();
+        let e = ReconstructOptions::new()
+            .set("target_faces", "1.5")
+            .unwrap_err();
         assert!(e.to_string().contains("target_faces"), "{e}");
     }
 
     #[test]
     fn weight_options_are_those_of_the_weights() {
-        let d = ReconstructOptions::new().build().unwrap().params.weight_params;
+        let d = ReconstructOptions::new()
+            .build()
+            .unwrap()
+            .params
+            .weight_params;
         let w = options(&[
             ("border", "points"),
             ("k", "12"),
@@ -772,25 +790,36 @@ mod tests {
         .unwrap()
         .params
         .weight_params;
-        assert_eq!((w.border, w.density), (BorderMode::Points, DensityMode::Paper));
+        assert_eq!(
+            (w.border, w.density),
+            (BorderMode::Points, DensityMode::Paper)
+        );
         assert_eq!((w.k, w.epsilon, w.point_border.threshold), (12, 1.5, 0.4));
         assert!(!w.point_border.coherence && !w.use_confidence);
         assert_eq!(
-            (w.topology_border.depth_jump, w.blend, w.geodesic_floor, w.density_h),
+            (
+                w.topology_border.depth_jump,
+                w.blend,
+                w.geodesic_floor,
+                w.density_h
+            ),
             (6.0, 4.0, 0.01, 3.0)
         );
         assert_eq!(w.blend_world, None);
         // Unset, the weights' own defaults.
         let wd = crate::weights::WeightParams::default();
-        assert_eq!((d.k, d.blend, d.border, d.density), (wd.k, wd.blend, wd.border, wd.density));
-        let b = options(&[("blend_world", "0.002")]).unwrap().build().unwrap();
+        assert_eq!(
+            (d.k, d.blend, d.border, d.density),
+            (wd.k, wd.blend, wd.border, wd.density)
+        );
+        let b = options(&[("blend_world", "0.002")])
+            .unwrap()
+            .build()
+            .unwrap();
         assert_eq!(b.params.weight_params.blend_world, Some(0.002));
         // The weights' cross-option rules.
         for (pairs, m) in [
-            (
-                vec![("density_h", "3")],
-                "density_h needs density=paper",
-            ),
+            (vec![("density_h", "3")], "density_h needs density=paper"),
             (
                 vec![("border", "topology"), ("border_threshold", "0.3")],
                 "border_threshold cannot be used with border=topology",
@@ -808,7 +837,11 @@ mod tests {
         let e = options(&[("floor", "2")]).unwrap().build().unwrap_err();
         assert!(e.to_string().starts_with("parameter floor = 2"), "{e}");
         let e = ReconstructOptions::new().set("border", "grid").unwrap_err();
-        assert!(e.to_string().contains("expected 'auto', 'topology' or 'points'"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("expected 'auto', 'topology' or 'points'"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -34,7 +34,10 @@ fn boundary(m: &TriMesh) -> Vec<[[u32; 3]; 2]> {
                 m.vertices[a as usize].map(f32::to_bits),
                 m.vertices[b as usize].map(f32::to_bits),
             );
-            e.push(([a.min(b), a.max(b)], if pa < pb { [pa, pb] } else { [pb, pa] }));
+            e.push((
+                [a.min(b), a.max(b)],
+                if pa < pb { [pa, pb] } else { [pb, pa] },
+            ));
         }
     }
     e.sort();
@@ -58,7 +61,8 @@ fn boundary(m: &TriMesh) -> Vec<[[u32; 3]; 2]> {
 fn open_sphere() -> TriMesh {
     let mut m = tri_mesh(&crate::shapes::bumpy_sphere(120, 160));
     let v = m.vertices.clone();
-    m.faces.retain(|f| f.iter().all(|&i| v[i as usize][2].abs() < 0.8));
+    m.faces
+        .retain(|f| f.iter().all(|&i| v[i as usize][2].abs() < 0.8));
     remove_unused_vertices(&mut m);
     m
 }
@@ -74,7 +78,10 @@ fn the_count_is_met_within_one_percent_boundaries_stay_manifold() {
         let r = report(&m);
         let off = (m.faces.len() as f64 - target as f64).abs() / target as f64;
         assert!(off <= 0.01, "{target}: {} triangles", m.faces.len());
-        assert_eq!((s.faces_before, s.faces_after), (m0.faces.len(), m.faces.len()));
+        assert_eq!(
+            (s.faces_before, s.faces_after),
+            (m0.faces.len(), m.faces.len())
+        );
         assert_eq!(boundary(&m), boundary(&m0), "{target}");
         assert_eq!(r.boundary_loops, 2);
         assert_eq!((r.non_manifold_vertices, r.non_manifold_edges), (0, 0));
@@ -102,7 +109,11 @@ fn sharp_edges_stay_sharp_and_locked_vertices_stay() {
     let mut m = m0.clone();
     let lock: Vec<bool> = (0..m0.vertices.len()).map(|i| i % 97 == 0).collect();
     let (s, kept) = simplify(&mut m, 200, &lock);
-    assert!(m.faces.len() <= 200 && m.faces.len() > 12, "{}", m.faces.len());
+    assert!(
+        m.faces.len() <= 200 && m.faces.len() > 12,
+        "{}",
+        m.faces.len()
+    );
     assert!(s.locked >= lock.iter().filter(|l| **l).count());
     for (i, l) in lock.iter().enumerate() {
         assert!(!l || kept[i], "locked vertex {i} went");
@@ -116,7 +127,10 @@ fn sharp_edges_stay_sharp_and_locked_vertices_stay() {
                 / 3.0
         });
         let on = (0..3).map(|a| c[a].abs() / half[a]).fold(0.0, f64::max);
-        assert!((on - 1.0).abs() < 1e-5, "a triangle cuts across the box: {c:?}");
+        assert!(
+            (on - 1.0).abs() < 1e-5,
+            "a triangle cuts across the box: {c:?}"
+        );
     }
     let r = report(&m);
     assert!(r.is_closed() && r.is_manifold(), "{r:?}");
@@ -132,7 +146,10 @@ fn a_mesh_at_or_below_the_target_is_left_as_it_is() {
     let (s, kept) = simplify(&mut m, m0.faces.len(), &[]);
     assert_eq!(m, m0);
     assert!(kept.iter().all(|k| *k));
-    assert_eq!((s.faces_before, s.faces_after, s.error), (m0.faces.len(), m0.faces.len(), 0.0));
+    assert_eq!(
+        (s.faces_before, s.faces_after, s.error),
+        (m0.faces.len(), m0.faces.len(), 0.0)
+    );
 }
 
 #[test]
@@ -141,7 +158,14 @@ fn fins_go_whole_and_of_duplicates_one_stays() {
         vertices: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]],
         // A fin (0 1 2 both ways, the second as a rotation of the reverse), a
         // triangle twice in the same winding, and one alone.
-        faces: vec![[0, 1, 2], [1, 3, 2], [2, 1, 0], [3, 2, 1], [0, 3, 1], [1, 0, 2]],
+        faces: vec![
+            [0, 1, 2],
+            [1, 3, 2],
+            [2, 1, 0],
+            [3, 2, 1],
+            [0, 3, 1],
+            [1, 0, 2],
+        ],
         ..Default::default()
     };
     // 0 1 2: windings +, -, - (1 0 2 is odd): one odd stays (the first, [2, 1, 0]);
