@@ -39,7 +39,10 @@ pub struct ReconstructReport {
     /// Extended Marching Cubes: edges flipped onto feature lines.
     pub flips: usize,
     /// The non-manifold vertices split into one vertex per fan, and the copies that
-    /// made, the last vertices of the mesh ([`crate::mesh::split_non_manifold`]).
+    /// made, the last vertices of the mesh ([`crate::mesh::split_non_manifold`]). With
+    /// `min_component` or `target_faces` those steps run after it (some copies may go
+    /// with their piece, and the simplification's own split appends its copies after
+    /// them: [`crate::mesh::Simplification::split`]).
     pub split: crate::mesh::ManifoldSplit,
     /// What the clean-up did (percentile trim, small pieces, simplification), step by
     /// step; all `None` without clean-up.
