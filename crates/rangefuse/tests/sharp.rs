@@ -588,3 +588,57 @@ fn cube_hausdorff_ratio_over_seeds() {
         );
     }
 }
+
+/// `target_faces` with Extended Marching Cubes: the feature vertices are locked, so
+/// every one stays where it was and the edges stay as sharp as the full mesh's, while
+/// the flat sides lose most of their triangles; the mesh stays manifold.
+#[test]
+fn simplification_keeps_the_feature_vertices() {
+    let truth = cuboid([0.5; 3], 4);
+    let set = campaign(&truth, 6, 0.001);
+    let params = sharp(Extractor::Extended, false);
+    let (full, rf) = reconstruct(&set, &params, &NoProgress).unwrap();
+    let target = full.faces.len() / 4;
+    let mut p = params.clone();
+    p.cleanup.target_faces = Some(target);
+    let (simple, rs) = reconstruct(&set, &p, &NoProgress).unwrap();
+    let s = rs.cleanup.simplify.unwrap();
+    println!(
+        "cube, emc: {} -> {} triangles (target {target}), {} of {} feature vertices kept, {} locked",
+        full.faces.len(),
+        simple.faces.len(),
+        rs.features,
+        rf.features,
+        s.locked
+    );
+    assert!(rf.features > 0);
+    assert_eq!(rs.features, rf.features);
+    assert!(simple.faces.len() <= target && simple.faces.len() as f64 >= 0.99 * target as f64);
+    // The feature vertices are the same positions, before the split's copies.
+    let tail = |m: &TriMesh, r: &ReconstructReport| {
+        let end = m.vertices.len() - r.split.copies - s_copies(r);
+        let mut v: Vec<[u32; 3]> = m.vertices[end - r.features..end]
+            .iter()
+            .map(|p| p.map(f32::to_bits))
+            .collect();
+        v.sort();
+        v
+    };
+    fn s_copies(r: &ReconstructReport) -> usize {
+        r.cleanup.simplify.map_or(0, |s| s.split.copies)
+    }
+    assert_eq!(tail(&full, &rf), tail(&simple, &rs));
+    let (wf, ws) = (world(&set, &full), world(&set, &simple));
+    let (cf, cs) = (score(&wf, &truth), score(&ws, &truth));
+    println!(
+        "cube, emc: hausdorff full {:.5}, simplified {:.5}; chamfer {:.6} / {:.6}",
+        cf.comparison.hausdorff,
+        cs.comparison.hausdorff,
+        cf.comparison.chamfer,
+        cs.comparison.chamfer
+    );
+    assert!(cs.comparison.hausdorff <= 1.5 * cf.comparison.hausdorff);
+    let t = &cs.topology;
+    assert_eq!((t.non_manifold_edges, t.non_manifold_vertices), (0, 0));
+    assert_eq!(t.boundary_loops, cf.topology.boundary_loops);
+}
