@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``rangefuse._rangefuse`` (re-exported by ``rangefuse``)."""
 
 import os
-from typing import Any, Callable, Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final, overload
+from typing import Any, Callable, Iterator, Literal, Sequence, TypedDict, Union, final, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,7 +68,13 @@ class _Timings(TypedDict):
     geodesic: float
     sampling: float
 
-class _RangeMapWeights(TypedDict):
+class _RangeMapWeightsOptional(TypedDict, total=False):
+    """The keys of ``_RangeMapWeights`` present only sometimes (``typing.NotRequired``
+    needs Python 3.11; ``total=False`` on a base class says the same on 3.9)."""
+
+    misalignment: NDArray[np.float32]
+
+class _RangeMapWeights(_RangeMapWeightsOptional):
     """Weights of one range map, as returned by ``compute_weights``."""
 
     border_probability: NDArray[np.float32]
@@ -78,7 +84,6 @@ class _RangeMapWeights(TypedDict):
     sampling_quality: NDArray[np.float32]
     density_weight: NDArray[np.float32]
     weight: NDArray[np.float32]
-    misalignment: NotRequired[NDArray[np.float32]]
     spacing: float
     blend: float
     topological_border: bool
@@ -413,6 +418,20 @@ class ScanSet:
     def __getitem__(self, index: int, /) -> RangeMap:
         """The range map at ``index`` (negative counts from the end)."""
     def __iter__(self) -> Iterator[RangeMap]: ...
+    @staticmethod
+    def from_arrays(
+        scans: Sequence[dict[str, Any]],
+        *,
+        origin: Union[tuple[float, float, float], Sequence[float], None] = None,
+        normals: bool = True,
+    ) -> ScanSet:
+        """A scan set of range maps given as numpy arrays, one dict per range map:
+        ``points`` (``(n, 3)`` or ``(rows, columns, 3)``), and optionally ``normals``,
+        ``confidence``, ``pose`` (4 x 4), ``viewpoint`` (3,) and ``name``."""
+    def save_alignment(self, path: _StrPath) -> None:
+        """Writes the range maps' poses to ``path`` (``.aln`` or ``.conf``), complete or
+        not at all, with the entry that reloads each where it is (``file#k`` for scan
+        ``k`` of a file of several)."""
 
 @final
 class RangeMap:
@@ -503,3 +522,7 @@ class SimulationError(RangefuseError, ValueError):
 
 class RangefuseWarning(UserWarning):
     """A problem found while loading that did not stop it (one line, naming the file)."""
+
+def _run_cli(argv: Sequence[str]) -> int:
+    """Runs the command line with ``argv`` (program name first): the ``rangefuse``
+    console script's entry point."""

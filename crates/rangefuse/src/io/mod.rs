@@ -5,6 +5,7 @@
 pub mod align;
 mod ascii;
 pub mod atomic;
+pub mod checksum;
 pub mod e57;
 mod e57_vector;
 pub mod error;
@@ -19,6 +20,7 @@ pub mod mlp;
 pub mod obj;
 pub mod off;
 pub mod ply;
+pub mod pose_file;
 pub mod ptx;
 pub mod raw_scan;
 pub mod xyz;
@@ -32,7 +34,7 @@ pub use align::{
 pub use atomic::AtomicFile;
 pub use error::{LoadError, WriteError};
 pub use kind::{detect, InputKind};
-pub use load::{load, origin_for, scan_list, LoadOptions, ScanList};
+pub use load::{from_raw, load, origin_for, scan_list, LoadOptions, ScanList};
 pub use mesh::read_mesh;
 pub use mesh_data::MeshData;
 pub use mlp::read_mlp;
