@@ -1,7 +1,7 @@
 //! The clean-up on the real bunny: `min_component 0.01` leaves one piece, and
 //! `target_faces 50000` gives 50,000 triangles within 1 %, the boundaries and a
 //! manifold mesh kept, at most 1.5 times the full mesh's Chamfer distance to
-//! Stanford's reconstruction (with the shared data).
+//! Stanford's reconstruction.
 
 mod common;
 
@@ -58,11 +58,7 @@ fn bunny_clean_up_keeps_one_piece_and_simplifies_to_50000() {
     assert_eq!(r.boundary_edges, r_full.boundary_edges);
     assert_eq!(r.components, 1);
 
-    let Some(zipper) = common::shared_data("stanford-bunny-zipper-reconstruction/bun_zipper.ply")
-    else {
-        return;
-    };
-    let reference = rangefuse::io::ply::read_ply(&zipper).unwrap();
+    let reference = rangefuse::io::ply::read_ply(&common::zipper()).unwrap();
     // As `rangefuse compare` scores by default: random points on both surfaces.
     let comparer = Comparer::new(&reference, &CompareParams::default()).unwrap();
     let c_full = comparer.compare(&view).unwrap();
