@@ -63,20 +63,86 @@ pub enum Decoder {
 
 /// [`read_e57`] with a choice of decoder.
 pub fn read_e57_with(path: &Path, decoder: Decoder) -> Result<Vec<RawScan>, LoadError> {
+    read_source(path, Source::File, decoder)
+}
+
+/// Reads every scan of E57 bytes (the whole file, pages with their checksums), as
+/// [`read_e57`] does a file; `path` only names the file in messages.
+pub fn parse_e57(bytes: &[u8], path: &Path) -> Result<Vec<RawScan>, LoadError> {
+    read_source(path, Source::Bytes(bytes), Decoder::Fast)
+}
+
+/// Where the E57 data is: the file at the path, or bytes in memory.
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    File,
+    Bytes(&'a [u8]),
+}
+
+impl Source<'_> {
+    /// Runs `f` on the crate's reader of the source.
+    fn with_reader<T>(
+        self,
+        path: &Path,
+        f: impl FnOnce(&mut dyn CrateReader) -> e57::Result<T>,
+    ) -> e57::Result<T> {
+        match self {
+            Source::File => f(&mut E57Reader::from_file(path)?),
+            Source::Bytes(b) => f(&mut E57Reader::new(std::io::Cursor::new(b))?),
+        }
+    }
+}
+
+/// What is used of the crate's reader, whatever it reads from.
+trait CrateReader {
+    fn pointclouds_and_page_size(&self) -> (Vec<PointCloud>, u64);
+    fn each_record(
+        &mut self,
+        pc: &PointCloud,
+        f: &mut dyn FnMut(&[RecordValue]),
+    ) -> e57::Result<()>;
+}
+
+impl<R: std::io::Read + std::io::Seek> CrateReader for E57Reader<R> {
+    fn pointclouds_and_page_size(&self) -> (Vec<PointCloud>, u64) {
+        (self.pointclouds(), self.header().page_size)
+    }
+    fn each_record(
+        &mut self,
+        pc: &PointCloud,
+        f: &mut dyn FnMut(&[RecordValue]),
+    ) -> e57::Result<()> {
+        for values in self.pointcloud_raw(pc)? {
+            f(&values?);
+        }
+        Ok(())
+    }
+}
+
+fn read_source(
+    path: &Path,
+    source: Source<'_>,
+    decoder: Decoder,
+) -> Result<Vec<RawScan>, LoadError> {
     let (pcs, page_size) = guarded(path, "file", || {
-        E57Reader::from_file(path).map(|r| (r.pointclouds(), r.header().page_size))
+        source.with_reader(path, |r| Ok(r.pointclouds_and_page_size()))
     })?;
     if pcs.is_empty() {
         return Err(LoadError::format(path, "data3D", "the file holds no scan"));
     }
     // The whole file once, its pages checked, shared by the scans' decoders.
     let logical = match decoder {
-        Decoder::Fast => LogicalFile::read(path, page_size).ok(),
+        Decoder::Fast => match source {
+            Source::File => LogicalFile::read(path, page_size).ok(),
+            Source::Bytes(b) => LogicalFile::new(b.to_vec(), page_size).ok(),
+        },
         Decoder::Crate => None,
     };
     let many = pcs.len() > 1;
     let idx: Vec<usize> = (0..pcs.len()).collect();
-    let scans = parallel::map_slice(&idx, |&i| read_scan(path, i, &pcs[i], logical.as_ref()));
+    let scans = parallel::map_slice(&idx, |&i| {
+        read_scan(path, source, i, &pcs[i], logical.as_ref())
+    });
     let mut out = Vec::with_capacity(scans.len());
     for (i, s) in scans.into_iter().enumerate() {
         let mut s = s?;
@@ -274,6 +340,7 @@ fn field_kind(dt: &RecordDataType) -> FieldKind {
 
 fn read_scan(
     path: &Path,
+    source: Source<'_>,
     i: usize,
     pc: &PointCloud,
     logical: Option<&LogicalFile>,
@@ -319,7 +386,7 @@ fn read_scan(
     });
     let collected = match fast {
         Some(c) => c,
-        None => read_records_with_crate(path, &location, pc, &fields, new_collected())?,
+        None => read_records_with_crate(path, source, &location, pc, &fields, new_collected())?,
     };
     let Collected {
         points,
@@ -371,6 +438,7 @@ fn read_scan(
 /// Decodes the records of a scan with the crate's reader.
 fn read_records_with_crate(
     path: &Path,
+    source: Source<'_>,
     location: &str,
     pc: &PointCloud,
     fields: &Fields,
@@ -394,12 +462,9 @@ fn read_records_with_crate(
         }
     };
     guarded(path, location, || {
-        let mut reader = E57Reader::from_file(path)?;
-        for values in reader.pointcloud_raw(pc)? {
-            let v = values?;
-            c.record(fields, |k| num(&v, k));
-        }
-        Ok(())
+        source.with_reader(path, |r| {
+            r.each_record(pc, &mut |v| c.record(fields, |k| num(v, k)))
+        })
     })?;
     Ok(c)
 }

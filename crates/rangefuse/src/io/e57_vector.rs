@@ -72,7 +72,6 @@ pub(crate) struct LogicalFile {
 
 impl LogicalFile {
     /// From the file's bytes (`physical`, consumed) and its page size.
-    #[cfg(any(test, not(unix)))]
     pub(crate) fn new(mut physical: Vec<u8>, page_size: u64) -> Result<Self, String> {
         let page = usize::try_from(page_size).map_err(|_| "page size too large".to_string())?;
         if page <= 4 || !physical.len().is_multiple_of(page) {

@@ -20,6 +20,20 @@ use super::raw_scan::RawScan;
 
 /// Reads a LAS or LAZ file.
 pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
+    read_las_from(path, || Reader::from_path(path))
+}
+
+/// Reads LAS or LAZ bytes (the whole file); `path` only names the file in messages.
+pub fn parse_las(bytes: &[u8], path: &Path) -> Result<RawScan, LoadError> {
+    let bytes = bytes.to_vec();
+    read_las_from(path, move || Reader::new(std::io::Cursor::new(bytes)))
+}
+
+/// Reads the scan of the reader `open` gives, `path` naming it in errors.
+fn read_las_from(
+    path: &Path,
+    open: impl FnOnce() -> las::Result<Reader>,
+) -> Result<RawScan, LoadError> {
     let fail = |location: &str, e: las::Error| {
         if let las::Error::Io(io) = &e {
             // The operating system's refusals are read errors; the rest is the content.
@@ -39,7 +53,7 @@ pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
         LoadError::format(path, location, msg)
     };
     let run = || -> Result<RawScan, LoadError> {
-        let mut reader = Reader::from_path(path).map_err(|e| fail("header", e))?;
+        let mut reader = open().map_err(|e| fail("header", e))?;
         let n = reader.header().number_of_points();
         // In blocks of records into one reused buffer: the whole file's records at once
         // would be one more array as large as the file to allocate and fault in.

@@ -31,12 +31,18 @@ use crate::scan::Transform;
 /// Parses a MeshLab project.
 pub fn read_mlp(path: &Path) -> Result<Alignment, LoadError> {
     let text = super::align::read_text(path)?;
+    parse_mlp(&text, path)
+}
+
+/// Parses the text of a MeshLab project; `path` names it in messages and is the folder
+/// its file names are relative to.
+pub fn parse_mlp(text: &str, path: &Path) -> Result<Alignment, LoadError> {
     // MeshLab writes `<!DOCTYPE MeshLabDocument>`; a DTD must be allowed explicitly.
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
         ..Default::default()
     };
-    let doc = roxmltree::Document::parse_with_options(&text, opts).map_err(|e| {
+    let doc = roxmltree::Document::parse_with_options(text, opts).map_err(|e| {
         let p = e.pos();
         LoadError::format(
             path,
