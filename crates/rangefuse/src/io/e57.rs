@@ -80,6 +80,14 @@ enum Source<'a> {
 }
 
 impl Source<'_> {
+    /// Size of the source in bytes (`u64::MAX` when not known).
+    fn len(self, path: &Path) -> u64 {
+        match self {
+            Source::File => std::fs::metadata(path).map_or(u64::MAX, |m| m.len()),
+            Source::Bytes(b) => b.len() as u64,
+        }
+    }
+
     /// Runs `f` on the crate's reader of the source.
     fn with_reader<T>(
         self,
@@ -357,7 +365,9 @@ fn read_scan(
             "the scan has neither cartesian nor spherical coordinates",
         ));
     }
-    let n = usize::try_from(pc.records).unwrap_or(usize::MAX);
+    // No more than the file has bytes: a count beyond what the file can hold (a
+    // corrupt one) reserves nothing for it; the records decoded are what counts.
+    let n = usize::try_from(pc.records.min(source.len(path))).unwrap_or(usize::MAX);
     let reserve = n.min(1 << 26);
     let new_collected = || {
         let mut c = Collected {

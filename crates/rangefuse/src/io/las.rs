@@ -20,18 +20,21 @@ use super::raw_scan::RawScan;
 
 /// Reads a LAS or LAZ file.
 pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
-    read_las_from(path, || Reader::from_path(path))
+    let len = std::fs::metadata(path).map_or(u64::MAX, |m| m.len());
+    read_las_from(path, len, || Reader::from_path(path))
 }
 
 /// Reads LAS or LAZ bytes (the whole file); `path` only names the file in messages.
 pub fn parse_las(bytes: &[u8], path: &Path) -> Result<RawScan, LoadError> {
-    let bytes = bytes.to_vec();
-    read_las_from(path, move || Reader::new(std::io::Cursor::new(bytes)))
+    let (len, bytes) = (bytes.len() as u64, bytes.to_vec());
+    read_las_from(path, len, move || Reader::new(std::io::Cursor::new(bytes)))
 }
 
-/// Reads the scan of the reader `open` gives, `path` naming it in errors.
+/// Reads the scan of the reader `open` gives, `path` naming it in errors and `len`
+/// its size in bytes.
 fn read_las_from(
     path: &Path,
+    len: u64,
     open: impl FnOnce() -> las::Result<Reader>,
 ) -> Result<RawScan, LoadError> {
     let fail = |location: &str, e: las::Error| {
@@ -58,7 +61,12 @@ fn read_las_from(
         // In blocks of records into one reused buffer: the whole file's records at once
         // would be one more array as large as the file to allocate and fault in.
         const BLOCK: u64 = 1 << 20;
-        let cap = usize::try_from(n).unwrap_or(usize::MAX).min(1 << 28);
+        // No more than the file's bytes: a record takes at least one (LAS 20, LAZ
+        // less), so a header announcing more points than that reserves nothing for
+        // them (the count is checked against the records once read).
+        let cap = usize::try_from(n.min(len))
+            .unwrap_or(usize::MAX)
+            .min(1 << 28);
         let mut points: Vec<[f64; 3]> = Vec::with_capacity(cap);
         let mut intensity: Vec<f32> = Vec::with_capacity(cap);
         let mut block = las::PointDataBuilder::new()
@@ -197,6 +205,18 @@ mod tests {
         }
         let p = d.path().join("a.las");
         let bytes = std::fs::read(&p).unwrap();
+        // A header announcing 2^40 points in a file of a few kilobytes: an error, not
+        // a reservation of terabytes (found by fuzzing: 6 GB were reserved).
+        let mut huge = bytes.clone();
+        huge[107..111].copy_from_slice(&u32::MAX.to_le_bytes());
+        huge[247..255].copy_from_slice(&(1u64 << 40).to_le_bytes());
+        let e = parse_las(&huge, Path::new("huge.las"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("huge.las: point records: file ends early (truncated)"),
+            "{e}"
+        );
         let cut = d.path().join("cut.las");
         std::fs::write(&cut, &bytes[..bytes.len() - 100]).unwrap();
         let e = read_las(&cut).unwrap_err().to_string();

@@ -163,3 +163,45 @@ fn a_damaged_page_falls_back_to_the_crate_which_names_the_error() {
     let e = read_e57(&p).unwrap_err().to_string();
     assert!(e.contains("odd.e57: data3D 0"), "{e}");
 }
+
+#[test]
+fn a_record_count_beyond_the_file_reserves_nothing_for_it() {
+    // Like the LAS count found by fuzzing: a scan announcing 10^12 records in a file of a few kilobytes
+    // reserved memory for 2^26 of them (1.6 GB of points) before decoding any.
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("a.e57");
+    let scan = E57Scan {
+        name: "a".into(),
+        points: vec![[1.0, 2.0, 3.0]; 5],
+        rotation: [0.0, 0.0, 0.0, 1.0],
+        ..Default::default()
+    };
+    write_e57(&p, &[scan]).unwrap();
+    let physical = std::fs::read(&p).unwrap();
+    let mut logical: Vec<u8> = physical
+        .chunks(1024)
+        .flat_map(|c| &c[..1020])
+        .copied()
+        .collect();
+    let at = |k: usize| u64::from_le_bytes(logical[k..k + 8].try_into().unwrap()) as usize;
+    let (xml_at, xml_len) = (at(24) / 1024 * 1020 + at(24) % 1024, at(32));
+    let xml = String::from_utf8(logical[xml_at..xml_at + xml_len].to_vec()).unwrap();
+    let xml = xml.replace("recordCount=\"5\"", "recordCount=\"1000000000000\"");
+    assert!(xml.contains("1000000000000"));
+    logical.truncate(xml_at);
+    logical.extend_from_slice(xml.as_bytes());
+    logical[32..40].copy_from_slice(&(xml.len() as u64).to_le_bytes());
+    let mut paged = Vec::new();
+    for c in logical.chunks(1020) {
+        let mut page = c.to_vec();
+        page.resize(1020, 0);
+        let crc = crc32c::crc32c(&page);
+        paged.extend_from_slice(&page);
+        paged.extend_from_slice(&crc.to_be_bytes());
+    }
+    let e = parse_e57(&paged, Path::new("count.e57"))
+        .map(|s| s[0].len())
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("count.e57: data3D 0 ('a'): "), "{e}");
+}
