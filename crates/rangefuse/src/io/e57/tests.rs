@@ -166,8 +166,9 @@ fn a_damaged_page_falls_back_to_the_crate_which_names_the_error() {
 
 #[test]
 fn a_record_count_beyond_the_file_reserves_nothing_for_it() {
-    // Like the LAS count found by fuzzing: a scan announcing 10^12 records in a file of a few kilobytes
-    // reserved memory for 2^26 of them (1.6 GB of points) before decoding any.
+    // Like the LAS count the fuzzer found: a scan announcing 10^12 records in a file
+    // of a few kilobytes reserved memory for 2^26 of them (1.6 GB of points) before
+    // decoding any.
     let d = tempfile::tempdir().unwrap();
     let p = d.path().join("a.e57");
     let scan = E57Scan {
