@@ -21,11 +21,45 @@ use super::raw_scan::RawScan;
 /// Reads a LAS or LAZ file.
 pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
     let len = std::fs::metadata(path).map_or(u64::MAX, |m| m.len());
+    let mut head = Vec::new();
+    if let Ok(f) = std::fs::File::open(path) {
+        let _ = std::io::Read::read_to_end(&mut std::io::Read::take(f, HEADER_MAX), &mut head);
+    }
+    check_header(&head, path)?;
     read_las_from(path, len, || Reader::from_path(path))
+}
+
+/// The largest LAS header (1.4), in bytes.
+const HEADER_MAX: u64 = 375;
+
+/// What the crate does not check before computing with the header: that the point
+/// records end within 64 bits (their end overflowed, a panic in the crate).
+fn check_header(head: &[u8], path: &Path) -> Result<(), LoadError> {
+    let Ok(raw) = las::raw::Header::read_from(head) else {
+        return Ok(()); // the crate reports what is wrong
+    };
+    let legacy = u64::from(raw.number_of_point_records);
+    let n = match raw.large_file {
+        Some(lf) if legacy == 0 => lf.number_of_point_records,
+        _ => legacy,
+    };
+    let len = u64::from(raw.point_data_record_length);
+    if n.checked_mul(len)
+        .and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data)))
+        .is_none()
+    {
+        return Err(LoadError::format(
+            path,
+            "header",
+            format!("{n} point records of {len} bytes do not fit in a file"),
+        ));
+    }
+    Ok(())
 }
 
 /// Reads LAS or LAZ bytes (the whole file); `path` only names the file in messages.
 pub fn parse_las(bytes: &[u8], path: &Path) -> Result<RawScan, LoadError> {
+    check_header(&bytes[..bytes.len().min(HEADER_MAX as usize)], path)?;
     let (len, bytes) = (bytes.len() as u64, bytes.to_vec());
     read_las_from(path, len, move || Reader::new(std::io::Cursor::new(bytes)))
 }
@@ -60,7 +94,10 @@ fn read_las_from(
         let n = reader.header().number_of_points();
         // In blocks of records into one reused buffer: the whole file's records at once
         // would be one more array as large as the file to allocate and fault in.
-        const BLOCK: u64 = 1 << 20;
+        // 2^20 records, or fewer of 64 MiB in all when records are long (the crate
+        // allocates the block's bytes: a corrupt record length asked for 11 GB).
+        let record = u64::from(reader.header().point_format().len()).max(1);
+        let block_len: u64 = ((1 << 26) / record).clamp(1, 1 << 20);
         // No more than the file's bytes: a record takes at least one (LAS 20, LAZ
         // less), so a header announcing more points than that reserves nothing for
         // them (the count is checked against the records once read).
@@ -74,7 +111,7 @@ fn read_las_from(
             .build();
         loop {
             let got = reader
-                .fill_points(BLOCK, &mut block)
+                .fill_points(block_len, &mut block)
                 .map_err(|e| fail("point records", e))?;
             if got == 0 {
                 break;
@@ -217,6 +254,25 @@ mod tests {
             e.starts_with("huge.las: point records: file ends early (truncated)"),
             "{e}"
         );
+        // Found by fuzzing: 2^40 records of 65535 bytes (their end overflowed in the
+        // crate), and records of 11264 bytes (a block of 2^20 of them was 11 GB).
+        let mut over = bytes.clone();
+        over[105..107].copy_from_slice(&u16::MAX.to_le_bytes());
+        over[107..111].copy_from_slice(&0u32.to_le_bytes());
+        over[247..255].copy_from_slice(&(1u64 << 60).to_le_bytes());
+        let e = parse_las(&over, Path::new("over.las"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "over.las: header: 1152921504606846976 point records of 65535 bytes do not fit in a file"
+        );
+        let mut long = bytes.clone();
+        long[105..107].copy_from_slice(&11264u16.to_le_bytes());
+        let e = parse_las(&long, Path::new("long.las"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("long.las: "), "{e}");
         let cut = d.path().join("cut.las");
         std::fs::write(&cut, &bytes[..bytes.len() - 100]).unwrap();
         let e = read_las(&cut).unwrap_err().to_string();

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Seeds the corpora of the E57, PTX, LAS/LAZ, XYZ/PTS and .mlp targets with files the
+# tests' writers make (fuzz/examples/seeds.rs), then minimises every one of those
+# corpora with `cargo fuzz cmin` (the inputs that add no coverage are dropped).
+#
+#   bash fuzz/seed.sh [targets...]     (default: e57 e57_xml las mlp ptx xyz)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+targets="${*:-e57 e57_xml las mlp ptx xyz}"
+seeds="$(mktemp -d)"
+trap 'rm -rf "$seeds"' EXIT
+# A plain (debug, unsanitised) build of the example, apart from the fuzz build.
+CARGO_TARGET_DIR=target cargo +nightly run --manifest-path fuzz/Cargo.toml --example seeds -- "$seeds"
+for target in $targets; do
+  mkdir -p "fuzz/corpus/$target"
+  [ -d "$seeds/$target" ] && cp "$seeds/$target"/* "fuzz/corpus/$target/"
+  cargo +nightly fuzz cmin --fuzz-dir fuzz "$target" "fuzz/corpus/$target" -- -max_len=65536 -rss_limit_mb=2048 -timeout=10
+  echo "$target: $(ls "fuzz/corpus/$target" | wc -l) files, $(du -sh "fuzz/corpus/$target" | cut -f1)"
+done
