@@ -21,21 +21,23 @@ use super::raw_scan::RawScan;
 /// Reads a LAS or LAZ file.
 pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
     let len = std::fs::metadata(path).map_or(u64::MAX, |m| m.len());
-    let mut head = Vec::new();
-    if let Ok(f) = std::fs::File::open(path) {
-        let _ = std::io::Read::read_to_end(&mut std::io::Read::take(f, HEADER_MAX), &mut head);
+    if let Ok(mut f) = std::fs::File::open(path) {
+        check_header(&mut f, len, path)?;
     }
-    check_header(&head, path)?;
     read_las_from(path, len, || Reader::from_path(path))
 }
 
-/// The largest LAS header (1.4), in bytes.
-const HEADER_MAX: u64 = 375;
-
-/// What the crate does not check before computing with the header: that the point
-/// records end within 64 bits (their end overflowed, a panic in the crate).
-fn check_header(head: &[u8], path: &Path) -> Result<(), LoadError> {
-    let Ok(raw) = las::raw::Header::read_from(head) else {
+/// What the crates do not check before computing with the header of `file` (`len`
+/// bytes): that the point records end within 64 bits (their end overflowed, a panic
+/// in the `las` crate), and that a LAZ chunk table announces no more chunks than the
+/// file has bytes (the `laz` crate reserved 16 bytes a chunk for up to 2^32 of them).
+fn check_header(
+    file: &mut (impl std::io::Read + std::io::Seek),
+    len: u64,
+    path: &Path,
+) -> Result<(), LoadError> {
+    use std::io::SeekFrom;
+    let Ok(raw) = las::raw::Header::read_from(&mut *file) else {
         return Ok(()); // the crate reports what is wrong
     };
     let legacy = u64::from(raw.number_of_point_records);
@@ -43,15 +45,42 @@ fn check_header(head: &[u8], path: &Path) -> Result<(), LoadError> {
         Some(lf) if legacy == 0 => lf.number_of_point_records,
         _ => legacy,
     };
-    let len = u64::from(raw.point_data_record_length);
-    if n.checked_mul(len)
+    let record = u64::from(raw.point_data_record_length);
+    if n.checked_mul(record)
         .and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data)))
         .is_none()
     {
         return Err(LoadError::format(
             path,
             "header",
-            format!("{n} point records of {len} bytes do not fit in a file"),
+            format!("{n} point records of {record} bytes do not fit in a file"),
+        ));
+    }
+    if raw.point_data_record_format & 0xc0 == 0 {
+        return Ok(()); // not compressed
+    }
+    // The chunk table's offset is the first 8 bytes of the point data, else (-1, not
+    // written) the last 8 of the file; the table starts with a version and the count.
+    let mut at = |pos: SeekFrom, n: usize| -> Option<i64> {
+        file.seek(pos).ok()?;
+        let mut b = [0u8; 8];
+        file.read_exact(&mut b[..n]).ok()?;
+        Some(i64::from_le_bytes(b))
+    };
+    let start = i64::from(raw.offset_to_point_data);
+    let table = match at(SeekFrom::Start(start as u64), 8) {
+        Some(t) if t <= start => at(SeekFrom::End(-8), 8),
+        t => t,
+    };
+    let Some(table) = table.filter(|&t| t > start) else {
+        return Ok(());
+    };
+    let chunks = at(SeekFrom::Start(table as u64 + 4), 4).unwrap_or(0) as u64;
+    if chunks > len {
+        return Err(LoadError::format(
+            path,
+            "LAZ chunk table",
+            format!("{chunks} chunks announced at byte {table}, in a file of {len} bytes"),
         ));
     }
     Ok(())
@@ -59,8 +88,9 @@ fn check_header(head: &[u8], path: &Path) -> Result<(), LoadError> {
 
 /// Reads LAS or LAZ bytes (the whole file); `path` only names the file in messages.
 pub fn parse_las(bytes: &[u8], path: &Path) -> Result<RawScan, LoadError> {
-    check_header(&bytes[..bytes.len().min(HEADER_MAX as usize)], path)?;
-    let (len, bytes) = (bytes.len() as u64, bytes.to_vec());
+    let len = bytes.len() as u64;
+    check_header(&mut std::io::Cursor::new(bytes), len, path)?;
+    let bytes = bytes.to_vec();
     read_las_from(path, len, move || Reader::new(std::io::Cursor::new(bytes)))
 }
 
@@ -273,6 +303,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("long.las: "), "{e}");
+        // Found by fuzzing: a LAZ chunk table announcing 2^32 - 1 chunks (the `laz`
+        // crate reserved 64 GB for them).
+        let laz = std::fs::read(d.path().join("a.laz")).unwrap();
+        let start = u32::from_le_bytes(laz[96..100].try_into().unwrap()) as usize;
+        let table = i64::from_le_bytes(laz[start..start + 8].try_into().unwrap()) as usize;
+        let mut chunks = laz.clone();
+        chunks[table + 4..table + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+        let e = parse_las(&chunks, Path::new("c.laz"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            format!(
+                "c.laz: LAZ chunk table: 4294967295 chunks announced at byte {table}, in a file of {} bytes",
+                laz.len()
+            )
+        );
         let cut = d.path().join("cut.las");
         std::fs::write(&cut, &bytes[..bytes.len() - 100]).unwrap();
         let e = read_las(&cut).unwrap_err().to_string();
