@@ -29,8 +29,10 @@ pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
 
 /// What the crates do not check before computing with the header of `file` (`len`
 /// bytes): that the point records end within 64 bits (their end overflowed, a panic
-/// in the `las` crate), and that a LAZ chunk table announces no more chunks than the
-/// file has bytes (the `laz` crate reserved 16 bytes a chunk for up to 2^32 of them).
+/// in the `las` crate), that the extended records (EVLRs) end within the file (the
+/// crate reserved what each announced), that a LAZ file's laszip record lists an item
+/// (a panic in the `laz` crate) and that its chunk table announces no more chunks than
+/// the file has bytes (the `laz` crate reserved 16 bytes a chunk for up to 2^32).
 fn check_header(
     file: &mut (impl std::io::Read + std::io::Seek),
     len: u64,
@@ -56,8 +58,53 @@ fn check_header(
             format!("{n} point records of {record} bytes do not fit in a file"),
         ));
     }
+    if let Some(evlr) = raw.evlr.filter(|e| e.number_of_evlrs > 0) {
+        // Each: 60 bytes of header (the data's length at byte 20), then the data.
+        let mut pos = evlr.start_of_first_evlr;
+        for k in 0..evlr.number_of_evlrs {
+            let mut head = [0u8; 60];
+            let data = file
+                .seek(SeekFrom::Start(pos))
+                .and_then(|_| file.read_exact(&mut head))
+                .ok()
+                .map(|_| u64::from_le_bytes(head[20..28].try_into().unwrap_or([0; 8])));
+            match data.and_then(|d| pos.checked_add(60)?.checked_add(d)) {
+                Some(end) if end <= len => pos = end,
+                _ => {
+                    return Err(LoadError::format(
+                        path,
+                        format!("EVLR {k}"),
+                        format!(
+                            "the record at byte {pos} runs past the end of the file ({len} bytes)"
+                        ),
+                    ))
+                }
+            }
+        }
+    }
     if raw.point_data_record_format & 0xc0 == 0 {
         return Ok(()); // not compressed
+    }
+    // The laszip record among the VLRs (54 bytes of header, the data's length at byte
+    // 20): its number of items at byte 32 of the data.
+    let mut pos = u64::from(raw.header_size);
+    for _ in 0..raw.number_of_variable_length_records.min(1 << 16) {
+        let mut head = [0u8; 54 + 34];
+        if file.seek(SeekFrom::Start(pos)).is_err() || file.read_exact(&mut head).is_err() {
+            break;
+        }
+        let data = u16::from_le_bytes([head[20], head[21]]);
+        if head[2..16].starts_with(b"laszip encoded") && head[18..20] == 22204u16.to_le_bytes() {
+            if data >= 34 && head[54 + 32..54 + 34] == [0, 0] {
+                return Err(LoadError::format(
+                    path,
+                    "LAZ record",
+                    "the laszip record lists no compressed item",
+                ));
+            }
+            break;
+        }
+        pos += 54 + u64::from(data);
     }
     // The chunk table's offset is the first 8 bytes of the point data, else (-1, not
     // written) the last 8 of the file; the table starts with a version and the count.
@@ -319,6 +366,34 @@ mod tests {
                 "c.laz: LAZ chunk table: 4294967295 chunks announced at byte {table}, in a file of {} bytes",
                 laz.len()
             )
+        );
+        // Found by fuzzing: an EVLR announcing more bytes than the file has (reserved
+        // by the crate, a capacity overflow), and a laszip record of no item (a panic
+        // in the `laz` crate).
+        let mut evlr = bytes.clone();
+        evlr[235..243].copy_from_slice(&(bytes.len() as u64 - 10).to_le_bytes());
+        evlr[243..247].copy_from_slice(&1u32.to_le_bytes());
+        let e = parse_las(&evlr, Path::new("e.las"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            format!(
+                "e.las: EVLR 0: the record at byte {} runs past the end of the file ({} bytes)",
+                bytes.len() - 10,
+                bytes.len()
+            )
+        );
+        let vlr = u16::from_le_bytes([laz[94], laz[95]]) as usize;
+        assert!(laz[vlr + 2..vlr + 18].starts_with(b"laszip encoded"));
+        let mut items = laz.clone();
+        items[vlr + 54 + 32..vlr + 54 + 34].copy_from_slice(&[0, 0]);
+        let e = parse_las(&items, Path::new("i.laz"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "i.laz: LAZ record: the laszip record lists no compressed item"
         );
         let cut = d.path().join("cut.las");
         std::fs::write(&cut, &bytes[..bytes.len() - 100]).unwrap();
