@@ -20,6 +20,134 @@ use super::raw_scan::RawScan;
 
 /// Reads a LAS or LAZ file.
 pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
+    let len = std::fs::metadata(path).map_or(u64::MAX, |m| m.len());
+    if let Ok(mut f) = std::fs::File::open(path) {
+        check_header(&mut f, len, path)?;
+    }
+    read_las_from(path, len, || Reader::from_path(path))
+}
+
+/// What the crates do not check before computing with the header of `file` (`len`
+/// bytes): that the point records end within 64 bits (their end overflowed, a panic
+/// in the `las` crate), that the extended records (EVLRs) end within the file (the
+/// crate reserved what each announced), that a LAZ file's laszip record lists an item
+/// (a panic in the `laz` crate) and that its chunk table announces no more chunks than
+/// the file has bytes (the `laz` crate reserved 16 bytes a chunk for up to 2^32).
+fn check_header(
+    file: &mut (impl std::io::Read + std::io::Seek),
+    len: u64,
+    path: &Path,
+) -> Result<(), LoadError> {
+    use std::io::SeekFrom;
+    let Ok(raw) = las::raw::Header::read_from(&mut *file) else {
+        return Ok(()); // the crate reports what is wrong
+    };
+    let legacy = u64::from(raw.number_of_point_records);
+    let n = match raw.large_file {
+        Some(lf) if legacy == 0 => lf.number_of_point_records,
+        _ => legacy,
+    };
+    let record = u64::from(raw.point_data_record_length);
+    if n.checked_mul(record)
+        .and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data)))
+        .is_none()
+    {
+        return Err(LoadError::format(
+            path,
+            "header",
+            format!("{n} point records of {record} bytes do not fit in a file"),
+        ));
+    }
+    if let Some(evlr) = raw.evlr.filter(|e| e.number_of_evlrs > 0) {
+        // Each: 60 bytes of header (the data's length at byte 20), then the data.
+        let mut pos = evlr.start_of_first_evlr;
+        for k in 0..evlr.number_of_evlrs {
+            let mut head = [0u8; 60];
+            let data = file
+                .seek(SeekFrom::Start(pos))
+                .and_then(|_| file.read_exact(&mut head))
+                .ok()
+                .map(|_| u64::from_le_bytes(head[20..28].try_into().unwrap_or([0; 8])));
+            match data.and_then(|d| pos.checked_add(60)?.checked_add(d)) {
+                Some(end) if end <= len => pos = end,
+                _ => {
+                    return Err(LoadError::format(
+                        path,
+                        format!("EVLR {k}"),
+                        format!(
+                            "the record at byte {pos} runs past the end of the file ({len} bytes)"
+                        ),
+                    ))
+                }
+            }
+        }
+    }
+    if raw.point_data_record_format & 0xc0 == 0 {
+        return Ok(()); // not compressed
+    }
+    // The laszip record among the VLRs (54 bytes of header, the data's length at byte
+    // 20): its number of items at byte 32 of the data.
+    let mut pos = u64::from(raw.header_size);
+    for _ in 0..raw.number_of_variable_length_records.min(1 << 16) {
+        let mut head = [0u8; 54 + 34];
+        if file.seek(SeekFrom::Start(pos)).is_err() || file.read_exact(&mut head).is_err() {
+            break;
+        }
+        let data = u16::from_le_bytes([head[20], head[21]]);
+        if head[2..16].starts_with(b"laszip encoded") && head[18..20] == 22204u16.to_le_bytes() {
+            if data >= 34 && head[54 + 32..54 + 34] == [0, 0] {
+                return Err(LoadError::format(
+                    path,
+                    "LAZ record",
+                    "the laszip record lists no compressed item",
+                ));
+            }
+            break;
+        }
+        pos += 54 + u64::from(data);
+    }
+    // The chunk table's offset is the first 8 bytes of the point data, else (-1, not
+    // written) the last 8 of the file; the table starts with a version and the count.
+    let mut at = |pos: SeekFrom, n: usize| -> Option<i64> {
+        file.seek(pos).ok()?;
+        let mut b = [0u8; 8];
+        file.read_exact(&mut b[..n]).ok()?;
+        Some(i64::from_le_bytes(b))
+    };
+    let start = i64::from(raw.offset_to_point_data);
+    let table = match at(SeekFrom::Start(start as u64), 8) {
+        Some(t) if t <= start => at(SeekFrom::End(-8), 8),
+        t => t,
+    };
+    let Some(table) = table.filter(|&t| t > start) else {
+        return Ok(());
+    };
+    let chunks = at(SeekFrom::Start(table as u64 + 4), 4).unwrap_or(0) as u64;
+    if chunks > len {
+        return Err(LoadError::format(
+            path,
+            "LAZ chunk table",
+            format!("{chunks} chunks announced at byte {table}, in a file of {len} bytes"),
+        ));
+    }
+    Ok(())
+}
+
+/// Reads LAS or LAZ bytes (the whole file); `path` only names the file in messages.
+pub fn parse_las(bytes: &[u8], path: &Path) -> Result<RawScan, LoadError> {
+    let len = bytes.len() as u64;
+    check_header(&mut std::io::Cursor::new(bytes), len, path)?;
+    let bytes = bytes.to_vec();
+    read_las_from(path, len, move || Reader::new(std::io::Cursor::new(bytes)))
+}
+
+/// Reads the scan of the reader `open` gives, `path` naming it in errors and `len`
+/// its size in bytes.
+fn read_las_from(
+    path: &Path,
+    len: u64,
+    open: impl FnOnce() -> las::Result<Reader>,
+) -> Result<RawScan, LoadError> {
     let fail = |location: &str, e: las::Error| {
         if let las::Error::Io(io) = &e {
             // The operating system's refusals are read errors; the rest is the content.
@@ -39,12 +167,20 @@ pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
         LoadError::format(path, location, msg)
     };
     let run = || -> Result<RawScan, LoadError> {
-        let mut reader = Reader::from_path(path).map_err(|e| fail("header", e))?;
+        let mut reader = open().map_err(|e| fail("header", e))?;
         let n = reader.header().number_of_points();
         // In blocks of records into one reused buffer: the whole file's records at once
         // would be one more array as large as the file to allocate and fault in.
-        const BLOCK: u64 = 1 << 20;
-        let cap = usize::try_from(n).unwrap_or(usize::MAX).min(1 << 28);
+        // 2^20 records, or fewer of 64 MiB in all when records are long (the crate
+        // allocates the block's bytes: a corrupt record length asked for 11 GB).
+        let record = u64::from(reader.header().point_format().len()).max(1);
+        let block_len: u64 = ((1 << 26) / record).clamp(1, 1 << 20);
+        // No more than the file's bytes: a record takes at least one (LAS 20, LAZ
+        // less), so a header announcing more points than that reserves nothing for
+        // them (the count is checked against the records once read).
+        let cap = usize::try_from(n.min(len))
+            .unwrap_or(usize::MAX)
+            .min(1 << 28);
         let mut points: Vec<[f64; 3]> = Vec::with_capacity(cap);
         let mut intensity: Vec<f32> = Vec::with_capacity(cap);
         let mut block = las::PointDataBuilder::new()
@@ -52,7 +188,7 @@ pub fn read_las(path: &Path) -> Result<RawScan, LoadError> {
             .build();
         loop {
             let got = reader
-                .fill_points(BLOCK, &mut block)
+                .fill_points(block_len, &mut block)
                 .map_err(|e| fail("point records", e))?;
             if got == 0 {
                 break;
@@ -179,6 +315,82 @@ mod tests {
         }
         let p = d.path().join("a.las");
         let bytes = std::fs::read(&p).unwrap();
+        // A header announcing 2^40 points in a file of a few kilobytes: an error, not
+        // a reservation of terabytes (found by fuzzing: 6 GB were reserved).
+        let mut huge = bytes.clone();
+        huge[107..111].copy_from_slice(&u32::MAX.to_le_bytes());
+        huge[247..255].copy_from_slice(&(1u64 << 40).to_le_bytes());
+        let e = parse_las(&huge, Path::new("huge.las"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("huge.las: point records: file ends early (truncated)"),
+            "{e}"
+        );
+        // Found by fuzzing: 2^40 records of 65535 bytes (their end overflowed in the
+        // crate), and records of 11264 bytes (a block of 2^20 of them was 11 GB).
+        let mut over = bytes.clone();
+        over[105..107].copy_from_slice(&u16::MAX.to_le_bytes());
+        over[107..111].copy_from_slice(&0u32.to_le_bytes());
+        over[247..255].copy_from_slice(&(1u64 << 60).to_le_bytes());
+        let e = parse_las(&over, Path::new("over.las"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "over.las: header: 1152921504606846976 point records of 65535 bytes do not fit in a file"
+        );
+        let mut long = bytes.clone();
+        long[105..107].copy_from_slice(&11264u16.to_le_bytes());
+        let e = parse_las(&long, Path::new("long.las"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("long.las: "), "{e}");
+        // Found by fuzzing: a LAZ chunk table announcing 2^32 - 1 chunks (the `laz`
+        // crate reserved 64 GB for them).
+        let laz = std::fs::read(d.path().join("a.laz")).unwrap();
+        let start = u32::from_le_bytes(laz[96..100].try_into().unwrap()) as usize;
+        let table = i64::from_le_bytes(laz[start..start + 8].try_into().unwrap()) as usize;
+        let mut chunks = laz.clone();
+        chunks[table + 4..table + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+        let e = parse_las(&chunks, Path::new("c.laz"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            format!(
+                "c.laz: LAZ chunk table: 4294967295 chunks announced at byte {table}, in a file of {} bytes",
+                laz.len()
+            )
+        );
+        // Found by fuzzing: an EVLR announcing more bytes than the file has (reserved
+        // by the crate, a capacity overflow), and a laszip record of no item (a panic
+        // in the `laz` crate).
+        let mut evlr = bytes.clone();
+        evlr[235..243].copy_from_slice(&(bytes.len() as u64 - 10).to_le_bytes());
+        evlr[243..247].copy_from_slice(&1u32.to_le_bytes());
+        let e = parse_las(&evlr, Path::new("e.las"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            format!(
+                "e.las: EVLR 0: the record at byte {} runs past the end of the file ({} bytes)",
+                bytes.len() - 10,
+                bytes.len()
+            )
+        );
+        let vlr = u16::from_le_bytes([laz[94], laz[95]]) as usize;
+        assert!(laz[vlr + 2..vlr + 18].starts_with(b"laszip encoded"));
+        let mut items = laz.clone();
+        items[vlr + 54 + 32..vlr + 54 + 34].copy_from_slice(&[0, 0]);
+        let e = parse_las(&items, Path::new("i.laz"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "i.laz: LAZ record: the laszip record lists no compressed item"
+        );
         let cut = d.path().join("cut.las");
         std::fs::write(&cut, &bytes[..bytes.len() - 100]).unwrap();
         let e = read_las(&cut).unwrap_err().to_string();
