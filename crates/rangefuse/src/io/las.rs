@@ -88,6 +88,7 @@ fn check_header(
     // The laszip record among the VLRs (54 bytes of header, the data's length at byte
     // 20): its number of items at byte 32 of the data.
     let mut pos = u64::from(raw.header_size);
+    let mut laszip = None;
     for _ in 0..raw.number_of_variable_length_records.min(1 << 16) {
         let mut head = [0u8; 54 + 34];
         if file.seek(SeekFrom::Start(pos)).is_err() || file.read_exact(&mut head).is_err() {
@@ -102,6 +103,7 @@ fn check_header(
                     "the laszip record lists no compressed item",
                 ));
             }
+            laszip = Some((pos + 54, data));
             break;
         }
         pos += 54 + u64::from(data);
@@ -129,6 +131,41 @@ fn check_header(
             "LAZ chunk table",
             format!("{chunks} chunks announced at byte {table}, in a file of {len} bytes"),
         ));
+    }
+    // Variable-size chunks: the table's point counts must cover the header's points
+    // (the `laz` crate indexes past a table that is short of them).
+    if let Some((at_data, size)) = laszip {
+        let mut data = vec![0u8; usize::from(size)];
+        let vlr = file
+            .seek(SeekFrom::Start(at_data))
+            .and_then(|_| file.read_exact(&mut data))
+            .ok()
+            .and_then(|()| laz::LazVlr::read_from(data.as_slice()).ok());
+        if vlr.is_some_and(|v| v.uses_variable_size_chunks()) {
+            let counted = file
+                .seek(SeekFrom::Start(table as u64))
+                .ok()
+                .and_then(|_| laz::laszip::ChunkTable::read(&mut *file, true).ok())
+                .map(|t| {
+                    t.as_ref()
+                        .iter()
+                        .map(|e| e.point_count)
+                        .fold(0u64, u64::saturating_add)
+                });
+            match counted {
+                Some(c) if c >= n => {}
+                Some(c) => {
+                    return Err(LoadError::format(
+                        path,
+                        "LAZ chunk table",
+                        format!("its chunks hold {c} points, the header announces {n}"),
+                    ))
+                }
+                None => {
+                    return Err(LoadError::format(path, "LAZ chunk table", "unreadable"));
+                }
+            }
+        }
     }
     Ok(())
 }
@@ -287,6 +324,21 @@ pub fn write_las(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fuzzer's input whose variable-size chunk table holds fewer points than the
+    /// header announces (the `laz` crate indexed past the table): an error before the
+    /// crate reads it.
+    #[test]
+    fn a_laz_chunk_table_short_of_the_points_is_an_error() {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fuzz/known-crashes/las/crash-353694b4661abf3596a9d3a30254d5517ebebc36");
+        let bytes = std::fs::read(&p).unwrap();
+        let e = check_header(&mut std::io::Cursor::new(&bytes), bytes.len() as u64, &p)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("LAZ chunk table"), "{e}");
+        assert!(parse_las(&bytes, &p).is_err());
+    }
 
     #[test]
     fn las_and_laz_round_trip_and_truncation() {
