@@ -15,6 +15,8 @@ __all__ = [
     "align",
     "simulate",
     "compare",
+    "info",
+    "_run_cli",
     "Mesh",
     "ScanSet",
     "RangeMap",

@@ -79,7 +79,8 @@ def test_stubs_type_check_for_older_pythons():
     # The package supports Python 3.9 (pyproject's requires-python); the stubs use only
     # what `typing` had then (no `NotRequired`, which is 3.11). mypy 2 checks for 3.10
     # at the oldest, which has the same `typing` names as 3.9 for what the stubs use.
-    stub = PKG / "_rangefuse.pyi"
+    # The repository's copy: mypy refuses to check a file inside site-packages.
+    stub = Path(__file__).resolve().parents[2] / "python" / "rangefuse" / "_rangefuse.pyi"
     r = subprocess.run(
         [sys.executable, "-m", "mypy", "--python-version", "3.10", "--follow-imports=silent",
          "--ignore-missing-imports", str(stub)],
@@ -106,7 +107,8 @@ def test_pip_install_gives_the_rangefuse_command(tmp_path: Path) -> None:
     )
     assert r.returncode == 0, r.stderr
     mesh = rangefuse.reconstruct(rangefuse.load([bunny / "bun000.ply", bunny / "bun045.ply"]), voxel=0.002, align="off")
-    assert out.stat().st_size > 0 and rangefuse.compare(out, mesh)["chamfer"] == 0.0
+    # The same mesh (float rounding of the distances only).
+    assert out.stat().st_size > 0 and rangefuse.compare(out, mesh)["chamfer"] < 1e-12
     r = subprocess.run([str(exe), "reconstruct", str(tmp_path / "none.ply"), "-o", str(tmp_path / "x.ply")],
                        capture_output=True, text=True, env=env)
     assert r.returncode == 1 and len(r.stderr.strip().splitlines()) == 1, r.stderr
