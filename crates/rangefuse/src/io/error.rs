@@ -109,4 +109,20 @@ pub enum WriteError {
         /// What is inconsistent.
         message: String,
     },
+    /// A mesh output's extension names no format that rangefuse writes. Raised before
+    /// any work; choose one of the extensions listed.
+    #[error("{path}: unsupported mesh output (expected .ply, .obj, .stl, .off or .glb)")]
+    UnsupportedMesh {
+        /// The target file.
+        path: PathBuf,
+    },
+    /// ASCII output was asked for a mesh format other than PLY (OBJ and OFF are text
+    /// already, STL and GLB are written binary). Raised before any work.
+    #[error("{path}: ascii applies to .ply outputs only (this one is {format})")]
+    AsciiNotPly {
+        /// The target file.
+        path: PathBuf,
+        /// The format of its extension (`"OBJ"`, `"STL"`, ...).
+        format: &'static str,
+    },
 }

@@ -19,10 +19,24 @@ pub enum Positions<'a> {
 }
 
 impl Positions<'_> {
-    fn len(&self) -> usize {
+    /// Number of positions.
+    pub fn len(&self) -> usize {
         match self {
             Positions::F32(p) => p.len(),
             Positions::F64(p) => p.len(),
+        }
+    }
+
+    /// Whether there is none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Position `i` in f64 (exact for both kinds).
+    pub fn get(&self, i: usize) -> [f64; 3] {
+        match self {
+            Positions::F32(p) => p[i].map(f64::from),
+            Positions::F64(p) => p[i],
         }
     }
 }

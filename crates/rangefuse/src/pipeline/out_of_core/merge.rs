@@ -1,18 +1,69 @@
 //! The merge step: once every tile of a plan is done, their meshes are welded into the
-//! output PLY. Checks first that no tile is missing, so that an unfinished work folder
+//! output mesh. Checks first that no tile is missing, so that an unfinished work folder
 //! gives one error naming the tile to run rather than a mesh with holes.
 
 use std::path::Path;
 
 use super::streamed_merge::merge_streamed;
 use super::{OutOfCoreError, StoredPlan, WorkDir};
+use crate::io::ply::{read_ply, Positions};
+use crate::io::{save_mesh, MeshFormat, MeshOutput};
 use crate::pipeline::MergeReport;
 
-/// Welds the tiles of `work` into one mesh and writes it to `output` (binary PLY,
-/// world coordinates, normals and quality per vertex), streamed: the mesh need not fit
-/// in memory ([`merge_streamed`]; scratch files in `merge/` of the work folder).
-/// Every tile must be done.
+/// Welds the tiles of `work` into one mesh and writes it to `output` in `format`
+/// (world coordinates, normals and quality per vertex where the format holds them).
+/// Binary PLY is streamed: the mesh need not fit in memory ([`merge_streamed`];
+/// scratch files in `merge/` of the work folder). Any other format is converted from
+/// that PLY, written first in the work folder (`merged.ply`, removed after), and holds
+/// the welded mesh in memory once, at the end. Every tile must be done.
 pub fn merge(
+    work: &WorkDir,
+    stored: &StoredPlan,
+    output: &Path,
+    format: MeshFormat,
+) -> Result<MergeReport, OutOfCoreError> {
+    if format == MeshFormat::default() {
+        return merge_ply(work, stored, output);
+    }
+    let ply = work.merged_ply();
+    let report = merge_ply(work, stored, &ply);
+    let converted = report.and_then(|r| {
+        convert(&ply, output, format, stored.scan_origin == [0.0; 3])?;
+        Ok(r)
+    });
+    let _ = std::fs::remove_file(&ply);
+    converted
+}
+
+/// Writes the mesh of the binary PLY `ply` to `output` in `format`; its positions as
+/// f32 when `narrow` (they were f32 before the merge wrote them as such).
+fn convert(
+    ply: &Path,
+    output: &Path,
+    format: MeshFormat,
+    narrow: bool,
+) -> Result<(), OutOfCoreError> {
+    let data = read_ply(ply)?;
+    let narrowed: Vec<[f32; 3]>;
+    let positions = if narrow {
+        narrowed = data.points.iter().map(|p| p.map(|v| v as f32)).collect();
+        Positions::F32(&narrowed)
+    } else {
+        Positions::F64(&data.points)
+    };
+    let mut mesh = MeshOutput::new(positions, &data.faces);
+    mesh.normals = data.normals.as_deref();
+    mesh.scalars = data
+        .attributes
+        .iter()
+        .map(|(name, v)| (name.as_str(), v.as_slice()))
+        .collect();
+    save_mesh(output, &mesh, format)?;
+    Ok(())
+}
+
+/// The streamed weld into binary PLY at `output`.
+fn merge_ply(
     work: &WorkDir,
     stored: &StoredPlan,
     output: &Path,

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use super::{merge, plan, run_tile, OutOfCoreError, OutOfCoreParams, PlanSummary, WorkDir};
+use crate::io::MeshFormat;
 use crate::pipeline::MergeReport;
 use crate::progress::Progress;
 
@@ -26,12 +27,14 @@ pub struct OutOfCoreReport {
 }
 
 /// Plan, every tile, merge: the whole out-of-core run, restartable (a rerun with the
-/// same inputs and parameters reuses the plan and the finished tiles).
+/// same inputs and parameters reuses the plan and the finished tiles). The mesh is
+/// written to `output` in `format` ([`merge`]).
 pub fn reconstruct_out_of_core(
     inputs: &[PathBuf],
     params: &OutOfCoreParams,
     work: &WorkDir,
     output: &Path,
+    format: MeshFormat,
     progress: &dyn Progress,
 ) -> Result<OutOfCoreReport, OutOfCoreError> {
     let summary = plan(inputs, params, work, progress)?;
@@ -50,7 +53,7 @@ pub fn reconstruct_out_of_core(
     }
     stages.push(("tiles".to_string(), t.elapsed().as_secs_f64()));
     let t = Instant::now();
-    let report = merge(work, &summary.stored, output)?;
+    let report = merge(work, &summary.stored, output, format)?;
     stages.push(("merge".to_string(), t.elapsed().as_secs_f64()));
     Ok(OutOfCoreReport {
         plan: summary,

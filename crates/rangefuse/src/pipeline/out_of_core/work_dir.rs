@@ -38,6 +38,10 @@ impl WorkDir {
     pub(super) fn map_spool(&self, i: usize, what: &str) -> PathBuf {
         self.root.join("maps").join(format!("{i:06}.{what}"))
     }
+    /// The binary PLY a merge into another format writes first (then removes).
+    pub(super) fn merged_ply(&self) -> PathBuf {
+        self.root.join("merged.ply")
+    }
     /// The merge's scratch folder.
     pub(super) fn merge_scratch(&self) -> PathBuf {
         self.root.join("merge")
