@@ -378,11 +378,17 @@ pub struct CompareArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Also write the mesh as PLY with a float vertex property `distance`: the distance
-    /// of each vertex to the reference surface (an error map for `rangefuse render
-    /// --attribute distance`).
-    #[arg(long, value_name = "PLY")]
+    /// Also write the mesh with the distance of each vertex to the reference surface:
+    /// format by extension, .ply (binary, `--ascii` for ASCII) with the float vertex
+    /// property `distance` (an error map for `rangefuse render --attribute distance`)
+    /// and colours, or .obj, .off, .glb with the distances as vertex colours (viridis
+    /// from 0 to the 98th percentile), or .stl (geometry only).
+    #[arg(long, value_name = "MESH")]
     pub distances: Option<PathBuf>,
+    /// Write the --distances .ply as ASCII instead of binary (refused with another
+    /// extension).
+    #[arg(long, requires = "distances")]
+    pub ascii: bool,
     /// Score the mesh after moving it rigidly onto the reference (robust point-to-plane
     /// ICP), and report that motion: the gauge-free score of a registered result, whose
     /// frame is that of the range map the registration held fixed.
@@ -430,9 +436,15 @@ pub struct ReconstructArgs {
     /// .mlp).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    /// Output mesh (binary PLY with normals and quality).
+    /// Output mesh, format by extension: .ply (binary, with normals and quality; `--ascii`
+    /// for ASCII), .obj (with normals), .stl (binary), .off, .glb (glTF binary with
+    /// normals). Any other extension is refused before any work.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Write the .ply output as ASCII instead of binary (refused with another
+    /// extension: OBJ and OFF are text already, STL and GLB are binary).
+    #[arg(long)]
+    pub ascii: bool,
     /// Work in tiles within this memory budget (e.g. 2GB, 512MB): the range maps are
     /// streamed one at a time into tile files, each tile is reconstructed alone, and
     /// the tiles are welded (same mesh as without). Without it the whole set is held
@@ -514,9 +526,16 @@ pub struct TileArgs {
 pub struct MergeArgs {
     /// The plan: a work folder's plan.txt, or the folder.
     pub plan: PathBuf,
-    /// Output mesh (binary PLY with normals and quality).
+    /// Output mesh, format by extension: .ply (binary, with normals and quality; `--ascii`
+    /// for ASCII), .obj (with normals), .stl (binary), .off, .glb (glTF binary with
+    /// normals). Binary PLY is streamed; the other formats hold the mesh
+    /// in memory once, at the end.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Write the .ply output as ASCII instead of binary (refused with another
+    /// extension: OBJ and OFF are text already, STL and GLB are binary).
+    #[arg(long)]
+    pub ascii: bool,
 }
 
 /// A byte count: a number with an optional unit B, KB, MB, GB, TB (powers of 1000) or

@@ -3,8 +3,8 @@
 use std::io::Write;
 
 use anyhow::{bail, Context, Result};
-use rangefuse::io::ply::{write_ply, Encoding, PlyOutput, Positions};
-use rangefuse::io::{read_mesh, MeshData};
+use rangefuse::io::ply::Positions;
+use rangefuse::io::{read_mesh, save_mesh, MeshData, MeshFormat, MeshOutput};
 use rangefuse::metrics::{
     compare_meshes, CompareParams, DistanceStats, MeshComparison, MeshDistance,
 };
@@ -38,9 +38,14 @@ pub fn params(a: &CompareArgs) -> Result<CompareParams> {
 /// Runs `rangefuse compare`.
 pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     let params = params(a)?;
-    if let Some(p) = &a.distances {
-        rangefuse::io::atomic::check_writable(p)?;
-    }
+    let distances = match &a.distances {
+        Some(p) => {
+            let format = MeshFormat::from_path(p, a.ascii)?;
+            rangefuse::io::atomic::check_writable(p)?;
+            Some((p, format))
+        }
+        None => None,
+    };
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     let (mesh, reference) = timings.time("read meshes", || {
@@ -73,8 +78,10 @@ pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
             compare_meshes(&mesh, &reference, &params, &bars)
         })
         .with_context(|| format!("{} vs {}", a.mesh.display(), a.reference.display()))?;
-    if let Some(path) = &a.distances {
-        timings.time("distance map", || write_distances(path, &mesh, &reference))?;
+    if let Some((path, format)) = distances {
+        timings.time("distance map", || {
+            write_distances(path, format, &mesh, &reference)
+        })?;
     }
     if a.json {
         let mut j = r.to_json();
@@ -98,9 +105,17 @@ pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
     Ok(())
 }
 
-/// Writes `mesh` to `path` with the distance of each vertex to `reference` as the float
-/// vertex property `distance` (f64 positions, so that georeferenced meshes keep theirs).
-fn write_distances(path: &std::path::Path, mesh: &MeshData, reference: &MeshData) -> Result<()> {
+/// Writes `mesh` to `path` in `format` with the distance of each vertex to `reference`:
+/// as the float vertex property `distance` where the format holds it (PLY) and as
+/// vertex colours (viridis from 0 to the 98th percentile of the distances, so that a
+/// few outliers do not flatten the map) where it holds colours (PLY, OBJ, OFF, GLB).
+/// f64 positions, so that georeferenced meshes keep theirs where the format can.
+fn write_distances(
+    path: &std::path::Path,
+    format: MeshFormat,
+    mesh: &MeshData,
+    reference: &MeshData,
+) -> Result<()> {
     let surface = MeshDistance::new(reference)
         .with_context(|| format!("{}: the reference", path.display()))?;
     let d: Vec<f32> = surface
@@ -108,10 +123,12 @@ fn write_distances(path: &std::path::Path, mesh: &MeshData, reference: &MeshData
         .into_iter()
         .map(|x| x as f32)
         .collect();
-    let mut ply = PlyOutput::points(Positions::F64(&mesh.vertices));
-    ply.scalars.push(("distance", &d));
-    ply.faces = &mesh.faces;
-    write_ply(path, &ply, Encoding::BinaryLittleEndian)?;
+    let (_, hi) = rangefuse::color::robust_range(&d);
+    let colors = rangefuse::color::colorize(&d, 0.0, hi);
+    let mut out = MeshOutput::new(Positions::F64(&mesh.vertices), &mesh.faces);
+    out.scalars.push(("distance", &d));
+    out.colors = Some(&colors);
+    save_mesh(path, &out, format)?;
     Ok(())
 }
 

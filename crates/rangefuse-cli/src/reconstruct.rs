@@ -4,7 +4,8 @@ use std::io::Write;
 use std::time::Instant;
 
 use anyhow::Result;
-use rangefuse::io::ply::{write_mesh, Positions};
+use rangefuse::io::ply::Positions;
+use rangefuse::io::{save_mesh, MeshFormat, MeshOutput};
 use rangefuse::pipeline::{reconstruct_with_weights, register, AlignMode, Extractor};
 
 use crate::args::{Cli, ReconstructArgs};
@@ -14,6 +15,8 @@ use crate::report::{peak_memory_mib, thousands, Timings};
 
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    // The output's format from its extension, before anything else.
+    let format = MeshFormat::from_path(&a.output, a.ascii)?;
     let options = options(&a.params, a.align.as_deref(), Some(&a.align_options))?;
     let built = options.build()?;
     let params = built.params.clone();
@@ -35,7 +38,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         rangefuse::io::atomic::check_writable(p)?;
     }
     if let Some(limit) = a.memory_limit {
-        return crate::tiles::run_reconstruct(a, options, limit, cli, out, err);
+        return crate::tiles::run_reconstruct(a, options, limit, format, cli, out, err);
     }
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
@@ -95,14 +98,10 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         world = mesh.vertices.iter().map(|v| set.to_world(*v)).collect();
         Positions::F64(&world)
     };
-    write_mesh(
-        &a.output,
-        positions,
-        Some(&mesh.normals),
-        Some(&mesh.quality),
-        None,
-        &mesh.faces,
-    )?;
+    let mut output = MeshOutput::new(positions, &mesh.faces);
+    output.normals = Some(&mesh.normals);
+    output.scalars.push(("quality", &mesh.quality));
+    save_mesh(&a.output, &output, format)?;
     timings.push("write", t.elapsed());
     writeln!(
         out,

@@ -6,6 +6,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
+use rangefuse::io::MeshFormat;
 use rangefuse::pipeline::{
     merge, plan, read_plan, reconstruct_out_of_core, run_tile as library_tile, OutOfCoreParams,
     PlanSummary, ReconstructOptions, TileParams, WorkDir,
@@ -79,6 +80,7 @@ pub fn run_reconstruct(
     a: &ReconstructArgs,
     options: ReconstructOptions,
     limit: u64,
+    format: MeshFormat,
     cli: &Cli,
     out: &mut dyn Write,
     err: &mut dyn Write,
@@ -111,7 +113,7 @@ pub fn run_reconstruct(
     }
     let work = WorkDir::new(&root);
     let p = ooc_params(options, limit, a.tile_bricks);
-    let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, &bars);
+    let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, format, &bars);
     if temporary {
         let _ = std::fs::remove_dir_all(&root);
     }
@@ -208,11 +210,12 @@ pub fn run_tile(a: &TileArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Writ
 
 /// `rangefuse merge`.
 pub fn run_merge(a: &MergeArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    let format = MeshFormat::from_path(&a.output, a.ascii)?;
     rangefuse::io::atomic::check_writable(&a.output)?;
     let work = work_of(&a.plan);
     let stored = read_plan(&work)?;
     let t = Instant::now();
-    let r = merge(&work, &stored, &a.output)?;
+    let r = merge(&work, &stored, &a.output, format)?;
     writeln!(
         out,
         "{}: {} vertices, {} triangles from {} tiles ({} seam vertices welded)",

@@ -21,11 +21,12 @@ fn scans() -> Vec<String> {
         .collect()
 }
 
-/// Positions and faces (rotated to their least index, sorted) of a PLY mesh.
+/// Positions and faces (rotated to their least index, sorted) of a mesh (PLY, OBJ or
+/// OFF, by extension).
 fn mesh_of(p: &Path) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
-    let d = rangefuse::io::ply::read_ply(p).unwrap();
+    let d = rangefuse::io::read_mesh(p).unwrap();
     let v = d
-        .points
+        .vertices
         .iter()
         .map(|x| x.map(|c| (c as f32).to_bits()))
         .collect();
@@ -127,6 +128,26 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
     assert!(out.contains("seam vertices welded"), "{out}");
     assert_eq!(mesh_of(Path::new(&merged)), reference);
     common::assert_manifold(Path::new(&merged));
+    // The same tiles merged into the other formats the project reads back, and into
+    // ASCII PLY: the same mesh. The in-core path writes OBJ as well.
+    for name in ["merged.obj", "merged.OFF", "ascii.ply"] {
+        let out = path(name);
+        let mut a = vec!["merge", &plan, "-o", &out, "-q"];
+        if name == "ascii.ply" {
+            a.push("--ascii");
+        }
+        let (code, _, err) = run(&a);
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(mesh_of(Path::new(&out)), reference, "{name}");
+    }
+    assert!(std::fs::read(path("ascii.ply")).unwrap().starts_with(b"ply\nformat ascii 1.0\n"));
+    assert!(!Path::new(&work).join("merged.ply").exists());
+    let obj = path("incore.obj");
+    let mut a = base.clone();
+    a.extend(["-o", &obj]);
+    let (code, _, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(mesh_of(Path::new(&obj)), reference);
     // The same plan again: reused.
     let (code, out, _) = run(&a);
     assert_eq!(code, 0);

@@ -132,12 +132,16 @@ pub fn write_glb(path: &Path, mesh: &MeshOutput<'_>) -> Result<(), WriteError> {
             ..Default::default()
         }));
     }
-    let scene = root.push(json::Scene {
-        extensions: None,
-        extras: Default::default(),
-        nodes,
-    });
-    root.scene = Some(scene);
+    // An empty mesh has no node, and then no scene (a scene's node list may not be
+    // empty).
+    if !nodes.is_empty() {
+        let scene = root.push(json::Scene {
+            extensions: None,
+            extras: Default::default(),
+            nodes,
+        });
+        root.scene = Some(scene);
+    }
 
     let mut text = root
         .to_vec()
@@ -367,7 +371,7 @@ mod tests {
         let path = d.path().join("e.glb");
         write_glb(&path, &MeshOutput::new(Positions::F32(&[]), &[])).unwrap();
         let (root, bin) = chunks(&std::fs::read(&path).unwrap());
-        assert!(root.meshes.is_empty() && bin.is_empty());
+        assert!(root.meshes.is_empty() && root.scenes.is_empty() && bin.is_empty());
         write_glb(&path, &MeshOutput::new(Positions::F32(&[[1.0, 2.0, 3.0]]), &[])).unwrap();
         let (root, _) = chunks(&std::fs::read(&path).unwrap());
         let prim = &root.meshes[0].primitives[0];
