@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs every test, Rust and Python, on a fresh machine. Creates .venv (maturin, numpy,
-# pytest, mypy for the stub check) on first use. Tests that need ../shared/data are skipped with a message when
+# pytest, mypy for the stub check, trimesh to read back every mesh output) on first use. Tests that need ../shared/data are skipped with a message when
 # that folder is absent.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,7 +39,7 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest mypy plyfile tqdm "dask[distributed]"
+.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest mypy plyfile tqdm "dask[distributed]" trimesh
 # `pip install .` builds the wheel with maturin (PEP 517) and installs it, replacing any
 # previous build, so the tests see exactly this checkout.
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .

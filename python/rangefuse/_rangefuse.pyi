@@ -25,6 +25,7 @@ __all__ = [
     "ParameterError",
     "EmptyScanError",
     "UnsupportedInputError",
+    "UnsupportedOutputError",
     "MissingScanError",
     "ScanReadError",
     "ScanNotFoundError",
@@ -136,8 +137,13 @@ class Mesh:
     @property
     def quality(self) -> NDArray[np.float32]:
         """float32 ``(n,)`` sum of kernel weights at each vertex (a confidence)."""
-    def save(self, path: _StrPath) -> None:
-        """Writes binary PLY with normals and quality (complete or not at all)."""
+    def save(self, path: _StrPath, *, ascii: bool = False) -> None:
+        """Writes the mesh in the format of the extension (any case): ``.ply`` (binary
+        with normals and quality; ``ascii=True`` for ASCII PLY), ``.obj`` (with
+        normals), ``.stl`` (binary), ``.off``, ``.glb`` (glTF binary with normals);
+        complete or not at all. Raises :class:`UnsupportedOutputError` for another
+        extension and :class:`ParameterError` for ``ascii=True`` with another format,
+        both before writing anything; ``OSError`` when the file cannot be written."""
     def __len__(self) -> int: ...
 
 @overload
@@ -450,6 +456,10 @@ class EmptyScanError(RangefuseError, ValueError):
 class UnsupportedInputError(RangefuseError, ValueError):
     """An input's kind is known neither by its extension nor by its content, or no
     input was given."""
+
+class UnsupportedOutputError(RangefuseError, ValueError):
+    """A mesh output's extension names no format rangefuse writes (expected .ply,
+    .obj, .stl, .off or .glb, any case). Raised before anything is written."""
 
 class MissingScanError(RangefuseError, FileNotFoundError):
     """An alignment file (.conf, .aln, .mlp) names a scan that does not exist."""

@@ -18,6 +18,9 @@
 //! | `RegisterError::Param`, `RegisterError::NoSuchFixed` | `ParameterError` | `RangefuseError`, `ValueError` |
 //! | `OptionError` (unknown, unparsable, an option without effect with the others) | `ParameterError` | `RangefuseError`, `ValueError` |
 //! | `RegisterError::TooFewRangeMaps`, `RegisterError::NoNormals` | `UnsupportedInputError` | `RangefuseError`, `ValueError` |
+//! | `WriteError::UnsupportedMesh` (an output extension rangefuse does not write) | `UnsupportedOutputError` | `RangefuseError`, `ValueError` |
+//! | `WriteError::AsciiNotPly` (`ascii=True` with another format than PLY) | `ParameterError` | `RangefuseError`, `ValueError` |
+//! | `WriteError::Io`, `WriteError::Invalid` | `OSError` | |
 //!
 //! The message is the core error's one-line `Display`. `ScanReadError` also carries the
 //! operating system's `errno` when there is one (its `str()` stays the message).
@@ -153,6 +156,14 @@ pub static SCAN_NOT_FOUND_ERROR: ExceptionClass = ExceptionClass::new(
     },
 );
 
+/// `WriteError::UnsupportedMesh`: a mesh output's extension names no format written.
+pub static UNSUPPORTED_OUTPUT_ERROR: ExceptionClass = ExceptionClass::new(
+    "UnsupportedOutputError",
+    "A mesh output's extension names no format rangefuse writes (expected .ply, .obj, \
+     .stl, .off or .glb, any case). Raised before anything is written.",
+    with_base::<PyValueError>,
+);
+
 /// `params::ParamError` and other out-of-range parameters.
 pub static PARAMETER_ERROR: ExceptionClass = ExceptionClass::new(
     "ParameterError",
@@ -250,6 +261,25 @@ pub fn register_error(py: Python<'_>, e: &rangefuse::register::RegisterError) ->
     }
 }
 
+/// The Python exception of a write error: `UnsupportedOutputError` for an unknown
+/// extension, `ParameterError` for `ascii=True` with another format than PLY, `OSError`
+/// when the file cannot be written.
+pub fn write_error(py: Python<'_>, e: &rangefuse::WriteError) -> PyErr {
+    use rangefuse::WriteError;
+    match e {
+        WriteError::UnsupportedMesh { .. } => UNSUPPORTED_OUTPUT_ERROR.new_err(py, e.to_string()),
+        WriteError::AsciiNotPly { .. } => PARAMETER_ERROR.new_err(py, e.to_string()),
+        WriteError::Io { source, .. } => {
+            let err = PyOSError::new_err(e.to_string());
+            if let Some(n) = source.raw_os_error() {
+                let _ = err.value(py).setattr("errno", n);
+            }
+            err
+        }
+        WriteError::Invalid { .. } => PyOSError::new_err(e.to_string()),
+    }
+}
+
 /// `json.loads(text)` as a dict.
 pub fn json_dict<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyDict>> {
     let v = py.import("json")?.call_method1("loads", (text,))?;
@@ -257,13 +287,14 @@ pub fn json_dict<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyDict
 }
 
 /// Every class with two bases, in the order of the table above.
-static CLASSES: [&ExceptionClass; 9] = [
+static CLASSES: [&ExceptionClass; 10] = [
     &SIMULATION_ERROR,
     &PARAMETER_ERROR,
     &FORMAT_ERROR,
     &TRANSFORM_ERROR,
     &EMPTY_SCAN_ERROR,
     &UNSUPPORTED_INPUT_ERROR,
+    &UNSUPPORTED_OUTPUT_ERROR,
     &MISSING_SCAN_ERROR,
     &SCAN_READ_ERROR,
     &SCAN_NOT_FOUND_ERROR,

@@ -8,7 +8,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use pyo3::IntoPyObjectExt;
 use rangefuse::io::json::Json;
-use rangefuse::io::ply::{write_mesh, Positions};
+use rangefuse::io::ply::Positions;
+use rangefuse::io::{save_mesh, MeshFormat, MeshOutput};
 use rangefuse::mesh::TriMesh;
 use rangefuse::pipeline::{
     check_registration, reconstruct as core_reconstruct, reconstruct_with_weights, register,
@@ -79,8 +80,15 @@ impl PyMesh {
         arrays::vector(py, &self.mesh.quality)
     }
 
-    /// Writes the mesh as binary PLY with normals and quality (complete or not at all).
-    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+    /// Writes the mesh at `path` in the format of its extension (any case): `.ply`
+    /// (binary with normals and quality; `ascii=True` for ASCII PLY), `.obj` (with
+    /// normals), `.stl` (binary), `.off`, `.glb` (glTF binary with normals). Complete
+    /// or not at all. Raises `UnsupportedOutputError` for another extension and
+    /// `ParameterError` for `ascii=True` with another format than PLY, both before
+    /// writing anything; `OSError` when the file cannot be written.
+    #[pyo3(signature = (path, *, ascii = false))]
+    fn save(&self, py: Python<'_>, path: PathBuf, ascii: bool) -> PyResult<()> {
+        let format = MeshFormat::from_path(&path, ascii).map_err(|e| errors::write_error(py, &e))?;
         let m = Arc::clone(&self.mesh);
         let origin = self.origin;
         py.detach(move || {
@@ -95,16 +103,12 @@ impl PyMesh {
                     .collect();
                 Positions::F64(&world)
             };
-            write_mesh(
-                &path,
-                positions,
-                Some(&m.normals),
-                Some(&m.quality),
-                None,
-                &m.faces,
-            )
+            let mut out = MeshOutput::new(positions, &m.faces);
+            out.normals = Some(&m.normals);
+            out.scalars.push(("quality", &m.quality));
+            save_mesh(&path, &out, format)
         })
-        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))
+        .map_err(|e| errors::write_error(py, &e))
     }
 
     fn __len__(&self) -> usize {

@@ -1,0 +1,114 @@
+"""Mesh.save by extension (io/mesh_format.rs): every output format read back by an
+independent reader, trimesh, with the same vertices, triangles and coordinates."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rangefuse
+
+trimesh = pytest.importorskip("trimesh")
+
+REPO = Path(__file__).resolve().parents[2]
+
+#: float32 positions read back as float64: equal up to the f32 rounding.
+F32_TOL = dict(rtol=1e-6, atol=1e-7)
+
+
+@pytest.fixture(scope="module")
+def mesh() -> rangefuse.Mesh:
+    """A small reconstruction: one bunny scan at a coarse voxel (a few thousand
+    triangles)."""
+    scans = rangefuse.load(REPO / "data" / "bunny" / "bun000.ply")
+    m = rangefuse.reconstruct(scans, voxel=0.002)
+    assert len(m) > 1000
+    return m
+
+
+def _load(path: Path):
+    # process=False: no merging or reordering of vertices; force="mesh" flattens the
+    # glTF scene (applying its node transforms).
+    return trimesh.load(path, process=False, force="mesh")
+
+
+@pytest.mark.parametrize(
+    "name, ascii",
+    [("m.ply", False), ("m-ascii.PLY", True), ("m.obj", False), ("m.off", False), ("m.glb", False)],
+)
+def test_shared_vertex_formats_read_back(tmp_path: Path, mesh: rangefuse.Mesh, name: str, ascii: bool) -> None:
+    out = tmp_path / name
+    mesh.save(out, ascii=ascii)
+    back = _load(out)
+    assert back.vertices.shape == mesh.vertices.shape
+    assert back.faces.shape == mesh.faces.shape
+    np.testing.assert_array_equal(back.faces, mesh.faces)
+    np.testing.assert_allclose(back.vertices, mesh.vertices, **F32_TOL)
+    if name.endswith((".obj", ".glb")):
+        # The MLS normals, not normals trimesh computed.
+        np.testing.assert_allclose(back.vertex_normals, mesh.normals, atol=1e-6)
+    # Nothing else left beside the output (no temporary).
+    assert [p.name for p in tmp_path.iterdir()] == [name]
+
+
+def test_ascii_and_binary_ply_hold_the_same_mesh(tmp_path: Path, mesh: rangefuse.Mesh) -> None:
+    mesh.save(tmp_path / "b.ply")
+    mesh.save(tmp_path / "a.ply", ascii=True)
+    assert (tmp_path / "a.ply").read_bytes().startswith(b"ply\nformat ascii 1.0\n")
+    assert (tmp_path / "b.ply").read_bytes().startswith(b"ply\nformat binary_little_endian 1.0\n")
+    a, b = _load(tmp_path / "a.ply"), _load(tmp_path / "b.ply")
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+    np.testing.assert_array_equal(a.faces, b.faces)
+
+
+def test_stl_holds_the_same_triangles(tmp_path: Path, mesh: rangefuse.Mesh) -> None:
+    out = tmp_path / "m.STL"
+    mesh.save(out)
+    back = _load(out)
+    # STL has no shared vertices: compare the triangles' corners.
+    assert len(back.faces) == len(mesh.faces)
+    np.testing.assert_allclose(back.vertices[back.faces], mesh.vertices[mesh.faces], **F32_TOL)
+    # The facet normals are the triangles' own, outward.
+    v = mesh.vertices[mesh.faces]
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    np.testing.assert_allclose(back.face_normals, n, atol=1e-4)
+
+
+def test_glb_is_a_valid_gltf_container(tmp_path: Path, mesh: rangefuse.Mesh) -> None:
+    import json
+    import struct
+
+    out = tmp_path / "m.glb"
+    mesh.save(out)
+    data = out.read_bytes()
+    magic, version, length = struct.unpack_from("<4sII", data, 0)
+    assert (magic, version, length) == (b"glTF", 2, len(data))
+    n, kind = struct.unpack_from("<I4s", data, 12)
+    assert kind == b"JSON" and n % 4 == 0
+    doc = json.loads(data[20 : 20 + n])
+    m, kind = struct.unpack_from("<I4s", data, 20 + n)
+    assert kind == b"BIN\x00" and m % 4 == 0 and 28 + n + m == len(data)
+    prim = doc["meshes"][0]["primitives"][0]
+    assert set(prim["attributes"]) == {"POSITION", "NORMAL"}
+    pos = doc["accessors"][prim["attributes"]["POSITION"]]
+    np.testing.assert_allclose(pos["min"], mesh.vertices.min(0), **F32_TOL)
+    np.testing.assert_allclose(pos["max"], mesh.vertices.max(0), **F32_TOL)
+    assert doc["accessors"][prim["indices"]]["componentType"] == 5125  # UNSIGNED_INT
+
+
+def test_an_unknown_extension_or_ascii_elsewhere_is_refused_before_writing(
+    tmp_path: Path, mesh: rangefuse.Mesh
+) -> None:
+    for name in ("m.vrml", "m.gltf", "m"):
+        with pytest.raises(rangefuse.UnsupportedOutputError, match=r"expected \.ply, \.obj, \.stl, \.off or \.glb") as e:
+            mesh.save(tmp_path / name)
+        assert name in str(e.value) and "\n" not in str(e.value)
+        assert isinstance(e.value, ValueError) and isinstance(e.value, rangefuse.RangefuseError)
+    with pytest.raises(rangefuse.ParameterError, match="ascii applies to .ply outputs only"):
+        mesh.save(tmp_path / "m.obj", ascii=True)
+    with pytest.raises(OSError, match="cannot write"):
+        mesh.save(tmp_path / "no" / "such" / "m.glb")
+    assert list(tmp_path.iterdir()) == []
