@@ -88,6 +88,10 @@ def _merge_task(exe: str, plan: str, output: str, done: List[bool]) -> str:
     return _run([exe, "merge", plan, "-o", output, "-q"])
 
 
+#: The mesh output extensions ``rangefuse merge`` writes (io/mesh_format.rs).
+_MESH_OUTPUTS = (".ply", ".obj", ".stl", ".off", ".glb")
+
+
 def reconstruct(
     inputs: Union[PathLike, Sequence[PathLike]],
     output: PathLike,
@@ -103,7 +107,8 @@ def reconstruct(
     executable: Optional[PathLike] = None,
 ) -> Dict[str, Any]:
     """Reconstructs one mesh from ``inputs`` (PLY, ``.conf`` or ``.aln`` paths) into
-    ``output`` (binary PLY) with the tiles run as tasks on the Dask ``client``.
+    ``output`` (its format by extension, as ``rangefuse merge -o``: ``.ply``, ``.obj``,
+    ``.stl``, ``.off``, ``.glb``) with the tiles run as tasks on the Dask ``client``.
 
     ``work_dir`` defaults to ``<output>.work`` beside the output (it must be shared
     storage, see the module docs). ``memory_limit`` is the budget of one tile (``"2GB"``,
@@ -115,8 +120,16 @@ def reconstruct(
 
     Returns ``{"tiles": count, "reused": tiles reused from an earlier run, "output":
     path, "work_dir": path, "report": the merge's one-line report}``. Raises
-    ``RuntimeError`` with the command's one-line message when a step fails.
+    ``RuntimeError`` with the command's one-line message when a step fails, and
+    :class:`rangefuse.UnsupportedOutputError` for another output extension, before any
+    task is submitted.
     """
+    if os.path.splitext(os.fspath(output))[1].lower() not in _MESH_OUTPUTS:
+        from rangefuse import UnsupportedOutputError
+
+        raise UnsupportedOutputError(
+            f"{os.fspath(output)}: unsupported mesh output (expected .ply, .obj, .stl, .off or .glb)"
+        )
     exe = find_executable(executable)
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]

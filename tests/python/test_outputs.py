@@ -112,3 +112,12 @@ def test_an_unknown_extension_or_ascii_elsewhere_is_refused_before_writing(
     with pytest.raises(OSError, match="cannot write"):
         mesh.save(tmp_path / "no" / "such" / "m.glb")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_distributed_refuses_an_unknown_output_before_any_task(tmp_path: Path) -> None:
+    import rangefuse.distributed
+
+    # No client is needed: the output is judged first.
+    with pytest.raises(rangefuse.UnsupportedOutputError, match="m.vrml"):
+        rangefuse.distributed.reconstruct(["missing.conf"], tmp_path / "m.vrml", client=None)
+    assert list(tmp_path.iterdir()) == []

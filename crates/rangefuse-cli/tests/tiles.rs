@@ -143,9 +143,9 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
     assert!(std::fs::read(path("ascii.ply")).unwrap().starts_with(b"ply\nformat ascii 1.0\n"));
     assert!(!Path::new(&work).join("merged.ply").exists());
     let obj = path("incore.obj");
-    let mut a = base.clone();
-    a.extend(["-o", &obj]);
-    let (code, _, err) = run(&a);
+    let mut b = base.clone();
+    b.extend(["-o", &obj]);
+    let (code, _, err) = run(&b);
     assert_eq!(code, 0, "{err}");
     assert_eq!(mesh_of(Path::new(&obj)), reference);
     // The same plan again: reused.
