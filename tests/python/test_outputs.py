@@ -4,6 +4,7 @@ independent reader, trimesh, with the same vertices, triangles and coordinates."
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -29,9 +30,22 @@ def mesh() -> rangefuse.Mesh:
 
 
 def _load(path: Path):
-    # process=False: no merging or reordering of vertices; force="mesh" flattens the
-    # glTF scene (applying its node transforms).
-    return trimesh.load(path, process=False, force="mesh")
+    """The mesh trimesh reads from ``path``: process=False, so that no vertex is merged
+    or reordered; a glTF scene's one geometry with its node's transform applied (not
+    trimesh's force="mesh", which drops the file's normals)."""
+    loaded = trimesh.load(path, process=False)
+    if isinstance(loaded, trimesh.Scene):
+        (node,) = loaded.graph.nodes_geometry
+        transform, name = loaded.graph[node]
+        geometry = loaded.geometry[name]
+        # rangefuse's node transform is a translation at most: normals stay as read.
+        assert np.allclose(transform[:3, :3], np.eye(3))
+        return SimpleNamespace(
+            vertices=geometry.vertices + transform[:3, 3],
+            faces=geometry.faces,
+            vertex_normals=geometry.vertex_normals,
+        )
+    return loaded
 
 
 @pytest.mark.parametrize(
