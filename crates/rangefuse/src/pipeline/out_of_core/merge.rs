@@ -1,10 +1,12 @@
 //! The merge step: once every tile of a plan is done, their meshes are welded into the
-//! output mesh. Checks first that no tile is missing, so that an unfinished work folder
-//! gives one error naming the tile to run rather than a mesh with holes.
+//! output mesh. Checks first that no tile is missing and that every tile file verifies
+//! (its size, the plan's fingerprint, its checksum), so that an unfinished or damaged
+//! work folder gives one error naming the tile to run rather than a mesh with holes.
 
 use std::path::Path;
 
 use super::streamed_merge::merge_streamed;
+use super::tile_file::verify_tile;
 use super::{OutOfCoreError, StoredPlan, WorkDir};
 use crate::io::ply::{read_ply, Positions};
 use crate::io::{save_mesh, MeshFormat, MeshOutput};
@@ -74,6 +76,7 @@ fn merge_ply(
         if !path.is_file() {
             return Err(OutOfCoreError::TileMissing { index: i, path });
         }
+        verify_tile(&path, stored.fingerprint)?;
         paths.push(path);
     }
     merge_streamed(
