@@ -28,13 +28,28 @@ fn an_unknown_extension_or_a_misplaced_ascii_is_refused_before_any_work() {
     // The inputs do not exist: the output is judged before any of them is read.
     let (vrml, upper, stl, none) = (p("m.vrml"), p("m.GLTF"), p("m.stl"), p("mesh"));
     let cases: Vec<(Vec<&str>, &str, String)> = vec![
-        (vec!["reconstruct", "missing.conf", "-o", &vrml], "m.vrml", EXPECTED.into()),
         (
-            vec!["reconstruct", "missing.conf", "-o", &upper, "--memory-limit", "1GB"],
+            vec!["reconstruct", "missing.conf", "-o", &vrml],
+            "m.vrml",
+            EXPECTED.into(),
+        ),
+        (
+            vec![
+                "reconstruct",
+                "missing.conf",
+                "-o",
+                &upper,
+                "--memory-limit",
+                "1GB",
+            ],
             "m.GLTF",
             EXPECTED.into(),
         ),
-        (vec!["merge", "no-plan", "-o", &none], "mesh", EXPECTED.into()),
+        (
+            vec!["merge", "no-plan", "-o", &none],
+            "mesh",
+            EXPECTED.into(),
+        ),
         (
             vec!["compare", "a.ply", "b.ply", "--distances", &vrml],
             "m.vrml",
@@ -57,7 +72,10 @@ fn an_unknown_extension_or_a_misplaced_ascii_is_refused_before_any_work() {
         assert_eq!(code, 1, "{args:?}: {err}");
         assert!(out.is_empty(), "{out}");
         assert_eq!(err.lines().count(), 1, "{err}");
-        assert!(err.starts_with("error: ") && err.contains(name) && err.contains(&why), "{err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(name) && err.contains(&why),
+            "{err}"
+        );
         assert!(t.elapsed().as_secs_f64() < 5.0);
     }
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);

@@ -140,7 +140,9 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
         assert_eq!(code, 0, "{err}");
         assert_eq!(mesh_of(Path::new(&out)), reference, "{name}");
     }
-    assert!(std::fs::read(path("ascii.ply")).unwrap().starts_with(b"ply\nformat ascii 1.0\n"));
+    assert!(std::fs::read(path("ascii.ply"))
+        .unwrap()
+        .starts_with(b"ply\nformat ascii 1.0\n"));
     assert!(!Path::new(&work).join("merged.ply").exists());
     let obj = path("incore.obj");
     let mut b = base.clone();

@@ -88,7 +88,8 @@ impl PyMesh {
     /// writing anything; `OSError` when the file cannot be written.
     #[pyo3(signature = (path, *, ascii = false))]
     fn save(&self, py: Python<'_>, path: PathBuf, ascii: bool) -> PyResult<()> {
-        let format = MeshFormat::from_path(&path, ascii).map_err(|e| errors::write_error(py, &e))?;
+        let format =
+            MeshFormat::from_path(&path, ascii).map_err(|e| errors::write_error(py, &e))?;
         let m = Arc::clone(&self.mesh);
         let origin = self.origin;
         py.detach(move || {

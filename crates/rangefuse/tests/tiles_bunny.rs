@@ -118,7 +118,8 @@ fn tiled_bunny_is_the_in_core_bunny() {
         ..Default::default()
     };
     let inputs = [common::demo_conf()];
-    let rc = reconstruct_out_of_core(&inputs, &ooc, &work, &out, Default::default(), &NoProgress).unwrap();
+    let rc = reconstruct_out_of_core(&inputs, &ooc, &work, &out, Default::default(), &NoProgress)
+        .unwrap();
     println!(
         "out of core: {} tiles, {} run, largest {} samples, {} vertices, {} faces",
         rc.plan.stored.plan.tiles.len(),
@@ -171,7 +172,8 @@ fn tiled_bunny_is_the_in_core_bunny() {
     for &i in &with_faces {
         std::fs::remove_file(work.mesh(i)).unwrap();
     }
-    let rd = reconstruct_out_of_core(&inputs, &ooc, &work, &out, Default::default(), &NoProgress).unwrap();
+    let rd = reconstruct_out_of_core(&inputs, &ooc, &work, &out, Default::default(), &NoProgress)
+        .unwrap();
     assert!(rd.plan.reused);
     assert_eq!(rd.tiles_run, 3);
     assert_eq!(rd.tiles_reused, rc.plan.stored.plan.tiles.len() - 3);
@@ -245,8 +247,15 @@ fn tiled_bunny_at_a_coarse_resolution_is_the_in_core_bunny() {
         },
         ..Default::default()
     };
-    let rc =
-        reconstruct_out_of_core(&[common::demo_conf()], &ooc, &work, &out, Default::default(), &NoProgress).unwrap();
+    let rc = reconstruct_out_of_core(
+        &[common::demo_conf()],
+        &ooc,
+        &work,
+        &out,
+        Default::default(),
+        &NoProgress,
+    )
+    .unwrap();
     assert_eq!(rc.plan.stored.h, ra.h);
     assert_eq!(rc.plan.stored.plan.tiles.len(), rb.tiles);
     assert_eq!(rc.merge.mismatched, 0);

@@ -287,14 +287,19 @@ mod tests {
     /// The JSON and binary chunks of a .glb, checking the container's layout.
     fn chunks(bytes: &[u8]) -> (json::Root, Vec<u8>) {
         let word = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
-        assert_eq!((word(0), word(4), word(8) as usize), (MAGIC, 2, bytes.len()));
+        assert_eq!(
+            (word(0), word(4), word(8) as usize),
+            (MAGIC, 2, bytes.len())
+        );
         let n = word(12) as usize;
         assert_eq!((n % 4, word(16)), (0, CHUNK_JSON));
         let root = json::Root::from_slice(&bytes[20..20 + n]).unwrap();
         let mut errors = Vec::new();
-        root.validate(&root, json::Path::new, &mut |p: &dyn Fn() -> json::Path, e| {
-            errors.push(format!("{}: {e}", p()))
-        });
+        root.validate(
+            &root,
+            json::Path::new,
+            &mut |p: &dyn Fn() -> json::Path, e| errors.push(format!("{}: {e}", p())),
+        );
         assert!(errors.is_empty(), "{errors:?}");
         let rest = &bytes[20 + n..];
         if rest.is_empty() {
@@ -315,7 +320,9 @@ mod tests {
     }
 
     fn f32s(b: &[u8]) -> Vec<f32> {
-        b.chunks(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect()
+        b.chunks(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect()
     }
 
     #[test]
@@ -333,14 +340,23 @@ mod tests {
         let (root, bin) = chunks(&std::fs::read(&path).unwrap());
         let prim = &root.meshes[0].primitives[0];
         let pos = prim.attributes[&Valid(json::mesh::Semantic::Positions)].value();
-        assert_eq!(root.accessors[pos].min, Some(json::Value::from(vec![0.0f32, 0.0, -2.0])));
-        assert_eq!(root.accessors[pos].max, Some(json::Value::from(vec![1.0f32, 1.0, 0.0])));
+        assert_eq!(
+            root.accessors[pos].min,
+            Some(json::Value::from(vec![0.0f32, 0.0, -2.0]))
+        );
+        assert_eq!(
+            root.accessors[pos].max,
+            Some(json::Value::from(vec![1.0f32, 1.0, 0.0]))
+        );
         assert_eq!(f32s(&accessor(&root, &bin, pos)), p.concat());
         let nor = prim.attributes[&Valid(json::mesh::Semantic::Normals)].value();
         assert_eq!(f32s(&accessor(&root, &bin, nor)), normals.concat());
         let col = prim.attributes[&Valid(json::mesh::Semantic::Colors(0))].value();
         assert!(root.accessors[col].normalized);
-        assert_eq!(accessor(&root, &bin, col), [255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255]);
+        assert_eq!(
+            accessor(&root, &bin, col),
+            [255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255]
+        );
         let idx = accessor(&root, &bin, prim.indices.unwrap().value());
         assert_eq!(idx, [0u32, 1, 2].map(u32::to_le_bytes).concat());
         assert_eq!(root.nodes[0].translation, None);
@@ -350,7 +366,11 @@ mod tests {
     fn georeferenced_positions_are_stored_relative_to_a_translation() {
         let d = tempfile::tempdir().unwrap();
         let path = d.path().join("geo.glb");
-        let w = [[6.0e5 + 0.125, 5.1e6, 300.0], [6.0e5 + 1.0, 5.1e6 + 2.0, 301.0], [6.0e5, 5.1e6 + 1.0, 302.5]];
+        let w = [
+            [6.0e5 + 0.125, 5.1e6, 300.0],
+            [6.0e5 + 1.0, 5.1e6 + 2.0, 301.0],
+            [6.0e5, 5.1e6 + 1.0, 302.5],
+        ];
         write_glb(&path, &MeshOutput::new(Positions::F64(&w), &[[0, 1, 2]])).unwrap();
         let (root, bin) = chunks(&std::fs::read(&path).unwrap());
         let t = root.nodes[0].translation.unwrap();
@@ -372,7 +392,11 @@ mod tests {
         write_glb(&path, &MeshOutput::new(Positions::F32(&[]), &[])).unwrap();
         let (root, bin) = chunks(&std::fs::read(&path).unwrap());
         assert!(root.meshes.is_empty() && root.scenes.is_empty() && bin.is_empty());
-        write_glb(&path, &MeshOutput::new(Positions::F32(&[[1.0, 2.0, 3.0]]), &[])).unwrap();
+        write_glb(
+            &path,
+            &MeshOutput::new(Positions::F32(&[[1.0, 2.0, 3.0]]), &[]),
+        )
+        .unwrap();
         let (root, _) = chunks(&std::fs::read(&path).unwrap());
         let prim = &root.meshes[0].primitives[0];
         assert!(prim.indices.is_none() && prim.mode == Valid(json::mesh::Mode::Points));

@@ -110,7 +110,12 @@ mod tests {
     fn save_by_format_reads_back() {
         use super::super::ply::Positions;
         let d = tempfile::tempdir().unwrap();
-        let p = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.5], [1.0, 1.0, 0.25]];
+        let p = [
+            [0.0f32, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.5],
+            [1.0, 1.0, 0.25],
+        ];
         let faces = [[0, 1, 2], [2, 1, 3]];
         let q = [1.0f32, 2.0, 3.0, 4.0];
         let mut m = MeshOutput::new(Positions::F32(&p), &faces);
@@ -121,7 +126,10 @@ mod tests {
             let format = MeshFormat::from_path(&path, name == "b.PLY").unwrap();
             save_mesh(&path, &m, format).unwrap();
             let back = read_mesh(&path).unwrap();
-            assert_eq!((back.vertices.as_slice(), back.faces.as_slice()), (&want[..], &faces[..]));
+            assert_eq!(
+                (back.vertices.as_slice(), back.faces.as_slice()),
+                (&want[..], &faces[..])
+            );
         }
         let ascii = std::fs::read(d.path().join("b.PLY")).unwrap();
         assert!(ascii.starts_with(b"ply\nformat ascii 1.0\n"));

@@ -103,7 +103,10 @@ mod tests {
     #[test]
     fn by_extension_any_case() {
         let f = |p: &str, ascii| MeshFormat::from_path(Path::new(p), ascii);
-        assert_eq!(f("a/m.ply", false).unwrap(), MeshFormat::Ply { ascii: false });
+        assert_eq!(
+            f("a/m.ply", false).unwrap(),
+            MeshFormat::Ply { ascii: false }
+        );
         assert_eq!(f("m.PLY", true).unwrap(), MeshFormat::Ply { ascii: true });
         assert_eq!(f("m.Obj", false).unwrap(), MeshFormat::Obj);
         assert_eq!(f("m.stl", false).unwrap(), MeshFormat::Stl);
@@ -125,6 +128,9 @@ mod tests {
         let e = MeshFormat::from_path(Path::new("m.stl"), true)
             .unwrap_err()
             .to_string();
-        assert_eq!(e, "m.stl: ascii applies to .ply outputs only (this one is STL)");
+        assert_eq!(
+            e,
+            "m.stl: ascii applies to .ply outputs only (this one is STL)"
+        );
     }
 }

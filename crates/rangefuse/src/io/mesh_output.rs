@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use super::error::WriteError;
 use super::atomic::AtomicFile;
+use super::error::WriteError;
 use super::ply::Positions;
 
 /// A mesh to write. Optional parts are `None` / empty.

@@ -63,7 +63,12 @@ mod tests {
     fn round_trip_through_the_reader() {
         let d = tempfile::tempdir().unwrap();
         let path = d.path().join("m.obj");
-        let p = [[0.1f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 1e-7], [1.0, 1.0, 3.25]];
+        let p = [
+            [0.1f32, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 1e-7],
+            [1.0, 1.0, 3.25],
+        ];
         let faces = [[0, 1, 2], [2, 1, 3]];
         let normals = [[0.0f32, 0.0, 1.0]; 4];
         let colors = [[255u8, 0, 0], [0, 255, 0], [0, 0, 255], [10, 20, 30]];
@@ -80,12 +85,19 @@ mod tests {
         assert!(text.contains("\nv 0.1 0 0 1 0 0\n"), "{text}");
         assert!(text.contains("\nvn 0 0 1\n") && text.contains("\nf 3//3 2//2 4//4\n"));
         // Without normals or colours, f64 positions at full precision.
-        let w = [[6.0e5 + 0.123456789, 5.1e6, -1.0], [1.0, 2.0, 3.0], [0.0; 3]];
+        let w = [
+            [6.0e5 + 0.123456789, 5.1e6, -1.0],
+            [1.0, 2.0, 3.0],
+            [0.0; 3],
+        ];
         write_obj(&path, &MeshOutput::new(Positions::F64(&w), &[[0, 1, 2]])).unwrap();
         let back = read_obj(&path).unwrap();
         assert_eq!(back.vertices, w);
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.ends_with("\nf 1 2 3\n") && !text.contains("vn"), "{text}");
+        assert!(
+            text.ends_with("\nf 1 2 3\n") && !text.contains("vn"),
+            "{text}"
+        );
     }
 
     #[test]
@@ -96,7 +108,10 @@ mod tests {
         let e = write_obj(&path, &MeshOutput::new(Positions::F32(&p), &[[0, 1, 3]]))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("m.obj") && e.contains("face index 3 out of range"), "{e}");
+        assert!(
+            e.contains("m.obj") && e.contains("face index 3 out of range"),
+            "{e}"
+        );
         let mut m = MeshOutput::new(Positions::F32(&p), &[]);
         let n = [[0.0f32; 3]; 2];
         m.normals = Some(&n);

@@ -52,7 +52,12 @@ mod tests {
     fn round_trip_through_the_reader() {
         let d = tempfile::tempdir().unwrap();
         let path = d.path().join("m.off");
-        let p = [[0.1f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 1e-7], [1.0, 1.0, 3.25]];
+        let p = [
+            [0.1f32, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 1e-7],
+            [1.0, 1.0, 3.25],
+        ];
         let faces = [[0, 1, 2], [2, 1, 3]];
         write_off(&path, &MeshOutput::new(Positions::F32(&p), &faces)).unwrap();
         let back = read_off(&path).unwrap();
@@ -64,7 +69,11 @@ mod tests {
             .unwrap()
             .starts_with("OFF\n# written by rangefuse\n4 2 0\n0.1 0 0\n"));
         // Colours make it COFF; f64 positions keep their precision.
-        let w = [[6.0e5 + 0.123456789, 5.1e6, -1.0], [1.0, 2.0, 3.0], [0.0; 3]];
+        let w = [
+            [6.0e5 + 0.123456789, 5.1e6, -1.0],
+            [1.0, 2.0, 3.0],
+            [0.0; 3],
+        ];
         let colors = [[1u8, 2, 3], [4, 5, 6], [7, 8, 9]];
         let mut m = MeshOutput::new(Positions::F64(&w), &[[0, 1, 2]]);
         m.colors = Some(&colors);
@@ -73,7 +82,10 @@ mod tests {
         assert_eq!(back.vertices, w);
         assert_eq!(back.faces, [[0, 1, 2]]);
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.starts_with("COFF\n") && text.contains(" 4 5 6 255\n"), "{text}");
+        assert!(
+            text.starts_with("COFF\n") && text.contains(" 4 5 6 255\n"),
+            "{text}"
+        );
     }
 
     #[test]

@@ -26,7 +26,10 @@ pub fn write_stl(path: &Path, mesh: &MeshOutput<'_>) -> Result<(), WriteError> {
     mesh.validate(path)?;
     let count = u32::try_from(mesh.faces.len()).map_err(|_| WriteError::Invalid {
         path: path.to_path_buf(),
-        message: format!("{} triangles: binary STL holds at most 2^32 - 1", mesh.faces.len()),
+        message: format!(
+            "{} triangles: binary STL holds at most 2^32 - 1",
+            mesh.faces.len()
+        ),
     })?;
     let mut f = AtomicFile::create(path)?;
     let mut header = [0u8; 80];
@@ -95,7 +98,12 @@ mod tests {
     fn facets_with_their_normals() {
         let d = tempfile::tempdir().unwrap();
         let path = d.path().join("m.STL");
-        let p = [[0.0f32, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]];
+        let p = [
+            [0.0f32, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [0.0, 2.0, 0.0],
+            [0.0, 0.0, 2.0],
+        ];
         // Two faces of a tetrahedron, counter-clockwise from outside, and a degenerate one.
         let faces = [[0, 2, 1], [0, 1, 3], [0, 0, 1]];
         write_stl(&path, &MeshOutput::new(Positions::F32(&p), &faces)).unwrap();
