@@ -135,3 +135,24 @@ def test_distributed_refuses_an_unknown_output_before_any_task(tmp_path: Path) -
     with pytest.raises(rangefuse.UnsupportedOutputError, match="m.vrml"):
         rangefuse.distributed.reconstruct(["missing.conf"], tmp_path / "m.vrml", client=None)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_georeferenced_meshes_keep_their_precision_where_the_format_can(tmp_path: Path, ply) -> None:
+    # One bunny scan moved 10^6 m away: stored relative to a scan-set origin, written in
+    # world coordinates (f64 in PLY and OBJ; GLB relative to a node translation).
+    offset = np.array([1.0e6, 2.0e6, 5.0e5])
+    world = rangefuse.load(REPO / "data" / "bunny" / "bun000.ply")[0].world_points()[::2] + offset
+    scans = rangefuse.load(ply(tmp_path / "far.ply", world.tolist(), double=True))
+    assert scans.origin != (0.0, 0.0, 0.0)
+    mesh = rangefuse.reconstruct(scans, voxel=0.002)
+    v = mesh.vertices
+    assert np.abs(v - offset).max() < 1.0
+    for name, tol in (("g.ply", 1e-9), ("g.obj", 1e-9), ("g.glb", 1e-6)):
+        mesh.save(tmp_path / name)
+        back = _load(tmp_path / name)
+        np.testing.assert_array_equal(back.faces, mesh.faces)
+        assert np.abs(back.vertices - v).max() < tol, name
+    # STL stores f32 only: within f32 rounding at 2 * 10^6 (0.125 m).
+    mesh.save(tmp_path / "g.stl")
+    back = _load(tmp_path / "g.stl")
+    assert np.abs(back.vertices[back.faces] - v[mesh.faces]).max() <= 0.125

@@ -170,7 +170,7 @@ pub fn write_glb(path: &Path, mesh: &MeshOutput<'_>) -> Result<(), WriteError> {
 fn relative_positions(p: &Positions<'_>) -> (Option<[f32; 3]>, Vec<[f32; 3]>) {
     match p {
         Positions::F32(v) => (None, v.to_vec()),
-        Positions::F64(v) if v.is_empty() => (None, Vec::new()),
+        Positions::F64([]) => (None, Vec::new()),
         Positions::F64(v) => {
             let mut lo = [f64::INFINITY; 3];
             let mut hi = [f64::NEG_INFINITY; 3];
@@ -274,7 +274,7 @@ fn bytes_of<const N: usize>(records: impl Iterator<Item = [u8; N]>) -> Vec<u8> {
 
 /// Pads `v` with `byte` to a multiple of 4 bytes.
 fn pad(v: &mut Vec<u8>, byte: u8) {
-    while v.len() % 4 != 0 {
+    while !v.len().is_multiple_of(4) {
         v.push(byte);
     }
 }
