@@ -11,7 +11,8 @@
 //! one after the other, each a multiple of 4 bytes long, so every accessor is aligned.
 //!
 //! glTF stores f32 positions only. For f64 positions (georeferenced data) the node is
-//! translated by the f32-rounded centre of their bounds and the positions are stored
+//! translated by the centre of their bounds rounded to whole units (exact in f32 and in
+//! its JSON text up to 2^24 units; beyond, no translation) and the positions are stored
 //! relative to it, so that a reader applying the node's translation in f64 (trimesh
 //! does) gets them back to about 1e-7 of the mesh's size rather than of its distance
 //! from the origin. No axis is changed: coordinates stay in the input's frame and
@@ -180,8 +181,12 @@ fn relative_positions(p: &Positions<'_>) -> (Option<[f32; 3]>, Vec<[f32; 3]>) {
                     hi[a] = hi[a].max(q[a]);
                 }
             }
-            let c = [0, 1, 2].map(|a| (0.5 * (lo[a] + hi[a])) as f32);
-            if c == [0.0; 3] {
+            // The centre rounded to whole units, an f32 whose JSON text (the shortest
+            // that reads back to the same f32) is its exact value, so that a reader
+            // parsing the translation in f64 adds back exactly what was subtracted.
+            let c = [0, 1, 2].map(|a| (0.5 * (lo[a] + hi[a])).round() as f32);
+            let exact = |x: f32| format!("{x}").parse::<f64>().ok() == Some(f64::from(x));
+            if c == [0.0; 3] || !c.iter().all(|&x| exact(x)) {
                 return (None, v.iter().map(|q| q.map(|x| x as f32)).collect());
             }
             let rel = v
@@ -374,6 +379,13 @@ mod tests {
         write_glb(&path, &MeshOutput::new(Positions::F64(&w), &[[0, 1, 2]])).unwrap();
         let (root, bin) = chunks(&std::fs::read(&path).unwrap());
         let t = root.nodes[0].translation.unwrap();
+        assert_eq!(t, [600_001.0, 5_100_001.0, 301.0]);
+        // Its JSON text is exact, for readers that parse it in f64.
+        let text = String::from_utf8_lossy(&std::fs::read(&path).unwrap()).into_owned();
+        assert!(
+            text.contains(r#""translation":[600001.0,5100001.0,301.0]"#),
+            "{text}"
+        );
         let stored = f32s(&accessor(&root, &bin, 0));
         for (k, q) in w.iter().enumerate() {
             for a in 0..3 {
