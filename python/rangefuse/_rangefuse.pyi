@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``rangefuse._rangefuse`` (re-exported by ``rangefuse``)."""
 
 import os
-from typing import Any, Callable, Iterator, Literal, NotRequired, Sequence, TypedDict, Union, final, overload
+from typing import Any, Callable, Iterator, Literal, Sequence, TypedDict, Union, final, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -69,7 +69,13 @@ class _Timings(TypedDict):
     geodesic: float
     sampling: float
 
-class _RangeMapWeights(TypedDict):
+class _RangeMapWeightsOptional(TypedDict, total=False):
+    """The keys of ``_RangeMapWeights`` present only sometimes (``typing.NotRequired``
+    needs Python 3.11; ``total=False`` on a base class says the same on 3.9)."""
+
+    misalignment: NDArray[np.float32]
+
+class _RangeMapWeights(_RangeMapWeightsOptional):
     """Weights of one range map, as returned by ``compute_weights``."""
 
     border_probability: NDArray[np.float32]
@@ -79,7 +85,6 @@ class _RangeMapWeights(TypedDict):
     sampling_quality: NDArray[np.float32]
     density_weight: NDArray[np.float32]
     weight: NDArray[np.float32]
-    misalignment: NotRequired[NDArray[np.float32]]
     spacing: float
     blend: float
     topological_border: bool
@@ -107,6 +112,8 @@ def compute_weights(
     misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
     progress: _Progress = None,
+    output: Union[_StrPath, None] = None,
+    color: Literal["weight", "geodesic", "sampling", "border", "misalignment"] = "weight",
 ) -> list[_RangeMapWeights]:
     """Per-sample weights of every range map (border, geodesic distance, sampling quality).
 
@@ -382,6 +389,20 @@ class ScanSet:
     def __getitem__(self, index: int, /) -> RangeMap:
         """The range map at ``index`` (negative counts from the end)."""
     def __iter__(self) -> Iterator[RangeMap]: ...
+    @staticmethod
+    def from_arrays(
+        scans: Sequence[dict[str, Any]],
+        *,
+        origin: Union[tuple[float, float, float], Sequence[float], None] = None,
+        normals: bool = True,
+    ) -> ScanSet:
+        """A scan set of range maps given as numpy arrays, one dict per range map:
+        ``points`` (``(n, 3)`` or ``(rows, columns, 3)``), and optionally ``normals``,
+        ``confidence``, ``pose`` (4 x 4), ``viewpoint`` (3,) and ``name``."""
+    def save_alignment(self, path: _StrPath) -> None:
+        """Writes the range maps' poses to ``path`` (``.aln`` or ``.conf``), complete or
+        not at all, with the entry that reloads each where it is (``file#k`` for scan
+        ``k`` of a file of several)."""
 
 @final
 class RangeMap:
@@ -476,3 +497,12 @@ class SimulationError(RangefuseError, ValueError):
 
 class RangefuseWarning(UserWarning):
     """A problem found while loading that did not stop it (one line, naming the file)."""
+
+def info(scanset: ScanSet, *, spacing: bool = True) -> dict[str, Any]:
+    """What ``scanset`` holds, as ``rangefuse info`` prints it: ``"range_maps"`` (one dict
+    each: name, path, samples, grid, normals, confidence, bounds, spacing, transform,
+    ...) and the union's ``samples``, ``bounds``, ``diagonal``, ``spacing``, ``origin``."""
+
+def _run_cli(argv: Sequence[str]) -> int:
+    """Runs the command line with ``argv`` (program name first): the ``rangefuse``
+    console script's entry point."""

@@ -22,13 +22,16 @@ use pyo3::prelude::*;
 
 pub mod align;
 pub mod arrays;
+pub mod cli;
 pub mod compare;
 pub mod errors;
+pub mod info;
 pub mod load;
 pub mod mesh_input;
 pub mod progress;
 pub mod range_map;
 pub mod reconstruct;
+pub mod scan_input;
 pub mod scan_set;
 pub mod simulate;
 pub mod weights;
@@ -45,6 +48,8 @@ fn _rangefuse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(align::align, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(cli::_run_cli, m)?)?;
+    m.add_function(wrap_pyfunction!(info::info, m)?)?;
     m.add_class::<reconstruct::PyMesh>()?;
     m.add_class::<scan_set::PyScanSet>()?;
     m.add_class::<range_map::PyRangeMap>()?;

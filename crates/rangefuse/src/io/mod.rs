@@ -26,6 +26,7 @@ pub mod obj_write;
 pub mod off;
 pub mod off_write;
 pub mod ply;
+pub mod pose_file;
 pub mod ptx;
 pub mod raw_scan;
 pub mod stl;
@@ -40,7 +41,7 @@ pub use align::{
 pub use atomic::AtomicFile;
 pub use error::{LoadError, WriteError};
 pub use kind::{detect, InputKind};
-pub use load::{load, origin_for, scan_list, LoadOptions, ScanList};
+pub use load::{from_raw, load, origin_for, scan_list, LoadOptions, ScanList};
 pub use mesh::{read_mesh, save_mesh};
 pub use mesh_data::MeshData;
 pub use mesh_format::{MeshFormat, MESH_OUTPUT_EXTENSIONS};
