@@ -135,7 +135,11 @@ impl PyScanSet {
         let set = Arc::clone(&self.set);
         py.detach(move || rangefuse::io::pose_file::write_poses(&set, &path))
             .map_err(|e| match e {
-                rangefuse::io::WriteError::Invalid { .. } => PyValueError::new_err(e.to_string()),
+                rangefuse::io::WriteError::Invalid { .. }
+                | rangefuse::io::WriteError::UnsupportedMesh { .. }
+                | rangefuse::io::WriteError::AsciiNotPly { .. } => {
+                    PyValueError::new_err(e.to_string())
+                }
                 rangefuse::io::WriteError::Io { .. } => {
                     pyo3::exceptions::PyOSError::new_err(e.to_string())
                 }
