@@ -68,6 +68,13 @@ where
     let mut ebuf: Vec<u8> = Vec::new();
     let result =
         rangefuse::parallel::with_threads(threads, || dispatch(&cli, &mut obuf, &mut ebuf));
+    if signals::interrupted() {
+        // The handler is removing the temporaries and exits with its own line; what the
+        // command says now (a failure the removal caused) would be a second one.
+        loop {
+            std::thread::park();
+        }
+    }
     let _ = out.write_all(&obuf);
     let _ = err.write_all(&ebuf);
     match result {

@@ -10,6 +10,16 @@
 /// Exit code after a signal (128 + SIGINT, the shell convention).
 pub const INTERRUPTED: i32 = 130;
 
+/// Set by the handler before it removes anything: the command's own failure that the
+/// removal may cause (a tile written into a folder that is gone) is then not printed,
+/// so that the handler's line is the only one.
+static SEEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// True once a signal's handler has started (it is about to exit the process).
+pub fn interrupted() -> bool {
+    SEEN.load(std::sync::atomic::Ordering::SeqCst)
+}
+
 /// Installs the handler for the process (once; later calls do nothing).
 pub fn install() {
     #[cfg(unix)]
@@ -19,6 +29,7 @@ pub fn install() {
         let _ = signal_hook::flag::register(signal_hook::consts::SIGXFSZ, seen);
     }
     let _ = ctrlc::set_handler(|| {
+        SEEN.store(true, std::sync::atomic::Ordering::SeqCst);
         let n = rangefuse::io::atomic::remove_unfinished();
         eprintln!(
             "\nerror: interrupted; {n} unfinished output{} removed",
