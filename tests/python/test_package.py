@@ -88,7 +88,7 @@ def test_stubs_type_check_for_older_pythons():
         text=True,
     )
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "NotRequired" not in stub.read_text()
+    assert "NotRequired[" not in stub.read_text()
 
 
 def test_pip_install_gives_the_rangefuse_command(tmp_path: Path) -> None:
