@@ -311,6 +311,24 @@ fn cut_damaged_or_foreign_tiles_are_found_reported_and_recomputed() {
         std::fs::read(&merged).unwrap(),
         std::fs::read(&first).unwrap()
     );
+
+    // A damaged sample file (the plan's) is found when its tile is run again: one line
+    // naming it, saying to make the plan again; no tile mesh from it.
+    let samples = Path::new(&work).join("samples").join("000001.bin");
+    let mut b = std::fs::read(&samples).unwrap();
+    let mid = b.len() / 2;
+    b[mid] ^= 0x01;
+    std::fs::write(&samples, &b).unwrap();
+    let mesh = Path::new(&work).join("meshes").join("000001.mesh");
+    std::fs::remove_file(&mesh).unwrap();
+    let (code, _, err) = run(&["tile", &plan, "1", "-q"]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("000001.bin: checksum mismatch (the file is damaged); make the plan again"),
+        "{err}"
+    );
+    assert!(!mesh.exists());
 }
 
 /// A tiled run without `--work-dir` makes its work folder in `$TMPDIR`: SIGINT,

@@ -65,6 +65,15 @@ pub enum OutOfCoreError {
         /// What is wrong.
         message: String,
     },
+    /// A tile's sample file (written by the plan) is cut short, damaged or another
+    /// plan's: the plan must be made again.
+    #[error("{}: {message}; make the plan again (delete plan.txt in the work folder and rerun)", path.display())]
+    BadSamples {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A tile index out of range.
     #[error("tile {index} does not exist: the plan has {count} tiles (0 to {})", count.saturating_sub(1))]
     NoTile {

@@ -106,7 +106,7 @@ pub fn plan(
     timed("plan", t);
 
     let t = Instant::now();
-    bin_samples(work, &weights.spooled, &tile_plan, progress)?;
+    bin_samples(work, &weights.spooled, &tile_plan, fp, progress)?;
     timed("binning", t);
 
     let stored = StoredPlan {
@@ -408,6 +408,7 @@ fn bin_samples(
     work: &WorkDir,
     spooled: &[usize],
     tile_plan: &TilePlan,
+    fingerprint: u64,
     progress: &dyn Progress,
 ) -> Result<(), OutOfCoreError> {
     let index: HashMap<[i32; 3], usize, LatticeBuildHasher> = tile_plan
@@ -420,6 +421,7 @@ fn bin_samples(
         (0..tile_plan.tiles.len())
             .map(|i| work.samples(i))
             .collect(),
+        fingerprint,
     );
     progress.start("binning", spooled.len() as u64);
     for &m in spooled {

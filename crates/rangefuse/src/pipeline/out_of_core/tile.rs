@@ -4,7 +4,7 @@
 //! mesh file that does not verify (cut short, damaged, or made by another plan) is
 //! reported in the outcome and reconstructed anew.
 
-use super::tile_file::{encode_tile, read_samples, verify_tile};
+use super::tile_file::{encode_tile, read_tile_samples, verify_tile};
 use super::{OutOfCoreError, StoredPlan, WorkDir};
 use crate::io::AtomicFile;
 use crate::mls::MlsSamples;
@@ -54,7 +54,7 @@ pub fn run_tile(
             Err(e) => return Err(e),
         }
     }
-    let (p, n, w, r) = read_samples(&work.samples(index))?;
+    let (p, n, w, r) = read_tile_samples(&work.samples(index), stored.fingerprint)?;
     let samples =
         MlsSamples::from_normalized(p, n, w, r).with_radius_range(stored.h_min, stored.h_max);
     let key = stored.plan.tiles[index].key;

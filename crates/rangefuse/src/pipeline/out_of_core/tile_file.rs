@@ -5,7 +5,10 @@
 //!
 //! - Sample file `samples/NNNNNN.bin` (also the plan's `maps/NNNNNN.kept` spool): one
 //!   record per sample, position, normal, weight, radius as 8 little-endian f32, in
-//!   global sample order.
+//!   global sample order. A tile's sample file ends with the plan's fingerprint (u64)
+//!   and the CRC-32C of every byte before it (u32), checked when the tile reads it
+//!   ([`read_tile_samples`]); the spool, which the plan writes and reads itself, has
+//!   no trailer.
 //! - Tile mesh file `meshes/NNNNNN.mesh`: magic, counts (vertices, faces, corners,
 //!   undefined corners, cells; u64), the fingerprint of the plan that made it (u64),
 //!   vertex ids (u128, sorted), positions, normals (3 f32), quality (f32), faces
@@ -69,6 +72,36 @@ pub(super) fn sample_point(record: &[u8]) -> [f32; 3] {
     f32s(record)
 }
 
+/// Bytes after a tile's sample records: the plan's fingerprint and the checksum.
+const SAMPLE_TRAILER: usize = 12;
+
+/// The samples of the tile sample file `path`, written by the plan of fingerprint
+/// `fingerprint`: its size, fingerprint and checksum checked.
+///
+/// # Errors
+/// [`OutOfCoreError::BadSamples`] saying which check failed.
+pub(super) fn read_tile_samples(
+    path: &Path,
+    fingerprint: u64,
+) -> Result<SampleArrays, OutOfCoreError> {
+    let b = read_all(path)?;
+    let bad = |message: &str| OutOfCoreError::BadSamples {
+        path: path.to_path_buf(),
+        message: message.to_string(),
+    };
+    if b.len() < SAMPLE_TRAILER || (b.len() - SAMPLE_TRAILER) % SAMPLE_RECORD != 0 {
+        return Err(bad("truncated"));
+    }
+    let end = b.len() - SAMPLE_TRAILER;
+    if u64_at(&b[end..], 0) != fingerprint {
+        return Err(bad("made by another plan"));
+    }
+    if crc32c(&b[..end + 8]) != u32_at(&b[end + 8..], 0) {
+        return Err(bad("checksum mismatch (the file is damaged)"));
+    }
+    Ok(sample_arrays(&b[..end]))
+}
+
 /// Samples as arrays: points, normals, weights, radii.
 pub(super) type SampleArrays = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>, Vec<f32>);
 
@@ -78,6 +111,11 @@ pub(super) fn read_samples(path: &Path) -> Result<SampleArrays, OutOfCoreError> 
     if b.len() % SAMPLE_RECORD != 0 {
         return Err(bad_tile(path, "truncated sample file"));
     }
+    Ok(sample_arrays(&b))
+}
+
+/// The sample records `b` as arrays.
+fn sample_arrays(b: &[u8]) -> SampleArrays {
     let n = b.len() / SAMPLE_RECORD;
     let (mut p, mut nn, mut w, mut r) = (
         Vec::with_capacity(n),
@@ -91,7 +129,7 @@ pub(super) fn read_samples(path: &Path) -> Result<SampleArrays, OutOfCoreError> 
         w.push(f32_at(rec, 6));
         r.push(f32_at(rec, 7));
     }
-    Ok((p, nn, w, r))
+    (p, nn, w, r)
 }
 
 /// The sample files of a plan being written, one per tile, each created at its first
@@ -100,13 +138,24 @@ pub(super) fn read_samples(path: &Path) -> Result<SampleArrays, OutOfCoreError> 
 pub(super) struct SampleWriters {
     paths: Vec<PathBuf>,
     writers: Vec<Option<(BufWriter<File>, Registered)>>,
+    /// The CRC-32C of each file's bytes so far.
+    crcs: Vec<u32>,
+    /// The plan's fingerprint, written in each file's trailer.
+    fingerprint: u64,
 }
 
 impl SampleWriters {
-    /// Writers for the sample files `paths`, none opened yet.
-    pub(super) fn new(paths: Vec<PathBuf>) -> Self {
+    /// Writers for the sample files `paths` of the plan of fingerprint `fingerprint`,
+    /// none opened yet.
+    pub(super) fn new(paths: Vec<PathBuf>, fingerprint: u64) -> Self {
         let writers = paths.iter().map(|_| None).collect();
-        SampleWriters { paths, writers }
+        let crcs = vec![0; paths.len()];
+        SampleWriters {
+            paths,
+            writers,
+            crcs,
+            fingerprint,
+        }
     }
 
     fn partial(&self, i: usize) -> PathBuf {
@@ -124,16 +173,22 @@ impl SampleWriters {
                 slot.insert((BufWriter::with_capacity(1 << 16, f), live))
             }
         };
+        self.crcs[i] = crc32c_append(self.crcs[i], record);
         w.write_all(record).map_err(io_err(&path))
     }
 
-    /// Flushes every file to disk and moves it into place (an empty file for a tile
-    /// without samples).
+    /// Ends every file with its trailer, flushes it to disk and moves it into place
+    /// (a file of the trailer alone for a tile without samples).
     pub(super) fn finish(self) -> Result<(), OutOfCoreError> {
+        let fp = self.fingerprint.to_le_bytes();
         for (i, w) in self.writers.into_iter().enumerate() {
             let path = self.paths[i].with_extension("bin.partial");
+            let crc = crc32c_append(self.crcs[i], &fp);
+            let mut trailer = fp.to_vec();
+            trailer.extend_from_slice(&crc.to_le_bytes());
             let live = match w {
-                Some((w, live)) => {
+                Some((mut w, live)) => {
+                    w.write_all(&trailer).map_err(io_err(&path))?;
                     w.into_inner()
                         .map_err(|e| e.into_error())
                         .and_then(|f| f.sync_all())
@@ -142,7 +197,7 @@ impl SampleWriters {
                 }
                 None => {
                     let live = Registered::new(&path);
-                    File::create(&path).map_err(io_err(&path))?;
+                    std::fs::write(&path, &trailer).map_err(io_err(&path))?;
                     live
                 }
             };
@@ -493,17 +548,33 @@ mod tests {
     fn sample_files_round_trip() {
         let dir = tempfile::tempdir().unwrap();
         let paths = vec![dir.path().join("0.bin"), dir.path().join("1.bin")];
-        let mut w = SampleWriters::new(paths.clone());
+        let mut w = SampleWriters::new(paths.clone(), 42);
         let mut rec = Vec::new();
         push_sample(&mut rec, &[1.0, -2.0, 3.5], &[0.0, 1.0, 0.0], 0.25, 0.125);
         assert_eq!(sample_point(&rec), [1.0, -2.0, 3.5]);
         w.write(0, &rec).unwrap();
         w.write(0, &rec).unwrap();
         w.finish().unwrap();
-        let (p, n, wt, r) = read_samples(&paths[0]).unwrap();
+        let (p, n, wt, r) = read_tile_samples(&paths[0], 42).unwrap();
         assert_eq!(p, vec![[1.0, -2.0, 3.5]; 2]);
         assert_eq!((n[1], wt[1], r[1]), ([0.0, 1.0, 0.0], 0.25, 0.125));
-        assert!(read_samples(&paths[1]).unwrap().0.is_empty());
+        assert!(read_tile_samples(&paths[1], 42).unwrap().0.is_empty());
+        // Another plan's, cut short, damaged.
+        let e = read_tile_samples(&paths[0], 43).unwrap_err().to_string();
+        assert!(
+            e.contains("made by another plan; make the plan again"),
+            "{e}"
+        );
+        let b = std::fs::read(&paths[0]).unwrap();
+        std::fs::write(&paths[1], &b[..b.len() - 1]).unwrap();
+        let e = read_tile_samples(&paths[1], 42).unwrap_err().to_string();
+        assert!(e.contains("truncated"), "{e}");
+        let mut d = b.clone();
+        d[5] ^= 2;
+        std::fs::write(&paths[1], &d).unwrap();
+        let e = read_tile_samples(&paths[1], 42).unwrap_err().to_string();
+        assert!(e.contains("checksum mismatch"), "{e}");
+        // The plan's spool has no trailer.
         std::fs::write(&paths[1], &rec[..31]).unwrap();
         let e = read_samples(&paths[1]).unwrap_err().to_string();
         assert!(e.contains("truncated sample file"), "{e}");
