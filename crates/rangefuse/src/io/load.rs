@@ -407,14 +407,32 @@ fn scans_of_group(
         return Ok(vec![scans_of(&specs[g[0]])?]);
     }
     let scans = read_scans(&specs[g[0]])?;
-    let many = scans.len() > 1;
+    let (count, many) = (scans.len(), scans.len() > 1);
+    // Each scan is handed on, not copied; copied only for a second entry naming it.
+    let mut last_use = vec![usize::MAX; count];
+    for (j, &i) in g.iter().enumerate() {
+        if let Some(k) = specs[i].only.filter(|&k| k < count) {
+            last_use[k] = j;
+        }
+    }
+    let mut scans: Vec<Option<RawScan>> = scans.into_iter().map(Some).collect();
     g.iter()
-        .map(|&i| {
+        .enumerate()
+        .map(|(j, &i)| {
             let k = specs[i].only.expect("grouped specs name one scan");
-            match scans.get(k) {
-                Some(s) => Ok(vec![(k, s.clone(), many)]),
-                None => Err(no_scan(&specs[i], k, scans.len())),
+            if k >= count {
+                return Err(no_scan(&specs[i], k, count));
             }
+            let s = if last_use[k] == j {
+                scans[k].take()
+            } else {
+                scans[k].clone()
+            };
+            Ok(vec![(
+                k,
+                s.expect("a scan is taken at its last entry only"),
+                many,
+            )])
         })
         .collect()
 }
