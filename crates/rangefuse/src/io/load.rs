@@ -397,12 +397,13 @@ fn by_file(specs: &[ScanSpec]) -> Vec<Vec<usize>> {
     groups
 }
 
+/// The scans a spec names: (index in the file, the scan, whether the file holds
+/// several).
+type NamedScans = Vec<(usize, RawScan, bool)>;
+
 /// [`scans_of`] for each spec of the group `g` (indices into `specs`), reading a file
 /// of several entries `file#k` once.
-fn scans_of_group(
-    specs: &[ScanSpec],
-    g: &[usize],
-) -> Result<Vec<Vec<(usize, RawScan, bool)>>, LoadError> {
+fn scans_of_group(specs: &[ScanSpec], g: &[usize]) -> Result<Vec<NamedScans>, LoadError> {
     if g.len() == 1 {
         return Ok(vec![scans_of(&specs[g[0]])?]);
     }

@@ -89,7 +89,7 @@ pub(super) fn read_tile_samples(
         path: path.to_path_buf(),
         message: message.to_string(),
     };
-    if b.len() < SAMPLE_TRAILER || (b.len() - SAMPLE_TRAILER) % SAMPLE_RECORD != 0 {
+    if b.len() < SAMPLE_TRAILER || !(b.len() - SAMPLE_TRAILER).is_multiple_of(SAMPLE_RECORD) {
         return Err(bad("truncated"));
     }
     let end = b.len() - SAMPLE_TRAILER;
