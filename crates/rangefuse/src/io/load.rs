@@ -530,6 +530,7 @@ fn from_ply(path: &Path, data: PlyData) -> RawScan {
         points: data.points,
         normals: data.normals,
         attributes: data.attributes,
+        colors: None,
         faces: data.faces,
         grid: data.grid,
         pose: Transform::identity(),
@@ -737,6 +738,16 @@ fn place(
             .into_iter()
             .map(|(k, v)| (k, select(v)))
             .collect(),
+        colors: match (data.colors.take(), &keep) {
+            (None, _) => Vec::new(),
+            (Some(c), None) => c,
+            (Some(c), Some(keep)) => c
+                .into_iter()
+                .zip(keep)
+                .filter(|(_, k)| **k)
+                .map(|(x, _)| x)
+                .collect(),
+        },
         transform: t,
         file_pose: data.pose,
         scan_in_file: many.then_some(index),

@@ -18,6 +18,9 @@ pub struct RawScan {
     pub normals: Option<Vec<[f32; 3]>>,
     /// Per-sample scalars (`confidence`, `quality`, `intensity`), each `#P` long.
     pub attributes: Vec<(String, Vec<f32>)>,
+    /// `#P` RGB colours, 8 bits a channel (a reader scales wider channels), when the
+    /// file has them.
+    pub colors: Option<Vec<[u8; 3]>>,
     /// `#F by 3` triangles.
     pub faces: Vec<[u32; 3]>,
     /// The raster, when the file has one (cells index `points`).
@@ -42,6 +45,7 @@ impl RawScan {
             points,
             normals: None,
             attributes: Vec::new(),
+            colors: None,
             faces: Vec::new(),
             grid: None,
             pose: Transform::identity(),

@@ -111,6 +111,8 @@ pub struct RangeMap {
     /// Per-sample scalars from the file (`confidence`, `quality`, `intensity`), each
     /// `#P` long.
     pub attributes: Vec<(String, Vec<f32>)>,
+    /// `#P` RGB colours from the file (8 bits a channel), or empty when it has none.
+    pub colors: Vec<[u8; 3]>,
     /// Scan-to-world transform that was applied.
     pub transform: Transform,
     /// The scan's own pose in its file (E57, PTX), which `transform` includes (it is
@@ -137,6 +139,7 @@ impl RangeMap {
             grid: None,
             faces: Vec::new(),
             attributes: Vec::new(),
+            colors: Vec::new(),
             transform: Transform::identity(),
             file_pose: Transform::identity(),
             scan_in_file: None,
@@ -158,6 +161,11 @@ impl RangeMap {
     /// True when every sample has a normal.
     pub fn has_normals(&self) -> bool {
         !self.normals.is_empty() && self.normals.len() == self.points.len()
+    }
+
+    /// True when every sample has a colour.
+    pub fn has_colors(&self) -> bool {
+        !self.colors.is_empty() && self.colors.len() == self.points.len()
     }
 
     /// A per-sample attribute by name.
