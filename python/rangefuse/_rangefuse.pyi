@@ -146,6 +146,9 @@ class Mesh:
     @property
     def quality(self) -> NDArray[np.float32]:
         """float32 ``(n,)`` sum of kernel weights at each vertex (a confidence)."""
+    @property
+    def colors(self) -> Union[NDArray[np.uint8], None]:
+        """uint8 ``(n, 3)`` RGB vertex colours blended from the samples, or None."""
     def save(self, path: _StrPath, *, ascii: bool = False) -> None:
         """Writes the mesh in the format of the extension (any case): ``.ply`` (binary
         with normals and quality; ``ascii=True`` for ASCII PLY), ``.obj`` (with
@@ -195,6 +198,7 @@ def reconstruct(
     trim: Union[float, None] = None,
     min_component: Union[float, None] = None,
     target_faces: Union[int, None] = None,
+    color: Literal["auto", "rgb", "intensity", "none"] = "auto",
     progress: _Progress = None,
     return_report: Literal[False] = False,
 ) -> Mesh:
@@ -262,6 +266,7 @@ def reconstruct(
     trim: Union[float, None] = None,
     min_component: Union[float, None] = None,
     target_faces: Union[int, None] = None,
+    color: Literal["auto", "rgb", "intensity", "none"] = "auto",
     progress: _Progress = None,
     return_report: Literal[True],
 ) -> tuple[Mesh, dict[str, Any]]: ...

@@ -632,6 +632,23 @@ pub struct ParamArgs {
     /// Clean-up of the mesh (in-core only).
     #[command(flatten)]
     pub cleanup: CleanupArgs,
+    /// Vertex colours, blended from the samples with the weights of the geometry:
+    /// auto is the scanner's RGB when some range map has it (in-core only).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub color: VertexColorArg,
+}
+
+/// Where the mesh's vertex colours come from.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum VertexColorArg {
+    /// The scanner's RGB when some range map has it, else none.
+    Auto,
+    /// The scanner's RGB (an error when no range map has colour).
+    Rgb,
+    /// The scanner's intensity as grey (an error when no range map has it).
+    Intensity,
+    /// No colour.
+    None,
 }
 
 /// The weights' parameters of `reconstruct` and `plan`: the flags of `rangefuse

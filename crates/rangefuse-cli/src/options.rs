@@ -54,7 +54,7 @@ pub fn options(
     ];
     let w = &a.weight_args;
     let c = &a.cleanup;
-    let more: [(&str, Option<String>); 15] = [
+    let more: [(&str, Option<String>); 16] = [
         ("border", w.border.as_ref().map(word)),
         ("k", w.k.map(|v| v.to_string())),
         ("epsilon", w.epsilon.map(|v| v.to_string())),
@@ -73,6 +73,11 @@ pub fn options(
         ("trim", c.trim.map(|v| v.to_string())),
         ("min_component", c.min_component.map(|v| v.to_string())),
         ("target_faces", c.target_faces.map(|v| v.to_string())),
+        // The default is not set, so that a plan stores only what was given.
+        (
+            "color",
+            (!matches!(a.color, crate::args::VertexColorArg::Auto)).then(|| word(&a.color)),
+        ),
     ];
     let given = given.into_iter().chain(more);
     for (name, value) in given {

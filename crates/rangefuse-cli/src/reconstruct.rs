@@ -11,7 +11,9 @@ use rangefuse::pipeline::{reconstruct_with_weights, register, AlignMode, Extract
 use crate::args::{Cli, ReconstructArgs};
 use crate::options::options;
 use crate::progress::Bars;
-use crate::report::{cleanup_lines, peak_memory_mib, thousands, weight_parameters, Timings};
+use crate::report::{
+    cleanup_lines, color_line, peak_memory_mib, thousands, weight_parameters, Timings,
+};
 
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
@@ -54,6 +56,8 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         None => None,
     };
     let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
+    // A colour the range maps do not have fails now, not after the registration.
+    rangefuse::pipeline::reconstruct::color_source(&set, params.color)?;
     let (registration, weights) = register(
         &mut set,
         built.align_mode,
@@ -101,6 +105,9 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     let mut output = MeshOutput::new(positions, &mesh.faces);
     output.normals = Some(&mesh.normals);
     output.scalars.push(("quality", &mesh.quality));
+    if !mesh.colors.is_empty() {
+        output.colors = Some(&mesh.colors);
+    }
     save_mesh(&a.output, &output, format)?;
     timings.push("write", t.elapsed());
     writeln!(
@@ -126,6 +133,9 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     writeln!(out, "{}", weight_parameters(&params))?;
     for line in cleanup_lines(&report.cleanup) {
         writeln!(out, "{line}")?;
+    }
+    if let Some(c) = &report.color {
+        writeln!(out, "{}", color_line(c))?;
     }
     let w = report.field_work;
     let field_seconds = report

@@ -184,6 +184,7 @@ pub fn run(a: &RenderArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) 
         normals: input.normals.as_deref(),
         faces,
         values: input.values.as_deref(),
+        colors: None,
     };
     let t = Instant::now();
     let img = render(&scene, &params).with_context(|| format!("{}", a.input.display()))?;

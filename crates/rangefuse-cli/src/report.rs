@@ -99,6 +99,26 @@ pub fn weight_parameters(p: &rangefuse::pipeline::ReconstructParams) -> String {
     )
 }
 
+/// Where the vertex colours came from, one line.
+pub fn color_line(c: &rangefuse::pipeline::report::ColorReport) -> String {
+    let what = match c.intensity_range {
+        Some((lo, hi)) => format!("intensity as grey ({lo} to {hi} stretched onto 0 to 255)"),
+        None => "the scanner's RGB".to_string(),
+    };
+    let mut line = format!(
+        "colour: {what} of {} samples in {} range maps, blended with the MLS weights",
+        thousands(c.samples),
+        c.range_maps
+    );
+    if c.uncoloured_vertices > 0 {
+        line += &format!(
+            "; {} vertices no coloured sample reaches are grey",
+            thousands(c.uncoloured_vertices)
+        );
+    }
+    line
+}
+
 /// What the clean-up did, one line per step run (none without clean-up).
 pub fn cleanup_lines(r: &rangefuse::mesh::CleanupReport) -> Vec<String> {
     let mut lines = Vec::new();

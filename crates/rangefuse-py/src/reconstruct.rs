@@ -80,6 +80,16 @@ impl PyMesh {
         arrays::vector(py, &self.mesh.quality)
     }
 
+    /// uint8 `(n, 3)` RGB vertex colours (blended from the samples' colours with the
+    /// weights of the geometry), or None when the mesh has none.
+    #[getter]
+    fn colors<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray2<u8>>>> {
+        if self.mesh.colors.is_empty() {
+            return Ok(None);
+        }
+        arrays::rows(py, &self.mesh.colors).map(Some)
+    }
+
     /// Writes the mesh at `path` in the format of its extension (any case): `.ply`
     /// (binary with normals and quality; `ascii=True` for ASCII PLY), `.obj` (with
     /// normals), `.stl` (binary), `.off`, `.glb` (glTF binary with normals). Complete
@@ -107,6 +117,9 @@ impl PyMesh {
             let mut out = MeshOutput::new(positions, &m.faces);
             out.normals = Some(&m.normals);
             out.scalars.push(("quality", &m.quality));
+            if !m.colors.is_empty() {
+                out.colors = Some(&m.colors);
+            }
             save_mesh(&path, &out, format)
         })
         .map_err(|e| errors::write_error(py, &e))
@@ -156,6 +169,9 @@ impl PyMesh {
 /// `min_component` (drop pieces of less than that fraction of the largest's area),
 /// `target_faces` (quadric-error simplification to that many triangles, boundaries
 /// kept, manifold); the report's `"cleanup"` says what each did.
+/// `color` (`"auto"`: the scanner's RGB when some range map has it; `"rgb"`,
+/// `"intensity"` as grey, `"none"`): vertex colours blended from the samples with the
+/// weights of the geometry (`Mesh.colors`); the report's `"color"` says from what.
 /// Raises `ParameterError` for out-of-range parameters and for a keyword that has no
 /// effect with the others (`kappa` without `adaptive=True`, naming both).
 #[pyfunction]
@@ -166,7 +182,7 @@ impl PyMesh {
     sigma_r = None, sigma_n = None, rimls_iterations = None, align = "auto", border = None, k = None,
     epsilon = None, border_threshold = None, coherence = None, depth_jump = None, blend = None,
     blend_world = None, floor = None, density = None, density_h = None, confidence = None,
-    trim = None, min_component = None, target_faces = None, return_report = false,
+    trim = None, min_component = None, target_faces = None, color = "auto", return_report = false,
     progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct<'py>(
@@ -208,6 +224,7 @@ pub fn reconstruct<'py>(
     trim: Option<f64>,
     min_component: Option<f64>,
     target_faces: Option<usize>,
+    color: &str,
     return_report: bool,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -242,7 +259,7 @@ pub fn reconstruct<'py>(
         ("rimls_iterations", rimls_iterations.map(|v| v.to_string())),
         ("align", Some(align.to_string())),
     ];
-    let more: [(&str, Option<String>); 15] = [
+    let more: [(&str, Option<String>); 16] = [
         ("border", border.map(str::to_string)),
         ("k", k.map(|v| v.to_string())),
         ("epsilon", epsilon.map(|v| v.to_string())),
@@ -258,6 +275,7 @@ pub fn reconstruct<'py>(
         ("trim", trim.map(|v| v.to_string())),
         ("min_component", min_component.map(|v| v.to_string())),
         ("target_faces", target_faces.map(|v| v.to_string())),
+        ("color", Some(color.to_string())),
     ];
     let given = given.into_iter().chain(more);
     let mut options = ReconstructOptions::new();
@@ -312,6 +330,8 @@ fn merge(
     bar: &dyn rangefuse::Progress,
 ) -> Result<(TriMesh, Json), Failure> {
     let p = &built.params;
+    // A colour the range maps do not have fails now, not after the registration.
+    rangefuse::pipeline::reconstruct::color_source(set, p.color).map_err(Failure::Reconstruct)?;
     let ap = built.align.clone().unwrap_or_default();
     let reg = Json::object().with("mode", built.align_mode.name());
     let refine = |reg: Json| -> Result<(TriMesh, ReconstructReport, Json), Failure> {
@@ -350,8 +370,26 @@ fn merge(
         mesh,
         Json::object()
             .with("registration", reg)
-            .with("cleanup", cleanup_json(&report.cleanup)),
+            .with("cleanup", cleanup_json(&report.cleanup))
+            .with("color", color_json(report.color.as_ref())),
     ))
+}
+
+/// Where the vertex colours came from (`null`: the mesh has none).
+fn color_json(c: Option<&rangefuse::pipeline::report::ColorReport>) -> Json {
+    c.map_or(Json::Null, |c| {
+        Json::object()
+            .with("source", c.source.name())
+            .with("range_maps", c.range_maps)
+            .with("samples", c.samples)
+            .with("uncoloured_vertices", c.uncoloured_vertices)
+            .with(
+                "intensity_range",
+                c.intensity_range.map_or(Json::Null, |(lo, hi)| {
+                    Json::Array(vec![lo.into(), hi.into()])
+                }),
+            )
+    })
 }
 
 /// What the clean-up did, step by step (`null`: the step was off).
@@ -400,6 +438,7 @@ fn reconstruct_error(py: Python<'_>, e: ReconstructError) -> PyErr {
         e @ (ReconstructError::TooManyCells { .. } | ReconstructError::MemoryLimit { .. }) => {
             errors::parameter_message(py, e.to_string())
         }
+        e @ ReconstructError::NoColor(_) => errors::parameter_message(py, e.to_string()),
         e @ (ReconstructError::NoSamples | ReconstructError::Unsupported(_)) => {
             errors::RangefuseError::new_err(e.to_string())
         }

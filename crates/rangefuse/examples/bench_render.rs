@@ -165,6 +165,7 @@ fn main() {
             normals: c.normals.as_deref(),
             faces: &c.faces,
             values: Some(&c.values),
+            colors: None,
         };
         let params = RenderParams {
             width: a.size,

@@ -58,6 +58,7 @@ fn mesh_sphere_covers_the_analytic_disc_and_darkens_towards_the_limb() {
         normals: None,
         faces: &s.faces,
         values: None,
+        colors: None,
     };
     let img = render(&scene, &params).unwrap();
     let (cam, _) = cameras(&params, &unit_bounds(), None).unwrap()[0];
@@ -102,6 +103,7 @@ fn flat_shading_shows_facets() {
             normals: None,
             faces: &s.faces,
             values: None,
+            colors: None,
         };
         render(&scene, &params).unwrap()
     };
@@ -134,6 +136,7 @@ fn coloured_points_show_the_attribute_and_a_legend() {
         normals: Some(&nrm),
         faces: &[],
         values: Some(&values),
+        colors: None,
     };
     let img = render(&scene, &params).unwrap();
     let legend = Legend {
@@ -191,6 +194,7 @@ fn pictures_are_the_same_for_any_thread_count() {
         normals: None,
         faces: &s.faces,
         values: Some(&values),
+        colors: None,
     };
     let one = with_threads(1, || render(&scene, &params).unwrap());
     let two = with_threads(2, || render(&scene, &params).unwrap());
@@ -203,6 +207,7 @@ fn pictures_are_the_same_for_any_thread_count() {
         normals: Some(&nrm),
         faces: &[],
         values: None,
+        colors: None,
     };
     let a = with_threads(1, || render(&pscene, &params).unwrap());
     let b = with_threads(2, || render(&pscene, &params).unwrap());
@@ -223,6 +228,7 @@ fn four_views_fill_four_cells() {
         normals: None,
         faces: &s.faces,
         values: None,
+        colors: None,
     };
     let img = render(&scene, &params).unwrap();
     let cams = cameras(&params, &unit_bounds(), None).unwrap();
@@ -253,6 +259,7 @@ fn bad_input_gives_specific_errors() {
             normals: None,
             faces: &s.faces,
             values: Some(&short),
+            colors: None,
         },
         &ok,
     );
@@ -263,6 +270,7 @@ fn bad_input_gives_specific_errors() {
             normals: None,
             faces: &s.faces,
             values: None,
+            colors: None,
         },
         &ok,
     );
@@ -274,6 +282,7 @@ fn bad_input_gives_specific_errors() {
             normals: None,
             faces: &[],
             values: None,
+            colors: None,
         },
         &ok,
     );
@@ -287,6 +296,7 @@ fn bad_input_gives_specific_errors() {
         normals: None,
         faces: &s.faces,
         values: None,
+        colors: None,
     };
     assert!(matches!(
         render(&scene, &tiny),
@@ -321,6 +331,7 @@ fn png_files_round_trip() {
             normals: None,
             faces: &s.faces,
             values: None,
+            colors: None,
         },
         &RenderParams {
             width: 48,

@@ -121,6 +121,7 @@ pub(crate) fn compare_section(
                 normals: (m.normals.len() == m.vertices.len()).then_some(&m.normals[..]),
                 faces: &m.faces,
                 values: Some(&d),
+                colors: None,
             },
             &RenderParams {
                 width: 1000,

@@ -124,6 +124,9 @@ pub fn write_report(
         }
         doc.html.push_str("</ul>\n");
     }
+    if let Some(c) = &r.color {
+        writeln!(doc.html, "<p>{}</p>", escape(&crate::report::color_line(c)))?;
+    }
     if m.num_faces() > 0 {
         let img = render(
             &Scene {
@@ -131,6 +134,7 @@ pub fn write_report(
                 normals: (m.normals.len() == m.vertices.len()).then_some(&m.normals[..]),
                 faces: &m.faces,
                 values: None,
+                colors: (m.colors.len() == m.vertices.len()).then_some(&m.colors[..]),
             },
             &RenderParams {
                 width: 1000,
@@ -398,6 +402,7 @@ fn weight_pictures(
                         normals: (rm.normals.len() == rm.len()).then_some(&rm.normals[..]),
                         faces: &[],
                         values: Some(values),
+                        colors: None,
                     },
                     &RenderParams {
                         width: 340,

@@ -260,6 +260,7 @@ pub fn extended_marching_cubes_from(
         faces,
         normals: out_normals,
         quality: Vec::new(),
+        colors: Vec::new(),
     };
     let flips = if params.flip {
         flip_feature_edges(&mut mesh, base)

@@ -137,6 +137,7 @@ pub fn marching_cubes_keyed(field: &CornerField, cells: &[[i32; 3]]) -> (TriMesh
         faces,
         normals: Vec::new(),
         quality: Vec::new(),
+        colors: Vec::new(),
     };
     (mesh, keys)
 }

@@ -35,6 +35,7 @@ pub fn remove_unused_vertices(mesh: &mut TriMesh) -> Vec<bool> {
     mesh.vertices = keep(&mesh.vertices, &used);
     mesh.normals = keep(&mesh.normals, &used);
     mesh.quality = keep(&mesh.quality, &used);
+    mesh.colors = keep(&mesh.colors, &used);
     for f in mesh.faces.iter_mut() {
         *f = f.map(|i| remap[i as usize]);
     }
@@ -62,6 +63,7 @@ mod tests {
             faces: vec![[0, 1, 3]],
             normals: vec![[0.0, 0.0, 1.0]; 4],
             quality: vec![1.0, 2.0, 3.0, 4.0],
+            colors: Vec::new(),
         };
         let kept = remove_unused_vertices(&mut m);
         assert_eq!(kept, vec![true, true, false, true]);

@@ -172,6 +172,9 @@ pub fn split_non_manifold(mesh: &mut TriMesh) -> ManifoldSplit {
         if !mesh.quality.is_empty() {
             mesh.quality.push(mesh.quality[v]);
         }
+        if !mesh.colors.is_empty() {
+            mesh.colors.push(mesh.colors[v]);
+        }
     }
     split
 }

@@ -33,6 +33,10 @@ pub struct TriMesh {
     /// `#V` per-vertex quality (for reconstructions: the sum of kernel weights at the
     /// vertex), or empty.
     pub quality: Vec<f32>,
+    /// `#V` RGB vertex colours, or empty. A reconstruction sets them last, after every
+    /// step that moves, drops or copies vertices ([`crate::mls::vertex_colors`]); those
+    /// steps keep them when present all the same.
+    pub colors: Vec<[u8; 3]>,
 }
 
 impl TriMesh {

@@ -12,6 +12,7 @@ pub mod rimls;
 pub mod samples;
 pub mod source;
 pub mod surfel;
+pub mod vertex_colors;
 pub mod vertex_normals;
 
 pub use block::{KernelSums, SampleBlock};

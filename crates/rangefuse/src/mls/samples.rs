@@ -175,6 +175,33 @@ fn is_usable(p: &[f32; 3], n: &[f32; 3], w: f32) -> bool {
     p.iter().all(|v| v.is_finite()) && l.is_finite() && l > 1e-12 && w.is_finite() && w > 0.0
 }
 
+/// Per-sample values of each range map (`values[r]`, one per sample of range map `r`,
+/// or `None` for a range map without them) in the order of the samples
+/// [`MlsSamples::from_scan_set`] keeps from `set` with the same `weights`, `radii` and
+/// `h`: what carries a property the kernel does not need (colour) alongside them.
+pub fn along_samples<T: Copy>(
+    set: &ScanSet,
+    weights: Option<&[&[f32]]>,
+    radii: Option<&[&[f32]]>,
+    h: f32,
+    values: &[Option<&[T]>],
+) -> Vec<Option<T>> {
+    let mut out = Vec::new();
+    for (m, rm) in set.range_maps.iter().enumerate() {
+        if !rm.has_normals() {
+            continue;
+        }
+        for (i, (p, n)) in rm.points.iter().zip(&rm.normals).enumerate() {
+            let w = weights.map_or(1.0, |ws| ws[m][i]);
+            let r = radii.map_or(h, |rs| rs[m][i]);
+            if is_usable(p, n, w) && r.is_finite() && r > 0.0 {
+                out.push(values[m].map(|v| v[i]));
+            }
+        }
+    }
+    out
+}
+
 /// The bounds of the samples [`MlsSamples::from_scan_set`] keeps from `set` with the
 /// per-range-map `weights` (any radius > 0), without building them: what the voxel of a
 /// `--resolution` is measured on, needed before the support radius and so before the

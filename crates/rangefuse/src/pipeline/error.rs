@@ -45,6 +45,9 @@ pub enum ReconstructError {
     /// An option the chosen path does not support: the message, naming parameters.
     #[error("{}", spell(.0, &LibraryNames))]
     Unsupported(&'static [Piece]),
+    /// A colour source no range map has: the message, naming parameters.
+    #[error("{}", spell(.0, &LibraryNames))]
+    NoColor(&'static [Piece]),
 }
 
 /// Why the tiled path refuses the robust operator and Extended Marching Cubes.
@@ -62,7 +65,9 @@ impl ReconstructError {
                 s.name("memory_limit"),
                 s.name("voxel")
             ),
-            ReconstructError::Unsupported(pieces) => spell(pieces, s),
+            ReconstructError::Unsupported(pieces) | ReconstructError::NoColor(pieces) => {
+                spell(pieces, s)
+            }
             e => e.to_string(),
         }
     }

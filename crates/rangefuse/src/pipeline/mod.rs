@@ -21,7 +21,9 @@ pub use out_of_core::{
     merge, merge_streamed, plan, read_plan, reconstruct_out_of_core, run_tile, OutOfCoreError,
     OutOfCoreParams, OutOfCoreReport, PlanSummary, StoredPlan, TileOutcome, WorkDir,
 };
-pub use params::{AdaptiveSupport, AlignMode, ReconstructParams, VoxelSize, WeightUse};
+pub use params::{
+    AdaptiveSupport, AlignMode, ColorSource, ReconstructParams, VoxelSize, WeightUse,
+};
 pub use reconstruct::{reconstruct, reconstruct_with_weights};
 pub use registration::{check_registration, register, Registration};
 pub use report::ReconstructReport;

@@ -21,7 +21,9 @@ use crate::options::{check_weight_options, OptionError, Setting};
 use crate::register::AlignParams;
 use crate::weights::{BorderMode, DensityMode, MisalignParams};
 
-use super::params::{AdaptiveSupport, AlignMode, ReconstructParams, VoxelSize, WeightUse};
+use super::params::{
+    AdaptiveSupport, AlignMode, ColorSource, ReconstructParams, VoxelSize, WeightUse,
+};
 
 /// The type of an option's value.
 #[derive(Debug, Clone, Copy)]
@@ -50,6 +52,10 @@ const WEIGHTS: Kind = Kind::Choice(
 );
 const EXTRACTORS: Kind = Kind::Choice(&["mc", "emc"], "expected 'mc' or 'emc'");
 const ALIGN: Kind = Kind::Choice(&["off", "auto", "on"], "expected 'off', 'auto' or 'on'");
+const COLORS: Kind = Kind::Choice(
+    &["auto", "rgb", "intensity", "none"],
+    "expected 'auto', 'rgb', 'intensity' or 'none'",
+);
 const BORDERS: Kind = Kind::Choice(
     &["auto", "topology", "points"],
     "expected 'auto', 'topology' or 'points'",
@@ -78,7 +84,7 @@ const WEIGHT_OPTIONS: [&str; 12] = [
 ];
 
 /// Every option, in the canonical order.
-const OPTIONS: [(&str, Kind); 43] = [
+const OPTIONS: [(&str, Kind); 44] = [
     ("voxel", Kind::Real),
     ("resolution", Kind::Count),
     ("smoothing", Kind::Real),
@@ -100,6 +106,7 @@ const OPTIONS: [(&str, Kind); 43] = [
     ("trim", Kind::Real),
     ("min_component", Kind::Real),
     ("target_faces", Kind::Count),
+    ("color", COLORS),
     ("support", Kind::Real),
     ("adaptive", Kind::Flag),
     ("kappa", Kind::Real),
@@ -338,6 +345,11 @@ impl ReconstructOptions {
         p.cleanup.trim = self.value("trim")?;
         p.cleanup.min_component = self.value("min_component")?;
         p.cleanup.target_faces = self.value("target_faces")?;
+        // The word was checked against COLORS, which names every ColorSource.
+        p.color = self
+            .get("color")
+            .and_then(ColorSource::from_name)
+            .unwrap_or_default();
         self.weight_params(&mut p.weight_params)?;
         if let Some(s) = self.value("support")? {
             p.support_fraction = s;

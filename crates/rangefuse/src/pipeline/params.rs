@@ -138,6 +138,45 @@ impl AlignMode {
     }
 }
 
+/// Where the mesh's vertex colours come from ([`crate::mls::vertex_colors`]): the
+/// samples' colours or intensities blended with the MLS weights of the geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColorSource {
+    /// The scanner's RGB when some range map has it, else none.
+    #[default]
+    Auto,
+    /// The scanner's RGB (an error when no range map has colour).
+    Rgb,
+    /// The `intensity` attribute as grey (an error when no range map has it).
+    Intensity,
+    /// No colour.
+    None,
+}
+
+impl ColorSource {
+    /// The option's word.
+    pub fn name(self) -> &'static str {
+        match self {
+            ColorSource::Auto => "auto",
+            ColorSource::Rgb => "rgb",
+            ColorSource::Intensity => "intensity",
+            ColorSource::None => "none",
+        }
+    }
+
+    /// The source of the option's word.
+    pub fn from_name(word: &str) -> Option<Self> {
+        [
+            ColorSource::Auto,
+            ColorSource::Rgb,
+            ColorSource::Intensity,
+            ColorSource::None,
+        ]
+        .into_iter()
+        .find(|c| c.name() == word)
+    }
+}
+
 /// Parameters of [`reconstruct`].
 #[derive(Debug, Clone)]
 pub struct ReconstructParams {
@@ -171,6 +210,8 @@ pub struct ReconstructParams {
     pub max_cells: usize,
     /// Locally adaptive support; `None` (the default) keeps one radius h everywhere.
     pub adaptive: Option<AdaptiveSupport>,
+    /// The vertex colours. Default the scanner's RGB when there is some.
+    pub color: ColorSource,
 }
 
 impl Default for ReconstructParams {
@@ -189,6 +230,7 @@ impl Default for ReconstructParams {
             cleanup: CleanupParams::default(),
             max_cells: 200_000_000,
             adaptive: None,
+            color: ColorSource::Auto,
         }
     }
 }

@@ -7,15 +7,18 @@ use std::time::Instant;
 
 use super::error::ReconstructError;
 use super::field::FieldSetup;
-use super::params::{ReconstructParams, WeightUse};
-use super::report::ReconstructReport;
+use super::params::{ColorSource, ReconstructParams, WeightUse};
+use super::report::{ColorReport, ReconstructReport};
 use super::scale::{refuse_sharp, Scale};
 use crate::mesh::{
     clean_up_split, split_non_manifold, trim_by_percentile, trim_by_quality_kept, CleanupReport,
     TriMesh,
 };
+use crate::mls::samples::along_samples;
+use crate::mls::vertex_colors::{blend, SampleColors};
 use crate::mls::vertex_normals::fill_missing_normals;
 use crate::mls::{usable_bounds, MlsSamples};
+use crate::options::{Piece, Setting};
 use crate::progress::Progress;
 use crate::scan::{Aabb, ScanSet};
 use crate::weights::misalignment::measure_misalignment;
@@ -49,8 +52,8 @@ pub fn reconstruct_with_weights(
         mut stages,
         weights,
         misalignment,
-        ..
-    } = prepare_checked(set, params, weights, progress)?;
+        colors,
+    } = prepare_checked(set, params, weights, true, progress)?;
     let t = Instant::now();
     let grid = scale.grid(&samples);
     let cells = grid.cells();
@@ -112,6 +115,20 @@ pub fn reconstruct_with_weights(
             stages.push(("simplification".to_string(), s.seconds));
         }
     }
+    // Last, at the vertices that stay: nothing after it moves or copies them.
+    let color = colors.map(|c| {
+        let t = Instant::now();
+        let b = blend(&samples, &c.colors, &mesh.vertices);
+        mesh.colors = b.colors;
+        stages.push(report_stage("colour", t));
+        ColorReport {
+            source: c.source,
+            range_maps: c.range_maps,
+            samples: c.colors.coloured(),
+            uncoloured_vertices: b.uncoloured,
+            intensity_range: c.intensity_range,
+        }
+    });
     let report = ReconstructReport {
         spacing: scale.spacing,
         voxel: scale.voxel,
@@ -136,6 +153,7 @@ pub fn reconstruct_with_weights(
         cleanup,
         weights,
         misalignment,
+        color,
     };
     Ok((mesh, report))
 }
@@ -156,6 +174,20 @@ pub struct Prepared {
     pub weights: Vec<Weights>,
     /// The misalignment measure, when adaptive support computed it.
     pub misalignment: Option<Misalignment>,
+    /// The samples' colours, when the mesh gets vertex colours.
+    pub colors: Option<PreparedColors>,
+}
+
+/// The samples' colours a reconstruction blends onto its vertices.
+pub struct PreparedColors {
+    /// RGB or intensity.
+    pub source: ColorSource,
+    /// Range maps that have it.
+    pub range_maps: usize,
+    /// One per sample of [`Prepared::samples`].
+    pub colors: SampleColors,
+    /// The intensities stretched onto grey ([`SampleColors::intensity`]).
+    pub intensity_range: Option<(f32, f32)>,
 }
 
 /// Weights, samples, voxel and lattice origin, operator parameters, for the tiled
@@ -167,18 +199,26 @@ pub fn prepare(
 ) -> Result<Prepared, ReconstructError> {
     refuse_sharp(params)?;
     params.validate()?;
-    let mut prep = prepare_checked(set, params, None, progress)?;
+    let mut prep = prepare_checked(set, params, None, false, progress)?;
     prep.weights = Vec::new();
     Ok(prep)
 }
 
-/// [`prepare`] for parameters already checked, with any operator and extractor.
+/// [`prepare`] for parameters already checked, with any operator and extractor; the
+/// samples' colours too when `with_colors` (and `params.color` asks for them).
 fn prepare_checked(
     set: &ScanSet,
     params: &ReconstructParams,
     weights: Option<Vec<Weights>>,
+    with_colors: bool,
     progress: &dyn Progress,
 ) -> Result<Prepared, ReconstructError> {
+    // Before the long work: a colour source the range maps do not have.
+    let color_source = if with_colors {
+        color_source(set, params.color)?
+    } else {
+        None
+    };
     let t = Instant::now();
     let computed = weights.is_none();
     let ws = match weights {
@@ -227,6 +267,15 @@ fn prepare_checked(
         radii.as_ref().map(|r| r.iter().map(|v| &v[..]).collect());
     let samples =
         MlsSamples::from_scan_set(set, per_map.as_deref(), radii_per_map.as_deref(), h as f32);
+    let colors = color_source.map(|source| {
+        sample_colors(
+            set,
+            source,
+            per_map.as_deref(),
+            radii_per_map.as_deref(),
+            h as f32,
+        )
+    });
     drop(per_map);
     drop(radii_per_map);
     drop(radii);
@@ -250,7 +299,81 @@ fn prepare_checked(
         stages,
         weights: ws,
         misalignment,
+        colors,
     })
+}
+
+/// The source `asked` resolves to on `set`: `auto` is RGB when some range map has
+/// colour, else none; `rgb` and `intensity` need some range map that has it.
+pub fn color_source(
+    set: &ScanSet,
+    asked: ColorSource,
+) -> Result<Option<ColorSource>, ReconstructError> {
+    let rgb = set.range_maps.iter().any(|rm| rm.has_colors());
+    let intensity = set
+        .range_maps
+        .iter()
+        .any(|rm| rm.attribute("intensity").is_some());
+    match asked {
+        ColorSource::None => Ok(None),
+        ColorSource::Auto => Ok(rgb.then_some(ColorSource::Rgb)),
+        ColorSource::Rgb if !rgb => Err(ReconstructError::NoColor(NO_RGB)),
+        ColorSource::Intensity if !intensity => Err(ReconstructError::NoColor(NO_INTENSITY)),
+        c => Ok(Some(c)),
+    }
+}
+
+/// Why `color rgb` cannot run.
+const NO_RGB: &[Piece] = &[
+    Piece::Param(Setting::to("color", "rgb")),
+    Piece::Text(": no range map has colour (PLY red, green and blue, E57 colorRed, colorGreen and colorBlue, PTX and PTS RGB columns, LAS RGB); use "),
+    Piece::Param(Setting::to("color", "intensity")),
+    Piece::Text(" for the scanner's intensity as grey, or leave it out"),
+];
+
+/// Why `color intensity` cannot run.
+const NO_INTENSITY: &[Piece] = &[
+    Piece::Param(Setting::to("color", "intensity")),
+    Piece::Text(": no range map has an intensity (E57 intensity, PTX and PTS intensity columns, LAS intensity, a PLY intensity property)"),
+];
+
+/// The colour of each sample `MlsSamples::from_scan_set` keeps with these weights,
+/// radii and `h`, from `source` (RGB or intensity, which [`color_source`] chose).
+fn sample_colors(
+    set: &ScanSet,
+    source: ColorSource,
+    weights: Option<&[&[f32]]>,
+    radii: Option<&[&[f32]]>,
+    h: f32,
+) -> PreparedColors {
+    if source == ColorSource::Intensity {
+        let per_map: Vec<Option<&[f32]>> = set
+            .range_maps
+            .iter()
+            .map(|rm| rm.attribute("intensity"))
+            .collect();
+        let values = along_samples(set, weights, radii, h, &per_map);
+        let (colors, range) = SampleColors::intensity(&values);
+        return PreparedColors {
+            source,
+            range_maps: per_map.iter().flatten().count(),
+            colors,
+            intensity_range: range,
+        };
+    }
+    let per_map: Vec<Option<&[[u8; 3]]>> = set
+        .range_maps
+        .iter()
+        .map(|rm| rm.has_colors().then_some(&rm.colors[..]))
+        .collect();
+    PreparedColors {
+        source,
+        range_maps: per_map.iter().flatten().count(),
+        colors: SampleColors {
+            colors: along_samples(set, weights, radii, h, &per_map),
+        },
+        intensity_range: None,
+    }
 }
 
 fn report_stage(name: &str, t: Instant) -> (String, f64) {

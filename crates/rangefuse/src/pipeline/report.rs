@@ -54,4 +54,21 @@ pub struct ReconstructReport {
     /// The global misalignment measure (values per range map, figures and time) when
     /// adaptive support computed it.
     pub misalignment: Option<Misalignment>,
+    /// The vertex colours' source and figures, when the mesh has colours.
+    pub color: Option<ColorReport>,
+}
+
+/// Where a reconstruction's vertex colours came from ([`crate::mls::vertex_colors`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColorReport {
+    /// RGB or intensity.
+    pub source: crate::pipeline::ColorSource,
+    /// Range maps that have it.
+    pub range_maps: usize,
+    /// Samples that have it.
+    pub samples: usize,
+    /// Vertices no coloured sample reaches (mid grey).
+    pub uncoloured_vertices: usize,
+    /// The intensities stretched onto 0 to 255 (the 0.5th and 99.5th percentiles).
+    pub intensity_range: Option<(f32, f32)>,
 }

@@ -49,6 +49,10 @@ pub struct Scene<'a, P: Position> {
     /// `#V` values of an attribute that colours the picture (non-finite values: +inf
     /// takes the top colour, NaN and -inf the bottom one).
     pub values: Option<&'a [f32]>,
+    /// `#V` RGB colours of the vertices (a scan's or a reconstruction's), drawn as they
+    /// are, lit like grey surfaces, when there are no `values` (which win: an
+    /// attribute asked for is what the picture is of).
+    pub colors: Option<&'a [[u8; 3]]>,
 }
 
 /// Parameters of [`render`]. Sizes are in output pixels.
@@ -216,7 +220,7 @@ struct Layout {
 ///
 /// # Errors
 /// [`RenderError::Param`] / [`RenderError::Size`] for bad parameters or an image too
-/// small for its views and legend, [`RenderError::Length`] when normals or values do
+/// small for its views and legend, [`RenderError::Length`] when normals, values or colours do
 /// not have one entry per vertex, [`RenderError::FaceIndex`] for a triangle naming a
 /// missing vertex, [`RenderError::Empty`] when no position is finite.
 pub fn render<P: Position>(
@@ -228,6 +232,7 @@ pub fn render<P: Position>(
     for (what, len) in [
         ("normals", scene.normals.map(|v| v.len())),
         ("values", scene.values.map(|v| v.len())),
+        ("colors", scene.colors.map(|v| v.len())),
     ] {
         if let Some(got) = len {
             if got != n {
@@ -279,10 +284,12 @@ pub fn render<P: Position>(
         }
         _ => None,
     };
+    let rgb = scene.colors.filter(|_| scene.values.is_none());
     let ctx = Context {
         scene,
         normals,
         colors: colors.as_deref(),
+        rgb,
         legend: legend.as_ref(),
         params,
     };
@@ -472,6 +479,7 @@ struct Context<'a, 'b, P: Position> {
     scene: &'a Scene<'b, P>,
     normals: Option<&'a [[f32; 3]]>,
     colors: Option<&'a [[u8; 3]]>,
+    rgb: Option<&'a [[u8; 3]]>,
     legend: Option<&'a Legend>,
     params: &'a RenderParams,
 }
@@ -558,9 +566,10 @@ impl<P: Position> Context<'_, '_, P> {
         let lambert = self
             .normals
             .map(|n| Self::lambert(n[i].map(f64::from), cam, light));
-        match self.colors {
-            Some(c) => self.lit(c[i], lambert, true),
-            None => self.lit(self.params.base_color, lambert, false),
+        match (self.colors, self.rgb) {
+            (Some(c), _) => self.lit(c[i], lambert, true),
+            (None, Some(c)) => self.lit(c[i], lambert, false),
+            (None, None) => self.lit(self.params.base_color, lambert, false),
         }
     }
 
@@ -600,7 +609,17 @@ impl<P: Position> Context<'_, '_, P> {
                 let span = (l.hi - l.lo).max(f32::MIN_POSITIVE);
                 self.lit(l.ramp.color(ramp_t(x, l.lo, span)), Some(lambert), true)
             }
-            _ => self.lit(self.params.base_color, Some(lambert), false),
+            _ => match self.rgb {
+                Some(c) => {
+                    let mut rgb = [0u8; 3];
+                    for (a, v) in rgb.iter_mut().enumerate() {
+                        let x: f32 = (0..3).map(|k| w[k] * c[t[k]][a] as f32).sum();
+                        *v = x.round().clamp(0.0, 255.0) as u8;
+                    }
+                    self.lit(rgb, Some(lambert), false)
+                }
+                None => self.lit(self.params.base_color, Some(lambert), false),
+            },
         }
     }
 }

@@ -8,6 +8,7 @@ fn mesh(v: &[[f32; 3]], f: &[[u32; 3]]) -> TriMesh {
         faces: f.to_vec(),
         normals: v.iter().map(|_| [0.0, 0.0, 1.0]).collect(),
         quality: (0..v.len()).map(|i| i as f32).collect(),
+        colors: Vec::new(),
     }
 }
 

@@ -16,6 +16,7 @@ fn tri_mesh(d: &MeshData) -> TriMesh {
             })
             .collect(),
         quality: (0..d.vertices.len()).map(|i| i as f32).collect(),
+        colors: Vec::new(),
     }
 }
 

@@ -288,6 +288,8 @@ impl<'a> Fields<'a> {
                     "trim"
                 } else if c.min_component.is_some() {
                     "min_component"
+                } else if !c.any() {
+                    "color"
                 } else {
                     "target_faces"
                 },

@@ -55,6 +55,7 @@ fn tiles(seed: u64, count: usize) -> Vec<TileMesh> {
                     vertices: v(|e| e.1),
                     normals: v(|e| e.2),
                     quality: ids.iter().map(|&i| pool[i].3).collect(),
+                    colors: Vec::new(),
                     faces,
                 },
                 corners: 0,
