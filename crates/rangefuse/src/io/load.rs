@@ -500,7 +500,7 @@ fn read_scans(spec: &ScanSpec) -> Result<Vec<RawScan>, LoadError> {
 
 /// A PLY file's content as a scan; its header oddities become warnings.
 fn from_ply(path: &Path, data: PlyData) -> RawScan {
-    let mut warnings = Vec::new();
+    let mut warnings = data.warnings;
     if let Some((line, text)) = data.unknown_header_lines.first() {
         warnings.push(format!(
             "{}: header line {line}: skipped {} unknown header line(s) (first: '{text}')",
@@ -530,7 +530,7 @@ fn from_ply(path: &Path, data: PlyData) -> RawScan {
         points: data.points,
         normals: data.normals,
         attributes: data.attributes,
-        colors: None,
+        colors: data.colors,
         faces: data.faces,
         grid: data.grid,
         pose: Transform::identity(),

@@ -7,6 +7,7 @@ pub mod align;
 mod ascii;
 pub mod atomic;
 pub mod checksum;
+mod color;
 pub mod e57;
 mod e57_vector;
 pub mod error;

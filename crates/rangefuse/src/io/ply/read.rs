@@ -12,8 +12,9 @@ use std::path::Path;
 
 use super::decode::{Ascii, Binary, Source};
 use super::element::{read_element, ElementData};
-use super::header::{Element, Encoding, Header, PropertyType};
+use super::header::{Element, Encoding, Header, PropertyType, Scalar};
 use super::range_grid::{build_grid, read_grid_binary};
+use crate::io::color::{Channel, Quantizer};
 use crate::io::error::LoadError;
 use crate::scan::Grid;
 
@@ -26,6 +27,10 @@ pub struct PlyData {
     pub normals: Option<Vec<[f32; 3]>>,
     /// Per-vertex `confidence`, `quality`, `intensity` when present, each `#P` long.
     pub attributes: Vec<(String, Vec<f32>)>,
+    /// `#P` RGB colours (8 bits a channel) when the vertices have all three of
+    /// `red green blue` (or `r g b`, `diffuse_red diffuse_green diffuse_blue`): see
+    /// [`COLOR_NAMES`] for how each type is scaled.
+    pub colors: Option<Vec<[u8; 3]>>,
     /// `#F by 3` triangles (polygons fan-triangulated).
     pub faces: Vec<[u32; 3]>,
     /// The `range_grid` raster, when present.
@@ -37,10 +42,26 @@ pub struct PlyData {
     /// The scanner's centre of projection, from a VCG `camera` element's
     /// `view_px view_py view_pz` (see [`super::camera`]), in the file's frame.
     pub viewpoint: Option<[f64; 3]>,
+    /// Problems of the vertex colours that did not stop the reading (values out of
+    /// their type's range, an incomplete set of channels), one line each, naming the
+    /// file.
+    pub warnings: Vec<String>,
 }
 
 /// Per-vertex scalar properties kept as attributes.
 const ATTRIBUTES: [&str; 3] = ["confidence", "quality", "intensity"];
+
+/// The vertex colour properties recognised, each set red, green, blue: the usual
+/// spelling (Stanford, VCG / MeshLab, Open3D, CloudCompare), the short one some
+/// exporters write, and the material spelling of older tools. The first set present
+/// in full is read. A channel's type gives its range: `uchar` (the usual) and the
+/// other integer types 0..255 except `ushort`, 0..65535; `float` and `double` 0..1.
+/// Values outside the range are clamped, with a warning. Alpha is not read.
+pub const COLOR_NAMES: [[&str; 3]; 3] = [
+    ["red", "green", "blue"],
+    ["r", "g", "b"],
+    ["diffuse_red", "diffuse_green", "diffuse_blue"],
+];
 
 /// Reads a PLY file (one bulk read, then [`parse_ply`]).
 pub fn read_ply(path: &Path) -> Result<PlyData, LoadError> {
@@ -248,11 +269,15 @@ fn read_vertices(
         .filter_map(|a| el.find(a).map(|i| (i, *a)))
         .filter(|(i, _)| matches!(el.properties[*i].ty, PropertyType::Scalar(_)))
         .collect();
+    let rgb = color_properties(el, path, &mut data.warnings);
     let mut wanted: Vec<usize> = xyz.to_vec();
     if let Some(n) = nrm {
         wanted.extend(n);
     }
     wanted.extend(attrs.iter().map(|a| a.0));
+    if let Some((p, _)) = rgb {
+        wanted.extend(p);
+    }
     let cols = read_element(src, el, count, &wanted, None, path)?.cols;
     data.points = (0..count)
         .map(|i| [cols[0][i], cols[1][i], cols[2][i]])
@@ -272,7 +297,62 @@ fn read_vertices(
             cols[c + k].iter().map(|&v| v as f32).collect(),
         ));
     }
+    c += attrs.len();
+    if let Some((_, mut q)) = rgb {
+        let (r, g, b) = (&cols[c], &cols[c + 1], &cols[c + 2]);
+        data.colors = Some((0..count).map(|i| q.rgb(i, [r[i], g[i], b[i]])).collect());
+        data.warnings
+            .extend(q.warning(path, |i| format!("element vertex row {i}")));
+    }
     Ok(())
+}
+
+/// The vertex colour properties of `el` (the first set of [`COLOR_NAMES`] present in
+/// full, scalars) and the quantizer of their types; `None`, with a warning when only
+/// some channels are there or one is a list.
+fn color_properties(
+    el: &Element,
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Option<([usize; 3], Quantizer)> {
+    for names in COLOR_NAMES {
+        let found = names.map(|n| el.find(n));
+        let present: Vec<&str> = (0..3)
+            .filter(|&k| found[k].is_some())
+            .map(|k| names[k])
+            .collect();
+        if present.is_empty() {
+            continue;
+        }
+        let why = if present.len() < 3 {
+            format!("has {} but not all of {}", present.join(" "), names.join(" "))
+        } else {
+            let p = found.map(|f| f.unwrap_or(0));
+            let types = p.map(|i| el.properties[i].ty);
+            match types {
+                [PropertyType::Scalar(r), PropertyType::Scalar(g), PropertyType::Scalar(b)] => {
+                    return Some((p, Quantizer::new([r, g, b].map(channel_of))));
+                }
+                _ => format!("{} is a list", names.join(" / ")),
+            }
+        };
+        warnings.push(format!(
+            "{}: header line {}: element vertex {why}; colours not read",
+            path.display(),
+            el.line
+        ));
+        return None;
+    }
+    None
+}
+
+/// The range of a colour channel stored as `s` (see [`COLOR_NAMES`]).
+fn channel_of(s: Scalar) -> Channel {
+    match s {
+        Scalar::U16 => Channel::WORD,
+        Scalar::F32 | Scalar::F64 => Channel::UNIT,
+        _ => Channel::BYTE,
+    }
 }
 
 fn triangulate(
@@ -305,4 +385,102 @@ fn triangulate(
         }
     }
     Ok(faces)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::ply::write::{write_ply, PlyOutput, Positions};
+
+    fn ascii(props: &str, rows: &[&str]) -> Result<PlyData, LoadError> {
+        let mut text = format!(
+            "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\n{props}end_header\n",
+            rows.len()
+        );
+        for r in rows {
+            text.push_str(r);
+            text.push('\n');
+        }
+        parse_ply(text.as_bytes(), Path::new("c.ply"))
+    }
+
+    #[test]
+    fn uchar_colours_and_their_aliases_read_exactly() {
+        let rgb = "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
+        let d = ascii(rgb, &["0 0 0 255 0 7 9", "1 0 0 12 128 254 0"]).unwrap();
+        assert_eq!(d.colors.unwrap(), [[255, 0, 7], [12, 128, 254]]);
+        assert!(d.warnings.is_empty());
+        let short = "property uchar r\nproperty uchar g\nproperty uchar b\n";
+        let d = ascii(short, &["0 0 0 1 2 3"]).unwrap();
+        assert_eq!(d.colors.unwrap(), [[1, 2, 3]]);
+        let diffuse =
+            "property uchar diffuse_red\nproperty uchar diffuse_green\nproperty uchar diffuse_blue\n";
+        let d = ascii(diffuse, &["0 0 0 40 50 60"]).unwrap();
+        assert_eq!(d.colors.unwrap(), [[40, 50, 60]]);
+        let d = ascii("", &["0 0 0"]).unwrap();
+        assert!(d.colors.is_none() && d.warnings.is_empty());
+    }
+
+    #[test]
+    fn wider_channels_are_scaled_to_8_bits() {
+        let ushort = "property ushort red\nproperty ushort green\nproperty ushort blue\n";
+        let d = ascii(ushort, &["0 0 0 65535 0 25700", "0 0 0 128 129 257"]).unwrap();
+        assert_eq!(d.colors.unwrap(), [[255, 0, 100], [0, 1, 1]]);
+        let float = "property float red\nproperty float green\nproperty float blue\n";
+        let d = ascii(float, &["0 0 0 1 0 0.5", "0 0 0 0.2 0.998 0.001"]).unwrap();
+        assert_eq!(d.colors.unwrap(), [[255, 0, 128], [51, 254, 0]]);
+        let double = "property double red\nproperty double green\nproperty double blue\n";
+        let d = ascii(double, &["0 0 0 0.25 0.75 1"]).unwrap();
+        assert_eq!(d.colors.unwrap(), [[64, 191, 255]]);
+        let int = "property int red\nproperty int green\nproperty int blue\n";
+        let d = ascii(int, &["0 0 0 3 200 255"]).unwrap();
+        assert_eq!(d.colors.unwrap(), [[3, 200, 255]]);
+    }
+
+    #[test]
+    fn binary_colours_round_trip_through_the_writer() {
+        let dir = tempfile::tempdir().unwrap();
+        let pts: Vec<[f32; 3]> = (0..300).map(|i| [i as f32, 0.0, 1.0]).collect();
+        let colors: Vec<[u8; 3]> = (0..300)
+            .map(|i| [(i % 256) as u8, (i * 7 % 256) as u8, 255 - (i % 256) as u8])
+            .collect();
+        let mut out = PlyOutput::points(Positions::F32(&pts));
+        out.colors = Some(&colors);
+        for enc in [
+            Encoding::BinaryLittleEndian,
+            Encoding::BinaryBigEndian,
+            Encoding::Ascii,
+        ] {
+            let p = dir.path().join(format!("{}.ply", enc.keyword()));
+            write_ply(&p, &out, enc).unwrap();
+            let d = read_ply(&p).unwrap();
+            assert_eq!(d.colors.as_deref(), Some(&colors[..]), "{enc:?}");
+        }
+    }
+
+    #[test]
+    fn bad_colour_values_and_partial_channels_are_warnings() {
+        let float = "property float red\nproperty float green\nproperty float blue\n";
+        let d = ascii(float, &["0 0 0 0 0 0", "0 0 0 1.5 nan -2"]).unwrap();
+        assert_eq!(d.colors.unwrap(), [[0, 0, 0], [255, 0, 0]]);
+        assert_eq!(
+            d.warnings,
+            ["c.ply: element vertex row 1: 3 colour value(s) NaN or outside their range, clamped (first: red 1.5, range 0..1)"]
+        );
+        let uchar_as_int = "property int red\nproperty int green\nproperty int blue\n";
+        let d = ascii(uchar_as_int, &["0 0 0 300 0 0"]).unwrap();
+        assert_eq!(d.colors.unwrap(), [[255, 0, 0]]);
+        assert_eq!(d.warnings.len(), 1);
+        let partial = "property uchar red\nproperty uchar green\n";
+        let d = ascii(partial, &["0 0 0 1 2"]).unwrap();
+        assert!(d.colors.is_none());
+        assert_eq!(
+            d.warnings,
+            ["c.ply: header line 3: element vertex has red green but not all of red green blue; colours not read"]
+        );
+        let list = "property uchar red\nproperty uchar green\nproperty list uchar uchar blue\n";
+        let d = ascii(list, &["0 0 0 1 2 1 3"]).unwrap();
+        assert!(d.colors.is_none());
+        assert!(d.warnings[0].ends_with("red / green / blue is a list; colours not read"));
+    }
 }
