@@ -147,7 +147,9 @@ mod tests {
     fn bad_values_are_clamped_and_counted() {
         let mut q = Quantizer::uniform(Channel::UNIT);
         assert_eq!(q.rgb(0, [0.0, 0.5, 1.0]), [0, 128, 255]);
-        assert!(q.warning(std::path::Path::new("a.ply"), |i| format!("row {i}")).is_none());
+        assert!(q
+            .warning(std::path::Path::new("a.ply"), |i| format!("row {i}"))
+            .is_none());
         assert_eq!(q.rgb(1, [f64::NAN, 1.5, -0.1]), [0, 255, 0]);
         assert_eq!(q.bad, 3);
         assert_eq!(

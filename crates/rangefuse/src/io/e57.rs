@@ -19,8 +19,17 @@
 //!   limits of its record type, else the range of the data), kept as `intensity` and
 //!   used as the scanner's `confidence` (so weights favour strong returns;
 //!   `rangefuse weights --no-confidence` leaves it out). A sample whose intensity is flagged invalid gets
-//!   NaN, which the weights read as "no confidence known". Colours and images are
-//!   ignored.
+//!   NaN, which the weights read as "no confidence known".
+//! - **Colour.** `colorRed colorGreen colorBlue` become 8-bit colours
+//!   ([`RawScan::colors`]), each channel mapped from its range onto 0..255: the scan's
+//!   `colorLimits` (`colorRedMinimum` / `colorRedMaximum`, ...) when given, else the
+//!   limits of the field's type (an `Integer` or `ScaledInteger`'s minimum and maximum,
+//!   a float's when it declares them, else 0..1 for floats). Values beyond the range
+//!   are clamped, with a warning. A sample whose `isColorInvalid` is 1 has no colour;
+//!   since a range map's colours are one per sample or none, a scan with some such
+//!   samples keeps no colour at all (with a warning saying how many lack it): making
+//!   one up for them (black, grey) would blend a false colour onto the surface. A scan
+//!   whose every colour is invalid simply has none. Images are ignored.
 //!
 //! The crate reads the file's XML (scans, prototypes, poses, limits). The points are
 //! decoded by `io/e57_vector.rs` from the file read once, its page checksums
@@ -40,6 +49,7 @@ use e57::{
 };
 
 use super::atomic::temp_beside;
+use super::color::{Channel, Quantizer};
 use super::e57_vector::{self, Column, FieldKind, LogicalFile};
 use super::error::{LoadError, WriteError};
 use super::raw_scan::RawScan;
@@ -207,6 +217,8 @@ struct Fields {
     spherical_invalid: Option<usize>,
     intensity: Option<usize>,
     intensity_invalid: Option<usize>,
+    color: Option<[usize; 3]>,
+    color_invalid: Option<usize>,
     row: Option<usize>,
     column: Option<usize>,
 }
@@ -233,6 +245,12 @@ impl Fields {
             spherical_invalid: f(RecordName::SphericalInvalidState),
             intensity: f(RecordName::Intensity),
             intensity_invalid: f(RecordName::IsIntensityInvalid),
+            color: three(
+                RecordName::ColorRed,
+                RecordName::ColorGreen,
+                RecordName::ColorBlue,
+            ),
+            color_invalid: f(RecordName::IsColorInvalid),
             row: f(RecordName::RowIndex),
             column: f(RecordName::ColumnIndex),
         }
@@ -247,6 +265,13 @@ struct Collected {
     /// `(row, column)` of each sample; indices beyond `i32` saturate (and then make
     /// a raster too large to use).
     cells: Vec<[i32; 2]>,
+    /// The colour of each sample (black where it has none), when the scan has colour
+    /// fields and `quantizer` is set.
+    colors: Vec<[u8; 3]>,
+    /// Samples whose colour is flagged invalid.
+    no_color: usize,
+    /// The channels' scaling to 8 bits; `None` when the scan has no colour.
+    quantizer: Option<Quantizer>,
 }
 
 impl Collected {
@@ -272,6 +297,15 @@ impl Collected {
             } else {
                 f32::NAN
             });
+        }
+        if let (Some(c), Some(q)) = (f.color, self.quantizer.as_mut()) {
+            if int(f.color_invalid) == 0 {
+                let i = self.colors.len();
+                self.colors.push(q.rgb(i, c.map(&num)));
+            } else {
+                self.colors.push([0; 3]);
+                self.no_color += 1;
+            }
         }
         if let (Some(r), Some(c)) = (f.row, f.column) {
             let clamp = |v: i64| v.clamp(i32::MIN as i64, i32::MAX as i64) as i32;
@@ -316,6 +350,19 @@ impl Collected {
                         f32::NAN
                     }
                 })),
+            }
+        }
+        if let (Some(c), Some(q)) = (f.color, self.quantizer.as_mut()) {
+            let c = c.map(|k| columns[k]);
+            let bad = f.color_invalid.map(|k| columns[k]);
+            for i in 0..n {
+                if bad.is_none_or(|b| b.at(i) as i64 == 0) {
+                    let s = self.colors.len();
+                    self.colors.push(q.rgb(s, c.map(|v| v.at(i))));
+                } else {
+                    self.colors.push([0; 3]);
+                    self.no_color += 1;
+                }
             }
         }
         if let (Some(r), Some(c)) = (f.row, f.column) {
@@ -380,6 +427,10 @@ fn read_scan(
         if fields.row.is_some() && fields.column.is_some() {
             c.cells.reserve(reserve);
         }
+        if let Some(rgb) = fields.color {
+            c.colors.reserve(reserve);
+            c.quantizer = Some(Quantizer::new(color_channels(pc, rgb)));
+        }
         c
     };
     let gridded = fields.row.is_some() && fields.column.is_some();
@@ -402,6 +453,9 @@ fn read_scan(
         points,
         mut intensity,
         cells,
+        colors,
+        no_color,
+        quantizer,
     } = collected;
 
     let mut scan = RawScan::from_points(points);
@@ -433,6 +487,19 @@ fn read_scan(
             ("intensity".into(), intensity.clone()),
             ("confidence".into(), intensity),
         ];
+    }
+    if let Some(q) = quantizer {
+        let n = colors.len();
+        if no_color == 0 {
+            scan.warnings
+                .extend(q.warning(path, |i| format!("{location} sample {i}")));
+            scan.colors = Some(colors);
+        } else if no_color < n {
+            scan.warnings.push(format!(
+                "{}: {location}: {no_color} of {n} samples have no colour (isColorInvalid); the scan's colours are not used",
+                path.display()
+            ));
+        }
     }
     if gridded && !scan.is_empty() {
         let bounds = pc
@@ -479,26 +546,24 @@ fn read_records_with_crate(
     Ok(c)
 }
 
-/// Maps intensities to 0..1 (see the module docs for which limits).
-fn normalise_intensity(v: &mut [f32], pc: &PointCloud, dt: &RecordDataType) {
-    let value = |r: &Option<RecordValue>| -> Option<f64> {
-        match r.as_ref()? {
-            RecordValue::Single(s) => Some(*s as f64),
-            RecordValue::Double(d) => Some(*d),
-            RecordValue::Integer(i) => Some(*i as f64),
-            RecordValue::ScaledInteger(i) => match dt {
-                RecordDataType::ScaledInteger { scale, offset, .. } => {
-                    Some(*i as f64 * scale + offset)
-                }
-                _ => None,
-            },
-        }
-    };
-    let from_limits = pc
-        .intensity_limits
-        .as_ref()
-        .and_then(|l| Some((value(&l.intensity_min)?, value(&l.intensity_max)?)));
-    let from_type = match *dt {
+/// The value of a limit (`intensityMinimum`, `colorRedMaximum`, ...) of a field of
+/// type `dt`: a scaled integer limit is a raw value of the field's scale and offset.
+fn limit_value(r: &Option<RecordValue>, dt: &RecordDataType) -> Option<f64> {
+    match r.as_ref()? {
+        RecordValue::Single(s) => Some(*s as f64),
+        RecordValue::Double(d) => Some(*d),
+        RecordValue::Integer(i) => Some(*i as f64),
+        RecordValue::ScaledInteger(i) => match dt {
+            RecordDataType::ScaledInteger { scale, offset, .. } => Some(*i as f64 * scale + offset),
+            _ => None,
+        },
+    }
+}
+
+/// The range of values a field's type declares: an integer's, a scaled integer's
+/// (scaled), a float's when it gives both ends.
+fn type_range(dt: &RecordDataType) -> Option<(f64, f64)> {
+    match *dt {
         RecordDataType::Single {
             min: Some(a),
             max: Some(b),
@@ -515,7 +580,46 @@ fn normalise_intensity(v: &mut [f32], pc: &PointCloud, dt: &RecordDataType) {
         } => Some((min as f64 * scale + offset, max as f64 * scale + offset)),
         RecordDataType::Integer { min, max } => Some((min as f64, max as f64)),
         _ => None,
-    };
+    }
+}
+
+/// The ranges of the colour fields `rgb` (indices into the prototype) of a scan (see
+/// the module docs).
+fn color_channels(pc: &PointCloud, rgb: [usize; 3]) -> [Channel; 3] {
+    let limits = pc.color_limits.as_ref().map(|l| {
+        [
+            (&l.red_min, &l.red_max),
+            (&l.green_min, &l.green_max),
+            (&l.blue_min, &l.blue_max),
+        ]
+    });
+    let mut out = [Channel::UNIT; 3];
+    for k in 0..3 {
+        let dt = &pc.prototype[rgb[k]].data_type;
+        let from_limits =
+            limits.and_then(|l| Some((limit_value(l[k].0, dt)?, limit_value(l[k].1, dt)?)));
+        let float = matches!(
+            dt,
+            RecordDataType::Single { .. } | RecordDataType::Double { .. }
+        );
+        out[k] = [from_limits, type_range(dt)]
+            .into_iter()
+            .flatten()
+            .find_map(|(lo, hi)| Channel::new(lo, hi))
+            .unwrap_or(if float { Channel::UNIT } else { Channel::BYTE });
+    }
+    out
+}
+
+/// Maps intensities to 0..1 (see the module docs for which limits).
+fn normalise_intensity(v: &mut [f32], pc: &PointCloud, dt: &RecordDataType) {
+    let from_limits = pc.intensity_limits.as_ref().and_then(|l| {
+        Some((
+            limit_value(&l.intensity_min, dt)?,
+            limit_value(&l.intensity_max, dt)?,
+        ))
+    });
+    let from_type = type_range(dt);
     let from_data = || {
         let (lo, hi) = v
             .iter()
@@ -607,6 +711,9 @@ pub struct E57Scan {
     pub points: Vec<[f64; 3]>,
     /// `#P` intensities in 0..1, or empty.
     pub intensity: Vec<f32>,
+    /// `#P` RGB colours, or empty; written as integers 0..255 with `colorLimits`
+    /// 0..255.
+    pub colors: Vec<[u8; 3]>,
     /// `#P` `(row, column)` grid indices, or empty.
     pub row_column: Vec<[u32; 2]>,
     /// Unit quaternion `(x, y, z, w)` of the pose.
@@ -640,6 +747,7 @@ pub fn write_e57(path: &Path, scans: &[E57Scan]) -> Result<(), WriteError> {
     for (s_i, s) in scans.iter().enumerate() {
         let n = s.points.len();
         if (!s.intensity.is_empty() && s.intensity.len() != n)
+            || (!s.colors.is_empty() && s.colors.len() != n)
             || (!s.row_column.is_empty() && s.row_column.len() != n)
         {
             return Err(invalid(format!(
@@ -687,6 +795,18 @@ pub fn write_e57(path: &Path, scans: &[E57Scan]) -> Result<(), WriteError> {
                 },
             });
         }
+        if !s.colors.is_empty() {
+            for name in [
+                RecordName::ColorRed,
+                RecordName::ColorGreen,
+                RecordName::ColorBlue,
+            ] {
+                proto.push(Record {
+                    name,
+                    data_type: RecordDataType::Integer { min: 0, max: 255 },
+                });
+            }
+        }
         if !s.row_column.is_empty() {
             let rmax = s.row_column.iter().map(|v| v[0]).max().unwrap_or(0) as i64;
             let cmax = s.row_column.iter().map(|v| v[1]).max().unwrap_or(0) as i64;
@@ -709,6 +829,18 @@ pub fn write_e57(path: &Path, scans: &[E57Scan]) -> Result<(), WriteError> {
             .add_pointcloud(&format!("rangefuse-scan-{s_i}"), proto)
             .map_err(e)?;
         pc.set_name(Some(s.name.clone()));
+        if !s.colors.is_empty() {
+            let zero = || Some(RecordValue::Integer(0));
+            let top = || Some(RecordValue::Integer(255));
+            pc.set_color_limits(Some(e57::ColorLimits {
+                red_min: zero(),
+                red_max: top(),
+                green_min: zero(),
+                green_max: top(),
+                blue_min: zero(),
+                blue_max: top(),
+            }));
+        }
         let q = s.rotation;
         pc.set_transform(Some(e57::Transform {
             rotation: Quaternion {
@@ -734,6 +866,9 @@ pub fn write_e57(path: &Path, scans: &[E57Scan]) -> Result<(), WriteError> {
             };
             if !s.intensity.is_empty() {
                 v.push(RecordValue::Single(s.intensity[i].clamp(0.0, 1.0)));
+            }
+            if let Some(c) = s.colors.get(i) {
+                v.extend(c.map(|c| RecordValue::Integer(c as i64)));
             }
             if !s.row_column.is_empty() {
                 v.push(RecordValue::Integer(s.row_column[i][0] as i64));

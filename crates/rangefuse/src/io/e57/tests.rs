@@ -19,6 +19,8 @@ fn same(a: &[RawScan], b: &[RawScan]) {
         }
         assert_eq!(x.grid, y.grid);
         assert_eq!(x.pose, y.pose);
+        assert_eq!(x.colors, y.colors);
+        assert_eq!(x.warnings, y.warnings);
     }
 }
 
@@ -205,4 +207,215 @@ fn a_record_count_beyond_the_file_reserves_nothing_for_it() {
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("count.e57: data3D 0 ('a'): "), "{e}");
+}
+
+/// Reads `path` with both decoders, checks they agree, and returns the fast one's.
+fn read_both(path: &Path) -> Vec<RawScan> {
+    let a = read_e57_with(path, Decoder::Fast).unwrap();
+    same(&a, &read_e57_with(path, Decoder::Crate).unwrap());
+    a
+}
+
+#[test]
+fn colours_round_trip_through_the_writer() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("rgb.e57");
+    let colors: Vec<[u8; 3]> = (0..2000)
+        .map(|i| [(i % 256) as u8, (i / 8 % 256) as u8, 255 - (i % 251) as u8])
+        .collect();
+    let scans: Vec<E57Scan> = (0..2)
+        .map(|k| E57Scan {
+            name: format!("s{k}"),
+            points: (0..2000)
+                .map(|i| [i as f64 * 0.01, k as f64, 1.0])
+                .collect(),
+            intensity: (0..2000).map(|i| (i % 10) as f32 / 10.0).collect(),
+            colors: if k == 0 { colors.clone() } else { Vec::new() },
+            rotation: [0.0, 0.0, 0.0, 1.0],
+            step: (k == 0).then_some(1e-4),
+            ..Default::default()
+        })
+        .collect();
+    write_e57(&p, &scans).unwrap();
+    let back = read_both(&p);
+    assert_eq!(back[0].colors.as_deref(), Some(&colors[..]));
+    assert!(back[0].warnings.is_empty(), "{:?}", back[0].warnings);
+    assert!(back[1].colors.is_none());
+    let bad = E57Scan {
+        colors: vec![[1, 2, 3]],
+        ..scans[0].clone()
+    };
+    let e = write_e57(&d.path().join("bad.e57"), &[bad]).unwrap_err();
+    assert!(e.to_string().contains("attribute lengths differ"), "{e}");
+}
+
+/// A scan of `values.len()` samples whose colour fields are of type `dt`, with the
+/// colour limits `limits` and an `isColorInvalid` field when `invalid` is given.
+fn write_colour_scan(
+    path: &Path,
+    dt: RecordDataType,
+    limits: Option<e57::ColorLimits>,
+    values: &[[RecordValue; 3]],
+    invalid: Option<&[i64]>,
+) {
+    let mut proto = vec![
+        Record {
+            name: RecordName::CartesianX,
+            data_type: RecordDataType::Double {
+                min: None,
+                max: None,
+            },
+        },
+        Record {
+            name: RecordName::CartesianY,
+            data_type: RecordDataType::Double {
+                min: None,
+                max: None,
+            },
+        },
+        Record {
+            name: RecordName::CartesianZ,
+            data_type: RecordDataType::Double {
+                min: None,
+                max: None,
+            },
+        },
+    ];
+    for name in [
+        RecordName::ColorRed,
+        RecordName::ColorGreen,
+        RecordName::ColorBlue,
+    ] {
+        proto.push(Record {
+            name,
+            data_type: dt.clone(),
+        });
+    }
+    if invalid.is_some() {
+        proto.push(Record {
+            name: RecordName::IsColorInvalid,
+            data_type: RecordDataType::Integer { min: 0, max: 1 },
+        });
+    }
+    let mut w = E57Writer::from_file(path, "colour").unwrap();
+    let mut pc = w.add_pointcloud("colour-0", proto).unwrap();
+    if limits.is_some() {
+        pc.set_color_limits(limits);
+    }
+    for (i, v) in values.iter().enumerate() {
+        let mut r = vec![
+            RecordValue::Double(i as f64),
+            RecordValue::Double(0.0),
+            RecordValue::Double(1.0),
+        ];
+        r.extend(v.iter().cloned());
+        if let Some(bad) = invalid {
+            r.push(RecordValue::Integer(bad[i]));
+        }
+        pc.add_point(r).unwrap();
+    }
+    pc.finalize().unwrap();
+    w.finalize().unwrap();
+}
+
+#[test]
+fn colour_limits_then_the_field_type_scale_the_channels() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("c.e57");
+    let int = |v: i64| RecordValue::Integer(v);
+    // 12-bit fields whose colorLimits say the camera gave 10 bits: 1023 is full.
+    let limits = |lo: RecordValue, hi: RecordValue| e57::ColorLimits {
+        red_min: Some(lo.clone()),
+        red_max: Some(hi.clone()),
+        green_min: Some(lo.clone()),
+        green_max: Some(hi.clone()),
+        blue_min: Some(lo),
+        blue_max: Some(hi),
+    };
+    let twelve = RecordDataType::Integer { min: 0, max: 4095 };
+    write_colour_scan(
+        &p,
+        twelve.clone(),
+        Some(limits(int(0), int(1023))),
+        &[[int(0), int(1023), int(511)], [int(4), int(1000), int(512)]],
+        None,
+    );
+    assert_eq!(
+        read_both(&p)[0].colors.as_deref(),
+        Some(&[[0, 255, 127], [1, 249, 128]][..])
+    );
+    // Without limits of their own, the crate's writer records the type's: 0..4095.
+    write_colour_scan(&p, twelve, None, &[[int(4095), int(0), int(2048)]], None);
+    assert_eq!(
+        read_both(&p)[0].colors.as_deref(),
+        Some(&[[255, 0, 128]][..])
+    );
+    // Scaled integers: the limits are raw values of the field's scale and offset.
+    let scaled = RecordDataType::ScaledInteger {
+        min: 0,
+        max: 1000,
+        scale: 0.001,
+        offset: 0.0,
+    };
+    let raw = |v: i64| RecordValue::ScaledInteger(v);
+    write_colour_scan(&p, scaled, None, &[[raw(1000), raw(500), raw(200)]], None);
+    assert_eq!(
+        read_both(&p)[0].colors.as_deref(),
+        Some(&[[255, 128, 51]][..])
+    );
+    // Floats without limits are 0..1; with them, their range.
+    let float = RecordDataType::Single {
+        min: None,
+        max: None,
+    };
+    let f = |v: f32| RecordValue::Single(v);
+    write_colour_scan(&p, float.clone(), None, &[[f(1.0), f(0.5), f(0.0)]], None);
+    assert_eq!(
+        read_both(&p)[0].colors.as_deref(),
+        Some(&[[255, 128, 0]][..])
+    );
+    write_colour_scan(
+        &p,
+        float,
+        Some(limits(f(0.0), f(255.0))),
+        &[[f(255.0), f(17.0), f(300.0)]],
+        None,
+    );
+    let s = &read_both(&p)[0];
+    assert_eq!(s.colors.as_deref(), Some(&[[255, 17, 255]][..]));
+    assert_eq!(
+        s.warnings,
+        [format!(
+            "{}: data3D 0 sample 0: 1 colour value(s) NaN or outside their range, clamped (first: blue 300, range 0..255)",
+            p.display()
+        )]
+    );
+}
+
+#[test]
+fn a_scan_with_samples_of_invalid_colour_keeps_no_colour() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("c.e57");
+    let byte = RecordDataType::Integer { min: 0, max: 255 };
+    let v: Vec<[RecordValue; 3]> = (0..3)
+        .map(|i| [0, 1, 2].map(|k| RecordValue::Integer(i * 10 + k)))
+        .collect();
+    write_colour_scan(&p, byte.clone(), None, &v, Some(&[0, 0, 0]));
+    assert_eq!(
+        read_both(&p)[0].colors.as_deref(),
+        Some(&[[0, 1, 2], [10, 11, 12], [20, 21, 22]][..])
+    );
+    write_colour_scan(&p, byte.clone(), None, &v, Some(&[0, 1, 0]));
+    let s = &read_both(&p)[0];
+    assert!(s.colors.is_none());
+    assert_eq!(
+        s.warnings,
+        [format!(
+            "{}: data3D 0: 1 of 3 samples have no colour (isColorInvalid); the scan's colours are not used",
+            p.display()
+        )]
+    );
+    write_colour_scan(&p, byte, None, &v, Some(&[1, 1, 1]));
+    let s = &read_both(&p)[0];
+    assert!(s.colors.is_none() && s.warnings.is_empty());
 }

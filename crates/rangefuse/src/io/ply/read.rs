@@ -325,7 +325,11 @@ fn color_properties(
             continue;
         }
         let why = if present.len() < 3 {
-            format!("has {} but not all of {}", present.join(" "), names.join(" "))
+            format!(
+                "has {} but not all of {}",
+                present.join(" "),
+                names.join(" ")
+            )
         } else {
             let p = found.map(|f| f.unwrap_or(0));
             let types = p.map(|i| el.properties[i].ty);
@@ -406,7 +410,8 @@ mod tests {
 
     #[test]
     fn uchar_colours_and_their_aliases_read_exactly() {
-        let rgb = "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
+        let rgb =
+            "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
         let d = ascii(rgb, &["0 0 0 255 0 7 9", "1 0 0 12 128 254 0"]).unwrap();
         assert_eq!(d.colors.unwrap(), [[255, 0, 7], [12, 128, 254]]);
         assert!(d.warnings.is_empty());
