@@ -81,7 +81,8 @@ impl Quantizer {
         Quantizer::new([c; 3])
     }
 
-    /// The colour of sample `i` of channel values `v`.
+    /// The colour of channel values `v`; `i` says where they are for the warning
+    /// (the sample's index, or its line in a text format).
     #[inline]
     pub(crate) fn rgb(&mut self, i: usize, v: [f64; 3]) -> [u8; 3] {
         let mut out = [0u8; 3];

@@ -20,7 +20,14 @@
 //! lines are column 0), which gives the raster directly: cell (col, row) of the
 //! `columns x rows` grid. A cell the scanner did not measure is written `0 0 0`
 //! (usually with intensity 0.5) and becomes a [`Grid::HOLE`]. The intensity (0..1)
-//! is kept as `intensity` and, like E57's, as `confidence`. Colours are ignored.
+//! is kept as `intensity` and, like E57's, as `confidence`.
+//!
+//! A scan whose point lines have 7 numbers, `x y z intensity r g b`, is coloured
+//! (`r g b` 0..255, as Leica Cyclone and the other PTX writers give them; a value
+//! outside is clamped with a warning). Its first measured line decides: within one
+//! scan every measured line then has 7 numbers, or none has (a mix is an error naming
+//! the first line that differs). The lines of holes are not checked, their numbers
+//! meaning nothing.
 //! The scanner sits at the origin of the scan frame; when the matrix is the identity
 //! (points already registered) the header's scanner position is used instead.
 //!
@@ -31,6 +38,7 @@
 use std::path::Path;
 
 use super::ascii::{numbers, Lines};
+use super::color::{Channel, Quantizer};
 use super::error::LoadError;
 use super::raw_scan::RawScan;
 use crate::parallel;
@@ -180,6 +188,10 @@ fn parse_body(bytes: &[u8], path: &Path, b: &Block) -> Result<RawScan, LoadError
     let mut grid = vec![Grid::HOLE; cells];
     let mut v = Vec::with_capacity(8);
     let mut has_intensity = true;
+    // (numbers, line) of the first measured line: 7 numbers make the scan coloured.
+    let mut layout: Option<(usize, usize)> = None;
+    let mut colors: Vec<[u8; 3]> = Vec::new();
+    let mut quantizer = Quantizer::uniform(Channel::BYTE);
     let mut lines = Lines::new(&bytes[b.body..b.end]);
     for k in 0..cells {
         let (n, text) = lines.next().unwrap_or((0, b""));
@@ -199,10 +211,25 @@ fn parse_body(bytes: &[u8], path: &Path, b: &Block) -> Result<RawScan, LoadError
         if v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0 {
             continue;
         }
+        let (first, first_line) = *layout.get_or_insert((v.len(), line));
+        if (v.len() == 7) != (first == 7) {
+            return Err(LoadError::format(
+                path,
+                format!("line {line}"),
+                format!(
+                    "{} numbers, but the scan's first point line (line {first_line}) has {first}: the lines of a scan are all x y z intensity r g b (7 numbers) or none is",
+                    v.len()
+                ),
+            ));
+        }
         let (col, row) = (k / b.rows, k % b.rows);
         grid[row * b.cols + col] = points.len() as u32;
         points.push([v[0], v[1], v[2]]);
         intensity.push(v.get(3).copied().unwrap_or(0.0) as f32);
+        if first == 7 {
+            // The line, not the sample, is what a warning names.
+            colors.push(quantizer.rgb(line, [v[4], v[5], v[6]]));
+        }
     }
     let viewpoint = if b.pose.is_identity() {
         b.scanner
@@ -221,6 +248,11 @@ fn parse_body(bytes: &[u8], path: &Path, b: &Block) -> Result<RawScan, LoadError
             ("confidence".into(), intensity),
         ];
     }
+    if layout.is_some_and(|(n, _)| n == 7) {
+        scan.colors = Some(colors);
+        scan.warnings
+            .extend(quantizer.warning(path, |line| format!("line {line}")));
+    }
     scan.pose = b.pose;
     scan.pose_location = format!("line {}", b.matrix_line);
     scan.viewpoint = Some(Viewpoint::Position(viewpoint));
@@ -231,6 +263,32 @@ fn parse_body(bytes: &[u8], path: &Path, b: &Block) -> Result<RawScan, LoadError
 /// column-major order, `None` for a cell without a measurement (written `0 0 0`);
 /// `pose` the scan-to-world transform.
 pub fn ptx_text(cols: usize, rows: usize, pose: &Transform, points: &[Option<[f64; 4]>]) -> String {
+    text(cols, rows, pose, points, None)
+}
+
+/// [`ptx_text`] of a coloured scan: `x y z intensity r g b` lines, `colors` one per
+/// cell (that of a hole is not written: `0 0 0 0.5 0 0 0`).
+///
+/// # Panics
+/// When `colors` and `points` differ in length (a bug of the caller).
+pub fn ptx_text_colored(
+    cols: usize,
+    rows: usize,
+    pose: &Transform,
+    points: &[Option<[f64; 4]>],
+    colors: &[[u8; 3]],
+) -> String {
+    assert_eq!(points.len(), colors.len(), "one colour per cell");
+    text(cols, rows, pose, points, Some(colors))
+}
+
+fn text(
+    cols: usize,
+    rows: usize,
+    pose: &Transform,
+    points: &[Option<[f64; 4]>],
+    colors: Option<&[[u8; 3]]>,
+) -> String {
     use std::fmt::Write;
     let mut s = format!("{cols}\n{rows}\n");
     let m = &pose.m;
@@ -241,12 +299,19 @@ pub fn ptx_text(cols: usize, rows: usize, pose: &Transform, points: &[Option<[f6
     for c in 0..4 {
         let _ = writeln!(s, "{} {} {} {}", m[0][c], m[1][c], m[2][c], m[3][c]);
     }
-    for p in points {
+    for (i, p) in points.iter().enumerate() {
         match p {
             Some(p) => {
-                let _ = writeln!(s, "{} {} {} {}", p[0], p[1], p[2], p[3]);
+                let _ = write!(s, "{} {} {} {}", p[0], p[1], p[2], p[3]);
             }
-            None => s.push_str("0 0 0 0.5\n"),
+            None => s.push_str("0 0 0 0.5"),
+        }
+        match colors.map(|c| c[i]) {
+            Some(c) if p.is_some() => {
+                let _ = writeln!(s, " {} {} {}", c[0], c[1], c[2]);
+            }
+            Some(_) => s.push_str(" 0 0 0\n"),
+            None => s.push('\n'),
         }
     }
     s
@@ -329,6 +394,77 @@ mod tests {
         assert!(
             e.contains("x.ptx: line 1: expected the number of columns"),
             "{e}"
+        );
+    }
+
+    #[test]
+    fn seven_columns_are_colours() {
+        // 2 columns x 2 rows, the cell (col 0, row 1) a hole.
+        let pts: Vec<Option<[f64; 4]>> = (0..4)
+            .map(|k| (k != 1).then_some([k as f64, 1.0, 2.0, 0.5]))
+            .collect();
+        let colors = [[255, 0, 10], [9, 9, 9], [1, 2, 3], [128, 64, 32]];
+        let text = ptx_text_colored(2, 2, &Transform::identity(), &pts, &colors);
+        assert!(text.contains("\n0 0 0 0.5 0 0 0\n"), "{text}");
+        let s = &parse_ptx(text.as_bytes(), Path::new("c.ptx")).unwrap()[0];
+        assert_eq!(s.len(), 3);
+        assert_eq!(
+            s.colors.as_deref(),
+            Some(&[[255, 0, 10], [1, 2, 3], [128, 64, 32]][..])
+        );
+        let g = s.grid.as_ref().unwrap();
+        assert_eq!(
+            s.colors.as_ref().unwrap()[g.at(1, 1).unwrap() as usize],
+            [128, 64, 32]
+        );
+        assert_eq!(s.attributes[0].1, [0.5; 3]);
+        assert!(s.warnings.is_empty());
+        // Four columns: no colour.
+        let plain = ptx_text(2, 2, &Transform::identity(), &pts);
+        assert!(parse_ptx(plain.as_bytes(), Path::new("p.ptx")).unwrap()[0]
+            .colors
+            .is_none());
+        // Each block decides for itself.
+        let both = format!("{plain}{text}");
+        let s = parse_ptx(both.as_bytes(), Path::new("b.ptx")).unwrap();
+        assert!(s[0].colors.is_none() && s[1].colors.is_some());
+    }
+
+    #[test]
+    fn mixed_colour_lines_are_an_error_and_bad_values_a_warning() {
+        let pts: Vec<Option<[f64; 4]>> = (0..3)
+            .map(|k| Some([k as f64 + 1.0, 0.0, 1.0, 0.5]))
+            .collect();
+        let text = ptx_text_colored(1, 3, &Transform::identity(), &pts, &[[1, 2, 3]; 3]);
+        // Line 13 is the second point line.
+        let four = text.replacen("2 0 1 0.5 1 2 3", "2 0 1 0.5", 1);
+        let e = parse_ptx(four.as_bytes(), Path::new("m.ptx"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "m.ptx: line 12: 4 numbers, but the scan's first point line (line 11) has 7: the lines of a scan are all x y z intensity r g b (7 numbers) or none is"
+        );
+        let plain = ptx_text(1, 3, &Transform::identity(), &pts);
+        let seven = plain.replacen("3 0 1 0.5", "3 0 1 0.5 4 5 6", 1);
+        let e = parse_ptx(seven.as_bytes(), Path::new("m.ptx"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(
+                "m.ptx: line 13: 7 numbers, but the scan's first point line (line 11) has 4"
+            ),
+            "{e}"
+        );
+        let bad = text.replacen("2 0 1 0.5 1 2 3", "2 0 1 0.5 1 300 -1", 1);
+        let s = &parse_ptx(bad.as_bytes(), Path::new("w.ptx")).unwrap()[0];
+        assert_eq!(
+            s.colors.as_deref(),
+            Some(&[[1, 2, 3], [1, 255, 0], [1, 2, 3]][..])
+        );
+        assert_eq!(
+            s.warnings,
+            ["w.ptx: line 12: 2 colour value(s) NaN or outside their range, clamped (first: green 300, range 0..255)"]
         );
     }
 }
