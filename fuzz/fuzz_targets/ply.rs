@@ -13,5 +13,6 @@ fuzz_target!(|data: &[u8]| {
             assert!(g.cells.iter().all(|&c| c == u32::MAX || (c as usize) < n));
         }
         assert!(d.faces.iter().flatten().all(|&i| (i as usize) < n));
+        assert!(d.colors.as_ref().is_none_or(|c| c.len() == n));
     }
 });

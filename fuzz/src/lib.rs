@@ -170,6 +170,9 @@ pub fn check_scans(scans: &[rangefuse::io::RawScan]) {
         if let Some(normals) = &s.normals {
             assert_eq!(normals.len(), n);
         }
+        if let Some(colors) = &s.colors {
+            assert_eq!(colors.len(), n, "colours");
+        }
         if let Some(g) = &s.grid {
             assert_eq!(g.cells.len(), g.width * g.height);
             let mut seen = vec![false; n];

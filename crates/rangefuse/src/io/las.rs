@@ -8,6 +8,16 @@
 //! confidence. A LAS file does not say where the scanner was: normals are estimated by
 //! PCA and oriented by propagation. Records are decoded column by column from the
 //! crate's raw point buffer.
+//!
+//! **Colour.** The point formats with RGB (2, 3, 5, 7, 8, 10) give 8-bit colours. The
+//! specification's channels are 16-bit, but many writers store 8-bit values in them
+//! unscaled; so when no channel value of the file exceeds 255 the values are taken as
+//! 8-bit ones, else as 16-bit ones scaled to 8 bits (`round(v / 257)`). This is what
+//! CloudCompare's LAS reader does (its qLASIO plugin, `LasScalarFieldLoader::
+//! handleRGBValue`, shifts by 8 bits only when a value exceeds 255), deciding here on
+//! the whole file rather than the first coloured point. A file whose every RGB value
+//! is 0 (a format with RGB its writer did not fill) has no colour, as CloudCompare's
+//! reader ignores such default fields too.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
@@ -220,6 +230,11 @@ fn read_las_from(
             .min(1 << 28);
         let mut points: Vec<[f64; 3]> = Vec::with_capacity(cap);
         let mut intensity: Vec<f32> = Vec::with_capacity(cap);
+        let mut rgb: Vec<[u16; 3]> = if reader.header().point_format().has_color {
+            Vec::with_capacity(cap)
+        } else {
+            Vec::new()
+        };
         let mut block = las::PointDataBuilder::new()
             .for_header(reader.header())
             .build();
@@ -233,6 +248,9 @@ fn read_las_from(
             let (x, y, z) = (block.x(), block.y(), block.z());
             points.extend(x.zip(y).zip(z).map(|((x, y), z)| [x, y, z]));
             intensity.extend(block.intensity().map(|i| i as f32));
+            if let Some(c) = block.rgb() {
+                rgb.extend(c.map(|(r, g, b)| [r, g, b]));
+            }
         }
         if (points.len() as u64) < n {
             return Err(LoadError::format(
@@ -248,6 +266,7 @@ fn read_las_from(
         if intensity.iter().any(|&i| i != 0.0) {
             scan.attributes.push(("intensity".into(), intensity));
         }
+        scan.colors = colors_of(&rgb);
         Ok(scan)
     };
     match catch_unwind(AssertUnwindSafe(run)) {
@@ -260,6 +279,24 @@ fn read_las_from(
     }
 }
 
+/// The 8-bit colours of a file's RGB values (see the module docs); `None` when it
+/// has none or they are all 0.
+fn colors_of(rgb: &[[u16; 3]]) -> Option<Vec<[u8; 3]>> {
+    let max = rgb.iter().flatten().copied().max().unwrap_or(0);
+    if max == 0 {
+        return None;
+    }
+    Some(if max <= 255 {
+        rgb.iter().map(|c| c.map(|v| v as u8)).collect()
+    } else {
+        // round(v * 255 / 65535) = round(v / 257) in integers (never a tie: 257 is
+        // odd), as io/color.rs's 16-bit channel scales.
+        rgb.iter()
+            .map(|c| c.map(|v| ((u32::from(v) * 255 + 32767) / 65535) as u8))
+            .collect()
+    })
+}
+
 /// Writes points (and intensities, when not empty) as LAS 1.4, point format 0, or
 /// LAZ when the extension is `.laz`. Coordinates are stored as integers of `step`
 /// (for example 0.0001 for 0.1 mm) around the points' minimum. For tests, examples and
@@ -268,6 +305,18 @@ pub fn write_las(
     path: &Path,
     points: &[[f64; 3]],
     intensity: &[u16],
+    step: f64,
+) -> Result<(), WriteError> {
+    write_las_colored(path, points, intensity, &[], step)
+}
+
+/// [`write_las`] with RGB colours (16-bit channels as the file stores them, one per
+/// point, or empty for none), in point format 2 when there are colours.
+pub fn write_las_colored(
+    path: &Path,
+    points: &[[f64; 3]],
+    intensity: &[u16],
+    rgb: &[[u16; 3]],
     step: f64,
 ) -> Result<(), WriteError> {
     let invalid = |message: String| WriteError::Invalid {
@@ -281,10 +330,20 @@ pub fn write_las(
             points.len()
         )));
     }
+    if !rgb.is_empty() && rgb.len() != points.len() {
+        return Err(invalid(format!(
+            "{} colours for {} points",
+            rgb.len(),
+            points.len()
+        )));
+    }
     let compressed = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("laz"));
     let mut b = Builder::from((1, 4));
+    if !rgb.is_empty() {
+        b.point_format = las::point::Format::new(2).map_err(|e| invalid(e.to_string()))?;
+    }
     b.point_format.is_compressed = compressed;
     for k in 0..3 {
         let lo = points.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
@@ -312,6 +371,7 @@ pub fn write_las(
             y: p[1],
             z: p[2],
             intensity: intensity.get(i).copied().unwrap_or(0),
+            color: rgb.get(i).map(|c| las::Color::new(c[0], c[1], c[2])),
             ..Default::default()
         })
         .map_err(e)?;
@@ -453,5 +513,44 @@ mod tests {
         std::fs::write(&cut, &bytes[..50]).unwrap();
         let e = read_las(&cut).unwrap_err().to_string();
         assert!(e.starts_with(&format!("{}: header:", cut.display())), "{e}");
+    }
+
+    #[test]
+    fn rgb_is_read_as_8_bits_whether_the_file_stores_8_or_16() {
+        let d = tempfile::tempdir().unwrap();
+        let pts: Vec<[f64; 3]> = (0..4).map(|i| [i as f64, 0.0, 1.0]).collect();
+        let inten = [0u16; 4];
+        for name in ["c.las", "c.laz"] {
+            let p = d.path().join(name);
+            // 16-bit channels, as the specification has them: scaled.
+            let wide = [
+                [65535, 0, 25700],
+                [257, 128, 129],
+                [32896, 32767, 65280],
+                [0; 3],
+            ];
+            write_las_colored(&p, &pts, &inten, &wide, 0.001).unwrap();
+            let s = read_las(&p).unwrap();
+            assert_eq!(
+                s.colors.as_deref(),
+                Some(&[[255, 0, 100], [1, 0, 1], [128, 127, 254], [0, 0, 0]][..]),
+                "{name}"
+            );
+            // 8-bit values in the 16-bit fields (no value above 255): taken as they are.
+            let narrow = [[255, 0, 100], [1, 2, 3], [128, 64, 32], [0; 3]];
+            write_las_colored(&p, &pts, &inten, &narrow, 0.001).unwrap();
+            let s = read_las(&p).unwrap();
+            let want: Vec<[u8; 3]> = narrow.iter().map(|c| c.map(|v| v as u8)).collect();
+            assert_eq!(s.colors.as_deref(), Some(&want[..]), "{name}");
+            // A format with RGB left all 0: no colour. A format without: none either.
+            write_las_colored(&p, &pts, &inten, &[[0; 3]; 4], 0.001).unwrap();
+            assert!(read_las(&p).unwrap().colors.is_none());
+            write_las(&p, &pts, &inten, 0.001).unwrap();
+            assert!(read_las(&p).unwrap().colors.is_none());
+        }
+        let e = write_las_colored(&d.path().join("x.las"), &pts, &[], &[[1, 2, 3]], 0.001)
+            .unwrap_err()
+            .to_string();
+        assert!(e.ends_with("1 colours for 4 points"), "{e}");
     }
 }

@@ -34,7 +34,7 @@ pub mod stl;
 pub mod xyz;
 
 pub use self::e57::{read_e57, write_e57, E57Scan};
-pub use self::las::{read_las, write_las};
+pub use self::las::{read_las, write_las, write_las_colored};
 pub use align::{
     aln_text, conf_text, parse_aln, parse_conf, parse_xf, read_aln, read_conf, read_xf,
     AlignedScan, Alignment,
