@@ -53,6 +53,11 @@ fn print_range_map(out: &mut dyn Write, rm: &RangeMapSummary) -> std::io::Result
         "  confidence  {}",
         if rm.confidence { "yes" } else { "no" }
     )?;
+    writeln!(
+        out,
+        "  colour      {}",
+        if rm.colors { "rgb" } else { "none" }
+    )?;
     if !rm.attributes.is_empty() {
         writeln!(out, "  attributes  {}", rm.attributes.join(" "))?;
     }

@@ -10,7 +10,8 @@ use crate::scan_set::PyScanSet;
 
 /// What `scanset` holds, as a dict: `"range_maps"` (one dict each: `name`, `path`,
 /// `samples`, `dropped_nonfinite`, `grid` (`width`, `height`, `valid_cells`, or None),
-/// `normals` (where they come from), `faces`, `confidence`, `attributes`, `bounds`
+/// `normals` (where they come from), `faces`, `confidence`, `colors` (whether every
+/// sample has an RGB colour from the file), `attributes`, `bounds`
 /// (`min`, `max`, world), `spacing` (median nearest-neighbour distance, or None),
 /// `transform` (4 x 4 rows)), and for the union `samples`, `bounds`, `diagonal`,
 /// `spacing` (median over the range maps) and `origin`. `spacing=False` skips the

@@ -401,3 +401,81 @@ fn damaged_files_give_one_line_format_errors() {
     std::fs::write(&p, ptx_text(2, 1, &Transform::identity(), &[None, None])).unwrap();
     assert!(matches!(load_one(&p), Err(LoadError::Empty { .. })));
 }
+
+/// Colours of every scan format reach the range maps through `load`, one per kept
+/// sample (those of NaN samples dropped with them), and `info`'s summary says so.
+#[test]
+fn colours_of_every_format_reach_the_range_maps() {
+    use rangefuse::io::las::write_las_colored;
+    use rangefuse::io::ply::{write_ply, Encoding, PlyOutput};
+    use rangefuse::io::ptx::ptx_text_colored;
+    use rangefuse::pipeline::summary::summarize;
+
+    let d = tempfile::tempdir().unwrap();
+    let pts: Vec<[f64; 3]> = (0..6).map(|i| [i as f64 * 0.1, 0.0, 1.0]).collect();
+    let colors: Vec<[u8; 3]> = (0..6).map(|i| [i * 40, 255 - i * 40, 7]).collect();
+    let mut files = Vec::new();
+
+    // PLY, sample 2 NaN: its colour goes with it.
+    let ply = d.path().join("c.ply");
+    let mut with_nan: Vec<[f32; 3]> = pts.iter().map(|p| p.map(|v| v as f32)).collect();
+    with_nan[2][0] = f32::NAN;
+    let mut out = PlyOutput::points(Positions::F32(&with_nan));
+    out.colors = Some(&colors);
+    write_ply(&ply, &out, Encoding::BinaryLittleEndian).unwrap();
+    let mut kept = colors.clone();
+    kept.remove(2);
+    files.push((ply, kept));
+
+    let e57 = d.path().join("c.e57");
+    let scan = E57Scan {
+        name: "c".into(),
+        points: pts.clone(),
+        colors: colors.clone(),
+        rotation: [0.0, 0.0, 0.0, 1.0],
+        ..Default::default()
+    };
+    write_e57(&e57, &[scan]).unwrap();
+    files.push((e57, colors.clone()));
+
+    let ptx = d.path().join("c.ptx");
+    let cells: Vec<Option<[f64; 4]>> = pts.iter().map(|p| Some([p[0], p[1], p[2], 0.5])).collect();
+    std::fs::write(
+        &ptx,
+        ptx_text_colored(2, 3, &Transform::identity(), &cells, &colors),
+    )
+    .unwrap();
+    files.push((ptx, colors.clone()));
+
+    let las = d.path().join("c.laz");
+    let wide: Vec<[u16; 3]> = colors.iter().map(|c| c.map(|v| v as u16 * 257)).collect();
+    write_las_colored(&las, &pts, &[], &wide, 1e-4).unwrap();
+    files.push((las, colors.clone()));
+
+    let pts_file = d.path().join("c.pts");
+    let mut text = format!("{}\n", pts.len());
+    for (p, c) in pts.iter().zip(&colors) {
+        text.push_str(&format!(
+            "{} {} {} -5 {} {} {}\n",
+            p[0], p[1], p[2], c[0], c[1], c[2]
+        ));
+    }
+    std::fs::write(&pts_file, text).unwrap();
+    files.push((pts_file, colors.clone()));
+
+    for (f, want) in &files {
+        let set = load_one(f).unwrap();
+        let rm = &set.range_maps[0];
+        assert!(rm.has_colors(), "{}", f.display());
+        assert_eq!(rm.colors, *want, "{}", f.display());
+        let s = summarize(&set, false, &NoProgress);
+        assert!(s.range_maps[0].colors);
+        assert!(s.to_json().pretty().contains("\"colors\": true"));
+    }
+    // Without colours: none, and the summary says so.
+    let plain = d.path().join("plain.ply");
+    write_points(&plain, Positions::F64(&pts), None, &[]).unwrap();
+    let set = load_one(&plain).unwrap();
+    assert!(!set.range_maps[0].has_colors() && set.range_maps[0].colors.is_empty());
+    assert!(!summarize(&set, false, &NoProgress).range_maps[0].colors);
+}

@@ -26,6 +26,8 @@ pub struct RangeMapSummary {
     pub faces: usize,
     /// Whether the scanner gave a confidence per sample.
     pub confidence: bool,
+    /// Whether every sample has an RGB colour from the file.
+    pub colors: bool,
     /// Names of the per-sample attributes.
     pub attributes: Vec<String>,
     /// World-frame bounds.
@@ -107,6 +109,7 @@ pub fn summarize(set: &ScanSet, spacing: bool, progress: &dyn Progress) -> ScanS
             normals: normals_text(rm),
             faces: rm.faces.len(),
             confidence: rm.confidence().is_some(),
+            colors: rm.has_colors(),
             attributes: rm.attributes.iter().map(|(n, _)| n.clone()).collect(),
             bounds: rm.bounds().map(|b| b.translated(set.origin)),
             spacing,
@@ -155,6 +158,7 @@ impl ScanSetSummary {
                     .with("normals", r.normals.as_str())
                     .with("faces", r.faces)
                     .with("confidence", r.confidence)
+                    .with("colors", r.colors)
                     .with("attributes", r.attributes.clone())
                     .with("bounds", bounds_json(&r.bounds))
                     .with("spacing", r.spacing)
