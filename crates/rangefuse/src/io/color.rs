@@ -37,7 +37,7 @@ impl Channel {
     /// `v` on 0..255: `Ok` when `v` is within the range, else `Err` of the clamped
     /// value (0 for NaN).
     #[inline]
-    pub(crate) fn to_u8(&self, v: f64) -> Result<u8, u8> {
+    pub(crate) fn quantize(&self, v: f64) -> Result<u8, u8> {
         if v >= self.lo && v <= self.hi {
             // The fraction first, then 255 times it: the middle of a range is exactly
             // 127.5 (rounded up), whatever the range.
@@ -87,7 +87,7 @@ impl Quantizer {
     pub(crate) fn rgb(&mut self, i: usize, v: [f64; 3]) -> [u8; 3] {
         let mut out = [0u8; 3];
         for k in 0..3 {
-            out[k] = match self.channels[k].to_u8(v[k]) {
+            out[k] = match self.channels[k].quantize(v[k]) {
                 Ok(c) => c,
                 Err(c) => {
                     self.bad += 1;
@@ -126,20 +126,20 @@ mod tests {
 
     #[test]
     fn ranges_map_onto_bytes_with_exact_ends() {
-        assert_eq!(Channel::BYTE.to_u8(0.0), Ok(0));
-        assert_eq!(Channel::BYTE.to_u8(17.0), Ok(17));
-        assert_eq!(Channel::BYTE.to_u8(255.0), Ok(255));
-        assert_eq!(Channel::WORD.to_u8(65535.0), Ok(255));
-        assert_eq!(Channel::WORD.to_u8(257.0 * 100.0), Ok(100));
-        assert_eq!(Channel::WORD.to_u8(128.0), Ok(0));
-        assert_eq!(Channel::WORD.to_u8(129.0), Ok(1));
-        assert_eq!(Channel::UNIT.to_u8(1.0), Ok(255));
-        assert_eq!(Channel::UNIT.to_u8(0.5), Ok(128));
-        assert_eq!(Channel::UNIT.to_u8(0.2), Ok(51));
+        assert_eq!(Channel::BYTE.quantize(0.0), Ok(0));
+        assert_eq!(Channel::BYTE.quantize(17.0), Ok(17));
+        assert_eq!(Channel::BYTE.quantize(255.0), Ok(255));
+        assert_eq!(Channel::WORD.quantize(65535.0), Ok(255));
+        assert_eq!(Channel::WORD.quantize(257.0 * 100.0), Ok(100));
+        assert_eq!(Channel::WORD.quantize(128.0), Ok(0));
+        assert_eq!(Channel::WORD.quantize(129.0), Ok(1));
+        assert_eq!(Channel::UNIT.quantize(1.0), Ok(255));
+        assert_eq!(Channel::UNIT.quantize(0.5), Ok(128));
+        assert_eq!(Channel::UNIT.quantize(0.2), Ok(51));
         let c = Channel::new(100.0, 1123.0).unwrap();
-        assert_eq!(c.to_u8(100.0), Ok(0));
-        assert_eq!(c.to_u8(1123.0), Ok(255));
-        assert_eq!(c.to_u8(611.5), Ok(128));
+        assert_eq!(c.quantize(100.0), Ok(0));
+        assert_eq!(c.quantize(1123.0), Ok(255));
+        assert_eq!(c.quantize(611.5), Ok(128));
         assert!(Channel::new(1.0, 1.0).is_none());
         assert!(Channel::new(0.0, f64::INFINITY).is_none());
     }
