@@ -20,6 +20,14 @@ range scanner), and :func:`compare` scores a mesh against a reference::
     report = rangefuse.compare(mesh, "campaign/truth.ply")
     print(report["chamfer"], report["fscore"]["fscore"])
 
+:func:`render` draws what ``rangefuse render`` draws (a file, a ``Mesh``, a ``ScanSet``)
+as a numpy image, and ``reconstruct(..., report="r.html")`` writes the HTML report of
+``rangefuse reconstruct --report``; every function takes the command's options under
+the same names (``--no-x`` is ``x=False``)::
+
+    img = rangefuse.render(mesh, attribute="quality", views=4, output="mesh.png")
+    mesh = rangefuse.reconstruct(scans, output="m.ply", report="m.html")
+
 Every error is a :class:`RangefuseError`; each kind also derives from the builtin
 exception it resembles (``FormatError`` is a ``ValueError``, ``MissingScanError`` a
 ``FileNotFoundError``, ``ScanReadError`` an ``OSError``, ...). Problems that do not stop
@@ -60,6 +68,7 @@ from rangefuse._rangefuse import (
     load,
     perturb,
     reconstruct,
+    render,
     simulate,
 )
 
@@ -117,5 +126,6 @@ __all__ = [
     "load",
     "perturb",
     "reconstruct",
+    "render",
     "simulate",
 ]

@@ -16,7 +16,9 @@ __all__ = [
     "simulate",
     "compare",
     "info",
+    "render",
     "_run_cli",
+    "_cli_options",
     "Mesh",
     "ScanSet",
     "RangeMap",
@@ -37,6 +39,8 @@ __all__ = [
 __version__: str
 
 _StrPath = Union[str, "os.PathLike[str]"]
+# A mesh argument: a path (.ply, .off, .obj), a Mesh or a (vertices, faces) pair of arrays.
+_MeshArg = Union[_StrPath, "Mesh", tuple[Any, Any], Sequence[Any]]
 # progress=: True draws tqdm bars (tqdm.auto, widgets in notebooks); a callable receives
 # (stage, done, total) from time to time and at the start and end of every stage.
 _Progress = Union[bool, Callable[[str, int, int], object], None]
@@ -106,7 +110,7 @@ def compute_weights(
     floor: Union[float, None] = None,
     density: Literal["paper", "area", "none"] = "area",
     density_h: Union[float, None] = None,
-    use_confidence: bool = True,
+    confidence: bool = True,
     misalignment: bool = True,
     misalign_fraction: Union[float, None] = None,
     misalign_seed: Union[int, None] = None,
@@ -195,6 +199,19 @@ def reconstruct(
     trim: Union[float, None] = None,
     min_component: Union[float, None] = None,
     target_faces: Union[int, None] = None,
+    align_rounds: Union[int, None] = None,
+    align_samples: Union[int, None] = None,
+    max_motion: Union[float, None] = None,
+    align_max_distance: Union[float, None] = None,
+    min_overlap: Union[float, None] = None,
+    align_min_weight: Union[float, None] = None,
+    fixed: Union[int, None] = None,
+    align_seed: Union[int, None] = None,
+    aligned_poses: Union[_StrPath, None] = None,
+    output: Union[_StrPath, None] = None,
+    ascii: bool = False,
+    report: Union[_StrPath, None] = None,
+    reference: Union[_MeshArg, None] = None,
     progress: _Progress = None,
     return_report: Literal[False] = False,
 ) -> Mesh:
@@ -213,8 +230,15 @@ def reconstruct(
     ``(Mesh, dict)``, the dict's ``"registration"`` holding the mode, the check's
     evidence and decision and the refinement's report.
     ``progress``: True draws a tqdm bar per stage; a callable receives ``(stage, done, total)``.
-    The weights' parameters are those of :func:`compute_weights` (``None``: its default;
-    ``confidence=False`` is its ``use_confidence=False``). Clean-up, in order: ``trim``
+    The weights' parameters are those of :func:`compute_weights` (``None``: its default).
+    The registration's are those of :func:`align` (``align_rounds``, ``align_samples``,
+    ``max_motion``, ``align_max_distance``, ``min_overlap``, ``align_min_weight``,
+    ``fixed``, ``align_seed``; not with ``align="off"``); ``aligned_poses`` also writes
+    the poses the merge used (``.aln`` and ``.conf``). Outputs, as the command's flags,
+    all checked before the work: ``output`` writes the mesh (``ascii=True``: ASCII
+    PLY), ``report`` the self-contained HTML report of ``rangefuse reconstruct
+    --report``, which compares the mesh with ``reference`` (a path, ``Mesh`` or
+    ``(vertices, faces)``, world frame) when given. Clean-up, in order: ``trim``
     (percent: triangles with a vertex whose support is below that percentile of the mesh
     vertices' go; not with ``min_quality``), ``min_component`` (pieces of less than that
     fraction of the largest's area go), ``target_faces`` (quadric-error simplification
@@ -262,49 +286,75 @@ def reconstruct(
     trim: Union[float, None] = None,
     min_component: Union[float, None] = None,
     target_faces: Union[int, None] = None,
+    align_rounds: Union[int, None] = None,
+    align_samples: Union[int, None] = None,
+    max_motion: Union[float, None] = None,
+    align_max_distance: Union[float, None] = None,
+    min_overlap: Union[float, None] = None,
+    align_min_weight: Union[float, None] = None,
+    fixed: Union[int, None] = None,
+    align_seed: Union[int, None] = None,
+    aligned_poses: Union[_StrPath, None] = None,
+    output: Union[_StrPath, None] = None,
+    ascii: bool = False,
+    report: Union[_StrPath, None] = None,
+    reference: Union[_MeshArg, None] = None,
     progress: _Progress = None,
     return_report: Literal[True],
 ) -> tuple[Mesh, dict[str, Any]]: ...
 
 def perturb(
-    scanset: ScanSet, *, rotation: float, translation: float, seed: int = 0
+    scanset: ScanSet,
+    *,
+    rotation: float,
+    translation: float,
+    seed: int = 0,
+    keep_first: bool = False,
 ) -> ScanSet:
     """A copy with every range map moved by ``rotation`` degrees about its centroid and
-    ``translation`` world units (axis and direction seeded). Raises ``ParameterError``.
+    ``translation`` world units (axis and direction seeded); with ``keep_first`` the
+    first range map stays where it is (the reference :func:`align` holds fixed).
+    Raises ``ParameterError``.
     """
 
 @overload
 def align(
     scanset: ScanSet,
     *,
-    rounds: Union[int, None] = None,
-    samples: Union[int, None] = None,
+    align_rounds: Union[int, None] = None,
+    align_samples: Union[int, None] = None,
     max_motion: Union[float, None] = None,
-    max_distance: Union[float, None] = None,
+    align_max_distance: Union[float, None] = None,
     min_overlap: Union[float, None] = None,
-    min_weight: Union[float, None] = None,
+    align_min_weight: Union[float, None] = None,
     fixed: Union[int, None] = None,
-    seed: Union[int, None] = None,
+    align_seed: Union[int, None] = None,
     threads: Union[int, None] = None,
     return_report: Literal[False] = False,
-) -> ScanSet: ...
+) -> ScanSet:
+    """A copy of ``scanset`` with its poses refined, as ``rangefuse align`` does (robust
+    pairwise ICP, then a global solve; range map ``fixed`` stays put). Parameters named
+    as the command's flags, lengths in sample spacings: ``align_rounds`` (3),
+    ``align_samples`` (4000), ``max_motion`` (6), ``align_max_distance`` (8),
+    ``min_overlap`` (0.05), ``align_min_weight`` (0.5), ``fixed`` (0), ``align_seed``
+    (1). ``return_report=True`` returns ``(ScanSet, dict)``, the dict as ``rangefuse
+    align --json`` prints it. Raises ``ParameterError`` or ``UnsupportedInputError``.
+    """
 @overload
 def align(
     scanset: ScanSet,
     *,
-    rounds: Union[int, None] = None,
-    samples: Union[int, None] = None,
+    align_rounds: Union[int, None] = None,
+    align_samples: Union[int, None] = None,
     max_motion: Union[float, None] = None,
-    max_distance: Union[float, None] = None,
+    align_max_distance: Union[float, None] = None,
     min_overlap: Union[float, None] = None,
-    min_weight: Union[float, None] = None,
+    align_min_weight: Union[float, None] = None,
     fixed: Union[int, None] = None,
-    seed: Union[int, None] = None,
+    align_seed: Union[int, None] = None,
     threads: Union[int, None] = None,
     return_report: Literal[True],
 ) -> tuple[ScanSet, dict[str, Any]]: ...
-
-_MeshArg = Union[_StrPath, "Mesh", tuple[Any, Any], Sequence[Any]]
 
 def simulate(
     mesh: _MeshArg,
@@ -329,7 +379,7 @@ def simulate(
     discontinuity_width: Union[int, None] = None,
     rotation: Union[float, None] = None,
     translation: Union[float, None] = None,
-    anchor_first: bool = True,
+    anchor: bool = True,
     resolution_spread: Union[float, None] = None,
     outliers: Union[float, None] = None,
     outlier_range: Union[float, None] = None,
@@ -351,7 +401,8 @@ def simulate(
     60, up "y", 640 x 480, fov 40 degrees, distance: the mesh just fits, noise 1e-4 D,
     noise_distance_power 0, noise_grazing 0, max_angle 75, discontinuity 8,
     discontinuity_width 1, rotation 0.02 degrees, translation 1e-4 D, resolution_spread
-    0, outliers 0, outlier_range 0.02 D, scale 1, seed 0. ``viewpoints``: a file or rows
+    0, outliers 0, outlier_range 0.02 D, scale 1, seed 0; ``anchor=False`` misaligns the
+    first view too (``--no-anchor``). ``viewpoints``: a file or rows
     of 3, 6 or 9 numbers (position [target [up]]), overriding ``layout`` and ``views``.
 
     Raises ``ParameterError``, ``FormatError``, ``ScanNotFoundError``,
@@ -368,6 +419,9 @@ def compare(
     vertices: bool = False,
     threshold: Union[float, None] = None,
     seed: Union[int, None] = None,
+    rigid: bool = False,
+    distances: Union[_StrPath, None] = None,
+    ascii: bool = False,
     threads: Union[int, None] = None,
     return_distances: Literal[False] = False,
 ) -> dict[str, Any]:
@@ -382,7 +436,11 @@ def compare(
     ``non_manifold_edges``, ``components``, ``euler_characteristic``, ...), ``samples``,
     ``vertices``, ``seed``. Defaults: 200000 area-uniform samples per side
     (``vertices=True``: the mesh vertices too), threshold 1 % of
-    the diagonal. ``return_distances=True`` returns ``(dict, distances)``: the float64
+    the diagonal. ``rigid=True`` scores the mesh after moving it rigidly onto the
+    reference (ICP), reported under ``rigid_fit``. ``distances``: also write the mesh
+    with each vertex's distance to the reference (PLY property ``distance`` and
+    colours, ``ascii=True`` for ASCII PLY; colours in OBJ, OFF, GLB), as
+    ``--distances``. ``return_distances=True`` returns ``(dict, distances)``: the float64
     distance of each vertex of ``mesh`` to ``reference``, an error map. Raises
     ``ParameterError``, ``FormatError``, ``ScanNotFoundError``,
     ``UnsupportedInputError`` or ``SimulationError``. The GIL is released.
@@ -396,6 +454,9 @@ def compare(
     vertices: bool = False,
     threshold: Union[float, None] = None,
     seed: Union[int, None] = None,
+    rigid: bool = False,
+    distances: Union[_StrPath, None] = None,
+    ascii: bool = False,
     threads: Union[int, None] = None,
     return_distances: Literal[True],
 ) -> tuple[dict[str, Any], NDArray[np.float64]]: ...
@@ -537,10 +598,49 @@ class SimulationError(RangefuseError, ValueError):
 class RangefuseWarning(UserWarning):
     """A problem found while loading that did not stop it (one line, naming the file)."""
 
-def info(scanset: ScanSet, *, spacing: bool = True) -> dict[str, Any]:
+def info(
+    scanset: ScanSet, *, spacing: bool = True, threads: Union[int, None] = None
+) -> dict[str, Any]:
     """What ``scanset`` holds, as ``rangefuse info`` prints it: ``"range_maps"`` (one dict
     each: name, path, samples, grid, normals, confidence, bounds, spacing, transform,
     ...) and the union's ``samples``, ``bounds``, ``diagonal``, ``spacing``, ``origin``."""
+
+def render(
+    input: Union[_StrPath, Mesh, ScanSet, RangeMap, tuple[Any, Any], Sequence[Any]],
+    *,
+    output: Union[_StrPath, None] = None,
+    attribute: Union[str, None] = None,
+    view: str = "front",
+    views: int = 1,
+    size: Union[str, int, tuple[int, int], None] = None,
+    shading: Literal["smooth", "flat"] = "smooth",
+    points: bool = False,
+    point_size: Union[float, None] = None,
+    range: Union[str, tuple[float, float], Sequence[float], None] = None,
+    ramp: Union[Literal["viridis", "grey"], None] = None,
+    supersample: int = 2,
+    up: Union[str, Sequence[float], None] = None,
+    legend: bool = True,
+    threads: Union[int, None] = None,
+) -> NDArray[np.uint8]:
+    """The picture ``rangefuse render`` draws, as a uint8 ``(height, width, 3)`` RGB
+    array (rows from the top); with ``output``, also written there as a PNG.
+
+    ``input``: a path (PLY, OFF, OBJ), a ``Mesh`` (attribute ``quality``), a ``ScanSet``
+    or ``RangeMap`` (samples splatted in world coordinates; attributes of their files),
+    or a ``(vertices, faces)`` pair. Options as the command's flags: ``attribute``
+    colours the picture through ``ramp`` (viridis, grey) over ``range`` (``(low, high)``;
+    default 2nd to 98th percentile) with a legend (``legend=False``: none); ``view``
+    (front, back, left, side, top, bottom or ``"azimuth,elevation"``), ``views`` (1 to
+    64), ``size`` (``"WxH"``, one number or ``(width, height)``; default 1024 x 1024),
+    ``shading``, ``points`` (a mesh's vertices as points), ``point_size`` (pixels),
+    ``supersample`` (1 to 4), ``up`` (``"y"`` default, an axis name or 3 numbers).
+    Raises ``ParameterError``, the load errors for a file, ``OSError`` for the PNG.
+    """
+
+def _cli_options(command: str) -> list[dict[str, Any]]:
+    """The command line's arguments of ``command``, from its clap definition: dicts with
+    ``name``, ``short``, ``positional``, ``flag`` and ``global`` (for the parity test)."""
 
 def _run_cli(argv: Sequence[str]) -> int:
     """Runs the command line with ``argv`` (program name first): the ``rangefuse``

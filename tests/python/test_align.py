@@ -43,7 +43,7 @@ def test_align_returns_a_refined_copy_and_its_report(campaign: Path) -> None:
 def test_align_refuses_bad_input(campaign: Path) -> None:
     scans = rangefuse.load(campaign / "scans.conf")
     with pytest.raises(rangefuse.ParameterError, match="parameter rounds = 0"):
-        rangefuse.align(scans, rounds=0)
+        rangefuse.align(scans, align_rounds=0)
     with pytest.raises(rangefuse.ParameterError, match="fixed range map 9 does not exist"):
         rangefuse.align(scans, fixed=9)
     with pytest.raises(rangefuse.ParameterError, match="max_motion"):

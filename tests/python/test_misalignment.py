@@ -40,6 +40,23 @@ def test_perturb_moves_each_range_map_by_the_asked_motion(two_scans: rangefuse.S
         rangefuse.perturb(two_scans, rotation=float("nan"), translation=0.0)
 
 
+def test_perturb_keep_first_leaves_the_reference_where_it_is(two_scans: rangefuse.ScanSet, tmp_path: Path) -> None:
+    kept = rangefuse.perturb(two_scans, rotation=0.5, translation=0.001, seed=3, keep_first=True)
+    moved = rangefuse.perturb(two_scans, rotation=0.5, translation=0.001, seed=3)
+    assert np.array_equal(kept[0].transform, two_scans[0].transform)
+    assert np.array_equal(kept[0].points, two_scans[0].points)
+    assert not np.array_equal(moved[0].points, two_scans[0].points)
+    # The others move as without it, and as `rangefuse perturb --keep-first` writes them.
+    assert np.array_equal(kept[1].transform, moved[1].transform)
+    out = tmp_path / "p.conf"
+    argv = ["rangefuse", "-q", "perturb", *map(str, SCANS), "-o", str(out), "--rotation", "0.5",
+            "--translation", "0.001", "--seed", "3", "--keep-first"]
+    assert rangefuse._rangefuse._run_cli(argv) == 0
+    cli = rangefuse.load(out)
+    for a, b in zip(cli, kept):
+        assert np.allclose(a.transform, b.transform, atol=1e-9)
+
+
 def test_misalignment_grows_with_the_perturbation(two_scans: rangefuse.ScanSet) -> None:
     bunny = rangefuse.load(DEMO)
     ws = rangefuse.compute_weights(bunny, misalign_seed=1)

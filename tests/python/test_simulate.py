@@ -165,3 +165,50 @@ def test_compare_errors_are_specific(tmp_path: Path) -> None:
         w = v.copy()
         w[f[0][0]] = np.nan
         rangefuse.compare((w, f), (v, f))
+
+
+def test_anchor_false_misaligns_the_first_view_too(tmp_path: Path) -> None:
+    v, f = uv_sphere(16, 32)
+    poses = {}
+    for anchor in (True, False):
+        out = tmp_path / str(anchor)
+        rangefuse.simulate((v, f), out, views=3, anchor=anchor, rotation=0.5, **SMALL)
+        registered, true = rangefuse.load(out / "scans.conf"), rangefuse.load(out / "true_poses.conf")
+        poses[anchor] = np.allclose(registered[0].transform, true[0].transform, atol=1e-12)
+    # The anchor keeps its true pose; without it, the first view moves like the others.
+    assert poses == {True: True, False: False}
+
+
+def test_compare_rigid_and_distance_map(tmp_path: Path) -> None:
+    plyfile = pytest.importorskip("plyfile")
+    v, f = uv_sphere(24, 48, bump=0.1)
+    moved = v + [0.01, -0.005, 0.0]
+    plain = rangefuse.compare((moved, f), (v, f), samples=20000)
+    rigid = rangefuse.compare((moved, f), (v, f), samples=20000, rigid=True)
+    # The fit undoes the shift: the scores of the moved-back mesh, and the motion.
+    assert "rigid_fit" not in plain
+    assert rigid["rigid_fit"]["translation_length"] == pytest.approx(np.hypot(0.01, 0.005), rel=0.05)
+    assert rigid["accuracy"]["mean"] < 0.1 * plain["accuracy"]["mean"]
+    # distances= writes the error map of `--distances`, the same bytes as the command.
+    mesh_off, ref_off = tmp_path / "m.off", tmp_path / "r.off"
+    for path, verts in ((mesh_off, moved), (ref_off, v)):
+        lines = ["OFF", f"{len(verts)} {len(f)} 0"]
+        lines += [" ".join(repr(float(c)) for c in p) for p in verts]
+        lines += ["3 " + " ".join(str(int(i)) for i in t) for t in f]
+        path.write_text("\n".join(lines) + "\n")
+    for ascii in (False, True):
+        out = tmp_path / f"d{ascii}.ply"
+        report, d = rangefuse.compare(mesh_off, ref_off, samples=20000, distances=out, ascii=ascii,
+                                      return_distances=True)
+        assert out.read_bytes().startswith(b"ply\nformat " + (b"ascii" if ascii else b"binary_little_endian"))
+        ply = plyfile.PlyData.read(str(out))["vertex"]
+        assert np.allclose(np.asarray(ply["distance"]), d, atol=1e-7)
+        cli = tmp_path / f"cli{ascii}.ply"
+        flags = ["--ascii"] if ascii else []
+        assert rangefuse._rangefuse._run_cli(["rangefuse", "-q", "compare", str(mesh_off), str(ref_off), "--samples",
+                                              "20000", "--distances", str(cli), *flags]) == 0
+        assert cli.read_bytes() == out.read_bytes()
+    with pytest.raises(rangefuse.ParameterError, match="ascii needs distances"):
+        rangefuse.compare((moved, f), (v, f), ascii=True)
+    with pytest.raises(rangefuse.UnsupportedOutputError):
+        rangefuse.compare((moved, f), (v, f), distances=tmp_path / "d.xyz")

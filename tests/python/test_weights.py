@@ -153,3 +153,20 @@ def test_compute_weights_writes_the_plys_of_the_command(bunny: rangefuse.ScanSet
         rangefuse.compute_weights(two, output=out, color="red")
     with pytest.raises(rangefuse.ParameterError, match="needs misalignment=True"):
         rangefuse.compute_weights(two, output=out, color="misalignment", misalignment=False)
+
+
+def test_confidence_false_ignores_the_scanners_confidence(tmp_path: Path) -> None:
+    # `--no-confidence` is confidence=False (the name of reconstruct's keyword too).
+    from conftest import plane, write_ply
+
+    pts = plane(12)
+    conf = [0.2 + 0.8 * (i % 12) / 11 for i in range(len(pts))]
+    scans = rangefuse.load(write_ply(tmp_path / "p.ply", pts, confidence=conf))
+    kw = dict(misalignment=False, border="points")
+    used = rangefuse.compute_weights(scans, **kw)[0]["weight"]
+    ignored = rangefuse.compute_weights(scans, confidence=False, **kw)[0]["weight"]
+    assert not np.allclose(used, ignored)
+    # Ignoring it is a confidence of 1 everywhere.
+    ones = rangefuse.load(write_ply(tmp_path / "q.ply", pts, confidence=[1.0] * len(pts)))
+    assert np.array_equal(ignored, rangefuse.compute_weights(ones, **kw)[0]["weight"])
+    assert "use_confidence" not in __import__("inspect").signature(rangefuse.compute_weights).parameters

@@ -88,12 +88,21 @@ pub struct RenderArgs {
     /// Output picture (.png).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// What the picture shows and how.
+    #[command(flatten)]
+    pub picture: PictureArgs,
+}
+
+/// The picture's options of `rangefuse render` (those of `rangefuse.render` in Python,
+/// which builds this from its keywords).
+#[derive(Debug, Clone, Args)]
+pub struct PictureArgs {
     /// Vertex property that colours the picture (geodesic_weight, sampling_quality,
     /// misalignment, quality, ...), through the ramp with a legend.
     #[arg(long)]
     pub attribute: Option<String>,
     /// View: front, back, left, side (right), top, bottom or 'azimuth,elevation' in degrees.
-    #[arg(long, default_value = "front")]
+    #[arg(long, default_value = "front", allow_hyphen_values = true)]
     pub view: String,
     /// Pictures in one image: 1 is --view; 2 to 4 are front, side, top and a
     /// three-quarter view; more go evenly around the object.
@@ -112,7 +121,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub point_size: Option<f64>,
     /// Attribute range mapped onto the ramp, 'low,high' [default: 2nd to 98th percentile].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub range: Option<String>,
     /// Colour ramp [default: viridis].
     #[arg(long, value_enum)]
@@ -121,7 +130,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 2)]
     pub supersample: usize,
     /// Up axis of the views: x, y, z, -x, -y, -z or 'ux,uy,uz'.
-    #[arg(long, default_value = "y")]
+    #[arg(long, default_value = "y", allow_hyphen_values = true)]
     pub up: String,
     /// No legend.
     #[arg(long)]
@@ -284,7 +293,7 @@ pub struct SimulateArgs {
     pub top_elevation: Option<f64>,
     /// Up axis of the images and of the turntable: x, y, z, -x, -y, -z or 'ux,uy,uz'
     /// [default: y].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub up: Option<String>,
     /// Columns of each range grid [default: 640].
     #[arg(long)]

@@ -110,7 +110,8 @@ pub fn run(a: &CompareArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
 /// vertex colours (viridis from 0 to the 98th percentile of the distances, so that a
 /// few outliers do not flatten the map) where it holds colours (PLY, OBJ, OFF, GLB).
 /// f64 positions, so that georeferenced meshes keep theirs where the format can.
-fn write_distances(
+/// Also `rangefuse.compare(distances=...)` in Python.
+pub fn write_distances(
     path: &std::path::Path,
     format: MeshFormat,
     mesh: &MeshData,
@@ -209,8 +210,9 @@ fn print_table(out: &mut dyn Write, a: &CompareArgs, r: &MeshComparison) -> std:
     )
 }
 
-/// A rigid fit as JSON: the motion (row-major rotation, translation) and its size.
-fn rigid_json(f: &rangefuse::metrics::RigidFit) -> rangefuse::io::json::Json {
+/// A rigid fit as JSON: the motion (row-major rotation, translation) and its size (the
+/// `rigid_fit` of `--json`, and of Python's `compare(rigid=True)`).
+pub fn rigid_json(f: &rangefuse::metrics::RigidFit) -> rangefuse::io::json::Json {
     use rangefuse::io::json::Json;
     let rows: Vec<Json> = f
         .motion

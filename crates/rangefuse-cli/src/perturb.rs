@@ -12,6 +12,25 @@ use crate::pose_names::named_poses;
 use crate::progress::Bars;
 use crate::report::Timings;
 
+/// Moves every range map of `set` by `motion` ([`perturb`]), the first one excepted
+/// with `keep_first` (its motion is then the identity); the motions, in order. Also
+/// `rangefuse.perturb` in Python.
+pub fn perturb_set(
+    set: &mut rangefuse::ScanSet,
+    motion: &Perturbation,
+    keep_first: bool,
+) -> Vec<rangefuse::Transform> {
+    let first = keep_first
+        .then(|| set.range_maps.first().cloned())
+        .flatten();
+    let mut motions = perturb(set, motion);
+    if let Some(rm) = first {
+        set.range_maps[0] = rm;
+        motions[0] = rangefuse::Transform::identity();
+    }
+    motions
+}
+
 /// Runs `rangefuse perturb`.
 pub fn run(a: &PerturbArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     let motion = Perturbation {
@@ -36,15 +55,7 @@ pub fn run(a: &PerturbArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write)
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, false)?;
-    let first = a
-        .keep_first
-        .then(|| set.range_maps.first().cloned())
-        .flatten();
-    let mut motions = perturb(&mut set, &motion);
-    if let Some(rm) = first {
-        set.range_maps[0] = rm;
-        motions[0] = rangefuse::Transform::identity();
-    }
+    let motions = perturb_set(&mut set, &motion, a.keep_first);
     let scans = named_poses(&set, &a.output)?;
     let text = if conf {
         conf_text(&scans)

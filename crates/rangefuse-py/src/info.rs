@@ -14,15 +14,23 @@ use crate::scan_set::PyScanSet;
 /// (`min`, `max`, world), `spacing` (median nearest-neighbour distance, or None),
 /// `transform` (4 x 4 rows)), and for the union `samples`, `bounds`, `diagonal`,
 /// `spacing` (median over the range maps) and `origin`. `spacing=False` skips the
-/// spacing (a k-d tree per range map). The GIL is released while measuring.
+/// spacing (a k-d tree per range map; `--no-spacing`). `threads`: worker threads of the
+/// measure (None: the shared pool). The GIL is released while measuring.
 #[pyfunction]
-#[pyo3(signature = (scanset, *, spacing = true))]
+#[pyo3(signature = (scanset, *, spacing = true, threads = None))]
 pub fn info<'py>(
     py: Python<'py>,
     scanset: &PyScanSet,
     spacing: bool,
+    threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let set = std::sync::Arc::clone(scanset.inner());
-    let json = py.detach(move || summarize(&set, spacing, &NoProgress).to_json().pretty());
+    let json = py.detach(move || {
+        let run = || summarize(&set, spacing, &NoProgress).to_json().pretty();
+        match threads {
+            Some(n) => rangefuse::parallel::with_threads(n, run),
+            None => run(),
+        }
+    });
     errors::json_dict(py, &json)
 }

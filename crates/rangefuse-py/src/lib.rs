@@ -12,6 +12,9 @@
 //! - [`simulate`] defines `rangefuse.simulate` (the virtual range scanner);
 //! - [`compare`] defines `rangefuse.compare` (surface distances and topology);
 //! - [`align`] defines `rangefuse.align` (registration refinement);
+//! - [`render`] defines `rangefuse.render` (pictures, as `rangefuse render`);
+//! - [`cli`] defines the console script's entry point and the command line's option
+//!   list (for the parity test);
 //! - [`mesh_input`] converts the mesh arguments of both (paths, `Mesh`, arrays);
 //! - [`progress`] forwards progress reports to a Python callable or tqdm bars;
 //! - [`arrays`] copies Rust arrays into numpy arrays.
@@ -31,6 +34,7 @@ pub mod mesh_input;
 pub mod progress;
 pub mod range_map;
 pub mod reconstruct;
+pub mod render;
 pub mod scan_input;
 pub mod scan_set;
 pub mod simulate;
@@ -50,6 +54,8 @@ fn _rangefuse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_function(wrap_pyfunction!(cli::_run_cli, m)?)?;
     m.add_function(wrap_pyfunction!(info::info, m)?)?;
+    m.add_function(wrap_pyfunction!(render::render, m)?)?;
+    m.add_function(wrap_pyfunction!(cli::_cli_options, m)?)?;
     m.add_class::<reconstruct::PyMesh>()?;
     m.add_class::<scan_set::PyScanSet>()?;
     m.add_class::<range_map::PyRangeMap>()?;

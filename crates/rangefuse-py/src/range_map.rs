@@ -30,6 +30,16 @@ impl PyRangeMap {
     pub fn inner(&self) -> &RangeMap {
         &self.set.range_maps[self.index]
     }
+
+    /// The scan set it belongs to.
+    pub fn set(&self) -> &Arc<ScanSet> {
+        &self.set
+    }
+
+    /// Its position in [`Self::set`].
+    pub fn index(&self) -> usize {
+        self.index
+    }
 }
 
 #[pymethods]

@@ -1,7 +1,8 @@
 //! `rangefuse.reconstruct` and the `Mesh` class.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -9,16 +10,21 @@ use pyo3::types::PyTuple;
 use pyo3::IntoPyObjectExt;
 use rangefuse::io::json::Json;
 use rangefuse::io::ply::Positions;
-use rangefuse::io::{save_mesh, MeshFormat, MeshOutput};
+use rangefuse::io::{read_mesh, save_mesh, MeshData, MeshFormat, MeshOutput};
 use rangefuse::mesh::{CleanupReport, TriMesh};
 use rangefuse::pipeline::{
     check_registration, reconstruct as core_reconstruct, reconstruct_with_weights, register,
     AlignMode, BuiltParams, ReconstructError, ReconstructOptions, ReconstructReport,
+    Registration,
 };
-use rangefuse::ScanSet;
+use rangefuse::{ScanSet, WriteError};
+use rangefuse_cli::args::AlignOptions;
+use rangefuse_cli::html_report::ReportInput;
+use rangefuse_cli::options::align_entries;
 
 use crate::arrays;
 use crate::errors;
+use crate::mesh_input::MeshInput;
 use crate::progress::{with_progress, PyProgress};
 use crate::scan_set::PyScanSet;
 
@@ -45,6 +51,22 @@ impl PyMesh {
             faces: self.mesh.faces.clone(),
             degenerate_faces: 0,
         }
+    }
+
+    /// Writes the mesh at `path` in `format`, world coordinates (f64 when the origin is
+    /// not zero), with normals and quality (call without the GIL).
+    pub(crate) fn write(&self, path: &Path, format: MeshFormat) -> Result<(), WriteError> {
+        write_mesh(&self.mesh, self.origin, path, format)
+    }
+
+    /// The per-vertex quality (sum of kernel weights).
+    pub(crate) fn quality_values(&self) -> &[f32] {
+        &self.mesh.quality
+    }
+
+    /// The vertex normals, when there is one per vertex.
+    pub(crate) fn normal_values(&self) -> Option<Vec<[f32; 3]>> {
+        (self.mesh.normals.len() == self.mesh.vertices.len()).then(|| self.mesh.normals.clone())
     }
 }
 
@@ -90,26 +112,8 @@ impl PyMesh {
     fn save(&self, py: Python<'_>, path: PathBuf, ascii: bool) -> PyResult<()> {
         let format =
             MeshFormat::from_path(&path, ascii).map_err(|e| errors::write_error(py, &e))?;
-        let m = Arc::clone(&self.mesh);
-        let origin = self.origin;
-        py.detach(move || {
-            let world: Vec<[f64; 3]>;
-            let positions = if origin == [0.0; 3] {
-                Positions::F32(&m.vertices)
-            } else {
-                world = m
-                    .vertices
-                    .iter()
-                    .map(|v| [0, 1, 2].map(|a| v[a] as f64 + origin[a]))
-                    .collect();
-                Positions::F64(&world)
-            };
-            let mut out = MeshOutput::new(positions, &m.faces);
-            out.normals = Some(&m.normals);
-            out.scalars.push(("quality", &m.quality));
-            save_mesh(&path, &out, format)
-        })
-        .map_err(|e| errors::write_error(py, &e))
+        py.detach(|| self.write(&path, format))
+            .map_err(|e| errors::write_error(py, &e))
     }
 
     fn __len__(&self) -> usize {
@@ -123,6 +127,31 @@ impl PyMesh {
             self.mesh.faces.len()
         )
     }
+}
+
+/// Writes `m` (in the frame of `origin`) at `path` in `format`, as `rangefuse
+/// reconstruct -o` does.
+fn write_mesh(
+    m: &TriMesh,
+    origin: [f64; 3],
+    path: &Path,
+    format: MeshFormat,
+) -> Result<(), WriteError> {
+    let world: Vec<[f64; 3]>;
+    let positions = if origin == [0.0; 3] {
+        Positions::F32(&m.vertices)
+    } else {
+        world = m
+            .vertices
+            .iter()
+            .map(|v| [0, 1, 2].map(|a| v[a] as f64 + origin[a]))
+            .collect();
+        Positions::F64(&world)
+    };
+    let mut out = MeshOutput::new(positions, &m.faces);
+    out.normals = Some(&m.normals);
+    out.scalars.push(("quality", &m.quality));
+    save_mesh(path, &out, format)
 }
 
 /// Reconstructs one mesh from `scanset` (loaded with normals) through the weighted MLS
@@ -143,19 +172,29 @@ impl PyMesh {
 /// `align` (`"auto"`: the registration checked against the range maps' own noise and
 /// refined when overlapping range maps disagree clearly beyond it, as the CLI's
 /// `--align auto`; `"on"`: always refined; `"off"`); the scanset itself is never
-/// moved (a refined copy is merged). `return_report=True` returns `(Mesh, dict)`, the
+/// moved (a refined copy is merged). The registration's parameters are those of
+/// `rangefuse.align` (`align_rounds`, `align_samples`, `max_motion`,
+/// `align_max_distance`, `min_overlap`, `align_min_weight`, `fixed`, `align_seed`;
+/// not with `align="off"`). `aligned_poses`: also write the poses the merge used
+/// (`.aln` or `.conf`; both are written), as `--aligned-poses`.
+/// `return_report=True` returns `(Mesh, dict)`, the
 /// dict's `"registration"` holding the mode, the check's evidence and decision
 /// (`"check"`) and the refinement's report (`"refined"`), as the CLI prints them.
 /// `progress` (True: tqdm bars; or a callable receiving `(stage, done, total)`).
 /// The weights' parameters, as `compute_weights` takes them (`None`: the default):
 /// `border`, `k`, `epsilon`, `border_threshold`, `coherence`, `depth_jump`, `blend` or
 /// `blend_world`, `floor`, `density`, `density_h`, and `confidence` (False ignores the
-/// scanner's confidence; `compute_weights`' `use_confidence`).
+/// scanner's confidence).
 /// Clean-up (in order): `trim` (percent: drop triangles with a vertex whose support is
 /// below that percentile of the mesh vertices'; not with `min_quality`),
 /// `min_component` (drop pieces of less than that fraction of the largest's area),
 /// `target_faces` (quadric-error simplification to that many triangles, boundaries
 /// kept, manifold); the report's `"cleanup"` says what each did.
+/// Outputs, as the command's flags: `output` writes the mesh too (format by extension,
+/// `ascii=True` for ASCII PLY), `report` a self-contained HTML report (the one of
+/// `rangefuse reconstruct --report`), compared with the mesh `reference` (a path, a
+/// `Mesh` or a `(vertices, faces)` pair, world frame) when given. Every output is
+/// checked before the work starts.
 /// Raises `ParameterError` for out-of-range parameters and for a keyword that has no
 /// effect with the others (`kappa` without `adaptive=True`, naming both).
 #[pyfunction]
@@ -166,7 +205,10 @@ impl PyMesh {
     sigma_r = None, sigma_n = None, rimls_iterations = None, align = "auto", border = None, k = None,
     epsilon = None, border_threshold = None, coherence = None, depth_jump = None, blend = None,
     blend_world = None, floor = None, density = None, density_h = None, confidence = None,
-    trim = None, min_component = None, target_faces = None, return_report = false,
+    trim = None, min_component = None, target_faces = None, align_rounds = None,
+    align_samples = None, max_motion = None, align_max_distance = None, min_overlap = None,
+    align_min_weight = None, fixed = None, align_seed = None, aligned_poses = None,
+    output = None, ascii = false, report = None, reference = None, return_report = false,
     progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct<'py>(
@@ -208,6 +250,19 @@ pub fn reconstruct<'py>(
     trim: Option<f64>,
     min_component: Option<f64>,
     target_faces: Option<usize>,
+    align_rounds: Option<usize>,
+    align_samples: Option<usize>,
+    max_motion: Option<f64>,
+    align_max_distance: Option<f64>,
+    min_overlap: Option<f64>,
+    align_min_weight: Option<f32>,
+    fixed: Option<usize>,
+    align_seed: Option<u64>,
+    aligned_poses: Option<PathBuf>,
+    output: Option<PathBuf>,
+    ascii: bool,
+    report: Option<PathBuf>,
+    reference: Option<&Bound<'py, PyAny>>,
     return_report: bool,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -268,13 +323,44 @@ pub fn reconstruct<'py>(
                 .map_err(|e| errors::option_error(py, &e))?;
         }
     }
+    let registration_options = AlignOptions {
+        align_rounds,
+        align_samples,
+        max_motion,
+        align_max_distance,
+        min_overlap,
+        align_min_weight,
+        fixed,
+        align_seed,
+    };
+    align_entries(&registration_options, &mut options)
+        .map_err(|e| errors::option_error(py, &e))?;
     let built = options.build().map_err(|e| errors::option_error(py, &e))?;
+    let outputs = Outputs::check(
+        py,
+        output,
+        ascii,
+        report,
+        reference,
+        aligned_poses,
+        built.align_mode,
+    )?;
     let reporter = PyProgress::from_arg(py, progress)?;
     let set = Arc::clone(scanset.inner());
     let origin = set.origin;
     let result = py.detach(|| {
         with_progress(&reporter, |bar| {
-            let run = || merge(&set, &built, bar);
+            let run = || -> Result<(TriMesh, Json), Failure> {
+                let t = Instant::now();
+                let reference = outputs.read_reference()?;
+                let read = t.elapsed();
+                let merged = merge(&set, &built, bar)?;
+                let mut stages: Vec<(String, Duration)> = Vec::new();
+                if outputs.reference.is_some() {
+                    stages.push(("read reference".into(), read));
+                }
+                outputs.write(&set, &built, merged, reference, stages, bar)
+            };
             match threads {
                 Some(n) => rangefuse::parallel::with_threads(n, run),
                 None => run(),
@@ -285,6 +371,9 @@ pub fn reconstruct<'py>(
         Ok(r) => r,
         Err(Failure::Register(e)) => return Err(errors::register_error(py, &e)),
         Err(Failure::Reconstruct(e)) => return Err(reconstruct_error(py, e)),
+        Err(Failure::Load(e)) => return Err(errors::load_error(py, &e)),
+        Err(Failure::Write(e)) => return Err(errors::write_error(py, &e)),
+        Err(Failure::Other(e)) => return Err(other_error(py, &e)),
     };
     let mesh = PyMesh {
         mesh: Arc::new(mesh),
@@ -298,60 +387,256 @@ pub fn reconstruct<'py>(
     PyTuple::new(py, [mesh, report.into_any()])?.into_bound_py_any(py)
 }
 
-/// Why [`merge`] failed.
+/// The files `reconstruct` writes besides returning the mesh, checked before the work:
+/// the mesh (`output`), the registration's poses, the HTML report and its reference.
+struct Outputs {
+    mesh: Option<(PathBuf, MeshFormat)>,
+    aligned_poses: Option<PathBuf>,
+    report: Option<PathBuf>,
+    reference: Option<MeshInput>,
+}
+
+impl Outputs {
+    /// The outputs asked for, refused (before any work) when they cannot be written or
+    /// do not go together, as the command refuses them.
+    fn check(
+        py: Python<'_>,
+        output: Option<PathBuf>,
+        ascii: bool,
+        report: Option<PathBuf>,
+        reference: Option<&Bound<'_, PyAny>>,
+        aligned_poses: Option<PathBuf>,
+        mode: AlignMode,
+    ) -> PyResult<Self> {
+        let needs = |what: &str, needs: &str| {
+            errors::parameter_message(py, format!("parameter {what} needs {needs}"))
+        };
+        if ascii && output.is_none() {
+            return Err(needs("ascii", "output (it is the PLY output's encoding)"));
+        }
+        if reference.is_some() && report.is_none() {
+            return Err(needs("reference", "report (the comparison is a section of it)"));
+        }
+        if aligned_poses.is_some() && mode == AlignMode::Off {
+            return Err(needs(
+                "aligned_poses",
+                "the registration step (align='auto' or 'on')",
+            ));
+        }
+        let mesh = match output {
+            Some(p) => {
+                let f = MeshFormat::from_path(&p, ascii).map_err(|e| errors::write_error(py, &e))?;
+                Some((p, f))
+            }
+            None => None,
+        };
+        let paths = [mesh.as_ref().map(|m| &m.0), report.as_ref(), aligned_poses.as_ref()];
+        for p in paths.into_iter().flatten() {
+            rangefuse::io::atomic::check_writable(p).map_err(|e| errors::write_error(py, &e))?;
+        }
+        let reference = reference
+            .map(|r| MeshInput::extract(py, r, "reference"))
+            .transpose()?;
+        Ok(Outputs {
+            mesh,
+            aligned_poses,
+            report,
+            reference,
+        })
+    }
+
+    /// The reference, read (first, so that a bad one fails before the long work).
+    fn read_reference(&self) -> Result<Option<MeshData>, Failure> {
+        let Some(r) = &self.reference else {
+            return Ok(None);
+        };
+        let m = match r {
+            MeshInput::Path(p) => read_mesh(p).map_err(Failure::Load)?,
+            MeshInput::Data(d) => d.clone(),
+        };
+        if m.faces.is_empty() {
+            return Err(Failure::Other(anyhow::anyhow!(
+                "{}: the reference has no triangles",
+                self.reference_name().display()
+            )));
+        }
+        Ok(Some(m))
+    }
+
+    fn reference_name(&self) -> &Path {
+        self.reference
+            .as_ref()
+            .and_then(MeshInput::path)
+            .map_or(Path::new("reference"), |p| p.as_path())
+    }
+
+    /// Writes what was asked for, in the command's order (poses, mesh, report), and
+    /// returns the mesh and the JSON of `return_report`.
+    fn write(
+        &self,
+        input: &ScanSet,
+        built: &BuiltParams,
+        merged: Merged,
+        reference: Option<MeshData>,
+        mut stages: Vec<(String, Duration)>,
+        bar: &dyn rangefuse::Progress,
+    ) -> Result<(TriMesh, Json), Failure> {
+        let Merged {
+            mesh,
+            report,
+            registration,
+            moved,
+        } = merged;
+        let set = moved.as_ref().unwrap_or(input);
+        if let Some(p) = &self.aligned_poses {
+            rangefuse_cli::align::write_poses(set, p).map_err(Failure::Other)?;
+        }
+        for (name, s) in registration.stages.iter().chain(&report.stages) {
+            stages.push((name.clone(), Duration::from_secs_f64(*s)));
+        }
+        if let Some((path, format)) = &self.mesh {
+            let t = Instant::now();
+            write_mesh(&mesh, set.origin, path, *format).map_err(Failure::Write)?;
+            stages.push(("write".into(), t.elapsed()));
+        }
+        if let Some(path) = &self.report {
+            let inputs = input_files(input);
+            let written = Path::new("(not written: returned to Python)");
+            rangefuse_cli::html_report::write_report(
+                path,
+                &ReportInput {
+                    inputs: &inputs,
+                    output: self.mesh.as_ref().map_or(written, |m| m.0.as_path()),
+                    set,
+                    params: &built.params,
+                    mesh: &mesh,
+                    report: &report,
+                    stages: &stages,
+                    peak_mib: rangefuse_cli::report::peak_memory_mib(),
+                    reference: reference.as_ref().map(|m| (self.reference_name(), m)),
+                    registration: (built.align_mode, &registration),
+                },
+                bar,
+            )
+            .map_err(Failure::Other)?;
+        }
+        let names: Vec<String> = set.range_maps.iter().map(|r| r.name.clone()).collect();
+        let reg = Json::object()
+            .with("mode", built.align_mode.name())
+            .with(
+                "check",
+                registration
+                    .assessment
+                    .as_ref()
+                    .map_or(Json::Null, |a| a.to_json()),
+            )
+            .with(
+                "refined",
+                registration
+                    .refined
+                    .as_ref()
+                    .map_or(Json::Null, |a| a.to_json(&names)),
+            );
+        let json = Json::object()
+            .with("registration", reg)
+            .with("cleanup", cleanup_json(&report.cleanup));
+        Ok((mesh, json))
+    }
+}
+
+/// The files the range maps were read from, in order, each once (the report's
+/// "from"); the range maps' names when none came from a file.
+fn input_files(set: &ScanSet) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = Vec::new();
+    for rm in &set.range_maps {
+        let p = rm.path.clone().unwrap_or_else(|| PathBuf::from(&rm.name));
+        if !files.contains(&p) {
+            files.push(p);
+        }
+    }
+    files
+}
+
+/// Why [`reconstruct`] failed.
 enum Failure {
     Register(rangefuse::register::RegisterError),
     Reconstruct(ReconstructError),
+    Load(rangefuse::LoadError),
+    Write(WriteError),
+    /// The command line's code (poses, report) or a bad reference.
+    Other(anyhow::Error),
 }
 
-/// The registration step (on a copy of `set` when the poses move) and the merge; the
-/// mesh and the report's JSON (`{"registration": ..., "cleanup": ...}`).
-fn merge(
-    set: &ScanSet,
-    built: &BuiltParams,
-    bar: &dyn rangefuse::Progress,
-) -> Result<(TriMesh, Json), Failure> {
+/// What [`merge`] made: the mesh, the reconstruction's and the registration's reports,
+/// and the refined copy of the scan set when the poses moved.
+struct Merged {
+    mesh: TriMesh,
+    report: ReconstructReport,
+    registration: Registration,
+    moved: Option<ScanSet>,
+}
+
+/// The registration step (on a copy of `set` when the poses move) and the merge.
+fn merge(set: &ScanSet, built: &BuiltParams, bar: &dyn rangefuse::Progress) -> Result<Merged, Failure> {
     let p = &built.params;
     let ap = built.align.clone().unwrap_or_default();
-    let reg = Json::object().with("mode", built.align_mode.name());
-    let refine = |reg: Json| -> Result<(TriMesh, ReconstructReport, Json), Failure> {
+    let refine = |mut reg: Registration| -> Result<Merged, Failure> {
         let mut moved = set.clone();
         let (r, _) = register(&mut moved, AlignMode::On, &ap, &p.weight_params, bar)
             .map_err(Failure::Register)?;
-        let names: Vec<String> = moved.range_maps.iter().map(|r| r.name.clone()).collect();
-        let refined = r.refined.map_or(Json::Null, |a| a.to_json(&names));
+        reg.refined = r.refined;
+        reg.stages.extend(r.stages);
         let (mesh, report) = core_reconstruct(&moved, p, bar).map_err(Failure::Reconstruct)?;
-        Ok((mesh, report, reg.with("refined", refined)))
+        Ok(Merged {
+            mesh,
+            report,
+            registration: reg,
+            moved: Some(moved),
+        })
     };
-    let (mesh, report, reg) = match built.align_mode {
-        AlignMode::Off => {
-            let (m, r) = core_reconstruct(set, p, bar).map_err(Failure::Reconstruct)?;
-            (
-                m,
-                r,
-                reg.with("check", Json::Null).with("refined", Json::Null),
-            )
-        }
-        AlignMode::On => refine(reg.with("check", Json::Null))?,
+    let kept = |weights, registration| -> Result<Merged, Failure> {
+        let (mesh, report) =
+            reconstruct_with_weights(set, p, weights, bar).map_err(Failure::Reconstruct)?;
+        Ok(Merged {
+            mesh,
+            report,
+            registration,
+            moved: None,
+        })
+    };
+    match built.align_mode {
+        AlignMode::Off => kept(None, Registration::default()),
+        AlignMode::On => refine(Registration::default()),
         AlignMode::Auto => {
-            let (a, w, _) =
+            let (a, w, stages) =
                 check_registration(set, &ap, &p.weight_params, bar).map_err(Failure::Register)?;
-            let reg = reg.with("check", a.to_json());
-            if a.needed {
-                refine(reg)?
+            let needed = a.needed;
+            let reg = Registration {
+                assessment: Some(a),
+                refined: None,
+                stages,
+            };
+            if needed {
+                refine(reg)
             } else {
-                let (m, r) =
-                    reconstruct_with_weights(set, p, Some(w), bar).map_err(Failure::Reconstruct)?;
-                (m, r, reg.with("refined", Json::Null))
+                kept(Some(w), reg)
             }
         }
-    };
-    Ok((
-        mesh,
-        Json::object()
-            .with("registration", reg)
-            .with("cleanup", cleanup_json(&report.cleanup)),
-    ))
+    }
+}
+
+/// The Python exception of a failure of the command line's code: an `OSError` when a
+/// file could not be written, else a `RangefuseError` with its message.
+fn other_error(py: Python<'_>, e: &anyhow::Error) -> PyErr {
+    for cause in e.chain() {
+        if let Some(w) = cause.downcast_ref::<WriteError>() {
+            return errors::write_error(py, w);
+        }
+        if cause.downcast_ref::<std::io::Error>().is_some() {
+            return pyo3::exceptions::PyOSError::new_err(format!("{e:#}"));
+        }
+    }
+    errors::RangefuseError::new_err(format!("{e:#}"))
 }
 
 /// What the clean-up did, step by step (`null`: the step was off).

@@ -185,16 +185,18 @@ impl PyScanSet {
 /// Returns a copy of `scanset` with every range map moved by a small seeded rigid
 /// motion: `rotation` degrees about its centroid and `translation` world units, axis
 /// and direction drawn from `seed` (the misalignment injection of `rangefuse perturb`).
-/// Each range map's `transform` includes the motion. Raises `ParameterError` for a
-/// non-finite value or an angle beyond 180 degrees.
+/// Each range map's `transform` includes the motion; with `keep_first`, the first range
+/// map stays where it is (the reference a registration holds fixed). Raises
+/// `ParameterError` for a non-finite value or an angle beyond 180 degrees.
 #[pyfunction]
-#[pyo3(signature = (scanset, *, rotation, translation, seed = 0))]
+#[pyo3(signature = (scanset, *, rotation, translation, seed = 0, keep_first = false))]
 pub fn perturb(
     py: Python<'_>,
     scanset: &PyScanSet,
     rotation: f64,
     translation: f64,
     seed: u64,
+    keep_first: bool,
 ) -> PyResult<PyScanSet> {
     let motion = rangefuse::scan::Perturbation {
         rotation_deg: rotation,
@@ -205,6 +207,6 @@ pub fn perturb(
         .validate()
         .map_err(|m| crate::errors::parameter_message(py, m))?;
     let mut set = (**scanset.inner()).clone();
-    rangefuse::scan::perturb(&mut set, &motion);
+    rangefuse_cli::perturb::perturb_set(&mut set, &motion, keep_first);
     Ok(PyScanSet::new(set))
 }

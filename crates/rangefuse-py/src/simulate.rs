@@ -29,7 +29,8 @@ use crate::progress::{with_progress, PyProgress};
 /// numbers), `width` (640), `height` (480), `fov` (40 degrees), `distance` (fit),
 /// `noise` (1e-4 of the diagonal), `noise_distance_power` (0), `noise_grazing` (0),
 /// `max_angle` (75), `discontinuity` (8), `discontinuity_width` (1), `rotation` (0.02
-/// degrees), `translation` (1e-4 of the diagonal), `anchor_first` (True),
+/// degrees), `translation` (1e-4 of the diagonal), `anchor` (True: the first view keeps its
+/// true pose; False: `--no-anchor`),
 /// `resolution_spread` (0), `outliers` (0), `outlier_range` (0.02 of the diagonal),
 /// `scale` (1), `seed` (0), `threads`.
 ///
@@ -43,7 +44,7 @@ use crate::progress::{with_progress, PyProgress};
     elevation = None, top = None, top_elevation = None, up = None, width = None, height = None,
     fov = None, distance = None, noise = None, noise_distance_power = None, noise_grazing = None,
     max_angle = None, discontinuity = None, discontinuity_width = None, rotation = None,
-    translation = None, anchor_first = true, resolution_spread = None, outliers = None,
+    translation = None, anchor = true, resolution_spread = None, outliers = None,
     outlier_range = None, scale = None, seed = None, threads = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
@@ -69,7 +70,7 @@ pub fn simulate<'py>(
     discontinuity_width: Option<usize>,
     rotation: Option<f64>,
     translation: Option<f64>,
-    anchor_first: bool,
+    anchor: bool,
     resolution_spread: Option<f64>,
     outliers: Option<f64>,
     outlier_range: Option<f64>,
@@ -132,7 +133,7 @@ pub fn simulate<'py>(
         discontinuity_width: discontinuity_width.unwrap_or(d.discontinuity_width),
         rotation: rotation.unwrap_or(d.rotation),
         translation,
-        anchor_first,
+        anchor_first: anchor,
         resolution_spread: resolution_spread.unwrap_or(d.resolution_spread),
         outliers: outliers.unwrap_or(d.outliers),
         outlier_range,

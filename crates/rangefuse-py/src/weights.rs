@@ -21,8 +21,8 @@ use crate::scan_set::PyScanSet;
 /// `k` (16), `epsilon` (2, spacings), `border` (`"auto"`, `"topology"`, `"points"`),
 /// `border_threshold` (0.5), `coherence` (True), `depth_jump` (4, spacings), `blend`
 /// (8, spacings) or `blend_world` (world units), `floor` (1e-3), `density`
-/// (`"area"` default, `"paper"`, `"none"`), `density_h` (2, spacings), `use_confidence`
-/// (True), `misalignment` (True: also the global misalignment measure, over all range
+/// (`"area"` default, `"paper"`, `"none"`), `density_h` (2, spacings), `confidence`
+/// (True; False ignores the scanner's per-sample confidence, `--no-confidence`), `misalignment` (True: also the global misalignment measure, over all range
 /// maps), `misalign_fraction` (0.1), `misalign_seed` (0), `misalign_neighbors` (32),
 /// `misalign_iterations` (3), `threads`, `progress` (True: tqdm bars; or a callable
 /// receiving `(stage, done, total)`). `output`: a folder to write one weights PLY per
@@ -43,7 +43,7 @@ use crate::scan_set::PyScanSet;
 #[pyfunction]
 #[pyo3(signature = (scanset, *, k = None, epsilon = None, border = "auto", border_threshold = None,
     coherence = true, depth_jump = None, blend = None, blend_world = None, floor = None,
-    density = "area", density_h = None, use_confidence = true, misalignment = true,
+    density = "area", density_h = None, confidence = true, misalignment = true,
     misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
     misalign_iterations = None, threads = None, progress = None, output = None, color = "weight"))]
 #[allow(clippy::too_many_arguments)]
@@ -61,7 +61,7 @@ pub fn compute_weights<'py>(
     floor: Option<f32>,
     density: &str,
     density_h: Option<f32>,
-    use_confidence: bool,
+    confidence: bool,
     misalignment: bool,
     misalign_fraction: Option<f64>,
     misalign_seed: Option<u64>,
@@ -111,7 +111,7 @@ pub fn compute_weights<'py>(
             )
         })?,
         blend_world,
-        use_confidence,
+        use_confidence: confidence,
         ..Default::default()
     };
     p.point_border.coherence = coherence;
