@@ -21,7 +21,7 @@ FAST: dict[str, Any] = {"resolution": 32}
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("report") / "scan"
-    rangefuse.simulate(uv_sphere(40, 80, bump=0.1), out, views=4, width=120, height=90, rotation=0.4,
+    rangefuse.simulate(uv_sphere(40, 80, bump=0.1), out, views=6, width=160, height=120, rotation=0.4,
                        translation=0.01, noise=5e-4, seed=4)
     return out
 

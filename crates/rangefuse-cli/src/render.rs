@@ -213,7 +213,9 @@ pub fn run(a: &RenderArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) 
     let params = params(pa, &Flags)?;
     params.validate()?;
     let mut timings = Timings::default();
-    let input = timings.time("read", || read_input(&a.input, pa.attribute.as_deref(), &Flags))?;
+    let input = timings.time("read", || {
+        read_input(&a.input, pa.attribute.as_deref(), &Flags)
+    })?;
     let t = Instant::now();
     let img = draw(pa, &params, &input).with_context(|| format!("{}", a.input.display()))?;
     let seconds = t.elapsed();
@@ -261,19 +263,37 @@ mod tests {
         use clap::Parser;
         // `--up -z` as the help writes it, not only `--up=-z`.
         let cli = Cli::try_parse_from([
-            "rangefuse", "render", "a.ply", "-o", "a.png", "--up", "-z", "--range", "-1,2",
-            "--view", "-30,10", "--attribute", "q",
+            "rangefuse",
+            "render",
+            "a.ply",
+            "-o",
+            "a.png",
+            "--up",
+            "-z",
+            "--range",
+            "-1,2",
+            "--view",
+            "-30,10",
+            "--attribute",
+            "q",
         ])
         .unwrap();
         let crate::args::Command::Render(a) = cli.command else {
             panic!("not render")
         };
         assert_eq!(
-            (a.picture.up.as_str(), a.picture.range.as_deref(), a.picture.view.as_str()),
+            (
+                a.picture.up.as_str(),
+                a.picture.range.as_deref(),
+                a.picture.view.as_str()
+            ),
             ("-z", Some("-1,2"), "-30,10")
         );
         let p = params(&a.picture, &Flags).unwrap();
         assert_eq!(p.range, Some((-1.0, 2.0)));
-        assert!(Cli::try_parse_from(["rangefuse", "simulate", "m.ply", "-o", "d", "--up", "-z"]).is_ok());
+        assert!(
+            Cli::try_parse_from(["rangefuse", "simulate", "m.ply", "-o", "d", "--up", "-z"])
+                .is_ok()
+        );
     }
 }

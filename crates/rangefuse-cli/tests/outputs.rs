@@ -112,7 +112,7 @@ fn compare_writes_the_distance_map_in_every_format() {
         let bytes = std::fs::read(&map).unwrap();
         match name {
             "d.stl" => assert_eq!(bytes.len(), 84 + 50 * want.faces.len()),
-            "d.glb" => assert!(bytes.starts_with(b"glTF") && bytes.len() % 4 == 0),
+            "d.glb" => assert!(bytes.starts_with(b"glTF") && bytes.len().is_multiple_of(4)),
             _ => {
                 let back = rangefuse::io::read_mesh(&map).unwrap();
                 assert_eq!(back.faces, want.faces, "{name}");

@@ -14,8 +14,7 @@ use rangefuse::io::{read_mesh, save_mesh, MeshData, MeshFormat, MeshOutput};
 use rangefuse::mesh::{CleanupReport, TriMesh};
 use rangefuse::pipeline::{
     check_registration, reconstruct as core_reconstruct, reconstruct_with_weights, register,
-    AlignMode, BuiltParams, ReconstructError, ReconstructOptions, ReconstructReport,
-    Registration,
+    AlignMode, BuiltParams, ReconstructError, ReconstructOptions, ReconstructReport, Registration,
 };
 use rangefuse::{ScanSet, WriteError};
 use rangefuse_cli::args::AlignOptions;
@@ -333,8 +332,7 @@ pub fn reconstruct<'py>(
         fixed,
         align_seed,
     };
-    align_entries(&registration_options, &mut options)
-        .map_err(|e| errors::option_error(py, &e))?;
+    align_entries(&registration_options, &mut options).map_err(|e| errors::option_error(py, &e))?;
     let built = options.build().map_err(|e| errors::option_error(py, &e))?;
     let outputs = Outputs::check(
         py,
@@ -415,7 +413,10 @@ impl Outputs {
             return Err(needs("ascii", "output (it is the PLY output's encoding)"));
         }
         if reference.is_some() && report.is_none() {
-            return Err(needs("reference", "report (the comparison is a section of it)"));
+            return Err(needs(
+                "reference",
+                "report (the comparison is a section of it)",
+            ));
         }
         if aligned_poses.is_some() && mode == AlignMode::Off {
             return Err(needs(
@@ -425,12 +426,17 @@ impl Outputs {
         }
         let mesh = match output {
             Some(p) => {
-                let f = MeshFormat::from_path(&p, ascii).map_err(|e| errors::write_error(py, &e))?;
+                let f =
+                    MeshFormat::from_path(&p, ascii).map_err(|e| errors::write_error(py, &e))?;
                 Some((p, f))
             }
             None => None,
         };
-        let paths = [mesh.as_ref().map(|m| &m.0), report.as_ref(), aligned_poses.as_ref()];
+        let paths = [
+            mesh.as_ref().map(|m| &m.0),
+            report.as_ref(),
+            aligned_poses.as_ref(),
+        ];
         for p in paths.into_iter().flatten() {
             rangefuse::io::atomic::check_writable(p).map_err(|e| errors::write_error(py, &e))?;
         }
@@ -577,7 +583,11 @@ struct Merged {
 }
 
 /// The registration step (on a copy of `set` when the poses move) and the merge.
-fn merge(set: &ScanSet, built: &BuiltParams, bar: &dyn rangefuse::Progress) -> Result<Merged, Failure> {
+fn merge(
+    set: &ScanSet,
+    built: &BuiltParams,
+    bar: &dyn rangefuse::Progress,
+) -> Result<Merged, Failure> {
     let p = &built.params;
     let ap = built.align.clone().unwrap_or_default();
     let refine = |mut reg: Registration| -> Result<Merged, Failure> {

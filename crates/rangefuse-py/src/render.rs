@@ -10,10 +10,10 @@ use std::path::PathBuf;
 use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
-use rangefuse_cli::args::{PictureArgs, RampArg};
-use rangefuse_cli::render::{check_options, draw, params, read_input, Input};
 use rangefuse::render::{write_png, RenderError};
 use rangefuse::ScanSet;
+use rangefuse_cli::args::{PictureArgs, RampArg};
+use rangefuse_cli::render::{check_options, draw, params, read_input, Input};
 
 use crate::errors::{self, Keywords};
 use crate::mesh_input::MeshInput;
@@ -252,7 +252,11 @@ fn points<'a>(
     let normals = maps
         .iter()
         .all(|rm| rm.normals.len() == rm.points.len())
-        .then(|| maps.iter().flat_map(|rm| rm.normals.iter().copied()).collect());
+        .then(|| {
+            maps.iter()
+                .flat_map(|rm| rm.normals.iter().copied())
+                .collect()
+        });
     let values = match attribute {
         None => None,
         Some(a) => {
