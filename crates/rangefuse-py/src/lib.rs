@@ -8,7 +8,8 @@
 //! - [`scan_set`] and [`range_map`] define the `ScanSet` and `RangeMap` classes;
 //! - [`errors`] defines the exception and warning classes, and maps core errors;
 //! - [`weights`] defines `rangefuse.compute_weights`;
-//! - [`reconstruct`] defines `rangefuse.reconstruct` and the `Mesh` class;
+//! - [`reconstruct`] defines `rangefuse.reconstruct`, and [`mesh`] the `Mesh` class it
+//!   returns;
 //! - [`simulate`] defines `rangefuse.simulate` (the virtual range scanner);
 //! - [`compare`] defines `rangefuse.compare` (surface distances and topology);
 //! - [`align`] defines `rangefuse.align` (registration refinement);
@@ -30,6 +31,7 @@ pub mod compare;
 pub mod errors;
 pub mod info;
 pub mod load;
+pub mod mesh;
 pub mod mesh_input;
 pub mod progress;
 pub mod range_map;
@@ -56,7 +58,7 @@ fn _rangefuse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info::info, m)?)?;
     m.add_function(wrap_pyfunction!(render::render, m)?)?;
     m.add_function(wrap_pyfunction!(cli::_cli_options, m)?)?;
-    m.add_class::<reconstruct::PyMesh>()?;
+    m.add_class::<mesh::PyMesh>()?;
     m.add_class::<scan_set::PyScanSet>()?;
     m.add_class::<range_map::PyRangeMap>()?;
     errors::register(m)?;

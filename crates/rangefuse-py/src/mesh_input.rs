@@ -10,7 +10,7 @@ use pyo3::types::{PyList, PyString, PyTuple};
 use rangefuse::io::{read_mesh, MeshData};
 
 use crate::errors;
-use crate::reconstruct::PyMesh;
+use crate::mesh::PyMesh;
 
 /// A mesh argument, converted; `path` when it named a file (read later, without the
 /// GIL).

@@ -16,9 +16,9 @@ use rangefuse_cli::args::{PictureArgs, RampArg};
 use rangefuse_cli::render::{check_options, draw, params, read_input, Input};
 
 use crate::errors::{self, Keywords};
+use crate::mesh::PyMesh;
 use crate::mesh_input::MeshInput;
 use crate::range_map::PyRangeMap;
-use crate::reconstruct::PyMesh;
 use crate::scan_set::PyScanSet;
 
 /// An image size: `"WxH"`, one number (a square) or `(width, height)`.
