@@ -1,17 +1,47 @@
 //! `rangefuse reconstruct`: one mesh from the range maps.
 
 use std::io::Write;
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Result;
 use rangefuse::io::ply::Positions;
 use rangefuse::io::{save_mesh, MeshFormat, MeshOutput};
+use rangefuse::mesh::TriMesh;
 use rangefuse::pipeline::{reconstruct_with_weights, register, AlignMode, Extractor};
+use rangefuse::WriteError;
 
 use crate::args::{Cli, ReconstructArgs};
 use crate::options::options;
 use crate::progress::Bars;
 use crate::report::{cleanup_lines, peak_memory_mib, thousands, weight_parameters, Timings};
+
+/// Writes `mesh` (in the frame of a scan set whose origin is `origin`) at `path` in
+/// `format`: world coordinates (f64 when the origin is not zero, so that georeferenced
+/// data keeps its precision where the format can), normals and the `quality` property.
+/// Also `Mesh.save` and `reconstruct(output=...)` in Python.
+pub fn write_mesh(
+    mesh: &TriMesh,
+    origin: [f64; 3],
+    path: &Path,
+    format: MeshFormat,
+) -> Result<(), WriteError> {
+    let world: Vec<[f64; 3]>;
+    let positions = if origin == [0.0; 3] {
+        Positions::F32(&mesh.vertices)
+    } else {
+        world = mesh
+            .vertices
+            .iter()
+            .map(|v| [0, 1, 2].map(|a| v[a] as f64 + origin[a]))
+            .collect();
+        Positions::F64(&world)
+    };
+    let mut output = MeshOutput::new(positions, &mesh.faces);
+    output.normals = Some(&mesh.normals);
+    output.scalars.push(("quality", &mesh.quality));
+    save_mesh(path, &output, format)
+}
 
 /// Runs `rangefuse reconstruct`.
 pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
@@ -91,17 +121,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         timings.push(name, std::time::Duration::from_secs_f64(*s));
     }
     let t = Instant::now();
-    let world: Vec<[f64; 3]>;
-    let positions = if set.origin == [0.0; 3] {
-        Positions::F32(&mesh.vertices)
-    } else {
-        world = mesh.vertices.iter().map(|v| set.to_world(*v)).collect();
-        Positions::F64(&world)
-    };
-    let mut output = MeshOutput::new(positions, &mesh.faces);
-    output.normals = Some(&mesh.normals);
-    output.scalars.push(("quality", &mesh.quality));
-    save_mesh(&a.output, &output, format)?;
+    write_mesh(&mesh, set.origin, &a.output, format)?;
     timings.push("write", t.elapsed());
     writeln!(
         out,

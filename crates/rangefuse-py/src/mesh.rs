@@ -5,8 +5,7 @@ use std::sync::Arc;
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use rangefuse::io::ply::Positions;
-use rangefuse::io::{save_mesh, MeshFormat, MeshOutput};
+use rangefuse::io::MeshFormat;
 use rangefuse::mesh::TriMesh;
 use rangefuse::WriteError;
 
@@ -49,7 +48,7 @@ impl PyMesh {
     /// Writes the mesh at `path` in `format`, world coordinates (f64 when the origin is
     /// not zero), with normals and quality (call without the GIL).
     pub(crate) fn write(&self, path: &Path, format: MeshFormat) -> Result<(), WriteError> {
-        write_mesh(&self.mesh, self.origin, path, format)
+        rangefuse_cli::reconstruct::write_mesh(&self.mesh, self.origin, path, format)
     }
 
     /// The per-vertex quality (sum of kernel weights).
@@ -120,29 +119,4 @@ impl PyMesh {
             self.mesh.faces.len()
         )
     }
-}
-
-/// Writes `m` (in the frame of `origin`) at `path` in `format`, as `rangefuse
-/// reconstruct -o` does.
-pub(crate) fn write_mesh(
-    m: &TriMesh,
-    origin: [f64; 3],
-    path: &Path,
-    format: MeshFormat,
-) -> Result<(), WriteError> {
-    let world: Vec<[f64; 3]>;
-    let positions = if origin == [0.0; 3] {
-        Positions::F32(&m.vertices)
-    } else {
-        world = m
-            .vertices
-            .iter()
-            .map(|v| [0, 1, 2].map(|a| v[a] as f64 + origin[a]))
-            .collect();
-        Positions::F64(&world)
-    };
-    let mut out = MeshOutput::new(positions, &m.faces);
-    out.normals = Some(&m.normals);
-    out.scalars.push(("quality", &m.quality));
-    save_mesh(path, &out, format)
 }

@@ -20,7 +20,7 @@ use rangefuse_cli::html_report::ReportInput;
 use rangefuse_cli::options::align_entries;
 
 use crate::errors;
-use crate::mesh::{write_mesh, PyMesh};
+use crate::mesh::PyMesh;
 use crate::mesh_input::MeshInput;
 use crate::progress::{with_progress, PyProgress};
 use crate::scan_set::PyScanSet;
@@ -370,7 +370,8 @@ impl Outputs {
         }
         if let Some((path, format)) = &self.mesh {
             let t = Instant::now();
-            write_mesh(&mesh, set.origin, path, *format).map_err(Failure::Write)?;
+            rangefuse_cli::reconstruct::write_mesh(&mesh, set.origin, path, *format)
+                .map_err(Failure::Write)?;
             stages.push(("write".into(), t.elapsed()));
         }
         if let Some(path) = &self.report {
