@@ -8,10 +8,14 @@
 //! - [`scan_set`] and [`range_map`] define the `ScanSet` and `RangeMap` classes;
 //! - [`errors`] defines the exception and warning classes, and maps core errors;
 //! - [`weights`] defines `rangefuse.compute_weights`;
-//! - [`reconstruct`] defines `rangefuse.reconstruct` and the `Mesh` class;
+//! - [`reconstruct`] defines `rangefuse.reconstruct`, and [`mesh`] the `Mesh` class it
+//!   returns;
 //! - [`simulate`] defines `rangefuse.simulate` (the virtual range scanner);
 //! - [`compare`] defines `rangefuse.compare` (surface distances and topology);
 //! - [`align`] defines `rangefuse.align` (registration refinement);
+//! - [`render`] defines `rangefuse.render` (pictures, as `rangefuse render`);
+//! - [`cli`] defines the console script's entry point and the command line's option
+//!   list (for the parity test);
 //! - [`mesh_input`] converts the mesh arguments of both (paths, `Mesh`, arrays);
 //! - [`progress`] forwards progress reports to a Python callable or tqdm bars;
 //! - [`arrays`] copies Rust arrays into numpy arrays.
@@ -27,10 +31,12 @@ pub mod compare;
 pub mod errors;
 pub mod info;
 pub mod load;
+pub mod mesh;
 pub mod mesh_input;
 pub mod progress;
 pub mod range_map;
 pub mod reconstruct;
+pub mod render;
 pub mod scan_input;
 pub mod scan_set;
 pub mod simulate;
@@ -50,7 +56,9 @@ fn _rangefuse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_function(wrap_pyfunction!(cli::_run_cli, m)?)?;
     m.add_function(wrap_pyfunction!(info::info, m)?)?;
-    m.add_class::<reconstruct::PyMesh>()?;
+    m.add_function(wrap_pyfunction!(render::render, m)?)?;
+    m.add_function(wrap_pyfunction!(cli::_cli_options, m)?)?;
+    m.add_class::<mesh::PyMesh>()?;
     m.add_class::<scan_set::PyScanSet>()?;
     m.add_class::<range_map::PyRangeMap>()?;
     errors::register(m)?;

@@ -30,6 +30,16 @@ impl PyRangeMap {
     pub fn inner(&self) -> &RangeMap {
         &self.set.range_maps[self.index]
     }
+
+    /// The scan set it belongs to.
+    pub fn set(&self) -> &Arc<ScanSet> {
+        &self.set
+    }
+
+    /// Its position in [`Self::set`].
+    pub fn index(&self) -> usize {
+        self.index
+    }
 }
 
 #[pymethods]
@@ -118,6 +128,16 @@ impl PyRangeMap {
     #[getter]
     fn confidence<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f32>>> {
         self.inner().confidence().map(|c| arrays::vector(py, c))
+    }
+
+    /// uint8 `(n, 3)` RGB per sample from the file (8 bits a channel), or None.
+    #[getter]
+    fn colors<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray2<u8>>>> {
+        let rm = self.inner();
+        if !rm.has_colors() {
+            return Ok(None);
+        }
+        arrays::rows(py, &rm.colors).map(Some)
     }
 
     /// Per-sample scalars of the file (`confidence`, `quality`, `intensity`): name to

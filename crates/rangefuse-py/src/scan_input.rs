@@ -12,10 +12,12 @@ use rangefuse::Transform;
 use crate::errors;
 
 /// The keys a scan's dict may hold.
-pub const KEYS: [&str; 6] = [
+pub const KEYS: [&str; 8] = [
     "points",
     "normals",
     "confidence",
+    "intensity",
+    "colors",
     "pose",
     "viewpoint",
     "name",
@@ -116,17 +118,9 @@ pub fn raw_scan(py: Python<'_>, k: usize, obj: &Bound<'_, PyAny>) -> PyResult<(S
         let normals = kept(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect());
         raw.normals = Some(normals.iter().map(|c| c.map(|x| x as f32)).collect());
     }
-    if let Some((s, v)) = array("confidence")? {
-        if s.iter().product::<usize>() != n || s.len() != shape.len() - 1 {
-            return Err(bad(format!(
-                "confidence has shape {s:?}, expected one value per point ({:?})",
-                &shape[..shape.len() - 1]
-            )));
-        }
-        if v.iter().any(|c| !c.is_finite() || *c < 0.0) {
-            return Err(bad("confidence must be finite and not negative".into()));
-        }
-        let c: Vec<f32> = match &keep {
+    // One value per point of the raster or list, the holes' dropped.
+    let per_point = |v: &[f64]| -> Vec<f32> {
+        match &keep {
             Some(k) => v
                 .iter()
                 .zip(k)
@@ -134,8 +128,38 @@ pub fn raw_scan(py: Python<'_>, k: usize, obj: &Bound<'_, PyAny>) -> PyResult<(S
                 .map(|(&c, _)| c as f32)
                 .collect(),
             None => v.iter().map(|&c| c as f32).collect(),
-        };
-        raw.attributes.push(("confidence".into(), c));
+        }
+    };
+    for key in ["confidence", "intensity"] {
+        if let Some((s, v)) = array(key)? {
+            if s.iter().product::<usize>() != n || s.len() != shape.len() - 1 {
+                return Err(bad(format!(
+                    "{key} has shape {s:?}, expected one value per point ({:?})",
+                    &shape[..shape.len() - 1]
+                )));
+            }
+            if key == "confidence" && v.iter().any(|c| !c.is_finite() || *c < 0.0) {
+                return Err(bad("confidence must be finite and not negative".into()));
+            }
+            if v.iter().any(|c| !c.is_finite()) {
+                return Err(bad(format!("{key} must be finite")));
+            }
+            raw.attributes.push((key.into(), per_point(&v)));
+        }
+    }
+    if let Some((s, v)) = array("colors")? {
+        if s != shape {
+            return Err(bad(format!(
+                "colors have shape {s:?}, the points {shape:?} (RGB per point)"
+            )));
+        }
+        if v.iter().any(|c| !(0.0..=255.0).contains(c) || c.fract() != 0.0) {
+            return Err(bad(
+                "colors must be whole numbers from 0 to 255 (8 bits a channel)".into(),
+            ));
+        }
+        let rgb: Vec<[f64; 3]> = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        raw.colors = Some(kept(rgb).iter().map(|c| c.map(|x| x as u8)).collect());
     }
     if let Some((s, v)) = array("pose")? {
         let m: [f64; 16] = v
