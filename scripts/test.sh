@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test, Rust and Python, on a fresh machine. Creates .venv (maturin, numpy,
-# pytest, mypy for the stub check, trimesh to read back every mesh output) on first
-# use. The scans and the reference meshes the tests measure against are in data/: no
+# pytest, mypy for the stub check, trimesh to read back every mesh output, pye57 to
+# write coloured E57 scans) on first use. The scans and the reference meshes the tests measure against are in data/: no
 # test skips for want of them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -35,7 +35,7 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest mypy plyfile tqdm "dask[distributed]" trimesh
+.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest mypy plyfile tqdm "dask[distributed]" trimesh pye57
 # `pip install .` builds the wheel with maturin (PEP 517) and installs it, replacing any
 # previous build, so the tests see exactly this checkout.
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .
