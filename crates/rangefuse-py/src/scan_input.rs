@@ -153,7 +153,9 @@ pub fn raw_scan(py: Python<'_>, k: usize, obj: &Bound<'_, PyAny>) -> PyResult<(S
                 "colors have shape {s:?}, the points {shape:?} (RGB per point)"
             )));
         }
-        if v.iter().any(|c| !(0.0..=255.0).contains(c) || c.fract() != 0.0) {
+        if v.iter()
+            .any(|c| !(0.0..=255.0).contains(c) || c.fract() != 0.0)
+        {
             return Err(bad(
                 "colors must be whole numbers from 0 to 255 (8 bits a channel)".into(),
             ));
