@@ -235,8 +235,8 @@ def parse_rangefuse(text):
     table = text[text.find("\nstage "):] if "\nstage " in text else ""
     for m in re.finditer(r"^([a-z][a-z ]*?)\s{2,}([0-9.]+)\s*$", table, re.M):
         name = m.group(1)
-        # The registration step computes the weights for its check; when it refines the
-        # poses, the merge computes them again at the new poses.
+        # A stage named twice (rangefuse before the weights were handed on after a
+        # refinement computed them again at the new poses).
         if name in stages:
             name += " (again)"
         stages[name] = float(m.group(2))

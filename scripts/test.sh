@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs every test, Rust and Python, on a fresh machine. Creates .venv (maturin, numpy,
-# pytest, mypy for the stub check, trimesh to read back every mesh output, pye57 to
-# write coloured E57 scans) on first use. The scans and the reference meshes the tests measure against are in data/: no
-# test skips for want of them.
+# pytest, mypy 1.x for the stub check, which still checks them for Python 3.9, trimesh
+# to read back every mesh output, pye57 to write coloured E57 scans) on first use. The
+# scans and the reference meshes the tests measure against are in data/: no test skips
+# for want of them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if ! command -v cargo >/dev/null 2>&1; then
@@ -35,7 +36,7 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest mypy plyfile tqdm "dask[distributed]" trimesh pye57
+.venv/bin/python -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" numpy pytest "mypy>=1.15,<2" plyfile tqdm "dask[distributed]" trimesh pye57
 # `pip install .` builds the wheel with maturin (PEP 517) and installs it, replacing any
 # previous build, so the tests see exactly this checkout.
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .

@@ -77,12 +77,16 @@ def test_stubs_match_the_compiled_module():
 @pytest.mark.skipif(importlib.util.find_spec("mypy") is None, reason="mypy not installed")
 def test_stubs_type_check_for_older_pythons():
     # The package supports Python 3.9 (pyproject's requires-python); the stubs use only
-    # what `typing` had then (no `NotRequired`, which is 3.11). mypy 2 checks for 3.10
-    # at the oldest, which has the same `typing` names as 3.9 for what the stubs use.
+    # what `typing` had then (no `NotRequired`, which is 3.11). The test venv pins mypy
+    # below 2 (scripts/test.sh), which still checks for 3.9; mypy 2 checks for 3.10 at
+    # the oldest, which has the same `typing` names as 3.9 for what the stubs use.
     # The repository's copy: mypy refuses to check a file inside site-packages.
+    import mypy.version
+
+    oldest = "3.9" if int(mypy.version.__version__.split(".")[0]) < 2 else "3.10"
     stub = Path(__file__).resolve().parents[2] / "python" / "rangefuse" / "_rangefuse.pyi"
     r = subprocess.run(
-        [sys.executable, "-m", "mypy", "--python-version", "3.10", "--follow-imports=silent",
+        [sys.executable, "-m", "mypy", "--python-version", oldest, "--follow-imports=silent",
          "--ignore-missing-imports", str(stub)],
         capture_output=True,
         text=True,

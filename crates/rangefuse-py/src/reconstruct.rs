@@ -11,9 +11,11 @@ use rangefuse::io::json::Json;
 use rangefuse::io::{read_mesh, MeshData, MeshFormat};
 use rangefuse::mesh::{CleanupReport, TriMesh};
 use rangefuse::pipeline::{
-    check_registration, reconstruct as core_reconstruct, reconstruct_with_weights, register,
-    AlignMode, BuiltParams, ReconstructError, ReconstructOptions, ReconstructReport, Registration,
+    check_registration, reconstruct_with_weights, register, AlignMode, BuiltParams,
+    ReconstructError, ReconstructOptions, ReconstructReport, Registration,
 };
+use rangefuse::register::align_with_weights;
+use rangefuse::weights::Weights;
 use rangefuse::{ScanSet, WriteError};
 use rangefuse_cli::args::AlignOptions;
 use rangefuse_cli::html_report::ReportInput;
@@ -468,20 +470,38 @@ fn merge(
     // A colour the range maps do not have fails now, not after the registration.
     rangefuse::pipeline::reconstruct::color_source(set, p.color).map_err(Failure::Reconstruct)?;
     let ap = built.align.clone().unwrap_or_default();
-    let refine = |mut reg: Registration| -> Result<Merged, Failure> {
-        let mut moved = set.clone();
-        let (r, _) = register(&mut moved, AlignMode::On, &ap, &p.weight_params, bar)
-            .map_err(Failure::Register)?;
-        reg.refined = r.refined;
-        reg.stages.extend(r.stages);
-        let (mesh, report) = core_reconstruct(&moved, p, bar).map_err(Failure::Reconstruct)?;
-        Ok(Merged {
-            mesh,
-            report,
-            registration: reg,
-            moved: Some(moved),
-        })
-    };
+    // The weights of `auto`'s check (or, with `on`, of the registration step) are the
+    // merge's: a rigid motion does not change them (pipeline/registration.rs).
+    let refine =
+        |mut reg: Registration, weights: Option<Vec<Weights>>| -> Result<Merged, Failure> {
+            let mut moved = set.clone();
+            let weights = match weights {
+                Some(w) => {
+                    let t = Instant::now();
+                    let rep =
+                        align_with_weights(&mut moved, &w, &ap, bar).map_err(Failure::Register)?;
+                    reg.stages
+                        .push(("align".to_string(), t.elapsed().as_secs_f64()));
+                    reg.refined = Some(rep);
+                    w
+                }
+                None => {
+                    let (r, w) = register(&mut moved, AlignMode::On, &ap, &p.weight_params, bar)
+                        .map_err(Failure::Register)?;
+                    reg.refined = r.refined;
+                    reg.stages.extend(r.stages);
+                    w.expect("the registration step hands on its weights")
+                }
+            };
+            let (mesh, report) = reconstruct_with_weights(&moved, p, Some(weights), bar)
+                .map_err(Failure::Reconstruct)?;
+            Ok(Merged {
+                mesh,
+                report,
+                registration: reg,
+                moved: Some(moved),
+            })
+        };
     let kept = |weights, registration| -> Result<Merged, Failure> {
         let (mesh, report) =
             reconstruct_with_weights(set, p, weights, bar).map_err(Failure::Reconstruct)?;
@@ -494,7 +514,7 @@ fn merge(
     };
     match built.align_mode {
         AlignMode::Off => kept(None, Registration::default()),
-        AlignMode::On => refine(Registration::default()),
+        AlignMode::On => refine(Registration::default(), None),
         AlignMode::Auto => {
             let (a, w, stages) =
                 check_registration(set, &ap, &p.weight_params, bar).map_err(Failure::Register)?;
@@ -505,7 +525,7 @@ fn merge(
                 stages,
             };
             if needed {
-                refine(reg)
+                refine(reg, Some(w))
             } else {
                 kept(Some(w), reg)
             }

@@ -380,7 +380,21 @@ fn the_registration_step_refines_only_when_needed_and_hands_on_the_weights() {
     let (ra, wa) = register(&mut a, AlignMode::Auto, &ap, &wp, &NoProgress).unwrap();
     let (rb, wb) = register(&mut b, AlignMode::On, &ap, &wp, &NoProgress).unwrap();
     assert!(ra.assessment.unwrap().needed && rb.assessment.is_none());
-    assert!(wa.is_none() && wb.is_none());
+    // The weights of the poses given are handed on after the refinement too (a rigid
+    // motion does not change them): the same as computed at the refined poses, up to
+    // the rounding of the moved coordinates.
+    let (wa, wb) = (wa.unwrap(), wb.unwrap());
+    assert!(wa.iter().zip(&wb).all(|(x, y)| x.weight == y.weight));
+    let again = weights_of(&a);
+    let worst = wa
+        .iter()
+        .zip(&again)
+        .flat_map(|(x, y)| x.weight.iter().zip(&y.weight))
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0f32, f32::max);
+    println!("weights at the refined poses differ by {worst:.2e} at most");
+    // Measured: 4.17e-6.
+    assert!(worst < 2e-5, "{worst}");
     assert_eq!(rms_offset(&a, &b), 0.0);
     let (before, after) = (rms_offset(&moved, &truth), rms_offset(&a, &truth));
     println!("offset from the true poses {before:.3e} -> {after:.3e}");

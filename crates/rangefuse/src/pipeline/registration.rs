@@ -4,11 +4,11 @@
 //! the merge. The CLI's `reconstruct` and Python's `rangefuse.reconstruct` both run it.
 //!
 //! The weights computed for the check are the reconstruction's own (every weight is a
-//! property of one range map's grid, which a rigid motion does not change); when the
-//! poses are kept they are handed on to the merge ([`super::reconstruct_with_weights`])
-//! so that `auto` costs only the check. When the poses move, the merge computes them
-//! again at the refined poses, so that `auto` deciding to refine gives the bytes of
-//! `on`.
+//! property of one range map's grid, which a rigid motion does not change): they are
+//! handed on to the merge ([`super::reconstruct_with_weights`]) whether the poses are
+//! kept or refined, so that `auto` costs only the check and a refinement does not
+//! compute them twice. `on` computes them once at the poses given too, so `auto`
+//! deciding to refine gives the bytes of `on`.
 
 use std::time::Instant;
 
@@ -51,7 +51,7 @@ pub fn check_registration(
 }
 
 /// Runs the registration step on `set` (moved in place when refined). Returns what it
-/// did and, when the poses were kept, the weights it computed for the merge to reuse.
+/// did and the weights it computed, for the merge to reuse (`None` with `off`).
 pub fn register(
     set: &mut ScanSet,
     mode: AlignMode,
@@ -85,5 +85,5 @@ pub fn register(
     r.stages
         .push(("align".to_string(), t.elapsed().as_secs_f64()));
     r.refined = Some(rep);
-    Ok((r, None))
+    Ok((r, Some(weights)))
 }
