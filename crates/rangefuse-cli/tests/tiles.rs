@@ -552,3 +552,77 @@ fn tiled_output_is_the_same_bytes_for_any_thread_count() {
     assert!(outputs[0].len() > 100_000);
     assert!(outputs.iter().all(|o| *o == outputs[0]));
 }
+
+/// A PTX scan of a 30 x 30 patch of a plane with `x y z i r g b` lines, red.
+fn coloured_ptx(dir: &Path) -> String {
+    let n = 30;
+    let mut s =
+        format!("{n}\n{n}\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+    for c in 0..n {
+        for r in 0..n {
+            let (x, y) = (c as f64 * 0.01 - 0.15, r as f64 * 0.01 - 0.15);
+            s += &format!("{x:.4} {y:.4} -1 0.5 200 10 20\n");
+        }
+    }
+    let p = dir.join("plane.ptx");
+    std::fs::write(&p, s).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn colour_is_refused_when_asked_for_and_its_absence_said_by_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = coloured_ptx(dir.path());
+    let out = dir.path().join("m.ply");
+    let o = out.to_str().unwrap();
+    // In core the default colours the mesh.
+    let (code, stdout, err) = run(&["reconstruct", &scan, "-o", o, "--align", "off"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("colour: the scanner's RGB of 900 samples in 1 range maps"),
+        "{stdout}"
+    );
+    let header = std::fs::read(&out).unwrap();
+    assert!(header.windows(18).any(|w| w == b"property uchar red"));
+    std::fs::remove_file(&out).unwrap();
+    // Tiled, asked for: one line, nothing written.
+    let (code, _, err) = run(&[
+        "reconstruct",
+        &scan,
+        "-o",
+        o,
+        "--memory-limit",
+        "300MB",
+        "--color",
+        "rgb",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: vertex colours (--color) are not carried through the tiles"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    // Tiled by default: a mesh without colour, and a warning that says so.
+    let (code, _, err) = run(&["reconstruct", &scan, "-o", o, "--memory-limit", "300MB"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("1 of 1 range maps have colour, which the tiled path does not carry yet"),
+        "{err}"
+    );
+    let header = std::fs::read(&out).unwrap();
+    assert!(!header.windows(18).any(|w| w == b"property uchar red"));
+    // `--color none` asks for none: no warning.
+    let (code, _, err) = run(&[
+        "reconstruct",
+        &scan,
+        "-o",
+        o,
+        "--memory-limit",
+        "300MB",
+        "--color",
+        "none",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("have colour"), "{err}");
+}

@@ -94,6 +94,15 @@ pub fn plan(
         weights: &rp.weight_params,
     };
     let weights = spool_weights(&maps, work, &mut warnings, progress)?;
+    if weights.coloured > 0 && rp.color == crate::pipeline::ColorSource::Auto {
+        // `color auto` (the only colour the tiled path accepts, with `none`) would
+        // colour this mesh in core: say that it does not here.
+        warnings.push(format!(
+            "{} of {} range maps have colour, which the tiled path does not carry yet: the mesh will have no vertex colours (reconstruct in core for them)",
+            weights.coloured,
+            maps.len()
+        ));
+    }
     let h = plan_support(work, &weights, rp)?;
     timed("weights", t);
 
@@ -227,6 +236,8 @@ struct SpooledSet {
     density_median: f32,
     /// The range maps spooled (those with normals), ascending.
     spooled: Vec<usize>,
+    /// Range maps with colour (which the tiled path does not carry).
+    coloured: usize,
 }
 
 /// Pass (2): each range map's raw weights, spooled to `maps/NNNNNN.raw`; the set
@@ -243,9 +254,11 @@ fn spool_weights(
     let mut spacings = Vec::with_capacity(maps.len());
     let mut qualities: Vec<f32> = Vec::new();
     let mut spooled = Vec::new();
+    let mut coloured = 0;
     for i in 0..maps.len() {
         let (rm, w) = maps.read(i)?;
         warnings.extend(w);
+        coloured += usize::from(rm.has_colors());
         let ws = map_weights(&rm, set_spacing, wp);
         spacings.push(ws.spacing);
         qualities.extend_from_slice(&ws.sampling_quality);
@@ -271,6 +284,7 @@ fn spool_weights(
         spacing,
         density_median: density_median(qualities, wp.density),
         spooled,
+        coloured,
     })
 }
 
