@@ -17,6 +17,7 @@ import pytest
 
 import rangefuse
 import rangefuse._rangefuse as native
+import rangefuse.distributed
 
 #: The Python function of each command. (plan, tile and merge, the tiled path, have
 #: none yet: another issue.)
@@ -38,15 +39,19 @@ GLOBAL_EXCEPTIONS = {
     "quiet",
 }
 
+#: Options of one command that Python has under the same name in another function:
+#: the tiled (larger than memory) path of `reconstruct --memory-limit` is
+#: `rangefuse.distributed.reconstruct` (plan, tiles and merge as tasks).
+ELSEWHERE: dict[str, dict[str, Callable[..., Any]]] = {
+    "reconstruct": {
+        "memory_limit": rangefuse.distributed.reconstruct,
+        "tile_bricks": rangefuse.distributed.reconstruct,
+        "work_dir": rangefuse.distributed.reconstruct,
+    },
+}
+
 #: Options of one command without a parameter of that name, each with its reason.
 EXCEPTIONS: dict[str, dict[str, str]] = {
-    "reconstruct": {
-        # The tiled (larger than memory) path, and its work folder: the plan/tile/merge
-        # issue brings it to Python.
-        "memory_limit": "tiled path (plan/tile/merge issue)",
-        "tile_bricks": "tiled path (plan/tile/merge issue)",
-        "work_dir": "tiled path (plan/tile/merge issue)",
-    },
     "align": {
         "output": "the return value, a ScanSet (ScanSet.save_alignment writes .aln/.conf)",
         "json": "the report is returned as a dict (return_report=True)",
@@ -81,6 +86,7 @@ def test_every_cli_option_is_a_python_parameter(command: str) -> None:
     options = native._cli_options(command)
     assert options, command
     exceptions = EXCEPTIONS.get(command, {})
+    elsewhere = ELSEWHERE.get(command, {})
     # Options the scan set took when it was loaded are `load`'s parameters.
     takes_scans = next(iter(params)) == "scanset"
     load_params = parameters(rangefuse.load) if takes_scans else {}
@@ -98,11 +104,15 @@ def test_every_cli_option_is_a_python_parameter(command: str) -> None:
     for name, o in names.items():
         if name in GLOBAL_EXCEPTIONS or name in exceptions:
             continue
+        if name in elsewhere:
+            if name not in parameters(elsewhere[name]):
+                missing.append(f"--{o['name']} (as {name}= of {elsewhere[name].__qualname__})")
+            continue
         if name not in params and name not in load_params:
             missing.append(f"--{o['name']} (as {name}=)")
     assert not missing, f"rangefuse {command} options missing from {f.__name__}: {missing}"
     # An exception that Python now has, or that the command no longer has, is stale.
-    stale = [n for n in exceptions if n in params or n not in names]
+    stale = [n for n in [*exceptions, *elsewhere] if n in params or n not in names]
     assert not stale, f"{command}: exceptions to remove: {stale}"
 
 
