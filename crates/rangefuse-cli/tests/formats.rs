@@ -244,3 +244,31 @@ fn a_damaged_scan_file_is_one_line_and_exit_1() {
     assert_eq!(code, 1);
     assert!(err.contains("unsupported input"), "{err}");
 }
+
+#[test]
+fn a_decoder_panic_on_a_corrupt_laz_is_one_line_on_stderr() {
+    // A fuzzed LAZ whose chunk table panics the laz crate's decoder: the panic is
+    // caught and is not printed; the error is the only line.
+    let p = common::repo()
+        .join("fuzz/known-crashes/las/crash-89eaee26ccc460284c46d8251eb98e6f04607e85");
+    let dir = tempfile::tempdir().unwrap();
+    let laz = dir.path().join("corrupt.laz");
+    std::fs::copy(&p, &laz).unwrap();
+    // The command itself: a panic would be printed by the process's panic hook on the
+    // real stderr, which the in-process runner does not capture.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rangefuse"))
+        .args(["info", laz.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains("corrupt.laz"),
+        "{err}"
+    );
+    assert!(
+        err.contains("the LAS reader failed on this file (malformed data)"),
+        "{err}"
+    );
+}

@@ -40,7 +40,6 @@
 //! parallel. The crate is kept from panicking the process: a panic inside it becomes
 //! a [`LoadError::Format`].
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
 use e57::{
@@ -179,7 +178,7 @@ fn guarded<T>(
     location: &str,
     f: impl FnOnce() -> e57::Result<T>,
 ) -> Result<T, LoadError> {
-    match catch_unwind(AssertUnwindSafe(f)) {
+    match super::contain::contained(f) {
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(crate_error(path, location, &e)),
         Err(_) => Err(LoadError::format(
@@ -438,11 +437,11 @@ fn read_scan(
     let fast = logical.and_then(|file| {
         let kinds: Vec<FieldKind> = proto.iter().map(|r| field_kind(&r.data_type)).collect();
         let mut c = new_collected();
-        let run = catch_unwind(AssertUnwindSafe(|| {
+        let run = super::contain::contained(|| {
             e57_vector::decode(file, pc.file_offset, pc.records, &kinds, |columns, n| {
                 c.block(&fields, columns, n)
             })
-        }));
+        });
         matches!(run, Ok(Ok(()))).then_some(c)
     });
     let collected = match fast {

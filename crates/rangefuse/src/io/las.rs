@@ -19,7 +19,6 @@
 //! is 0 (a format with RGB its writer did not fill) has no colour, as CloudCompare's
 //! reader ignores such default fields too.
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
 use las::{Builder, Point, Reader, Writer};
@@ -269,7 +268,7 @@ fn read_las_from(
         scan.colors = colors_of(&rgb);
         Ok(scan)
     };
-    match catch_unwind(AssertUnwindSafe(run)) {
+    match super::contain::contained(run) {
         Ok(r) => r,
         Err(_) => Err(LoadError::format(
             path,
@@ -398,6 +397,21 @@ mod tests {
             .to_string();
         assert!(e.contains("LAZ chunk table"), "{e}");
         assert!(parse_las(&bytes, &p).is_err());
+    }
+
+    #[test]
+    fn a_laz_whose_chunk_table_panics_the_decoder_is_one_error() {
+        // Found by fuzzing: a corrupt arithmetic-coded chunk table makes the laz
+        // crate index past its decoder table (a panic inside LasZipDecompressor::new).
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fuzz/known-crashes/las/crash-89eaee26ccc460284c46d8251eb98e6f04607e85");
+        let bytes = std::fs::read(&p).unwrap();
+        let e = parse_las(&bytes, &p).unwrap_err().to_string();
+        assert!(
+            e.ends_with("the LAS reader failed on this file (malformed data)"),
+            "{e}"
+        );
+        assert_eq!(e.lines().count(), 1);
     }
 
     #[test]

@@ -8,6 +8,7 @@ mod ascii;
 pub mod atomic;
 pub mod checksum;
 mod color;
+mod contain;
 pub mod e57;
 mod e57_vector;
 pub mod error;
