@@ -153,8 +153,14 @@ fn check_header(
         if vlr.is_some_and(|v| v.uses_variable_size_chunks()) {
             let counted = file
                 .seek(SeekFrom::Start(table as u64))
+                .map(|_| ())
                 .ok()
-                .and_then(|_| laz::laszip::ChunkTable::read(&mut *file, true).ok())
+                // The crate's decoder panics on some corrupt tables: unreadable too.
+                .and_then(|()| {
+                    super::contain::contained(|| laz::laszip::ChunkTable::read(&mut *file, true))
+                        .ok()
+                        .and_then(Result::ok)
+                })
                 .map(|t| {
                     t.as_ref()
                         .iter()
@@ -401,17 +407,27 @@ mod tests {
 
     #[test]
     fn a_laz_whose_chunk_table_panics_the_decoder_is_one_error() {
-        // Found by fuzzing: a corrupt arithmetic-coded chunk table makes the laz
-        // crate index past its decoder table (a panic inside LasZipDecompressor::new).
-        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../fuzz/known-crashes/las/crash-89eaee26ccc460284c46d8251eb98e6f04607e85");
-        let bytes = std::fs::read(&p).unwrap();
-        let e = parse_las(&bytes, &p).unwrap_err().to_string();
-        assert!(
-            e.ends_with("the LAS reader failed on this file (malformed data)"),
-            "{e}"
-        );
-        assert_eq!(e.lines().count(), 1);
+        // Found by fuzzing: corrupt arithmetic-coded chunk tables make the laz crate
+        // index past its decoder table, the first inside LasZipDecompressor::new (the
+        // crates' reading), the second inside the check of the table's points before.
+        for (name, says) in [
+            (
+                "crash-89eaee26ccc460284c46d8251eb98e6f04607e85",
+                "the LAS reader failed on this file (malformed data)",
+            ),
+            (
+                "crash-0c9ee1bf97de5b4e0c3d123f22e8584064a721de",
+                "LAZ chunk table: unreadable",
+            ),
+        ] {
+            let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../fuzz/known-crashes/las")
+                .join(name);
+            let bytes = std::fs::read(&p).unwrap();
+            let e = parse_las(&bytes, &p).unwrap_err().to_string();
+            assert!(e.ends_with(says), "{e}");
+            assert_eq!(e.lines().count(), 1);
+        }
     }
 
     #[test]
