@@ -11,10 +11,9 @@ use rangefuse::io::json::Json;
 use rangefuse::io::{read_mesh, MeshData, MeshFormat};
 use rangefuse::mesh::{CleanupReport, TriMesh};
 use rangefuse::pipeline::{
-    check_registration, reconstruct_with_weights, register, AlignMode, BuiltParams,
-    ReconstructError, ReconstructOptions, ReconstructReport, Registration,
+    check_registration, reconstruct_with_weights, refine_registration, register, AlignMode,
+    BuiltParams, ReconstructError, ReconstructOptions, ReconstructReport, Registration,
 };
-use rangefuse::register::align_with_weights;
 use rangefuse::weights::Weights;
 use rangefuse::{ScanSet, WriteError};
 use rangefuse_cli::args::AlignOptions;
@@ -477,12 +476,8 @@ fn merge(
             let mut moved = set.clone();
             let weights = match weights {
                 Some(w) => {
-                    let t = Instant::now();
-                    let rep =
-                        align_with_weights(&mut moved, &w, &ap, bar).map_err(Failure::Register)?;
-                    reg.stages
-                        .push(("align".to_string(), t.elapsed().as_secs_f64()));
-                    reg.refined = Some(rep);
+                    refine_registration(&mut moved, &w, &ap, &mut reg, bar)
+                        .map_err(Failure::Register)?;
                     w
                 }
                 None => {

@@ -50,6 +50,23 @@ pub fn check_registration(
     Ok((a, weights, stages))
 }
 
+/// The refinement of `set`'s poses (moved in place) with the weights of the poses
+/// given: its report, added to `r` with its stage.
+pub fn refine_registration(
+    set: &mut ScanSet,
+    weights: &[Weights],
+    params: &AlignParams,
+    r: &mut Registration,
+    progress: &dyn Progress,
+) -> Result<(), RegisterError> {
+    let t = Instant::now();
+    let rep = align_with_weights(set, weights, params, progress)?;
+    r.stages
+        .push(("align".to_string(), t.elapsed().as_secs_f64()));
+    r.refined = Some(rep);
+    Ok(())
+}
+
 /// Runs the registration step on `set` (moved in place when refined). Returns what it
 /// did and the weights it computed, for the merge to reuse (`None` with `off`).
 pub fn register(
@@ -80,10 +97,6 @@ pub fn register(
             w
         }
     };
-    let t = Instant::now();
-    let rep = align_with_weights(set, &weights, params, progress)?;
-    r.stages
-        .push(("align".to_string(), t.elapsed().as_secs_f64()));
-    r.refined = Some(rep);
+    refine_registration(set, &weights, params, &mut r, progress)?;
     Ok((r, Some(weights)))
 }
