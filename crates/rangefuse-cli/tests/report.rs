@@ -152,12 +152,18 @@ fn the_report_embeds_every_picture_and_table() {
         }
     }
     assert_eq!(pngs, 14);
-    // The report's own stages follow the reconstruction's, and no temporary is left.
+    // The report's own stages follow the reconstruction's, and no temporary of its
+    // outputs is left (the other tests write their pictures into the same folder at
+    // the same time: only the report's and the mesh's temporaries are this test's).
     let names: Vec<String> = std::fs::read_dir(&f.root)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert!(!names.iter().any(|n| n.ends_with(".partial")), "{names:?}");
+    assert!(
+        !names.iter().any(|n| n.ends_with(".partial")
+            && (n.starts_with(".report.html.") || n.starts_with(".ball.ply."))),
+        "{names:?}"
+    );
 }
 
 #[test]
