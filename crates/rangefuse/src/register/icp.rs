@@ -10,7 +10,7 @@
 //! median absolute value (an M-estimator; Zhang 1994 and Rusinkiewicz and Levoy 2001
 //! discuss these choices).
 
-use super::pairs::matches;
+use super::pairs::matches_among;
 use super::params::AlignParams;
 use super::surface::{Motion, ScanSurface};
 use crate::linalg::{cross, rotation_from_vector, solve_truncated};
@@ -66,9 +66,32 @@ pub fn icp_pair(
         inliers: Vec::new(),
         failure: None,
     };
+    // The samples whose nearest sample on `dst` lay within `gate_max` at the start:
+    // after a motion that moves no sample farther than `d`, a sample outside them is
+    // farther than `gate_max - d` from every sample of `dst`, so while that exceeds
+    // the gate it cannot match and is not queried (the same matches as querying all).
+    let mut near: Option<Vec<u32>> = None;
     for it in 0..params.iterations {
         out.iterations = it + 1;
-        let found = matches(src, dst, &m, gate, cos_max);
+        let found = match &near {
+            None => {
+                let (found, n) = matches_among(src, dst, &m, gate, cos_max, &src.subset);
+                near = Some(n);
+                found
+            }
+            Some(n) => {
+                let moved = src
+                    .bounds
+                    .as_ref()
+                    .map_or(f64::INFINITY, |b| m.displacement(b));
+                let among = if gate_max * (1.0 - 1e-4) - moved >= gate {
+                    n
+                } else {
+                    &src.subset
+                };
+                matches_among(src, dst, &m, gate, cos_max, among).0
+            }
+        };
         out.matches = found.len();
         if found.len() < params.min_matches {
             out.failure = Some(format!(

@@ -40,18 +40,39 @@ pub(crate) fn matches(
     radius: f64,
     cos_max: f64,
 ) -> Vec<(u32, u32, f64, f64)> {
-    src.subset
+    matches_among(src, dst, motion, radius, cos_max, &src.subset).0
+}
+
+/// [`matches`] of the samples `among` (indices into `src`), and those of them whose
+/// nearest sample on `dst`, usable or not, lies within `radius` (matched or not):
+/// the only ones that can match within `radius - d` after a further motion of at most
+/// `d` ([`super::icp_pair`] queries only them after its first iteration).
+pub(crate) fn matches_among(
+    src: &ScanSurface,
+    dst: &ScanSurface,
+    motion: &Motion,
+    radius: f64,
+    cos_max: f64,
+    among: &[u32],
+) -> (Vec<(u32, u32, f64, f64)>, Vec<u32>) {
+    let mut near = Vec::new();
+    let found = among
         .iter()
         .filter_map(|&i| {
             let x = motion.apply(src.point(i));
-            let (j, d) = dst.nearest_usable(x, radius)?;
+            let (j, d) = dst.nearest_within(x, radius)?;
+            near.push(i);
+            if !dst.usable[j as usize] {
+                return None;
+            }
             let nq = dst.normal(j);
             if dot(motion.rotate(src.normal(i)), nq) < cos_max {
                 return None;
             }
             Some((i, j, dot(nq, sub(x, dst.point(j))), d))
         })
-        .collect()
+        .collect();
+    (found, near)
 }
 
 /// The pairs of range maps that overlap by at least `min_overlap` (fraction of either

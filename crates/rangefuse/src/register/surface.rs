@@ -187,9 +187,19 @@ impl ScanSurface {
     /// usable for matching (a nearest sample that is not usable means `q` faces this
     /// range map's border region: no match).
     pub fn nearest_usable(&self, q: [f64; 3], radius: f64) -> Option<(u32, f64)> {
-        let n = self.tree.nearest_one(&q.map(|v| v as f32))?;
+        self.nearest_within(q, radius)
+            .filter(|&(j, _)| self.usable[j as usize])
+    }
+
+    /// The nearest sample to `q` and its distance, if it lies within `radius`, usable
+    /// or not. The tree's search is bounded by the radius (in `f32`, a little wider),
+    /// the distance then checked in `f64`.
+    pub fn nearest_within(&self, q: [f64; 3], radius: f64) -> Option<(u32, f64)> {
+        let n = self
+            .tree
+            .nearest_within(&q.map(|v| v as f32), (radius * (1.0 + 1e-5)) as f32)?;
         let d = distance(q, self.point(n.index));
-        (d <= radius && self.usable[n.index as usize]).then_some((n.index, d))
+        (d <= radius).then_some((n.index, d))
     }
 }
 

@@ -76,6 +76,22 @@ impl KdTree {
         Some(neighbor(r))
     }
 
+    /// The nearest indexed point to `q` if it lies within `radius` (inclusive): the
+    /// same point as [`Self::nearest_one`] when that one is within `radius`, but the
+    /// search stops at the radius, which for a query far from every point (a sample
+    /// outside the overlap of two range maps) visits a few leaves instead of many.
+    pub fn nearest_within(&self, q: &[f32; 3], radius: f32) -> Option<Neighbor> {
+        let tree = self.tree.as_ref()?;
+        let one = NonZero::new(1).expect("1 is not zero");
+        tree.query(q)
+            .nearest_n::<SquaredEuclidean<f32>>(one)
+            .within(radius * radius)
+            .execute()
+            .into_iter()
+            .next()
+            .map(neighbor)
+    }
+
     /// All indexed points within `radius` of `q` (inclusive), nearest first.
     pub fn within(&self, q: &[f32; 3], radius: f32) -> Vec<Neighbor> {
         let mut out = self.within_unsorted(q, radius);
@@ -170,6 +186,34 @@ mod tests {
             assert!((one.dist2 - sd[0]).abs() <= 1e-6 * sd[0].max(1e-6));
         }
         assert!(KdTree::new(&[]).nearest_one(&[0.0; 3]).is_none());
+    }
+
+    #[test]
+    fn nearest_within_is_the_nearest_when_it_lies_within() {
+        let pts = cloud(2000, 11);
+        let tree = KdTree::new(&pts);
+        let (mut inside, mut outside) = (0, 0);
+        for q in cloud(200, 13)
+            .into_iter()
+            .map(|q| [q[0], q[1], q[2] + 0.05])
+        {
+            let one = tree.nearest_one(&q).unwrap();
+            for r in [0.02f32, 0.05, 0.1] {
+                match tree.nearest_within(&q, r) {
+                    Some(n) => {
+                        inside += 1;
+                        assert_eq!(n.index, one.index);
+                        assert!(n.dist2 <= r * r);
+                    }
+                    None => {
+                        outside += 1;
+                        assert!(one.dist2 > r * r);
+                    }
+                }
+            }
+        }
+        assert!(inside > 50 && outside > 50, "{inside} {outside}");
+        assert!(KdTree::new(&[]).nearest_within(&[0.0; 3], 1.0).is_none());
     }
 
     #[test]
