@@ -29,6 +29,10 @@ impl Overlap {
     }
 }
 
+/// A match: `(source index, target index, signed point-to-plane residual, point
+/// distance)`.
+pub(crate) type Match = (u32, u32, f64, f64);
+
 /// Matches of `src`'s drawn samples, moved by `motion`, on `dst`: nearest usable
 /// sample within `radius` whose normal is within `cos_max` (cosine) of the moved
 /// normal. Returns `(source index, target index, signed point-to-plane residual,
@@ -39,7 +43,7 @@ pub(crate) fn matches(
     motion: &Motion,
     radius: f64,
     cos_max: f64,
-) -> Vec<(u32, u32, f64, f64)> {
+) -> Vec<Match> {
     matches_among(src, dst, motion, radius, cos_max, &src.subset).0
 }
 
@@ -54,7 +58,7 @@ pub(crate) fn matches_among(
     radius: f64,
     cos_max: f64,
     among: &[u32],
-) -> (Vec<(u32, u32, f64, f64)>, Vec<u32>) {
+) -> (Vec<Match>, Vec<u32>) {
     let mut near = Vec::new();
     let found = among
         .iter()
