@@ -7,9 +7,13 @@
 //! projected by repeating: `n = n(p)`, then the `t` minimising `e(p + t n, n)` with the
 //! weights frozen at `p` (closed form, since e is quadratic in t:
 //! `t = -sum theta [(1-c) a_i b_i + c d_i.n] / sum theta [(1-c) b_i^2 + c]` with
-//! `d_i = p - x_i`, `a_i = d_i . n_i`, `b_i = n . n_i`), `p += t n`, until `|t|` is
-//! below the tolerance or the iteration cap. The signed distance of `q` is
-//! `(q - p*) . n*`.
+//! `d_i = p - x_i`, `a_i = d_i . n_i`, `b_i = n . n_i`), `p += t n`, until the
+//! distance still to go is below the tolerance, or the iteration cap. The distance
+//! still to go is `|t|` itself, or, once two successive steps shrink by a ratio
+//! `rho < 1/2` (the iteration contracts near the surface), the geometric tail
+//! `|t| rho / (1 - rho)` of the steps to come, which stops most corners one kernel sum
+//! sooner: on the bunny 2.09 M sums instead of 2.81 M, the vertices within 0.8 um
+//! (1e-3 h) of the step-only rule's. The signed distance of `q` is `(q - p*) . n*`.
 //!
 //! On curved parts the choice of `c` decides the bias. At a fixed point (`t = 0`) the
 //! condition is `(1-c) sum theta a_i b_i + c sum theta d_i . n = 0`. On a sphere of
@@ -36,7 +40,9 @@ pub struct SurfelParams {
     /// the surfel's plane; 1: Euclidean). Default 0.5 (no curvature bias, see the
     /// module docs).
     pub c: f64,
-    /// Stop when the step is below this many support radii. Default 1e-3.
+    /// Stop when the distance still to go (the step, or the geometric tail of the
+    /// steps once they shrink by half or more each time; see the module docs) is
+    /// below this many support radii. Default 1e-3.
     pub tolerance: f64,
     /// Iteration cap. Default 8.
     pub max_iterations: usize,
@@ -112,6 +118,7 @@ impl<'a> Surfel<'a> {
         let tol = self.params.tolerance * s.h_min as f64;
         let mut p = q;
         let mut first_sum = None;
+        let mut last_step: Option<f64> = None;
         // One gathering of candidates for all iterations while the point stays within
         // `reach` of where they were gathered (the source gathers again when it moves
         // farther).
@@ -158,6 +165,18 @@ impl<'a> Surfel<'a> {
                 // and p* is within the tolerance of where the sums were taken.
                 return landed(p);
             }
+            // The projection is a contraction near the surface: once two successive
+            // steps shrink by a ratio rho below 1/2, the steps still to come add up to
+            // about |t| rho / (1 - rho) (a geometric tail), the distance of p from its
+            // limit. When that is below the tolerance too, p is as close to the limit
+            // as the test above guarantees, one sum sooner.
+            if let Some(prev) = last_step {
+                let rho = t.abs() / prev;
+                if rho < 0.5 && t.abs() * rho / (1.0 - rho) < tol {
+                    return landed(p);
+                }
+            }
+            last_step = Some(t.abs());
         }
         None
     }

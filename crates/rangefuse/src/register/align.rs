@@ -169,7 +169,8 @@ pub fn align_with_weights(
         params.min_matches,
     );
     let before = residuals(&input, &pairs0, radius, angle);
-    drop(input);
+    // The first round starts from the input poses: its surfaces and pairs are these.
+    let mut first = Some((input, pairs0.clone()));
 
     let mut total = vec![Motion::identity(); n];
     let mut held: Vec<Option<String>> = vec![None; n];
@@ -180,8 +181,11 @@ pub fn align_with_weights(
     progress.start("align", params.rounds as u64);
     for _round in 0..params.rounds {
         rounds += 1;
-        let surf = surfaces(set, weights, params);
-        let pairs = find_pairs(&surf, radius, angle, params.min_overlap, params.min_matches);
+        let (surf, pairs) = first.take().unwrap_or_else(|| {
+            let surf = surfaces(set, weights, params);
+            let pairs = find_pairs(&surf, radius, angle, params.min_overlap, params.min_matches);
+            (surf, pairs)
+        });
         let results = parallel::map_slice(&pairs, |o| {
             // The larger side of a pair is the target: more of the source lies on it.
             let r = icp_pair(&surf[o.a], &surf[o.b], spacing, params);
