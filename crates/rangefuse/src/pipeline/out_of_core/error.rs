@@ -97,6 +97,23 @@ pub enum OutOfCoreError {
         /// The memory limit, bytes.
         limit: u64,
     },
+    /// A range map index out of range ([`super::plan_range_map`]).
+    #[error("range map {index} does not exist: the inputs have {count} range maps (0 to {})", count.saturating_sub(1))]
+    NoRangeMap {
+        /// Index asked for.
+        index: usize,
+        /// Range maps of the inputs.
+        count: usize,
+    },
+    /// [`super::plan_finish`] was given the passes of fewer or more range maps than
+    /// the inputs have: every range map's pass must be done first.
+    #[error("{given} range map passes given for {count} range maps: the plan is finished once every range map's pass is done")]
+    MapPasses {
+        /// Passes given.
+        given: usize,
+        /// Range maps of the inputs.
+        count: usize,
+    },
     /// [`super::merge`] found a tile not done.
     #[error("tile {index} is not done ({} is missing); run `rangefuse tile` for it first", path.display())]
     TileMissing {

@@ -8,7 +8,9 @@
 //! - [`plan`]: streams the input and writes `samples/NNNNNN.bin` (the samples of each
 //!   tile and its halo, [`tile_file`]) and, last, `plan.txt` ([`plan_file`]). A rerun
 //!   with the same inputs and parameters finds `plan.txt` (same fingerprint,
-//!   [`fingerprint`]) and does nothing.
+//!   [`fingerprint`]) and does nothing. The same plan in steps, for a caller that
+//!   runs each range map's pass as its own task: [`plan_start`], [`plan_range_map`]
+//!   for each range map (any order, any process), [`plan_finish`].
 //! - [`run_tile`]: reconstructs one tile into `meshes/NNNNNN.mesh` (written atomically),
 //!   or reuses it when present: idempotent.
 //! - [`merge`]: welds every tile's mesh by global lattice edge id and writes the PLY,
@@ -39,7 +41,10 @@ pub mod work_dir;
 pub use error::OutOfCoreError;
 pub use merge::merge;
 pub use params::OutOfCoreParams;
-pub use plan::{plan, PlanSummary, BYTES_PER_MAP_SAMPLE};
+pub use plan::{
+    plan, plan_finish, plan_range_map, plan_start, MapPass, PlanStart, PlanSummary,
+    BYTES_PER_MAP_SAMPLE,
+};
 pub use plan_file::{read_plan, StoredPlan};
 pub use reconstruct::{reconstruct_out_of_core, OutOfCoreReport};
 pub use streamed_merge::merge_streamed;

@@ -6,6 +6,7 @@
 use super::OutOfCoreError;
 use crate::normals::NormalParams;
 use crate::options::{Piece, Setting};
+use crate::pipeline::scale::refuse_sharp;
 use crate::pipeline::tiles::{ADAPTIVE_REFUSED, CLEANUP_REFUSED};
 use crate::pipeline::{BuiltParams, ReconstructError, ReconstructOptions, ReconstructParams};
 use crate::pipeline::{ColorSource, TileParams};
@@ -42,10 +43,12 @@ pub struct OutOfCoreParams {
 impl OutOfCoreParams {
     /// The reconstruction parameters of [`Self::options`], through the options builder
     /// (its cross-option rules and validation); refuses the options the out-of-core
-    /// path cannot run (registration, adaptive support).
+    /// path cannot run (registration, adaptive support, the clean-up, explicit colour,
+    /// the sharp operator and extractor), before any work.
     pub fn reconstruct_params(&self) -> Result<ReconstructParams, OutOfCoreError> {
         let built = self.options.build()?;
         supported(&built)?;
+        refuse_sharp(&built.params)?;
         Ok(built.params)
     }
 }

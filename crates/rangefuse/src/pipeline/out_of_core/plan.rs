@@ -12,6 +12,13 @@
 //! samples per brick, which choose the tile size ([`choose_tiles`]); (5) binning into
 //! tile files ([`bin_samples`]). Peak memory is one range map with its neighbourhood
 //! graph, the density measures, and the tile writers' buffers.
+//!
+//! Pass (2), the costly one, is each range map's alone once pass (1) has set the frame
+//! origin, so the plan is also three steps that a distributed engine runs as tasks:
+//! [`plan_start`] (the reuse check and pass 1), [`plan_range_map`] for each range map
+//! (in any order, in any process that sees the work folder) and [`plan_finish`]
+//! (passes 3 to 5 and `plan.txt`). [`plan`] is those steps in one process, so both
+//! write the same files, byte for byte.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -56,20 +63,97 @@ pub struct PlanSummary {
 }
 
 /// Streams `inputs` into the tiles of `work` (see the module docs). Reuses an
-/// existing plan made from the same inputs and parameters.
+/// existing plan made from the same inputs and parameters. The same as
+/// [`plan_start`], [`plan_range_map`] for every range map, then [`plan_finish`].
 pub fn plan(
     inputs: &[PathBuf],
     params: &OutOfCoreParams,
     work: &WorkDir,
     progress: &dyn Progress,
 ) -> Result<PlanSummary, OutOfCoreError> {
+    let start = plan_start(inputs, params, work, progress)?;
+    if let Some(reused) = start.reused {
+        return Ok(reused);
+    }
+    let t = Instant::now();
+    progress.start("weights", start.range_maps as u64);
+    let mut maps = Vec::with_capacity(start.range_maps);
+    for i in 0..start.range_maps {
+        maps.push(plan_range_map(inputs, params, work, &start, i)?);
+        progress.advance(1);
+    }
+    progress.finish();
+    let mut summary = plan_finish(params, work, &start, maps, progress)?;
+    // The weights pass counts from the range maps' passes on, as before the split.
+    if let Some(s) = summary.stages.iter_mut().find(|(n, _)| n == "weights") {
+        s.1 += t.elapsed().as_secs_f64();
+    }
+    Ok(summary)
+}
+
+/// The first step of a plan made range map by range map, for a caller that runs each
+/// range map's pass ([`plan_range_map`]) as its own task, in any process that sees the
+/// work folder, and then [`plan_finish`]: what every range map's pass needs.
+#[derive(Debug, Clone)]
+pub struct PlanStart {
+    /// The plan already in the work folder, made from the same inputs and parameters:
+    /// nothing is left to do (the other fields are then unset).
+    pub reused: Option<PlanSummary>,
+    /// The fingerprint of the inputs and parameters ([`fingerprint`]).
+    pub fingerprint: u64,
+    /// World position of the scan set frame's zero, from every scan's bounds.
+    pub scan_origin: [f64; 3],
+    /// The set spacing the paper's sampling quality needs, world units (0 for the
+    /// other density modes).
+    pub set_spacing: f64,
+    /// Range maps of the inputs.
+    pub range_maps: usize,
+    /// Problems found in the lists and transforms.
+    pub warnings: Vec<String>,
+    /// Wall time of each pass, seconds.
+    pub stages: Vec<(String, f64)>,
+}
+
+/// What one range map's pass ([`plan_range_map`]) found, for [`plan_finish`].
+#[derive(Debug, Clone, Default)]
+pub struct MapPass {
+    /// The range map's spacing, world units.
+    pub spacing: f64,
+    /// `#P` density measures of its samples (the sampling quality before
+    /// normalisation), for the set's median.
+    pub density: Vec<f32>,
+    /// True when it was spooled (it has normals).
+    pub spooled: bool,
+    /// True when it has colour (which the tiled path does not carry).
+    pub coloured: bool,
+    /// Its load warnings.
+    pub warnings: Vec<String>,
+}
+
+/// The start of a plan: the reuse check (an existing plan of the same fingerprint is
+/// returned in [`PlanStart::reused`]), the work folder emptied of a stale plan, the
+/// frame origin from every scan's bounds (pass 1) and the paper density's set spacing.
+pub fn plan_start(
+    inputs: &[PathBuf],
+    params: &OutOfCoreParams,
+    work: &WorkDir,
+    progress: &dyn Progress,
+) -> Result<PlanStart, OutOfCoreError> {
     let rp = &params.reconstruct_params()?;
     let fp = fingerprint(inputs, params)?;
     if let Ok(stored) = super::read_plan(work) {
         if stored.fingerprint == fp {
-            return Ok(PlanSummary {
-                stored,
-                reused: true,
+            return Ok(PlanStart {
+                reused: Some(PlanSummary {
+                    stored,
+                    reused: true,
+                    warnings: Vec::new(),
+                    stages: Vec::new(),
+                }),
+                fingerprint: fp,
+                scan_origin: [0.0; 3],
+                set_spacing: 0.0,
+                range_maps: 0,
                 warnings: Vec::new(),
                 stages: Vec::new(),
             });
@@ -77,15 +161,9 @@ pub fn plan(
     }
     clear(work)?;
     let list = scan_list(inputs)?;
-    let mut warnings = list.warnings.clone();
-    let mut stages = Vec::new();
-    let mut timed =
-        |name: &str, t: Instant| stages.push((name.to_string(), t.elapsed().as_secs_f64()));
-
     let t = Instant::now();
     let scan_origin = scan_origin(&list, progress)?;
-    timed("bounds", t);
-
+    let mut stages = vec![("bounds".to_string(), t.elapsed().as_secs_f64())];
     let t = Instant::now();
     let maps = MapReader {
         list: &list,
@@ -93,18 +171,86 @@ pub fn plan(
         params,
         weights: &rp.weight_params,
     };
-    let weights = spool_weights(&maps, work, &mut warnings, progress)?;
+    let set_spacing = paper_spacing(&maps, progress)?;
+    stages.push(("weights".to_string(), t.elapsed().as_secs_f64()));
+    Ok(PlanStart {
+        reused: None,
+        fingerprint: fp,
+        scan_origin,
+        set_spacing,
+        range_maps: list.len(),
+        warnings: list.warnings.clone(),
+        stages,
+    })
+}
+
+/// Pass (2) of range map `index` (0 to [`PlanStart::range_maps`] - 1): read, normals,
+/// raw weights, spooled to `maps/NNNNNN.raw` of `work`. Independent of the other range
+/// maps' passes; `inputs` and `params` are those given to [`plan_start`].
+pub fn plan_range_map(
+    inputs: &[PathBuf],
+    params: &OutOfCoreParams,
+    work: &WorkDir,
+    start: &PlanStart,
+    index: usize,
+) -> Result<MapPass, OutOfCoreError> {
+    let rp = &params.reconstruct_params()?;
+    let list = scan_list(inputs)?;
+    if index >= list.len() {
+        return Err(OutOfCoreError::NoRangeMap {
+            index,
+            count: list.len(),
+        });
+    }
+    let maps = MapReader {
+        list: &list,
+        origin: start.scan_origin,
+        params,
+        weights: &rp.weight_params,
+    };
+    weigh_map(&maps, work, start.set_spacing, index)
+}
+
+/// The rest of the plan once every range map's pass is done (`maps`, in range map
+/// order): the weights' global figures, the support, the sample filter, the tiles,
+/// the binning into tile files and, last, `plan.txt`.
+pub fn plan_finish(
+    params: &OutOfCoreParams,
+    work: &WorkDir,
+    start: &PlanStart,
+    maps: Vec<MapPass>,
+    progress: &dyn Progress,
+) -> Result<PlanSummary, OutOfCoreError> {
+    if maps.len() != start.range_maps {
+        return Err(OutOfCoreError::MapPasses {
+            given: maps.len(),
+            count: start.range_maps,
+        });
+    }
+    let rp = &params.reconstruct_params()?;
+    let fp = start.fingerprint;
+    let mut warnings = start.warnings.clone();
+    let mut stages = start.stages.clone();
+
+    let t = Instant::now();
+    let weights = spooled_set(maps, &mut warnings, rp)?;
     if weights.coloured > 0 && rp.color == crate::pipeline::ColorSource::Auto {
         // `color auto` (the only colour the tiled path accepts, with `none`) would
         // colour this mesh in core: say that it does not here.
         warnings.push(format!(
             "{} of {} range maps have colour, which the tiled path does not carry yet: the mesh will have no vertex colours (reconstruct in core for them)",
             weights.coloured,
-            maps.len()
+            start.range_maps
         ));
     }
     let h = plan_support(work, &weights, rp)?;
-    timed("weights", t);
+    let seconds = t.elapsed().as_secs_f64();
+    match stages.iter_mut().find(|(n, _)| n == "weights") {
+        Some(s) => s.1 += seconds,
+        None => stages.push(("weights".to_string(), seconds)),
+    }
+    let mut timed =
+        |name: &str, t: Instant| stages.push((name.to_string(), t.elapsed().as_secs_f64()));
 
     let t = Instant::now();
     let filtered = filter_samples(work, &weights, h, rp)?;
@@ -121,13 +267,13 @@ pub fn plan(
     let stored = StoredPlan {
         fingerprint: fp,
         options: params.options.clone(),
-        scan_origin,
+        scan_origin: start.scan_origin,
         spacing: weights.spacing,
         h,
         h_min: filtered.h_min,
         h_max: filtered.h_max,
         samples: filtered.samples,
-        range_maps: list.len(),
+        range_maps: start.range_maps,
         plan: tile_plan,
     };
     write_plan(work, &stored)?;
@@ -240,49 +386,64 @@ struct SpooledSet {
     coloured: usize,
 }
 
-/// Pass (2): each range map's raw weights, spooled to `maps/NNNNNN.raw`; the set
-/// spacing and the median density measure.
-fn spool_weights(
+/// Pass (2) of range map `i`: its raw weights, spooled to `maps/NNNNNN.raw` when it
+/// has normals; its spacing and density measures.
+fn weigh_map(
     maps: &MapReader,
     work: &WorkDir,
-    warnings: &mut Vec<String>,
-    progress: &dyn Progress,
-) -> Result<SpooledSet, OutOfCoreError> {
+    set_spacing: f64,
+    i: usize,
+) -> Result<MapPass, OutOfCoreError> {
     let wp = maps.weight_params();
-    let set_spacing = paper_spacing(maps, progress)?;
-    progress.start("weights", maps.len() as u64);
+    let (rm, warnings) = maps.read(i)?;
+    let ws = map_weights(&rm, set_spacing, wp);
+    let spooled = rm.has_normals();
+    if spooled {
+        write_spool(
+            &work.map_spool(i, "raw"),
+            &rm.points,
+            &rm.normals,
+            &ws.geodesic_weight,
+            &ws.sampling_quality,
+            &confidence_factors(&rm, wp),
+        )?;
+    }
+    Ok(MapPass {
+        spacing: ws.spacing,
+        density: ws.sampling_quality,
+        spooled,
+        coloured: rm.has_colors(),
+        warnings,
+    })
+}
+
+/// The weights pass's result from every range map's (in range map order): the set
+/// spacing and the median density measure; the load warnings added to `warnings`.
+fn spooled_set(
+    maps: Vec<MapPass>,
+    warnings: &mut Vec<String>,
+    rp: &ReconstructParams,
+) -> Result<SpooledSet, OutOfCoreError> {
     let mut spacings = Vec::with_capacity(maps.len());
     let mut qualities: Vec<f32> = Vec::new();
     let mut spooled = Vec::new();
     let mut coloured = 0;
-    for i in 0..maps.len() {
-        let (rm, w) = maps.read(i)?;
-        warnings.extend(w);
-        coloured += usize::from(rm.has_colors());
-        let ws = map_weights(&rm, set_spacing, wp);
-        spacings.push(ws.spacing);
-        qualities.extend_from_slice(&ws.sampling_quality);
-        if rm.has_normals() {
+    for (i, m) in maps.into_iter().enumerate() {
+        warnings.extend(m.warnings);
+        coloured += usize::from(m.coloured);
+        spacings.push(m.spacing);
+        qualities.extend_from_slice(&m.density);
+        if m.spooled {
             spooled.push(i);
-            write_spool(
-                &work.map_spool(i, "raw"),
-                &rm.points,
-                &rm.normals,
-                &ws.geodesic_weight,
-                &ws.sampling_quality,
-                &confidence_factors(&rm, wp),
-            )?;
         }
-        progress.advance(1);
     }
-    progress.finish();
     let spacing = median_spacing(spacings);
     if spacing <= 0.0 {
         return Err(ReconstructError::NoSamples.into());
     }
     Ok(SpooledSet {
         spacing,
-        density_median: density_median(qualities, wp.density),
+        density_median: density_median(qualities, rp.weight_params.density),
         spooled,
         coloured,
     })
@@ -458,3 +619,6 @@ fn bin_samples(
     progress.finish();
     writers.finish()
 }
+
+#[cfg(test)]
+mod tests;

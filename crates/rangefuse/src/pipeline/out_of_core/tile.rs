@@ -21,6 +21,8 @@ pub struct TileOutcome {
     pub replaced: Option<String>,
     /// Samples the tile read (0 when reused).
     pub samples: usize,
+    /// Vertices of the tile's mesh (before the merge welds the seams).
+    pub vertices: usize,
     /// Triangles of the tile.
     pub faces: usize,
 }
@@ -45,6 +47,7 @@ pub fn run_tile(
                     reused: true,
                     replaced: None,
                     samples: 0,
+                    vertices: l.vertices as usize,
                     faces: l.faces as usize,
                 })
             }
@@ -59,7 +62,7 @@ pub fn run_tile(
         MlsSamples::from_normalized(p, n, w, r).with_radius_range(stored.h_min, stored.h_max);
     let key = stored.plan.tiles[index].key;
     let mesh = reconstruct_tile(&stored.plan, key, &samples, progress);
-    let faces = mesh.mesh.faces.len();
+    let (vertices, faces) = (mesh.mesh.vertices.len(), mesh.mesh.faces.len());
     let mut a = AtomicFile::create(&out)?;
     a.write_all(&encode_tile(&mesh, stored.fingerprint))?;
     a.commit()?;
@@ -67,6 +70,7 @@ pub fn run_tile(
         reused: false,
         replaced,
         samples: samples.len(),
+        vertices,
         faces,
     })
 }
