@@ -40,6 +40,16 @@ The long calls (:func:`reconstruct`, :func:`compute_weights`, :func:`simulate`) 
     mesh = rangefuse.reconstruct(scans, progress=True)
     mesh = rangefuse.reconstruct(scans, progress=lambda s, d, t: print(s, d, t))
 
+Scans larger than memory take the tiled path in three steps, the command line's
+``rangefuse plan``, ``tile`` and ``merge``: :func:`plan_tiles`, :func:`run_tile` for each
+tile (in any process that sees the work folder) and :func:`merge_tiles`, each returning
+a dict; :mod:`rangefuse.distributed` runs them as Dask tasks::
+
+    plan = rangefuse.plan_tiles("scans.aln", "work", memory_limit="2GB", voxel=0.0005)
+    for i in plan["tile_ids"]:
+        rangefuse.run_tile(plan["plan"], i)
+    rangefuse.merge_tiles(plan["plan"], "mesh.ply")
+
 The compiled extension is the private module ``rangefuse._rangefuse``; this package
 re-exports its public names unchanged (``rangefuse.load is rangefuse._rangefuse.load``).
 """
@@ -66,9 +76,12 @@ from rangefuse._rangefuse import (
     compute_weights,
     info,
     load,
+    merge_tiles,
     perturb,
+    plan_tiles,
     reconstruct,
     render,
+    run_tile,
     simulate,
 )
 
@@ -124,8 +137,11 @@ __all__ = [
     "compute_weights",
     "info",
     "load",
+    "merge_tiles",
     "perturb",
+    "plan_tiles",
     "reconstruct",
     "render",
+    "run_tile",
     "simulate",
 ]

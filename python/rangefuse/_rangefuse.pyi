@@ -17,8 +17,16 @@ __all__ = [
     "compare",
     "info",
     "render",
+    "plan_tiles",
+    "run_tile",
+    "merge_tiles",
     "_run_cli",
     "_cli_options",
+    "_option_names",
+    "_tiled_options",
+    "_plan_start",
+    "_plan_range_map",
+    "_plan_finish",
     "Mesh",
     "ScanSet",
     "RangeMap",
@@ -646,6 +654,125 @@ def render(
     ``supersample`` (1 to 4), ``up`` (``"y"`` default, an axis name or 3 numbers).
     Raises ``ParameterError``, the load errors for a file, ``OSError`` for the PNG.
     """
+
+# A reconstruction option's value, as plan_tiles and rangefuse.distributed.reconstruct
+# take them (**options, by the names of reconstruct's keywords; None leaves it unset).
+_OptionValue = Union[str, float, int, bool, None]
+
+class _TilePlan(TypedDict):
+    """What :func:`plan_tiles` returns."""
+
+    plan: str
+    work_dir: str
+    tiles: int
+    tile_ids: list[int]
+    tile_samples: list[int]
+    fingerprint: int
+    reused: bool
+    samples: int
+    range_maps: int
+    spacing: float
+    voxel: float
+    h: float
+    tile_bricks: int
+    tile_size: float
+    halo: float
+    estimated_bytes: int
+    warnings: list[str]
+    stages: dict[str, float]
+
+class _TileResult(TypedDict):
+    """What :func:`run_tile` returns."""
+
+    index: int
+    reused: bool
+    replaced: Union[str, None]
+    samples: int
+    vertices: int
+    triangles: int
+    seconds: float
+
+class _MergeResult(TypedDict):
+    """What :func:`merge_tiles` returns."""
+
+    output: str
+    vertices: int
+    triangles: int
+    tiles: int
+    seam_vertices: int
+    mismatched: int
+    seconds: float
+
+def plan_tiles(
+    inputs: Union[_StrPath, Sequence[_StrPath]],
+    work_dir: _StrPath,
+    *,
+    memory_limit: Union[str, int, None] = None,
+    tile_bricks: Union[int, None] = None,
+    threads: Union[int, None] = None,
+    **options: _OptionValue,
+) -> _TilePlan:
+    """Makes the tiled path's plan of ``inputs`` in ``work_dir`` (``rangefuse plan``):
+    each range map streamed into the tiles' sample files, then ``plan.txt``; a plan
+    already there from the same inputs and parameters is reused (``"reused": True``).
+
+    ``memory_limit``: the budget of one tile, which must also hold each range map whole
+    (``"2GB"``, ``"512MiB"`` or bytes; default ``"2GB"``); ``tile_bricks``: the tile edge
+    in bricks of 8 cells instead of the largest that fits; ``threads``: worker threads.
+    ``**options``: the reconstruction's options by the names :func:`reconstruct` takes;
+    those the tiled path does not run (``align``, ``adaptive``, the clean-up, an
+    explicit ``color``, ``operator="rimls"``, ``extractor="emc"``) raise
+    :class:`ParameterError` before any work. Warnings are returned and emitted as
+    :class:`RangefuseWarning`. The GIL is released.
+    """
+
+def run_tile(plan: _StrPath, index: int, *, threads: Union[int, None] = None) -> _TileResult:
+    """Reconstructs tile ``index`` of ``plan`` (a work folder's plan.txt, or the folder)
+    into its mesh file (``rangefuse tile``), or reuses the mesh an earlier run left when
+    it verifies (``"reused": True``): idempotent. Raises :class:`ParameterError` for an
+    index out of range. The GIL is released."""
+
+def merge_tiles(
+    plan: _StrPath, output: _StrPath, *, ascii: bool = False, threads: Union[int, None] = None
+) -> _MergeResult:
+    """Welds every tile of ``plan`` into the mesh ``output`` (``rangefuse merge``; format by
+    extension). Binary PLY is streamed, the mesh never held in memory. Raises
+    :class:`RangefuseError` when a tile is not done, :class:`UnsupportedOutputError`
+    for another extension (before any work). The GIL is released."""
+
+def _option_names() -> list[str]:
+    """The reconstruction options' names, in the options builder's canonical order."""
+
+def _tiled_options(
+    *,
+    output: Union[_StrPath, None] = None,
+    ascii: bool = False,
+    memory_limit: Union[str, int, None] = None,
+    tile_bricks: Union[int, None] = None,
+    **options: _OptionValue,
+) -> dict[str, Any]:
+    """Checks a tiled run's options and output before any task; returns the settings
+    the plan steps take."""
+
+def _plan_start(
+    inputs: Union[_StrPath, Sequence[_StrPath]],
+    work_dir: _StrPath,
+    settings: dict[str, Any],
+    *,
+    threads: Union[int, None] = None,
+) -> dict[str, Any]:
+    """The plan's first step (reuse check, bounds, frame origin): the dict the other
+    steps take, ``"reused"`` holding :func:`plan_tiles`'s dict for a plan already there."""
+
+def _plan_range_map(
+    start: dict[str, Any], index: int, *, threads: Union[int, None] = None
+) -> dict[str, Any]:
+    """One range map's pass of the plan (read, normals, weights, spooled)."""
+
+def _plan_finish(
+    start: dict[str, Any], maps: list[dict[str, Any]], *, threads: Union[int, None] = None
+) -> _TilePlan:
+    """The plan's last step, once every range map's pass is done."""
 
 def _cli_options(command: str) -> list[dict[str, Any]]:
     """The command line's arguments of ``command``, from its clap definition: dicts with

@@ -1,6 +1,7 @@
-"""Tiled reconstruction on a Dask cluster: the three steps of the command line
-(``rangefuse plan``, one ``rangefuse tile`` per tile, ``rangefuse merge``) run as Dask
-tasks, so that the tiles are spread over the workers::
+"""Tiled reconstruction on a Dask cluster: the steps of the tiled path run as Dask
+tasks, inside the workers (the library's own functions, no command, no parsing of
+printed text), so that the range maps' passes and the tiles are spread over the
+workers::
 
     from dask.distributed import Client
     import rangefuse.distributed
@@ -8,93 +9,52 @@ tasks, so that the tiles are spread over the workers::
     client = Client("scheduler:8786")
     info = rangefuse.distributed.reconstruct(
         ["/shared/scans/statue.aln"], "/shared/out/statue.ply", client=client,
-        work_dir="/shared/work/statue", memory_limit="2GB",
+        work_dir="/shared/work/statue", memory_limit="2GB", voxel=0.0005,
     )
     print(info["tiles"], "tiles,", info["reused"], "reused")
 
-Requirements:
+The tasks, each a call of the compiled module with the GIL released:
 
-- The work folder (and the inputs and the output) must be on **shared storage** that
-  every worker sees at the same path (NFS, a parallel file system, or one machine's
-  disk for a ``LocalCluster``): the plan task writes the tile files there, the tile
-  tasks read them and write their meshes there, the merge task reads them all.
-- The ``rangefuse`` command must be installed on every worker (``executable=`` names
-  it when it is not on ``PATH``).
+1. the plan's start (the reuse check, every scan's bounds, the frame origin);
+2. one task per range map: its read, normals and weights, spooled to the work folder;
+3. the plan's finish: the sample filter, the tiles, the binning into tile files and
+   ``plan.txt``;
+4. one :func:`rangefuse.run_tile` per tile, the largest first;
+5. :func:`rangefuse.merge_tiles`, which streams the welded mesh to the output (the
+   mesh is never held in memory, by Rust or by Python; formats other than binary PLY
+   hold it once, at the end).
 
-The steps are the command line's, so a run gives the same mesh, byte for byte, as
-``rangefuse reconstruct --memory-limit`` with the same arguments; and like it a run is
-restartable: tiles finished by an earlier run in the same work folder are reused.
+Requirements: the work folder (and the inputs and the output) must be on **shared
+storage** that every worker sees at the same path (NFS, a parallel file system, or
+one machine's disk for a ``LocalCluster``); every worker has this package installed
+(the same version). Nothing else: the ``rangefuse`` command is not used.
+
+The steps are those of ``rangefuse reconstruct --memory-limit``, so a run gives the
+same mesh, byte for byte, with the same options; and like it a run is restartable:
+the plan and the tiles finished by an earlier run in the same work folder are
+reused (reported in the result).
 """
 
 from __future__ import annotations
 
 import os
-import re
-import shutil
-import sysconfig
-import subprocess
-from pathlib import Path
+import warnings
 from typing import Any, Dict, List, Optional, Sequence, Union
+
+from rangefuse import _rangefuse
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-__all__ = ["reconstruct", "find_executable"]
+__all__ = ["reconstruct"]
 
 
-def find_executable(executable: Optional[PathLike] = None) -> str:
-    """The ``rangefuse`` command: ``executable`` when given, else ``$RANGEFUSE_EXE``,
-    else the one this package installed (beside the Python interpreter's scripts), else
-    ``rangefuse`` on ``PATH``. Raises ``FileNotFoundError`` when there is none."""
-    for c in (executable, os.environ.get("RANGEFUSE_EXE")):
-        if c:
-            if not Path(c).is_file():
-                raise FileNotFoundError(f"rangefuse executable {c} does not exist")
-            return str(c)
-    packaged = Path(sysconfig.get_path("scripts")) / ("rangefuse.exe" if os.name == "nt" else "rangefuse")
-    if packaged.is_file():
-        return str(packaged)
-    found = shutil.which("rangefuse")
-    if found is None:
-        raise FileNotFoundError(
-            "the rangefuse command is not on PATH; install it (cargo install --path "
-            "crates/rangefuse-cli) or pass executable="
-        )
-    return found
-
-
-def _run(args: List[str]) -> str:
-    """Runs a rangefuse command; its one-line error becomes a ``RuntimeError``."""
-    p = subprocess.run(args, capture_output=True, text=True)
-    if p.returncode != 0:
-        lines = [line for line in p.stderr.strip().splitlines() if line]
-        errors = [line for line in lines if line.startswith("error:")]
-        message = (errors or lines or [f"{args[0]} exited with {p.returncode}"])[0]
-        raise RuntimeError(message)
-    return p.stdout
-
-
-def _plan_task(args: List[str]) -> int:
-    out = _run(args)
-    m = re.search(r"^plan: ([\d,]+) tiles", out, re.M)
-    if m is None:
-        raise RuntimeError(f"unexpected output of rangefuse plan: {out!r}")
-    return int(m.group(1).replace(",", ""))
-
-
-def _tile_task(exe: str, plan: str, index: int) -> bool:
-    """Runs one tile; True when it was reused (done by an earlier run)."""
-    out = _run([exe, "tile", plan, str(index), "-q", "--threads", "1"])
-    return "reused" in out
-
-
-def _merge_task(exe: str, plan: str, output: str, done: List[bool]) -> str:
-    # `done` (the tiles' results) only orders this task after every tile.
-    del done
-    return _run([exe, "merge", plan, "-o", output, "-q"])
-
-
-#: The mesh output extensions ``rangefuse merge`` writes (io/mesh_format.rs).
-_MESH_OUTPUTS = (".ply", ".obj", ".stl", ".off", ".glb")
+def _merge_task(
+    plan: str, output: str, ascii: bool, threads: Optional[int], tiles: List[Dict[str, Any]]
+) -> Dict[str, Any]:
+    """The merge, once every tile is done: ``tiles`` (the tiles' results) only orders
+    this task after them."""
+    del tiles
+    return dict(_rangefuse.merge_tiles(plan, output, ascii=ascii, threads=threads))
 
 
 def reconstruct(
@@ -103,64 +63,93 @@ def reconstruct(
     client: Any,
     *,
     work_dir: Optional[PathLike] = None,
-    memory_limit: str = "2GB",
+    memory_limit: Union[str, int] = "2GB",
     tile_bricks: Optional[int] = None,
-    voxel: Optional[float] = None,
-    smoothing: Optional[float] = None,
-    operator: Optional[str] = None,
-    weights: Optional[str] = None,
-    executable: Optional[PathLike] = None,
+    threads: Optional[int] = None,
+    ascii: bool = False,
+    **options: Any,
 ) -> Dict[str, Any]:
-    """Reconstructs one mesh from ``inputs`` (PLY, ``.conf`` or ``.aln`` paths) into
-    ``output`` (its format by extension, as ``rangefuse merge -o``: ``.ply``, ``.obj``,
-    ``.stl``, ``.off``, ``.glb``) with the tiles run as tasks on the Dask ``client``.
+    """Reconstructs one mesh from ``inputs`` (scan and alignment files, as
+    :func:`rangefuse.load` takes them) into ``output`` (its format by extension:
+    ``.ply``, binary unless ``ascii=True``; ``.obj``, ``.stl``, ``.off``, ``.glb``) with
+    the plan's range-map passes and the tiles run as tasks on the Dask ``client``.
 
     ``work_dir`` defaults to ``<output>.work`` beside the output (it must be shared
-    storage, see the module docs). ``memory_limit`` is the budget of one tile (``"2GB"``,
-    ``"512MB"``), which must also hold each range map whole; ``tile_bricks`` fixes the
-    tile edge (in bricks of 8 cells) instead of the largest that fits; ``voxel`` (world
-    units), ``smoothing`` (multiples of the spacing), ``operator`` (``"surfel"``,
-    ``"imls"``) and ``weights`` (``"all"``, ``"geodesic"``, ``"sampling"``, ``"none"``)
-    are the command line's flags.
+    storage, see the module docs). ``memory_limit`` is the budget of one tile
+    (``"2GB"``, ``"512MiB"``, or bytes), which must also hold each range map whole;
+    ``tile_bricks`` fixes the tile edge (in bricks of 8 cells) instead of the largest
+    that fits; ``threads`` the worker threads of each task (None: the worker process's
+    shared pool, one thread per core).
 
-    Returns ``{"tiles": count, "reused": tiles reused from an earlier run, "output":
-    path, "work_dir": path, "report": the merge's one-line report}``. Raises
-    ``RuntimeError`` with the command's one-line message when a step fails, and
-    :class:`rangefuse.UnsupportedOutputError` for another output extension, before any
-    task is submitted.
+    ``**options`` are the reconstruction's options under the names
+    :func:`rangefuse.reconstruct` takes them (``voxel``, ``resolution``,
+    ``smoothing``, ``operator``, ``weights``, ``support``, ``min_quality``, the
+    weights' ``border``, ``k``, ``density``, ...; ``None`` leaves one at its default),
+    given to the library's options builder as the command line gives its flags. Those
+    the tiled path does not run (``align``, ``adaptive``, the clean-up ``trim``,
+    ``min_component``, ``target_faces``, an explicit ``color``, ``operator="rimls"``,
+    ``extractor="emc"``) raise :class:`rangefuse.ParameterError` naming them, as does
+    any option error; a bad output raises :class:`rangefuse.UnsupportedOutputError`.
+    Both before any task is submitted.
+
+    Returns a dict: ``output``, ``work_dir``, ``tiles`` (count), ``reused`` (tiles
+    reused from an earlier run), ``plan_reused`` (the plan too), ``replaced`` (the
+    reasons of tile files found damaged and made anew), ``vertices`` and
+    ``triangles`` of the mesh, ``plan`` (what :func:`rangefuse.plan_tiles` returns),
+    ``tile_results`` (what :func:`rangefuse.run_tile` returned for each tile, in
+    order) and ``merge`` (what :func:`rangefuse.merge_tiles` returned). A failed task
+    raises the library's exception (a :class:`rangefuse.RangefuseError`, or
+    ``OSError``). The plan's warnings are emitted here as
+    :class:`rangefuse.RangefuseWarning`.
     """
-    if os.path.splitext(os.fspath(output))[1].lower() not in _MESH_OUTPUTS:
-        from rangefuse import UnsupportedOutputError
-
-        raise UnsupportedOutputError(
-            f"{os.fspath(output)}: unsupported mesh output (expected .ply, .obj, .stl, .off or .glb)"
-        )
-    exe = find_executable(executable)
+    out = os.fspath(output)
+    settings = _rangefuse._tiled_options(
+        output=out, ascii=ascii, memory_limit=memory_limit, tile_bricks=tile_bricks,
+        **options,
+    )
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
     ins = [os.fspath(p) for p in inputs]
-    out = os.fspath(output)
     work = os.fspath(work_dir) if work_dir is not None else out + ".work"
-    args = [exe, "plan", "-q", "-w", work, "--memory-limit", memory_limit]
-    for flag, value in (
-        ("--tile-bricks", tile_bricks),
-        ("--voxel", voxel),
-        ("--smoothing", smoothing),
-        ("--operator", operator),
-        ("--weights", weights),
-    ):
-        if value is not None:
-            args += [flag, str(value)]
-    args += ins
-    count = client.submit(_plan_task, args, pure=False).result()
-    plan = os.path.join(work, "plan.txt")
-    tiles = [client.submit(_tile_task, exe, plan, i, pure=False) for i in range(count)]
-    report = client.submit(_merge_task, exe, plan, out, tiles, pure=False).result()
-    reused = sum(1 for r in client.gather(tiles) if r)
+
+    start = client.submit(
+        _rangefuse._plan_start, ins, work, settings, threads=threads, pure=False
+    ).result()
+    plan = start["reused"]
+    if plan is None:
+        maps = [
+            client.submit(_rangefuse._plan_range_map, start, i, threads=threads, pure=False)
+            for i in range(start["range_maps"])
+        ]
+        plan = client.submit(
+            _rangefuse._plan_finish, start, maps, threads=threads, pure=False
+        ).result()
+        del maps
+    for w in plan["warnings"]:
+        warnings.warn(w, _rangefuse.RangefuseWarning, stacklevel=2)
+
+    # The largest tiles first, so that no large one is left for the end.
+    tiles = [
+        client.submit(
+            _rangefuse.run_tile, plan["plan"], i, threads=threads, pure=False,
+            priority=int(plan["tile_samples"][i]),
+        )
+        for i in plan["tile_ids"]
+    ]
+    merged = client.submit(
+        _merge_task, plan["plan"], out, ascii, threads, tiles, pure=False
+    ).result()
+    results = client.gather(tiles)
     return {
-        "tiles": count,
-        "reused": reused,
         "output": out,
         "work_dir": work,
-        "report": report.strip(),
+        "tiles": plan["tiles"],
+        "reused": sum(1 for r in results if r["reused"]),
+        "plan_reused": plan["reused"],
+        "replaced": [r["replaced"] for r in results if r["replaced"] is not None],
+        "vertices": merged["vertices"],
+        "triangles": merged["triangles"],
+        "plan": plan,
+        "tile_results": results,
+        "merge": merged,
     }

@@ -19,10 +19,12 @@ import rangefuse
 import rangefuse._rangefuse as native
 import rangefuse.distributed
 
-#: The Python function of each command. (plan, tile and merge, the tiled path, have
-#: none yet: another issue.)
+#: The Python function of each command.
 MIRRORS: dict[str, Callable[..., Any]] = {
     "reconstruct": rangefuse.reconstruct,
+    "plan": rangefuse.plan_tiles,
+    "tile": rangefuse.run_tile,
+    "merge": rangefuse.merge_tiles,
     "weights": rangefuse.compute_weights,
     "align": rangefuse.align,
     "perturb": rangefuse.perturb,
@@ -79,6 +81,13 @@ def parameters(f: Callable[..., Any]) -> dict[str, inspect.Parameter]:
     return dict(inspect.signature(f).parameters)
 
 
+def keyword_options(f: Callable[..., Any]) -> set[str]:
+    """The reconstruction options ``f`` takes through ``**options`` (handed to the
+    library's options builder by name): every one the builder knows."""
+    takes = any(p.kind == p.VAR_KEYWORD for p in parameters(f).values())
+    return set(native._option_names()) if takes else set()
+
+
 @pytest.mark.parametrize("command", sorted(MIRRORS))
 def test_every_cli_option_is_a_python_parameter(command: str) -> None:
     f = MIRRORS[command]
@@ -97,18 +106,20 @@ def test_every_cli_option_is_a_python_parameter(command: str) -> None:
     for k, o in enumerate(positionals):
         name = python_name(o)
         # The command's scan and alignment files are the ScanSet `load` reads them into.
-        want = "scanset" if name == "inputs" else name
+        want = "scanset" if name == "inputs" and takes_scans else name
         if k >= len(leading) or leading[k] != want:
             missing.append(f"positional {name} (Python's positional parameters: {leading})")
     names = {python_name(o): o for o in options if not o["positional"]}
+    keywords = keyword_options(f)
     for name, o in names.items():
         if name in GLOBAL_EXCEPTIONS or name in exceptions:
             continue
         if name in elsewhere:
-            if name not in parameters(elsewhere[name]):
+            other = elsewhere[name]
+            if name not in parameters(other) and name not in keyword_options(other):
                 missing.append(f"--{o['name']} (as {name}= of {elsewhere[name].__qualname__})")
             continue
-        if name not in params and name not in load_params:
+        if name not in params and name not in load_params and name not in keywords:
             missing.append(f"--{o['name']} (as {name}=)")
     assert not missing, f"rangefuse {command} options missing from {f.__name__}: {missing}"
     # An exception that Python now has, or that the command no longer has, is stale.
@@ -145,3 +156,14 @@ def test_the_option_list_comes_from_clap() -> None:
     assert {"no-confidence", "align-rounds", "trim", "report"} <= rec
     with pytest.raises(ValueError, match="no command 'nope'"):
         native._cli_options("nope")
+
+
+def test_the_tiled_path_takes_every_option_reconstruct_takes() -> None:
+    # The options builder's names are all keywords of the in-core reconstruct, and the
+    # tiled functions hand them on to the builder by name (an option added to the
+    # library reaches them with no change in Python).
+    names = native._option_names()
+    assert set(names) <= set(parameters(rangefuse.reconstruct))
+    for f in (rangefuse.plan_tiles, rangefuse.distributed.reconstruct):
+        assert keyword_options(f) == set(names), f
+    assert "voxel" in names and "color" in names

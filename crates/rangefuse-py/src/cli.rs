@@ -53,3 +53,11 @@ pub fn _cli_options<'py>(py: Python<'py>, command: &str) -> PyResult<Vec<Bound<'
     })
     .collect()
 }
+
+/// The names of the reconstruction's options, in the options builder's canonical
+/// order (`ReconstructOptions::names`): what `plan_tiles` and
+/// `rangefuse.distributed.reconstruct` take as keywords, for the parity test.
+#[pyfunction]
+pub fn _option_names() -> Vec<&'static str> {
+    rangefuse::pipeline::ReconstructOptions::names().collect()
+}

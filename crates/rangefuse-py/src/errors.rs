@@ -21,6 +21,14 @@
 //! | `WriteError::UnsupportedMesh` (an output extension rangefuse does not write) | `UnsupportedOutputError` | `RangefuseError`, `ValueError` |
 //! | `WriteError::AsciiNotPly` (`ascii=True` with another format than PLY) | `ParameterError` | `RangefuseError`, `ValueError` |
 //! | `WriteError::Io`, `WriteError::Invalid` | `OSError` | |
+//! | `ReconstructError::Param`, `TooManyCells`, `MemoryLimit`, `NoColor` | `ParameterError` | `RangefuseError`, `ValueError` |
+//! | `ReconstructError::Unsupported` (an option the tiled path does not run: `align`, `adaptive`, the clean-up, an explicit `color`, `rimls`, `emc`) | `ParameterError` | `RangefuseError`, `ValueError` |
+//! | `ReconstructError::NoSamples` | `RangefuseError` | `Exception` |
+//! | `OutOfCoreError::Load`, `Reconstruct`, `Options`, `Write` | as the error it wraps | |
+//! | `OutOfCoreError::RangeMapTooLarge`, `NoTile`, `NoRangeMap`, `MapPasses` | `ParameterError` | `RangefuseError`, `ValueError` |
+//! | `OutOfCoreError::BadPlan`, `PlanOption`, `BadTile`, `BadSamples` (a work folder's file damaged, or of another version) | `FormatError` | `RangefuseError`, `ValueError` |
+//! | `OutOfCoreError::TileMissing` (the merge before every tile is done) | `RangefuseError` | `Exception` |
+//! | `OutOfCoreError::Io` (a work folder's file) | `OSError` | |
 //!
 //! The message is the core error's one-line `Display`. `ScanReadError` also carries the
 //! operating system's `errno` when there is one (its `str()` stays the message).
@@ -167,8 +175,9 @@ pub static UNSUPPORTED_OUTPUT_ERROR: ExceptionClass = ExceptionClass::new(
 /// `params::ParamError` and other out-of-range parameters.
 pub static PARAMETER_ERROR: ExceptionClass = ExceptionClass::new(
     "ParameterError",
-    "A parameter is out of its range (for example a negative blend distance or k = 0). \
-     The message names the parameter, its value and what is allowed.",
+    "A parameter is out of its range (for example a negative blend distance or k = 0), \
+     has no effect with the others, or is one the chosen path does not run (the tiled \
+     path's refusals). The message names the parameter, its value and what is allowed.",
     with_base::<PyValueError>,
 );
 
@@ -362,4 +371,46 @@ pub fn emit_warnings(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
         PyErr::warn(py, category.as_any(), &text, 1)?;
     }
     Ok(())
+}
+
+/// The Python exception of a failed reconstruction (in core or tiled).
+pub fn reconstruct_error(py: Python<'_>, e: &rangefuse::pipeline::ReconstructError) -> PyErr {
+    use rangefuse::pipeline::ReconstructError;
+    match e {
+        ReconstructError::Param(p) => parameter_error(py, p),
+        // The grid would not fit (a voxel too small for the data), a colour no range
+        // map has, an option the tiled path does not run: parameter problems.
+        ReconstructError::TooManyCells { .. }
+        | ReconstructError::MemoryLimit { .. }
+        | ReconstructError::NoColor(_)
+        | ReconstructError::Unsupported(_) => PARAMETER_ERROR.new_err(py, e.to_string()),
+        ReconstructError::NoSamples => RangefuseError::new_err(e.to_string()),
+    }
+}
+
+/// The Python exception of a step of the tiled path (plan, tile, merge).
+pub fn out_of_core_error(py: Python<'_>, e: &rangefuse::pipeline::OutOfCoreError) -> PyErr {
+    use rangefuse::pipeline::OutOfCoreError;
+    match e {
+        OutOfCoreError::Load(l) => load_error(py, l),
+        OutOfCoreError::Reconstruct(r) => reconstruct_error(py, r),
+        OutOfCoreError::Options(o) => option_error(py, o),
+        OutOfCoreError::Write(w) => write_error(py, w),
+        OutOfCoreError::Io { source, .. } => {
+            let err = PyOSError::new_err(e.to_string());
+            if let Some(n) = source.raw_os_error() {
+                let _ = err.value(py).setattr("errno", n);
+            }
+            err
+        }
+        OutOfCoreError::BadPlan { .. }
+        | OutOfCoreError::PlanOption { .. }
+        | OutOfCoreError::BadTile { .. }
+        | OutOfCoreError::BadSamples { .. } => FORMAT_ERROR.new_err(py, e.to_string()),
+        OutOfCoreError::RangeMapTooLarge { .. }
+        | OutOfCoreError::NoTile { .. }
+        | OutOfCoreError::NoRangeMap { .. }
+        | OutOfCoreError::MapPasses { .. } => PARAMETER_ERROR.new_err(py, e.to_string()),
+        OutOfCoreError::TileMissing { .. } => RangefuseError::new_err(e.to_string()),
+    }
 }

@@ -14,6 +14,9 @@
 //! - [`compare`] defines `rangefuse.compare` (surface distances and topology);
 //! - [`align`] defines `rangefuse.align` (registration refinement);
 //! - [`render`] defines `rangefuse.render` (pictures, as `rangefuse render`);
+//! - [`tiles`] defines `rangefuse.plan_tiles`, `rangefuse.run_tile` and
+//!   `rangefuse.merge_tiles` (the tiled path's steps, as `rangefuse.distributed` runs
+//!   them) and the plan in steps;
 //! - [`cli`] defines the console script's entry point and the command line's option
 //!   list (for the parity test);
 //! - [`mesh_input`] converts the mesh arguments of both (paths, `Mesh`, arrays);
@@ -40,6 +43,7 @@ pub mod render;
 pub mod scan_input;
 pub mod scan_set;
 pub mod simulate;
+pub mod tiles;
 pub mod weights;
 
 /// The extension module. Classes and exceptions say `__module__ == "rangefuse"`, where
@@ -58,6 +62,14 @@ fn _rangefuse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info::info, m)?)?;
     m.add_function(wrap_pyfunction!(render::render, m)?)?;
     m.add_function(wrap_pyfunction!(cli::_cli_options, m)?)?;
+    m.add_function(wrap_pyfunction!(cli::_option_names, m)?)?;
+    m.add_function(wrap_pyfunction!(tiles::plan_tiles, m)?)?;
+    m.add_function(wrap_pyfunction!(tiles::run_tile, m)?)?;
+    m.add_function(wrap_pyfunction!(tiles::merge_tiles, m)?)?;
+    m.add_function(wrap_pyfunction!(tiles::_tiled_options, m)?)?;
+    m.add_function(wrap_pyfunction!(tiles::_plan_start, m)?)?;
+    m.add_function(wrap_pyfunction!(tiles::_plan_range_map, m)?)?;
+    m.add_function(wrap_pyfunction!(tiles::_plan_finish, m)?)?;
     m.add_class::<mesh::PyMesh>()?;
     m.add_class::<scan_set::PyScanSet>()?;
     m.add_class::<range_map::PyRangeMap>()?;

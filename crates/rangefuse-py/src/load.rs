@@ -58,7 +58,7 @@ pub fn load(
 }
 
 /// One path, or each path of a sequence.
-fn input_paths(obj: &Bound<'_, PyAny>) -> PyResult<Vec<PathBuf>> {
+pub(crate) fn input_paths(obj: &Bound<'_, PyAny>) -> PyResult<Vec<PathBuf>> {
     if obj.is_instance_of::<PyString>() || obj.hasattr("__fspath__")? {
         return Ok(vec![obj.extract::<PathBuf>()?]);
     }

@@ -247,7 +247,7 @@ pub fn reconstruct<'py>(
     let (mesh, registration) = match result {
         Ok(r) => r,
         Err(Failure::Register(e)) => return Err(errors::register_error(py, &e)),
-        Err(Failure::Reconstruct(e)) => return Err(reconstruct_error(py, e)),
+        Err(Failure::Reconstruct(e)) => return Err(errors::reconstruct_error(py, &e)),
         Err(Failure::Load(e)) => return Err(errors::load_error(py, &e)),
         Err(Failure::Write(e)) => return Err(errors::write_error(py, &e)),
         Err(Failure::Other(e)) => return Err(other_error(py, &e)),
@@ -595,19 +595,4 @@ fn cleanup_json(c: &CleanupReport) -> Json {
         .with("trim", trim)
         .with("components", components)
         .with("simplify", simplify)
-}
-
-/// The Python exception of a failed merge.
-fn reconstruct_error(py: Python<'_>, e: ReconstructError) -> PyErr {
-    match e {
-        ReconstructError::Param(e) => errors::parameter_error(py, &e),
-        // The grid would not fit: a voxel too small for the data, a parameter problem.
-        e @ (ReconstructError::TooManyCells { .. } | ReconstructError::MemoryLimit { .. }) => {
-            errors::parameter_message(py, e.to_string())
-        }
-        e @ ReconstructError::NoColor(_) => errors::parameter_message(py, e.to_string()),
-        e @ (ReconstructError::NoSamples | ReconstructError::Unsupported(_)) => {
-            errors::RangefuseError::new_err(e.to_string())
-        }
-    }
 }
