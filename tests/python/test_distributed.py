@@ -8,11 +8,12 @@ before any task; a rerun reuses the plan and the finished tiles."""
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
+import sys
 import sysconfig
-import tracemalloc
 from pathlib import Path
 from typing import Any, Iterator, List
 
@@ -123,13 +124,17 @@ def test_options_pass_through_by_name_and_change_the_mesh(
     for i in plan["tile_ids"]:
         assert not rangefuse.run_tile(plan["plan"], i, threads=1)["reused"]
     assert rangefuse.run_tile(work, 0)["reused"]
-    # The merge streams in Rust: Python holds nothing of the mesh.
-    tracemalloc.start()
-    merged = rangefuse.merge_tiles(work, tmp_path / "steps.ply")
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    # The merge streams in Rust: Python holds nothing of the mesh (a process of its
+    # own, so that no other thread, such as the Dask client's, allocates meanwhile).
+    merge = ("import sys, tracemalloc, json, rangefuse; tracemalloc.start(); "
+             "r = rangefuse.merge_tiles(sys.argv[1], sys.argv[2]); "
+             "print(json.dumps([r, tracemalloc.get_traced_memory()[1]]))")
+    run = subprocess.run([sys.executable, "-c", merge, str(work), str(tmp_path / "steps.ply")],
+                         check=True, capture_output=True, text=True)
+    merged, peak = json.loads(run.stdout)
     assert (tmp_path / "steps.ply").read_bytes() == default
-    assert merged["vertices"] > 1000 and peak < (tmp_path / "steps.ply").stat().st_size / 10
+    # The mesh's positions alone, as float64 arrays, would be 24 bytes a vertex.
+    assert peak < 65_536 < merged["vertices"] * 24
     assert rangefuse.plan_tiles(TWO, work, **TILED_KW)["reused"]
 
 
