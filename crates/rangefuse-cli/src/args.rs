@@ -642,7 +642,7 @@ pub struct ParamArgs {
     #[command(flatten)]
     pub cleanup: CleanupArgs,
     /// Vertex colours, blended from the samples with the weights of the geometry:
-    /// auto is the scanner's RGB when some range map has it (in-core only).
+    /// auto is the scanner's RGB when some range map has it.
     #[arg(long, value_enum, default_value = "auto")]
     pub color: VertexColorArg,
 }

@@ -553,76 +553,164 @@ fn tiled_output_is_the_same_bytes_for_any_thread_count() {
     assert!(outputs.iter().all(|o| *o == outputs[0]));
 }
 
-/// A PTX scan of a 30 x 30 patch of a plane with `x y z i r g b` lines, red.
-fn coloured_ptx(dir: &Path) -> String {
+/// A PTX scan of a 30 x 30 patch of the plane z = -1, shifted by `dx` along x, with
+/// `x y z i r g b` lines: colour `rgb` darkening along x, the intensity rising along y.
+fn coloured_ptx(dir: &Path, name: &str, dx: f64, rgb: [u8; 3]) -> String {
     let n = 30;
     let mut s =
         format!("{n}\n{n}\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
     for c in 0..n {
         for r in 0..n {
-            let (x, y) = (c as f64 * 0.01 - 0.15, r as f64 * 0.01 - 0.15);
-            s += &format!("{x:.4} {y:.4} -1 0.5 200 10 20\n");
+            let (x, y) = (c as f64 * 0.01 - 0.15 + dx, r as f64 * 0.01 - 0.15);
+            let i = 0.2 + 0.6 * r as f64 / n as f64;
+            let [red, g, b] = rgb.map(|v| v as usize * (60 - c) / 60);
+            s += &format!("{x:.4} {y:.4} -1 {i:.4} {red} {g} {b}\n");
         }
     }
-    let p = dir.join("plane.ptx");
+    let p = dir.join(name);
     std::fs::write(&p, s).unwrap();
     p.to_string_lossy().into_owned()
 }
 
+/// A mesh as the PLY holds it: the vertex bytes in order (position, normal, quality,
+/// colour) and the faces rotated to their least index and sorted (the tiled merge
+/// writes them tile after tile).
+fn ply_of(p: &Path) -> (Vec<u8>, Vec<[u32; 3]>, bool) {
+    let d = rangefuse::io::ply::read_ply(p).unwrap();
+    let mut v = Vec::new();
+    for i in 0..d.points.len() {
+        for x in d.points[i] {
+            v.extend_from_slice(&x.to_le_bytes());
+        }
+        for x in d.normals.as_ref().unwrap()[i] {
+            v.extend_from_slice(&x.to_le_bytes());
+        }
+        for (_, a) in &d.attributes {
+            v.extend_from_slice(&a[i].to_le_bytes());
+        }
+        if let Some(c) = &d.colors {
+            v.extend_from_slice(&c[i]);
+        }
+    }
+    let mut f: Vec<[u32; 3]> = d
+        .faces
+        .iter()
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    f.sort_unstable();
+    (v, f, d.colors.is_some())
+}
+
+/// The colour line of a summary.
+fn colour_line(out: &str) -> Option<&str> {
+    out.lines().find(|l| l.starts_with("colour: "))
+}
+
+/// Vertex colours through the tiles: for every `--color`, `reconstruct --memory-limit`
+/// and `plan` / `tile` / `merge` give the in-core mesh, colours included, bit for bit
+/// (the same vertices in the same order; the same triangles), and the same summary.
 #[test]
-fn colour_is_refused_when_asked_for_and_its_absence_said_by_default() {
+fn colour_through_the_tiles_is_the_in_core_colour() {
     let dir = tempfile::tempdir().unwrap();
-    let scan = coloured_ptx(dir.path());
-    let out = dir.path().join("m.ply");
-    let o = out.to_str().unwrap();
-    // In core the default colours the mesh.
-    let (code, stdout, err) = run(&["reconstruct", &scan, "-o", o, "--align", "off"]);
-    assert_eq!(code, 0, "{err}");
-    assert!(
-        stdout.contains("colour: the scanner's RGB of 900 samples in 1 range maps"),
-        "{stdout}"
-    );
-    let header = std::fs::read(&out).unwrap();
-    assert!(header.windows(18).any(|w| w == b"property uchar red"));
-    std::fs::remove_file(&out).unwrap();
-    // Tiled, asked for: one line, nothing written.
-    let (code, _, err) = run(&[
-        "reconstruct",
-        &scan,
-        "-o",
-        o,
-        "--memory-limit",
-        "300MB",
-        "--color",
-        "rgb",
-    ]);
-    assert_eq!(code, 1, "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(
-        err.starts_with("error: vertex colours (--color) are not carried through the tiles"),
-        "{err}"
-    );
-    assert!(!out.exists());
-    // Tiled by default: a mesh without colour, and a warning that says so.
-    let (code, _, err) = run(&["reconstruct", &scan, "-o", o, "--memory-limit", "300MB"]);
-    assert_eq!(code, 0, "{err}");
-    assert!(
-        err.contains("1 of 1 range maps have colour, which the tiled path does not carry yet"),
-        "{err}"
-    );
-    let header = std::fs::read(&out).unwrap();
-    assert!(!header.windows(18).any(|w| w == b"property uchar red"));
-    // `--color none` asks for none: no warning.
-    let (code, _, err) = run(&[
-        "reconstruct",
-        &scan,
-        "-o",
-        o,
-        "--memory-limit",
-        "300MB",
-        "--color",
-        "none",
-    ]);
-    assert_eq!(code, 0, "{err}");
-    assert!(!err.contains("have colour"), "{err}");
+    // Two overlapping scans, red and blue, so that the colours blend.
+    let scans = [
+        coloured_ptx(dir.path(), "red.ptx", 0.0, [220, 20, 20]),
+        coloured_ptx(dir.path(), "blue.ptx", 0.12, [20, 40, 230]),
+    ];
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    for color in ["auto", "rgb", "intensity", "none"] {
+        let incore = path(&format!("incore-{color}.ply"));
+        let mut a = vec![
+            "reconstruct",
+            &scans[0],
+            &scans[1],
+            "--color",
+            color,
+            "-o",
+            &incore,
+        ];
+        let mut c = a.clone();
+        c.extend(["--align", "off"]);
+        let (code, incore_out, err) = run(&c);
+        assert_eq!(code, 0, "{err}");
+        let reference = ply_of(Path::new(&incore));
+        assert_eq!(reference.2, color != "none", "{color}");
+        assert!(reference.1.len() > 500, "{color}");
+        let tiled = path(&format!("tiled-{color}.ply"));
+        *a.last_mut().unwrap() = &tiled;
+        a.extend(["--memory-limit", "300MB", "--tile-bricks", "1"]);
+        let (code, out, err) = run(&a);
+        assert_eq!(code, 0, "{err}");
+        assert!(tiles_in(&out) >= 8, "{out}");
+        assert!(!err.contains("warning"), "{err}");
+        assert_eq!(ply_of(Path::new(&tiled)), reference, "{color}");
+        assert_eq!(colour_line(&out), colour_line(&incore_out), "{color}");
+        if color != "none" {
+            assert!(colour_line(&out).is_some(), "{out}");
+        }
+        if color == "intensity" {
+            assert!(
+                colour_line(&out)
+                    .unwrap()
+                    .contains("intensity as grey (0.2"),
+                "{out}"
+            );
+        }
+        // plan / tile / merge.
+        let work = path(&format!("work-{color}"));
+        let mut a = vec![
+            "plan",
+            "-w",
+            &work,
+            &scans[0],
+            &scans[1],
+            "--color",
+            color,
+            "--memory-limit",
+            "300MB",
+            "--tile-bricks",
+            "1",
+            "-q",
+        ];
+        let (code, out, err) = run(&a);
+        assert_eq!(code, 0, "{err}");
+        for i in 0..tiles_in(&out) {
+            let (code, _, err) = run(&["tile", &work, &i.to_string(), "-q"]);
+            assert_eq!(code, 0, "{err}");
+        }
+        let merged = path(&format!("merged-{color}.ply"));
+        let (code, out, err) = run(&["merge", &work, "-o", &merged, "-q"]);
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(ply_of(Path::new(&merged)), reference, "{color}");
+        assert_eq!(colour_line(&out), colour_line(&incore_out), "{color}");
+        // Merged into OBJ, the colours stay.
+        if color == "rgb" {
+            let obj = path("merged.obj");
+            let (code, _, err) = run(&["merge", &work, "-o", &obj, "-q"]);
+            assert_eq!(code, 0, "{err}");
+            let text = std::fs::read_to_string(&obj).unwrap();
+            let v = text.lines().find(|l| l.starts_with("v ")).unwrap();
+            assert_eq!(v.split_whitespace().count(), 7, "{v}");
+        }
+        a.clear();
+    }
+    // A source the range maps do not have: one line, nothing written, as in core.
+    let plain = repo().join("data/bunny/bun000.ply");
+    let plain = plain.to_str().unwrap();
+    let o = path("none.ply");
+    for limit in [None, Some("300MB")] {
+        let mut a = vec!["reconstruct", plain, "-o", &o, "--color", "rgb", "-q"];
+        a.extend(limit.map(|l| ["--memory-limit", l]).into_iter().flatten());
+        let (code, _, err) = run(&a);
+        assert_eq!(code, 1, "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains("--color rgb: no range map has colour"),
+            "{err}"
+        );
+        assert!(!Path::new(&o).exists());
+    }
 }

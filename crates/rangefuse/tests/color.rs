@@ -3,7 +3,9 @@
 
 use rangefuse::mesh::TriMesh;
 use rangefuse::mls::vertex_colors::NO_COLOR;
-use rangefuse::pipeline::{reconstruct, ColorSource, ReconstructParams, WeightUse};
+use rangefuse::pipeline::{
+    reconstruct, reconstruct_tiled, ColorSource, ReconstructParams, TileParams, WeightUse,
+};
 use rangefuse::scan::{Grid, RangeMap, ScanSet, Viewpoint};
 use rangefuse::NoProgress;
 
@@ -235,4 +237,49 @@ fn colour_sources_by_choice() {
     }
     let (mesh, report) = reconstruct(&bare, &ReconstructParams::default(), &NoProgress).unwrap();
     assert!(mesh.colors.is_empty() && report.color.is_none());
+}
+
+/// The tiled path in memory colours the vertices as the in-core path does, bit for bit,
+/// for every source, with a scan without colour among the coloured ones (grey vertices
+/// on seams and off them), and reports the same figures.
+#[test]
+fn tiled_colours_are_the_in_core_colours() {
+    let mut set = campaign(None);
+    for rm in &mut set.range_maps {
+        let i: Vec<f32> = rm.points.iter().map(|p| 1000.0 * p[1]).collect();
+        rm.attributes.push(("intensity".into(), i));
+    }
+    let tiles = TileParams {
+        memory_limit: 1 << 30,
+        tile_bricks: Some(1),
+    };
+    for color in [
+        ColorSource::Auto,
+        ColorSource::Rgb,
+        ColorSource::Intensity,
+        ColorSource::None,
+    ] {
+        let params = ReconstructParams {
+            color,
+            ..Default::default()
+        };
+        let (a, ra) = reconstruct(&set, &params, &NoProgress).unwrap();
+        let (b, rb) = reconstruct_tiled(&set, &params, &tiles, &NoProgress).unwrap();
+        assert!(rb.tiles_with_faces >= 8, "{}", rb.tiles_with_faces);
+        assert_eq!(rb.merge.mismatched, 0);
+        assert_eq!(a.vertices, b.vertices, "{color:?}");
+        assert_eq!(a.colors, b.colors, "{color:?}");
+        assert_eq!(ra.color, rb.color, "{color:?}");
+        if color == ColorSource::None {
+            assert!(b.colors.is_empty());
+        } else {
+            assert_eq!(b.colors.len(), b.vertices.len());
+        }
+        if matches!(color, ColorSource::Auto | ColorSource::Rgb) {
+            // The blue scan has none: its own part is grey, in several tiles.
+            let grey = rb.color.as_ref().unwrap().uncoloured_vertices;
+            assert!(grey > 100, "{grey}");
+            assert_eq!(grey, b.colors.iter().filter(|&&c| c == NO_COLOR).count());
+        }
+    }
 }

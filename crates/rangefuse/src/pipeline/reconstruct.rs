@@ -190,8 +190,9 @@ pub struct PreparedColors {
     pub intensity_range: Option<(f32, f32)>,
 }
 
-/// Weights, samples, voxel and lattice origin, operator parameters, for the tiled
-/// path: checks the parameters and refuses the options only the in-core path has.
+/// Weights, samples (with their colours when `params.color` gives the mesh some), voxel
+/// and lattice origin, operator parameters, for the tiled path: checks the parameters
+/// and refuses the options only the in-core path has.
 pub fn prepare(
     set: &ScanSet,
     params: &ReconstructParams,
@@ -199,7 +200,7 @@ pub fn prepare(
 ) -> Result<Prepared, ReconstructError> {
     refuse_sharp(params)?;
     params.validate()?;
-    let mut prep = prepare_checked(set, params, None, false, progress)?;
+    let mut prep = prepare_checked(set, params, None, true, progress)?;
     prep.weights = Vec::new();
     Ok(prep)
 }
@@ -314,6 +315,17 @@ pub fn color_source(
         .range_maps
         .iter()
         .any(|rm| rm.attribute("intensity").is_some());
+    resolve_color(asked, rgb, intensity)
+}
+
+/// The source `asked` resolves to when some range map has RGB (`rgb`) or an intensity
+/// (`intensity`): the rule of [`color_source`], for the out-of-core plan, which learns
+/// them range map by range map.
+pub(crate) fn resolve_color(
+    asked: ColorSource,
+    rgb: bool,
+    intensity: bool,
+) -> Result<Option<ColorSource>, ReconstructError> {
     match asked {
         ColorSource::None => Ok(None),
         ColorSource::Auto => Ok(rgb.then_some(ColorSource::Rgb)),

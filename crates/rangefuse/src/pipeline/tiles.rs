@@ -24,13 +24,16 @@ use std::time::Instant;
 
 use super::field::FieldSetup;
 use super::reconstruct::prepare;
+use super::report::ColorReport;
 use super::scale::Scale;
 use super::{ReconstructError, ReconstructParams};
 use crate::extract::VertexKey;
 use crate::mesh::TriMesh;
-use crate::mesh::{split_non_manifold, trim_by_quality, ManifoldSplit};
+use crate::mesh::{split_non_manifold, trim_by_quality_kept, ManifoldSplit};
+use crate::mls::vertex_colors::{color_at, SampleColors, NO_COLOR};
 use crate::mls::vertex_normals::fill_missing_normals;
 use crate::mls::MlsSamples;
+use crate::parallel;
 use crate::progress::Progress;
 use crate::scan::ScanSet;
 use crate::spatial::brick_grid::{corners_of_cells, BRICK};
@@ -317,8 +320,12 @@ pub fn plan_tiles(
 pub struct TileMesh {
     /// `#V` global vertex ids, sorted.
     pub keys: Vec<VertexKey>,
-    /// The mesh; `faces` index `keys` / `vertices`.
+    /// The mesh; `faces` index `keys` / `vertices` (its `colors` empty: they are in
+    /// [`Self::colors`]).
     pub mesh: TriMesh,
+    /// `#V` vertex colours blended from the samples' ([`color_at`]; `None` where no
+    /// coloured sample reaches), or empty when the reconstruction has no colour.
+    pub colors: Vec<Option<[u8; 3]>>,
     /// Corners evaluated and corners where the field is undefined.
     pub corners: usize,
     /// Corners without a value.
@@ -328,11 +335,15 @@ pub struct TileMesh {
 }
 
 /// Reconstructs tile `key` of `plan` from `samples`, which must hold every sample in
-/// the tile's region grown by the halo, in global sample order.
+/// the tile's region grown by the halo, in global sample order; with `colors` (one per
+/// sample) the vertices' colours too. The halo that holds every sample a vertex's
+/// normal needs holds those its colour needs (the same kernel), so a vertex's colour
+/// is the in-core one, bit for bit, in whichever tile computes it.
 pub fn reconstruct_tile(
     plan: &TilePlan,
     key: [i32; 3],
     samples: &MlsSamples,
+    colors: Option<&SampleColors>,
     progress: &dyn Progress,
 ) -> TileMesh {
     if samples.is_empty() {
@@ -346,9 +357,17 @@ pub fn reconstruct_tile(
     let cells = grid.cells();
     let corners = corners_of_cells(&cells);
     let ex = setup.extract(samples, &cells, &corners, progress);
+    let colors = match colors {
+        Some(c) => {
+            assert_eq!(c.colors.len(), samples.len(), "one colour entry per sample");
+            parallel::map_slice(&ex.mesh.vertices, |v| color_at(samples, c, *v))
+        }
+        None => Vec::new(),
+    };
     TileMesh {
         keys: ex.keys,
         mesh: ex.mesh,
+        colors,
         corners: corners.len(),
         undefined_corners: ex.undefined,
         cells: cells.len(),
@@ -372,13 +391,20 @@ pub struct MergeReport {
     pub mesh_faces: usize,
     /// The non-manifold vertices split, last of all ([`split_non_manifold`]).
     pub split: ManifoldSplit,
+    /// Vertices of the final mesh that no coloured sample reaches (grey,
+    /// [`NO_COLOR`]); 0 without colour.
+    pub uncoloured: usize,
 }
 
 /// Welds tile meshes by global vertex id into one mesh, vertices in id order (as
 /// [`crate::extract::marching_cubes()`] numbers them), faces tile after tile. Then fills
 /// missing normals, drops triangles below `min_quality` and splits the non-manifold
-/// vertices, as the in-core path does.
+/// vertices, as the in-core path does. When the tiles have colours the mesh has them
+/// too (grey where none reached, counted in [`MergeReport::uncoloured`]).
 pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, MergeReport) {
+    let colored = tiles.iter().any(|m| !m.colors.is_empty());
+    let color = |m: &TileMesh, v: u32| m.colors.get(v as usize).copied().flatten();
+    let mut colors: Vec<Option<[u8; 3]>> = Vec::new();
     let mut all: Vec<(VertexKey, u32, u32)> = Vec::new();
     for (t, m) in tiles.iter().enumerate() {
         all.extend(
@@ -397,22 +423,26 @@ pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, Me
         let (k, t0, v0) = all[i];
         let first = &tiles[t0 as usize].mesh;
         let id = mesh.vertices.len() as u32;
-        let bits = |m: &TriMesh, v: u32| {
-            let v = v as usize;
+        let bits = |t: &TileMesh, v: u32| {
+            let (m, i) = (&t.mesh, v as usize);
             (
-                m.vertices[v].map(f32::to_bits),
-                m.normals[v].map(f32::to_bits),
-                m.quality[v].to_bits(),
+                m.vertices[i].map(f32::to_bits),
+                m.normals[i].map(f32::to_bits),
+                m.quality[i].to_bits(),
+                color(t, v),
             )
         };
         mesh.vertices.push(first.vertices[v0 as usize]);
         mesh.normals.push(first.normals[v0 as usize]);
         mesh.quality.push(first.quality[v0 as usize]);
+        if colored {
+            colors.push(color(&tiles[t0 as usize], v0));
+        }
         let mut j = i;
         while j < all.len() && all[j].0 == k {
             let (_, t, v) = all[j];
             local[t as usize][v as usize] = id;
-            if j > i && bits(&tiles[t as usize].mesh, v) != bits(first, v0) {
+            if j > i && bits(&tiles[t as usize], v) != bits(&tiles[t0 as usize], v0) {
                 report.mismatched += 1;
             }
             j += 1;
@@ -429,10 +459,35 @@ pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, Me
     }
     report.vertices = mesh.vertices.len();
     fill_missing_normals(&mut mesh);
+    // Which vertices no coloured sample reaches, followed through the trim and the
+    // split as the colours are.
+    let mut grey: Vec<bool> = colors.iter().map(Option::is_none).collect();
+    mesh.colors = colors.into_iter().map(|c| c.unwrap_or(NO_COLOR)).collect();
     if let Some(q) = min_quality {
-        trim_by_quality(&mut mesh, q);
+        let kept = trim_by_quality_kept(&mut mesh, q);
+        if colored {
+            grey = grey
+                .into_iter()
+                .zip(kept)
+                .filter(|k| k.1)
+                .map(|k| k.0)
+                .collect();
+        }
     }
+    let before = colored.then(|| mesh.faces.clone());
     report.split = split_non_manifold(&mut mesh);
+    if let Some(before) = before {
+        // A corner the split moved is on a copy of the vertex it had.
+        grey.resize(mesh.vertices.len(), false);
+        for (f0, f1) in before.iter().zip(&mesh.faces) {
+            for k in 0..3 {
+                if f0[k] != f1[k] {
+                    grey[f1[k] as usize] = grey[f0[k] as usize];
+                }
+            }
+        }
+        report.uncoloured = grey.iter().filter(|&&g| g).count();
+    }
     report.mesh_vertices = mesh.vertices.len();
     report.mesh_faces = mesh.faces.len();
     (mesh, report)
@@ -471,6 +526,9 @@ pub struct TiledReport {
     pub samples: usize,
     /// Wall time of each stage, seconds.
     pub stages: Vec<(String, f64)>,
+    /// The vertex colours' source and figures, when the mesh has colours (those of
+    /// the in-core path).
+    pub color: Option<ColorReport>,
 }
 
 /// Reconstructs `set` tile by tile, with the samples in memory (the tiles bound the
@@ -527,11 +585,15 @@ pub fn reconstruct_tiled(
         ..Default::default()
     };
     let mut parts = Vec::with_capacity(plan.tiles.len());
+    let colors = prep.colors.as_ref().map(|c| &c.colors);
     for s in &plan.tiles {
         let idx = members.remove(&s.key).unwrap_or_default();
         report.max_tile_samples = report.max_tile_samples.max(idx.len());
         let sub = prep.samples.subset(&idx);
-        let part = reconstruct_tile(&plan, s.key, &sub, progress);
+        let sub_colors = colors.map(|c| SampleColors {
+            colors: idx.iter().map(|&i| c.colors[i as usize]).collect(),
+        });
+        let part = reconstruct_tile(&plan, s.key, &sub, sub_colors.as_ref(), progress);
         report.corners += part.corners;
         report.undefined_corners += part.undefined_corners;
         report.cells += part.cells;
@@ -543,6 +605,13 @@ pub fn reconstruct_tiled(
     stages.push(("tiles".to_string(), t.elapsed().as_secs_f64()));
     let t = Instant::now();
     let (mesh, merge) = merge_tiles(&parts, plan.min_quality);
+    report.color = prep.colors.map(|c| ColorReport {
+        source: c.source,
+        range_maps: c.range_maps,
+        samples: c.colors.coloured(),
+        uncoloured_vertices: merge.uncoloured,
+        intensity_range: c.intensity_range,
+    });
     report.merge = merge;
     stages.push(("merge".to_string(), t.elapsed().as_secs_f64()));
     report.stages = stages;

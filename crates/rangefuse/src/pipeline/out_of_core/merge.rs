@@ -5,6 +5,7 @@
 
 use std::path::Path;
 
+use super::error::bad_tile;
 use super::streamed_merge::merge_streamed;
 use super::tile_file::verify_tile;
 use super::{OutOfCoreError, StoredPlan, WorkDir};
@@ -13,7 +14,8 @@ use crate::io::{save_mesh, MeshFormat, MeshOutput};
 use crate::pipeline::MergeReport;
 
 /// Welds the tiles of `work` into one mesh and writes it to `output` in `format`
-/// (world coordinates, normals and quality per vertex where the format holds them).
+/// (world coordinates, normals, quality and colour per vertex where the format holds
+/// them).
 /// Binary PLY is streamed: the mesh need not fit in memory ([`merge_streamed`];
 /// scratch files in `merge/` of the work folder). Any other format is converted from
 /// that PLY, written first in the work folder (`merged.ply`, removed after), and holds
@@ -60,6 +62,7 @@ fn convert(
         .iter()
         .map(|(name, v)| (name.as_str(), v.as_slice()))
         .collect();
+    mesh.colors = data.colors.as_deref();
     save_mesh(output, &mesh, format)?;
     Ok(())
 }
@@ -76,7 +79,15 @@ fn merge_ply(
         if !path.is_file() {
             return Err(OutOfCoreError::TileMissing { index: i, path });
         }
-        verify_tile(&path, stored.fingerprint)?;
+        let l = verify_tile(&path, stored.fingerprint)?;
+        if l.vertices > 0 && l.colored != stored.color.is_some() {
+            let why = if l.colored {
+                "coloured, but the plan has no colour"
+            } else {
+                "not coloured, but the plan has colour"
+            };
+            return Err(bad_tile(&path, why));
+        }
         paths.push(path);
     }
     merge_streamed(
@@ -84,6 +95,7 @@ fn merge_ply(
         &work.merge_scratch(),
         stored.scan_origin,
         stored.plan.min_quality,
+        stored.color.is_some(),
         output,
     )
 }

@@ -7,23 +7,14 @@ use super::OutOfCoreError;
 use crate::normals::NormalParams;
 use crate::options::{Piece, Setting};
 use crate::pipeline::tiles::{ADAPTIVE_REFUSED, CLEANUP_REFUSED};
+use crate::pipeline::TileParams;
 use crate::pipeline::{BuiltParams, ReconstructError, ReconstructOptions, ReconstructParams};
-use crate::pipeline::{ColorSource, TileParams};
 
 /// Why the out-of-core path refuses the registration refinement.
 pub const ALIGN_REFUSED: &[Piece] = &[
     Piece::Text("the registration refinement ("),
     Piece::Param(Setting::to("align", "on")),
     Piece::Text(") needs every range map in memory and is not available in the out-of-core path; refine the poses first and reconstruct the refined alignment with "),
-    Piece::Param(Setting::given("memory_limit")),
-];
-
-/// Why the out-of-core path refuses vertex colours asked for explicitly (the default,
-/// `color auto`, gives none there).
-pub const COLOR_REFUSED: &[Piece] = &[
-    Piece::Text("vertex colours ("),
-    Piece::Param(Setting::given("color")),
-    Piece::Text(") are not carried through the tiles of the out-of-core path yet; reconstruct in core for a coloured mesh, or leave out "),
     Piece::Param(Setting::given("memory_limit")),
 ];
 
@@ -62,9 +53,6 @@ pub(super) fn supported(built: &BuiltParams) -> Result<(), ReconstructError> {
     }
     if built.params.cleanup.any() {
         return Err(ReconstructError::Unsupported(CLEANUP_REFUSED));
-    }
-    if !matches!(built.params.color, ColorSource::Auto | ColorSource::None) {
-        return Err(ReconstructError::Unsupported(COLOR_REFUSED));
     }
     Ok(())
 }

@@ -12,25 +12,37 @@
 //! samples per brick, which choose the tile size ([`choose_tiles`]); (5) binning into
 //! tile files ([`bin_samples`]). Peak memory is one range map with its neighbourhood
 //! graph, the density measures, and the tile writers' buffers.
+//!
+//! Colour travels with each sample (its record's colour field): the scanner's RGB, or
+//! with `color intensity` the raw intensity until the filter pass has seen every kept
+//! sample's, when the stretch onto grey ([`SampleColors::intensity`], a percentile over
+//! the whole set) is known and the binning writes the grey levels. That stretch holds
+//! every kept sample's intensity at once (about 16 bytes per sample, against the 4 of
+//! the density measures); RGB needs nothing beyond the records.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use super::error::io_err;
-use super::plan_file::write_plan;
-use super::tile_file::SAMPLE_RECORD;
-use super::tile_file::{push_sample, read_all, read_samples, sample_point, SampleWriters};
+use super::plan_file::{write_plan, PlanColor};
+use super::tile_file::{
+    push_sample, read_all, read_samples, sample_point, set_sample_color, ColorField, SampleWriters,
+    SAMPLE_RECORD,
+};
 use super::weight_spool::{read_spool, write_spool, SpooledWeights};
 use super::work_dir::fingerprint;
 use super::{OutOfCoreError, OutOfCoreParams, StoredPlan, WorkDir};
 use crate::io::{origin_for, scan_list, ScanList};
+use crate::mls::samples::along_samples;
 use crate::mls::usable_samples;
+use crate::mls::vertex_colors::SampleColors;
+use crate::pipeline::reconstruct::resolve_color;
 use crate::pipeline::scale::{refuse_sharp, Scale};
 use crate::pipeline::tiles::{plan_tiles, BrickCounts};
-use crate::pipeline::{ReconstructError, ReconstructParams, TilePlan, WeightUse};
+use crate::pipeline::{ColorSource, ReconstructError, ReconstructParams, TilePlan, WeightUse};
 use crate::progress::Progress;
-use crate::scan::{Aabb, RangeMap};
+use crate::scan::{Aabb, RangeMap, ScanSet};
 use crate::spatial::LatticeBuildHasher;
 use crate::weights::{
     combine, confidence_factors, density_median, density_weight, map_spacing, map_weights,
@@ -93,21 +105,12 @@ pub fn plan(
         params,
         weights: &rp.weight_params,
     };
-    let weights = spool_weights(&maps, work, &mut warnings, progress)?;
-    if weights.coloured > 0 && rp.color == crate::pipeline::ColorSource::Auto {
-        // `color auto` (the only colour the tiled path accepts, with `none`) would
-        // colour this mesh in core: say that it does not here.
-        warnings.push(format!(
-            "{} of {} range maps have colour, which the tiled path does not carry yet: the mesh will have no vertex colours (reconstruct in core for them)",
-            weights.coloured,
-            maps.len()
-        ));
-    }
+    let weights = spool_weights(&maps, work, rp.color, &mut warnings, progress)?;
     let h = plan_support(work, &weights, rp)?;
     timed("weights", t);
 
     let t = Instant::now();
-    let filtered = filter_samples(work, &weights, h, rp)?;
+    let mut filtered = filter_samples(work, &weights, h, rp)?;
     timed("filter", t);
 
     let t = Instant::now();
@@ -115,7 +118,8 @@ pub fn plan(
     timed("plan", t);
 
     let t = Instant::now();
-    bin_samples(work, &weights.spooled, &tile_plan, fp, progress)?;
+    let (color, greys) = filtered.colors(&weights);
+    bin_samples(work, &weights.spooled, &tile_plan, greys, fp, progress)?;
     timed("binning", t);
 
     let stored = StoredPlan {
@@ -128,6 +132,7 @@ pub fn plan(
         h_max: filtered.h_max,
         samples: filtered.samples,
         range_maps: list.len(),
+        color,
         plan: tile_plan,
     };
     write_plan(work, &stored)?;
@@ -236,15 +241,38 @@ struct SpooledSet {
     density_median: f32,
     /// The range maps spooled (those with normals), ascending.
     spooled: Vec<usize>,
-    /// Range maps with colour (which the tiled path does not carry).
-    coloured: usize,
+    /// The colour source (`color auto` resolved) and the range maps that have it.
+    color: Option<(ColorSource, usize)>,
 }
 
-/// Pass (2): each range map's raw weights, spooled to `maps/NNNNNN.raw`; the set
-/// spacing and the median density measure.
+/// The colour fields of range map `rm`'s samples for the colour `asked`: its RGB
+/// (`auto`, `rgb`), its raw intensity (`intensity`), or none.
+fn color_fields(rm: &RangeMap, asked: ColorSource) -> Vec<ColorField> {
+    match asked {
+        ColorSource::Auto | ColorSource::Rgb if rm.has_colors() => rm
+            .colors
+            .iter()
+            .map(|&c| ColorField::color(Some(c)))
+            .collect(),
+        ColorSource::Intensity => match rm.attribute("intensity") {
+            Some(v) => v
+                .iter()
+                .map(|&x| ColorField::of_intensity(Some(x)))
+                .collect(),
+            None => vec![ColorField::of_intensity(None); rm.len()],
+        },
+        _ => vec![ColorField::default(); rm.len()],
+    }
+}
+
+/// Pass (2): each range map's raw weights and colour fields ([`color_fields`] of
+/// `asked`), spooled to `maps/NNNNNN.raw`; the set spacing, the median density
+/// measure, and the colour source `asked` resolves to (an error when the range maps do
+/// not have the source asked for, as in core).
 fn spool_weights(
     maps: &MapReader,
     work: &WorkDir,
+    asked: ColorSource,
     warnings: &mut Vec<String>,
     progress: &dyn Progress,
 ) -> Result<SpooledSet, OutOfCoreError> {
@@ -254,24 +282,26 @@ fn spool_weights(
     let mut spacings = Vec::with_capacity(maps.len());
     let mut qualities: Vec<f32> = Vec::new();
     let mut spooled = Vec::new();
-    let mut coloured = 0;
+    let (mut rgb, mut intensity) = (0, 0);
     for i in 0..maps.len() {
-        let (rm, w) = maps.read(i)?;
+        let (mut rm, w) = maps.read(i)?;
         warnings.extend(w);
-        coloured += usize::from(rm.has_colors());
+        rgb += usize::from(rm.has_colors());
+        intensity += usize::from(rm.attribute("intensity").is_some());
         let ws = map_weights(&rm, set_spacing, wp);
         spacings.push(ws.spacing);
         qualities.extend_from_slice(&ws.sampling_quality);
         if rm.has_normals() {
             spooled.push(i);
-            write_spool(
-                &work.map_spool(i, "raw"),
-                &rm.points,
-                &rm.normals,
-                &ws.geodesic_weight,
-                &ws.sampling_quality,
-                &confidence_factors(&rm, wp),
-            )?;
+            let spool = SpooledWeights {
+                colors: color_fields(&rm, asked),
+                confidence: confidence_factors(&rm, wp),
+                points: std::mem::take(&mut rm.points),
+                normals: std::mem::take(&mut rm.normals),
+                geodesic: ws.geodesic_weight,
+                density: ws.sampling_quality,
+            };
+            write_spool(&work.map_spool(i, "raw"), &spool)?;
         }
         progress.advance(1);
     }
@@ -280,11 +310,19 @@ fn spool_weights(
     if spacing <= 0.0 {
         return Err(ReconstructError::NoSamples.into());
     }
+    let color = resolve_color(asked, rgb > 0, intensity > 0)?.map(|source| {
+        let maps = if source == ColorSource::Intensity {
+            intensity
+        } else {
+            rgb
+        };
+        (source, maps)
+    });
     Ok(SpooledSet {
         spacing,
         density_median: density_median(qualities, wp.density),
         spooled,
-        coloured,
+        color,
     })
 }
 
@@ -341,6 +379,53 @@ struct Filtered {
     h_min: f32,
     /// Largest radius.
     h_max: f32,
+    /// Kept samples with RGB (RGB runs).
+    rgb_samples: u64,
+    /// Each kept sample's intensity, in global order (intensity runs; empty otherwise).
+    intensities: Vec<Option<f32>>,
+}
+
+impl Filtered {
+    /// The plan's colour figures, and for an intensity run the grey level of every kept
+    /// sample in global order (the in-core stretch, [`SampleColors::intensity`]).
+    fn colors(&mut self, set: &SpooledSet) -> (Option<PlanColor>, Option<SampleColors>) {
+        let Some((source, range_maps)) = set.color else {
+            return (None, None);
+        };
+        let mut color = PlanColor {
+            source,
+            range_maps,
+            samples: self.rgb_samples,
+            intensity_range: None,
+        };
+        if source != ColorSource::Intensity {
+            return (Some(color), None);
+        }
+        let (greys, range) = SampleColors::intensity(&std::mem::take(&mut self.intensities));
+        color.samples = greys.coloured() as u64;
+        color.intensity_range = range;
+        (Some(color), Some(greys))
+    }
+}
+
+/// The colour fields of the samples [`usable_samples`] keeps of one spooled range map
+/// (`points`, `normals`, the final weights `w`, the radius `h`), in their order: the
+/// in-core rule ([`along_samples`]) on a set of that range map alone.
+fn kept_colors(
+    points: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    w: &[f32],
+    h: f32,
+    colors: &[ColorField],
+) -> Vec<ColorField> {
+    let mut rm = RangeMap::from_points("spool", points);
+    rm.normals = normals;
+    let mut one = ScanSet::with_origin([0.0; 3]);
+    one.range_maps.push(rm);
+    along_samples(&one, Some(&[w]), None, h, &[Some(colors)])
+        .into_iter()
+        .map(Option::unwrap_or_default)
+        .collect()
 }
 
 /// Pass (3): the final weights and the sample filter, each spooled range map rewritten
@@ -354,13 +439,27 @@ fn filter_samples(
     let mut bounds: Option<Aabb> = None;
     let mut samples = 0u64;
     let (mut h_min, mut h_max) = (f32::INFINITY, 0.0f32);
+    let (mut rgb_samples, mut intensities) = (0u64, Vec::new());
+    let source = set.color.map(|c| c.0);
     for &i in &set.spooled {
         let raw_path = work.map_spool(i, "raw");
         let s = read_spool(&raw_path)?;
         let n = s.points.len();
-        let w = final_weights(&s, set, rp);
+        let weights = final_weights(&s, set, rp);
         let r = vec![h as f32; n];
-        let (p, nn, w, r) = usable_samples(&s.points, &s.normals, &w, &r);
+        let (p, nn, w, r) = usable_samples(&s.points, &s.normals, &weights, &r);
+        let c = match source {
+            Some(_) => kept_colors(s.points, s.normals, &weights, h as f32, &s.colors),
+            None => vec![ColorField::default(); p.len()],
+        };
+        debug_assert_eq!(c.len(), p.len());
+        match source {
+            Some(ColorSource::Intensity) => {
+                intensities.extend(c.iter().map(|f| f.intensity()));
+            }
+            Some(_) => rgb_samples += c.iter().filter(|f| f.get().is_some()).count() as u64,
+            None => {}
+        }
         if let Some(bb) = Aabb::of_f32(&p) {
             bounds = Some(match bounds {
                 Some(a) => a.union(&bb),
@@ -374,7 +473,7 @@ fn filter_samples(
         samples += p.len() as u64;
         let mut buf = Vec::with_capacity(p.len() * SAMPLE_RECORD);
         for k in 0..p.len() {
-            push_sample(&mut buf, &p[k], &nn[k], w[k], r[k]);
+            push_sample(&mut buf, &p[k], &nn[k], w[k], r[k], c[k]);
         }
         let path = work.map_spool(i, "kept");
         std::fs::write(&path, &buf).map_err(io_err(&path))?;
@@ -388,6 +487,8 @@ fn filter_samples(
         samples,
         h_min,
         h_max,
+        rgb_samples,
+        intensities,
     })
 }
 
@@ -405,7 +506,7 @@ fn choose_tiles(
     let setup = scale.field_setup(rp);
     let mut counts = BrickCounts::new(setup.origin, setup.voxel);
     for &i in &set.spooled {
-        counts.add(&read_samples(&work.map_spool(i, "kept"))?.0);
+        counts.add(&read_samples(&work.map_spool(i, "kept"))?.points);
     }
     Ok(plan_tiles(
         &counts.sorted(),
@@ -417,14 +518,18 @@ fn choose_tiles(
 }
 
 /// Pass (5): binning into the tiles' sample files, in global sample order (range map,
-/// then sample), which the tiles' kernel sums rely on.
+/// then sample), which the tiles' kernel sums rely on; with `greys` (an intensity run:
+/// one per kept sample, in that order) the records' colour fields become the grey
+/// levels.
 fn bin_samples(
     work: &WorkDir,
     spooled: &[usize],
     tile_plan: &TilePlan,
+    greys: Option<SampleColors>,
     fingerprint: u64,
     progress: &dyn Progress,
 ) -> Result<(), OutOfCoreError> {
+    let mut next = 0usize;
     let index: HashMap<[i32; 3], usize, LatticeBuildHasher> = tile_plan
         .tiles
         .iter()
@@ -440,8 +545,13 @@ fn bin_samples(
     progress.start("binning", spooled.len() as u64);
     for &m in spooled {
         let path = work.map_spool(m, "kept");
-        let b = read_all(&path)?;
-        for rec in b.chunks_exact(SAMPLE_RECORD) {
+        let mut b = read_all(&path)?;
+        for rec in b.chunks_exact_mut(SAMPLE_RECORD) {
+            if let Some(g) = &greys {
+                set_sample_color(rec, ColorField::color(g.colors[next]));
+                next += 1;
+            }
+            let rec = &*rec;
             let mut failed = None;
             tile_plan.tiles_holding(sample_point(rec), |k| {
                 if let (None, Some(&ti)) = (&failed, index.get(&k)) {

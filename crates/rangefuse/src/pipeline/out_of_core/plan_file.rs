@@ -16,9 +16,10 @@ use super::{OutOfCoreError, WorkDir};
 use crate::io::AtomicFile;
 use crate::mls::{OperatorKind, OperatorParams, RimlsParams, SupportParams, SurfelParams};
 use crate::options::OptionError;
+use crate::pipeline::report::ColorReport;
 use crate::pipeline::scale::refuse_sharp;
 use crate::pipeline::{
-    BuiltParams, FieldSetup, ReconstructError, ReconstructOptions, TilePlan, TileSpec,
+    BuiltParams, ColorSource, FieldSetup, ReconstructError, ReconstructOptions, TilePlan, TileSpec,
 };
 
 /// A plan as stored in `plan.txt`.
@@ -43,15 +44,60 @@ pub struct StoredPlan {
     pub samples: u64,
     /// Range maps read.
     pub range_maps: usize,
+    /// The vertex colours' source and figures, when the mesh gets colours.
+    pub color: Option<PlanColor>,
     /// The tiles.
     pub plan: TilePlan,
 }
 
-/// The plan file's version: 2 records the reconstruction options.
-const VERSION: &str = "2";
+impl StoredPlan {
+    /// The colour figures of the mesh merged from this plan's tiles, whose merge found
+    /// `uncoloured` vertices that no coloured sample reaches.
+    pub fn color_report(&self, uncoloured: usize) -> Option<ColorReport> {
+        self.color.map(|c| ColorReport {
+            source: c.source,
+            range_maps: c.range_maps,
+            samples: c.samples as usize,
+            uncoloured_vertices: uncoloured,
+            intensity_range: c.intensity_range,
+        })
+    }
+}
+
+/// Where the samples' colours came from: what the plan found, recorded on its `color`
+/// line (`color none`, `color rgb MAPS SAMPLES`, `color intensity MAPS SAMPLES LO HI`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanColor {
+    /// RGB or intensity (`color auto` resolved).
+    pub source: ColorSource,
+    /// Range maps that have it.
+    pub range_maps: usize,
+    /// Kept samples that have it.
+    pub samples: u64,
+    /// The intensities stretched onto grey (intensity only).
+    pub intensity_range: Option<(f32, f32)>,
+}
+
+/// The plan file's version: 2 records the reconstruction options; 3 the colour (and
+/// goes with the sample and tile files of [`super::tile_file::FORMAT_VERSION`] 3).
+const VERSION: &str = "3";
 
 /// The first line of a plan file.
-const FIRST_LINE: &str = "rangefuse-plan 2";
+const FIRST_LINE: &str = "rangefuse-plan 3";
+
+/// The `color` line's values.
+fn color_text(c: &Option<PlanColor>) -> String {
+    match c {
+        None => "none".to_string(),
+        Some(c) => {
+            let mut t = format!("{} {} {}", c.source.name(), c.range_maps, c.samples);
+            if let Some((lo, hi)) = c.intensity_range {
+                t += &format!(" {lo} {hi}");
+            }
+            t
+        }
+    }
+}
 
 /// The text of `plan.txt` for `s`.
 fn plan_text(s: &StoredPlan) -> String {
@@ -74,6 +120,7 @@ fn plan_text(s: &StoredPlan) -> String {
         format!("h_max {}", s.h_max),
         format!("samples {}", s.samples),
         format!("range_maps {}", s.range_maps),
+        format!("color {}", color_text(&s.color)),
         format!("lattice_origin {}", v3(f.origin)),
         format!("voxel {}", f.voxel),
         format!(
@@ -288,8 +335,6 @@ impl<'a> Fields<'a> {
                     "trim"
                 } else if c.min_component.is_some() {
                     "min_component"
-                } else if !c.any() {
-                    "color"
                 } else {
                     "target_faces"
                 },
@@ -306,6 +351,55 @@ impl<'a> Fields<'a> {
             )
         })?;
         Ok((o, built))
+    }
+
+    /// The `color` line, checked against the colour the options ask for.
+    fn color(&self, built: &BuiltParams) -> Result<Option<PlanColor>, OutOfCoreError> {
+        let (n, v) = match self.lines.get("color") {
+            Some((n, v)) => (*n, v),
+            None => return Err(self.bad(0, "missing line 'color'".into())),
+        };
+        let source =
+            match v.first() {
+                Some(&"none") if v.len() == 1 => None,
+                Some(&"rgb") if v.len() == 3 => Some(ColorSource::Rgb),
+                Some(&"intensity") if v.len() == 3 || v.len() == 5 => Some(ColorSource::Intensity),
+                _ => return Err(self.bad(
+                    n,
+                    "color needs 'none', 'rgb MAPS SAMPLES' or 'intensity MAPS SAMPLES [LO HI]'"
+                        .into(),
+                )),
+            };
+        let asked = built.params.color;
+        let fits = match source {
+            None => matches!(asked, ColorSource::Auto | ColorSource::None),
+            Some(s) => s == asked || (s == ColorSource::Rgb && asked == ColorSource::Auto),
+        };
+        if !fits {
+            let message = format!(
+                "color {}, but the options give color {}",
+                v[0],
+                asked.name()
+            );
+            return Err(self.bad(n, message));
+        }
+        let Some(source) = source else {
+            return Ok(None);
+        };
+        let intensity_range = if v.len() == 5 {
+            Some((
+                self.number(v[3], n, "color")?,
+                self.number(v[4], n, "color")?,
+            ))
+        } else {
+            None
+        };
+        Ok(Some(PlanColor {
+            source,
+            range_maps: self.number(v[1], n, "color")?,
+            samples: self.number(v[2], n, "color")?,
+            intensity_range,
+        }))
     }
 
     /// Checks that the derived setup that follows from the options (the operator, the
@@ -421,6 +515,7 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
         h_max: f.one("h_max")?,
         samples: f.one("samples")?,
         range_maps: f.one("range_maps")?,
+        color: f.color(&built)?,
         plan: f.tile_plan(&built)?,
     })
 }

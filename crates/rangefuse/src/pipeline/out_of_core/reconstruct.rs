@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use super::{merge, plan, run_tile, OutOfCoreError, OutOfCoreParams, PlanSummary, WorkDir};
 use crate::io::MeshFormat;
+use crate::pipeline::report::ColorReport;
 use crate::pipeline::MergeReport;
 use crate::progress::Progress;
 
@@ -25,6 +26,9 @@ pub struct OutOfCoreReport {
     pub max_tile_samples: usize,
     /// The weld.
     pub merge: MergeReport,
+    /// The vertex colours' source and figures, when the mesh has colours (those of
+    /// the in-core path).
+    pub color: Option<ColorReport>,
     /// Wall time of each stage, seconds.
     pub stages: Vec<(String, f64)>,
 }
@@ -61,6 +65,7 @@ pub fn reconstruct_out_of_core(
     let report = merge(work, &summary.stored, output, format)?;
     stages.push(("merge".to_string(), t.elapsed().as_secs_f64()));
     Ok(OutOfCoreReport {
+        color: summary.stored.color_report(report.uncoloured),
         plan: summary,
         tiles_run: run,
         tiles_reused: reused,

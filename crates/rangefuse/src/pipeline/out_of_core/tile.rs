@@ -7,6 +7,7 @@
 use super::tile_file::{encode_tile, read_tile_samples, verify_tile};
 use super::{OutOfCoreError, StoredPlan, WorkDir};
 use crate::io::AtomicFile;
+use crate::mls::vertex_colors::SampleColors;
 use crate::mls::MlsSamples;
 use crate::pipeline::tiles::reconstruct_tile;
 use crate::progress::Progress;
@@ -54,11 +55,14 @@ pub fn run_tile(
             Err(e) => return Err(e),
         }
     }
-    let (p, n, w, r) = read_tile_samples(&work.samples(index), stored.fingerprint)?;
-    let samples =
-        MlsSamples::from_normalized(p, n, w, r).with_radius_range(stored.h_min, stored.h_max);
+    let s = read_tile_samples(&work.samples(index), stored.fingerprint)?;
+    let colors = stored.color.map(|_| SampleColors {
+        colors: s.colors.iter().map(|c| c.get()).collect(),
+    });
+    let samples = MlsSamples::from_normalized(s.points, s.normals, s.weights, s.radii)
+        .with_radius_range(stored.h_min, stored.h_max);
     let key = stored.plan.tiles[index].key;
-    let mesh = reconstruct_tile(&stored.plan, key, &samples, progress);
+    let mesh = reconstruct_tile(&stored.plan, key, &samples, colors.as_ref(), progress);
     let faces = mesh.mesh.faces.len();
     let mut a = AtomicFile::create(&out)?;
     a.write_all(&encode_tile(&mesh, stored.fingerprint))?;

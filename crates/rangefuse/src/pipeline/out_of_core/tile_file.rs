@@ -4,15 +4,17 @@
 //! is written down once.
 //!
 //! - Sample file `samples/NNNNNN.bin` (also the plan's `maps/NNNNNN.kept` spool): one
-//!   record per sample, position, normal, weight, radius as 8 little-endian f32, in
-//!   global sample order. A tile's sample file ends with the plan's fingerprint (u64)
+//!   record per sample, position, normal, weight, radius as 8 little-endian f32 and
+//!   the sample's colour field (4 bytes, [`ColorField`]), in global sample order. A tile's sample file ends with the plan's fingerprint (u64)
 //!   and the CRC-32C of every byte before it (u32), checked when the tile reads it
 //!   ([`read_tile_samples`]); the spool, which the plan writes and reads itself, has
 //!   no trailer.
 //! - Tile mesh file `meshes/NNNNNN.mesh`: magic, counts (vertices, faces, corners,
-//!   undefined corners, cells; u64), the fingerprint of the plan that made it (u64),
-//!   vertex ids (u128, sorted), positions, normals (3 f32), quality (f32), faces
-//!   (3 u32), and last the CRC-32C of every byte before it (u32), all little endian.
+//!   undefined corners, cells; u64), flags (u64: bit 0 when the vertices are
+//!   coloured), the fingerprint of the plan that made it (u64), vertex ids (u128,
+//!   sorted), positions, normals (3 f32), quality (f32), colours (4 bytes, a
+//!   [`ColorField`]), faces (3 u32), and last the CRC-32C of every byte before it
+//!   (u32), all little endian.
 //!   A restart reuses a tile only when its file [`verify_tile`]s: the size its counts
 //!   give, the plan's fingerprint (not a tile of another plan left in the folder), the
 //!   checksum (not cut short or damaged by a crash or a full disk); the merge verifies
@@ -33,16 +35,51 @@ use crate::mesh::TriMesh;
 use crate::pipeline::tiles::TileMesh;
 
 /// Bytes of one sample record.
-pub(super) const SAMPLE_RECORD: usize = 32;
+pub(super) const SAMPLE_RECORD: usize = 36;
+
+/// The version of the work folder's binary formats (sample records, tile mesh files),
+/// part of every plan's fingerprint ([`super::fingerprint`]): a work folder written
+/// by another version is planned again, not misread. 3: the colour field.
+pub const FORMAT_VERSION: u32 = 3;
 
 /// First bytes of a tile mesh file.
-pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE2\n";
-/// Bytes of a tile mesh file's header: magic, five counts and the plan's fingerprint.
-const HEADER: u64 = 56;
+pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE3\n";
+/// Bytes of a tile mesh file's header: magic, five counts, the flags and the plan's
+/// fingerprint.
+const HEADER: u64 = 64;
 /// Bytes after the data: the checksum.
 const TRAILER: u64 = 4;
-/// Bytes of one vertex of a tile mesh file: key, position, normal, quality.
-pub(super) const TILE_VERTEX: u64 = 16 + 12 + 12 + 4;
+/// Bytes of one vertex of a tile mesh file: key, position, normal, quality, colour.
+pub(super) const TILE_VERTEX: u64 = 16 + 12 + 12 + 4 + 4;
+/// The header flag of a tile whose vertices are coloured.
+const COLORED: u64 = 1;
+
+/// A sample's or a vertex's colour in 4 bytes: `[r, g, b, 1]`, or `[0, 0, 0, 0]` for
+/// none. In the plan's spools of a `color intensity` run it holds the raw intensity
+/// instead (an f32, NaN for none) until the plan knows the stretch
+/// ([`Self::intensity`]); sample files and tile meshes hold colours only.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ColorField(pub [u8; 4]);
+
+impl ColorField {
+    /// The field of colour `c`.
+    pub fn color(c: Option<[u8; 3]>) -> Self {
+        ColorField(c.map_or([0; 4], |[r, g, b]| [r, g, b, 1]))
+    }
+    /// The colour of the field, `None` without one.
+    pub fn get(self) -> Option<[u8; 3]> {
+        let [r, g, b, f] = self.0;
+        (f != 0).then_some([r, g, b])
+    }
+    /// The field of intensity `v` (`None`: NaN).
+    pub fn of_intensity(v: Option<f32>) -> Self {
+        ColorField(v.unwrap_or(f32::NAN).to_le_bytes())
+    }
+    /// The intensity of a field made by [`Self::of_intensity`] (`None` for NaN).
+    pub fn intensity(self) -> Option<f32> {
+        Some(f32::from_le_bytes(self.0)).filter(|v| !v.is_nan())
+    }
+}
 
 /// The whole file `path`.
 pub(super) fn read_all(path: &Path) -> Result<Vec<u8>, OutOfCoreError> {
@@ -61,10 +98,28 @@ fn read_at(path: &Path, f: &mut File, at: u64, buf: &mut [u8]) -> Result<(), Out
 }
 
 /// Appends one sample record.
-pub(super) fn push_sample(buf: &mut Vec<u8>, p: &[f32; 3], n: &[f32; 3], w: f32, r: f32) {
+pub(super) fn push_sample(
+    buf: &mut Vec<u8>,
+    p: &[f32; 3],
+    n: &[f32; 3],
+    w: f32,
+    r: f32,
+    c: ColorField,
+) {
     push_f32s(buf, p);
     push_f32s(buf, n);
     push_f32s(buf, &[w, r]);
+    buf.extend_from_slice(&c.0);
+}
+
+/// The colour field of a sample record.
+pub(super) fn sample_color(record: &[u8]) -> ColorField {
+    ColorField(record[32..36].try_into().expect("a whole record"))
+}
+
+/// Sets the colour field of a sample record.
+pub(super) fn set_sample_color(record: &mut [u8], c: ColorField) {
+    record[32..36].copy_from_slice(&c.0);
 }
 
 /// The position of a sample record.
@@ -102,8 +157,20 @@ pub(super) fn read_tile_samples(
     Ok(sample_arrays(&b[..end]))
 }
 
-/// Samples as arrays: points, normals, weights, radii.
-pub(super) type SampleArrays = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>, Vec<f32>);
+/// Samples as arrays, `#S` each.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(super) struct SampleArrays {
+    /// Positions.
+    pub(super) points: Vec<[f32; 3]>,
+    /// Unit normals.
+    pub(super) normals: Vec<[f32; 3]>,
+    /// Weights.
+    pub(super) weights: Vec<f32>,
+    /// Radii.
+    pub(super) radii: Vec<f32>,
+    /// Colour fields.
+    pub(super) colors: Vec<ColorField>,
+}
 
 /// The samples of the sample file `path`.
 pub(super) fn read_samples(path: &Path) -> Result<SampleArrays, OutOfCoreError> {
@@ -117,19 +184,21 @@ pub(super) fn read_samples(path: &Path) -> Result<SampleArrays, OutOfCoreError> 
 /// The sample records `b` as arrays.
 fn sample_arrays(b: &[u8]) -> SampleArrays {
     let n = b.len() / SAMPLE_RECORD;
-    let (mut p, mut nn, mut w, mut r) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
+    let mut s = SampleArrays {
+        points: Vec::with_capacity(n),
+        normals: Vec::with_capacity(n),
+        weights: Vec::with_capacity(n),
+        radii: Vec::with_capacity(n),
+        colors: Vec::with_capacity(n),
+    };
     for rec in b.chunks_exact(SAMPLE_RECORD) {
-        p.push(f32s(rec));
-        nn.push(f32s(&rec[12..]));
-        w.push(f32_at(rec, 6));
-        r.push(f32_at(rec, 7));
+        s.points.push(f32s(rec));
+        s.normals.push(f32s(&rec[12..]));
+        s.weights.push(f32_at(rec, 6));
+        s.radii.push(f32_at(rec, 7));
+        s.colors.push(sample_color(rec));
     }
-    (p, nn, w, r)
+    s
 }
 
 /// The sample files of a plan being written, one per tile, each created at its first
@@ -212,6 +281,11 @@ impl SampleWriters {
 pub(super) fn encode_tile(m: &TileMesh, fingerprint: u64) -> Vec<u8> {
     let mut b = Vec::new();
     b.extend_from_slice(MESH_MAGIC);
+    let colored = !m.colors.is_empty();
+    assert!(
+        !colored || m.colors.len() == m.keys.len(),
+        "one colour per vertex"
+    );
     for n in [
         m.keys.len(),
         m.mesh.faces.len(),
@@ -221,6 +295,8 @@ pub(super) fn encode_tile(m: &TileMesh, fingerprint: u64) -> Vec<u8> {
     ] {
         b.extend_from_slice(&(n as u64).to_le_bytes());
     }
+    let flags = if colored { COLORED } else { 0 };
+    b.extend_from_slice(&flags.to_le_bytes());
     b.extend_from_slice(&fingerprint.to_le_bytes());
     for k in &m.keys {
         b.extend_from_slice(&k.to_le_bytes());
@@ -229,6 +305,10 @@ pub(super) fn encode_tile(m: &TileMesh, fingerprint: u64) -> Vec<u8> {
         push_f32s(&mut b, v);
     }
     push_f32s(&mut b, &m.mesh.quality);
+    for i in 0..m.keys.len() {
+        let c = m.colors.get(i).copied().flatten();
+        b.extend_from_slice(&ColorField::color(c).0);
+    }
     for f in &m.mesh.faces {
         for i in f {
             b.extend_from_slice(&i.to_le_bytes());
@@ -250,15 +330,18 @@ pub(super) struct TileVertex {
     pub(super) n: [f32; 3],
     /// Quality.
     pub(super) q: f32,
+    /// Colour (none in a tile without colours).
+    pub(super) c: ColorField,
 }
 
 impl TileVertex {
-    /// The bits of position, normal and quality (what seam copies must share).
-    pub(super) fn bits(&self) -> ([u32; 3], [u32; 3], u32) {
+    /// The bits of position, normal, quality and colour (what seam copies must share).
+    pub(super) fn bits(&self) -> ([u32; 3], [u32; 3], u32, [u8; 4]) {
         (
             self.p.map(f32::to_bits),
             self.n.map(f32::to_bits),
             self.q.to_bits(),
+            self.c.0,
         )
     }
 }
@@ -270,6 +353,8 @@ pub(super) struct TileLayout {
     pub(super) vertices: u64,
     /// Faces.
     pub(super) faces: u64,
+    /// True when the vertices are coloured.
+    pub(super) colored: bool,
     /// Fingerprint of the plan that made the tile.
     pub(super) fingerprint: u64,
 }
@@ -284,7 +369,8 @@ impl TileLayout {
         let l = TileLayout {
             vertices: u64_at(&h[8..], 0),
             faces: u64_at(&h[8..], 1),
-            fingerprint: u64_at(&h[8..], 5),
+            colored: u64_at(&h[8..], 5) & COLORED != 0,
+            fingerprint: u64_at(&h[8..], 6),
         };
         let need = l
             .vertices
@@ -320,18 +406,22 @@ impl TileLayout {
     fn quality(&self) -> u64 {
         self.normals() + 12 * self.vertices
     }
-    fn face_data(&self) -> u64 {
+    fn colors(&self) -> u64 {
         self.quality() + 4 * self.vertices
     }
+    fn face_data(&self) -> u64 {
+        self.colors() + 4 * self.vertices
+    }
 
-    /// The four vertex parts (ids, positions, normals, quality): byte offset and bytes
-    /// per vertex.
-    fn vertex_parts(&self) -> [(u64, u64); 4] {
+    /// The five vertex parts (ids, positions, normals, quality, colours): byte offset
+    /// and bytes per vertex.
+    fn vertex_parts(&self) -> [(u64, u64); 5] {
         [
             (self.keys(), 16),
             (self.positions(), 12),
             (self.normals(), 12),
             (self.quality(), 4),
+            (self.colors(), 4),
         ]
     }
 }
@@ -372,15 +462,17 @@ pub(super) fn verify_tile(path: &Path, fingerprint: u64) -> Result<TileLayout, O
     Ok(l)
 }
 
-/// `n` vertices from the vertex parts `parts` (ids, positions, normals, quality).
-fn decode_vertices(parts: [&[u8]; 4], n: usize) -> Vec<TileVertex> {
-    let [k, p, nr, q] = parts;
+/// `n` vertices from the vertex parts `parts` (ids, positions, normals, quality,
+/// colours).
+fn decode_vertices(parts: [&[u8]; 5], n: usize) -> Vec<TileVertex> {
+    let [k, p, nr, q, c] = parts;
     (0..n)
         .map(|i| TileVertex {
             key: u128_at(k, i),
             p: f32s(&p[12 * i..]),
             n: f32s(&nr[12 * i..]),
             q: f32_at(q, i),
+            c: ColorField(c[4 * i..4 * i + 4].try_into().expect("4 bytes")),
         })
         .collect()
 }
@@ -406,7 +498,7 @@ pub(super) fn read_vertices(
     n: u64,
 ) -> Result<Vec<TileVertex>, OutOfCoreError> {
     let mut f = File::open(path).map_err(io_err(path))?;
-    let mut parts: [Vec<u8>; 4] = Default::default();
+    let mut parts: [Vec<u8>; 5] = Default::default();
     for (part, (at, size)) in parts.iter_mut().zip(layout.vertex_parts()) {
         *part = vec![0u8; (n * size) as usize];
         read_at(path, &mut f, at + first * size, part)?;
@@ -451,6 +543,11 @@ pub(super) fn decode_tile(path: &Path) -> Result<TileMesh, OutOfCoreError> {
             quality: vertices.iter().map(|v| v.q).collect(),
             colors: Vec::new(),
         },
+        colors: if l.colored {
+            vertices.iter().map(|v| v.c.get()).collect()
+        } else {
+            Vec::new()
+        },
         corners: count(2),
         undefined_corners: count(3),
         cells: count(4),
@@ -473,6 +570,7 @@ mod tests {
                 quality: vec![1.5, 2.5, 0.0],
                 colors: Vec::new(),
             },
+            colors: vec![Some([1, 2, 3]), None, Some([255, 0, 9])],
             corners: 27,
             undefined_corners: 2,
             cells: 8,
@@ -482,10 +580,25 @@ mod tests {
         std::fs::write(&path, encode_tile(&m, fp)).unwrap();
         assert_eq!(decode_tile(&path).unwrap(), m);
         let l = TileLayout::read(&path).unwrap();
-        assert_eq!((l.vertices, l.faces, l.fingerprint), (3, 1, fp));
+        assert_eq!(
+            (l.vertices, l.faces, l.colored, l.fingerprint),
+            (3, 1, true, fp)
+        );
         assert_eq!(verify_tile(&path, fp).unwrap().faces, 1);
         let v = read_vertices(&path, &l, 1, 2).unwrap();
         assert_eq!(v.iter().map(|v| v.key).collect::<Vec<_>>(), m.keys[1..]);
+        assert_eq!(
+            v.iter().map(|v| v.c.get()).collect::<Vec<_>>(),
+            m.colors[1..]
+        );
+        // Without colours: none stored, none read back.
+        let plain = TileMesh {
+            colors: Vec::new(),
+            ..m.clone()
+        };
+        std::fs::write(&path, encode_tile(&plain, fp)).unwrap();
+        assert_eq!(decode_tile(&path).unwrap(), plain);
+        assert!(!TileLayout::read(&path).unwrap().colored);
         assert_eq!(read_faces(&path).unwrap().1, m.mesh.faces);
         let b = encode_tile(&m, fp);
         std::fs::write(&path, &b[..b.len() - 1]).unwrap();
@@ -510,6 +623,7 @@ mod tests {
                 quality: vec![1.0; 40],
                 colors: Vec::new(),
             },
+            colors: (0..40).map(|i| Some([i as u8, 7, 200])).collect(),
             corners: 100,
             undefined_corners: 3,
             cells: 20,
@@ -553,15 +667,36 @@ mod tests {
         let paths = vec![dir.path().join("0.bin"), dir.path().join("1.bin")];
         let mut w = SampleWriters::new(paths.clone(), 42);
         let mut rec = Vec::new();
-        push_sample(&mut rec, &[1.0, -2.0, 3.5], &[0.0, 1.0, 0.0], 0.25, 0.125);
+        let red = ColorField::color(Some([200, 10, 20]));
+        push_sample(
+            &mut rec,
+            &[1.0, -2.0, 3.5],
+            &[0.0, 1.0, 0.0],
+            0.25,
+            0.125,
+            red,
+        );
         assert_eq!(sample_point(&rec), [1.0, -2.0, 3.5]);
+        assert_eq!(sample_color(&rec).get(), Some([200, 10, 20]));
         w.write(0, &rec).unwrap();
+        set_sample_color(&mut rec, ColorField::color(None));
         w.write(0, &rec).unwrap();
         w.finish().unwrap();
-        let (p, n, wt, r) = read_tile_samples(&paths[0], 42).unwrap();
-        assert_eq!(p, vec![[1.0, -2.0, 3.5]; 2]);
-        assert_eq!((n[1], wt[1], r[1]), ([0.0, 1.0, 0.0], 0.25, 0.125));
-        assert!(read_tile_samples(&paths[1], 42).unwrap().0.is_empty());
+        let s = read_tile_samples(&paths[0], 42).unwrap();
+        assert_eq!(s.points, vec![[1.0, -2.0, 3.5]; 2]);
+        assert_eq!(
+            (s.normals[1], s.weights[1], s.radii[1]),
+            ([0.0, 1.0, 0.0], 0.25, 0.125)
+        );
+        assert_eq!(
+            s.colors.iter().map(|c| c.get()).collect::<Vec<_>>(),
+            vec![Some([200, 10, 20]), None]
+        );
+        assert!(read_tile_samples(&paths[1], 42).unwrap().points.is_empty());
+        // The spools' intensity field.
+        for v in [Some(0.25f32), Some(-3e9), None] {
+            assert_eq!(ColorField::of_intensity(v).intensity(), v);
+        }
         // Another plan's, cut short, damaged.
         let e = read_tile_samples(&paths[0], 43).unwrap_err().to_string();
         assert!(
@@ -578,7 +713,7 @@ mod tests {
         let e = read_tile_samples(&paths[1], 42).unwrap_err().to_string();
         assert!(e.contains("checksum mismatch"), "{e}");
         // The plan's spool has no trailer.
-        std::fs::write(&paths[1], &rec[..31]).unwrap();
+        std::fs::write(&paths[1], &rec[..SAMPLE_RECORD - 1]).unwrap();
         let e = read_samples(&paths[1]).unwrap_err().to_string();
         assert!(e.contains("truncated sample file"), "{e}");
     }

@@ -63,14 +63,16 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     h
 }
 
-/// Fingerprint of a run: the inputs (name, size, modification time of every scan) and
-/// every parameter (the reconstruction's as built from the options).
+/// Fingerprint of a run: the version of the work folder's formats
+/// ([`super::tile_file::FORMAT_VERSION`]), the inputs (name, size, modification time
+/// of every scan) and every parameter (the reconstruction's as built from the options).
 pub fn fingerprint(inputs: &[PathBuf], params: &OutOfCoreParams) -> Result<u64, OutOfCoreError> {
     let list = scan_list(inputs)?;
     // The built parameters rather than the options' text, so that options that
     // build the same parameters (`0.5`, `.5`) are the same run.
     let mut text = format!(
-        "{:?}|{:?}|{:?}",
+        "format {}|{:?}|{:?}|{:?}",
+        super::tile_file::FORMAT_VERSION,
         params.reconstruct_params()?,
         params.normals,
         params.tiles

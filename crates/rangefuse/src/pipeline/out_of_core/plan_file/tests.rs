@@ -28,6 +28,12 @@ fn stored() -> StoredPlan {
         h_max: 0.000_748_7,
         samples: 362_272,
         range_maps: 10,
+        color: Some(PlanColor {
+            source: ColorSource::Rgb,
+            range_maps: 7,
+            samples: 300_000,
+            intensity_range: None,
+        }),
         plan: TilePlan {
             setup: FieldSetup {
                 origin: [-0.1 / 3.0, 1e-17, 12_345.678_901_234_5],
@@ -108,11 +114,19 @@ fn plan_file_round_trips_every_field() {
         ("operator", "surfel"),
         ("weights", "all"),
         ("extractor", "mc"),
+        ("color", "intensity"),
     ]);
+    s.color = Some(PlanColor {
+        source: ColorSource::Intensity,
+        range_maps: 2,
+        samples: 12,
+        intensity_range: Some((0.1 + 0.2, 4095.0)),
+    });
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
-    // No option at all: the library's defaults.
+    // No option at all: the library's defaults; no colour.
     s.options = ReconstructOptions::new();
+    s.color = None;
     write_plan(&work, &s).unwrap();
     let back = read_plan(&work).unwrap();
     assert_same(&back, &s);
@@ -133,35 +147,35 @@ fn damaged(from: &str, to: &str) -> String {
 #[test]
 fn a_damaged_plan_is_one_error_naming_the_line() {
     let e = damaged("voxel 0.", "voxel x0.");
-    assert!(e.contains("plan.txt: line 16: voxel: 'x0.000548"), "{e}");
+    assert!(e.contains("plan.txt: line 17: voxel: 'x0.000548"), "{e}");
     let e = damaged("support ", "support 1 ");
-    assert!(e.contains("line 17: support needs 2 values"), "{e}");
+    assert!(e.contains("line 18: support needs 2 values"), "{e}");
     // The setup's operator line, not the option's.
     let e = damaged("\noperator imls", "\noperator rimls");
     assert!(
-        e.contains("line 18: operator 'rimls': expected surfel or imls"),
+        e.contains("line 19: operator 'rimls': expected surfel or imls"),
         "{e}"
     );
     let e = damaged("\noperator imls", "\noperator apss");
     assert!(
-        e.contains("line 18: operator 'apss': expected surfel or imls"),
+        e.contains("line 19: operator 'apss': expected surfel or imls"),
         "{e}"
     );
     let e = damaged("tile 2 -3 0 5 0", "tile 2 -3 0 5");
-    assert!(e.contains("line 27: tile needs 5 numbers"), "{e}");
+    assert!(e.contains("line 28: tile needs 5 numbers"), "{e}");
     let e = damaged("tile -1 0 7", "tile -1 z 7");
-    assert!(e.contains("line 26: tile: invalid digit"), "{e}");
+    assert!(e.contains("line 27: tile: invalid digit"), "{e}");
     let e = damaged("fingerprint dead", "fingerprint zead");
     assert!(e.contains("line 2: fingerprint: not hex"), "{e}");
     let e = damaged("h_max ", "hmax ");
     assert!(e.contains("line 0: missing line 'h_max'"), "{e}");
     let e = damaged("tiles 2", "tiles 3");
     assert!(e.contains("line 0: 2 tile lines for 'tiles 3'"), "{e}");
-    let e = damaged("rangefuse-plan 2", "something else");
+    let e = damaged("rangefuse-plan 3", "something else");
     assert!(e.contains("line 1: not a rangefuse plan"), "{e}");
-    let e = damaged("rangefuse-plan 2", "rangefuse-plan 1");
+    let e = damaged("rangefuse-plan 3", "rangefuse-plan 1");
     assert!(
-        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 2'"),
+        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 3'"),
         "{e}"
     );
 }
@@ -218,12 +232,27 @@ fn a_bad_option_line_is_the_builders_error_naming_the_line() {
     // The setup that follows from the options agrees with them.
     let e = damaged("option operator imls", "option operator surfel");
     assert!(
-        e.ends_with("line 18: operator imls, but the options give operator surfel"),
+        e.ends_with("line 19: operator imls, but the options give operator surfel"),
         "{e}"
     );
     let e = damaged("option min_quality 0.25", "option min_quality 0.5");
     assert!(
-        e.ends_with("line 24: min_quality 0.25, but the options give min_quality 0.5"),
+        e.ends_with("line 25: min_quality 0.25, but the options give min_quality 0.5"),
+        "{e}"
+    );
+    // The colour found agrees with the colour asked for, and is well formed.
+    let e = damaged("color rgb 7 300000", "color intensity 7 300000");
+    assert!(
+        e.ends_with("line 15: color intensity, but the options give color auto"),
+        "{e}"
+    );
+    let e = damaged("color rgb 7 300000", "color rgb 7");
+    assert!(e.contains("line 15: color needs 'none'"), "{e}");
+    let e = damaged("color rgb 7 300000", "color rgb 7 x");
+    assert!(e.ends_with("line 15: color: 'x' is not a number"), "{e}");
+    let e = damaged("option weights geodesic", "option color none");
+    assert!(
+        e.ends_with("line 15: color rgb, but the options give color none"),
         "{e}"
     );
 }

@@ -16,13 +16,14 @@ use crate::io::atomic::TemporaryFolder;
 use crate::io::AtomicFile;
 use crate::linalg::{cross, sub_widened, unit_f32};
 use crate::mesh::{vertex_fans, Corner, ManifoldSplit};
+use crate::mls::vertex_colors::NO_COLOR;
 use crate::pipeline::out_of_core::error::{bad_tile, io_err};
 use crate::pipeline::out_of_core::le_bytes::{f32s, push_f32s};
-use crate::pipeline::out_of_core::tile_file::{TileVertex, TILE_VERTEX};
+use crate::pipeline::out_of_core::tile_file::{ColorField, TileVertex, TILE_VERTEX};
 use crate::pipeline::{MergeReport, OutOfCoreError};
 
-/// Bytes of one welded vertex in the scratch file: position, normal, quality.
-const WELDED: usize = 28;
+/// Bytes of one welded vertex in the scratch file: position, normal, quality, colour.
+const WELDED: usize = 32;
 /// Read and write buffers of all tiles together, bytes.
 const BUFFER_BUDGET: usize = 32 << 20;
 /// The output is written in pieces of about this many bytes.
@@ -32,13 +33,16 @@ const OUTPUT_CHUNK: usize = 1 << 16;
 /// tile order) and writes the mesh to `output` (binary PLY; positions plus `origin`, as
 /// f64 when `origin` is not zero), dropping the triangles with a vertex of quality below
 /// `min_quality`, and splitting the non-manifold vertices
-/// ([`crate::mesh::split_non_manifold`]). `scratch` is a folder for the intermediate
-/// files (created, then removed). The output appears only when complete.
+/// ([`crate::mesh::split_non_manifold`]); with `colors` each vertex's colour too (grey
+/// where none reached, counted in [`MergeReport::uncoloured`]). `scratch` is a folder
+/// for the intermediate files (created, then removed). The output appears only when
+/// complete.
 pub fn merge_streamed(
     tiles: &[PathBuf],
     scratch: &Path,
     origin: [f64; 3],
     min_quality: Option<f32>,
+    colors: bool,
     output: &Path,
 ) -> Result<MergeReport, OutOfCoreError> {
     let scratch = Scratch::create(scratch)?;
@@ -52,8 +56,15 @@ pub fn merge_streamed(
     };
     let vertices = faces.vertices + faces.split.counts.copies;
     out.file
-        .write_all(header(vertices, faces.faces, wide).as_bytes())?;
-    write_vertices(&mut out, &scratch, &welded, &faces, wide.then_some(origin))?;
+        .write_all(header(vertices, faces.faces, wide, colors).as_bytes())?;
+    let uncoloured = write_vertices(
+        &mut out,
+        &scratch,
+        &welded,
+        &faces,
+        wide.then_some(origin),
+        colors,
+    )?;
     write_faces(&mut out, tiles, &scratch, &faces)?;
     out.file.write_all(&out.buf)?;
     out.file.commit()?;
@@ -61,6 +72,7 @@ pub fn merge_streamed(
     report.mesh_vertices = vertices;
     report.mesh_faces = faces.faces;
     report.split = faces.split.counts;
+    report.uncoloured = uncoloured;
     Ok(report)
 }
 
@@ -195,6 +207,7 @@ fn weld_vertices(
         push_f32s(&mut record, &first.p);
         push_f32s(&mut record, &first.n);
         push_f32s(&mut record, &[first.q]);
+        record.extend_from_slice(&first.c.0);
         welded.write_all(&record).map_err(io_err(&welded_path))?;
         if first.n == [0.0; 3] {
             unnormalled.push(g);
@@ -424,14 +437,17 @@ impl FacePass {
 
 /// Pass (3): the vertices, read back in order, with the filled normals, without the
 /// trimmed ones, then the copies of the split ones; positions plus `origin` as f64
-/// when there is one.
+/// when there is one, the colour when `colors`. Returns the vertices written (copies
+/// included) that no coloured sample reaches (0 without `colors`).
 fn write_vertices(
     out: &mut Output,
     scratch: &Scratch,
     welded: &Welded,
     faces: &FacePass,
     origin: Option<[f64; 3]>,
-) -> Result<(), OutOfCoreError> {
+    colors: bool,
+) -> Result<usize, OutOfCoreError> {
+    let mut uncoloured = 0;
     let welded_path = scratch.vertices();
     let rf = File::open(&welded_path).map_err(io_err(&welded_path))?;
     let mut reader = BufReader::with_capacity(1 << 20, rf);
@@ -446,6 +462,7 @@ fn write_vertices(
             .read_exact(&mut record)
             .map_err(io_err(&welded_path))?;
         let [x, y, z, nx, ny, nz, q] = f32s::<7>(&record);
+        let color = ColorField(record[28..32].try_into().expect("4 bytes")).get();
         let mut normal = [nx, ny, nz];
         if welded.unnormalled.get(next_unnormalled) == Some(&g) {
             normal = faces.filled[next_unnormalled];
@@ -466,18 +483,26 @@ fn write_vertices(
         }
         push_f32s(&mut out.buf, &normal);
         push_f32s(&mut out.buf, &[q]);
+        let mut copied = 1;
+        if colors {
+            out.buf.extend_from_slice(&color.unwrap_or(NO_COLOR));
+        }
         if split.get(next_split).is_some_and(|s| s.0 == g) {
             let written = &out.buf[at..];
-            for _ in 1..split[next_split].1 {
+            copied = split[next_split].1 as usize;
+            for _ in 1..copied {
                 copies.extend_from_slice(written);
             }
             next_split += 1;
+        }
+        if colors && color.is_none() {
+            uncoloured += copied;
         }
         out.flush_full()?;
     }
     out.buf.extend_from_slice(&copies);
     out.flush_full()?;
-    Ok(())
+    Ok(uncoloured)
 }
 
 /// Pass (4): the kept faces, tile by tile, renumbered, the corners of the split

@@ -10,12 +10,13 @@ use crate::pipeline::out_of_core::tile_file::encode_tile;
 use crate::pipeline::tiles::{merge_tiles, MergeReport, TileMesh};
 use crate::random::Stream;
 
-/// Id, position, normal, quality.
-type PoolVertex = (VertexKey, [f32; 3], [f32; 3], f32);
+/// Id, position, normal, quality, colour.
+type PoolVertex = (VertexKey, [f32; 3], [f32; 3], f32, Option<[u8; 3]>);
 
 /// Tiles over a shared id range, so that some vertices are in several tiles
-/// (seams); some vertices have no normal and some a low quality.
-fn tiles(seed: u64, count: usize) -> Vec<TileMesh> {
+/// (seams); some vertices have no normal and some a low quality; with `colored`,
+/// colours, some vertices without.
+fn tiles(seed: u64, count: usize, colored: bool) -> Vec<TileMesh> {
     let s = Stream::new(seed, &[]);
     let mut draw = 0u64;
     let mut u = || {
@@ -32,7 +33,9 @@ fn tiles(seed: u64, count: usize) -> Vec<TileMesh> {
             } else {
                 [0.0, (u() - 0.5) as f32, 1.0]
             };
-            ((i as u128) * 7 + (1 << 90), p, n, u() as f32)
+            let q = u() as f32;
+            let c = (u() > 0.15).then(|| [(u() * 255.0) as u8, i as u8, 3]);
+            ((i as u128) * 7 + (1 << 90), p, n, q, c)
         })
         .collect();
     (0..count)
@@ -58,6 +61,11 @@ fn tiles(seed: u64, count: usize) -> Vec<TileMesh> {
                     colors: Vec::new(),
                     faces,
                 },
+                colors: if colored {
+                    ids.iter().map(|&i| pool[i].4).collect()
+                } else {
+                    Vec::new()
+                },
                 corners: 0,
                 undefined_corners: 0,
                 cells: 0,
@@ -78,12 +86,13 @@ fn in_memory(parts: &[TileMesh], origin: [f64; 3], q: Option<f32>, path: &Path) 
     } else {
         Positions::F64(&world)
     };
+    let colors = (!mesh.colors.is_empty()).then_some(&mesh.colors[..]);
     write_mesh(
         path,
         positions,
         Some(&mesh.normals),
         Some(&mesh.quality),
-        None,
+        colors,
         &mesh.faces,
     )
     .unwrap();
@@ -93,13 +102,14 @@ fn in_memory(parts: &[TileMesh], origin: [f64; 3], q: Option<f32>, path: &Path) 
 #[test]
 fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
     let dir = tempfile::tempdir().unwrap();
-    for (seed, count, origin, q) in [
-        (1, 5, [0.0; 3], None),
-        (2, 7, [1e6, -3.0, 0.5], Some(0.3)),
-        (3, 1, [0.0; 3], Some(0.5)),
-        (4, 3, [2.0, 0.0, 0.0], Some(2.0)),
+    for (seed, count, origin, q, colored) in [
+        (1, 5, [0.0; 3], None, false),
+        (2, 7, [1e6, -3.0, 0.5], Some(0.3), true),
+        (3, 1, [0.0; 3], Some(0.5), true),
+        (4, 3, [2.0, 0.0, 0.0], Some(2.0), false),
+        (6, 4, [0.0; 3], None, true),
     ] {
-        let mut parts = tiles(seed, count);
+        let mut parts = tiles(seed, count, colored);
         // An empty tile, as a plan has where the halo holds no surface.
         parts.insert(count / 2, TileMesh::default());
         let paths: Vec<PathBuf> = parts
@@ -114,7 +124,7 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
         let (a, b) = (dir.path().join("a.ply"), dir.path().join("b.ply"));
         let ra = in_memory(&parts, origin, q, &a);
         let scratch = dir.path().join("scratch");
-        let rb = merge_streamed(&paths, &scratch, origin, q, &b).unwrap();
+        let rb = merge_streamed(&paths, &scratch, origin, q, colored, &b).unwrap();
         assert!(!scratch.exists());
         assert_eq!(
             (rb.vertices, rb.seam_vertices, rb.mismatched),
@@ -124,9 +134,12 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
             assert!(ra.seam_vertices > 10, "{ra:?}");
         }
         assert_eq!(
-            (rb.mesh_vertices, rb.mesh_faces, rb.split),
-            (ra.mesh_vertices, ra.mesh_faces, ra.split)
+            (rb.mesh_vertices, rb.mesh_faces, rb.split, rb.uncoloured),
+            (ra.mesh_vertices, ra.mesh_faces, ra.split, ra.uncoloured)
         );
+        if colored && ra.mesh_faces > 0 {
+            assert!(ra.uncoloured > 0, "{ra:?}");
+        }
         // The random triangles pinch everywhere: many vertices split, some on seams.
         if ra.mesh_faces > 0 {
             assert!(ra.split.copies > 0, "{ra:?}");
@@ -154,20 +167,36 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
 #[test]
 fn damaged_tiles_are_errors_and_leave_no_output() {
     let dir = tempfile::tempdir().unwrap();
-    let parts = tiles(5, 2);
+    let parts = tiles(5, 2, true);
     let p = dir.path().join("t.mesh");
     let mut b = encode_tile(&parts[0], 0);
     let out = dir.path().join("out.ply");
     let scratch = dir.path().join("scratch");
     b.pop();
     std::fs::write(&p, &b).unwrap();
-    let e = merge_streamed(std::slice::from_ref(&p), &scratch, [0.0; 3], None, &out).unwrap_err();
+    let e = merge_streamed(
+        std::slice::from_ref(&p),
+        &scratch,
+        [0.0; 3],
+        None,
+        true,
+        &out,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("truncated"), "{e}");
     // Ids out of order.
     let mut m = parts[0].clone();
     m.keys.swap(0, 1);
     std::fs::write(&p, encode_tile(&m, 0)).unwrap();
-    let e = merge_streamed(std::slice::from_ref(&p), &scratch, [0.0; 3], None, &out).unwrap_err();
+    let e = merge_streamed(
+        std::slice::from_ref(&p),
+        &scratch,
+        [0.0; 3],
+        None,
+        true,
+        &out,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("not sorted"), "{e}");
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
