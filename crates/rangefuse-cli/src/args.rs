@@ -486,8 +486,9 @@ pub struct ReconstructArgs {
     pub align_options: AlignOptions,
     /// Also write a self-contained HTML report: inputs, parameters, per-range-map
     /// weight timings and pictures, the result from several views, vertex quality,
-    /// per-stage timings and memory.
-    #[arg(long, conflicts_with = "memory_limit")]
+    /// per-stage timings and memory. With --memory-limit: the result, the tiles, the
+    /// parameters, vertex quality and timings (no per-range-map sections).
+    #[arg(long)]
     pub report: Option<PathBuf>,
     /// Reference mesh (PLY, OFF or OBJ, world frame) to compare the result with in the
     /// report (accuracy, completeness, F-score, a picture of the distances).

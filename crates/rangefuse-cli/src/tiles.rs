@@ -75,7 +75,8 @@ fn print_footer(cli: &Cli, timings: &Timings, err: &mut dyn Write) -> Result<()>
 }
 
 /// `rangefuse reconstruct --memory-limit`: plan, every tile, merge, in a work folder
-/// (the given one, kept; or a temporary one, removed at the end).
+/// (the given one, kept; or a temporary one, removed at the end); then the report when
+/// asked for ([`crate::html_report::write_tiled_report`]).
 pub fn run_reconstruct(
     a: &ReconstructArgs,
     options: ReconstructOptions,
@@ -86,6 +87,18 @@ pub fn run_reconstruct(
     err: &mut dyn Write,
 ) -> Result<()> {
     let bars = Bars::new(cli.quiet);
+    let mut timings = Timings::default();
+    // The reference is read first, so that a bad one fails before the long work.
+    let reference = match &a.reference {
+        Some(p) => {
+            let m = timings.time("read reference", || rangefuse::io::read_mesh(p))?;
+            if m.faces.is_empty() {
+                anyhow::bail!("{}: the reference has no triangles", p.display());
+            }
+            Some(m)
+        }
+        None => None,
+    };
     let root = match &a.work_dir {
         Some(d) => d.clone(),
         None => {
@@ -110,6 +123,7 @@ pub fn run_reconstruct(
     let p = ooc_params(options, limit, a.tile_bricks);
     let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, format, &bars);
     let r = result?;
+    let params = p.reconstruct_params()?;
     if !cli.quiet {
         for w in &r.plan.warnings {
             writeln!(err, "warning: {w}")?;
@@ -118,7 +132,6 @@ pub fn run_reconstruct(
             writeln!(err, "warning: {why}; reconstructed anew")?;
         }
     }
-    let mut timings = Timings::default();
     for (name, s) in &r.stages {
         timings.push(name, Duration::from_secs_f64(*s));
     }
@@ -142,6 +155,31 @@ pub fn run_reconstruct(
     )?;
     if let Some(c) = &r.color {
         writeln!(out, "{}", color_line(c))?;
+    }
+    if let Some(path) = &a.report {
+        let summary = crate::html_report::write_tiled_report(
+            path,
+            &crate::html_report::TiledReportInput {
+                inputs: &a.inputs,
+                output: &a.output,
+                params: &params,
+                run: &r,
+                memory_limit: limit,
+                stages: timings.stages(),
+                peak_mib: peak_memory_mib(),
+                reference: a.reference.as_deref().zip(reference.as_ref()),
+            },
+        )?;
+        for (n, d) in &summary.stages {
+            timings.push(n, *d);
+        }
+        writeln!(
+            out,
+            "{}: report with {} pictures ({} KiB)",
+            path.display(),
+            summary.pictures,
+            summary.bytes / 1024
+        )?;
     }
     print_footer(cli, &timings, err)
 }

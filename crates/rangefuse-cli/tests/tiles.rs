@@ -714,3 +714,91 @@ fn colour_through_the_tiles_is_the_in_core_colour() {
         assert!(!Path::new(&o).exists());
     }
 }
+
+/// `--report` (with `--reference`) in the tiled path: a report made from what the tiled
+/// run knows (the plan, the tiles, the merge, the mesh read back), saying which in-core
+/// sections it leaves out and why; a format not read back gives no picture, said so.
+#[test]
+fn the_tiled_path_writes_a_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let scans = [
+        coloured_ptx(dir.path(), "red.ptx", 0.0, [220, 20, 20]),
+        coloured_ptx(dir.path(), "blue.ptx", 0.12, [20, 40, 230]),
+    ];
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let (incore, tiled, report) = (path("incore.ply"), path("tiled.ply"), path("r.html"));
+    let (code, _, err) = run(&[
+        "reconstruct",
+        &scans[0],
+        &scans[1],
+        "-o",
+        &incore,
+        "--align",
+        "off",
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = run(&[
+        "reconstruct",
+        &scans[0],
+        &scans[1],
+        "-o",
+        &tiled,
+        "--memory-limit",
+        "300MB",
+        "--tile-bricks",
+        "1",
+        "--report",
+        &report,
+        "--reference",
+        &incore,
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // The mesh from four views, the quality histogram, the distances.
+    assert!(out.contains("r.html: report with 3 pictures"), "{out}");
+    let html = std::fs::read_to_string(&report).unwrap();
+    for section in [
+        "<h2>Result</h2>",
+        "1,404 vertices, 2,658 triangles from 1,800 samples of 2 range maps",
+        "colour: the scanner&#39;s RGB of 1,800 samples",
+        "<h2>Tiles</h2>",
+        "<td>144 of 1^3 bricks",
+        "<h2>Parameters</h2>",
+        "<td>operator</td><td>surfel</td>",
+        "<h2>Per-range-map weights</h2><p>Not in the report of a tiled run",
+        "<h2>Vertex quality</h2>",
+        "<h2>Comparison with the reference</h2>",
+        "<h2>Timings and memory</h2>",
+    ] {
+        assert!(html.contains(section), "{section} missing");
+    }
+    // The tiled mesh is the reference: no distance beyond rounding.
+    let chamfer: f64 = html
+        .split("<td>Chamfer</td><td>")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(chamfer < 1e-12, "Chamfer {chamfer}");
+    assert_eq!(html.matches("data:image/png;base64,").count(), 2);
+    assert_eq!(html.matches("data:image/svg+xml;base64,").count(), 1);
+    // STL is not read back: the report says so.
+    let stl = path("tiled.stl");
+    let (code, out, err) = run(&[
+        "reconstruct",
+        &scans[0],
+        "-o",
+        &stl,
+        "--memory-limit",
+        "300MB",
+        "--report",
+        &report,
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("report with 0 pictures"), "{out}");
+    let html = std::fs::read_to_string(&report).unwrap();
+    assert!(html.contains("(STL or GLB) is not read back"), "{html}");
+}

@@ -6,22 +6,22 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use rangefuse::io::MeshData;
+use rangefuse::mesh::TriMesh;
 use rangefuse::metrics::{compare_meshes, CompareParams, MeshComparison, MeshDistance, MeshView};
 use rangefuse::render::{render, RenderParams, Scene, View};
 
 use super::html_doc::{escape, Doc};
-use super::report_input::ReportInput;
 use crate::report::thousands;
 
-/// The `compare` figures and a picture of the distances to the reference.
+/// The `compare` figures and a picture of the distances to the reference, for the mesh
+/// `m` in a frame whose zero is at `origin` in the world.
 pub(crate) fn compare_section(
     doc: &mut Doc,
-    input: &ReportInput<'_>,
+    m: &TriMesh,
+    origin: [f64; 3],
     rpath: &Path,
     reference: &MeshData,
 ) -> Result<()> {
-    let m = input.mesh;
-    let origin = input.set.origin;
     writeln!(
         doc.html,
         "<h2>Comparison with the reference</h2><p>{} ({} triangles), as <code>rangefuse compare</code> \

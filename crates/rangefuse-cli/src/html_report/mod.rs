@@ -10,9 +10,11 @@ pub mod compare_section;
 pub mod histogram;
 pub mod html_doc;
 pub mod report_input;
+pub mod tiled_report;
 pub mod write_report;
 
 pub use histogram::histogram;
 pub use html_doc::{base64, escape};
 pub use report_input::ReportInput;
+pub use tiled_report::{write_tiled_report, TiledReportInput};
 pub use write_report::{write_report, ReportSummary};

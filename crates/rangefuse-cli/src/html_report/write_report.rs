@@ -320,7 +320,7 @@ pub fn write_report(
     // Reference.
     if let Some((rpath, reference)) = input.reference {
         let t = Instant::now();
-        compare_section(&mut doc, input, rpath, reference)?;
+        compare_section(&mut doc, input.mesh, set.origin, rpath, reference)?;
         stages.push(("report compare".to_string(), t.elapsed()));
     }
 

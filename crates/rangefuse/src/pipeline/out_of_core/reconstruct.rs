@@ -29,6 +29,8 @@ pub struct OutOfCoreReport {
     /// The vertex colours' source and figures, when the mesh has colours (those of
     /// the in-core path).
     pub color: Option<ColorReport>,
+    /// What the clean-up did, step by step (all `None` without one).
+    pub cleanup: crate::mesh::CleanupReport,
     /// Wall time of each stage, seconds.
     pub stages: Vec<(String, f64)>,
 }
@@ -66,6 +68,7 @@ pub fn reconstruct_out_of_core(
     stages.push(("merge".to_string(), t.elapsed().as_secs_f64()));
     Ok(OutOfCoreReport {
         color: summary.stored.color_report(report.uncoloured),
+        cleanup: Default::default(),
         plan: summary,
         tiles_run: run,
         tiles_reused: reused,
