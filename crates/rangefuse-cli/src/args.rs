@@ -639,7 +639,7 @@ pub struct ParamArgs {
     /// Parameters of the per-sample weights (those of `rangefuse weights`).
     #[command(flatten)]
     pub weight_args: WeightParamArgs,
-    /// Clean-up of the mesh (in-core only).
+    /// Clean-up of the mesh (with --memory-limit: the percentile trim only).
     #[command(flatten)]
     pub cleanup: CleanupArgs,
     /// Vertex colours, blended from the samples with the weights of the geometry:

@@ -14,7 +14,7 @@ use rangefuse::pipeline::{
 
 use crate::args::{Cli, MergeArgs, PlanArgs, ReconstructArgs, TileArgs};
 use crate::progress::Bars;
-use crate::report::{color_line, peak_memory_mib, thousands, Timings};
+use crate::report::{cleanup_lines, color_line, peak_memory_mib, thousands, Timings};
 
 fn mib(bytes: u64) -> f64 {
     bytes as f64 / (1024.0 * 1024.0)
@@ -153,6 +153,9 @@ pub fn run_reconstruct(
         thousands(r.max_tile_samples),
         thousands(r.merge.seam_vertices)
     )?;
+    for line in cleanup_lines(&r.cleanup) {
+        writeln!(out, "{line}")?;
+    }
     if let Some(c) = &r.color {
         writeln!(out, "{}", color_line(c))?;
     }
@@ -266,6 +269,13 @@ pub fn run_merge(a: &MergeArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         thousands(stored.plan.tiles.len()),
         thousands(r.seam_vertices)
     )?;
+    let cleanup = rangefuse::mesh::CleanupReport {
+        trim: r.trim,
+        ..Default::default()
+    };
+    for line in cleanup_lines(&cleanup) {
+        writeln!(out, "{line}")?;
+    }
     if let Some(c) = stored.color_report(r.uncoloured) {
         writeln!(out, "{}", color_line(&c))?;
     }

@@ -192,22 +192,62 @@ fn bad_clean_up_and_weight_options_are_one_line() {
     }
 }
 
+/// The percentile trim runs in the tiled path's merge and gives the in-core mesh (the
+/// same vertices in the same order, the same triangles) and the same summary line;
+/// the other clean-up steps are refused in one line each, saying why.
 #[test]
-fn the_tiled_path_refuses_the_clean_up_in_one_line() {
+fn the_tiled_path_trims_and_refuses_the_rest_in_one_line() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("m.ply");
-    let work = dir.path().join("w");
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let (out, work) = (path("m.ply"), path("w"));
     let s = scan();
-    for flag in [
-        ["--trim", "5"],
-        ["--min-component", "0.01"],
-        ["--target-faces", "100"],
+    let base = ["reconstruct", &s, "--voxel", "0.001", "--trim", "5", "-q"];
+    let incore = path("incore.ply");
+    let mut a = base.to_vec();
+    a.extend(["-o", &incore, "--align", "off"]);
+    let (code, incore_out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let tiled = path("tiled.ply");
+    let mut a = base.to_vec();
+    a.extend(["-o", &tiled, "--memory-limit", "64MB", "--tile-bricks", "4"]);
+    let (code, tiled_out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let line = |o: &str| {
+        o.lines()
+            .find(|l| l.starts_with("trim: "))
+            .map(str::to_string)
+    };
+    assert!(line(&incore_out).is_some(), "{incore_out}");
+    assert_eq!(line(&tiled_out), line(&incore_out), "{tiled_out}");
+    let (a, b) = (
+        rangefuse::io::ply::read_ply(std::path::Path::new(&incore)).unwrap(),
+        rangefuse::io::ply::read_ply(std::path::Path::new(&tiled)).unwrap(),
+    );
+    assert_eq!(a.points, b.points);
+    assert_eq!(a.normals, b.normals);
+    assert_eq!(a.attributes, b.attributes);
+    let sorted = |f: &[[u32; 3]]| {
+        let mut f: Vec<[u32; 3]> = f
+            .iter()
+            .map(|t| {
+                let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+                [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+            })
+            .collect();
+        f.sort_unstable();
+        f
+    };
+    assert_eq!(sorted(&a.faces), sorted(&b.faces));
+    assert_manifold(std::path::Path::new(&tiled));
+    for (flag, says) in [
+        (["--min-component", "0.01"], "--min-component is not available in the tiled path: its pieces cross tiles"),
+        (["--target-faces", "100"], "--target-faces is not available in the tiled path: the simplification orders its collapses over the whole mesh"),
     ] {
         let (code, _, err) = run(&[
             "reconstruct",
             &s,
             "-o",
-            out.to_str().unwrap(),
+            &out,
             "--memory-limit",
             "300MB",
             flag[0],
@@ -216,22 +256,22 @@ fn the_tiled_path_refuses_the_clean_up_in_one_line() {
         assert_eq!(code, 1, "{err}");
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(
-            err.starts_with("error: the clean-up (--trim, --min-component, --target-faces) works on the whole mesh and is not available in the tiled path")
+            err.starts_with(&format!("error: {says}"))
                 && err.trim_end().ends_with("reconstruct in core (without --memory-limit) to use it"),
             "{err}"
         );
-        assert!(!out.exists());
-        let (code, _, err) = run(&["plan", &s, "-w", work.to_str().unwrap(), flag[0], flag[1]]);
+        assert!(!std::path::Path::new(&out).exists());
+        let (code, _, err) = run(&["plan", &s, "-w", &work, flag[0], flag[1]]);
         assert_eq!(code, 1, "{err}");
         assert_eq!(err.lines().count(), 1, "{err}");
-        assert!(err.contains("works on the whole mesh"), "{err}");
+        assert!(err.contains(says), "{err}");
     }
     // The weights' parameters are the tiled path's too.
     let (code, stdout, err) = run(&[
         "reconstruct",
         &s,
         "-o",
-        out.to_str().unwrap(),
+        &out,
         "--memory-limit",
         "300MB",
         "--voxel",

@@ -274,3 +274,91 @@ fn tiled_bunny_at_a_coarse_resolution_is_the_in_core_bunny() {
     };
     assert_eq!(sorted_faces(&faces), sorted_faces(&a));
 }
+
+/// The one-pass operator (IMLS) with the percentile trim, in memory and out of core:
+/// the in-core vertices bit for bit (positions, normals, quality, in order), the same
+/// triangles, the same trim (threshold and counts); the streamed merge writes the bytes
+/// of the in-memory tiled mesh.
+#[test]
+fn tiled_bunny_with_imls_and_the_trim_is_the_in_core_bunny() {
+    let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    let mut options = ReconstructOptions::new();
+    for (k, v) in [("operator", "imls"), ("trim", "5")] {
+        options.set(k, v).unwrap();
+    }
+    let mut params = options.build().unwrap().params;
+    params.voxel = VoxelSize::Spacings(2.0);
+    let (a, ra) = reconstruct(&set, &params, &NoProgress).unwrap();
+    let trim = ra.cleanup.trim.unwrap();
+    assert!(trim.faces_removed > 1000, "{trim:?}");
+    let tiles = TileParams {
+        memory_limit: 12_000_000,
+        tile_bricks: Some(4),
+    };
+    let (b, rb) = reconstruct_tiled(&set, &params, &tiles, &NoProgress).unwrap();
+    println!(
+        "imls, trim 5: in-core {} vertices, {} faces ({} faces trimmed at {}); tiled {} tiles, {} seam vertices",
+        a.num_vertices(),
+        a.num_faces(),
+        trim.faces_removed,
+        trim.threshold,
+        rb.tiles,
+        rb.merge.seam_vertices
+    );
+    assert!(rb.tiles_with_faces >= 8, "{} tiles", rb.tiles_with_faces);
+    assert_eq!(rb.merge.mismatched, 0);
+    assert_eq!(rb.merge.trim, Some(trim));
+    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
+    assert_eq!(a.normals, b.normals);
+    assert_eq!(a.quality, b.quality);
+    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    assert_eq!(ra.split, rb.merge.split);
+
+    let dir = tempfile::tempdir().unwrap();
+    let work = WorkDir::new(&dir.path().join("work"));
+    let out = dir.path().join("bunny.ply");
+    options.set("voxel", &ra.voxel.to_string()).unwrap();
+    let ooc = OutOfCoreParams {
+        options,
+        tiles: TileParams {
+            memory_limit: 64_000_000,
+            tile_bricks: Some(4),
+        },
+        ..Default::default()
+    };
+    let rc = reconstruct_out_of_core(
+        &[common::demo_conf()],
+        &ooc,
+        &work,
+        &out,
+        Default::default(),
+        &NoProgress,
+    )
+    .unwrap();
+    assert_eq!(rc.cleanup.trim, Some(trim));
+    assert_eq!(
+        (rc.merge.mesh_vertices, rc.merge.mesh_faces),
+        (a.num_vertices(), a.num_faces())
+    );
+    let expected = dir.path().join("expected.ply");
+    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
+    let positions = if set.origin == [0.0; 3] {
+        Positions::F32(&b.vertices)
+    } else {
+        Positions::F64(&world)
+    };
+    write_mesh(
+        &expected,
+        positions,
+        Some(&b.normals),
+        Some(&b.quality),
+        None,
+        &b.faces,
+    )
+    .unwrap();
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(&expected).unwrap(),
+        "streamed merge differs"
+    );
+}

@@ -29,7 +29,9 @@ use super::scale::Scale;
 use super::{ReconstructError, ReconstructParams};
 use crate::extract::VertexKey;
 use crate::mesh::TriMesh;
-use crate::mesh::{split_non_manifold, trim_by_quality_kept, ManifoldSplit};
+use crate::mesh::{
+    split_non_manifold, trim_by_percentile, trim_by_quality_kept, ManifoldSplit, PercentileTrim,
+};
 use crate::mls::vertex_colors::{color_at, SampleColors, NO_COLOR};
 use crate::mls::vertex_normals::fill_missing_normals;
 use crate::mls::MlsSamples;
@@ -58,25 +60,47 @@ pub const ADAPTIVE_REFUSED: &[crate::options::Piece] = {
     ]
 };
 
-/// Why the tiled path refuses the clean-up: each step works on the whole mesh (a
-/// percentile of every vertex's support, components that cross tiles, collapses that
-/// cross seams), and the out-of-core merge streams the mesh into its file without
-/// holding it. The merged mesh is the in-core one, so the clean-up could run after an
-/// in-memory merge; that is not done yet.
-pub const CLEANUP_REFUSED: &[crate::options::Piece] = {
+/// Why the tiled path refuses `min_component`: its pieces cross tiles, and the area
+/// of a piece is summed in f64 over its triangles in the mesh's triangle order, which
+/// the tiled merge (tile after tile) does not share with the in-core path, so a piece
+/// whose area lies within rounding of the threshold could go one way in core and the
+/// other in tiles. (The percentile `trim` runs in the merge, exactly.)
+pub const MIN_COMPONENT_REFUSED: &[crate::options::Piece] = {
     use crate::options::{Piece::*, Setting};
     &[
-        Text("the clean-up ("),
-        Param(Setting::given("trim")),
-        Text(", "),
         Param(Setting::given("min_component")),
-        Text(", "),
-        Param(Setting::given("target_faces")),
-        Text(") works on the whole mesh and is not available in the tiled path, whose merge streams the mesh into the file; reconstruct in core (without "),
+        Text(" is not available in the tiled path: its pieces cross tiles and their areas are summed in the triangle order, which the tiled merge does not share with the in-core path, so it could not promise the in-core mesh; reconstruct in core (without "),
         Param(Setting::given("memory_limit")),
         Text(") to use it"),
     ]
 };
+
+/// Why the tiled path refuses `target_faces`: the simplification orders its edge
+/// collapses over the whole mesh and collapses across tile seams, so it needs the whole
+/// mesh in memory (meshoptimizer), which the memory limit is there to avoid.
+pub const TARGET_FACES_REFUSED: &[crate::options::Piece] = {
+    use crate::options::{Piece::*, Setting};
+    &[
+        Param(Setting::given("target_faces")),
+        Text(" is not available in the tiled path: the simplification orders its collapses over the whole mesh and collapses across tile seams, so it needs the whole mesh in memory; reconstruct in core (without "),
+        Param(Setting::given("memory_limit")),
+        Text(") to use it"),
+    ]
+};
+
+/// The clean-up the tiled path refuses ([`MIN_COMPONENT_REFUSED`],
+/// [`TARGET_FACES_REFUSED`]), if any: the name of the option and why.
+pub fn refused_cleanup(
+    c: &crate::mesh::CleanupParams,
+) -> Option<(&'static str, &'static [crate::options::Piece])> {
+    if c.min_component.is_some() {
+        Some(("min_component", MIN_COMPONENT_REFUSED))
+    } else if c.target_faces.is_some() {
+        Some(("target_faces", TARGET_FACES_REFUSED))
+    } else {
+        None
+    }
+}
 
 /// Parameters of the tiled path.
 #[derive(Debug, Clone)]
@@ -135,6 +159,9 @@ pub struct TilePlan {
     pub estimated_bytes: u64,
     /// Triangles with a vertex of quality below this are dropped at the merge.
     pub min_quality: Option<f32>,
+    /// The percentile trim at the merge (`trim`, percent): the same rule at the
+    /// threshold of the welded mesh's own support ([`crate::mesh::trim_by_percentile`]).
+    pub trim: Option<f64>,
 }
 
 impl TilePlan {
@@ -235,6 +262,7 @@ pub fn plan_tiles(
     setup: FieldSetup,
     params: &TileParams,
     min_quality: Option<f32>,
+    trim: Option<f64>,
 ) -> Result<TilePlan, ReconstructError> {
     let (spacing, dilate, halo) = (scale.spacing, scale.dilate, scale.halo);
     let brick = f64::from(BRICK) * setup.voxel;
@@ -257,6 +285,7 @@ pub fn plan_tiles(
                 tiles: Vec::new(),
                 estimated_bytes: 0,
                 min_quality,
+                trim,
             };
             let mut tiles: HashMap<[i32; 3], TileSpec, LatticeBuildHasher> = HashMap::default();
             let hb = (halo / brick).ceil() as i32;
@@ -375,7 +404,7 @@ pub fn reconstruct_tile(
 }
 
 /// What welding the tiles found.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct MergeReport {
     /// Vertices of the welded mesh.
     pub vertices: usize,
@@ -391,6 +420,8 @@ pub struct MergeReport {
     pub mesh_faces: usize,
     /// The non-manifold vertices split, last of all ([`split_non_manifold`]).
     pub split: ManifoldSplit,
+    /// The percentile trim, when the merge ran one.
+    pub trim: Option<PercentileTrim>,
     /// Vertices of the final mesh that no coloured sample reaches (grey,
     /// [`NO_COLOR`]); 0 without colour.
     pub uncoloured: usize,
@@ -398,10 +429,16 @@ pub struct MergeReport {
 
 /// Welds tile meshes by global vertex id into one mesh, vertices in id order (as
 /// [`crate::extract::marching_cubes()`] numbers them), faces tile after tile. Then fills
-/// missing normals, drops triangles below `min_quality` and splits the non-manifold
-/// vertices, as the in-core path does. When the tiles have colours the mesh has them
-/// too (grey where none reached, counted in [`MergeReport::uncoloured`]).
-pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, MergeReport) {
+/// missing normals, drops triangles below `min_quality` or below the `trim` percentile
+/// of the welded mesh's support ([`trim_by_percentile`]; the two are exclusive) and
+/// splits the non-manifold vertices, as the in-core path does. When the tiles have
+/// colours the mesh has them too (grey where none reached, counted in
+/// [`MergeReport::uncoloured`]).
+pub fn merge_tiles(
+    tiles: &[TileMesh],
+    min_quality: Option<f32>,
+    trim: Option<f64>,
+) -> (TriMesh, MergeReport) {
     let colored = tiles.iter().any(|m| !m.colors.is_empty());
     let color = |m: &TileMesh, v: u32| m.colors.get(v as usize).copied().flatten();
     let mut colors: Vec<Option<[u8; 3]>> = Vec::new();
@@ -463,8 +500,16 @@ pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, Me
     // split as the colours are.
     let mut grey: Vec<bool> = colors.iter().map(Option::is_none).collect();
     mesh.colors = colors.into_iter().map(|c| c.unwrap_or(NO_COLOR)).collect();
-    if let Some(q) = min_quality {
-        let kept = trim_by_quality_kept(&mut mesh, q);
+    let kept = match (min_quality, trim) {
+        (Some(q), _) => Some(trim_by_quality_kept(&mut mesh, q)),
+        (None, Some(p)) => {
+            let (r, kept) = trim_by_percentile(&mut mesh, p);
+            report.trim = Some(r);
+            Some(kept)
+        }
+        (None, None) => None,
+    };
+    if let Some(kept) = kept {
         if colored {
             grey = grey
                 .into_iter()
@@ -544,8 +589,8 @@ pub fn reconstruct_tiled(
     if params.adaptive.is_some() {
         return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
     }
-    if params.cleanup.any() {
-        return Err(ReconstructError::Unsupported(CLEANUP_REFUSED));
+    if let Some((_, why)) = refused_cleanup(&params.cleanup) {
+        return Err(ReconstructError::Unsupported(why));
     }
     let prep = prepare(set, params, progress)?;
     let mut stages = prep.stages.clone();
@@ -558,6 +603,7 @@ pub fn reconstruct_tiled(
         prep.setup.clone(),
         tiles,
         params.min_quality,
+        params.cleanup.trim,
     )?;
     // The samples of each tile's halo region, in global order.
     let mut members: HashMap<[i32; 3], Vec<u32>, LatticeBuildHasher> = HashMap::default();
@@ -604,7 +650,7 @@ pub fn reconstruct_tiled(
     }
     stages.push(("tiles".to_string(), t.elapsed().as_secs_f64()));
     let t = Instant::now();
-    let (mesh, merge) = merge_tiles(&parts, plan.min_quality);
+    let (mesh, merge) = merge_tiles(&parts, plan.min_quality, plan.trim);
     report.color = prep.colors.map(|c| ColorReport {
         source: c.source,
         range_maps: c.range_maps,

@@ -95,6 +95,7 @@ fn merge_ply(
         &work.merge_scratch(),
         stored.scan_origin,
         stored.plan.min_quality,
+        stored.plan.trim,
         stored.color.is_some(),
         output,
     )

@@ -19,9 +19,11 @@
 //! [`tile`], [`streamed_merge`] and [`merge`](mod@merge)), and [`reconstruct`] over
 //! them. No lower module uses a higher one.
 //!
-//! Not available here: adaptive support (its misalignment measure is global) and the
-//! mesh clean-up (`trim`, `min_component`, `target_faces`: whole-mesh operations, while
-//! the merge streams the mesh) are refused, one line each.
+//! Not available here: adaptive support (its misalignment measure is global),
+//! `min_component` and `target_faces` are refused, one line each
+//! ([`crate::pipeline::tiles::refused_cleanup`]); the percentile `trim` runs in the merge.
+//! Vertex colours travel in the sample and tile files ([`tile_file::ColorField`]).
+//! The triangles come tile after tile, not in the in-core order.
 
 pub mod error;
 mod le_bytes;

@@ -6,7 +6,7 @@
 use super::OutOfCoreError;
 use crate::normals::NormalParams;
 use crate::options::{Piece, Setting};
-use crate::pipeline::tiles::{ADAPTIVE_REFUSED, CLEANUP_REFUSED};
+use crate::pipeline::tiles::{refused_cleanup, ADAPTIVE_REFUSED};
 use crate::pipeline::TileParams;
 use crate::pipeline::{BuiltParams, ReconstructError, ReconstructOptions, ReconstructParams};
 
@@ -43,7 +43,7 @@ impl OutOfCoreParams {
 
 /// Refuses built parameters the out-of-core path cannot run: the registration
 /// refinement and adaptive support, which need every range map at once, and the
-/// clean-up, which needs the whole mesh.
+/// clean-up steps other than the percentile trim ([`refused_cleanup`]).
 pub(super) fn supported(built: &BuiltParams) -> Result<(), ReconstructError> {
     if built.align_requested() {
         return Err(ReconstructError::Unsupported(ALIGN_REFUSED));
@@ -51,8 +51,8 @@ pub(super) fn supported(built: &BuiltParams) -> Result<(), ReconstructError> {
     if built.params.adaptive.is_some() {
         return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
     }
-    if built.params.cleanup.any() {
-        return Err(ReconstructError::Unsupported(CLEANUP_REFUSED));
+    if let Some((_, why)) = refused_cleanup(&built.params.cleanup) {
+        return Err(ReconstructError::Unsupported(why));
     }
     Ok(())
 }

@@ -514,6 +514,7 @@ fn choose_tiles(
         setup,
         &params.tiles,
         rp.min_quality,
+        rp.cleanup.trim,
     )?)
 }
 

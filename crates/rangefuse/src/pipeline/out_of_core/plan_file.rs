@@ -18,6 +18,7 @@ use crate::mls::{OperatorKind, OperatorParams, RimlsParams, SupportParams, Surfe
 use crate::options::OptionError;
 use crate::pipeline::report::ColorReport;
 use crate::pipeline::scale::refuse_sharp;
+use crate::pipeline::tiles::refused_cleanup;
 use crate::pipeline::{
     BuiltParams, ColorSource, FieldSetup, ReconstructError, ReconstructOptions, TilePlan, TileSpec,
 };
@@ -324,19 +325,14 @@ impl<'a> Fields<'a> {
             )
         };
         supported(&built).map_err(|e| {
-            let c = &built.params.cleanup;
             refused(
                 e,
                 if built.align_requested() {
                     "align"
                 } else if built.params.adaptive.is_some() {
                     "adaptive"
-                } else if c.trim.is_some() {
-                    "trim"
-                } else if c.min_component.is_some() {
-                    "min_component"
                 } else {
-                    "target_faces"
+                    refused_cleanup(&built.params.cleanup).map_or("", |r| r.0)
                 },
             )
         })?;
@@ -489,6 +485,7 @@ impl<'a> Fields<'a> {
             halo: self.one("halo")?,
             estimated_bytes: self.one("estimated_bytes")?,
             min_quality: self.min_quality()?,
+            trim: built.params.cleanup.trim,
             tiles: Vec::new(),
         };
         self.agrees(&plan, built)?;

@@ -68,7 +68,10 @@ pub fn reconstruct_out_of_core(
     stages.push(("merge".to_string(), t.elapsed().as_secs_f64()));
     Ok(OutOfCoreReport {
         color: summary.stored.color_report(report.uncoloured),
-        cleanup: Default::default(),
+        cleanup: crate::mesh::CleanupReport {
+            trim: report.trim,
+            ..Default::default()
+        },
         plan: summary,
         tiles_run: run,
         tiles_reused: reused,

@@ -38,6 +38,7 @@ fn every_tile_whose_halo_holds_a_point_is_visited() {
         tiles: Vec::new(),
         estimated_bytes: 0,
         min_quality: None,
+        trim: None,
     };
     for i in 0..2000u64 {
         let p = [0, 1, 2].map(|a| (crate::random::Stream::new(3, &[a]).unit(i) - 0.5) as f32);

@@ -71,6 +71,7 @@ fn stored() -> StoredPlan {
             ],
             estimated_bytes: u64::MAX - 1,
             min_quality: Some(0.25),
+            trim: None,
         },
     }
 }
@@ -109,12 +110,14 @@ fn plan_file_round_trips_every_field() {
     // The other operator, no quality trim, no tiles; the options of the CLI's defaults.
     s.plan.setup.operator = OperatorKind::Surfel;
     s.plan.min_quality = None;
+    s.plan.trim = Some(2.5);
     s.plan.tiles.clear();
     s.options = options(&[
         ("operator", "surfel"),
         ("weights", "all"),
         ("extractor", "mc"),
         ("color", "intensity"),
+        ("trim", "2.5"),
     ]);
     s.color = Some(PlanColor {
         source: ColorSource::Intensity,
@@ -127,6 +130,7 @@ fn plan_file_round_trips_every_field() {
     // No option at all: the library's defaults; no colour.
     s.options = ReconstructOptions::new();
     s.color = None;
+    s.plan.trim = None;
     write_plan(&work, &s).unwrap();
     let back = read_plan(&work).unwrap();
     assert_same(&back, &s);

@@ -15,7 +15,7 @@ use crate::extract::VertexKey;
 use crate::io::atomic::TemporaryFolder;
 use crate::io::AtomicFile;
 use crate::linalg::{cross, sub_widened, unit_f32};
-use crate::mesh::{vertex_fans, Corner, ManifoldSplit};
+use crate::mesh::{vertex_fans, Corner, ManifoldSplit, PercentileTrim};
 use crate::mls::vertex_colors::NO_COLOR;
 use crate::pipeline::out_of_core::error::{bad_tile, io_err};
 use crate::pipeline::out_of_core::le_bytes::{f32s, push_f32s};
@@ -32,7 +32,9 @@ const OUTPUT_CHUNK: usize = 1 << 16;
 /// Welds the tile meshes `tiles` (files written by [`crate::pipeline::run_tile`], in
 /// tile order) and writes the mesh to `output` (binary PLY; positions plus `origin`, as
 /// f64 when `origin` is not zero), dropping the triangles with a vertex of quality below
-/// `min_quality`, and splitting the non-manifold vertices
+/// `min_quality` or below the `trim` percentile of the welded vertices' quality (the
+/// rule of [`crate::mesh::trim_by_percentile`], its threshold found by
+/// [`percentile_threshold`]), and splitting the non-manifold vertices
 /// ([`crate::mesh::split_non_manifold`]); with `colors` each vertex's colour too (grey
 /// where none reached, counted in [`MergeReport::uncoloured`]). `scratch` is a folder
 /// for the intermediate files (created, then removed). The output appears only when
@@ -42,19 +44,26 @@ pub fn merge_streamed(
     scratch: &Path,
     origin: [f64; 3],
     min_quality: Option<f32>,
+    trim: Option<f64>,
     colors: bool,
     output: &Path,
 ) -> Result<MergeReport, OutOfCoreError> {
     let scratch = Scratch::create(scratch)?;
     let per_tile = (BUFFER_BUDGET / tiles.len().max(1)).clamp(4 << 10, 1 << 20);
     let welded = weld_vertices(tiles, &scratch, per_tile)?;
-    let faces = FacePass::run(tiles, &scratch, &welded, min_quality)?;
+    let threshold = match (min_quality, trim) {
+        (None, Some(p)) => percentile_threshold(tiles, &scratch, &welded, p)?,
+        _ => None,
+    };
+    let faces = FacePass::run(tiles, &scratch, &welded, min_quality.or(threshold))?;
     let wide = origin != [0.0; 3];
     let mut out = Output {
         file: AtomicFile::create(output)?,
         buf: Vec::with_capacity(OUTPUT_CHUNK),
     };
     let vertices = faces.vertices + faces.split.counts.copies;
+    // An empty mesh has no colours to write (as the in-core writer does).
+    let colors = colors && vertices > 0;
     out.file
         .write_all(header(vertices, faces.faces, wide, colors).as_bytes())?;
     let uncoloured = write_vertices(
@@ -73,7 +82,84 @@ pub fn merge_streamed(
     report.mesh_faces = faces.faces;
     report.split = faces.split.counts;
     report.uncoloured = uncoloured;
+    if min_quality.is_none() {
+        report.trim = trim.map(|percent| PercentileTrim {
+            percent,
+            threshold: threshold.unwrap_or_default(),
+            faces_removed: faces.all_faces - faces.faces,
+            vertices_removed: welded.count - faces.vertices,
+        });
+    }
     Ok(report)
+}
+
+/// The support value of the percentile trim: the `percent`-th percentile of the
+/// quality of the welded vertices that triangles use, exactly as
+/// [`crate::mesh::support_percentile`] takes it (sorted ascending by `total_cmp`,
+/// `q_k` for `k = floor(percent / 100 (n - 1))`); `None` without triangles. Found
+/// without holding the qualities: a pass over the faces marks the vertices used, a pass
+/// over the welded vertices counts them by the top 16 bits of their order key, and a
+/// second one gathers the bucket that holds rank `k` (at most that bucket's keys in
+/// memory) and selects in it.
+fn percentile_threshold(
+    tiles: &[PathBuf],
+    scratch: &Scratch,
+    welded: &Welded,
+    percent: f64,
+) -> Result<Option<f32>, OutOfCoreError> {
+    let mut used = Used::new(welded.count);
+    for (t, path) in tiles.iter().enumerate() {
+        let (faces, map) = tile_faces(path, &scratch.map(t))?;
+        for f in &faces {
+            for &i in f {
+                used.set(map[i as usize].0);
+            }
+        }
+    }
+    let n = used.count();
+    if n == 0 {
+        return Ok(None);
+    }
+    // An order key that sorts as `f32::total_cmp` does.
+    let key = |q: f32| {
+        let b = q.to_bits();
+        if b >> 31 == 1 {
+            !b
+        } else {
+            b | 0x8000_0000
+        }
+    };
+    let unkey = |k: u32| f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k });
+    let used_keys = |f: &mut dyn FnMut(u32)| -> Result<(), OutOfCoreError> {
+        let path = scratch.vertices();
+        let mut r = BufReader::with_capacity(1 << 20, File::open(&path).map_err(io_err(&path))?);
+        let mut record = [0u8; WELDED];
+        for g in 0..welded.count as u32 {
+            r.read_exact(&mut record).map_err(io_err(&path))?;
+            if used.get(g) {
+                f(key(f32s::<7>(&record)[6]));
+            }
+        }
+        Ok(())
+    };
+    let k = ((percent / 100.0) * (n - 1) as f64).floor() as usize;
+    let k = k.min(n - 1);
+    let mut counts = vec![0usize; 1 << 16];
+    used_keys(&mut |key| counts[(key >> 16) as usize] += 1)?;
+    let (mut bucket, mut below) = (0usize, 0usize);
+    while below + counts[bucket] <= k {
+        below += counts[bucket];
+        bucket += 1;
+    }
+    let mut keys = Vec::with_capacity(counts[bucket]);
+    drop(counts);
+    used_keys(&mut |key| {
+        if (key >> 16) as usize == bucket {
+            keys.push(key);
+        }
+    })?;
+    let (_, kth, _) = keys.select_nth_unstable(k - below);
+    Ok(Some(unkey(*kth)))
 }
 
 /// The scratch folder, emptied when made and removed when dropped (whether the merge
@@ -263,6 +349,8 @@ struct FacePass {
     vertices: usize,
     /// Triangles of the output.
     faces: usize,
+    /// Triangles of the tiles (before the trim).
+    all_faces: usize,
     /// The manifold split.
     split: Split,
 }
@@ -360,11 +448,13 @@ impl FacePass {
             used: min_quality.map(|_| Used::new(welded.count)),
             vertices: welded.count,
             faces: 0,
+            all_faces: 0,
             split: Split::default(),
         };
         let mut local: Vec<(u32, Corner)> = Vec::new();
         for (t, path) in tiles.iter().enumerate() {
             let (faces, map) = tile_faces(path, &scratch.map(t))?;
+            pass.all_faces += faces.len();
             local.clear();
             for f in &faces {
                 if !unnormalled.is_empty() {

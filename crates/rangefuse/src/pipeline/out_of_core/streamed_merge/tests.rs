@@ -74,8 +74,13 @@ fn tiles(seed: u64, count: usize, colored: bool) -> Vec<TileMesh> {
         .collect()
 }
 
-fn in_memory(parts: &[TileMesh], origin: [f64; 3], q: Option<f32>, path: &Path) -> MergeReport {
-    let (mesh, report) = merge_tiles(parts, q);
+fn in_memory(
+    parts: &[TileMesh],
+    origin: [f64; 3],
+    (q, trim): (Option<f32>, Option<f64>),
+    path: &Path,
+) -> MergeReport {
+    let (mesh, report) = merge_tiles(parts, q, trim);
     let world: Vec<[f64; 3]> = mesh
         .vertices
         .iter()
@@ -102,12 +107,17 @@ fn in_memory(parts: &[TileMesh], origin: [f64; 3], q: Option<f32>, path: &Path) 
 #[test]
 fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
     let dir = tempfile::tempdir().unwrap();
-    for (seed, count, origin, q, colored) in [
-        (1, 5, [0.0; 3], None, false),
-        (2, 7, [1e6, -3.0, 0.5], Some(0.3), true),
-        (3, 1, [0.0; 3], Some(0.5), true),
-        (4, 3, [2.0, 0.0, 0.0], Some(2.0), false),
-        (6, 4, [0.0; 3], None, true),
+    for (seed, count, origin, (q, trim), colored) in [
+        (1, 5, [0.0; 3], (None, None), false),
+        (2, 7, [1e6, -3.0, 0.5], (Some(0.3), None), true),
+        (3, 1, [0.0; 3], (Some(0.5), None), true),
+        (4, 3, [2.0, 0.0, 0.0], (Some(2.0), None), false),
+        (6, 4, [0.0; 3], (None, None), true),
+        // The percentile trim, at the ends of its range and between.
+        (7, 5, [0.0; 3], (None, Some(10.0)), true),
+        (8, 3, [1.0, 0.0, 0.0], (None, Some(0.0)), false),
+        (9, 4, [0.0; 3], (None, Some(99.9)), true),
+        (10, 6, [0.0; 3], (None, Some(37.5)), false),
     ] {
         let mut parts = tiles(seed, count, colored);
         // An empty tile, as a plan has where the halo holds no surface.
@@ -122,9 +132,14 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
             })
             .collect();
         let (a, b) = (dir.path().join("a.ply"), dir.path().join("b.ply"));
-        let ra = in_memory(&parts, origin, q, &a);
+        let ra = in_memory(&parts, origin, (q, trim), &a);
         let scratch = dir.path().join("scratch");
-        let rb = merge_streamed(&paths, &scratch, origin, q, colored, &b).unwrap();
+        let rb = merge_streamed(&paths, &scratch, origin, q, trim, colored, &b).unwrap();
+        assert_eq!(rb.trim, ra.trim, "seed {seed}");
+        assert_eq!(ra.trim.is_some(), trim.is_some());
+        if let Some(t) = ra.trim.filter(|t| t.percent > 1.0) {
+            assert!(t.faces_removed > 0 && t.vertices_removed > 0, "{t:?}");
+        }
         assert!(!scratch.exists());
         assert_eq!(
             (rb.vertices, rb.seam_vertices, rb.mismatched),
@@ -179,6 +194,7 @@ fn damaged_tiles_are_errors_and_leave_no_output() {
         &scratch,
         [0.0; 3],
         None,
+        None,
         true,
         &out,
     )
@@ -192,6 +208,7 @@ fn damaged_tiles_are_errors_and_leave_no_output() {
         std::slice::from_ref(&p),
         &scratch,
         [0.0; 3],
+        None,
         None,
         true,
         &out,
