@@ -14,7 +14,7 @@ use super::error::io_err;
 use super::params::supported;
 use super::{OutOfCoreError, WorkDir};
 use crate::io::AtomicFile;
-use crate::mls::{OperatorKind, OperatorParams, RimlsParams, SupportParams, SurfelParams};
+use crate::mls::{OperatorKind, OperatorParams, SupportParams, SurfelParams};
 use crate::options::OptionError;
 use crate::pipeline::report::ColorReport;
 use crate::pipeline::scale::refuse_sharp;
@@ -444,7 +444,9 @@ impl<'a> Fields<'a> {
         }
     }
 
-    fn setup(&self) -> Result<FieldSetup, OutOfCoreError> {
+    /// The field set-up of the plan's lines; the robust operator's parameters, which
+    /// follow from the options alone, from the options `built`.
+    fn setup(&self, built: &BuiltParams) -> Result<FieldSetup, OutOfCoreError> {
         let sup: Vec<f64> = self.numbers("support", 2)?;
         let (n, sf) = self.values("surfel", 5)?;
         let f = |i: usize| self.number::<f64>(sf[i], n, "surfel");
@@ -464,9 +466,9 @@ impl<'a> Fields<'a> {
                     far: f(3)?,
                     max_travel: f(4)?,
                 },
-                // The tiled path refuses the robust operator: its parameters are not
-                // stored.
-                rimls: RimlsParams::default(),
+                // Not a line of their own: the options give them (the set-up copies
+                // them unscaled, `Scale::field_setup`).
+                rimls: built.params.operators.rimls,
             },
         })
     }
@@ -479,7 +481,7 @@ impl<'a> Fields<'a> {
             return Err(self.bad(0, message));
         }
         let plan = TilePlan {
-            setup: self.setup()?,
+            setup: self.setup(built)?,
             dilate: self.one("dilate")?,
             tile_bricks: self.one("tile_bricks")?,
             halo: self.one("halo")?,
