@@ -294,7 +294,9 @@ fn render_and_report_refuse_bad_input_in_one_line() {
         "r.ply",
     ]);
     assert_eq!(code, 2);
-    let (code, _, _) = run(&[
+    // The tiled path writes a report too (crates/rangefuse-cli/tests/tiles.rs): here the
+    // missing input is the one error, not a usage error.
+    let (code, _, err) = run(&[
         "reconstruct",
         "x.conf",
         "-o",
@@ -304,7 +306,9 @@ fn render_and_report_refuse_bad_input_in_one_line() {
         "--memory-limit",
         "1GB",
     ]);
-    assert_eq!(code, 2);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("x.conf"), "{err}");
 }
 
 const CHROMIUM: &str = "/usr/bin/chromium";
