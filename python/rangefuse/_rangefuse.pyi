@@ -720,8 +720,8 @@ def plan_tiles(
     (``"2GB"``, ``"512MiB"`` or bytes; default ``"2GB"``); ``tile_bricks``: the tile edge
     in bricks of 8 cells instead of the largest that fits; ``threads``: worker threads.
     ``**options``: the reconstruction's options by the names :func:`reconstruct` takes;
-    those the tiled path does not run (``align``, ``adaptive``, the clean-up, an
-    explicit ``color``, ``operator="rimls"``, ``extractor="emc"``) raise
+    those the tiled path does not run (``align``, ``adaptive``, ``min_component``,
+    ``target_faces``, ``operator="rimls"``, ``extractor="emc"``) raise
     :class:`ParameterError` before any work. Warnings are returned and emitted as
     :class:`RangefuseWarning`. The GIL is released.
     """

@@ -86,8 +86,8 @@ def reconstruct(
     ``smoothing``, ``operator``, ``weights``, ``support``, ``min_quality``, the
     weights' ``border``, ``k``, ``density``, ...; ``None`` leaves one at its default),
     given to the library's options builder as the command line gives its flags. Those
-    the tiled path does not run (``align``, ``adaptive``, the clean-up ``trim``,
-    ``min_component``, ``target_faces``, an explicit ``color``, ``operator="rimls"``,
+    the tiled path does not run (``align``, ``adaptive``, the clean-up's
+    ``min_component`` and ``target_faces``, ``operator="rimls"``,
     ``extractor="emc"``) raise :class:`rangefuse.ParameterError` naming them, as does
     any option error; a bad output raises :class:`rangefuse.UnsupportedOutputError`.
     Both before any task is submitted.

@@ -486,8 +486,9 @@ pub struct ReconstructArgs {
     pub align_options: AlignOptions,
     /// Also write a self-contained HTML report: inputs, parameters, per-range-map
     /// weight timings and pictures, the result from several views, vertex quality,
-    /// per-stage timings and memory.
-    #[arg(long, conflicts_with = "memory_limit")]
+    /// per-stage timings and memory. With --memory-limit: the result, the tiles, the
+    /// parameters, vertex quality and timings (no per-range-map sections).
+    #[arg(long)]
     pub report: Option<PathBuf>,
     /// Reference mesh (PLY, OFF or OBJ, world frame) to compare the result with in the
     /// report (accuracy, completeness, F-score, a picture of the distances).
@@ -638,11 +639,11 @@ pub struct ParamArgs {
     /// Parameters of the per-sample weights (those of `rangefuse weights`).
     #[command(flatten)]
     pub weight_args: WeightParamArgs,
-    /// Clean-up of the mesh (in-core only).
+    /// Clean-up of the mesh (with --memory-limit: the percentile trim only).
     #[command(flatten)]
     pub cleanup: CleanupArgs,
     /// Vertex colours, blended from the samples with the weights of the geometry:
-    /// auto is the scanner's RGB when some range map has it (in-core only).
+    /// auto is the scanner's RGB when some range map has it.
     #[arg(long, value_enum, default_value = "auto")]
     pub color: VertexColorArg,
 }

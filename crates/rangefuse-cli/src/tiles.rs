@@ -14,7 +14,7 @@ use rangefuse::pipeline::{
 
 use crate::args::{Cli, MergeArgs, PlanArgs, ReconstructArgs, TileArgs};
 use crate::progress::Bars;
-use crate::report::{peak_memory_mib, thousands, Timings};
+use crate::report::{cleanup_lines, color_line, peak_memory_mib, thousands, Timings};
 
 fn mib(bytes: u64) -> f64 {
     bytes as f64 / (1024.0 * 1024.0)
@@ -75,7 +75,8 @@ fn print_footer(cli: &Cli, timings: &Timings, err: &mut dyn Write) -> Result<()>
 }
 
 /// `rangefuse reconstruct --memory-limit`: plan, every tile, merge, in a work folder
-/// (the given one, kept; or a temporary one, removed at the end).
+/// (the given one, kept; or a temporary one, removed at the end); then the report when
+/// asked for ([`crate::html_report::write_tiled_report`]).
 pub fn run_reconstruct(
     a: &ReconstructArgs,
     options: ReconstructOptions,
@@ -86,6 +87,18 @@ pub fn run_reconstruct(
     err: &mut dyn Write,
 ) -> Result<()> {
     let bars = Bars::new(cli.quiet);
+    let mut timings = Timings::default();
+    // The reference is read first, so that a bad one fails before the long work.
+    let reference = match &a.reference {
+        Some(p) => {
+            let m = timings.time("read reference", || rangefuse::io::read_mesh(p))?;
+            if m.faces.is_empty() {
+                anyhow::bail!("{}: the reference has no triangles", p.display());
+            }
+            Some(m)
+        }
+        None => None,
+    };
     let root = match &a.work_dir {
         Some(d) => d.clone(),
         None => {
@@ -110,6 +123,7 @@ pub fn run_reconstruct(
     let p = ooc_params(options, limit, a.tile_bricks);
     let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, format, &bars);
     let r = result?;
+    let params = p.reconstruct_params()?;
     if !cli.quiet {
         for w in &r.plan.warnings {
             writeln!(err, "warning: {w}")?;
@@ -118,7 +132,6 @@ pub fn run_reconstruct(
             writeln!(err, "warning: {why}; reconstructed anew")?;
         }
     }
-    let mut timings = Timings::default();
     for (name, s) in &r.stages {
         timings.push(name, Duration::from_secs_f64(*s));
     }
@@ -140,6 +153,37 @@ pub fn run_reconstruct(
         thousands(r.max_tile_samples),
         thousands(r.merge.seam_vertices)
     )?;
+    for line in cleanup_lines(&r.cleanup) {
+        writeln!(out, "{line}")?;
+    }
+    if let Some(c) = &r.color {
+        writeln!(out, "{}", color_line(c))?;
+    }
+    if let Some(path) = &a.report {
+        let summary = crate::html_report::write_tiled_report(
+            path,
+            &crate::html_report::TiledReportInput {
+                inputs: &a.inputs,
+                output: &a.output,
+                params: &params,
+                run: &r,
+                memory_limit: limit,
+                stages: timings.stages(),
+                peak_mib: peak_memory_mib(),
+                reference: a.reference.as_deref().zip(reference.as_ref()),
+            },
+        )?;
+        for (n, d) in &summary.stages {
+            timings.push(n, *d);
+        }
+        writeln!(
+            out,
+            "{}: report with {} pictures ({} KiB)",
+            path.display(),
+            summary.pictures,
+            summary.bytes / 1024
+        )?;
+    }
     print_footer(cli, &timings, err)
 }
 
@@ -225,6 +269,16 @@ pub fn run_merge(a: &MergeArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         thousands(stored.plan.tiles.len()),
         thousands(r.seam_vertices)
     )?;
+    let cleanup = rangefuse::mesh::CleanupReport {
+        trim: r.trim,
+        ..Default::default()
+    };
+    for line in cleanup_lines(&cleanup) {
+        writeln!(out, "{line}")?;
+    }
+    if let Some(c) = stored.color_report(r.uncoloured) {
+        writeln!(out, "{}", color_line(&c))?;
+    }
     let mut timings = Timings::default();
     timings.push("merge", t.elapsed());
     print_footer(cli, &timings, err)

@@ -355,7 +355,7 @@ pub fn _plan_start<'py>(
 
 /// One range map's pass of the plan in steps (read, normals, weights, spooled to the
 /// work folder), independent of the others'. `start` is `_plan_start`'s dict. Returns
-/// `{"index", "spacing", "density" (bytes: little-endian float32), "spooled", "coloured",
+/// `{"index", "spacing", "density" (bytes: little-endian float32), "spooled", "rgb", "intensity",
 /// "warnings", "seconds"}` for `_plan_finish`.
 #[pyfunction]
 #[pyo3(signature = (start, index, *, threads = None))]
@@ -382,7 +382,8 @@ pub fn _plan_range_map<'py>(
     let density: Vec<u8> = pass.density.iter().flat_map(|v| v.to_le_bytes()).collect();
     d.set_item("density", PyBytes::new(py, &density))?;
     d.set_item("spooled", pass.spooled)?;
-    d.set_item("coloured", pass.coloured)?;
+    d.set_item("rgb", pass.rgb)?;
+    d.set_item("intensity", pass.intensity)?;
     d.set_item("warnings", pass.warnings)?;
     d.set_item("seconds", t.elapsed().as_secs_f64())?;
     Ok(d)
@@ -417,7 +418,8 @@ pub fn _plan_finish<'py>(
                     .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                     .collect(),
                 spooled: item(&m, "spooled")?,
-                coloured: item(&m, "coloured")?,
+                rgb: item(&m, "rgb")?,
+                intensity: item(&m, "intensity")?,
                 warnings: item(&m, "warnings")?,
             },
         ));

@@ -24,13 +24,18 @@ use std::time::Instant;
 
 use super::field::FieldSetup;
 use super::reconstruct::prepare;
+use super::report::ColorReport;
 use super::scale::Scale;
 use super::{ReconstructError, ReconstructParams};
 use crate::extract::VertexKey;
 use crate::mesh::TriMesh;
-use crate::mesh::{split_non_manifold, trim_by_quality, ManifoldSplit};
+use crate::mesh::{
+    split_non_manifold, trim_by_percentile, trim_by_quality_kept, ManifoldSplit, PercentileTrim,
+};
+use crate::mls::vertex_colors::{color_at, SampleColors, NO_COLOR};
 use crate::mls::vertex_normals::fill_missing_normals;
 use crate::mls::MlsSamples;
+use crate::parallel;
 use crate::progress::Progress;
 use crate::scan::ScanSet;
 use crate::spatial::brick_grid::{corners_of_cells, BRICK};
@@ -55,25 +60,47 @@ pub const ADAPTIVE_REFUSED: &[crate::options::Piece] = {
     ]
 };
 
-/// Why the tiled path refuses the clean-up: each step works on the whole mesh (a
-/// percentile of every vertex's support, components that cross tiles, collapses that
-/// cross seams), and the out-of-core merge streams the mesh into its file without
-/// holding it. The merged mesh is the in-core one, so the clean-up could run after an
-/// in-memory merge; that is not done yet.
-pub const CLEANUP_REFUSED: &[crate::options::Piece] = {
+/// Why the tiled path refuses `min_component`: its pieces cross tiles, and the area
+/// of a piece is summed in f64 over its triangles in the mesh's triangle order, which
+/// the tiled merge (tile after tile) does not share with the in-core path, so a piece
+/// whose area lies within rounding of the threshold could go one way in core and the
+/// other in tiles. (The percentile `trim` runs in the merge, exactly.)
+pub const MIN_COMPONENT_REFUSED: &[crate::options::Piece] = {
     use crate::options::{Piece::*, Setting};
     &[
-        Text("the clean-up ("),
-        Param(Setting::given("trim")),
-        Text(", "),
         Param(Setting::given("min_component")),
-        Text(", "),
-        Param(Setting::given("target_faces")),
-        Text(") works on the whole mesh and is not available in the tiled path, whose merge streams the mesh into the file; reconstruct in core (without "),
+        Text(" is not available in the tiled path: its pieces cross tiles and their areas are summed in the triangle order, which the tiled merge does not share with the in-core path, so it could not promise the in-core mesh; reconstruct in core (without "),
         Param(Setting::given("memory_limit")),
         Text(") to use it"),
     ]
 };
+
+/// Why the tiled path refuses `target_faces`: the simplification orders its edge
+/// collapses over the whole mesh and collapses across tile seams, so it needs the whole
+/// mesh in memory (meshoptimizer), which the memory limit is there to avoid.
+pub const TARGET_FACES_REFUSED: &[crate::options::Piece] = {
+    use crate::options::{Piece::*, Setting};
+    &[
+        Param(Setting::given("target_faces")),
+        Text(" is not available in the tiled path: the simplification orders its collapses over the whole mesh and collapses across tile seams, so it needs the whole mesh in memory; reconstruct in core (without "),
+        Param(Setting::given("memory_limit")),
+        Text(") to use it"),
+    ]
+};
+
+/// The clean-up the tiled path refuses ([`MIN_COMPONENT_REFUSED`],
+/// [`TARGET_FACES_REFUSED`]), if any: the name of the option and why.
+pub fn refused_cleanup(
+    c: &crate::mesh::CleanupParams,
+) -> Option<(&'static str, &'static [crate::options::Piece])> {
+    if c.min_component.is_some() {
+        Some(("min_component", MIN_COMPONENT_REFUSED))
+    } else if c.target_faces.is_some() {
+        Some(("target_faces", TARGET_FACES_REFUSED))
+    } else {
+        None
+    }
+}
 
 /// Parameters of the tiled path.
 #[derive(Debug, Clone)]
@@ -132,6 +159,9 @@ pub struct TilePlan {
     pub estimated_bytes: u64,
     /// Triangles with a vertex of quality below this are dropped at the merge.
     pub min_quality: Option<f32>,
+    /// The percentile trim at the merge (`trim`, percent): the same rule at the
+    /// threshold of the welded mesh's own support ([`crate::mesh::trim_by_percentile`]).
+    pub trim: Option<f64>,
 }
 
 impl TilePlan {
@@ -232,6 +262,7 @@ pub fn plan_tiles(
     setup: FieldSetup,
     params: &TileParams,
     min_quality: Option<f32>,
+    trim: Option<f64>,
 ) -> Result<TilePlan, ReconstructError> {
     let (spacing, dilate, halo) = (scale.spacing, scale.dilate, scale.halo);
     let brick = f64::from(BRICK) * setup.voxel;
@@ -254,6 +285,7 @@ pub fn plan_tiles(
                 tiles: Vec::new(),
                 estimated_bytes: 0,
                 min_quality,
+                trim,
             };
             let mut tiles: HashMap<[i32; 3], TileSpec, LatticeBuildHasher> = HashMap::default();
             let hb = (halo / brick).ceil() as i32;
@@ -317,8 +349,12 @@ pub fn plan_tiles(
 pub struct TileMesh {
     /// `#V` global vertex ids, sorted.
     pub keys: Vec<VertexKey>,
-    /// The mesh; `faces` index `keys` / `vertices`.
+    /// The mesh; `faces` index `keys` / `vertices` (its `colors` empty: they are in
+    /// [`Self::colors`]).
     pub mesh: TriMesh,
+    /// `#V` vertex colours blended from the samples' ([`color_at`]; `None` where no
+    /// coloured sample reaches), or empty when the reconstruction has no colour.
+    pub colors: Vec<Option<[u8; 3]>>,
     /// Corners evaluated and corners where the field is undefined.
     pub corners: usize,
     /// Corners without a value.
@@ -328,11 +364,15 @@ pub struct TileMesh {
 }
 
 /// Reconstructs tile `key` of `plan` from `samples`, which must hold every sample in
-/// the tile's region grown by the halo, in global sample order.
+/// the tile's region grown by the halo, in global sample order; with `colors` (one per
+/// sample) the vertices' colours too. The halo that holds every sample a vertex's
+/// normal needs holds those its colour needs (the same kernel), so a vertex's colour
+/// is the in-core one, bit for bit, in whichever tile computes it.
 pub fn reconstruct_tile(
     plan: &TilePlan,
     key: [i32; 3],
     samples: &MlsSamples,
+    colors: Option<&SampleColors>,
     progress: &dyn Progress,
 ) -> TileMesh {
     if samples.is_empty() {
@@ -346,9 +386,17 @@ pub fn reconstruct_tile(
     let cells = grid.cells();
     let corners = corners_of_cells(&cells);
     let ex = setup.extract(samples, &cells, &corners, progress);
+    let colors = match colors {
+        Some(c) => {
+            assert_eq!(c.colors.len(), samples.len(), "one colour entry per sample");
+            parallel::map_slice(&ex.mesh.vertices, |v| color_at(samples, c, *v))
+        }
+        None => Vec::new(),
+    };
     TileMesh {
         keys: ex.keys,
         mesh: ex.mesh,
+        colors,
         corners: corners.len(),
         undefined_corners: ex.undefined,
         cells: cells.len(),
@@ -356,7 +404,7 @@ pub fn reconstruct_tile(
 }
 
 /// What welding the tiles found.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct MergeReport {
     /// Vertices of the welded mesh.
     pub vertices: usize,
@@ -372,13 +420,28 @@ pub struct MergeReport {
     pub mesh_faces: usize,
     /// The non-manifold vertices split, last of all ([`split_non_manifold`]).
     pub split: ManifoldSplit,
+    /// The percentile trim, when the merge ran one.
+    pub trim: Option<PercentileTrim>,
+    /// Vertices of the final mesh that no coloured sample reaches (grey,
+    /// [`NO_COLOR`]); 0 without colour.
+    pub uncoloured: usize,
 }
 
 /// Welds tile meshes by global vertex id into one mesh, vertices in id order (as
 /// [`crate::extract::marching_cubes()`] numbers them), faces tile after tile. Then fills
-/// missing normals, drops triangles below `min_quality` and splits the non-manifold
-/// vertices, as the in-core path does.
-pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, MergeReport) {
+/// missing normals, drops triangles below `min_quality` or below the `trim` percentile
+/// of the welded mesh's support ([`trim_by_percentile`]; the two are exclusive) and
+/// splits the non-manifold vertices, as the in-core path does. When the tiles have
+/// colours the mesh has them too (grey where none reached, counted in
+/// [`MergeReport::uncoloured`]).
+pub fn merge_tiles(
+    tiles: &[TileMesh],
+    min_quality: Option<f32>,
+    trim: Option<f64>,
+) -> (TriMesh, MergeReport) {
+    let colored = tiles.iter().any(|m| !m.colors.is_empty());
+    let color = |m: &TileMesh, v: u32| m.colors.get(v as usize).copied().flatten();
+    let mut colors: Vec<Option<[u8; 3]>> = Vec::new();
     let mut all: Vec<(VertexKey, u32, u32)> = Vec::new();
     for (t, m) in tiles.iter().enumerate() {
         all.extend(
@@ -397,22 +460,26 @@ pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, Me
         let (k, t0, v0) = all[i];
         let first = &tiles[t0 as usize].mesh;
         let id = mesh.vertices.len() as u32;
-        let bits = |m: &TriMesh, v: u32| {
-            let v = v as usize;
+        let bits = |t: &TileMesh, v: u32| {
+            let (m, i) = (&t.mesh, v as usize);
             (
-                m.vertices[v].map(f32::to_bits),
-                m.normals[v].map(f32::to_bits),
-                m.quality[v].to_bits(),
+                m.vertices[i].map(f32::to_bits),
+                m.normals[i].map(f32::to_bits),
+                m.quality[i].to_bits(),
+                color(t, v),
             )
         };
         mesh.vertices.push(first.vertices[v0 as usize]);
         mesh.normals.push(first.normals[v0 as usize]);
         mesh.quality.push(first.quality[v0 as usize]);
+        if colored {
+            colors.push(color(&tiles[t0 as usize], v0));
+        }
         let mut j = i;
         while j < all.len() && all[j].0 == k {
             let (_, t, v) = all[j];
             local[t as usize][v as usize] = id;
-            if j > i && bits(&tiles[t as usize].mesh, v) != bits(first, v0) {
+            if j > i && bits(&tiles[t as usize], v) != bits(&tiles[t0 as usize], v0) {
                 report.mismatched += 1;
             }
             j += 1;
@@ -429,10 +496,43 @@ pub fn merge_tiles(tiles: &[TileMesh], min_quality: Option<f32>) -> (TriMesh, Me
     }
     report.vertices = mesh.vertices.len();
     fill_missing_normals(&mut mesh);
-    if let Some(q) = min_quality {
-        trim_by_quality(&mut mesh, q);
+    // Which vertices no coloured sample reaches, followed through the trim and the
+    // split as the colours are.
+    let mut grey: Vec<bool> = colors.iter().map(Option::is_none).collect();
+    mesh.colors = colors.into_iter().map(|c| c.unwrap_or(NO_COLOR)).collect();
+    let kept = match (min_quality, trim) {
+        (Some(q), _) => Some(trim_by_quality_kept(&mut mesh, q)),
+        (None, Some(p)) => {
+            let (r, kept) = trim_by_percentile(&mut mesh, p);
+            report.trim = Some(r);
+            Some(kept)
+        }
+        (None, None) => None,
+    };
+    if let Some(kept) = kept {
+        if colored {
+            grey = grey
+                .into_iter()
+                .zip(kept)
+                .filter(|k| k.1)
+                .map(|k| k.0)
+                .collect();
+        }
     }
+    let before = colored.then(|| mesh.faces.clone());
     report.split = split_non_manifold(&mut mesh);
+    if let Some(before) = before {
+        // A corner the split moved is on a copy of the vertex it had.
+        grey.resize(mesh.vertices.len(), false);
+        for (f0, f1) in before.iter().zip(&mesh.faces) {
+            for k in 0..3 {
+                if f0[k] != f1[k] {
+                    grey[f1[k] as usize] = grey[f0[k] as usize];
+                }
+            }
+        }
+        report.uncoloured = grey.iter().filter(|&&g| g).count();
+    }
     report.mesh_vertices = mesh.vertices.len();
     report.mesh_faces = mesh.faces.len();
     (mesh, report)
@@ -471,6 +571,9 @@ pub struct TiledReport {
     pub samples: usize,
     /// Wall time of each stage, seconds.
     pub stages: Vec<(String, f64)>,
+    /// The vertex colours' source and figures, when the mesh has colours (those of
+    /// the in-core path).
+    pub color: Option<ColorReport>,
 }
 
 /// Reconstructs `set` tile by tile, with the samples in memory (the tiles bound the
@@ -486,8 +589,8 @@ pub fn reconstruct_tiled(
     if params.adaptive.is_some() {
         return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
     }
-    if params.cleanup.any() {
-        return Err(ReconstructError::Unsupported(CLEANUP_REFUSED));
+    if let Some((_, why)) = refused_cleanup(&params.cleanup) {
+        return Err(ReconstructError::Unsupported(why));
     }
     let prep = prepare(set, params, progress)?;
     let mut stages = prep.stages.clone();
@@ -500,6 +603,7 @@ pub fn reconstruct_tiled(
         prep.setup.clone(),
         tiles,
         params.min_quality,
+        params.cleanup.trim,
     )?;
     // The samples of each tile's halo region, in global order.
     let mut members: HashMap<[i32; 3], Vec<u32>, LatticeBuildHasher> = HashMap::default();
@@ -527,11 +631,15 @@ pub fn reconstruct_tiled(
         ..Default::default()
     };
     let mut parts = Vec::with_capacity(plan.tiles.len());
+    let colors = prep.colors.as_ref().map(|c| &c.colors);
     for s in &plan.tiles {
         let idx = members.remove(&s.key).unwrap_or_default();
         report.max_tile_samples = report.max_tile_samples.max(idx.len());
         let sub = prep.samples.subset(&idx);
-        let part = reconstruct_tile(&plan, s.key, &sub, progress);
+        let sub_colors = colors.map(|c| SampleColors {
+            colors: idx.iter().map(|&i| c.colors[i as usize]).collect(),
+        });
+        let part = reconstruct_tile(&plan, s.key, &sub, sub_colors.as_ref(), progress);
         report.corners += part.corners;
         report.undefined_corners += part.undefined_corners;
         report.cells += part.cells;
@@ -542,7 +650,14 @@ pub fn reconstruct_tiled(
     }
     stages.push(("tiles".to_string(), t.elapsed().as_secs_f64()));
     let t = Instant::now();
-    let (mesh, merge) = merge_tiles(&parts, plan.min_quality);
+    let (mesh, merge) = merge_tiles(&parts, plan.min_quality, plan.trim);
+    report.color = prep.colors.map(|c| ColorReport {
+        source: c.source,
+        range_maps: c.range_maps,
+        samples: c.colors.coloured(),
+        uncoloured_vertices: merge.uncoloured,
+        intensity_range: c.intensity_range,
+    });
     report.merge = merge;
     stages.push(("merge".to_string(), t.elapsed().as_secs_f64()));
     report.stages = stages;

@@ -7,24 +7,15 @@ use super::OutOfCoreError;
 use crate::normals::NormalParams;
 use crate::options::{Piece, Setting};
 use crate::pipeline::scale::refuse_sharp;
-use crate::pipeline::tiles::{ADAPTIVE_REFUSED, CLEANUP_REFUSED};
+use crate::pipeline::tiles::{refused_cleanup, ADAPTIVE_REFUSED};
+use crate::pipeline::TileParams;
 use crate::pipeline::{BuiltParams, ReconstructError, ReconstructOptions, ReconstructParams};
-use crate::pipeline::{ColorSource, TileParams};
 
 /// Why the out-of-core path refuses the registration refinement.
 pub const ALIGN_REFUSED: &[Piece] = &[
     Piece::Text("the registration refinement ("),
     Piece::Param(Setting::to("align", "on")),
     Piece::Text(") needs every range map in memory and is not available in the out-of-core path; refine the poses first and reconstruct the refined alignment with "),
-    Piece::Param(Setting::given("memory_limit")),
-];
-
-/// Why the out-of-core path refuses vertex colours asked for explicitly (the default,
-/// `color auto`, gives none there).
-pub const COLOR_REFUSED: &[Piece] = &[
-    Piece::Text("vertex colours ("),
-    Piece::Param(Setting::given("color")),
-    Piece::Text(") are not carried through the tiles of the out-of-core path yet; reconstruct in core for a coloured mesh, or leave out "),
     Piece::Param(Setting::given("memory_limit")),
 ];
 
@@ -55,7 +46,7 @@ impl OutOfCoreParams {
 
 /// Refuses built parameters the out-of-core path cannot run: the registration
 /// refinement and adaptive support, which need every range map at once, and the
-/// clean-up, which needs the whole mesh.
+/// clean-up steps other than the percentile trim ([`refused_cleanup`]).
 pub(super) fn supported(built: &BuiltParams) -> Result<(), ReconstructError> {
     if built.align_requested() {
         return Err(ReconstructError::Unsupported(ALIGN_REFUSED));
@@ -63,11 +54,8 @@ pub(super) fn supported(built: &BuiltParams) -> Result<(), ReconstructError> {
     if built.params.adaptive.is_some() {
         return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
     }
-    if built.params.cleanup.any() {
-        return Err(ReconstructError::Unsupported(CLEANUP_REFUSED));
-    }
-    if !matches!(built.params.color, ColorSource::Auto | ColorSource::None) {
-        return Err(ReconstructError::Unsupported(COLOR_REFUSED));
+    if let Some((_, why)) = refused_cleanup(&built.params.cleanup) {
+        return Err(ReconstructError::Unsupported(why));
     }
     Ok(())
 }

@@ -14,11 +14,13 @@ use super::error::io_err;
 use super::params::supported;
 use super::{OutOfCoreError, WorkDir};
 use crate::io::AtomicFile;
-use crate::mls::{OperatorKind, OperatorParams, RimlsParams, SupportParams, SurfelParams};
+use crate::mls::{OperatorKind, OperatorParams, SupportParams, SurfelParams};
 use crate::options::OptionError;
+use crate::pipeline::report::ColorReport;
 use crate::pipeline::scale::refuse_sharp;
+use crate::pipeline::tiles::refused_cleanup;
 use crate::pipeline::{
-    BuiltParams, FieldSetup, ReconstructError, ReconstructOptions, TilePlan, TileSpec,
+    BuiltParams, ColorSource, FieldSetup, ReconstructError, ReconstructOptions, TilePlan, TileSpec,
 };
 
 /// A plan as stored in `plan.txt`.
@@ -43,15 +45,60 @@ pub struct StoredPlan {
     pub samples: u64,
     /// Range maps read.
     pub range_maps: usize,
+    /// The vertex colours' source and figures, when the mesh gets colours.
+    pub color: Option<PlanColor>,
     /// The tiles.
     pub plan: TilePlan,
 }
 
-/// The plan file's version: 2 records the reconstruction options.
-const VERSION: &str = "2";
+impl StoredPlan {
+    /// The colour figures of the mesh merged from this plan's tiles, whose merge found
+    /// `uncoloured` vertices that no coloured sample reaches.
+    pub fn color_report(&self, uncoloured: usize) -> Option<ColorReport> {
+        self.color.map(|c| ColorReport {
+            source: c.source,
+            range_maps: c.range_maps,
+            samples: c.samples as usize,
+            uncoloured_vertices: uncoloured,
+            intensity_range: c.intensity_range,
+        })
+    }
+}
+
+/// Where the samples' colours came from: what the plan found, recorded on its `color`
+/// line (`color none`, `color rgb MAPS SAMPLES`, `color intensity MAPS SAMPLES LO HI`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanColor {
+    /// RGB or intensity (`color auto` resolved).
+    pub source: ColorSource,
+    /// Range maps that have it.
+    pub range_maps: usize,
+    /// Kept samples that have it.
+    pub samples: u64,
+    /// The intensities stretched onto grey (intensity only).
+    pub intensity_range: Option<(f32, f32)>,
+}
+
+/// The plan file's version: 2 records the reconstruction options; 3 the colour (and
+/// goes with the sample and tile files of [`super::tile_file::FORMAT_VERSION`] 3).
+const VERSION: &str = "3";
 
 /// The first line of a plan file.
-const FIRST_LINE: &str = "rangefuse-plan 2";
+const FIRST_LINE: &str = "rangefuse-plan 3";
+
+/// The `color` line's values.
+fn color_text(c: &Option<PlanColor>) -> String {
+    match c {
+        None => "none".to_string(),
+        Some(c) => {
+            let mut t = format!("{} {} {}", c.source.name(), c.range_maps, c.samples);
+            if let Some((lo, hi)) = c.intensity_range {
+                t += &format!(" {lo} {hi}");
+            }
+            t
+        }
+    }
+}
 
 /// The text of `plan.txt` for `s`.
 fn plan_text(s: &StoredPlan) -> String {
@@ -74,6 +121,7 @@ fn plan_text(s: &StoredPlan) -> String {
         format!("h_max {}", s.h_max),
         format!("samples {}", s.samples),
         format!("range_maps {}", s.range_maps),
+        format!("color {}", color_text(&s.color)),
         format!("lattice_origin {}", v3(f.origin)),
         format!("voxel {}", f.voxel),
         format!(
@@ -277,21 +325,14 @@ impl<'a> Fields<'a> {
             )
         };
         supported(&built).map_err(|e| {
-            let c = &built.params.cleanup;
             refused(
                 e,
                 if built.align_requested() {
                     "align"
                 } else if built.params.adaptive.is_some() {
                     "adaptive"
-                } else if c.trim.is_some() {
-                    "trim"
-                } else if c.min_component.is_some() {
-                    "min_component"
-                } else if !c.any() {
-                    "color"
                 } else {
-                    "target_faces"
+                    refused_cleanup(&built.params.cleanup).map_or("", |r| r.0)
                 },
             )
         })?;
@@ -306,6 +347,55 @@ impl<'a> Fields<'a> {
             )
         })?;
         Ok((o, built))
+    }
+
+    /// The `color` line, checked against the colour the options ask for.
+    fn color(&self, built: &BuiltParams) -> Result<Option<PlanColor>, OutOfCoreError> {
+        let (n, v) = match self.lines.get("color") {
+            Some((n, v)) => (*n, v),
+            None => return Err(self.bad(0, "missing line 'color'".into())),
+        };
+        let source =
+            match v.first() {
+                Some(&"none") if v.len() == 1 => None,
+                Some(&"rgb") if v.len() == 3 => Some(ColorSource::Rgb),
+                Some(&"intensity") if v.len() == 3 || v.len() == 5 => Some(ColorSource::Intensity),
+                _ => return Err(self.bad(
+                    n,
+                    "color needs 'none', 'rgb MAPS SAMPLES' or 'intensity MAPS SAMPLES [LO HI]'"
+                        .into(),
+                )),
+            };
+        let asked = built.params.color;
+        let fits = match source {
+            None => matches!(asked, ColorSource::Auto | ColorSource::None),
+            Some(s) => s == asked || (s == ColorSource::Rgb && asked == ColorSource::Auto),
+        };
+        if !fits {
+            let message = format!(
+                "color {}, but the options give color {}",
+                v[0],
+                asked.name()
+            );
+            return Err(self.bad(n, message));
+        }
+        let Some(source) = source else {
+            return Ok(None);
+        };
+        let intensity_range = if v.len() == 5 {
+            Some((
+                self.number(v[3], n, "color")?,
+                self.number(v[4], n, "color")?,
+            ))
+        } else {
+            None
+        };
+        Ok(Some(PlanColor {
+            source,
+            range_maps: self.number(v[1], n, "color")?,
+            samples: self.number(v[2], n, "color")?,
+            intensity_range,
+        }))
     }
 
     /// Checks that the derived setup that follows from the options (the operator, the
@@ -354,7 +444,9 @@ impl<'a> Fields<'a> {
         }
     }
 
-    fn setup(&self) -> Result<FieldSetup, OutOfCoreError> {
+    /// The field set-up of the plan's lines; the robust operator's parameters, which
+    /// follow from the options alone, from the options `built`.
+    fn setup(&self, built: &BuiltParams) -> Result<FieldSetup, OutOfCoreError> {
         let sup: Vec<f64> = self.numbers("support", 2)?;
         let (n, sf) = self.values("surfel", 5)?;
         let f = |i: usize| self.number::<f64>(sf[i], n, "surfel");
@@ -374,9 +466,9 @@ impl<'a> Fields<'a> {
                     far: f(3)?,
                     max_travel: f(4)?,
                 },
-                // The tiled path refuses the robust operator: its parameters are not
-                // stored.
-                rimls: RimlsParams::default(),
+                // Not a line of their own: the options give them (the set-up copies
+                // them unscaled, `Scale::field_setup`).
+                rimls: built.params.operators.rimls,
             },
         })
     }
@@ -389,12 +481,13 @@ impl<'a> Fields<'a> {
             return Err(self.bad(0, message));
         }
         let plan = TilePlan {
-            setup: self.setup()?,
+            setup: self.setup(built)?,
             dilate: self.one("dilate")?,
             tile_bricks: self.one("tile_bricks")?,
             halo: self.one("halo")?,
             estimated_bytes: self.one("estimated_bytes")?,
             min_quality: self.min_quality()?,
+            trim: built.params.cleanup.trim,
             tiles: Vec::new(),
         };
         self.agrees(&plan, built)?;
@@ -421,6 +514,7 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
         h_max: f.one("h_max")?,
         samples: f.one("samples")?,
         range_maps: f.one("range_maps")?,
+        color: f.color(&built)?,
         plan: f.tile_plan(&built)?,
     })
 }
