@@ -64,6 +64,25 @@ pub fn solve_truncated(a: &[f64], b: &[f64], relative: f64) -> Option<(Vec<f64>,
     Some((x.iter().copied().collect(), kept))
 }
 
+/// Eigen-decomposition of a symmetric `n x n` matrix (row-major, `n * n` values):
+/// the eigenvalues ascending and the matching unit eigenvectors (`n` values each);
+/// `None` when the length is not a square or a value is not finite.
+pub fn symmetric_eigen(a: &[f64]) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+    let n = (a.len() as f64).sqrt().round() as usize;
+    if n * n != a.len() || a.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let e = SymmetricEigen::new(DMatrix::from_row_slice(n, n, a));
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| e.eigenvalues[i].total_cmp(&e.eigenvalues[j]));
+    let values = order.iter().map(|&i| e.eigenvalues[i]).collect();
+    let vectors = order
+        .iter()
+        .map(|&i| e.eigenvectors.column(i).iter().copied().collect())
+        .collect();
+    Some((values, vectors))
+}
+
 /// Rotation matrix (row-major) of the rotation vector `w` (axis `w / |w|`, angle `|w|`
 /// radians), by Rodrigues' formula; the identity for `w = 0`.
 pub fn rotation_from_vector(w: [f64; 3]) -> [[f64; 3]; 3] {
@@ -121,6 +140,10 @@ mod tests {
         assert_eq!(kept, 2);
         assert!((4.0 * x[0] + x[1] - 1.0).abs() < 1e-12);
         assert!(solve_truncated(&[0.0; 4], &[1.0, 1.0], 1e-6).is_none());
+        let (values, vectors) = symmetric_eigen(&[4.0, 1.0, 1.0, 4.0]).unwrap();
+        assert!((values[0] - 3.0).abs() < 1e-12 && (values[1] - 5.0).abs() < 1e-12);
+        assert!((vectors[1][0] - vectors[1][1]).abs() < 1e-12);
+        assert!(symmetric_eigen(&[1.0, 2.0]).is_none());
     }
 
     #[test]

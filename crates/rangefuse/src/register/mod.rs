@@ -31,5 +31,5 @@ pub use error::RegisterError;
 pub use icp::{icp_pair, IcpResult};
 pub use pairs::{find_pairs, pair_residual, residual_summary, Overlap, ResidualSummary};
 pub use params::AlignParams;
-pub use pose_graph::{solve_poses, PointPairs};
+pub use pose_graph::{solve_poses, solve_poses_dense, PointPairs};
 pub use surface::{Motion, ScanSurface};
