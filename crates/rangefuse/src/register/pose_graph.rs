@@ -25,10 +25,10 @@
 //! range maps off it; nothing else. They are solved by a sparse Cholesky factorisation
 //! ([`crate::linalg::BlockSystem`], faer's supernodal Cholesky after an approximate
 //! minimum degree ordering), its symbolic part made once per solve: the cost follows
-//! the overlaps' graph, not the cube of the number of range maps (0.26 s for 8
-//! iterations on a grid of 1,000 range maps, 1.0 s for 3,000, where the dense
-//! truncated eigen-solve took 1.5 s for 100 and grows as the cube; `docs/design.md`
-//! section 5.1).
+//! the overlaps' graph, not the cube of the number of range maps (0.19 s for 8
+//! iterations on a grid of 1,000 range maps, 0.84 s for 3,000, where the dense
+//! truncated eigen-solve took 0.9 s for 100 and 25 s for 300; `docs/design.md`
+//! section 5.1, `bench/pose_graph.sh`).
 //!
 //! Directions that no pair constrains (a range map that sees only one face of a box
 //! sliding along it, a cylinder turning about its axis) make `H` singular or nearly so;
@@ -49,9 +49,10 @@
 //!   directions of its range map `a` (its own `H_aa` passes the same `STABLE` test).
 //!   Then `H` is positive definite on those directions and they are solved fully: the
 //!   turning of a whole grid of range maps about the held one, whose stiffness is the
-//!   held range map's pairs spread over all the others (about 1e-6 of `l_max` for
-//!   1,000 range maps), comes back in a few iterations, where a cut-off relative to
-//!   the largest eigenvalue (the dense solve's) dropped it from 9 range maps on;
+//!   held range map's pairs spread over all the others (a fraction of `l_max` that
+//!   falls with the set's size), comes back in a few iterations, where a cut-off
+//!   relative to the largest eigenvalue (the dense solve's) dropped it from 9 range
+//!   maps on;
 //! - a range map that is not anchored (a group of range maps tied to the held ones
 //!   only through pairs that leave a direction free, which the group as a whole may
 //!   then slide along) gets `STABLE l_max` on those directions: Tikhonov's filter
@@ -177,9 +178,9 @@ pub fn solve_poses(
 /// and solved by a truncated eigen-decomposition (directions whose eigenvalue is below
 /// `STABLE` times the largest are left out: the minimum-norm step), the solver
 /// `solve_poses` had before its sparse one. Costs `O((6 f)^3)` per iteration, about
-/// 0.2 s for 100 range maps and some minutes for 1,000; its cut-off, relative to the
-/// whole system, also leaves out the weak but determined turning of a large set about
-/// the held range map (module docs). Kept for tests and benchmarks.
+/// 0.1 s for 100 range maps, 3 s for 300 and some minutes for 1,000; its cut-off,
+/// relative to the whole system, also leaves out the weak but determined turning of a
+/// large set about the held range map (module docs). Kept for tests and benchmarks.
 pub fn solve_poses_dense(
     n: usize,
     pairs: &[PointPairs],
