@@ -242,6 +242,25 @@ fn align_refuses_bad_input_in_one_line() {
         "{err}"
     );
     assert!(!out.exists());
+    // The registration's options alone would have no effect there: refused too.
+    let (code, _, err) = run(&[
+        "reconstruct",
+        conf.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--align-rounds",
+        "2",
+        "--memory-limit",
+        "1GB",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("the registration's options (align_rounds,")
+            && err.contains("have no effect in the out-of-core path"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists());
 }
 
 /// Two scans of a wavy patch in one E57 and in one PTX file, each with its own pose

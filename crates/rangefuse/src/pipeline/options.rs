@@ -157,6 +157,16 @@ const ALIGN_OPTIONS: [&str; 8] = [
     "align_seed",
 ];
 
+impl ReconstructOptions {
+    /// The first of the registration's options given (`align_rounds`, ...), if any.
+    pub fn registration_option_given(&self) -> Option<&'static str> {
+        ALIGN_OPTIONS
+            .iter()
+            .copied()
+            .find(|o| self.get(o).is_some())
+    }
+}
+
 /// The parameters built from the options.
 #[derive(Debug, Clone)]
 pub struct BuiltParams {

@@ -19,6 +19,13 @@ pub const ALIGN_REFUSED: &[Piece] = &[
     Piece::Param(Setting::given("memory_limit")),
 ];
 
+/// Why the out-of-core path refuses the registration's options given without `align`
+/// (the default `align auto` runs there as `off`, so they would have no effect).
+pub const ALIGN_OPTIONS_REFUSED: &[Piece] = &[
+    Piece::Text("the registration's options (align_rounds, align_samples, max_motion, align_max_distance, min_overlap, align_min_weight, fixed, align_seed) have no effect in the out-of-core path, which neither checks nor refines the registration; refine the poses first and reconstruct the refined alignment with "),
+    Piece::Param(Setting::given("memory_limit")),
+];
+
 /// Everything that decides the result.
 #[derive(Debug, Clone, Default)]
 pub struct OutOfCoreParams {
@@ -39,6 +46,9 @@ impl OutOfCoreParams {
     pub fn reconstruct_params(&self) -> Result<ReconstructParams, OutOfCoreError> {
         let built = self.options.build()?;
         supported(&built)?;
+        if self.options.registration_option_given().is_some() {
+            return Err(ReconstructError::Unsupported(ALIGN_OPTIONS_REFUSED).into());
+        }
         refuse_sharp(&built.params)?;
         Ok(built.params)
     }
