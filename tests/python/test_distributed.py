@@ -142,7 +142,7 @@ def test_options_pass_through_by_name_and_change_the_mesh(
     ({"align": "on"}, r"\(align=on\) needs every range map in memory"),
     ({"align": "auto"}, "needs every range map in memory"),
     ({"adaptive": True}, "adaptive support is not available in the tiled path"),
-    ({"align_rounds": 2}, "the registration's options .* have no effect in the out-of-core path"),
+    ({"align_rounds": 2}, r"the registration's options \(align_rounds, .* have no effect in the out-of-core path"),
     ({"min_component": 0.01}, "its pieces cross tiles"),
     ({"target_faces": 1000}, "the simplification orders its collapses over the whole mesh"),
     ({"operator": "rimls"}, "the rimls operator and the emc extractor"),

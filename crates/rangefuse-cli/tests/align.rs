@@ -255,7 +255,7 @@ fn align_refuses_bad_input_in_one_line() {
     ]);
     assert_ne!(code, 0);
     assert!(
-        err.contains("the registration's options (align_rounds,")
+        err.contains("the registration's options (--align-rounds,")
             && err.contains("have no effect in the out-of-core path"),
         "{err}"
     );

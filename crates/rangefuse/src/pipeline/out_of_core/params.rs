@@ -22,7 +22,23 @@ pub const ALIGN_REFUSED: &[Piece] = &[
 /// Why the out-of-core path refuses the registration's options given without `align`
 /// (the default `align auto` runs there as `off`, so they would have no effect).
 pub const ALIGN_OPTIONS_REFUSED: &[Piece] = &[
-    Piece::Text("the registration's options (align_rounds, align_samples, max_motion, align_max_distance, min_overlap, align_min_weight, fixed, align_seed) have no effect in the out-of-core path, which neither checks nor refines the registration; refine the poses first and reconstruct the refined alignment with "),
+    Piece::Text("the registration's options ("),
+    Piece::Param(Setting::given("align_rounds")),
+    Piece::Text(", "),
+    Piece::Param(Setting::given("align_samples")),
+    Piece::Text(", "),
+    Piece::Param(Setting::given("max_motion")),
+    Piece::Text(", "),
+    Piece::Param(Setting::given("align_max_distance")),
+    Piece::Text(", "),
+    Piece::Param(Setting::given("min_overlap")),
+    Piece::Text(", "),
+    Piece::Param(Setting::given("align_min_weight")),
+    Piece::Text(", "),
+    Piece::Param(Setting::given("fixed")),
+    Piece::Text(", "),
+    Piece::Param(Setting::given("align_seed")),
+    Piece::Text(") have no effect in the out-of-core path, which neither checks nor refines the registration; refine the poses first and reconstruct the refined alignment with "),
     Piece::Param(Setting::given("memory_limit")),
 ];
 
