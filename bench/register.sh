@@ -47,9 +47,9 @@ block "$bin" perturb bun.conf -o perturbed.conf --rotation 0.3 --translation 0.0
 block "$bin" align bun.conf -o registered_refined.aln
 block "$bin" align perturbed.conf -o perturbed_refined.aln
 block "$bin" reconstruct perturbed.conf --align -o perturbed_align.ply
-"$bin" reconstruct bun.conf -o registered.ply -q >/dev/null
-"$bin" reconstruct perturbed.conf -o perturbed.ply -q >/dev/null
-"$bin" reconstruct registered_refined.aln -o registered_refined.ply -q >/dev/null
+"$bin" reconstruct bun.conf --align off -o registered.ply -q >/dev/null
+"$bin" reconstruct perturbed.conf --align off -o perturbed.ply -q >/dev/null
+"$bin" reconstruct registered_refined.aln --align off -o registered_refined.ply -q >/dev/null
 echo
 echo "Distances to bun_zipper.ply, mm (\`rangefuse compare --vertices\`, as in the reconstruction benchmark; far = share of our surface farther than 0.5 mm):"
 echo
@@ -63,7 +63,7 @@ echo
 echo "## Virtual bunny: known true poses"
 block "$bin" simulate "$OLDPWD/$zipper" -o sim --views 8 --rotation 0.3 --translation 0.0005 --seed 1 -q
 block "$bin" align sim/scans.conf -o sim/refined.aln
-for c in scans.conf true_poses.conf refined.aln; do "$bin" reconstruct "sim/$c" -o "sim/r_$c.ply" -q >/dev/null; done
+for c in scans.conf true_poses.conf refined.aln; do "$bin" reconstruct "sim/$c" --align off -o "sim/r_$c.ply" -q >/dev/null; done
 echo
 echo "Distances to the truth, mm:"
 echo
