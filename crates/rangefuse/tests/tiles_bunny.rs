@@ -362,3 +362,84 @@ fn tiled_bunny_with_imls_and_the_trim_is_the_in_core_bunny() {
         "streamed merge differs"
     );
 }
+
+#[test]
+fn tiled_bunny_with_rimls_is_the_in_core_bunny() {
+    let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    let mut options = ReconstructOptions::new();
+    for (k, v) in [("operator", "rimls"), ("sigma_r", "0.8")] {
+        options.set(k, v).unwrap();
+    }
+    let mut params = options.build().unwrap().params;
+    params.voxel = VoxelSize::Spacings(2.0);
+    let (a, ra) = reconstruct(&set, &params, &NoProgress).unwrap();
+    let tiles = TileParams {
+        memory_limit: 12_000_000,
+        tile_bricks: Some(4),
+    };
+    let (b, rb) = reconstruct_tiled(&set, &params, &tiles, &NoProgress).unwrap();
+    println!(
+        "rimls: in-core {} vertices, {} faces; tiled {} tiles, {} seam vertices",
+        a.num_vertices(),
+        a.num_faces(),
+        rb.tiles,
+        rb.merge.seam_vertices
+    );
+    assert!(a.num_faces() > 100_000);
+    assert!(rb.tiles_with_faces >= 8, "{} tiles", rb.tiles_with_faces);
+    assert!(rb.merge.seam_vertices > 1000);
+    assert_eq!(rb.merge.mismatched, 0);
+    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
+    assert_eq!(a.normals, b.normals);
+    assert_eq!(a.quality, b.quality);
+    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    assert_eq!(ra.split, rb.merge.split);
+
+    // Out of core, the operator and its parameter through the plan file.
+    let dir = tempfile::tempdir().unwrap();
+    let work = WorkDir::new(&dir.path().join("work"));
+    let out = dir.path().join("bunny.ply");
+    options.set("voxel", &ra.voxel.to_string()).unwrap();
+    let ooc = OutOfCoreParams {
+        options,
+        tiles: TileParams {
+            memory_limit: 64_000_000,
+            tile_bricks: Some(4),
+        },
+        ..Default::default()
+    };
+    let rc = reconstruct_out_of_core(
+        &[common::demo_conf()],
+        &ooc,
+        &work,
+        &out,
+        Default::default(),
+        &NoProgress,
+    )
+    .unwrap();
+    assert_eq!(
+        (rc.merge.mesh_vertices, rc.merge.mesh_faces),
+        (a.num_vertices(), a.num_faces())
+    );
+    let expected = dir.path().join("expected.ply");
+    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
+    let positions = if set.origin == [0.0; 3] {
+        Positions::F32(&b.vertices)
+    } else {
+        Positions::F64(&world)
+    };
+    write_mesh(
+        &expected,
+        positions,
+        Some(&b.normals),
+        Some(&b.quality),
+        None,
+        &b.faces,
+    )
+    .unwrap();
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(&expected).unwrap(),
+        "streamed merge differs"
+    );
+}

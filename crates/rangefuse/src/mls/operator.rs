@@ -69,10 +69,13 @@ impl OperatorKind {
         }
     }
 
-    /// True when the tiled and out-of-core paths can use this kind: their halo and
-    /// seams are sized for the surfel and one-pass operators.
+    /// True when the tiled and out-of-core paths can use this kind: every operator,
+    /// since each one's reach is bounded ([`Self::travel`]: the robust operator's refits
+    /// run over the candidates of `q` and its support test at the foot point, as the
+    /// one-pass operator's) and its sums run over candidates chosen by position and
+    /// lattice alone, so a tile with that halo computes the in-core values.
     pub fn tiles(self) -> bool {
-        self != OperatorKind::Rimls
+        true
     }
 }
 

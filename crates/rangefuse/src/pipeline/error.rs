@@ -50,9 +50,9 @@ pub enum ReconstructError {
     NoColor(&'static [Piece]),
 }
 
-/// Why the tiled path refuses the robust operator and Extended Marching Cubes.
+/// Why the tiled path refuses Extended Marching Cubes.
 pub const SHARP_REFUSED: &[Piece] = &[
-    Piece::Text("the rimls operator and the emc extractor are not available in the tiled path yet; run without "),
+    Piece::Text("the emc extractor is not available in the tiled path yet (its feature vertices and edge flips do not weld across tile seams); run without "),
     Piece::Param(Setting::given("memory_limit")),
 ];
 

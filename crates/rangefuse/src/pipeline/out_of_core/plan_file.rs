@@ -431,10 +431,9 @@ impl<'a> Fields<'a> {
 
     fn operator(&self) -> Result<OperatorKind, OutOfCoreError> {
         let (n, o) = self.word("operator")?;
-        // Only the operators the tiled path runs: the others' parameters are not stored.
         OperatorKind::from_name(o)
             .filter(|k| k.tiles())
-            .ok_or_else(|| self.bad(n, format!("operator '{o}': expected surfel or imls")))
+            .ok_or_else(|| self.bad(n, format!("operator '{o}': expected surfel, imls or rimls")))
     }
 
     fn min_quality(&self) -> Result<Option<f32>, OutOfCoreError> {

@@ -157,12 +157,12 @@ fn a_damaged_plan_is_one_error_naming_the_line() {
     // The setup's operator line, not the option's.
     let e = damaged("\noperator imls", "\noperator rimls");
     assert!(
-        e.contains("line 19: operator 'rimls': expected surfel or imls"),
+        e.contains("line 19: operator rimls, but the options give operator imls"),
         "{e}"
     );
     let e = damaged("\noperator imls", "\noperator apss");
     assert!(
-        e.contains("line 19: operator 'apss': expected surfel or imls"),
+        e.contains("line 19: operator 'apss': expected surfel, imls or rimls"),
         "{e}"
     );
     let e = damaged("tile 2 -3 0 5 0", "tile 2 -3 0 5");
@@ -221,13 +221,17 @@ fn a_bad_option_line_is_the_builders_error_naming_the_line() {
         e.contains("line 6: not an option of a plan: adaptive support is not available"),
         "{e}"
     );
+    // An operator the tiled path runs, but not the one the set-up was derived with.
     let e = damaged("option operator imls", "option operator rimls");
     assert!(
-        e.contains("line 5: not an option of a plan: the rimls operator"),
+        e.contains("line 19: operator imls, but the options give operator rimls"),
         "{e}"
     );
     let e = damaged("option weights geodesic", "option extractor emc");
-    assert!(e.contains("line 6: not an option of a plan"), "{e}");
+    assert!(
+        e.contains("line 6: not an option of a plan: the emc extractor"),
+        "{e}"
+    );
     let e = damaged("option weights geodesic", "option align on");
     assert!(
         e.contains("line 6: not an option of a plan: the registration refinement"),
