@@ -721,7 +721,7 @@ def plan_tiles(
     in bricks of 8 cells instead of the largest that fits; ``threads``: worker threads.
     ``**options``: the reconstruction's options by the names :func:`reconstruct` takes;
     those the tiled path does not run (``align``, ``adaptive``, ``min_component``,
-    ``target_faces``, ``operator="rimls"``, ``extractor="emc"``) raise
+    ``target_faces``, ``extractor="emc"``) raise
     :class:`ParameterError` before any work. Warnings are returned and emitted as
     :class:`RangefuseWarning`. The GIL is released.
     """

@@ -87,8 +87,7 @@ def reconstruct(
     weights' ``border``, ``k``, ``density``, ...; ``None`` leaves one at its default),
     given to the library's options builder as the command line gives its flags. Those
     the tiled path does not run (``align``, ``adaptive``, the clean-up's
-    ``min_component`` and ``target_faces``, ``operator="rimls"``,
-    ``extractor="emc"``) raise :class:`rangefuse.ParameterError` naming them, as does
+    ``min_component`` and ``target_faces``, ``extractor="emc"``) raise :class:`rangefuse.ParameterError` naming them, as does
     any option error; a bad output raises :class:`rangefuse.UnsupportedOutputError`.
     Both before any task is submitted.
 
