@@ -315,52 +315,9 @@ fn tiled_bunny_with_imls_and_the_trim_is_the_in_core_bunny() {
     assert_eq!(sorted_faces(&a), sorted_faces(&b));
     assert_eq!(ra.split, rb.merge.split);
 
-    let dir = tempfile::tempdir().unwrap();
-    let work = WorkDir::new(&dir.path().join("work"));
-    let out = dir.path().join("bunny.ply");
     options.set("voxel", &ra.voxel.to_string()).unwrap();
-    let ooc = OutOfCoreParams {
-        options,
-        tiles: TileParams {
-            memory_limit: 64_000_000,
-            tile_bricks: Some(4),
-        },
-        ..Default::default()
-    };
-    let rc = reconstruct_out_of_core(
-        &[common::demo_conf()],
-        &ooc,
-        &work,
-        &out,
-        Default::default(),
-        &NoProgress,
-    )
-    .unwrap();
+    let rc = out_of_core_is_the_tiled_mesh(&set, options, &b);
     assert_eq!(rc.cleanup.trim, Some(trim));
-    assert_eq!(
-        (rc.merge.mesh_vertices, rc.merge.mesh_faces),
-        (a.num_vertices(), a.num_faces())
-    );
-    let expected = dir.path().join("expected.ply");
-    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
-    let positions = if set.origin == [0.0; 3] {
-        Positions::F32(&b.vertices)
-    } else {
-        Positions::F64(&world)
-    };
-    write_mesh(
-        &expected,
-        positions,
-        Some(&b.normals),
-        Some(&b.quality),
-        None,
-        &b.faces,
-    )
-    .unwrap();
-    assert!(
-        std::fs::read(&out).unwrap() == std::fs::read(&expected).unwrap(),
-        "streamed merge differs"
-    );
 }
 
 #[test]
@@ -397,10 +354,20 @@ fn tiled_bunny_with_rimls_is_the_in_core_bunny() {
     assert_eq!(ra.split, rb.merge.split);
 
     // Out of core, the operator and its parameter through the plan file.
+    options.set("voxel", &ra.voxel.to_string()).unwrap();
+    out_of_core_is_the_tiled_mesh(&set, options, &b);
+}
+
+/// The out-of-core run of the bunny with `options` (tiles of 4 bricks) writes the bytes
+/// of the in-memory tiled mesh `b` and as many vertices and faces; its report.
+fn out_of_core_is_the_tiled_mesh(
+    set: &rangefuse::ScanSet,
+    options: ReconstructOptions,
+    b: &TriMesh,
+) -> rangefuse::pipeline::OutOfCoreReport {
     let dir = tempfile::tempdir().unwrap();
     let work = WorkDir::new(&dir.path().join("work"));
     let out = dir.path().join("bunny.ply");
-    options.set("voxel", &ra.voxel.to_string()).unwrap();
     let ooc = OutOfCoreParams {
         options,
         tiles: TileParams {
@@ -420,7 +387,7 @@ fn tiled_bunny_with_rimls_is_the_in_core_bunny() {
     .unwrap();
     assert_eq!(
         (rc.merge.mesh_vertices, rc.merge.mesh_faces),
-        (a.num_vertices(), a.num_faces())
+        (b.num_vertices(), b.num_faces())
     );
     let expected = dir.path().join("expected.ply");
     let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
@@ -442,4 +409,5 @@ fn tiled_bunny_with_rimls_is_the_in_core_bunny() {
         std::fs::read(&out).unwrap() == std::fs::read(&expected).unwrap(),
         "streamed merge differs"
     );
+    rc
 }
