@@ -514,9 +514,11 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
     assert!(
         matches!(reconstruct(&set, &p, &NoProgress), Err(ReconstructError::Param(e)) if e.name == "sigma_n")
     );
+    // Extended Marching Cubes is refused by the tiled path; the robust operator runs
+    // there and gives the in-core mesh.
     for p in [
         sharp(Extractor::Extended, false),
-        sharp(Extractor::MarchingCubes, true),
+        sharp(Extractor::Extended, true),
     ] {
         let r = reconstruct_tiled(&set, &p, &TileParams::default(), &NoProgress);
         assert!(
@@ -525,6 +527,12 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
             r.err()
         );
     }
+    let p = sharp(Extractor::MarchingCubes, true);
+    let (tiled, _) = reconstruct_tiled(&set, &p, &TileParams::default(), &NoProgress).unwrap();
+    let (core, _) = reconstruct(&set, &p, &NoProgress).unwrap();
+    assert!(core.num_faces() > 1000);
+    assert_eq!(tiled.vertices, core.vertices);
+    assert_eq!(tiled.normals, core.normals);
     // The in-core result does not depend on the thread count.
     let p = sharp(Extractor::Extended, true);
     let one = parallel::with_threads(1, || reconstruct(&set, &p, &NoProgress).unwrap());
