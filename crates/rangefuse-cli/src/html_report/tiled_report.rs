@@ -16,15 +16,15 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use rangefuse::io::ply::read_ply;
-use rangefuse::io::{AtomicFile, MeshData};
+use rangefuse::io::MeshData;
 use rangefuse::mesh::TriMesh;
 use rangefuse::pipeline::{OutOfCoreReport, ReconstructParams};
 use rangefuse::render::{render, RenderParams, Scene, View};
 
 use super::compare_section::compare_section;
 use super::histogram::histogram;
-use super::html_doc::{escape, Doc, CHECK, STYLE};
-use super::write_report::{secs, ReportSummary};
+use super::html_doc::{escape, Doc, STYLE};
+use super::write_report::{close_report, ReportSummary};
 use crate::report::{cleanup_lines, color_line, thousands, weight_parameters};
 
 /// What the report of a tiled run is made of.
@@ -296,40 +296,13 @@ pub fn write_tiled_report(path: &Path, input: &TiledReportInput<'_>) -> Result<R
         stages.push(("report compare".to_string(), t.elapsed()));
     }
 
-    // Timings and memory.
-    doc.html.push_str("<h2>Timings and memory</h2>\n");
-    let mut srows: Vec<Vec<String>> = input
-        .stages
-        .iter()
-        .map(|(n, d)| vec![n.clone(), secs(d.as_secs_f64())])
-        .collect();
-    let total: f64 = input.stages.iter().map(|s| s.1.as_secs_f64()).sum();
-    srows.push(vec!["total".into(), secs(total)]);
-    doc.table(&["stage", "seconds"], &srows)?;
-    writeln!(
-        doc.html,
-        "<p>Peak memory of the reconstruction: {}. {} threads. The report's own work \
-         (reading the mesh back, pictures{}) is not in the table above.</p>",
-        input
-            .peak_mib
-            .map(|m| format!("{m:.0} MiB"))
-            .unwrap_or_else(|| "unknown".into()),
-        rangefuse::parallel::current_threads(),
-        if input.reference.is_some() {
-            ", comparison"
-        } else {
-            ""
-        }
-    )?;
-    doc.html.push_str("<p id=\"image-check\"></p>\n");
-    doc.html.push_str(CHECK);
-    doc.html.push_str("</body></html>\n");
-    let mut f = AtomicFile::create(path)?;
-    f.write_all(doc.html.as_bytes())?;
-    f.commit()?;
-    Ok(ReportSummary {
-        pictures: doc.pictures,
-        bytes: doc.html.len(),
+    close_report(
+        doc,
+        path,
+        input.stages,
+        input.peak_mib,
+        "reading the mesh back",
+        input.reference.is_some(),
         stages,
-    })
+    )
 }

@@ -324,31 +324,46 @@ pub fn write_report(
         stages.push(("report compare".to_string(), t.elapsed()));
     }
 
-    // Timings and memory.
+    close_report(
+        doc,
+        path,
+        input.stages,
+        input.peak_mib,
+        "the misalignment measure without adaptive support",
+        input.reference.is_some(),
+        stages,
+    )
+}
+
+/// The report's last section (the run's stages with their total, the peak memory and
+/// the threads; what the report's own work, `own_work`, was) and the page written
+/// atomically to `path`; `stages` are the report's own, for its summary.
+pub(super) fn close_report(
+    mut doc: Doc,
+    path: &Path,
+    run: &[(String, Duration)],
+    peak_mib: Option<f64>,
+    own_work: &str,
+    compared: bool,
+    stages: Vec<(String, Duration)>,
+) -> Result<ReportSummary> {
     doc.html.push_str("<h2>Timings and memory</h2>\n");
-    let mut srows: Vec<Vec<String>> = input
-        .stages
+    let mut srows: Vec<Vec<String>> = run
         .iter()
         .map(|(n, d)| vec![n.clone(), secs(d.as_secs_f64())])
         .collect();
-    let total: f64 = input.stages.iter().map(|s| s.1.as_secs_f64()).sum();
+    let total: f64 = run.iter().map(|s| s.1.as_secs_f64()).sum();
     srows.push(vec!["total".into(), secs(total)]);
     doc.table(&["stage", "seconds"], &srows)?;
     writeln!(
         doc.html,
         "<p>Peak memory of the reconstruction: {}. {} threads. The report's own work \
-         (the misalignment measure without adaptive support, pictures{}) is not in the \
-         table above.</p>",
-        input
-            .peak_mib
+         ({own_work}, pictures{}) is not in the table above.</p>",
+        peak_mib
             .map(|m| format!("{m:.0} MiB"))
             .unwrap_or_else(|| "unknown".into()),
         rangefuse::parallel::current_threads(),
-        if input.reference.is_some() {
-            ", comparison"
-        } else {
-            ""
-        }
+        if compared { ", comparison" } else { "" }
     )?;
     doc.html.push_str("<p id=\"image-check\"></p>\n");
     doc.html.push_str(CHECK);
