@@ -89,16 +89,7 @@ pub fn run_reconstruct(
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     // The reference is read first, so that a bad one fails before the long work.
-    let reference = match &a.reference {
-        Some(p) => {
-            let m = timings.time("read reference", || rangefuse::io::read_mesh(p))?;
-            if m.faces.is_empty() {
-                anyhow::bail!("{}: the reference has no triangles", p.display());
-            }
-            Some(m)
-        }
-        None => None,
-    };
+    let reference = crate::reconstruct::read_reference(a, &mut timings)?;
     let root = match &a.work_dir {
         Some(d) => d.clone(),
         None => {
