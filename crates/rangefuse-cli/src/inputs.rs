@@ -36,3 +36,19 @@ pub fn load_scans(
     }
     Ok(set)
 }
+
+/// The `--reference` mesh of `a`, read (and timed) before the long work so that a bad
+/// one fails first; one with no triangles is an error.
+pub(crate) fn read_reference(
+    a: &crate::args::ReconstructArgs,
+    timings: &mut Timings,
+) -> anyhow::Result<Option<rangefuse::io::MeshData>> {
+    let Some(p) = &a.reference else {
+        return Ok(None);
+    };
+    let m = timings.time("read reference", || rangefuse::io::read_mesh(p))?;
+    if m.faces.is_empty() {
+        anyhow::bail!("{}: the reference has no triangles", p.display());
+    }
+    Ok(Some(m))
+}

@@ -79,7 +79,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     // The reference is read first, so that a bad one fails before the long work.
-    let reference = crate::reconstruct::read_reference(a, &mut timings)?;
+    let reference = crate::inputs::read_reference(a, &mut timings)?;
     let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
     // A colour the range maps do not have fails now, not after the registration.
     rangefuse::pipeline::reconstruct::color_source(&set, params.color)?;
@@ -221,20 +221,4 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         }
     }
     Ok(())
-}
-
-/// The `--reference` mesh of `a`, read (and timed) before the long work so that a bad
-/// one fails first; one with no triangles is an error.
-pub(crate) fn read_reference(
-    a: &ReconstructArgs,
-    timings: &mut Timings,
-) -> Result<Option<rangefuse::io::MeshData>> {
-    let Some(p) = &a.reference else {
-        return Ok(None);
-    };
-    let m = timings.time("read reference", || rangefuse::io::read_mesh(p))?;
-    if m.faces.is_empty() {
-        anyhow::bail!("{}: the reference has no triangles", p.display());
-    }
-    Ok(Some(m))
 }

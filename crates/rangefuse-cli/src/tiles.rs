@@ -89,7 +89,7 @@ pub fn run_reconstruct(
     let bars = Bars::new(cli.quiet);
     let mut timings = Timings::default();
     // The reference is read first, so that a bad one fails before the long work.
-    let reference = crate::reconstruct::read_reference(a, &mut timings)?;
+    let reference = crate::inputs::read_reference(a, &mut timings)?;
     let root = match &a.work_dir {
         Some(d) => d.clone(),
         None => {
