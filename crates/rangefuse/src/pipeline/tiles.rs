@@ -38,7 +38,7 @@ use crate::mls::MlsSamples;
 use crate::parallel;
 use crate::progress::Progress;
 use crate::scan::ScanSet;
-use crate::spatial::brick_grid::{corners_of_cells, BRICK};
+use crate::spatial::brick_grid::BRICK;
 use crate::spatial::BrickGrid;
 use crate::spatial::LatticeBuildHasher;
 
@@ -384,7 +384,7 @@ pub fn reconstruct_tile(
     let t = plan.tile_bricks;
     grid.retain_bricks(|b| b.map(|v| v.div_euclid(t)) == key);
     let cells = grid.cells();
-    let corners = corners_of_cells(&cells);
+    let corners = grid.corners();
     let ex = setup.extract(samples, &cells, &corners, progress);
     let colors = match colors {
         Some(c) => {

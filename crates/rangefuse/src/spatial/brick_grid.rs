@@ -66,17 +66,82 @@ impl BrickGrid {
         if dilate <= 0 {
             return seed;
         }
-        let mut out = BrickGrid::new(origin, voxel);
-        for c in seed.cells() {
-            for dz in -dilate..=dilate {
-                for dy in -dilate..=dilate {
-                    for dx in -dilate..=dilate {
-                        out.insert([c[0] + dx, c[1] + dy, c[2] + dz]);
-                    }
+        let mut out = seed;
+        for _ in 0..dilate {
+            out = out.grown_by_one();
+        }
+        out
+    }
+
+    /// The grid grown by one cell in every direction (each active cell's 3 x 3 x 3
+    /// cube), on the bricks' masks: the cube is the product of three one-cell
+    /// dilations, along x, y and z, each a few shifts of a brick's eight 64-bit words
+    /// and a spill into the neighbour brick. Repeated `d` times it is the cube of
+    /// `2 d + 1` cells, the same cells as inserting every cube's cells one by one.
+    pub fn grown_by_one(&self) -> Self {
+        // A word is one z layer of a brick: bit x + 8 y.
+        const X0: u64 = 0x0101_0101_0101_0101;
+        const X7: u64 = X0 << 7;
+        const Y0: u64 = 0xFF;
+        const Y7: u64 = Y0 << 56;
+        type Masks = HashMap<[i32; 3], [u64; 8], LatticeBuildHasher>;
+        fn add(out: &mut Masks, b: [i32; 3], m: [u64; 8]) {
+            if m.iter().any(|w| *w != 0) {
+                let e = out.entry(b).or_insert([0; 8]);
+                for (w, v) in e.iter_mut().zip(m) {
+                    *w |= v;
                 }
             }
         }
-        out
+        let pass = |from: &Masks, axis: usize| -> Masks {
+            let mut out =
+                Masks::with_capacity_and_hasher(from.len() * 2, LatticeBuildHasher::default());
+            for (&b, m) in from {
+                let (mut own, mut up, mut down) = ([0u64; 8], [0u64; 8], [0u64; 8]);
+                for w in 0..8 {
+                    let v = m[w];
+                    match axis {
+                        0 => {
+                            own[w] |= v | ((v << 1) & !X0) | ((v >> 1) & !X7);
+                            up[w] |= (v & X7) >> 7;
+                            down[w] |= (v & X0) << 7;
+                        }
+                        1 => {
+                            own[w] |= v | (v << 8) | (v >> 8);
+                            up[w] |= (v & Y7) >> 56;
+                            down[w] |= (v & Y0) << 56;
+                        }
+                        _ => {
+                            own[w] |= v;
+                            if w < 7 {
+                                own[w + 1] |= v;
+                            } else {
+                                up[0] |= v;
+                            }
+                            if w > 0 {
+                                own[w - 1] |= v;
+                            } else {
+                                down[7] |= v;
+                            }
+                        }
+                    }
+                }
+                let mut next = b;
+                next[axis] += 1;
+                let mut prev = b;
+                prev[axis] -= 1;
+                add(&mut out, b, own);
+                add(&mut out, next, up);
+                add(&mut out, prev, down);
+            }
+            out
+        };
+        let bricks = pass(&pass(&pass(&self.bricks, 0), 1), 2);
+        BrickGrid {
+            origin: self.origin,
+            voxel: self.voxel,
+            bricks,
+        }
     }
 
     /// Like [`Self::around_points`], with a dilation per point (`dilate[i]` cells
@@ -95,16 +160,28 @@ impl BrickGrid {
             let e = seeds.entry(probe.cell_of(p.map(f64::from))).or_insert(0);
             *e = (*e).max(d);
         }
-        let mut seeds: Vec<([i32; 3], i32)> = seeds.into_iter().collect();
-        seeds.sort_unstable();
-        let mut out = BrickGrid::new(origin, voxel);
+        // One grid per dilation, grown that many cells, then their union.
+        let mut by_dilation: Vec<(i32, BrickGrid)> = Vec::new();
         for (c, d) in seeds {
             let d = d.max(0);
-            for dz in -d..=d {
-                for dy in -d..=d {
-                    for dx in -d..=d {
-                        out.insert([c[0] + dx, c[1] + dy, c[2] + dz]);
-                    }
+            let at = match by_dilation.iter().position(|(e, _)| *e == d) {
+                Some(at) => at,
+                None => {
+                    by_dilation.push((d, BrickGrid::new(origin, voxel)));
+                    by_dilation.len() - 1
+                }
+            };
+            by_dilation[at].1.insert(c);
+        }
+        let mut out = BrickGrid::new(origin, voxel);
+        for (d, mut g) in by_dilation {
+            for _ in 0..d {
+                g = g.grown_by_one();
+            }
+            for (b, m) in g.bricks {
+                let e = out.bricks.entry(b).or_insert([0; 8]);
+                for (w, v) in e.iter_mut().zip(m) {
+                    *w |= v;
                 }
             }
         }
@@ -141,10 +218,99 @@ impl BrickGrid {
         out
     }
 
-    /// The corners of the active cells, each once, sorted: the points where the field
-    /// is evaluated (shared between neighbouring cells and bricks).
+    /// The corners of the active cells, each once, sorted by (z, y, x): the points
+    /// where the field is evaluated (shared between neighbouring cells and bricks).
+    /// The same list as [`corners_of_cells`] of [`Self::cells`], found on the bricks'
+    /// masks: a corner is a lattice point whose cell or one of the seven cells below
+    /// it (towards -x, -y, -z) is active, the masks grown by one towards +x, +y and
+    /// +z (shifts and a spill into the next brick), then read out in global order.
+    /// No sort of the eight corners of every cell, which on the bunny took most of the
+    /// grid stage.
     pub fn corners(&self) -> Vec<[i32; 3]> {
-        corners_of_cells(&self.cells())
+        const X0: u64 = 0x0101_0101_0101_0101;
+        const X7: u64 = X0 << 7;
+        const Y7: u64 = 0xFF << 56;
+        type Masks = HashMap<[i32; 3], [u64; 8], LatticeBuildHasher>;
+        fn add(out: &mut Masks, b: [i32; 3], m: [u64; 8]) {
+            if m.iter().any(|w| *w != 0) {
+                let e = out.entry(b).or_insert([0; 8]);
+                for (w, v) in e.iter_mut().zip(m) {
+                    *w |= v;
+                }
+            }
+        }
+        let pass = |from: &Masks, axis: usize| -> Masks {
+            let mut out =
+                Masks::with_capacity_and_hasher(from.len() * 2, LatticeBuildHasher::default());
+            for (&b, m) in from {
+                let (mut own, mut up) = ([0u64; 8], [0u64; 8]);
+                for w in 0..8 {
+                    let v = m[w];
+                    match axis {
+                        0 => {
+                            own[w] |= v | ((v << 1) & !X0);
+                            up[w] |= (v & X7) >> 7;
+                        }
+                        1 => {
+                            own[w] |= v | (v << 8);
+                            up[w] |= (v & Y7) >> 56;
+                        }
+                        _ => {
+                            own[w] |= v;
+                            if w < 7 {
+                                own[w + 1] |= v;
+                            } else {
+                                up[0] |= v;
+                            }
+                        }
+                    }
+                }
+                let mut next = b;
+                next[axis] += 1;
+                add(&mut out, b, own);
+                add(&mut out, next, up);
+            }
+            out
+        };
+        let points = pass(&pass(&pass(&self.bricks, 0), 1), 2);
+        // Global (z, y, x) order: brick layers by z, each local z layer through every
+        // brick row by y, each local row through the bricks of the row by x.
+        let mut keys: Vec<[i32; 3]> = points.keys().copied().collect();
+        keys.sort_unstable_by_key(|k| (k[2], k[1], k[0]));
+        let total: usize = points
+            .values()
+            .map(|m| m.iter().map(|w| w.count_ones() as usize).sum::<usize>())
+            .sum();
+        let mut out = Vec::with_capacity(total);
+        let mut slab = 0;
+        while slab < keys.len() {
+            let bz = keys[slab][2];
+            let slab_end = slab + keys[slab..].partition_point(|k| k[2] == bz);
+            for lz in 0..8usize {
+                let mut row = slab;
+                while row < slab_end {
+                    let by = keys[row][1];
+                    let row_end = row + keys[row..slab_end].partition_point(|k| k[1] == by);
+                    for ly in 0..8usize {
+                        for b in &keys[row..row_end] {
+                            let bits = (points[b][lz] >> (8 * ly)) & 0xFF;
+                            for lx in 0..8usize {
+                                if bits & (1 << lx) != 0 {
+                                    out.push([
+                                        b[0] * BRICK + lx as i32,
+                                        by * BRICK + ly as i32,
+                                        bz * BRICK + lz as i32,
+                                    ]);
+                                }
+                            }
+                        }
+                    }
+                    row = row_end;
+                }
+            }
+            slab = slab_end;
+        }
+        out
     }
 
     /// Keeps the bricks whose coordinate passes `keep` (a tile's own bricks).
@@ -222,6 +388,41 @@ mod tests {
         assert_eq!(corners_of_cells(&cells), corners_by_tuple(&cells));
         let wide = [[-2_000_000_000, 0, 5], [2_000_000_000, 3, -1_000_000_000]];
         assert_eq!(corners_of_cells(&wide), corners_by_tuple(&wide));
+    }
+
+    #[test]
+    fn grown_grids_are_the_cubes_of_their_cells() {
+        // Cells scattered across brick faces, edges and corners, on both signs.
+        let mut seed = BrickGrid::new([0.0; 3], 1.0);
+        for i in 0..300i32 {
+            seed.insert([(i * 37) % 41 - 20, (i * 11) % 29 - 14, (i * 7) % 23 - 8]);
+        }
+        seed.insert([7, 7, 7]);
+        seed.insert([-8, -1, 15]);
+        assert_eq!(seed.corners(), corners_of_cells(&seed.cells()));
+        for d in 1..=3 {
+            let mut naive = BrickGrid::new([0.0; 3], 1.0);
+            for c in seed.cells() {
+                for dz in -d..=d {
+                    for dy in -d..=d {
+                        for dx in -d..=d {
+                            naive.insert([c[0] + dx, c[1] + dy, c[2] + dz]);
+                        }
+                    }
+                }
+            }
+            let mut grown = seed.clone();
+            for _ in 0..d {
+                grown = grown.grown_by_one();
+            }
+            assert_eq!(grown.cells(), naive.cells(), "dilation {d}");
+            assert_eq!(
+                grown.corners(),
+                corners_of_cells(&grown.cells()),
+                "dilation {d}"
+            );
+            assert_eq!(grown.num_bricks(), naive.num_bricks(), "dilation {d}");
+        }
     }
 
     #[test]
