@@ -79,64 +79,7 @@ impl BrickGrid {
     /// and a spill into the neighbour brick. Repeated `d` times it is the cube of
     /// `2 d + 1` cells, the same cells as inserting every cube's cells one by one.
     pub fn grown_by_one(&self) -> Self {
-        // A word is one z layer of a brick: bit x + 8 y.
-        const X0: u64 = 0x0101_0101_0101_0101;
-        const X7: u64 = X0 << 7;
-        const Y0: u64 = 0xFF;
-        const Y7: u64 = Y0 << 56;
-        type Masks = HashMap<[i32; 3], [u64; 8], LatticeBuildHasher>;
-        fn add(out: &mut Masks, b: [i32; 3], m: [u64; 8]) {
-            if m.iter().any(|w| *w != 0) {
-                let e = out.entry(b).or_insert([0; 8]);
-                for (w, v) in e.iter_mut().zip(m) {
-                    *w |= v;
-                }
-            }
-        }
-        let pass = |from: &Masks, axis: usize| -> Masks {
-            let mut out =
-                Masks::with_capacity_and_hasher(from.len() * 2, LatticeBuildHasher::default());
-            for (&b, m) in from {
-                let (mut own, mut up, mut down) = ([0u64; 8], [0u64; 8], [0u64; 8]);
-                for w in 0..8 {
-                    let v = m[w];
-                    match axis {
-                        0 => {
-                            own[w] |= v | ((v << 1) & !X0) | ((v >> 1) & !X7);
-                            up[w] |= (v & X7) >> 7;
-                            down[w] |= (v & X0) << 7;
-                        }
-                        1 => {
-                            own[w] |= v | (v << 8) | (v >> 8);
-                            up[w] |= (v & Y7) >> 56;
-                            down[w] |= (v & Y0) << 56;
-                        }
-                        _ => {
-                            own[w] |= v;
-                            if w < 7 {
-                                own[w + 1] |= v;
-                            } else {
-                                up[0] |= v;
-                            }
-                            if w > 0 {
-                                own[w - 1] |= v;
-                            } else {
-                                down[7] |= v;
-                            }
-                        }
-                    }
-                }
-                let mut next = b;
-                next[axis] += 1;
-                let mut prev = b;
-                prev[axis] -= 1;
-                add(&mut out, b, own);
-                add(&mut out, next, up);
-                add(&mut out, prev, down);
-            }
-            out
-        };
-        let bricks = pass(&pass(&pass(&self.bricks, 0), 1), 2);
+        let bricks = grow(&grow(&grow(&self.bricks, 0, true), 1, true), 2, true);
         BrickGrid {
             origin: self.origin,
             voxel: self.voxel,
@@ -227,52 +170,7 @@ impl BrickGrid {
     /// No sort of the eight corners of every cell, which on the bunny took most of the
     /// grid stage.
     pub fn corners(&self) -> Vec<[i32; 3]> {
-        const X0: u64 = 0x0101_0101_0101_0101;
-        const X7: u64 = X0 << 7;
-        const Y7: u64 = 0xFF << 56;
-        type Masks = HashMap<[i32; 3], [u64; 8], LatticeBuildHasher>;
-        fn add(out: &mut Masks, b: [i32; 3], m: [u64; 8]) {
-            if m.iter().any(|w| *w != 0) {
-                let e = out.entry(b).or_insert([0; 8]);
-                for (w, v) in e.iter_mut().zip(m) {
-                    *w |= v;
-                }
-            }
-        }
-        let pass = |from: &Masks, axis: usize| -> Masks {
-            let mut out =
-                Masks::with_capacity_and_hasher(from.len() * 2, LatticeBuildHasher::default());
-            for (&b, m) in from {
-                let (mut own, mut up) = ([0u64; 8], [0u64; 8]);
-                for w in 0..8 {
-                    let v = m[w];
-                    match axis {
-                        0 => {
-                            own[w] |= v | ((v << 1) & !X0);
-                            up[w] |= (v & X7) >> 7;
-                        }
-                        1 => {
-                            own[w] |= v | (v << 8);
-                            up[w] |= (v & Y7) >> 56;
-                        }
-                        _ => {
-                            own[w] |= v;
-                            if w < 7 {
-                                own[w + 1] |= v;
-                            } else {
-                                up[0] |= v;
-                            }
-                        }
-                    }
-                }
-                let mut next = b;
-                next[axis] += 1;
-                add(&mut out, b, own);
-                add(&mut out, next, up);
-            }
-            out
-        };
-        let points = pass(&pass(&pass(&self.bricks, 0), 1), 2);
+        let points = grow(&grow(&grow(&self.bricks, 0, false), 1, false), 2, false);
         // Global (z, y, x) order: brick layers by z, each local z layer through every
         // brick row by y, each local row through the bricks of the row by x.
         let mut keys: Vec<[i32; 3]> = points.keys().copied().collect();
@@ -317,6 +215,74 @@ impl BrickGrid {
     pub fn retain_bricks(&mut self, mut keep: impl FnMut(&[i32; 3]) -> bool) {
         self.bricks.retain(|b, _| keep(b));
     }
+}
+
+/// Bricks' masks of active cells by brick coordinate.
+type Masks = HashMap<[i32; 3], [u64; 8], LatticeBuildHasher>;
+
+/// The masks grown by one cell along `axis`, towards + and, when `both`, towards -:
+/// a few shifts of each brick's eight 64-bit words (a word is one z layer, bit
+/// x + 8 y) and a spill into the neighbour bricks.
+fn grow(from: &Masks, axis: usize, both: bool) -> Masks {
+    const X0: u64 = 0x0101_0101_0101_0101;
+    const X7: u64 = X0 << 7;
+    const Y0: u64 = 0xFF;
+    const Y7: u64 = Y0 << 56;
+    fn add(out: &mut Masks, b: [i32; 3], m: [u64; 8]) {
+        if m.iter().any(|w| *w != 0) {
+            let e = out.entry(b).or_insert([0; 8]);
+            for (w, v) in e.iter_mut().zip(m) {
+                *w |= v;
+            }
+        }
+    }
+    let mut out = Masks::with_capacity_and_hasher(from.len() * 2, LatticeBuildHasher::default());
+    for (&b, m) in from {
+        let (mut own, mut up, mut down) = ([0u64; 8], [0u64; 8], [0u64; 8]);
+        for w in 0..8 {
+            let v = m[w];
+            match axis {
+                0 => {
+                    own[w] |= v | ((v << 1) & !X0);
+                    up[w] |= (v & X7) >> 7;
+                    if both {
+                        own[w] |= (v >> 1) & !X7;
+                        down[w] |= (v & X0) << 7;
+                    }
+                }
+                1 => {
+                    own[w] |= v | (v << 8);
+                    up[w] |= (v & Y7) >> 56;
+                    if both {
+                        own[w] |= v >> 8;
+                        down[w] |= (v & Y0) << 56;
+                    }
+                }
+                _ => {
+                    own[w] |= v;
+                    if w < 7 {
+                        own[w + 1] |= v;
+                    } else {
+                        up[0] |= v;
+                    }
+                    if both {
+                        if w > 0 {
+                            own[w - 1] |= v;
+                        } else {
+                            down[7] |= v;
+                        }
+                    }
+                }
+            }
+        }
+        let (mut next, mut prev) = (b, b);
+        next[axis] += 1;
+        prev[axis] -= 1;
+        add(&mut out, b, own);
+        add(&mut out, next, up);
+        add(&mut out, prev, down);
+    }
+    out
 }
 
 /// The corners of `cells` (`#C by 3`), each once, sorted by (z, y, x).
