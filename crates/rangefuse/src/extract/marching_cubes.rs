@@ -119,8 +119,9 @@ pub fn marching_cubes_keyed(field: &CornerField, cells: &[[i32; 3]]) -> (TriMesh
     let mut cells = cells.to_vec();
     parallel::sort_unstable(&mut cells);
     cells.dedup();
+    let dense = BrickValues::of(field);
     let runs: Vec<&[[i32; 3]]> = cells.chunks(CELLS_PER_TASK).collect();
-    let parts = parallel::map_slice(&runs, |run| Part::extract(field, run));
+    let parts = parallel::map_slice(&runs, |run| Part::extract(field, &dense, run));
 
     // Every vertex once, numbered in key order. Each part's list is sorted already, and
     // the stable sort merges such runs.
@@ -195,6 +196,52 @@ pub(super) fn offset(p: [i32; 3], o: [i32; 3]) -> Option<[i32; 3]> {
     ])
 }
 
+/// The corner values of a field in dense 8^3 blocks by brick, NaN where undefined:
+/// what Marching Cubes reads, four to eight values per cell. A lookup in the field's
+/// own table of every corner misses the cache on most calls (on the bunny half of
+/// the extraction's time went there); the bricks' table is small enough to stay in
+/// cache, and a cell's corners lie next to each other in its block.
+struct BrickValues {
+    index: HashMap<[i32; 3], u32, LatticeBuildHasher>,
+    blocks: Vec<[f32; 512]>,
+}
+
+impl BrickValues {
+    fn of(field: &CornerField) -> Self {
+        let mut index: HashMap<[i32; 3], u32, LatticeBuildHasher> = HashMap::default();
+        let mut blocks: Vec<[f32; 512]> = Vec::new();
+        for (&p, &v) in &field.values {
+            let (b, at) = Self::split(p);
+            let n = *index.entry(b).or_insert_with(|| {
+                blocks.push([f32::NAN; 512]);
+                (blocks.len() - 1) as u32
+            });
+            blocks[n as usize][at] = if v.is_finite() { v } else { f32::NAN };
+        }
+        BrickValues { index, blocks }
+    }
+
+    #[inline]
+    fn split(p: [i32; 3]) -> ([i32; 3], usize) {
+        let b = p.map(|v| v.div_euclid(8));
+        let l = p.map(|v| v.rem_euclid(8) as usize);
+        (b, l[0] + 8 * (l[1] + 8 * l[2]))
+    }
+
+    /// The value at `ijk` (NaN where the field is undefined), as [`CornerField::value`].
+    #[inline]
+    fn value(&self, ijk: Option<[i32; 3]>) -> f32 {
+        let Some(p) = ijk else {
+            return f32::NAN;
+        };
+        let (b, at) = Self::split(p);
+        match self.index.get(&b) {
+            Some(&n) => self.blocks[n as usize][at],
+            None => f32::NAN,
+        }
+    }
+}
+
 /// The triangles of a run of sorted cells, on the run's own vertex list.
 struct Part {
     /// `#V_part` vertices (key, position), sorted by key, each once.
@@ -204,12 +251,12 @@ struct Part {
 }
 
 impl Part {
-    fn extract(field: &CornerField, cells: &[[i32; 3]]) -> Self {
+    fn extract(field: &CornerField, dense: &BrickValues, cells: &[[i32; 3]]) -> Self {
         let mut tris = Vec::new();
         let mut vertices = Vec::new();
         let mut prev: Option<([i32; 3], [f32; 8])> = None;
         for &cell in cells {
-            let corner = |c: usize| field.value(offset(cell, CORNER_OFFSETS[c]));
+            let corner = |c: usize| dense.value(offset(cell, CORNER_OFFSETS[c]));
             let vals = match prev {
                 // Sorted cells come in runs along z: the previous cell's top is this
                 // one's bottom (corners 4..8 are corners 0..4 moved up by one).
@@ -229,7 +276,7 @@ impl Part {
                         corner(7),
                     ]
                 }
-                _ => corner_values(field, cell),
+                _ => std::array::from_fn(|c| corner(c)),
             };
             prev = Some((cell, vals));
             cell_triangles(field, cell, &vals, &mut tris, &mut vertices);
