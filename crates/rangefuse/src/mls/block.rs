@@ -49,6 +49,10 @@ pub struct KernelSums {
     pub coverage: f64,
     /// Distance to the nearest sample whose kernel reaches (+inf if none).
     pub nearest: f64,
+    /// Samples whose kernel reaches (within `3 h_i`): with the coverage, how densely
+    /// the samples of the support are spaced (the support test's local density,
+    /// [`super::SupportParams`]).
+    pub count: f64,
     /// `sum phi_i n_i`.
     pub normal: [f64; 3],
     /// `sum phi_i (p - x_i) . n_i`.
@@ -300,6 +304,7 @@ fn total(acc: &[f32; LANES]) -> f64 {
 struct KernelLanes {
     sum: [f32; LANES],
     coverage: [f32; LANES],
+    count: [f32; LANES],
     near: [f32; LANES],
     normal: [[f32; LANES]; 3],
     plane: [f32; LANES],
@@ -310,6 +315,7 @@ impl KernelLanes {
         KernelSums {
             sum: total(&self.sum),
             coverage: total(&self.coverage),
+            count: total(&self.count),
             nearest: (self.near.iter().cloned().fold(f32::INFINITY, f32::min) as f64).sqrt(),
             normal: self.normal.map(|a| total(&a)),
             plane: total(&self.plane),
@@ -338,6 +344,7 @@ fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> KernelLanes {
     let mut a = KernelLanes {
         sum: [0.0; LANES],
         coverage: [0.0; LANES],
+        count: [0.0; LANES],
         near: [f32::INFINITY; LANES],
         normal: [[0.0; LANES]; 3],
         plane: [0.0; LANES],
@@ -356,6 +363,7 @@ fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> KernelLanes {
             phi[o + l] = f;
             a.sum[l] += f;
             a.coverage[l] += g;
+            a.count[l] += if inside { 1.0 } else { 0.0 };
             let dn = if inside { d2 } else { f32::INFINITY };
             a.near[l] = if dn < a.near[l] { dn } else { a.near[l] };
             a.normal[0][l] += f * nx[l];
@@ -496,6 +504,7 @@ mod tests {
                 nb.sum
             );
             assert!((k.coverage - nb.coverage).abs() < 1e-5 * nb.coverage);
+            assert_eq!(k.count, nb.index.len() as f64);
             assert!((k.nearest - nb.nearest).abs() < 1e-7);
             let kept: Vec<u32> = near
                 .indices()

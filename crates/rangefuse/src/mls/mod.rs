@@ -60,11 +60,29 @@ pub trait MlsOperator: Sync {
     fn evaluate(&self, q: [f64; 3]) -> Option<Evaluation>;
 }
 
-/// Where the surface is defined.
+/// Where the surface is defined (docs/design.md section 6, "Support"): at a point `p`
+/// (an operator's foot point) with unweighted coverage `C(p) = sum_i exp(-|p - x_i|^2 /
+/// h_i^2)`, `N(p)` samples within their kernel's reach `3 h_i` and the nearest sample at
+/// `r(p)`, when
+///
+/// - `C(p) >= min_weight_sum` (absolute: a fraction of what one scan gives at the
+///   nominal spacing; removes isolated stray samples),
+/// - `C(p) >= min_relative * N(p) / 9` (relative to the local sampling: `N / 9` is the
+///   coverage a surface through `p` would have if sampled at the density of the samples
+///   in the support, `N` samples on a disc of radius `3 h`, so a point in a gap or past
+///   the edge of a sheet fails however densely the samples around it stand), and
+/// - `r(p) <= max_nearest`.
+///
+/// A mesh vertex is emitted only within `max_nearest` of a sample
+/// ([`SupportParams::near_data`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SupportParams {
     /// Smallest unweighted kernel coverage. Default: see [`SupportParams::for_spacing`].
     pub min_weight_sum: f64,
+    /// Smallest fraction of the local coverage `N / 9` (`N` the samples within their
+    /// kernel's reach, see the type's docs). Default: the same fraction as
+    /// `min_weight_sum`'s, 0.2.
+    pub min_relative: f64,
     /// Farthest the nearest sample may be, world units (about 2 h).
     pub max_nearest: f64,
 }
@@ -73,30 +91,42 @@ impl SupportParams {
     /// Thresholds for samples of spacing `s` and support radius `h`: an unweighted
     /// kernel coverage of at least `fraction` of what one scan gives at its nominal
     /// spacing (`pi h^2 / s^2`, the integral of the Gaussian over a plane sampled at
-    /// density `1/s^2`), and a sample within `2 h`. docs/design.md section 12: a fraction of
-    /// 0.2 removed stray samples without opening holes on the real bunny. The test is on
-    /// coverage, not on the weighted sum: with the weighted sum, the low weights near
-    /// scan borders opened holes (1.6 % of the reference farther than 1 mm on the bunny
-    /// against 0.02 % unweighted).
+    /// density `1/s^2`) and of what the samples in the support give at their own
+    /// density (`N / 9`), and a sample within `2 h`. docs/design.md section 12: a
+    /// fraction of 0.2 removed stray samples without opening holes on the real bunny.
+    /// The test is on coverage, not on the weighted sum: with the weighted sum, the low
+    /// weights near scan borders opened holes (1.6 % of the reference farther than 1 mm
+    /// on the bunny against 0.02 % unweighted).
     pub fn for_spacing(s: f64, h: f64, fraction: f64) -> Self {
         SupportParams {
             min_weight_sum: fraction * std::f64::consts::PI * (h / s).powi(2),
+            min_relative: fraction,
             max_nearest: 2.0 * h,
         }
     }
 
     /// True when `nb` supports a surface.
     pub fn supported(&self, nb: &Neighborhood) -> bool {
-        self.supports(nb.coverage, nb.nearest, nb.sum)
+        self.supports(nb.coverage, nb.index.len() as f64, nb.nearest, nb.sum)
     }
 
     /// True when the kernel sums `k` support a surface.
     pub fn supported_by(&self, k: &KernelSums) -> bool {
-        self.supports(k.coverage, k.nearest, k.sum)
+        self.supports(k.coverage, k.count, k.nearest, k.sum)
     }
 
-    fn supports(&self, coverage: f64, nearest: f64, sum: f64) -> bool {
-        coverage >= self.min_weight_sum && nearest <= self.max_nearest && sum > 0.0
+    /// True when a mesh vertex whose nearest sample is `nearest` away (world units)
+    /// may be emitted: no farther from the data than a supported foot point may be.
+    pub fn near_data(&self, nearest: f64) -> bool {
+        nearest <= self.max_nearest
+    }
+
+    fn supports(&self, coverage: f64, count: f64, nearest: f64, sum: f64) -> bool {
+        let local = count / f64::from(CUTOFF * CUTOFF);
+        coverage >= self.min_weight_sum
+            && coverage >= self.min_relative * local
+            && nearest <= self.max_nearest
+            && sum > 0.0
     }
 }
 

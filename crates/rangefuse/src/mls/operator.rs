@@ -139,16 +139,17 @@ impl<'a> Operator<'a> {
     }
 
     /// Normal and quality (sum of kernel weights) at a mesh vertex `v` on the surface,
-    /// the sums from `src`: the MLS vector field `normalize(sum phi_i n_i)`, which is
-    /// the operator's normal on the surface; with `sharp` (an extractor that places
-    /// vertices on sharp features), the robust operator's own normalised gradient,
-    /// which keeps the two sides of an edge apart.
+    /// and the distance from `v` to the nearest sample (world units; what
+    /// [`SupportParams::near_data`] judges), the sums from `src`: the MLS vector field
+    /// `normalize(sum phi_i n_i)`, which is the operator's normal on the surface; with
+    /// `sharp` (an extractor that places vertices on sharp features), the robust
+    /// operator's own normalised gradient, which keeps the two sides of an edge apart.
     pub fn vertex_normal(
         &self,
         src: &mut impl KernelSource,
         v: [f32; 3],
         sharp: bool,
-    ) -> ([f32; 3], f32) {
+    ) -> ([f32; 3], f32, f64) {
         match self {
             Operator::Rimls(r) if sharp => r.normal_with(src, v.map(f64::from)),
             _ => field_normal(src, v),

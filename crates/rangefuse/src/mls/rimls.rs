@@ -219,9 +219,10 @@ impl Rimls<'_> {
         Evaluation::where_supported(&self.support, d, normal, &at_foot)
     }
 
-    /// The normalised gradient at `v` (zero where the fit is undefined) and the sum of
-    /// the kernel weights there, the candidates from `src`.
-    pub fn normal_with(&self, src: &mut impl KernelSource, q: [f64; 3]) -> ([f32; 3], f32) {
+    /// The normalised gradient at `v` (zero where the fit is undefined), the sum of
+    /// the kernel weights there and the distance to the nearest sample (world units),
+    /// the candidates from `src`.
+    pub fn normal_with(&self, src: &mut impl KernelSource, q: [f64; 3]) -> ([f32; 3], f32, f64) {
         src.gather(q, 0.0);
         let nb = neighborhood_among(self.samples, q, src.candidates());
         let sum = nb.sum as f32;
@@ -237,7 +238,7 @@ impl Rimls<'_> {
             }
             None => [0.0; 3],
         };
-        (normal, sum)
+        (normal, sum, nb.nearest)
     }
 }
 

@@ -94,6 +94,7 @@ impl KernelSource for ScalarSource<'_> {
         KernelSums {
             sum: self.nb.sum,
             coverage: self.nb.coverage,
+            count: self.nb.index.len() as f64,
             nearest: self.nb.nearest,
             normal: n,
             plane,
@@ -413,8 +414,9 @@ mod tests {
             src.set_region(on, 0.2);
             src.set_group(on, 0.05);
             let v = on.map(|x| x as f32);
-            let (a, sa) = op.vertex_normal(&mut ScalarSource::new(&m), v, true);
-            let (b, sb) = op.vertex_normal(&mut src, v, true);
+            let (a, sa, ra) = op.vertex_normal(&mut ScalarSource::new(&m), v, true);
+            let (b, sb, rb) = op.vertex_normal(&mut src, v, true);
+            assert!((ra - rb).abs() < 1e-6 * h as f64);
             assert!((a[0] - b[0]).abs() < 1e-5 && (a[2] - b[2]).abs() < 1e-5);
             assert!((sa - sb).abs() < 1e-4 * sa);
         }

@@ -7,8 +7,9 @@ use super::source::KernelSource;
 use crate::mesh::TriMesh;
 
 /// The MLS vector field `normalize(sum phi_i n_i)` at `v` (zero where no sample
-/// reaches) and the sum of kernel weights `phi_i` there, the sums from `src`.
-pub fn field_normal(src: &mut impl KernelSource, v: [f32; 3]) -> ([f32; 3], f32) {
+/// reaches), the sum of kernel weights `phi_i` there and the distance to the nearest
+/// sample (world units, +inf where none reaches), the sums from `src`.
+pub fn field_normal(src: &mut impl KernelSource, v: [f32; 3]) -> ([f32; 3], f32, f64) {
     let q = v.map(f64::from);
     src.gather(q, 0.0);
     let k = src.sums(q);
@@ -19,7 +20,7 @@ pub fn field_normal(src: &mut impl KernelSource, v: [f32; 3]) -> ([f32; 3], f32)
     } else {
         [0.0; 3]
     };
-    (normal, k.sum as f32)
+    (normal, k.sum as f32, k.nearest)
 }
 
 /// Vertices the field gave no normal to get the area-weighted normal of their faces.

@@ -39,6 +39,9 @@ pub struct Extracted {
     pub keys: Vec<VertexKey>,
     /// Corners where the surface is undefined.
     pub undefined: usize,
+    /// Triangles dropped for a vertex farther from every sample than the support
+    /// allows ([`SupportParams::near_data`]).
+    pub off_data: usize,
     /// The work of the field's evaluation (not of the vertex normals).
     pub work: FieldWork,
     /// Seconds of the field and of the extraction.
@@ -118,33 +121,76 @@ impl FieldSetup {
 
         let t = Instant::now();
         // Normals and quality from the field at the vertices: the operator's normal
-        // there (the vertices lie on the surface) and the sum of kernel weights.
+        // there (the vertices lie on the surface) and the sum of kernel weights; from
+        // the same sums, whether each vertex is near enough to the data to be emitted
+        // (in the order the extractor asks: its crossings, then the feature vertices).
         let sharp = extractor.sharp();
+        let near = std::sync::Mutex::new(Vec::new());
         let at = |vs: &[[f32; 3]]| {
             let points: Vec<[f64; 3]> = vs.iter().map(|v| v.map(f64::from)).collect();
-            self.by_brick(
-                samples,
-                &points,
-                1.0,
-                0.0,
-                |src, q| op.vertex_normal(src, q.map(|x| x as f32), sharp),
-                &|_| {},
-            )
-            .0
+            let got = self
+                .by_brick(
+                    samples,
+                    &points,
+                    1.0,
+                    0.0,
+                    |src, q| op.vertex_normal(src, q.map(|x| x as f32), sharp),
+                    &|_| {},
+                )
+                .0;
+            let mut near = near.lock().unwrap_or_else(|e| e.into_inner());
+            near.extend(got.iter().map(|g| self.support.near_data(g.2)));
+            got.into_iter().map(|(n, q, _)| (n, q)).collect()
         };
         let ex = extractor.extract(&field, cells, extractors, &at);
         drop(field);
+        let near = near.into_inner().unwrap_or_else(|e| e.into_inner());
+        let (mut mesh, mut keys, mut features) = (ex.mesh, ex.keys, ex.counts.features);
+        let off_data = drop_off_data(&mut mesh, &mut keys, &mut features, &near);
         Extracted {
-            mesh: ex.mesh,
-            keys: ex.keys,
+            mesh,
+            keys,
             undefined,
+            off_data,
             work,
             seconds: (t_field, t.elapsed().as_secs_f64()),
-            features: ex.counts.features,
+            features,
             feature_corners: ex.counts.corners,
             flips: ex.counts.flips,
         }
     }
+}
+
+/// Drops the triangles with a vertex that `near` (`#V`, one per vertex of `mesh`) says
+/// lies farther from every sample than a supported point may
+/// ([`SupportParams::near_data`], docs/design.md section 6), then the vertices no
+/// triangle uses, from `mesh`, `keys` and the count of feature vertices at the end
+/// (`features`). The decision is the vertex's own, from the samples within its
+/// kernel's reach, so a tile with its halo drops what the whole set drops. Returns the
+/// triangles dropped; the mesh is untouched when there are none.
+fn drop_off_data(
+    mesh: &mut TriMesh,
+    keys: &mut Vec<VertexKey>,
+    features: &mut usize,
+    near: &[bool],
+) -> usize {
+    debug_assert_eq!(near.len(), mesh.vertices.len(), "one verdict per vertex");
+    let before = mesh.faces.len();
+    if near.len() != mesh.vertices.len() || near.iter().all(|&n| n) {
+        return 0;
+    }
+    mesh.faces
+        .retain(|f| f.iter().all(|&i| near[i as usize]));
+    let dropped = before - mesh.faces.len();
+    if dropped == 0 {
+        return 0;
+    }
+    let first_feature = mesh.vertices.len() - *features;
+    let kept = crate::mesh::remove_unused_vertices(mesh);
+    let mut it = kept.iter();
+    keys.retain(|_| *it.next().unwrap_or(&true));
+    *features = kept[first_feature..].iter().filter(|&&k| k).count();
+    dropped
 }
 
 /// Points are evaluated in groups of two lattice steps along each axis (the eight

@@ -98,8 +98,10 @@ pub(super) fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> Ker
     let zero = _mm256_setzero_ps();
     let inf = _mm256_set1_ps(f32::INFINITY);
     let sign = _mm256_set1_ps(-0.0);
+    let one = _mm256_set1_ps(1.0);
     let pv = p.map(|c| _mm256_set1_ps(c));
     let (mut sum, mut coverage, mut near, mut plane) = (zero, zero, inf, zero);
+    let mut count = zero;
     let mut normal = [zero; 3];
     for o in (0..phi.len()).step_by(LANES) {
         let (d, nv) = offsets(pv, b, o);
@@ -115,6 +117,7 @@ pub(super) fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> Ker
         unsafe { _mm256_storeu_ps(out.as_mut_ptr(), f) };
         sum = _mm256_add_ps(sum, f);
         coverage = _mm256_add_ps(coverage, g);
+        count = _mm256_add_ps(count, _mm256_and_ps(inside, one));
         let dn = _mm256_blendv_ps(inf, d2, inside);
         near = _mm256_blendv_ps(near, dn, _mm256_cmp_ps::<_CMP_LT_OQ>(dn, near));
         for a in 0..3 {
@@ -125,6 +128,7 @@ pub(super) fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> Ker
     KernelLanes {
         sum: lanes_of(sum),
         coverage: lanes_of(coverage),
+        count: lanes_of(count),
         near: lanes_of(near),
         normal: [
             lanes_of(normal[0]),

@@ -125,8 +125,8 @@ fn plan_text(s: &StoredPlan) -> String {
         format!("lattice_origin {}", v3(f.origin)),
         format!("voxel {}", f.voxel),
         format!(
-            "support {} {}",
-            f.support.min_weight_sum, f.support.max_nearest
+            "support {} {} {}",
+            f.support.min_weight_sum, f.support.min_relative, f.support.max_nearest
         ),
         format!("operator {}", OperatorKind::name(f.operator)),
         format!(
@@ -446,7 +446,7 @@ impl<'a> Fields<'a> {
     /// The field set-up of the plan's lines; the robust operator's parameters, which
     /// follow from the options alone, from the options `built`.
     fn setup(&self, built: &BuiltParams) -> Result<FieldSetup, OutOfCoreError> {
-        let sup: Vec<f64> = self.numbers("support", 2)?;
+        let sup: Vec<f64> = self.numbers("support", 3)?;
         let (n, sf) = self.values("surfel", 5)?;
         let f = |i: usize| self.number::<f64>(sf[i], n, "surfel");
         Ok(FieldSetup {
@@ -454,7 +454,8 @@ impl<'a> Fields<'a> {
             voxel: self.one("voxel")?,
             support: SupportParams {
                 min_weight_sum: sup[0],
-                max_nearest: sup[1],
+                min_relative: sup[1],
+                max_nearest: sup[2],
             },
             operator: self.operator()?,
             operators: OperatorParams {

@@ -40,6 +40,7 @@ fn stored() -> StoredPlan {
                 voxel: 0.000_548_999_1,
                 support: SupportParams {
                     min_weight_sum: 1.0 / 7.0,
+                    min_relative: 0.2 / 3.0,
                     max_nearest: 2.0f64.sqrt(),
                 },
                 operator: OperatorKind::Imls,
@@ -153,7 +154,7 @@ fn a_damaged_plan_is_one_error_naming_the_line() {
     let e = damaged("voxel 0.", "voxel x0.");
     assert!(e.contains("plan.txt: line 17: voxel: 'x0.000548"), "{e}");
     let e = damaged("support ", "support 1 ");
-    assert!(e.contains("line 18: support needs 2 values"), "{e}");
+    assert!(e.contains("line 18: support needs 3 values"), "{e}");
     // The setup's operator line, not the option's.
     let e = damaged("\noperator imls", "\noperator rimls");
     assert!(
