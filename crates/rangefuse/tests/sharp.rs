@@ -552,10 +552,16 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
 /// | 2 | 0.01629 | 0.00543 | 0.333 | 1 |
 /// | 3 | 0.01650 | 0.00505 | 0.306 | 1 |
 ///
-/// The goal of 1/3 is not met on seed 1: its largest error is a crossing where few
-/// samples stand far apart, not at a corner (the surface-without-data case of the
-/// defaults issue), and the same sparse sampling leaves a stray piece beside the cube;
-/// so the bounds here are the figures reached, not the goals.
+/// The goal of 1/3 is not met on seed 1, and the bounds here are the figures reached,
+/// not the goals. Remeasured 2026-12-25 with the support relative to the local sampling
+/// (docs/design.md section 6, "Support"): the same figures on every seed, since neither
+/// is a case of surface without data. Seed 1's largest error is a crossing of the robust
+/// field 0.63 voxels outside the face x = -0.5 next to corner (-0.5, -0.5, 0.5), where
+/// the field continues the top face's plane past the edge; its foot point has its
+/// nearest sample 0.68 h away, 23 samples within 2 h and 3 times the coverage threshold
+/// (the sampling there is ordinary). Its second component is a sliver of five
+/// triangles along the edge x = y = -0.5 (area 1.2e-5, on the data: within 0.13 voxels
+/// of the cube, nearest sample within 0.44 h), left by Extended Marching Cubes.
 /// `SHARP_SEEDS=7,1` runs other seeds, printed and asserted against the goal's 0.40.
 #[test]
 fn cube_hausdorff_ratio_over_seeds() {

@@ -304,7 +304,7 @@ fn total(acc: &[f32; LANES]) -> f64 {
 struct KernelLanes {
     sum: [f32; LANES],
     coverage: [f32; LANES],
-    count: [f32; LANES],
+    count: [u32; LANES],
     near: [f32; LANES],
     normal: [[f32; LANES]; 3],
     plane: [f32; LANES],
@@ -315,7 +315,7 @@ impl KernelLanes {
         KernelSums {
             sum: total(&self.sum),
             coverage: total(&self.coverage),
-            count: total(&self.count),
+            count: self.count.iter().map(|&c| c as f64).sum(),
             nearest: (self.near.iter().cloned().fold(f32::INFINITY, f32::min) as f64).sqrt(),
             normal: self.normal.map(|a| total(&a)),
             plane: total(&self.plane),
@@ -344,7 +344,7 @@ fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> KernelLanes {
     let mut a = KernelLanes {
         sum: [0.0; LANES],
         coverage: [0.0; LANES],
-        count: [0.0; LANES],
+        count: [0; LANES],
         near: [f32::INFINITY; LANES],
         normal: [[0.0; LANES]; 3],
         plane: [0.0; LANES],
@@ -363,7 +363,7 @@ fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> KernelLanes {
             phi[o + l] = f;
             a.sum[l] += f;
             a.coverage[l] += g;
-            a.count[l] += if inside { 1.0 } else { 0.0 };
+            a.count[l] += inside as u32;
             let dn = if inside { d2 } else { f32::INFINITY };
             a.near[l] = if dn < a.near[l] { dn } else { a.near[l] };
             a.normal[0][l] += f * nx[l];

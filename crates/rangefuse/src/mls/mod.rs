@@ -3,6 +3,9 @@
 //! ([`MlsOperator`]) and one choice ([`Operator`]). Each operator's logic runs over a
 //! [`KernelSource`]: the `f64` reference ([`ScalarSource`]) or the field stage's brick
 //! batches of `f32` sample blocks ([`BlockSource`], [`SampleBlock`]; section 6.1).
+//! Where the surface is defined, for every operator: [`SupportParams`] (section 6,
+//! "Support": coverage against the nominal spacing and against the local sampling, and
+//! a sample nearby).
 
 pub mod block;
 pub mod imls;
@@ -192,6 +195,55 @@ mod tests {
             // Far from the samples: undefined.
             assert!(op.evaluate([0.3, 0.3, 0.2]).is_none());
             assert!(op.evaluate([2.0, 0.3, 0.0]).is_none());
+        }
+    }
+
+    /// The plane z = 0 seen by `scans` overlapping scans of spacing `s` (grids offset
+    /// from each other), without the samples within `hole` of the origin; radius 1.5 s.
+    fn plane_with_hole(s: f32, scans: usize, hole: f32) -> MlsSamples {
+        let mut p = Vec::new();
+        for k in 0..scans {
+            let off = k as f32 / scans as f32;
+            for j in -30..=30 {
+                for i in -30..=30 {
+                    let (x, y) = ((i as f32 + off) * s, (j as f32 + 0.7 * off) * s);
+                    if (x * x + y * y).sqrt() >= hole {
+                        p.push([x, y, 0.0]);
+                    }
+                }
+            }
+        }
+        let n = vec![[0.0, 0.0, 1.0]; p.len()];
+        MlsSamples::new(&p, &n, &vec![1.0; p.len()], &vec![1.5 * s; p.len()])
+    }
+
+    /// The relative test makes the support independent of how many scans overlap: at
+    /// the centre of a gap of radius 1.5 h the absolute coverage test passes where three
+    /// scans overlap (the coverage is three times one scan's) but not with one scan;
+    /// the relative test fails with either. A gap of 0.5 h is a surface either way.
+    #[test]
+    fn a_gap_is_a_hole_however_many_scans_overlap() {
+        let s = 0.01f32;
+        let h = 1.5 * s as f64;
+        let support = SupportParams::for_spacing(s as f64, h, 0.2);
+        let absolute = SupportParams {
+            min_relative: 0.0,
+            ..support
+        };
+        for (scans, absolute_passes) in [(1, false), (3, true)] {
+            let gap = plane_with_hole(s, scans, 1.5 * h as f32);
+            let nb = neighborhood(&gap, [0.0, 0.0, 0.0]);
+            let local = nb.index.len() as f64 / 9.0;
+            println!(
+                "{scans} scans, gap 1.5 h: coverage {:.3} (absolute threshold {:.3}), local {local:.3}, ratio {:.3}",
+                nb.coverage,
+                support.min_weight_sum,
+                nb.coverage / local
+            );
+            assert_eq!(absolute.supported(&nb), absolute_passes, "{scans} scans");
+            assert!(!support.supported(&nb), "{scans} scans");
+            let small = plane_with_hole(s, scans, 0.5 * h as f32);
+            assert!(support.supported(&neighborhood(&small, [0.0, 0.0, 0.0])));
         }
     }
 

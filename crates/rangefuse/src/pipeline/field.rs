@@ -1,6 +1,13 @@
 //! The field stage: the MLS operator's signed distance at the corners of the lattice,
 //! then the surface extraction over those corners with normals and quality at the
 //! vertices.
+//!
+//! No surface without data (docs/design.md section 6, "Support"): a corner has a value
+//! only where the operator's foot point passes [`SupportParams`]' test, and a mesh
+//! vertex, interpolated between such corners but never tested itself, is kept only
+//! within `max_nearest` (2 h) of a sample ([`SupportParams::near_data`]): the triangles
+//! of any other vertex are dropped, so that no triangle is emitted farther from the
+//! data than the support allows.
 
 use std::time::Instant;
 
@@ -179,8 +186,7 @@ fn drop_off_data(
     if near.len() != mesh.vertices.len() || near.iter().all(|&n| n) {
         return 0;
     }
-    mesh.faces
-        .retain(|f| f.iter().all(|&i| near[i as usize]));
+    mesh.faces.retain(|f| f.iter().all(|&i| near[i as usize]));
     let dropped = before - mesh.faces.len();
     if dropped == 0 {
         return 0;
@@ -307,4 +313,55 @@ fn runs_by<T>(items: &[T], same: impl Fn(&T, &T) -> bool) -> Vec<std::ops::Range
 
 fn lattice_at(origin: [f64; 3], voxel: f64, k: [i32; 3]) -> [f64; 3] {
     [0, 1, 2].map(|a| origin[a] + voxel * k[a] as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two triangles sharing an edge, then a feature vertex's triangle: the vertex
+    /// `far` is off the data.
+    fn mesh() -> (TriMesh, Vec<VertexKey>) {
+        let mesh = TriMesh {
+            vertices: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [2.0, 2.0, 0.0],
+            ],
+            faces: vec![[0, 1, 2], [1, 3, 2], [3, 1, 4]],
+            normals: vec![[0.0, 0.0, 1.0]; 5],
+            quality: vec![1.0, 2.0, 3.0, 4.0, 5.0],
+            ..Default::default()
+        };
+        (mesh, vec![10, 11, 12, 13, 99])
+    }
+
+    #[test]
+    fn triangles_of_vertices_off_the_data_are_dropped_with_their_vertices() {
+        let (mut m, mut keys) = mesh();
+        let mut features = 1;
+        let dropped = drop_off_data(
+            &mut m,
+            &mut keys,
+            &mut features,
+            &[true, true, true, false, true],
+        );
+        assert_eq!(dropped, 2);
+        assert_eq!(m.faces, vec![[0, 1, 2]]);
+        assert_eq!(m.vertices.len(), 3);
+        assert_eq!(m.quality, vec![1.0, 2.0, 3.0]);
+        assert_eq!(keys, vec![10, 11, 12]);
+        assert_eq!(features, 0, "the feature vertex lost its triangle");
+        // All near the data: nothing changes.
+        let (mut m, mut keys) = mesh();
+        let before = m.clone();
+        let mut features = 1;
+        assert_eq!(
+            drop_off_data(&mut m, &mut keys, &mut features, &[true; 5]),
+            0
+        );
+        assert_eq!((m, features), (before, 1));
+    }
 }

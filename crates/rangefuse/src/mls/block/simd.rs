@@ -98,10 +98,11 @@ pub(super) fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> Ker
     let zero = _mm256_setzero_ps();
     let inf = _mm256_set1_ps(f32::INFINITY);
     let sign = _mm256_set1_ps(-0.0);
-    let one = _mm256_set1_ps(1.0);
     let pv = p.map(|c| _mm256_set1_ps(c));
     let (mut sum, mut coverage, mut near, mut plane) = (zero, zero, inf, zero);
-    let mut count = zero;
+    // The entries within reach, per lane: the comparison's mask is -1 (all bits set)
+    // where true, so subtracting it counts (one integer operation).
+    let mut count = _mm256_setzero_si256();
     let mut normal = [zero; 3];
     for o in (0..phi.len()).step_by(LANES) {
         let (d, nv) = offsets(pv, b, o);
@@ -117,7 +118,7 @@ pub(super) fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> Ker
         unsafe { _mm256_storeu_ps(out.as_mut_ptr(), f) };
         sum = _mm256_add_ps(sum, f);
         coverage = _mm256_add_ps(coverage, g);
-        count = _mm256_add_ps(count, _mm256_and_ps(inside, one));
+        count = _mm256_sub_epi32(count, _mm256_castps_si256(inside));
         let dn = _mm256_blendv_ps(inf, d2, inside);
         near = _mm256_blendv_ps(near, dn, _mm256_cmp_ps::<_CMP_LT_OQ>(dn, near));
         for a in 0..3 {
@@ -128,7 +129,12 @@ pub(super) fn kernel_lanes(b: &SampleBlock, p: [f32; 3], phi: &mut [f32]) -> Ker
     KernelLanes {
         sum: lanes_of(sum),
         coverage: lanes_of(coverage),
-        count: lanes_of(count),
+        count: {
+            let mut a = [0u32; LANES];
+            // SAFETY: `a` is LANES = 8 writable u32; the store has no alignment requirement.
+            unsafe { _mm256_storeu_si256(a.as_mut_ptr().cast(), count) };
+            a
+        },
         near: lanes_of(near),
         normal: [
             lanes_of(normal[0]),
