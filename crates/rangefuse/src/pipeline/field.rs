@@ -1,6 +1,13 @@
 //! The field stage: the MLS operator's signed distance at the corners of the lattice,
 //! then the surface extraction over those corners with normals and quality at the
 //! vertices.
+//!
+//! No surface without data (docs/design.md section 6, "Support"): a corner has a value
+//! only where the operator's foot point passes [`SupportParams`]' test, and a mesh
+//! vertex, interpolated between such corners but never tested itself, is kept only
+//! within `max_nearest` (2 h) of a sample ([`SupportParams::near_data`]): the triangles
+//! of any other vertex are dropped, so that no triangle is emitted farther from the
+//! data than the support allows.
 
 use std::time::Instant;
 
@@ -39,6 +46,9 @@ pub struct Extracted {
     pub keys: Vec<VertexKey>,
     /// Corners where the surface is undefined.
     pub undefined: usize,
+    /// Triangles dropped for a vertex farther from every sample than the support
+    /// allows ([`SupportParams::near_data`]).
+    pub off_data: usize,
     /// The work of the field's evaluation (not of the vertex normals).
     pub work: FieldWork,
     /// Seconds of the field and of the extraction.
@@ -118,33 +128,75 @@ impl FieldSetup {
 
         let t = Instant::now();
         // Normals and quality from the field at the vertices: the operator's normal
-        // there (the vertices lie on the surface) and the sum of kernel weights.
+        // there (the vertices lie on the surface) and the sum of kernel weights; from
+        // the same sums, whether each vertex is near enough to the data to be emitted
+        // (in the order the extractor asks: its crossings, then the feature vertices).
         let sharp = extractor.sharp();
+        let near = std::sync::Mutex::new(Vec::new());
         let at = |vs: &[[f32; 3]]| {
             let points: Vec<[f64; 3]> = vs.iter().map(|v| v.map(f64::from)).collect();
-            self.by_brick(
-                samples,
-                &points,
-                1.0,
-                0.0,
-                |src, q| op.vertex_normal(src, q.map(|x| x as f32), sharp),
-                &|_| {},
-            )
-            .0
+            let got = self
+                .by_brick(
+                    samples,
+                    &points,
+                    1.0,
+                    0.0,
+                    |src, q| op.vertex_normal(src, q.map(|x| x as f32), sharp),
+                    &|_| {},
+                )
+                .0;
+            let mut near = near.lock().unwrap_or_else(|e| e.into_inner());
+            near.extend(got.iter().map(|g| self.support.near_data(g.2)));
+            got.into_iter().map(|(n, q, _)| (n, q)).collect()
         };
         let ex = extractor.extract(&field, cells, extractors, &at);
         drop(field);
+        let near = near.into_inner().unwrap_or_else(|e| e.into_inner());
+        let (mut mesh, mut keys, mut features) = (ex.mesh, ex.keys, ex.counts.features);
+        let off_data = drop_off_data(&mut mesh, &mut keys, &mut features, &near);
         Extracted {
-            mesh: ex.mesh,
-            keys: ex.keys,
+            mesh,
+            keys,
             undefined,
+            off_data,
             work,
             seconds: (t_field, t.elapsed().as_secs_f64()),
-            features: ex.counts.features,
+            features,
             feature_corners: ex.counts.corners,
             flips: ex.counts.flips,
         }
     }
+}
+
+/// Drops the triangles with a vertex that `near` (`#V`, one per vertex of `mesh`) says
+/// lies farther from every sample than a supported point may
+/// ([`SupportParams::near_data`], docs/design.md section 6), then the vertices no
+/// triangle uses, from `mesh`, `keys` and the count of feature vertices at the end
+/// (`features`). The decision is the vertex's own, from the samples within its
+/// kernel's reach, so a tile with its halo drops what the whole set drops. Returns the
+/// triangles dropped; the mesh is untouched when there are none.
+fn drop_off_data(
+    mesh: &mut TriMesh,
+    keys: &mut Vec<VertexKey>,
+    features: &mut usize,
+    near: &[bool],
+) -> usize {
+    debug_assert_eq!(near.len(), mesh.vertices.len(), "one verdict per vertex");
+    let before = mesh.faces.len();
+    if near.len() != mesh.vertices.len() || near.iter().all(|&n| n) {
+        return 0;
+    }
+    mesh.faces.retain(|f| f.iter().all(|&i| near[i as usize]));
+    let dropped = before - mesh.faces.len();
+    if dropped == 0 {
+        return 0;
+    }
+    let first_feature = mesh.vertices.len() - *features;
+    let kept = crate::mesh::remove_unused_vertices(mesh);
+    let mut it = kept.iter();
+    keys.retain(|_| *it.next().unwrap_or(&true));
+    *features = kept[first_feature..].iter().filter(|&&k| k).count();
+    dropped
 }
 
 /// Points are evaluated in groups of two lattice steps along each axis (the eight
@@ -261,4 +313,55 @@ fn runs_by<T>(items: &[T], same: impl Fn(&T, &T) -> bool) -> Vec<std::ops::Range
 
 fn lattice_at(origin: [f64; 3], voxel: f64, k: [i32; 3]) -> [f64; 3] {
     [0, 1, 2].map(|a| origin[a] + voxel * k[a] as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two triangles sharing an edge, then a feature vertex's triangle: the vertex
+    /// `far` is off the data.
+    fn mesh() -> (TriMesh, Vec<VertexKey>) {
+        let mesh = TriMesh {
+            vertices: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [2.0, 2.0, 0.0],
+            ],
+            faces: vec![[0, 1, 2], [1, 3, 2], [3, 1, 4]],
+            normals: vec![[0.0, 0.0, 1.0]; 5],
+            quality: vec![1.0, 2.0, 3.0, 4.0, 5.0],
+            ..Default::default()
+        };
+        (mesh, vec![10, 11, 12, 13, 99])
+    }
+
+    #[test]
+    fn triangles_of_vertices_off_the_data_are_dropped_with_their_vertices() {
+        let (mut m, mut keys) = mesh();
+        let mut features = 1;
+        let dropped = drop_off_data(
+            &mut m,
+            &mut keys,
+            &mut features,
+            &[true, true, true, false, true],
+        );
+        assert_eq!(dropped, 2);
+        assert_eq!(m.faces, vec![[0, 1, 2]]);
+        assert_eq!(m.vertices.len(), 3);
+        assert_eq!(m.quality, vec![1.0, 2.0, 3.0]);
+        assert_eq!(keys, vec![10, 11, 12]);
+        assert_eq!(features, 0, "the feature vertex lost its triangle");
+        // All near the data: nothing changes.
+        let (mut m, mut keys) = mesh();
+        let before = m.clone();
+        let mut features = 1;
+        assert_eq!(
+            drop_off_data(&mut m, &mut keys, &mut features, &[true; 5]),
+            0
+        );
+        assert_eq!((m, features), (before, 1));
+    }
 }
