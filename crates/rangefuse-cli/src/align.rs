@@ -68,10 +68,10 @@ fn um(v: f64, unit: f64) -> String {
 }
 
 /// Prints the pair and range map tables.
-pub fn print_report(out: &mut dyn Write, set: &ScanSet, rep: &AlignReport) -> std::io::Result<()> {
-    let name = |k: usize| set.range_maps[k].name.as_str();
-    let w = set
-        .range_maps
+pub fn print_report(out: &mut dyn Write, rep: &AlignReport) -> std::io::Result<()> {
+    let name = |k: usize| rep.scans[k].name.as_str();
+    let w = rep
+        .scans
         .iter()
         .map(|r| r.name.len())
         .max()
@@ -147,7 +147,7 @@ pub fn run(a: &AlignArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -
         let names: Vec<String> = set.range_maps.iter().map(|r| r.name.clone()).collect();
         writeln!(out, "{}", rep.to_json(&names).pretty())?;
     } else {
-        print_report(out, &set, &rep)?;
+        print_report(out, &rep)?;
         print_poses_written(out, &aln, &conf)?;
     }
     if !cli.quiet {
@@ -155,6 +155,52 @@ pub fn run(a: &AlignArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -
             writeln!(err, "warning: {w}")?;
         }
         timings.print(err)?;
+    }
+    Ok(())
+}
+
+/// The registration step's lines on stdout (`reconstruct`, in core and tiled): the
+/// check's decision, the refinement's residuals and largest motion, and the pairs it
+/// dropped from the pose graph; with the tables and the warnings on `err` unless
+/// `quiet`.
+pub fn print_registration(
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+    quiet: bool,
+    r: &rangefuse::pipeline::Registration,
+) -> Result<()> {
+    if let Some(check) = &r.assessment {
+        writeln!(out, "registration: {}", check.reason)?;
+    }
+    let Some(rep) = &r.refined else {
+        return Ok(());
+    };
+    if !quiet {
+        print_report(err, rep)?;
+        for w in &rep.warnings {
+            writeln!(err, "warning: {w}")?;
+        }
+    }
+    writeln!(
+        out,
+        "registration refined: median pair residual {:.3e} -> {:.3e}, largest motion {:.3e}",
+        rep.residual_before.median,
+        rep.residual_after.median,
+        rep.scans.iter().map(|s| s.displacement).fold(0.0, f64::max)
+    )?;
+    let dropped = r.dropped();
+    if !dropped.is_empty() {
+        let names: Vec<String> = dropped
+            .iter()
+            .map(|(a, b, _)| format!("{} - {}", rep.scans[*a].name, rep.scans[*b].name))
+            .collect();
+        writeln!(
+            out,
+            "registration: {} of {} pairs dropped from the pose graph: {}",
+            dropped.len(),
+            rep.pairs.len(),
+            names.join(", ")
+        )?;
     }
     Ok(())
 }

@@ -472,8 +472,8 @@ pub struct ReconstructArgs {
     /// Registration before merging: `auto` checks the poses against each range map's
     /// own noise and refines them (as `rangefuse align` does) only when overlapping
     /// range maps disagree clearly beyond it; `on` always refines, `off` never checks.
-    /// `--align` alone means `on`. With `--memory-limit` the default runs as `off`.
-    /// [default: auto]
+    /// `--align` alone means `on`. With `--memory-limit` too (the plan registers the
+    /// spooled range maps pair by pair: the same poses). [default: auto]
     #[arg(long, value_name = "MODE", num_args = 0..=1, default_missing_value = "on",
           value_parser = ["off", "auto", "on"])]
     pub align: Option<String>,
@@ -517,6 +517,14 @@ pub struct PlanArgs {
     /// limit (the limit still bounds each range map).
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=4096))]
     pub tile_bricks: Option<i32>,
+    /// Registration before the binning, as `reconstruct --align` (the plan records the
+    /// refined motions and the decision). [default: auto]
+    #[arg(long, value_name = "MODE", num_args = 0..=1, default_missing_value = "on",
+          value_parser = ["off", "auto", "on"])]
+    pub align: Option<String>,
+    /// Registration parameters (of the check and the refinement).
+    #[command(flatten)]
+    pub align_options: AlignOptions,
     /// Reconstruction parameters.
     #[command(flatten)]
     pub params: ParamArgs,

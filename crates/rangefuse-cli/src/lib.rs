@@ -105,9 +105,13 @@ fn dispatch(cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Resu
         Command::Reconstruct(a) => reconstruct::run(a, cli, out, err),
         Command::Perturb(a) => perturb::run(a, cli, out, err),
         Command::Align(a) => align::run(a, cli, out, err),
-        Command::Plan(a) => {
-            tiles::run_plan(a, options::options(&a.params, None, None)?, cli, out, err)
-        }
+        Command::Plan(a) => tiles::run_plan(
+            a,
+            options::options(&a.params, a.align.as_deref(), Some(&a.align_options))?,
+            cli,
+            out,
+            err,
+        ),
         Command::Tile(a) => tiles::run_tile(a, cli, out, err),
         Command::Merge(a) => tiles::run_merge(a, cli, out, err),
         Command::Simulate(a) => simulate::run(a, cli, out, err),

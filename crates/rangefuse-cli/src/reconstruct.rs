@@ -56,14 +56,11 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     let options = options(&a.params, a.align.as_deref(), Some(&a.align_options))?;
     let built = options.build()?;
     let params = built.params.clone();
-    if built.align_requested() && a.memory_limit.is_some() {
-        anyhow::bail!(
-            "--align needs every range map in memory and cannot run with --memory-limit: refine the poses first with `rangefuse align ... -o refined.aln` and reconstruct refined.aln with --memory-limit"
-        );
+    if a.aligned_poses.is_some() && built.align_mode == AlignMode::Off {
+        anyhow::bail!("--aligned-poses needs the registration step (--align auto or on)");
     }
-    if a.aligned_poses.is_some() && (built.align_mode == AlignMode::Off || a.memory_limit.is_some())
-    {
-        anyhow::bail!("--aligned-poses needs the registration step (--align auto or on, without --memory-limit)");
+    if a.aligned_poses.is_some() && a.memory_limit.is_some() {
+        anyhow::bail!("--aligned-poses is not written by the tiled path (--memory-limit), whose plan file records the refined motions instead (its 'motion' lines); write the poses with `rangefuse align ... -o refined.aln`");
     }
     // The outputs are checked before the long work: a folder that is missing or
     // refuses new files fails now, not after the reconstruction.
@@ -93,24 +90,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     for (name, s) in &registration.stages {
         timings.push(name, std::time::Duration::from_secs_f64(*s));
     }
-    if let Some(check) = &registration.assessment {
-        writeln!(out, "registration: {}", check.reason)?;
-    }
-    if let Some(rep) = &registration.refined {
-        if !cli.quiet {
-            crate::align::print_report(err, &set, rep)?;
-            for w in &rep.warnings {
-                writeln!(err, "warning: {w}")?;
-            }
-        }
-        writeln!(
-            out,
-            "registration refined: median pair residual {:.3e} -> {:.3e}, largest motion {:.3e}",
-            rep.residual_before.median,
-            rep.residual_after.median,
-            rep.scans.iter().map(|s| s.displacement).fold(0.0, f64::max)
-        )?;
-    }
+    crate::align::print_registration(out, err, cli.quiet, &registration)?;
     if let Some(p) = &a.aligned_poses {
         let (aln, conf) = crate::align::write_poses(&set, p)?;
         crate::align::print_poses_written(out, &aln, &conf)?;

@@ -64,6 +64,44 @@ fn print_plan(s: &PlanSummary, limit: u64, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
+/// The registration step's lines: what it found when the plan ran it now
+/// ([`crate::align::print_registration`]), or the plan file's record of it when the plan
+/// was reused.
+fn print_plan_registration(
+    s: &PlanSummary,
+    cli: &Cli,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<()> {
+    if let Some(run) = &s.registration {
+        crate::align::print_registration(out, err, cli.quiet, &run.registration)?;
+        writeln!(
+            out,
+            "registration memory: the surfaces of at most {} of the {} samples held at once ({} read from the spools)",
+            thousands(run.most_held_samples as usize),
+            thousands(run.total_samples as usize),
+            thousands(run.surface_loads)
+        )?;
+        return Ok(());
+    }
+    let r = &s.stored.registration;
+    if r.mode != rangefuse::pipeline::AlignMode::Off {
+        let moved = r
+            .motions
+            .iter()
+            .filter(|m| **m != rangefuse::register::Motion::identity())
+            .count();
+        writeln!(
+            out,
+            "registration {} (align {}, from the plan: {moved} range maps moved, {} pairs dropped)",
+            r.decision(),
+            r.mode.name(),
+            r.dropped.len()
+        )?;
+    }
+    Ok(())
+}
+
 fn print_footer(cli: &Cli, timings: &Timings, err: &mut dyn Write) -> Result<()> {
     if !cli.quiet {
         timings.print(err)?;
@@ -123,6 +161,7 @@ pub fn run_reconstruct(
             writeln!(err, "warning: {why}; reconstructed anew")?;
         }
     }
+    print_plan_registration(&r.plan, cli, out, err)?;
     for (name, s) in &r.stages {
         timings.push(name, Duration::from_secs_f64(*s));
     }
@@ -202,6 +241,7 @@ pub fn run_plan(
     }
     writeln!(out, "{}", work.plan().display())?;
     print_plan(&s, a.memory_limit, out)?;
+    print_plan_registration(&s, cli, out, err)?;
     let mut timings = Timings::default();
     for (name, t) in &s.stages {
         timings.push(name, Duration::from_secs_f64(*t));

@@ -226,6 +226,7 @@ fn align_refuses_bad_input_in_one_line() {
         assert!(stdout.is_empty());
     }
     assert!(!Path::new(aln).exists() && !dir.path().join("x.conf").exists());
+    // The tiled path registers, but writes no pose file.
     let out = dir.path().join("m.ply");
     let (code, _, err) = run(&[
         "reconstruct",
@@ -233,34 +234,145 @@ fn align_refuses_bad_input_in_one_line() {
         "-o",
         out.to_str().unwrap(),
         "--align",
+        "--aligned-poses",
+        aln,
         "--memory-limit",
         "1GB",
     ]);
     assert_ne!(code, 0);
     assert!(
-        err.contains("--align needs every range map in memory"),
-        "{err}"
-    );
-    assert!(!out.exists());
-    // The registration's options alone would have no effect there: refused too.
-    let (code, _, err) = run(&[
-        "reconstruct",
-        conf.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--align-rounds",
-        "2",
-        "--memory-limit",
-        "1GB",
-    ]);
-    assert_ne!(code, 0);
-    assert!(
-        err.contains("the registration's options (--align-rounds,")
-            && err.contains("have no effect in the out-of-core path"),
+        err.contains("--aligned-poses is not written by the tiled path (--memory-limit)"),
         "{err}"
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(!out.exists());
+}
+
+/// Positions (bits) and faces (rotated to their least index, sorted) of a PLY.
+fn mesh_of(p: &Path) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
+    let d = rangefuse::io::read_mesh(p).unwrap();
+    let v = d
+        .vertices
+        .iter()
+        .map(|x| x.map(|c| (c as f32).to_bits()))
+        .collect();
+    let mut f: Vec<[u32; 3]> = d
+        .faces
+        .iter()
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    f.sort_unstable();
+    (v, f)
+}
+
+/// The line of `out` that starts with `prefix`.
+fn line<'a>(out: &'a str, prefix: &str) -> &'a str {
+    out.lines()
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no line '{prefix}' in {out}"))
+}
+
+/// The tiled path registers as the in-core path does (issue 22): on the misaligned
+/// campaign `auto` refines, and `--memory-limit` gives the in-core poses (the same
+/// residuals printed) and the in-core mesh, bit for bit; so does `plan --align on`
+/// with `tile` and `merge`. The plan records the decision and the refined motions,
+/// and a rerun reuses it.
+#[test]
+fn the_tiled_path_registers_as_the_in_core_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = campaign(dir.path());
+    let conf = scan.join("scans.conf");
+    let conf = conf.to_str().unwrap();
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let grid = ["--resolution", "60", "--threads", "2", "-q"];
+    let tiled = ["--memory-limit", "64MB", "--tile-bricks", "2"];
+
+    let incore = path("incore.ply");
+    let mut a = vec!["reconstruct", conf, "-o", &incore];
+    a.extend(grid);
+    let (code, inc, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        line(&inc, "registration: ").ends_with("refining the registration"),
+        "{inc}"
+    );
+    let reference = mesh_of(Path::new(&incore));
+    assert!(reference.1.len() > 5_000, "{}", reference.1.len());
+
+    let t = path("tiled.ply");
+    let work = path("work");
+    let mut a = vec!["reconstruct", conf, "-o", &t, "--work-dir", &work];
+    a.extend(grid);
+    a.extend(tiled);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    println!("{out}");
+    for prefix in ["registration: ", "registration refined: "] {
+        assert_eq!(line(&out, prefix), line(&inc, prefix));
+    }
+    assert!(
+        out.contains("registration memory: the surfaces of at most"),
+        "{out}"
+    );
+    assert!(!out.contains("dropped from the pose graph"), "{out}");
+    let plan = std::fs::read_to_string(Path::new(&work).join("plan.txt")).unwrap();
+    assert!(plan.starts_with("rangefuse-plan 4\n"), "{plan}");
+    assert!(plan.contains("\nregistration auto refined\n"), "{plan}");
+    // Every range map but the fixed one moved.
+    assert_eq!(plan.matches("\nmotion ").count(), 5, "{plan}");
+    assert_eq!(mesh_of(Path::new(&t)), reference);
+
+    // A rerun: the plan and its record reused.
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("reused the existing plan"), "{out}");
+    assert!(
+        out.contains(
+            "registration refined (align auto, from the plan: 5 range maps moved, 0 pairs dropped)"
+        ),
+        "{out}"
+    );
+    assert_eq!(mesh_of(Path::new(&t)), reference);
+
+    // plan / tile / merge, with align on: the same poses as auto deciding to refine.
+    let work2 = path("work2");
+    let mut a = vec!["plan", "-w", &work2, conf, "--align", "on"];
+    a.extend(&grid[..2]);
+    a.extend(tiled);
+    a.push("-q");
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        line(&out, "registration refined: "),
+        line(&inc, "registration refined: ")
+    );
+    let tiles: usize = std::fs::read_to_string(Path::new(&work2).join("plan.txt"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.starts_with("tile "))
+        .count();
+    assert!(tiles >= 4, "{tiles} tiles");
+    for i in 0..tiles {
+        let (code, _, err) = run(&["tile", &work2, &i.to_string(), "-q"]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let merged = path("merged.ply");
+    let (code, _, err) = run(&["merge", &work2, "-o", &merged, "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(mesh_of(Path::new(&merged)), reference);
+
+    // Without the registration the tiled mesh is another one.
+    let off = path("off.ply");
+    let mut a = vec!["reconstruct", conf, "-o", &off, "--align", "off"];
+    a.extend(grid);
+    a.extend(tiled);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains("registration"), "{out}");
+    assert_ne!(mesh_of(Path::new(&off)).0, reference.0);
 }
 
 /// Two scans of a wavy patch in one E57 and in one PTX file, each with its own pose

@@ -802,3 +802,42 @@ fn the_tiled_path_writes_a_report() {
     let html = std::fs::read_to_string(&report).unwrap();
     assert!(html.contains("(STL or GLB) is not read back"), "{html}");
 }
+
+/// The bunny at Stanford's poses: `auto` checks the registration in the tiled path too
+/// and keeps it (as in core, docs/design.md section 5.1), so the tiled mesh is the one
+/// of `--align off`, byte for byte; the plan records the decision.
+#[test]
+fn auto_keeping_the_bunny_poses_gives_the_tiled_bytes_of_align_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let conf = repo().join("data/bunny/bun.conf");
+    let conf = conf.to_str().unwrap();
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let (auto, off, work) = (path("auto.ply"), path("off.ply"), path("work"));
+    let base = [
+        "reconstruct",
+        conf,
+        "--voxel",
+        "0.002",
+        "--memory-limit",
+        LIMIT,
+        "--tile-bricks",
+        TILE_BRICKS,
+        "-q",
+    ];
+    let mut a = base.to_vec();
+    a.extend(["-o", &auto, "--work-dir", &work]);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("registration: ") && l.ends_with("the registration is kept")),
+        "{out}"
+    );
+    let plan = std::fs::read_to_string(Path::new(&work).join("plan.txt")).unwrap();
+    assert!(plan.contains("\nregistration auto kept\n") && !plan.contains("\nmotion "));
+    let mut a = base.to_vec();
+    a.extend(["-o", &off, "--align", "off"]);
+    let (code, _, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read(&auto).unwrap(), std::fs::read(&off).unwrap());
+}

@@ -396,6 +396,7 @@ pub fn out_of_core_error(py: Python<'_>, e: &rangefuse::pipeline::OutOfCoreError
         OutOfCoreError::Reconstruct(r) => reconstruct_error(py, r),
         OutOfCoreError::Options(o) => option_error(py, o),
         OutOfCoreError::Write(w) => write_error(py, w),
+        OutOfCoreError::Register(r) => register_error(py, r),
         OutOfCoreError::Io { source, .. } => {
             let err = PyOSError::new_err(e.to_string());
             if let Some(n) = source.raw_os_error() {

@@ -355,7 +355,7 @@ pub fn _plan_start<'py>(
 
 /// One range map's pass of the plan in steps (read, normals, weights, spooled to the
 /// work folder), independent of the others'. `start` is `_plan_start`'s dict. Returns
-/// `{"index", "spacing", "density" (bytes: little-endian float32), "spooled", "rgb", "intensity",
+/// `{"index", "name", "spacing", "density" (bytes: little-endian float32), "spooled", "rgb", "intensity",
 /// "warnings", "seconds"}` for `_plan_finish`.
 #[pyfunction]
 #[pyo3(signature = (start, index, *, threads = None))]
@@ -377,6 +377,7 @@ pub fn _plan_range_map<'py>(
         .map_err(|e| errors::out_of_core_error(py, &e))?;
     let d = PyDict::new(py);
     d.set_item("index", index)?;
+    d.set_item("name", &pass.name)?;
     d.set_item("spacing", pass.spacing)?;
     // Bytes rather than an array: a transport may hand an array back misaligned.
     let density: Vec<u8> = pass.density.iter().flat_map(|v| v.to_le_bytes()).collect();
@@ -412,6 +413,7 @@ pub fn _plan_finish<'py>(
         passes.push((
             item(&m, "index")?,
             MapPass {
+                name: item(&m, "name")?,
                 spacing: item(&m, "spacing")?,
                 density: density
                     .chunks_exact(4)

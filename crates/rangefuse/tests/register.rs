@@ -401,3 +401,83 @@ fn the_registration_step_refines_only_when_needed_and_hands_on_the_weights() {
     // As in misaligned_virtual_scans_return_to_their_true_poses (a near-sphere).
     assert!(after < 0.5 * before, "{before} -> {after}");
 }
+
+/// A range map that does not really overlap the others: an extra copy of the range map
+/// of the largest spacing (so that the set's spacing, the median, does not change),
+/// rippled along its normals (1.5 spacings of amplitude, a wavelength of 20 spacings).
+/// It lies within the matching gate of its neighbours with normals that agree, so it
+/// pairs with them, but no rigid motion flattens a ripple: its pair with its original
+/// keeps a residual of the ripple's size after its ICP, far above the other pairs'
+/// (measured: 64 times the median), and the refinement drops it; its pair with a
+/// neighbour slides along the ripple beyond the motion limit and is left out for that. The other range maps' refinement is that of the campaign
+/// without the copy: the same pairs, the same motions, bit for bit.
+#[test]
+fn pairs_that_do_not_really_overlap_are_dropped_and_the_others_unaffected() {
+    let truth = campaign(8);
+    let diag = truth.world_bounds().unwrap().diagonal();
+    let start = misalign(&truth, 0.3, 0.002 * diag, 5);
+    let w = weights_of(&start);
+    let k = (0..8)
+        .max_by(|&a, &b| w[a].spacing.total_cmp(&w[b].spacing))
+        .unwrap();
+    let s = rangefuse::weights::scan_set_spacing(&w);
+    let (amplitude, wavelength) = (1.5 * s, 20.0 * s);
+    let mut mirror = start.range_maps[k].clone();
+    for (p, n) in mirror.points.iter_mut().zip(&mirror.normals) {
+        let t = amplitude * (std::f64::consts::TAU * p[0] as f64 / wavelength).sin();
+        *p = [0, 1, 2].map(|i| (p[i] as f64 + t * n[i] as f64) as f32);
+    }
+    mirror.name = "ripple".into();
+    let mut with_mirror = start.clone();
+    with_mirror.range_maps.push(mirror.clone());
+    let ap = AlignParams::default();
+    let mut plain = start.clone();
+    let clean = align(&mut plain, &ap, &NoProgress).unwrap();
+    let rep = align(&mut with_mirror, &ap, &NoProgress).unwrap();
+    assert_eq!(rep.spacing, clean.spacing);
+    let m = 8;
+    for p in &rep.pairs {
+        println!(
+            "{} - {}: {:.2e} -> {:.2e} {:?}",
+            p.a,
+            p.b,
+            p.before.map_or(f64::NAN, |r| r.median),
+            p.after.map_or(f64::NAN, |r| r.median),
+            p.status
+        );
+    }
+    let dropped: Vec<_> = rep.pairs.iter().filter(|p| p.b == m).collect();
+    assert!(!dropped.is_empty());
+    // Each pair of the copy left out: by the residual rule, or by the motion limit.
+    for p in &dropped {
+        assert!(
+            matches!(&p.status, PairStatus::Excluded(_)),
+            "pair {} - {}: {:?}",
+            p.a,
+            p.b,
+            p.status
+        );
+    }
+    assert!(rep
+        .warnings
+        .iter()
+        .any(|w| w.contains(" - ripple left out: its residual after alignment")));
+    assert!(rep.scans[m].held.is_some());
+    assert_eq!(with_mirror.range_maps[m].points, mirror.points);
+    // The other pairs and range maps: those of the campaign without the copy.
+    let others: Vec<_> = rep.pairs.iter().filter(|p| p.b != m).collect();
+    assert_eq!(others.len(), clean.pairs.len());
+    for (a, b) in others.iter().zip(&clean.pairs) {
+        assert_eq!(**a, *b);
+    }
+    for j in 0..8 {
+        assert_eq!(rep.scans[j].motion, clean.scans[j].motion, "{j}");
+        assert_eq!(with_mirror.range_maps[j].points, plain.range_maps[j].points);
+    }
+    let (moved, refined) = (rms_offset(&start, &truth), rms_offset(&plain, &truth));
+    println!(
+        "{} pairs with the rippled copy of {k} dropped; offset from the truth {moved:.3e} -> {refined:.3e}, as without the copy",
+        dropped.len()
+    );
+    assert!(refined < 0.5 * moved, "{moved} -> {refined}");
+}

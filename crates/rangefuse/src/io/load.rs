@@ -105,6 +105,13 @@ impl ScanList {
         &self.specs[i].path
     }
 
+    /// The transform that places scan `i` (of its alignment file or `.xf`; the
+    /// identity for a scan taken as aligned), before the file's own pose, and the scan
+    /// of the file it names (`Some(k)` for an entry `file#k`).
+    pub fn placement(&self, i: usize) -> (&Transform, Option<usize>) {
+        (&self.specs[i].transform, self.specs[i].only)
+    }
+
     /// Reads and places scan `i`: a file of exactly one non-empty scan.
     fn read_one(&self, i: usize) -> Result<Placed, LoadError> {
         let s = &self.specs[i];

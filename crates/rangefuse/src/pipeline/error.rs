@@ -140,10 +140,6 @@ mod tests {
             .contains("keep --memory-limit and drop --adaptive"));
         let e = ReconstructError::Unsupported(SHARP_REFUSED);
         assert!(e.to_string().ends_with("run without memory_limit"), "{e}");
-        let e = ReconstructError::Unsupported(crate::pipeline::out_of_core::params::ALIGN_REFUSED);
-        assert!(e.to_string().contains("(align=on) needs every"), "{e}");
-        assert!(e.describe(&Flags).contains("(--align on) needs every"));
-        assert!(e.describe(&Flags).ends_with("with --memory-limit"));
         let e = OutOfCoreError::RangeMapTooLarge {
             path: "a.ply".into(),
             samples: 5,

@@ -25,7 +25,9 @@ pub use params::{
     AdaptiveSupport, AlignMode, ColorSource, ReconstructParams, VoxelSize, WeightUse,
 };
 pub use reconstruct::{reconstruct, reconstruct_with_weights};
-pub use registration::{check_registration, refine_registration, register, Registration};
+pub use registration::{
+    check_registration, refine_registration, register, register_maps, Registration,
+};
 pub use report::ReconstructReport;
 pub use tiles::{
     merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, BrickCounts, MergeReport,

@@ -15,7 +15,8 @@ use std::time::Instant;
 use super::params::AlignMode;
 use crate::progress::Progress;
 use crate::register::{
-    align_with_weights, assess_alignment, AlignAssessment, AlignParams, AlignReport, RegisterError,
+    align_maps, align_with_weights, assess_alignment, assess_maps, AlignAssessment, AlignParams,
+    AlignReport, InMemoryMaps, MovableMaps, PairStatus, RegisterError,
 };
 use crate::scan::ScanSet;
 use crate::weights::{compute_weights, WeightParams, Weights};
@@ -76,27 +77,80 @@ pub fn register(
     weight_params: &WeightParams,
     progress: &dyn Progress,
 ) -> Result<(Registration, Option<Vec<Weights>>), RegisterError> {
+    if mode == AlignMode::Off {
+        return Ok((Registration::default(), None));
+    }
+    let t = Instant::now();
+    let weights = compute_weights(set, weight_params, progress);
+    let name = match mode {
+        AlignMode::On => "align weights",
+        _ => "weights",
+    };
+    let mut stages = vec![(name.to_string(), t.elapsed().as_secs_f64())];
+    let mut r = register_maps(
+        &mut InMemoryMaps {
+            set,
+            weights: &weights,
+        },
+        mode,
+        params,
+        progress,
+    )?;
+    stages.append(&mut r.stages);
+    r.stages = stages;
+    Ok((r, Some(weights)))
+}
+
+/// The registration step on the range maps of any source (the weights already
+/// computed): nothing with `off`; with `auto` the check ([`assess_maps`]) and, when it
+/// asks for it, the refinement ([`align_maps`]); with `on` the refinement. The poses
+/// are the same, bit for bit, whatever the source holds at once (the out-of-core plan
+/// runs it on its spools, `out_of_core/registration.rs`).
+pub fn register_maps<S: MovableMaps>(
+    maps: &mut S,
+    mode: AlignMode,
+    params: &AlignParams,
+    progress: &dyn Progress,
+) -> Result<Registration, S::Error> {
     let mut r = Registration::default();
-    let weights = match mode {
-        AlignMode::Off => return Ok((r, None)),
-        AlignMode::On => {
-            let t = Instant::now();
-            let w = compute_weights(set, weight_params, progress);
-            r.stages
-                .push(("align weights".to_string(), t.elapsed().as_secs_f64()));
-            w
-        }
+    match mode {
+        AlignMode::Off => return Ok(r),
+        AlignMode::On => {}
         AlignMode::Auto => {
-            let (a, w, stages) = check_registration(set, params, weight_params, progress)?;
-            r.stages = stages;
+            let a = assess_maps(maps, params, progress)?;
+            r.stages.push(("alignment check".to_string(), a.seconds));
             let needed = a.needed;
             r.assessment = Some(a);
             if !needed {
-                return Ok((r, Some(w)));
+                return Ok(r);
             }
-            w
         }
-    };
-    refine_registration(set, &weights, params, &mut r, progress)?;
-    Ok((r, Some(weights)))
+    }
+    let t = Instant::now();
+    let rep = align_maps(maps, params, progress)?;
+    r.stages
+        .push(("align".to_string(), t.elapsed().as_secs_f64()));
+    r.refined = Some(rep);
+    Ok(r)
+}
+
+impl Registration {
+    /// True when the poses were refined.
+    pub fn moved(&self) -> bool {
+        self.refined.is_some()
+    }
+
+    /// The pairs the refinement dropped from the pose graph, by range map index, with
+    /// the reason (empty when it did not run).
+    pub fn dropped(&self) -> Vec<(usize, usize, String)> {
+        self.refined.as_ref().map_or(Vec::new(), |rep| {
+            rep.pairs
+                .iter()
+                .filter_map(|p| match &p.status {
+                    PairStatus::Excluded(why) => Some((p.a, p.b, why.clone())),
+                    PairStatus::Used => None,
+                })
+                .collect()
+        })
+    }
 }

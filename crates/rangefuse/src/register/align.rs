@@ -3,15 +3,18 @@
 use std::time::Instant;
 
 use super::icp::icp_pair;
-use super::pairs::{find_pairs, pair_residual, residual_summary, Overlap, ResidualSummary};
+use super::map_source::{InMemoryMaps, MapSource, MovableMaps};
+use super::pair_screen::{screen_pairs, PairFit};
+use super::pairs::{
+    candidates, overlap, pair_residual, residual_summary, Overlap, ResidualSummary,
+};
 use super::params::AlignParams;
 use super::pose_graph::{solve_poses, PointPairs};
 use super::surface::{Motion, ScanSurface};
 use super::RegisterError;
-use crate::parallel;
 use crate::progress::Progress;
-use crate::scan::{move_range_map, Aabb, ScanSet};
-use crate::weights::{compute_weights, scan_set_spacing, WeightParams, Weights};
+use crate::scan::{Aabb, ScanSet};
+use crate::weights::{compute_weights, WeightParams, Weights};
 
 /// What became of a pair in the last round.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,33 +82,6 @@ pub struct AlignReport {
     pub seconds: f64,
 }
 
-pub(super) fn surfaces(
-    set: &ScanSet,
-    weights: &[Weights],
-    params: &AlignParams,
-) -> Vec<ScanSurface> {
-    let idx: Vec<usize> = (0..set.range_maps.len()).collect();
-    parallel::map_slice(&idx, |&i| {
-        ScanSurface::new(
-            &set.range_maps[i],
-            i,
-            &weights[i].geodesic_weight,
-            params.min_weight,
-            params.samples,
-            params.seed,
-        )
-    })
-}
-
-pub(super) fn residuals(
-    s: &[ScanSurface],
-    pairs: &[Overlap],
-    radius: f64,
-    angle: f64,
-) -> Vec<Option<ResidualSummary>> {
-    parallel::map_slice(pairs, |o| pair_residual(&s[o.a], &s[o.b], radius, angle))
-}
-
 /// Refines the poses of `set`'s range maps (normals required), computing their
 /// geodesic weights with the default weight parameters; see [`align_with_weights`].
 pub fn align(
@@ -113,14 +89,20 @@ pub fn align(
     params: &AlignParams,
     progress: &dyn Progress,
 ) -> Result<AlignReport, RegisterError> {
-    check(set, params)?;
+    check(
+        &InMemoryMaps {
+            set: &*set,
+            weights: &[],
+        },
+        params,
+    )?;
     let weights = compute_weights(set, &WeightParams::default(), progress);
     align_with_weights(set, &weights, params, progress)
 }
 
-fn check(set: &ScanSet, params: &AlignParams) -> Result<(), RegisterError> {
+fn check<S: MapSource>(maps: &S, params: &AlignParams) -> Result<(), RegisterError> {
     params.validate()?;
-    let n = set.range_maps.len();
+    let n = maps.len();
     if n < 2 {
         return Err(RegisterError::TooFewRangeMaps(n));
     }
@@ -130,12 +112,8 @@ fn check(set: &ScanSet, params: &AlignParams) -> Result<(), RegisterError> {
             count: n,
         });
     }
-    if let Some(rm) = set
-        .range_maps
-        .iter()
-        .find(|r| !r.has_normals() && !r.is_empty())
-    {
-        return Err(RegisterError::NoNormals(rm.name.clone()));
+    if let Some(name) = maps.without_normals() {
+        return Err(RegisterError::NoNormals(name));
     }
     Ok(())
 }
@@ -150,94 +128,156 @@ pub fn align_with_weights(
     params: &AlignParams,
     progress: &dyn Progress,
 ) -> Result<AlignReport, RegisterError> {
-    check(set, params)?;
-    let start = Instant::now();
-    let n = set.range_maps.len();
-    let spacing = scan_set_spacing(weights);
+    align_maps(&mut InMemoryMaps { set, weights }, params, progress)
+}
+
+/// One pair's work in a round of [`align_maps`], from the two surfaces alone.
+struct RoundPair {
+    overlap: Overlap,
+    /// The residual at the input poses (first round only).
+    before: Option<ResidualSummary>,
+    fit: PairFit,
+    /// The virtual point pairs of an aligned pair, for the global solve.
+    points: Option<PointPairs>,
+}
+
+/// The pair `(a, b)` as it lies: `None` unless it overlaps ([`Overlap::is_pair`]);
+/// else its overlap, its residual when `first`, its ICP, judged ([`PairFit`]), and
+/// the virtual point pairs of a usable fit.
+fn round_pair(
+    (a, b): (usize, usize),
+    sa: &ScanSurface,
+    sb: &ScanSurface,
+    first: bool,
+    spacing: f64,
+    params: &AlignParams,
+) -> Option<RoundPair> {
     let radius = params.max_distance * spacing;
     let max_motion = params.max_motion * spacing;
     let angle = params.max_normal_angle;
-    let input_bounds: Vec<Option<Aabb>> = set.range_maps.iter().map(|r| r.bounds()).collect();
+    let cos_max = angle.to_radians().cos();
+    let overlap = overlap((a, b), sa, sb, radius, cos_max);
+    if !overlap.is_pair(params.min_overlap, params.min_matches) {
+        return None;
+    }
+    let before = if first {
+        pair_residual(sa, sb, radius, angle)
+    } else {
+        None
+    };
+    // The larger side of a pair is the target: more of the source lies on it.
+    let r = icp_pair(sa, sb, spacing, params);
+    let verdict = if let Some(f) = &r.failure {
+        Err(f.clone())
+    } else if let Some(bb) = &sa.bounds {
+        let d = r.motion.displacement(bb);
+        if d > 2.0 * max_motion {
+            Err(format!(
+                "ICP moved it by {d:.3e}, more than twice the largest motion {max_motion:.3e}"
+            ))
+        } else {
+            Ok(())
+        }
+    } else {
+        Err("no samples".into())
+    };
+    let fit = PairFit::measure(sa, sb, &r, verdict, radius, cos_max, spacing);
+    let points = fit.verdict.is_ok().then(|| {
+        let step = (r.inliers.len() / params.pair_points).max(1);
+        let pa: Vec<[f64; 3]> = r
+            .inliers
+            .iter()
+            .step_by(step)
+            .map(|&i| sa.point(i))
+            .collect();
+        let nb = r
+            .inliers
+            .iter()
+            .step_by(step)
+            .map(|&i| r.motion.rotate(sa.normal(i)))
+            .collect();
+        let pb = pa.iter().map(|p| r.motion.apply(*p)).collect();
+        let weight = r.inliers.len() as f64 / pa.len().max(1) as f64;
+        PointPairs {
+            a,
+            b,
+            pa,
+            pb,
+            nb,
+            weight,
+        }
+    });
+    Some(RoundPair {
+        overlap,
+        before,
+        fit,
+        points,
+    })
+}
+
+/// [`align_with_weights`] on the range maps of any [`MapSource`]: the range maps are
+/// touched pair by pair (the overlap, the residuals and each pair's ICP, from the two
+/// surfaces alone) and moved one at a time, so a source that holds only the surfaces
+/// of a few pairs at once gives the same poses, bit for bit, as one that holds all.
+/// Each round, pairs whose ICP is not to be trusted are dropped from the global solve
+/// ([`screen_pairs`]) and reported (their [`PairStatus::Excluded`] and a warning).
+pub fn align_maps<S: MovableMaps>(
+    maps: &mut S,
+    params: &AlignParams,
+    progress: &dyn Progress,
+) -> Result<AlignReport, S::Error> {
+    check(maps, params)?;
+    let start = Instant::now();
+    let n = maps.len();
+    let spacing = maps.spacing();
+    let radius = params.max_distance * spacing;
+    let max_motion = params.max_motion * spacing;
+    let angle = params.max_normal_angle;
+    let input_bounds: Vec<Option<Aabb>> = (0..n).map(|k| maps.bounds(k)).collect();
     let mut warnings = Vec::new();
 
-    let input = surfaces(set, weights, params);
-    let pairs0 = find_pairs(
-        &input,
-        radius,
-        angle,
-        params.min_overlap,
-        params.min_matches,
-    );
-    let before = residuals(&input, &pairs0, radius, angle);
-    // The first round starts from the input poses: its surfaces and pairs are these.
-    let mut first = Some((input, pairs0.clone()));
-
+    let mut pairs0: Vec<Overlap> = Vec::new();
+    let mut before: Vec<Option<ResidualSummary>> = Vec::new();
     let mut total = vec![Motion::identity(); n];
     let mut held: Vec<Option<String>> = vec![None; n];
     held[params.fixed] = Some("the fixed range map".into());
-    let mut last_status: Vec<(PairStatus, usize)> =
-        vec![(PairStatus::Excluded("not aligned".into()), 0); pairs0.len()];
+    let mut last_status: Vec<(PairStatus, usize)> = Vec::new();
     let mut rounds = 0;
     progress.start("align", params.rounds as u64);
-    for _round in 0..params.rounds {
+    for round in 0..params.rounds {
         rounds += 1;
-        let (surf, pairs) = first.take().unwrap_or_else(|| {
-            let surf = surfaces(set, weights, params);
-            let pairs = find_pairs(&surf, radius, angle, params.min_overlap, params.min_matches);
-            (surf, pairs)
-        });
-        let results = parallel::map_slice(&pairs, |o| {
-            // The larger side of a pair is the target: more of the source lies on it.
-            let r = icp_pair(&surf[o.a], &surf[o.b], spacing, params);
-            let verdict = if let Some(f) = &r.failure {
-                Err(f.clone())
-            } else if let Some(b) = &surf[o.a].bounds {
-                let d = r.motion.displacement(b);
-                if d > 2.0 * max_motion {
-                    Err(format!(
-                        "ICP moved it by {d:.3e}, more than twice the largest motion {max_motion:.3e}"
-                    ))
-                } else {
-                    Ok(())
-                }
-            } else {
-                Err("no samples".into())
-            };
-            (r, verdict)
-        });
+        let first = round == 0;
+        let bounds: Vec<Option<Aabb>> = (0..n).map(|k| maps.bounds(k)).collect();
+        let mut found: Vec<RoundPair> = maps
+            .pairwise(&candidates(&bounds, radius), params, |pair, sa, sb| {
+                round_pair(pair, sa, sb, first, spacing, params)
+            })?
+            .into_iter()
+            .flatten()
+            .collect();
+        if first {
+            // The pairs at the input poses, which the report follows.
+            pairs0 = found.iter().map(|p| p.overlap).collect();
+            before = found.iter().map(|p| p.before).collect();
+            last_status = vec![(PairStatus::Excluded("not aligned".into()), 0); pairs0.len()];
+        }
+        screen_pairs(
+            &mut found.iter_mut().map(|p| &mut p.fit).collect::<Vec<_>>(),
+            spacing,
+        );
         let mut pp = Vec::new();
-        for (o, (r, verdict)) in pairs.iter().zip(&results) {
-            let status = match verdict {
-                Ok(()) => {
-                    let step = (r.inliers.len() / params.pair_points).max(1);
-                    let pa: Vec<[f64; 3]> = r
-                        .inliers
-                        .iter()
-                        .step_by(step)
-                        .map(|&i| surf[o.a].point(i))
-                        .collect();
-                    let nb = r
-                        .inliers
-                        .iter()
-                        .step_by(step)
-                        .map(|&i| r.motion.rotate(surf[o.a].normal(i)))
-                        .collect();
-                    let pb = pa.iter().map(|p| r.motion.apply(*p)).collect();
-                    let weight = r.inliers.len() as f64 / pa.len().max(1) as f64;
-                    pp.push(PointPairs {
-                        a: o.a,
-                        b: o.b,
-                        pa,
-                        pb,
-                        nb,
-                        weight,
-                    });
+        for p in found {
+            let o = p.overlap;
+            let status = match (p.fit.verdict, p.points) {
+                (Ok(()), Some(points)) => {
+                    pp.push(points);
                     PairStatus::Used
                 }
-                Err(why) => PairStatus::Excluded(why.clone()),
+                (Ok(()), None) => PairStatus::Excluded("no point pairs".into()),
+                (Err(why), _) => PairStatus::Excluded(why),
             };
             if let Some(k) = pairs0.iter().position(|q| q.a == o.a && q.b == o.b) {
-                last_status[k] = (status, r.iterations);
+                last_status[k] = (status, p.fit.iterations);
             }
         }
         // Every group of range maps linked by used pairs needs one held pose.
@@ -274,7 +314,7 @@ pub fn align_with_weights(
             } else if !anchored[r] && held[k].is_none() {
                 held[k] = Some(format!(
                     "first of a group of range maps not linked to the fixed range map {}",
-                    set.range_maps[params.fixed].name
+                    maps.name(params.fixed)
                 ));
                 anchored[r] = true;
             }
@@ -308,7 +348,6 @@ pub fn align_with_weights(
             }
         };
         let mut step: f64 = 0.0;
-        let origin = set.origin;
         for k in 0..n {
             // A range map held this round after moving in earlier ones goes back.
             let m = if held[k].is_some() {
@@ -319,10 +358,10 @@ pub fn align_with_weights(
             if m == Motion::identity() {
                 continue;
             }
-            if let Some(b) = set.range_maps[k].bounds() {
+            if let Some(b) = bounds[k] {
                 step = step.max(m.displacement(&b));
             }
-            move_range_map(&mut set.range_maps[k], origin, &m.to_world(origin));
+            maps.move_map(k, &m)?;
             total[k] = if held[k].is_some() {
                 Motion::identity()
             } else {
@@ -336,15 +375,18 @@ pub fn align_with_weights(
     }
     progress.finish();
 
-    let fin = surfaces(set, weights, params);
-    let after = residuals(&fin, &pairs0, radius, angle);
+    let pair_ids: Vec<(usize, usize)> = pairs0.iter().map(|o| (o.a, o.b)).collect();
+    let after = maps.pairwise(&pair_ids, params, |_, sa, sb| {
+        pair_residual(sa, sb, radius, angle)
+    })?;
     let mut pair_reports = Vec::with_capacity(pairs0.len());
     for (k, o) in pairs0.iter().enumerate() {
         let (status, iterations) = last_status[k].clone();
         if let PairStatus::Excluded(why) = &status {
             warnings.push(format!(
                 "pair {} - {} left out: {why}",
-                set.range_maps[o.a].name, set.range_maps[o.b].name
+                maps.name(o.a),
+                maps.name(o.b)
             ));
         }
         pair_reports.push(PairReport {
@@ -364,12 +406,12 @@ pub fn align_with_weights(
             if k != params.fixed {
                 warnings.push(format!(
                     "range map {} held at its input pose: {why}",
-                    set.range_maps[k].name
+                    maps.name(k)
                 ));
             }
         }
         scans.push(ScanReport {
-            name: set.range_maps[k].name.clone(),
+            name: maps.name(k),
             motion: m,
             displacement: input_bounds[k].as_ref().map_or(0.0, |b| m.displacement(b)),
             rotation_deg: m.angle().to_degrees(),

@@ -31,16 +31,15 @@
 
 use std::time::Instant;
 
-use super::align::surfaces;
 use super::icp::icp_pair;
-use super::pairs::{find_pairs, matches, summary, ResidualSummary};
+use super::map_source::{InMemoryMaps, MapSource};
+use super::pairs::{candidates, matches, overlap, summary, ResidualSummary};
 use super::params::AlignParams;
 use super::surface::Motion;
 use super::RegisterError;
-use crate::parallel;
 use crate::progress::Progress;
-use crate::scan::ScanSet;
-use crate::weights::{scan_set_spacing, Weights};
+use crate::scan::{Aabb, ScanSet};
+use crate::weights::Weights;
 
 /// A range map's ratio from which [`assess_alignment`] says the registration needs
 /// refining (see the module docs).
@@ -117,17 +116,24 @@ pub fn assess_alignment(
     params: &AlignParams,
     progress: &dyn Progress,
 ) -> Result<AlignAssessment, RegisterError> {
+    assess_maps(&mut InMemoryMaps { set, weights }, params, progress)
+}
+
+/// [`assess_alignment`] on the range maps of any [`MapSource`], pair by pair (the
+/// overlap, the residuals and each pair's ICP from the two surfaces alone): the same
+/// assessment, bit for bit, whatever the source holds at once.
+pub fn assess_maps<S: MapSource>(
+    maps: &mut S,
+    params: &AlignParams,
+    progress: &dyn Progress,
+) -> Result<AlignAssessment, S::Error> {
     params.validate()?;
-    if let Some(rm) = set
-        .range_maps
-        .iter()
-        .find(|r| !r.has_normals() && !r.is_empty())
-    {
-        return Err(RegisterError::NoNormals(rm.name.clone()));
+    if let Some(name) = maps.without_normals() {
+        return Err(RegisterError::NoNormals(name).into());
     }
     let start = Instant::now();
-    let n = set.range_maps.len();
-    let spacing = scan_set_spacing(weights);
+    let n = maps.len();
+    let spacing = maps.spacing();
     let radius = params.max_distance * spacing;
     let angle = params.max_normal_angle;
     let cos_max = angle.to_radians().cos();
@@ -139,53 +145,57 @@ pub fn assess_alignment(
         samples: params.samples.min(CHECK_SAMPLES),
         ..params.clone()
     };
-    let surf = surfaces(set, weights, &check);
+    let bounds: Vec<Option<Aabb>> = (0..n).map(|k| maps.bounds(k)).collect();
     progress.advance(1);
-    let overlaps = if n < 2 {
+    let candidates = if n < 2 {
         Vec::new()
     } else {
-        find_pairs(&surf, radius, angle, params.min_overlap, params.min_matches)
+        candidates(&bounds, radius)
     };
     progress.advance(1);
     let id = Motion::identity();
-    let pairs: Vec<PairEvidence> = parallel::map_slice(&overlaps, |o| {
-        let (a, b) = (&surf[o.a], &surf[o.b]);
-        let residual = |m: &Motion| {
-            summary(
-                matches(a, b, m, radius, cos_max)
-                    .into_iter()
-                    .map(|r| r.2.abs())
-                    .collect(),
-            )
-        };
-        let before = residual(&id)?;
-        let icp = icp_pair(a, b, spacing, &check);
-        let after = if icp.failure.is_some() {
-            before
-        } else {
-            residual(&icp.motion)?
-        };
-        Some(PairEvidence {
-            a: o.a,
-            b: o.b,
-            overlap: o.fraction(),
-            ratio: before.median.max(floor) / after.median.max(floor),
-            before,
-            after,
-            motion: a
-                .bounds
-                .as_ref()
-                .map_or(0.0, |bb| icp.motion.displacement(bb)),
-        })
-    })
-    .into_iter()
-    .flatten()
-    .collect();
+    let pairs: Vec<PairEvidence> = maps
+        .pairwise(&candidates, &check, |pair, a, b| {
+            let o = overlap(pair, a, b, radius, cos_max);
+            if !o.is_pair(params.min_overlap, params.min_matches) {
+                return None;
+            }
+            let residual = |m: &Motion| {
+                summary(
+                    matches(a, b, m, radius, cos_max)
+                        .into_iter()
+                        .map(|r| r.2.abs())
+                        .collect(),
+                )
+            };
+            let before = residual(&id)?;
+            let icp = icp_pair(a, b, spacing, &check);
+            let after = if icp.failure.is_some() {
+                before
+            } else {
+                residual(&icp.motion)?
+            };
+            Some(PairEvidence {
+                a: o.a,
+                b: o.b,
+                overlap: o.fraction(),
+                ratio: before.median.max(floor) / after.median.max(floor),
+                before,
+                after,
+                motion: a
+                    .bounds
+                    .as_ref()
+                    .map_or(0.0, |bb| icp.motion.displacement(bb)),
+            })
+        })?
+        .into_iter()
+        .flatten()
+        .collect();
     progress.advance(1);
     progress.finish();
     let scans: Vec<ScanEvidence> = (0..n)
         .map(|k| ScanEvidence {
-            name: set.range_maps[k].name.clone(),
+            name: maps.name(k),
             ratio: median(
                 pairs
                     .iter()

@@ -13,7 +13,8 @@
 use super::pairs::matches_among;
 use super::params::AlignParams;
 use super::surface::{Motion, ScanSurface};
-use crate::linalg::{cross, rotation_from_vector, solve_truncated};
+use crate::linalg::{cross, distance, rotation_from_vector, solve_truncated};
+use crate::scan::Aabb;
 
 /// Directions of the 6 x 6 system with an eigenvalue below this fraction of the largest
 /// are left unchanged (see [`icp_pair`]).
@@ -34,6 +35,9 @@ pub struct IcpResult {
     pub inliers: Vec<u32>,
     /// Why the ICP stopped early without a usable result, if it did.
     pub failure: Option<String>,
+    /// How far the last iteration's update moved the source: the largest displacement
+    /// of its bounding box's corners, world units (0 before any update).
+    pub last_step: f64,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -43,6 +47,18 @@ fn median(mut v: Vec<f64>) -> f64 {
     let mid = v.len() / 2;
     v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     v[mid]
+}
+
+/// The largest distance by which `update` moves a corner of the box `b` moved by `m`
+/// (a rigid motion moves no point of the moved box farther than one of its corners).
+fn step_size(update: &Motion, m: &Motion, b: &Aabb) -> f64 {
+    let mut worst: f64 = 0.0;
+    for k in 0..8 {
+        let p = [0, 1, 2].map(|a| if k >> a & 1 == 0 { b.min[a] } else { b.max[a] });
+        let x = m.apply(p);
+        worst = worst.max(distance(update.apply(x), x));
+    }
+    worst
 }
 
 /// Aligns `src` to `dst` (which stays put) from their current positions; `spacing` is
@@ -65,6 +81,7 @@ pub fn icp_pair(
         matches: 0,
         inliers: Vec::new(),
         failure: None,
+        last_step: 0.0,
     };
     // The samples whose nearest sample on `dst` lay within `gate_max` at the start:
     // after a motion that moves no sample farther than `d`, a sample outside them is
@@ -167,7 +184,12 @@ pub fn icp_pair(
         }
         let omega = [d[0], d[1], d[2]];
         let tau = [d[3], d[4], d[5]];
-        m = Motion::about(rotation_from_vector(omega), centre, tau).after(&m);
+        let update = Motion::about(rotation_from_vector(omega), centre, tau);
+        out.last_step = src
+            .bounds
+            .as_ref()
+            .map_or(0.0, |b| step_size(&update, &m, b));
+        m = update.after(&m);
         out.motion = m;
         out.inliers = rows.iter().map(|r| r.0).collect();
         gate = (4.0 * median(found.iter().map(|f| f.3).collect())).clamp(gate_min, gate_max);

@@ -20,15 +20,23 @@ mod align;
 mod assess;
 mod error;
 mod icp;
+mod map_source;
+mod pair_screen;
 mod pairs;
 mod params;
 mod pose_graph;
 mod surface;
 
-pub use align::{align, align_with_weights, AlignReport, PairReport, PairStatus, ScanReport};
-pub use assess::{assess_alignment, AlignAssessment, PairEvidence, ScanEvidence, REFINE_RATIO};
+pub use align::{
+    align, align_maps, align_with_weights, AlignReport, PairReport, PairStatus, ScanReport,
+};
+pub use assess::{
+    assess_alignment, assess_maps, AlignAssessment, PairEvidence, ScanEvidence, REFINE_RATIO,
+};
 pub use error::RegisterError;
 pub use icp::{icp_pair, IcpResult};
+pub use map_source::{InMemoryMaps, MapSource, MovableMaps};
+pub use pair_screen::{DROP_RESIDUAL_RATIO, MIN_PAIRS_TO_COMPARE, RESIDUAL_FLOOR};
 pub use pairs::{find_pairs, pair_residual, residual_summary, Overlap, ResidualSummary};
 pub use params::AlignParams;
 pub use pose_graph::{solve_poses, solve_poses_dense, PointPairs};

@@ -3,6 +3,7 @@
 use super::surface::{Motion, ScanSurface};
 use crate::linalg::{dot, sub};
 use crate::parallel;
+use crate::scan::Aabb;
 
 /// Two range maps that overlap.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,10 +80,66 @@ pub(crate) fn matches_among(
     (found, near)
 }
 
+/// The pairs `(a, b)`, `a < b`, of range maps whose bounding boxes (`bounds`, one per
+/// range map) come within `radius`: the only ones that can overlap. In increasing
+/// `(a, b)`.
+pub(crate) fn candidates(bounds: &[Option<Aabb>], radius: f64) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for a in 0..bounds.len() {
+        for b in a + 1..bounds.len() {
+            if let (Some(ba), Some(bb)) = (&bounds[a], &bounds[b]) {
+                let apart = (0..3)
+                    .any(|k| ba.min[k] > bb.max[k] + radius || bb.min[k] > ba.max[k] + radius);
+                if !apart {
+                    out.push((a, b));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// How much range maps `a` and `b` (surfaces `sa`, `sb`) overlap as they lie: their
+/// drawn samples matched within `radius`, normals within `cos_max` (cosine), both ways.
+pub(crate) fn overlap(
+    (a, b): (usize, usize),
+    sa: &ScanSurface,
+    sb: &ScanSurface,
+    radius: f64,
+    cos_max: f64,
+) -> Overlap {
+    let id = Motion::identity();
+    let ma = matches(sa, sb, &id, radius, cos_max).len();
+    let mb = matches(sb, sa, &id, radius, cos_max).len();
+    let frac = |m: usize, s: &ScanSurface| {
+        if s.subset.is_empty() {
+            0.0
+        } else {
+            m as f64 / s.subset.len() as f64
+        }
+    };
+    Overlap {
+        a,
+        b,
+        fraction_a: frac(ma, sa),
+        fraction_b: frac(mb, sb),
+        matches_a: ma,
+        matches_b: mb,
+    }
+}
+
+impl Overlap {
+    /// True when the overlap is a pair: at least `min_overlap` of either range map's
+    /// drawn samples and at least `min_matches` matches.
+    pub(crate) fn is_pair(&self, min_overlap: f64, min_matches: usize) -> bool {
+        self.fraction() >= min_overlap && self.matches_a.max(self.matches_b) >= min_matches
+    }
+}
+
 /// The pairs of range maps that overlap by at least `min_overlap` (fraction of either
 /// one's drawn samples matched within `radius`, normals within `max_normal_angle`
 /// degrees) with at least `min_matches` matches; pairs in increasing `(a, b)`. Only
-/// pairs whose bounding boxes come within `radius` are tested.
+/// pairs whose bounding boxes come within `radius` are tested ([`candidates`]).
 pub fn find_pairs(
     surfaces: &[ScanSurface],
     radius: f64,
@@ -91,42 +148,13 @@ pub fn find_pairs(
     min_matches: usize,
 ) -> Vec<Overlap> {
     let cos_max = max_normal_angle.to_radians().cos();
-    let mut candidates = Vec::new();
-    for a in 0..surfaces.len() {
-        for b in a + 1..surfaces.len() {
-            if let (Some(ba), Some(bb)) = (&surfaces[a].bounds, &surfaces[b].bounds) {
-                let apart = (0..3)
-                    .any(|k| ba.min[k] > bb.max[k] + radius || bb.min[k] > ba.max[k] + radius);
-                if !apart {
-                    candidates.push((a, b));
-                }
-            }
-        }
-    }
-    let id = Motion::identity();
-    let found = parallel::map_slice(&candidates, |&(a, b)| {
-        let (sa, sb) = (&surfaces[a], &surfaces[b]);
-        let ma = matches(sa, sb, &id, radius, cos_max).len();
-        let mb = matches(sb, sa, &id, radius, cos_max).len();
-        let frac = |m: usize, s: &ScanSurface| {
-            if s.subset.is_empty() {
-                0.0
-            } else {
-                m as f64 / s.subset.len() as f64
-            }
-        };
-        Overlap {
-            a,
-            b,
-            fraction_a: frac(ma, sa),
-            fraction_b: frac(mb, sb),
-            matches_a: ma,
-            matches_b: mb,
-        }
+    let bounds: Vec<Option<Aabb>> = surfaces.iter().map(|s| s.bounds).collect();
+    let found = parallel::map_slice(&candidates(&bounds, radius), |&(a, b)| {
+        overlap((a, b), &surfaces[a], &surfaces[b], radius, cos_max)
     });
     found
         .into_iter()
-        .filter(|o| o.fraction() >= min_overlap && o.matches_a.max(o.matches_b) >= min_matches)
+        .filter(|o| o.is_pair(min_overlap, min_matches))
         .collect()
 }
 

@@ -136,7 +136,30 @@ impl ScanSurface {
         samples: usize,
         seed: u64,
     ) -> Self {
-        let usable: Vec<bool> = (0..rm.len())
+        Self::from_parts(
+            rm.points.clone(),
+            rm.normals.clone(),
+            index,
+            geodesic_weight,
+            min_weight,
+            samples,
+            seed,
+        )
+    }
+
+    /// [`Self::new`] of a range map given as its `#P by 3` positions and normals
+    /// (stored frame), taken over.
+    pub fn from_parts(
+        points: Vec<[f32; 3]>,
+        normals: Vec<[f32; 3]>,
+        index: usize,
+        geodesic_weight: &[f32],
+        min_weight: f32,
+        samples: usize,
+        seed: u64,
+    ) -> Self {
+        let n = points.len();
+        let usable: Vec<bool> = (0..n)
             .map(|i| geodesic_weight.get(i).is_some_and(|w| *w >= min_weight))
             .collect();
         let n_usable = usable.iter().filter(|u| **u).count();
@@ -146,17 +169,17 @@ impl ScanSurface {
             (samples as f64 / n_usable as f64).min(1.0)
         };
         let stream = Stream::new(seed, &[SUBSET_STREAM, index as u64]);
-        let subset: Vec<u32> = (0..rm.len())
+        let subset: Vec<u32> = (0..n)
             .filter(|&i| usable[i] && stream.unit(i as u64) < keep)
             .map(|i| i as u32)
             .collect();
         ScanSurface {
-            points: rm.points.clone(),
-            normals: rm.normals.clone(),
+            bounds: Aabb::of_f32(&points),
+            tree: KdTree::new(&points),
+            points,
+            normals,
             usable,
             subset,
-            bounds: rm.bounds(),
-            tree: KdTree::new(&rm.points),
         }
     }
 

@@ -9,6 +9,7 @@ use thiserror::Error;
 use crate::io::{LoadError, WriteError};
 use crate::options::OptionError;
 use crate::pipeline::ReconstructError;
+use crate::register::RegisterError;
 
 /// Why an out-of-core step failed. Messages are one line naming the file.
 #[derive(Debug, Error)]
@@ -25,6 +26,9 @@ pub enum OutOfCoreError {
     /// An output could not be written.
     #[error(transparent)]
     Write(#[from] WriteError),
+    /// The registration step refused the range maps or its parameters.
+    #[error(transparent)]
+    Register(#[from] RegisterError),
     /// A work-folder file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {

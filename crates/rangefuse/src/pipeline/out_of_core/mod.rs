@@ -21,6 +21,10 @@
 //! [`tile`], [`streamed_merge`] and [`merge`](mod@merge)), and [`reconstruct`] over
 //! them. No lower module uses a higher one.
 //!
+//! The registration step (`align auto` or `on`) runs in the plan, between the weights
+//! pass and the sample filter, on the spooled range maps a pair at a time
+//! ([`registration`]): the in-core poses, byte for byte.
+//!
 //! Not available here: adaptive support (its misalignment measure is global),
 //! `min_component` and `target_faces` are refused, one line each
 //! ([`crate::pipeline::tiles::refused_cleanup`]); the percentile `trim` runs in the merge.
@@ -34,6 +38,7 @@ pub mod params;
 pub mod plan;
 pub mod plan_file;
 pub mod reconstruct;
+pub mod registration;
 pub mod streamed_merge;
 pub mod tile;
 pub mod tile_file;
@@ -47,8 +52,9 @@ pub use plan::{
     plan, plan_finish, plan_range_map, plan_start, MapPass, PlanStart, PlanSummary,
     BYTES_PER_MAP_SAMPLE,
 };
-pub use plan_file::{read_plan, StoredPlan};
+pub use plan_file::{read_plan, PlanRegistration, StoredPlan};
 pub use reconstruct::{reconstruct_out_of_core, OutOfCoreReport};
+pub use registration::PlanRegistrationRun;
 pub use streamed_merge::merge_streamed;
 pub use tile::{run_tile, TileOutcome};
 pub use work_dir::{fingerprint, WorkDir};

@@ -33,6 +33,7 @@ use std::time::Instant;
 
 use super::error::io_err;
 use super::plan_file::{write_plan, PlanColor};
+use super::registration::{register_spooled, PlanRegistrationRun};
 use super::tile_file::{
     push_sample, read_all, read_samples, sample_point, set_sample_color, ColorField, SampleWriters,
     SAMPLE_RECORD,
@@ -47,7 +48,9 @@ use crate::mls::vertex_colors::SampleColors;
 use crate::pipeline::reconstruct::resolve_color;
 use crate::pipeline::scale::{refuse_sharp, Scale};
 use crate::pipeline::tiles::{plan_tiles, BrickCounts};
-use crate::pipeline::{ColorSource, ReconstructError, ReconstructParams, TilePlan, WeightUse};
+use crate::pipeline::{
+    AlignMode, ColorSource, ReconstructError, ReconstructParams, TilePlan, WeightUse,
+};
 use crate::progress::Progress;
 use crate::scan::{Aabb, RangeMap, ScanSet};
 use crate::spatial::LatticeBuildHasher;
@@ -72,6 +75,9 @@ pub struct PlanSummary {
     pub warnings: Vec<String>,
     /// Wall time of each pass, seconds.
     pub stages: Vec<(String, f64)>,
+    /// What the registration step found and did, when it ran now (a reused plan has
+    /// only its record, [`StoredPlan::registration`]).
+    pub registration: Option<PlanRegistrationRun>,
 }
 
 /// Streams `inputs` into the tiles of `work` (see the module docs). Reuses an
@@ -129,6 +135,8 @@ pub struct PlanStart {
 /// What one range map's pass ([`plan_range_map`]) found, for [`plan_finish`].
 #[derive(Debug, Clone, Default)]
 pub struct MapPass {
+    /// The range map's name (the registration's reports name range maps).
+    pub name: String,
     /// The range map's spacing, world units.
     pub spacing: f64,
     /// `#P` density measures of its samples (the sampling quality before
@@ -163,6 +171,7 @@ pub fn plan_start(
                     reused: true,
                     warnings: Vec::new(),
                     stages: Vec::new(),
+                    registration: None,
                 }),
                 fingerprint: fp,
                 scan_origin: [0.0; 3],
@@ -226,7 +235,8 @@ pub fn plan_range_map(
 }
 
 /// The rest of the plan once every range map's pass is done (`maps`, in range map
-/// order): the weights' global figures, the support, the sample filter, the tiles,
+/// order): the weights' global figures, the registration step (`align auto` or `on`,
+/// on the spools: [`register_spooled`]), the support, the sample filter, the tiles,
 /// the binning into tile files and, last, `plan.txt`.
 pub fn plan_finish(
     params: &OutOfCoreParams,
@@ -241,19 +251,36 @@ pub fn plan_finish(
             count: start.range_maps,
         });
     }
-    let rp = &params.reconstruct_params()?;
+    let built = params.built()?;
+    let rp = &built.params;
     let fp = start.fingerprint;
     let mut warnings = start.warnings.clone();
     let mut stages = start.stages.clone();
 
     let t = Instant::now();
+    let names: Vec<String> = maps.iter().map(|m| m.name.clone()).collect();
+    let spooled: Vec<bool> = maps.iter().map(|m| m.spooled).collect();
     let weights = spooled_set(maps, &mut warnings, rp)?;
+    let mut seconds = t.elapsed().as_secs_f64();
+    let run = register_spooled(
+        work,
+        names,
+        spooled,
+        weights.spacing,
+        start.scan_origin,
+        built.align_mode,
+        &built.align.clone().unwrap_or_default(),
+        params.tiles.memory_limit,
+        progress,
+    )?;
+    let t = Instant::now();
     let h = plan_support(work, &weights, rp)?;
-    let seconds = t.elapsed().as_secs_f64();
+    seconds += t.elapsed().as_secs_f64();
     match stages.iter_mut().find(|(n, _)| n == "weights") {
         Some(s) => s.1 += seconds,
         None => stages.push(("weights".to_string(), seconds)),
     }
+    stages.extend(run.registration.stages.iter().cloned());
     let mut timed =
         |name: &str, t: Instant| stages.push((name.to_string(), t.elapsed().as_secs_f64()));
 
@@ -281,6 +308,7 @@ pub fn plan_finish(
         samples: filtered.samples,
         range_maps: start.range_maps,
         color,
+        registration: run.record.clone(),
         plan: tile_plan,
     };
     write_plan(work, &stored)?;
@@ -289,6 +317,7 @@ pub fn plan_finish(
         reused: false,
         warnings,
         stages,
+        registration: (built.align_mode != AlignMode::Off).then_some(run),
     })
 }
 
@@ -440,6 +469,7 @@ fn weigh_map(
         write_spool(&work.map_spool(i, "raw"), &spool)?;
     }
     Ok(MapPass {
+        name: rm.name.clone(),
         spacing: ws.spacing,
         density: ws.sampling_quality,
         spooled,

@@ -20,8 +20,10 @@ use crate::pipeline::report::ColorReport;
 use crate::pipeline::scale::refuse_sharp;
 use crate::pipeline::tiles::refused_cleanup;
 use crate::pipeline::{
-    BuiltParams, ColorSource, FieldSetup, ReconstructError, ReconstructOptions, TilePlan, TileSpec,
+    AlignMode, BuiltParams, ColorSource, FieldSetup, ReconstructError, ReconstructOptions,
+    TilePlan, TileSpec,
 };
+use crate::register::Motion;
 
 /// A plan as stored in `plan.txt`.
 #[derive(Debug, Clone)]
@@ -47,8 +49,49 @@ pub struct StoredPlan {
     pub range_maps: usize,
     /// The vertex colours' source and figures, when the mesh gets colours.
     pub color: Option<PlanColor>,
+    /// What the registration step did (the refined poses, the decision).
+    pub registration: PlanRegistration,
     /// The tiles.
     pub plan: TilePlan,
+}
+
+/// The registration step's record, on the plan's `registration` line (`registration
+/// MODE kept|refined`, `off` alone for `align off`), one `motion K` line per range map
+/// moved (its refinement's motion of the stored frame, `x -> R x + t`: the nine
+/// entries of R row-major, then t, shortest round-trip floats) and one `dropped A B`
+/// line per pair the refinement left out of the pose graph. The tiles' samples are at
+/// the refined poses already; the record says which poses they are, and a hand-edited
+/// one is refused if it disagrees with the options.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PlanRegistration {
+    /// The option's mode.
+    pub mode: AlignMode,
+    /// True when the poses were refined (`on`, or `auto` deciding so).
+    pub refined: bool,
+    /// The refinement's motion of each range map (the identity for those it did not
+    /// move), in range map order; empty unless refined.
+    pub motions: Vec<Motion>,
+    /// The pairs (range map indices) the refinement dropped from the pose graph.
+    pub dropped: Vec<(usize, usize)>,
+}
+
+impl PlanRegistration {
+    /// The record of `align off`.
+    pub fn off() -> Self {
+        PlanRegistration {
+            mode: AlignMode::Off,
+            ..Default::default()
+        }
+    }
+
+    /// The decision in words: `off`, `kept` or `refined`.
+    pub fn decision(&self) -> &'static str {
+        match (self.mode, self.refined) {
+            (AlignMode::Off, _) => "off",
+            (_, false) => "kept",
+            (_, true) => "refined",
+        }
+    }
 }
 
 impl StoredPlan {
@@ -79,12 +122,13 @@ pub struct PlanColor {
     pub intensity_range: Option<(f32, f32)>,
 }
 
-/// The plan file's version: 2 records the reconstruction options; 3 the colour (and
-/// goes with the sample and tile files of [`super::tile_file::FORMAT_VERSION`] 3).
-const VERSION: &str = "3";
+/// The plan file's version: 2 records the reconstruction options; 3 the colour; 4 the
+/// registration (and goes with the sample and tile files of
+/// [`super::tile_file::FORMAT_VERSION`] 4).
+const VERSION: &str = "4";
 
 /// The first line of a plan file.
-const FIRST_LINE: &str = "rangefuse-plan 3";
+const FIRST_LINE: &str = "rangefuse-plan 4";
 
 /// The `color` line's values.
 fn color_text(c: &Option<PlanColor>) -> String {
@@ -97,6 +141,14 @@ fn color_text(c: &Option<PlanColor>) -> String {
             }
             t
         }
+    }
+}
+
+/// The `registration` line.
+fn registration_text(r: &PlanRegistration) -> String {
+    match r.mode {
+        AlignMode::Off => "registration off".to_string(),
+        m => format!("registration {} {}", m.name(), r.decision()),
     }
 }
 
@@ -141,8 +193,24 @@ fn plan_text(s: &StoredPlan) -> String {
             "min_quality {}",
             p.min_quality.map_or("none".to_string(), |q| q.to_string())
         ),
-        format!("tiles {}", p.tiles.len()),
     ]);
+    let r = &s.registration;
+    lines.push(registration_text(r));
+    for (k, m) in r.motions.iter().enumerate() {
+        if *m != Motion::identity() {
+            let v: Vec<String> =
+                m.r.iter()
+                    .flatten()
+                    .chain(&m.t)
+                    .map(|x| x.to_string())
+                    .collect();
+            lines.push(format!("motion {k} {}", v.join(" ")));
+        }
+    }
+    for (a, b) in &r.dropped {
+        lines.push(format!("dropped {a} {b}"));
+    }
+    lines.push(format!("tiles {}", p.tiles.len()));
     for t in &p.tiles {
         lines.push(format!(
             "tile {} {} {} {} {}",
@@ -168,6 +236,8 @@ struct Fields<'a> {
     path: &'a Path,
     lines: HashMap<&'a str, (usize, Vec<&'a str>)>,
     options: Vec<(usize, Vec<&'a str>)>,
+    motions: Vec<(usize, Vec<&'a str>)>,
+    dropped: Vec<(usize, Vec<&'a str>)>,
     tiles: Vec<TileSpec>,
 }
 
@@ -177,6 +247,8 @@ impl<'a> Fields<'a> {
             path,
             lines: HashMap::new(),
             options: Vec::new(),
+            motions: Vec::new(),
+            dropped: Vec::new(),
             tiles: Vec::new(),
         };
         for (n, l) in text.lines().enumerate() {
@@ -187,6 +259,10 @@ impl<'a> Fields<'a> {
                 f.tiles.push(f.tile(n + 1, &rest)?);
             } else if k == "option" {
                 f.options.push((n + 1, rest));
+            } else if k == "motion" {
+                f.motions.push((n + 1, rest));
+            } else if k == "dropped" {
+                f.dropped.push((n + 1, rest));
             } else {
                 f.lines.insert(k, (n + 1, rest));
             }
@@ -327,9 +403,7 @@ impl<'a> Fields<'a> {
         supported(&built).map_err(|e| {
             refused(
                 e,
-                if built.align_requested() {
-                    "align"
-                } else if built.params.adaptive.is_some() {
+                if built.params.adaptive.is_some() {
                     "adaptive"
                 } else {
                     refused_cleanup(&built.params.cleanup).map_or("", |r| r.0)
@@ -424,6 +498,89 @@ impl<'a> Fields<'a> {
         Ok(())
     }
 
+    /// The `registration`, `motion` and `dropped` lines, checked against the options'
+    /// mode and the range maps' count.
+    fn registration(
+        &self,
+        built: &BuiltParams,
+        range_maps: usize,
+    ) -> Result<PlanRegistration, OutOfCoreError> {
+        let (n, v) = match self.lines.get("registration") {
+            Some((n, v)) => (*n, v),
+            None => return Err(self.bad(0, "missing line 'registration'".into())),
+        };
+        let (mode, refined) = match v[..] {
+            ["off"] => (AlignMode::Off, false),
+            ["auto", "kept"] => (AlignMode::Auto, false),
+            ["auto", "refined"] => (AlignMode::Auto, true),
+            ["on", "refined"] => (AlignMode::On, true),
+            _ => {
+                return Err(self.bad(
+                    n,
+                    "registration needs 'off', 'auto kept', 'auto refined' or 'on refined'".into(),
+                ))
+            }
+        };
+        if mode != built.align_mode {
+            let message = format!(
+                "registration {}, but the options give align {}",
+                mode.name(),
+                built.align_mode.name()
+            );
+            return Err(self.bad(n, message));
+        }
+        let index = |line: usize, v: &str, what: &str| -> Result<usize, OutOfCoreError> {
+            let k: usize = self.number(v, line, what)?;
+            if k >= range_maps {
+                return Err(self.bad(line, format!("{what}: range map {k} of {range_maps}")));
+            }
+            Ok(k)
+        };
+        let mut motions = Vec::new();
+        if refined {
+            motions = vec![Motion::identity(); range_maps];
+        }
+        for (line, v) in &self.motions {
+            if !refined {
+                return Err(self.bad(
+                    *line,
+                    "motion of a plan whose poses were not refined".into(),
+                ));
+            }
+            if v.len() != 13 {
+                return Err(self.bad(*line, "motion needs a range map and 12 numbers".into()));
+            }
+            let k = index(*line, v[0], "motion")?;
+            let x: Vec<f64> = v[1..]
+                .iter()
+                .map(|t| self.number(t, *line, "motion"))
+                .collect::<Result<_, _>>()?;
+            motions[k] = Motion {
+                r: [[x[0], x[1], x[2]], [x[3], x[4], x[5]], [x[6], x[7], x[8]]],
+                t: [x[9], x[10], x[11]],
+            };
+        }
+        let mut dropped = Vec::new();
+        for (line, v) in &self.dropped {
+            if v.len() != 2 || !refined {
+                return Err(self.bad(
+                    *line,
+                    "dropped needs two range maps of a refined plan".into(),
+                ));
+            }
+            dropped.push((
+                index(*line, v[0], "dropped")?,
+                index(*line, v[1], "dropped")?,
+            ));
+        }
+        Ok(PlanRegistration {
+            mode,
+            refined,
+            motions,
+            dropped,
+        })
+    }
+
     fn fingerprint(&self) -> Result<u64, OutOfCoreError> {
         let (n, fp) = self.word("fingerprint")?;
         u64::from_str_radix(fp, 16).map_err(|_| self.bad(n, "fingerprint: not hex".into()))
@@ -503,7 +660,9 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
     let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
     let f = Fields::parse(&path, &text)?;
     let (options, built) = f.options()?;
+    let range_maps = f.one("range_maps")?;
     Ok(StoredPlan {
+        registration: f.registration(&built, range_maps)?,
         fingerprint: f.fingerprint()?,
         options,
         scan_origin: f.v3("scan_origin")?,
@@ -512,7 +671,7 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
         h_min: f.one("h_min")?,
         h_max: f.one("h_max")?,
         samples: f.one("samples")?,
-        range_maps: f.one("range_maps")?,
+        range_maps,
         color: f.color(&built)?,
         plan: f.tile_plan(&built)?,
     })

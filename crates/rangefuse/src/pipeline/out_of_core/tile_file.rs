@@ -39,11 +39,12 @@ pub(super) const SAMPLE_RECORD: usize = 36;
 
 /// The version of the work folder's binary formats (sample records, tile mesh files),
 /// part of every plan's fingerprint ([`super::fingerprint`]): a work folder written
-/// by another version is planned again, not misread. 3: the colour field.
-pub const FORMAT_VERSION: u32 = 3;
+/// by another version is planned again, not misread. 3: the colour field; 4: the plan
+/// records the registration (the sample records and tile meshes are those of 3).
+pub const FORMAT_VERSION: u32 = 4;
 
 /// First bytes of a tile mesh file.
-pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE3\n";
+pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE4\n";
 /// Bytes of a tile mesh file's header: magic, five counts, the flags and the plan's
 /// fingerprint.
 const HEADER: u64 = 64;

@@ -65,15 +65,21 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// Fingerprint of a run: the version of the work folder's formats
 /// ([`super::tile_file::FORMAT_VERSION`]), the inputs (name, size, modification time
-/// of every scan) and every parameter (the reconstruction's as built from the options).
+/// of every scan, and the pose its alignment file gives it) and every parameter (the
+/// reconstruction's and the registration's as built from the options). The refined
+/// poses follow from these (the registration is deterministic), so a plan of the same
+/// fingerprint has the same poses; `plan.txt` records them.
 pub fn fingerprint(inputs: &[PathBuf], params: &OutOfCoreParams) -> Result<u64, OutOfCoreError> {
     let list = scan_list(inputs)?;
     // The built parameters rather than the options' text, so that options that
     // build the same parameters (`0.5`, `.5`) are the same run.
+    let built = params.built()?;
     let mut text = format!(
-        "format {}|{:?}|{:?}|{:?}",
+        "format {}|{:?}|{:?}|{:?}|{:?}|{:?}",
         super::tile_file::FORMAT_VERSION,
-        params.reconstruct_params()?,
+        built.params,
+        built.align_mode,
+        built.align,
         params.normals,
         params.tiles
     );
@@ -86,7 +92,13 @@ pub fn fingerprint(inputs: &[PathBuf], params: &OutOfCoreParams) -> Result<u64, 
             .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
             .map(|d| d.as_nanos())
             .unwrap_or(0);
-        text.push_str(&format!("|{}:{}:{t}", p.display(), m.len()));
+        let (pose, only) = list.placement(i);
+        text.push_str(&format!(
+            "|{}:{}:{t}:{:?}:{only:?}",
+            p.display(),
+            m.len(),
+            pose.m
+        ));
     }
     Ok(fnv1a(text.as_bytes()))
 }

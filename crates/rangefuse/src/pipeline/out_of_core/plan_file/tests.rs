@@ -34,6 +34,10 @@ fn stored() -> StoredPlan {
             samples: 300_000,
             intensity_range: None,
         }),
+        registration: PlanRegistration {
+            mode: AlignMode::Auto,
+            ..Default::default()
+        },
         plan: TilePlan {
             setup: FieldSetup {
                 origin: [-0.1 / 3.0, 1e-17, 12_345.678_901_234_5],
@@ -127,6 +131,49 @@ fn plan_file_round_trips_every_field() {
     });
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
+    // A refined registration: the motions (of the range maps moved) and the dropped
+    // pairs, bit for bit.
+    s.options = options(&[("align", "on"), ("weights", "all")]);
+    let r = crate::linalg::rotation_from_vector([1e-3, -2e-4, 0.1 / 3.0]);
+    s.registration = PlanRegistration {
+        mode: AlignMode::On,
+        refined: true,
+        motions: (0..10)
+            .map(|k| match k {
+                3 => Motion::about(r, [1.0, 2.0, 3.0], [1e-5, 0.0, -2.5e-4]),
+                7 => Motion {
+                    t: [0.1, 0.2, 0.3],
+                    ..Motion::identity()
+                },
+                _ => Motion::identity(),
+            })
+            .collect(),
+        dropped: vec![(2, 3), (0, 9)],
+    };
+    write_plan(&work, &s).unwrap();
+    assert_same(&read_plan(&work).unwrap(), &s);
+    let text = std::fs::read_to_string(work.plan()).unwrap();
+    assert!(
+        text.contains("registration on refined\nmotion 3 "),
+        "{text}"
+    );
+    assert!(
+        text.contains("\nmotion 7 1 0 0 0 1 0 0 0 1 0.1 0.2 0.3\n"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\ndropped 2 3\ndropped 0 9\ntiles 0\n"),
+        "{text}"
+    );
+    s.options = options(&[("weights", "all")]);
+    s.registration = PlanRegistration {
+        mode: AlignMode::Auto,
+        refined: false,
+        motions: Vec::new(),
+        dropped: Vec::new(),
+    };
+    write_plan(&work, &s).unwrap();
+    assert_same(&read_plan(&work).unwrap(), &s);
     // No option at all: the library's defaults; no colour.
     s.options = ReconstructOptions::new();
     s.color = None;
@@ -166,20 +213,20 @@ fn a_damaged_plan_is_one_error_naming_the_line() {
         "{e}"
     );
     let e = damaged("tile 2 -3 0 5 0", "tile 2 -3 0 5");
-    assert!(e.contains("line 28: tile needs 5 numbers"), "{e}");
+    assert!(e.contains("line 29: tile needs 5 numbers"), "{e}");
     let e = damaged("tile -1 0 7", "tile -1 z 7");
-    assert!(e.contains("line 27: tile: invalid digit"), "{e}");
+    assert!(e.contains("line 28: tile: invalid digit"), "{e}");
     let e = damaged("fingerprint dead", "fingerprint zead");
     assert!(e.contains("line 2: fingerprint: not hex"), "{e}");
     let e = damaged("h_max ", "hmax ");
     assert!(e.contains("line 0: missing line 'h_max'"), "{e}");
     let e = damaged("tiles 2", "tiles 3");
     assert!(e.contains("line 0: 2 tile lines for 'tiles 3'"), "{e}");
-    let e = damaged("rangefuse-plan 3", "something else");
+    let e = damaged("rangefuse-plan 4", "something else");
     assert!(e.contains("line 1: not a rangefuse plan"), "{e}");
-    let e = damaged("rangefuse-plan 3", "rangefuse-plan 1");
+    let e = damaged("rangefuse-plan 4", "rangefuse-plan 1");
     assert!(
-        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 3'"),
+        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 4'"),
         "{e}"
     );
 }
@@ -232,9 +279,20 @@ fn a_bad_option_line_is_the_builders_error_naming_the_line() {
         e.contains("line 6: not an option of a plan: the emc extractor"),
         "{e}"
     );
+    // The registration's record agrees with the options' mode, and is well formed.
     let e = damaged("option weights geodesic", "option align on");
     assert!(
-        e.contains("line 6: not an option of a plan: the registration refinement"),
+        e.ends_with("line 26: registration auto, but the options give align on"),
+        "{e}"
+    );
+    let e = damaged("registration auto kept", "registration on kept");
+    assert!(e.contains("line 26: registration needs 'off'"), "{e}");
+    let e = damaged(
+        "registration auto kept",
+        "registration auto kept\ndropped 0 1",
+    );
+    assert!(
+        e.ends_with("line 27: dropped needs two range maps of a refined plan"),
         "{e}"
     );
     // The setup that follows from the options agrees with them.
