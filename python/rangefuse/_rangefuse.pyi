@@ -680,6 +680,9 @@ class _TilePlan(TypedDict):
     estimated_bytes: int
     warnings: list[str]
     stages: dict[str, float]
+    # The registration step: mode, decision, motions, dropped pairs, and "run" (the
+    # check's and the refinement's reports) when the plan ran it now.
+    registration: dict[str, Any]
 
 class _TileResult(TypedDict):
     """What :func:`run_tile` returns."""
@@ -719,8 +722,9 @@ def plan_tiles(
     ``memory_limit``: the budget of one tile, which must also hold each range map whole
     (``"2GB"``, ``"512MiB"`` or bytes; default ``"2GB"``); ``tile_bricks``: the tile edge
     in bricks of 8 cells instead of the largest that fits; ``threads``: worker threads.
-    ``**options``: the reconstruction's options by the names :func:`reconstruct` takes;
-    those the tiled path does not run (``align``, ``adaptive``, ``min_component``,
+    ``**options``: the reconstruction's options by the names :func:`reconstruct` takes
+    (``align`` runs the registration step in the plan, on the spooled range maps);
+    those the tiled path does not run (``adaptive``, ``min_component``,
     ``target_faces``, ``extractor="emc"``) raise
     :class:`ParameterError` before any work. Warnings are returned and emitted as
     :class:`RangefuseWarning`. The GIL is released.

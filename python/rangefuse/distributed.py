@@ -17,8 +17,12 @@ The tasks, each a call of the compiled module with the GIL released:
 
 1. the plan's start (the reuse check, every scan's bounds, the frame origin);
 2. one task per range map: its read, normals and weights, spooled to the work folder;
-3. the plan's finish: the sample filter, the tiles, the binning into tile files and
-   ``plan.txt``;
+3. the plan's finish: the registration step (with ``align`` ``"auto"``, the
+   default, or ``"on"``: the check and the refinement of the poses, run in this one
+   task on the spooled range maps, a few pairs at a time within ``memory_limit``,
+   giving the poses of :func:`rangefuse.reconstruct`), the sample filter, the tiles,
+   the binning into tile files and ``plan.txt`` (which records the decision and the
+   refined motions);
 4. one :func:`rangefuse.run_tile` per tile, the largest first;
 5. :func:`rangefuse.merge_tiles`, which streams the welded mesh to the output (the
    mesh is never held in memory, by Rust or by Python; formats other than binary PLY
@@ -85,16 +89,21 @@ def reconstruct(
     :func:`rangefuse.reconstruct` takes them (``voxel``, ``resolution``,
     ``smoothing``, ``operator``, ``weights``, ``support``, ``min_quality``, the
     weights' ``border``, ``k``, ``density``, ...; ``None`` leaves one at its default),
-    given to the library's options builder as the command line gives its flags. Those
-    the tiled path does not run (``align``, ``adaptive``, the clean-up's
-    ``min_component`` and ``target_faces``, ``extractor="emc"``) raise :class:`rangefuse.ParameterError` naming them, as does
-    any option error; a bad output raises :class:`rangefuse.UnsupportedOutputError`.
-    Both before any task is submitted.
+    given to the library's options builder as the command line gives its flags;
+    ``align`` (``"auto"``, ``"on"``, ``"off"``) and the registration's options run the
+    registration step in the plan's finish task (module docs). Those the tiled path
+    does not run (``adaptive``, the clean-up's ``min_component`` and
+    ``target_faces``, ``extractor="emc"``) raise :class:`rangefuse.ParameterError`
+    naming them, as does any option error; a bad output raises
+    :class:`rangefuse.UnsupportedOutputError`. Both before any task is submitted.
 
     Returns a dict: ``output``, ``work_dir``, ``tiles`` (count), ``reused`` (tiles
     reused from an earlier run), ``plan_reused`` (the plan too), ``replaced`` (the
     reasons of tile files found damaged and made anew), ``vertices`` and
-    ``triangles`` of the mesh, ``plan`` (what :func:`rangefuse.plan_tiles` returns),
+    ``triangles`` of the mesh, ``registration`` (the plan's registration step: its
+    decision, the refined motions, the pairs dropped from the pose graph; the check's
+    and the refinement's reports when the plan ran now), ``plan`` (what
+    :func:`rangefuse.plan_tiles` returns),
     ``tile_results`` (what :func:`rangefuse.run_tile` returned for each tile, in
     order) and ``merge`` (what :func:`rangefuse.merge_tiles` returned). A failed task
     raises the library's exception (a :class:`rangefuse.RangefuseError`, or
@@ -148,6 +157,7 @@ def reconstruct(
         "replaced": [r["replaced"] for r in results if r["replaced"] is not None],
         "vertices": merged["vertices"],
         "triangles": merged["triangles"],
+        "registration": plan["registration"],
         "plan": plan,
         "tile_results": results,
         "merge": merged,

@@ -68,7 +68,7 @@ def test_reconstruct_checks_the_registration_by_default(campaign: Path) -> None:
     assert np.array_equal(on.vertices, mesh.vertices) and np.array_equal(on.faces, mesh.faces)
     assert np.array_equal(rangefuse.load(campaign / "scans.conf")[3].points, scans[3].points)
     off, report = rangefuse.reconstruct(scans, align="off", return_report=True)
-    assert report["registration"] == {"mode": "off", "check": None, "refined": None}
+    assert report["registration"] == {"mode": "off", "check": None, "refined": None, "dropped": []}
     assert not np.array_equal(off.vertices.shape, mesh.vertices.shape) or not np.array_equal(off.vertices, mesh.vertices)
     # At the true poses the check keeps them, and the mesh is that of align="off".
     truth = rangefuse.load(campaign / "true_poses.conf")

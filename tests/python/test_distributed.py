@@ -102,6 +102,28 @@ def test_dask_run_is_the_command_lines_mesh_and_a_rerun_reuses_tiles(
     assert out.read_bytes() == cli
 
 
+def test_the_registration_runs_in_the_plan_as_on_the_command_line(
+    tmp_path: Path, command: str, client: Any
+) -> None:
+    # The bunny at Stanford's poses, refined (align="on"): the poses of the command
+    # line's tiled run, so its bytes; the plan's dict reports the step.
+    cli = _cli(command, [CONF], tmp_path / "cli.ply", "--align", "on")
+    out = tmp_path / "dask.ply"
+    info = rangefuse.distributed.reconstruct(
+        CONF, out, client, work_dir=tmp_path / "w", align="on", **TILED_KW
+    )
+    assert out.read_bytes() == cli
+    reg = info["registration"]
+    assert reg["mode"] == "on" and reg["decision"] == "refined"
+    assert len(reg["motions"]) == 9 and reg["dropped"] == []
+    run = reg["run"]
+    assert run["refined"]["rounds"] >= 1 and run["dropped"] == []
+    assert 0 < run["most_held_samples"] <= run["total_samples"]
+    # The default (auto) keeps Stanford's poses: the bytes of align="off".
+    auto = rangefuse.plan_tiles(CONF, tmp_path / "auto", **TILED_KW)["registration"]
+    assert auto["decision"] == "kept" and auto["run"]["check"]["needed"] is False
+
+
 def test_options_pass_through_by_name_and_change_the_mesh(
     tmp_path: Path, command: str, client: Any
 ) -> None:
@@ -139,10 +161,8 @@ def test_options_pass_through_by_name_and_change_the_mesh(
 
 
 @pytest.mark.parametrize("options, match", [
-    ({"align": "on"}, r"\(align=on\) needs every range map in memory"),
-    ({"align": "auto"}, "needs every range map in memory"),
     ({"adaptive": True}, "adaptive support is not available in the tiled path"),
-    ({"align_rounds": 2}, r"the registration's options \(align_rounds, .* have no effect in the out-of-core path"),
+    ({"align": "off", "align_rounds": 2}, "align_rounds cannot be used with align"),
     ({"min_component": 0.01}, "its pieces cross tiles"),
     ({"target_faces": 1000}, "the simplification orders its collapses over the whole mesh"),
     ({"extractor": "emc"}, "the emc extractor is not available in the tiled path"),

@@ -841,3 +841,59 @@ fn auto_keeping_the_bunny_poses_gives_the_tiled_bytes_of_align_off() {
     assert_eq!(code, 0, "{err}");
     assert_eq!(std::fs::read(&auto).unwrap(), std::fs::read(&off).unwrap());
 }
+
+/// The registration within a memory limit that holds only part of the range maps'
+/// surfaces (the bunny, `--align on`, 20 MB: a little more than its largest range map
+/// needs): the surfaces are prepared a group of pairs at a time, never all at once, and
+/// the poses, so the mesh, are the in-core ones.
+#[test]
+fn a_registration_within_a_small_memory_limit_gives_the_in_core_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let conf = repo().join("data/bunny/bun.conf");
+    let conf = conf.to_str().unwrap();
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let (incore, tiled) = (path("incore.ply"), path("tiled.ply"));
+    let base = [
+        "reconstruct",
+        conf,
+        "--voxel",
+        "0.002",
+        "--align",
+        "on",
+        "-q",
+    ];
+    let mut a = base.to_vec();
+    a.extend(["-o", &incore]);
+    let (code, inc, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let mut a = base.to_vec();
+    a.extend(["-o", &tiled, "--memory-limit", "20MB", "--tile-bricks", "2"]);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let refined = |o: &str| {
+        o.lines()
+            .find(|l| l.starts_with("registration refined: "))
+            .map(str::to_string)
+    };
+    assert_eq!(refined(&out), refined(&inc));
+    assert!(refined(&out).is_some(), "{out}");
+    let held = out
+        .lines()
+        .find(|l| l.starts_with("registration memory: "))
+        .unwrap();
+    let numbers: Vec<usize> = held
+        .split_whitespace()
+        .filter_map(|w| {
+            w.trim_matches(|c: char| !c.is_ascii_digit())
+                .replace(',', "")
+                .parse()
+                .ok()
+        })
+        .collect();
+    println!("{held}");
+    // At most / of all / surfaces read.
+    assert_eq!(numbers.len(), 3, "{held}");
+    assert!(numbers[0] < numbers[1], "{held}");
+    assert!(numbers[2] > 40, "{held}");
+    assert_eq!(mesh_of(Path::new(&tiled)), mesh_of(Path::new(&incore)));
+}

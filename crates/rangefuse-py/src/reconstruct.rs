@@ -402,23 +402,7 @@ impl Outputs {
             )
             .map_err(Failure::Other)?;
         }
-        let names: Vec<String> = set.range_maps.iter().map(|r| r.name.clone()).collect();
-        let reg = Json::object()
-            .with("mode", built.align_mode.name())
-            .with(
-                "check",
-                registration
-                    .assessment
-                    .as_ref()
-                    .map_or(Json::Null, |a| a.to_json()),
-            )
-            .with(
-                "refined",
-                registration
-                    .refined
-                    .as_ref()
-                    .map_or(Json::Null, |a| a.to_json(&names)),
-            );
+        let reg = registration.to_json(built.align_mode);
         let json = Json::object()
             .with("registration", reg)
             .with("cleanup", cleanup_json(&report.cleanup))

@@ -186,6 +186,47 @@ fn plan_dict<'py>(
     d.set_item("estimated_bytes", p.estimated_bytes)?;
     d.set_item("warnings", &s.warnings)?;
     d.set_item("stages", stages_dict(py, &s.stages)?)?;
+    d.set_item("registration", registration_dict(py, s)?)?;
+    Ok(d)
+}
+
+/// The registration step of a plan: the plan file's record (`mode`, `decision`:
+/// `"off"`, `"kept"` or `"refined"`, `motions`: `{index: [r00, ..., r22, tx, ty, tz]}`
+/// of the range maps moved, `dropped`: the pairs left out of the pose graph as
+/// `[a, b]` indices) and, when the plan ran it now, `run`: what `rangefuse.reconstruct`
+/// reports as its `"registration"` (the check, the refinement's pairs and range maps,
+/// `dropped` by name with the reason) with `most_held_samples`, `total_samples` and
+/// `surface_loads` (the range maps' surfaces held at once, read from the spools).
+fn registration_dict<'py>(py: Python<'py>, s: &PlanSummary) -> PyResult<Bound<'py, PyDict>> {
+    let r = &s.stored.registration;
+    let d = PyDict::new(py);
+    d.set_item("mode", r.mode.name())?;
+    d.set_item("decision", r.decision())?;
+    let motions = PyDict::new(py);
+    for (k, m) in r.motions.iter().enumerate() {
+        if *m != rangefuse::register::Motion::identity() {
+            let v: Vec<f64> = m.r.iter().flatten().chain(&m.t).copied().collect();
+            motions.set_item(k, v)?;
+        }
+    }
+    d.set_item("motions", motions)?;
+    d.set_item(
+        "dropped",
+        r.dropped
+            .iter()
+            .map(|&(a, b)| vec![a, b])
+            .collect::<Vec<_>>(),
+    )?;
+    match &s.registration {
+        Some(run) => {
+            let j = errors::json_dict(py, &run.registration.to_json(r.mode).pretty())?;
+            j.set_item("most_held_samples", run.most_held_samples)?;
+            j.set_item("total_samples", run.total_samples)?;
+            j.set_item("surface_loads", run.surface_loads)?;
+            d.set_item("run", j)?;
+        }
+        None => d.set_item("run", py.None())?,
+    }
     Ok(d)
 }
 
@@ -199,15 +240,17 @@ fn plan_dict<'py>(
 /// bricks of 8 cells instead of the largest that fits; `threads`: worker threads
 /// (None: the shared pool). `**options`: the reconstruction's options, by the names
 /// `rangefuse.reconstruct` takes (`voxel`, `operator`, `weights`, ...; `None` leaves
-/// one unset); those the tiled path does not run (`align`, `adaptive`, the clean-up,
-/// an explicit `color`, `operator="rimls"`, `extractor="emc"`) raise
-/// `ParameterError` before any work.
+/// one unset; `align` runs the registration step in the plan, on the spooled range
+/// maps); those the tiled path does not run (`adaptive`, the clean-up,
+/// `extractor="emc"`) raise `ParameterError` before any work.
 ///
 /// Returns a dict: `plan` (the path of plan.txt), `work_dir`, `tiles` (count),
 /// `tile_ids` (the indices `run_tile` takes), `tile_samples` (each tile's estimated
 /// samples), `fingerprint`, `reused`, `samples`, `range_maps`, `spacing`, `voxel`, `h`,
 /// `tile_bricks`, `tile_size`, `halo`, `estimated_bytes` (of the largest tile),
-/// `warnings` (also emitted as `RangefuseWarning`) and `stages` (seconds per pass).
+/// `warnings` (also emitted as `RangefuseWarning`), `stages` (seconds per pass) and
+/// `registration` (the registration step: its decision, the refined motions, the pairs
+/// dropped from the pose graph; [`registration_dict`]).
 #[pyfunction]
 #[pyo3(signature = (inputs, work_dir, *, memory_limit = None, tile_bricks = None, threads = None, **options))]
 pub fn plan_tiles<'py>(

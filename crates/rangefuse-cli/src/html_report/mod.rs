@@ -9,6 +9,7 @@
 pub mod compare_section;
 pub mod histogram;
 pub mod html_doc;
+pub mod registration_section;
 pub mod report_input;
 pub mod tiled_report;
 pub mod write_report;

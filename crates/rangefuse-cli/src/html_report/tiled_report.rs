@@ -24,6 +24,7 @@ use rangefuse::render::{render, RenderParams, Scene, View};
 use super::compare_section::compare_section;
 use super::histogram::histogram;
 use super::html_doc::{escape, Doc, STYLE};
+use super::registration_section::{recorded_registration_section, registration_section};
 use super::write_report::{close_report, ReportSummary};
 use crate::report::{cleanup_lines, color_line, thousands, weight_parameters};
 
@@ -237,6 +238,17 @@ pub fn write_tiled_report(path: &Path, input: &TiledReportInput<'_>) -> Result<R
          in-core ones, bit for bit, in the same order; the triangles are the same, written \
          tile after tile.</p>\n",
     );
+
+    // The registration step, run in the plan.
+    match &run.plan.registration {
+        Some(r) => registration_section(&mut doc, stored.registration.mode, &r.registration)?,
+        None if stored.registration.mode != rangefuse::pipeline::AlignMode::Off => {
+            recorded_registration_section(&mut doc, &stored.registration)?
+        }
+        None => doc
+            .html
+            .push_str("<h2>Registration</h2>\n<p>--align off: the poses as given.</p>\n"),
+    }
 
     // Parameters.
     let p = input.params;

@@ -15,6 +15,7 @@ use rangefuse::{Progress, ScanSet};
 use super::compare_section::compare_section;
 use super::histogram::histogram;
 use super::html_doc::{escape, Doc, CHECK, STYLE};
+use super::registration_section::registration_section;
 use super::report_input::ReportInput;
 use crate::report::thousands;
 
@@ -34,7 +35,7 @@ pub(crate) fn secs(d: f64) -> String {
     format!("{d:.3}")
 }
 
-fn fmt_len(v: f64) -> String {
+pub(super) fn fmt_len(v: f64) -> String {
     format!("{v:.6}")
 }
 
@@ -245,7 +246,8 @@ pub fn write_report(
         escape(&format!("{p:#?}"))
     )?;
 
-    registration_section(&mut doc, input)?;
+    let (mode, reg) = input.registration;
+    registration_section(&mut doc, mode, reg)?;
 
     // Weights: Table 1 and the pictures.
     doc.html.push_str(
@@ -436,91 +438,6 @@ fn weight_pictures(
                 escape(&rm.name)
             )?;
         }
-    }
-    Ok(())
-}
-
-/// The registration step: its mode, the check's evidence and decision, and how far the
-/// refinement moved each range map.
-fn registration_section(doc: &mut Doc, input: &ReportInput) -> Result<()> {
-    let (mode, reg) = input.registration;
-    let names: Vec<&str> = input
-        .set
-        .range_maps
-        .iter()
-        .map(|r| r.name.as_str())
-        .collect();
-    let name = |k: usize| names.get(k).copied().unwrap_or("?").to_string();
-    doc.html.push_str("<h2>Registration</h2>\n");
-    writeln!(doc.html, "<p>--align {}.", mode.name())?;
-    if let Some(a) = &reg.assessment {
-        writeln!(
-            doc.html,
-            " Each overlapping pair aligned on its own; a range map's ratio is the median \
-             over its pairs of the residual before over after (docs/design.md section \
-             5.1): {}.</p>",
-            escape(&a.reason)
-        )?;
-        let rows: Vec<Vec<String>> = a
-            .scans
-            .iter()
-            .map(|s| {
-                vec![
-                    s.name.clone(),
-                    s.ratio.map_or("-".into(), |r| format!("{r:.2}")),
-                ]
-            })
-            .collect();
-        doc.table(&["range map", "ratio"], &rows)?;
-        let rows: Vec<Vec<String>> = a
-            .pairs
-            .iter()
-            .map(|p| {
-                vec![
-                    name(p.a),
-                    name(p.b),
-                    format!("{:.3}", p.overlap),
-                    fmt_len(p.before.median),
-                    fmt_len(p.after.median),
-                    format!("{:.2}", p.ratio),
-                ]
-            })
-            .collect();
-        doc.table(
-            &[
-                "range map",
-                "range map",
-                "overlap",
-                "residual",
-                "after the pair's ICP",
-                "ratio",
-            ],
-            &rows,
-        )?;
-    } else {
-        doc.html.push_str("</p>\n");
-    }
-    if let Some(r) = &reg.refined {
-        writeln!(
-            doc.html,
-            "<p>Refined: median pair residual {} -> {}, {} rounds.</p>",
-            fmt_len(r.residual_before.median),
-            fmt_len(r.residual_after.median),
-            r.rounds
-        )?;
-        let rows: Vec<Vec<String>> = r
-            .scans
-            .iter()
-            .map(|s| {
-                vec![
-                    s.name.clone(),
-                    fmt_len(s.displacement),
-                    format!("{:.4}", s.rotation_deg),
-                    s.held.clone().unwrap_or_else(|| "refined".into()),
-                ]
-            })
-            .collect();
-        doc.table(&["range map", "moved by", "rotation (deg)", "pose"], &rows)?;
     }
     Ok(())
 }

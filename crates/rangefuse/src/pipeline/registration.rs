@@ -135,6 +135,43 @@ pub fn register_maps<S: MovableMaps>(
 }
 
 impl Registration {
+    /// The registration as JSON (the reports of the CLI and Python): the mode, the
+    /// check's evidence and decision, the refinement's report, and the pairs it dropped
+    /// from the pose graph (`[a, b, reason]`, range maps by name).
+    pub fn to_json(&self, mode: AlignMode) -> crate::io::json::Json {
+        use crate::io::json::Json;
+        let names: Vec<String> = match (&self.refined, &self.assessment) {
+            (Some(rep), _) => rep.scans.iter().map(|s| s.name.clone()).collect(),
+            (None, Some(a)) => a.scans.iter().map(|s| s.name.clone()).collect(),
+            (None, None) => Vec::new(),
+        };
+        let name = |k: usize| names.get(k).cloned().unwrap_or_else(|| k.to_string());
+        let dropped = self
+            .dropped()
+            .into_iter()
+            .map(|(a, b, why)| {
+                Json::Array(vec![
+                    Json::from(name(a)),
+                    Json::from(name(b)),
+                    Json::from(why.as_str()),
+                ])
+            })
+            .collect();
+        Json::object()
+            .with("mode", mode.name())
+            .with(
+                "check",
+                self.assessment.as_ref().map_or(Json::Null, |a| a.to_json()),
+            )
+            .with(
+                "refined",
+                self.refined
+                    .as_ref()
+                    .map_or(Json::Null, |a| a.to_json(&names)),
+            )
+            .with("dropped", Json::Array(dropped))
+    }
+
     /// True when the poses were refined.
     pub fn moved(&self) -> bool {
         self.refined.is_some()
