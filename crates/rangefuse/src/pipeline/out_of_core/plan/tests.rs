@@ -57,12 +57,22 @@ fn the_plan_in_steps_is_the_plan() {
     let first = plan_range_map(&inputs, &params, &steps, &start, 0).unwrap();
     assert!(first.spooled && second.spooled);
     let b = plan_finish(&params, &steps, &start, vec![first, second], &NoProgress).unwrap();
+    // The default registration step (auto) ran in both: checked, kept.
+    assert_eq!(a.stored.registration, b.stored.registration);
+    assert_eq!(a.stored.registration.decision(), "kept");
     assert_eq!(a.stored.fingerprint, b.stored.fingerprint);
     assert_eq!(a.warnings, b.warnings);
     let stages = |s: &PlanSummary| s.stages.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
     assert_eq!(
         stages(&a),
-        ["bounds", "weights", "filter", "plan", "binning"]
+        [
+            "bounds",
+            "weights",
+            "alignment check",
+            "filter",
+            "plan",
+            "binning"
+        ]
     );
     assert_eq!(stages(&a), stages(&b));
     let (fa, fb) = (files(&whole.root), files(&steps.root));

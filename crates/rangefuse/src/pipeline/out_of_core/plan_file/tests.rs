@@ -133,7 +133,8 @@ fn plan_file_round_trips_every_field() {
     assert_same(&read_plan(&work).unwrap(), &s);
     // A refined registration: the motions (of the range maps moved) and the dropped
     // pairs, bit for bit.
-    s.options = options(&[("align", "on"), ("weights", "all")]);
+    s.options = options(&[("align", "on"), ("color", "intensity")]);
+    s.plan.trim = None;
     let r = crate::linalg::rotation_from_vector([1e-3, -2e-4, 0.1 / 3.0]);
     s.registration = PlanRegistration {
         mode: AlignMode::On,
@@ -165,7 +166,7 @@ fn plan_file_round_trips_every_field() {
         text.contains("\ndropped 2 3\ndropped 0 9\ntiles 0\n"),
         "{text}"
     );
-    s.options = options(&[("weights", "all")]);
+    s.options = options(&[("color", "intensity")]);
     s.registration = PlanRegistration {
         mode: AlignMode::Auto,
         refined: false,
