@@ -13,7 +13,7 @@ use super::write_report::fmt_len;
 
 /// The registration step: its mode, the check's evidence and decision, and how far the
 /// refinement moved each range map.
-pub fn registration_section(doc: &mut Doc, mode: AlignMode, reg: &Registration) -> Result<()> {
+pub(crate) fn registration_section(doc: &mut Doc, mode: AlignMode, reg: &Registration) -> Result<()> {
     let names: Vec<String> = match (&reg.refined, &reg.assessment) {
         (Some(r), _) => r.scans.iter().map(|s| s.name.clone()).collect(),
         (None, Some(a)) => a.scans.iter().map(|s| s.name.clone()).collect(),
@@ -116,7 +116,7 @@ pub fn registration_section(doc: &mut Doc, mode: AlignMode, reg: &Registration) 
 /// The registration as a reused plan recorded it (the plan's `registration`, `motion`
 /// and `dropped` lines; the check's and the refinement's tables are those of the run
 /// that made the plan).
-pub fn recorded_registration_section(doc: &mut Doc, r: &PlanRegistration) -> Result<()> {
+pub(crate) fn recorded_registration_section(doc: &mut Doc, r: &PlanRegistration) -> Result<()> {
     doc.html.push_str("<h2>Registration</h2>\n");
     let moved = r
         .motions

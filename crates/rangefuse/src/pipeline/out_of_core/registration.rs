@@ -179,10 +179,9 @@ impl MapSource for SpooledMaps<'_> {
             }
             held.retain(|k, _| need.contains(k));
             for &k in &need {
-                if !held.contains_key(&k) {
-                    let s = self.surface(k, draw)?;
+                if let std::collections::btree_map::Entry::Vacant(e) = held.entry(k) {
+                    e.insert(self.surface(k, draw)?);
                     self.loads += 1;
-                    held.insert(k, s);
                 }
             }
             self.most_held = self
