@@ -138,3 +138,8 @@ mod tests {
         assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
     }
 }
+
+/// A length in world units as the report prints it.
+pub(crate) fn fmt_len(v: f64) -> String {
+    format!("{v:.6}")
+}

@@ -8,12 +8,15 @@ use anyhow::Result;
 use rangefuse::pipeline::{AlignMode, PlanRegistration, Registration};
 use rangefuse::register::Motion;
 
-use super::html_doc::{escape, Doc};
-use super::write_report::fmt_len;
+use super::html_doc::{escape, fmt_len, Doc};
 
 /// The registration step: its mode, the check's evidence and decision, and how far the
 /// refinement moved each range map.
-pub(crate) fn registration_section(doc: &mut Doc, mode: AlignMode, reg: &Registration) -> Result<()> {
+pub(crate) fn registration_section(
+    doc: &mut Doc,
+    mode: AlignMode,
+    reg: &Registration,
+) -> Result<()> {
     let names: Vec<String> = match (&reg.refined, &reg.assessment) {
         (Some(r), _) => r.scans.iter().map(|s| s.name.clone()).collect(),
         (None, Some(a)) => a.scans.iter().map(|s| s.name.clone()).collect(),

@@ -14,7 +14,7 @@ use rangefuse::{Progress, ScanSet};
 
 use super::compare_section::compare_section;
 use super::histogram::histogram;
-use super::html_doc::{escape, Doc, CHECK, STYLE};
+use super::html_doc::{escape, fmt_len, Doc, CHECK, STYLE};
 use super::registration_section::registration_section;
 use super::report_input::ReportInput;
 use crate::report::thousands;
@@ -33,10 +33,6 @@ pub struct ReportSummary {
 
 pub(crate) fn secs(d: f64) -> String {
     format!("{d:.3}")
-}
-
-pub(super) fn fmt_len(v: f64) -> String {
-    format!("{v:.6}")
 }
 
 /// Writes the report to `path` (complete or not at all).
