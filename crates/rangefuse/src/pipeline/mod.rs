@@ -19,13 +19,16 @@ pub use options::{BuiltParams, ReconstructOptions};
 pub use out_of_core::streamed_merge;
 pub use out_of_core::{
     merge, merge_streamed, plan, read_plan, reconstruct_out_of_core, run_tile, OutOfCoreError,
-    OutOfCoreParams, OutOfCoreReport, PlanSummary, StoredPlan, TileOutcome, WorkDir,
+    OutOfCoreParams, OutOfCoreReport, PlanRegistration, PlanRegistrationRun, PlanSummary,
+    StoredPlan, TileOutcome, WorkDir,
 };
 pub use params::{
     AdaptiveSupport, AlignMode, ColorSource, ReconstructParams, VoxelSize, WeightUse,
 };
 pub use reconstruct::{reconstruct, reconstruct_with_weights};
-pub use registration::{check_registration, refine_registration, register, Registration};
+pub use registration::{
+    check_registration, refine_registration, register, register_maps, Registration,
+};
 pub use report::ReconstructReport;
 pub use tiles::{
     merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, BrickCounts, MergeReport,
