@@ -101,10 +101,12 @@ pub fn plan(
         progress.advance(1);
     }
     progress.finish();
+    let passes = t.elapsed().as_secs_f64();
     let mut summary = plan_finish(params, work, &start, maps, progress)?;
-    // The weights pass counts from the range maps' passes on, as before the split.
+    // The weights stage counts the range maps' passes too (not the registration and
+    // the rest of plan_finish, which have stages of their own).
     if let Some(s) = summary.stages.iter_mut().find(|(n, _)| n == "weights") {
-        s.1 += t.elapsed().as_secs_f64();
+        s.1 += passes;
     }
     Ok(summary)
 }

@@ -45,8 +45,16 @@ fn the_plan_in_steps_is_the_plan() {
     let (inputs, params) = bunny();
     let dir = tempfile::tempdir().unwrap();
     let whole = WorkDir::new(&dir.path().join("whole"));
+    let t = std::time::Instant::now();
     let a = plan(&inputs, &params, &whole, &NoProgress).unwrap();
+    let wall = t.elapsed().as_secs_f64();
     assert!(!a.reused && a.stored.plan.tiles.len() >= 4);
+    // The stages are disjoint spans of the plan: no stage counts another's time.
+    let summed: f64 = a.stages.iter().map(|s| s.1).sum();
+    assert!(
+        summed <= wall,
+        "stages sum to {summed} s, the plan took {wall} s"
+    );
 
     // The range maps' passes in another order, as tasks may finish.
     let steps = WorkDir::new(&dir.path().join("steps"));
