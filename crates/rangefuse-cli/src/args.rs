@@ -399,8 +399,9 @@ pub struct CompareArgs {
     #[arg(long, requires = "distances")]
     pub ascii: bool,
     /// Score the mesh after moving it rigidly onto the reference (robust point-to-plane
-    /// ICP), and report that motion: the gauge-free score of a registered result, whose
-    /// frame is that of the range map the registration held fixed.
+    /// ICP of the mesh's vertices onto points drawn on the reference's faces), and
+    /// report that motion: the gauge-free score of a registered result, whose frame is
+    /// that of the range map the registration held fixed.
     #[arg(long)]
     pub rigid: bool,
 }
