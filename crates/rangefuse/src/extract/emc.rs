@@ -34,9 +34,12 @@
 //!    inside it); the point is the apex of the first of that cell and its neighbours
 //!    within `CORNER_REACH` (0.1 cells) of it whose fan is sound, where "sound"
 //!    compares each fan triangle with the patch's vector area (the normals at a
-//!    corner's crossings are the unreliable part). Those cells are triangulated again
-//!    inside their runs (the other cells' triangles copied), in cell order, so the
-//!    output stays independent of threads.
+//!    corner's crossings are the unreliable part); a cell that two corner points
+//!    choose takes that of the least cell holding one. A point that lands more than
+//!    [`CORNER_FROM`] cells from the cell whose planes proposed it is not taken (a
+//!    block fit that far from its block has lost the corner). Those cells are
+//!    triangulated again inside their runs (the other cells' triangles copied), in
+//!    cell order, so the output stays independent of threads.
 //! 4. The patch is replaced by the fan of triangles from the feature point to the edges
 //!    of its loop. The loop is the patch's boundary, so the neighbouring cells still
 //!    meet it edge for edge: the mesh stays welded and watertight. A point strictly
@@ -56,6 +59,14 @@
 //! The output is deterministic and independent of the thread count and the order of
 //! the cells: cells are sorted, feature vertices follow the Marching Cubes vertices in
 //! cell order.
+//!
+//! Every decision is local: a cell's triangles (after the flips) depend only on the
+//! lattice within [`PART_HALO`] cells of it. So a part of the lattice (a tile) that runs
+//! the extractor over its own cells and the cells within [`PART_HALO`] of them, and
+//! keeps its own cells' triangles ([`extended_marching_cubes_part`]), makes exactly the
+//! triangles, crossings and feature vertices the whole lattice makes there, and the
+//! parts weld by vertex id (crossings by lattice edge, feature vertices by cell) into
+//! the mesh of the whole (docs/design.md section 9).
 
 use crate::params::{check, ParamError};
 use std::collections::HashMap;
@@ -170,8 +181,36 @@ const BLOCK_REFITS: usize = 3;
 /// into that cell.
 const CORNER_REACH: f64 = 0.1;
 
+/// A corner point of a block fit is taken only in a cell at most this many cells
+/// (along each axis) from the cell whose own planes met in a corner and proposed it:
+/// it keeps the corners' pass local ([`PART_HALO`]). Measured on the simulated cubes
+/// of `tests/sharp.rs` and the bunny: every point taken lies within one cell.
+pub const CORNER_FROM: i32 = 2;
+
+/// The cells around a part's own cells over which [`extended_marching_cubes_part`] must
+/// run so that the part's own triangles are those of the whole lattice, from how far
+/// each step reads (Chebyshev distance in cells): a cell's own fan reads its corners
+/// and whether its crossings are vertices (the cells around its edges: 1); a block fit
+/// reads the crossings of the 27 cells around its cell (2); a corner point reaches a
+/// cell within [`CORNER_FROM`] of the cell proposing it, is checked by the block fit of
+/// the cell holding it and taken by a cell next to that one (each with its own fan
+/// read), so a cell's fan depends on the lattice within `CORNER_FROM + 3`; an edge flip
+/// joins the fans of two neighbouring cells and counts the fans on the edge's cells
+/// (one more). Hence `CORNER_FROM + 4`.
+pub const PART_HALO: i32 = CORNER_FROM + 4;
+
 /// Flag bit of the ids of feature vertices (above the 98 bits of crossing ids).
 const FEATURE_BIT: VertexKey = 1 << 100;
+
+/// True when `key` is the id of a feature vertex (one per feature cell, after every
+/// crossing id).
+pub fn is_feature_key(key: VertexKey) -> bool {
+    key & FEATURE_BIT != 0
+}
+
+/// Marks a crossing of a cell that is not a vertex of the Marching Cubes mesh (every
+/// triangle around it collapsed): the cell keeps Marching Cubes' triangles.
+const NO_VERTEX: u32 = u32::MAX;
 
 /// Extracts the zero level set of `field` over `cells` (`#C by 3` lattice indices, as
 /// for [`super::marching_cubes()`]) with sharp features.
@@ -200,6 +239,27 @@ pub fn extended_marching_cubes_from(
     keys: Vec<VertexKey>,
     vertex_normals: Vec<[f32; 3]>,
     params: &EmcParams,
+) -> EmcMesh {
+    extended_marching_cubes_part(field, cells, mc, keys, vertex_normals, params, None)
+}
+
+/// Which cells are a part's own (`true`), by lattice index.
+pub type OwnedCells<'a> = dyn Fn([i32; 3]) -> bool + Sync + 'a;
+
+/// [`extended_marching_cubes_from`] for a part of the lattice (a tile): `cells` are the
+/// part's own cells (`owned`) and every cell within [`PART_HALO`] of them, `mc` and
+/// `keys` Marching Cubes over all of them. Only the triangles of owned cells are kept,
+/// after the flips: the triangles the whole lattice has there (see the module docs).
+/// The vertices stay as they are (those only the halo's triangles used included,
+/// unused); `None` keeps every triangle.
+pub fn extended_marching_cubes_part(
+    field: &CornerField,
+    cells: &[[i32; 3]],
+    mc: TriMesh,
+    keys: Vec<VertexKey>,
+    vertex_normals: Vec<[f32; 3]>,
+    params: &EmcParams,
+    owned: Option<&OwnedCells<'_>>,
 ) -> EmcMesh {
     let mut cells = cells.to_vec();
     cells.sort_unstable();
@@ -239,8 +299,10 @@ pub fn extended_marching_cubes_from(
     let mut out_normals = vertex_normals;
     out_normals.resize(base, [0.0; 3]);
     let mut faces = Vec::with_capacity(mc.faces.len() + mc.faces.len() / 8);
+    // With `owned`, whether each face is of an owned cell.
+    let mut own_faces: Vec<bool> = Vec::new();
     let mut corners = 0;
-    for p in &parts {
+    for (p, run) in parts.iter().zip(&runs) {
         let first = vertices.len() as u32;
         for f in &p.features {
             vertices.push(f.position);
@@ -254,6 +316,12 @@ pub fn extended_marching_cubes_from(
                 Ref::Feature(k) => first + k,
             })
         }));
+        if let Some(owned) = owned {
+            for (i, &cell) in run.iter().enumerate() {
+                let n = p.starts[i + 1].0 - p.starts[i].0;
+                own_faces.extend(std::iter::repeat_n(owned(cell), n as usize));
+            }
+        }
     }
     let mut mesh = TriMesh {
         vertices,
@@ -267,6 +335,10 @@ pub fn extended_marching_cubes_from(
     } else {
         0
     };
+    if owned.is_some() {
+        let mut own = own_faces.into_iter();
+        mesh.faces.retain(|_| own.next().unwrap_or(false));
+    }
     EmcMesh {
         mesh,
         keys: all_keys,
@@ -369,9 +441,12 @@ impl Context<'_> {
         out
     }
 
+    /// The Marching Cubes vertex of crossing `key`, or [`NO_VERTEX`] when the crossing
+    /// is none (every triangle around it collapsed onto a lattice point).
     fn index(&self, key: VertexKey) -> u32 {
-        // Every crossing of a defined cell is a Marching Cubes vertex.
-        self.keys.binary_search(&key).unwrap_or_default() as u32
+        self.keys
+            .binary_search(&key)
+            .map_or(NO_VERTEX, |i| i as u32)
     }
 
     fn cell(&self, cell: [i32; 3], out: &mut RunOut) {
@@ -391,7 +466,8 @@ impl Context<'_> {
             }
         }
         let patches = &case_patches()[case];
-        if patches.len() == 1 {
+        let complete = !vertex.contains(&NO_VERTEX);
+        if patches.len() == 1 && complete {
             let block = self
                 .corners
                 .get(&cell)
@@ -419,7 +495,7 @@ impl Context<'_> {
                 break;
             }
             let k = [t[0], t[1], t[2]].map(|e| vertex[e as usize]);
-            if k[0] != k[1] && k[1] != k[2] && k[0] != k[2] {
+            if k[0] != k[1] && k[1] != k[2] && k[0] != k[2] && !k.contains(&NO_VERTEX) {
                 out.faces.push(k.map(Ref::Crossing));
             }
         }
@@ -611,8 +687,10 @@ impl Context<'_> {
                 *v = self.index(crossing(field, cell, e, &vals).0);
             }
         }
-        self.corner_fan(cell, &patches[0].ring, &vertex, x)
-            .is_some()
+        !vertex.contains(&NO_VERTEX)
+            && self
+                .corner_fan(cell, &patches[0].ring, &vertex, x)
+                .is_some()
     }
 
     /// The cell of the lattice holding `x`.
@@ -627,14 +705,18 @@ impl Context<'_> {
     /// Corners whose point lies outside the cells that see them (see the module docs):
     /// from every corner feature of the first pass (`parts`), the tangent planes of
     /// the block of cells around it; where they meet in a corner (three singular
-    /// values) inside a cell of `cells` (sorted) whose own block agrees, that cell and
-    /// the point.
+    /// values) inside a cell of `cells` (sorted) within [`CORNER_FROM`] of the
+    /// proposing cell, and that cell's own block agrees, the cell taking the point
+    /// ([`Self::corner_taker`]) and the point. A cell two points choose takes the one
+    /// of the least cell holding a point: each choice reads only the cells next to its
+    /// point's cell, so the pass is local.
     fn block_corners(&self, cells: &[[i32; 3]], parts: &[RunOut]) -> HashMap<[i32; 3], [f64; 3]> {
+        let near = |c: [i32; 3], c0: [i32; 3]| (0..3).all(|a| (c[a] - c0[a]).abs() <= CORNER_FROM);
         let mut candidates: Vec<[i32; 3]> = parts
             .iter()
             .flat_map(|p| p.corner_cells.iter().copied())
-            .filter_map(|c| match self.block_point(c) {
-                Some((x, 3)) => self.cell_of(x),
+            .filter_map(|c0| match self.block_point(c0) {
+                Some((x, 3)) => self.cell_of(x).filter(|&c| near(c, c0)),
                 _ => None,
             })
             .filter(|c| cells.binary_search(c).is_ok())
@@ -642,39 +724,41 @@ impl Context<'_> {
         candidates.sort_unstable();
         candidates.dedup();
         let found = parallel::map_slice(&candidates, |&c| match self.block_point(c) {
-            Some((x, 3)) if self.cell_of(x) == Some(c) => Some((c, x)),
+            Some((x, 3)) if self.cell_of(x) == Some(c) => {
+                self.corner_taker(cells, c, x).map(|n| (n, x))
+            }
             _ => None,
         });
-        // The cell and its neighbours within `CORNER_REACH` of the point, in order: the
-        // first whose fan from the point is sound takes the corner.
+        // In candidate order: the least cell holding a point wins a cell chosen twice.
         let mut out = HashMap::new();
-        for (c, x) in found.into_iter().flatten() {
-            let v = self.field.voxel;
-            let mut tries = vec![c];
-            for d in 0..27 {
-                let o = [d % 3 - 1, d / 3 % 3 - 1, d / 9 - 1];
-                if o == [0, 0, 0] {
-                    continue;
-                }
-                if let Some(n) = offset(c, o) {
-                    let lo = super::lattice_point(self.field, n);
-                    let r = CORNER_REACH * v;
-                    if (0..3).all(|a| x[a] >= lo[a] - r && x[a] <= lo[a] + v + r) {
-                        tries.push(n);
-                    }
-                }
+        for (n, x) in found.into_iter().flatten() {
+            out.entry(n).or_insert(x);
+        }
+        out
+    }
+
+    /// The cell that takes the corner point `x` found in cell `c`: the first of `c` and
+    /// its neighbours within `CORNER_REACH` of `x` that is in `cells` (sorted) and whose
+    /// fan from `x` is sound.
+    fn corner_taker(&self, cells: &[[i32; 3]], c: [i32; 3], x: [f64; 3]) -> Option<[i32; 3]> {
+        let v = self.field.voxel;
+        let mut tries = vec![c];
+        for d in 0..27 {
+            let o = [d % 3 - 1, d / 3 % 3 - 1, d / 9 - 1];
+            if o == [0, 0, 0] {
+                continue;
             }
-            for n in tries {
-                if out.contains_key(&n) || cells.binary_search(&n).is_err() {
-                    continue;
-                }
-                if self.corner_fits(n, x) {
-                    out.insert(n, x);
-                    break;
+            if let Some(n) = offset(c, o) {
+                let lo = super::lattice_point(self.field, n);
+                let r = CORNER_REACH * v;
+                if (0..3).all(|a| x[a] >= lo[a] - r && x[a] <= lo[a] + v + r) {
+                    tries.push(n);
                 }
             }
         }
-        out
+        tries
+            .into_iter()
+            .find(|&n| cells.binary_search(&n).is_ok() && self.corner_fits(n, x))
     }
 }
 

@@ -4,7 +4,7 @@
 //! feature vertices Extended Marching Cubes adds) and counts what the extractor did,
 //! so that adding an extractor means adding a variant here (and its own file).
 
-use super::emc::{extended_marching_cubes_from, EmcParams};
+use super::emc::{extended_marching_cubes_part, EmcParams, OwnedCells, PART_HALO};
 use super::marching_cubes::{marching_cubes_keyed, CornerField, VertexKey};
 use crate::mesh::TriMesh;
 use crate::params::ParamError;
@@ -16,7 +16,7 @@ pub enum Extractor {
     #[default]
     MarchingCubes,
     /// Extended Marching Cubes (Kobbelt et al. 2001): an extra vertex on sharp edges
-    /// and corners ([`crate::extract::emc`]). In-core only.
+    /// and corners ([`crate::extract::emc`]).
     Extended,
 }
 
@@ -70,21 +70,50 @@ impl Extractor {
         self == Extractor::Extended
     }
 
-    /// True when the tiled and out-of-core paths can use this extractor: they weld
-    /// tiles by lattice vertex ids, which feature vertices and edge flips do not have
-    /// across tile seams.
+    /// True when the tiled and out-of-core paths can use this extractor: both, since
+    /// each one's triangles in a cell depend on the lattice within
+    /// [`Self::halo_cells`] of the cell only, and its vertices have global ids
+    /// (crossings by lattice edge, Extended Marching Cubes' feature vertices by cell),
+    /// so tiles that run it over their cells and that halo weld into the in-core mesh.
     pub fn tiles(self) -> bool {
-        self == Extractor::MarchingCubes
+        true
+    }
+
+    /// The option's word for the extractor: `mc` or `emc`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Extractor::MarchingCubes => "mc",
+            Extractor::Extended => "emc",
+        }
+    }
+
+    /// The cells around a part of the lattice (a tile) that the extractor must also
+    /// run over so that the part's own cells get the triangles of the whole lattice:
+    /// none for Marching Cubes (a cell's triangles are its corners'), [`PART_HALO`]
+    /// for Extended Marching Cubes (its corner points and edge flips look at
+    /// neighbouring cells).
+    pub fn halo_cells(self) -> i32 {
+        match self {
+            Extractor::MarchingCubes => 0,
+            Extractor::Extended => PART_HALO,
+        }
     }
 
     /// Extracts the zero set of `field` over `cells` (`#C by 3` lattice indices), with
     /// each vertex's normal and quality from `at` (`emc` for Extended Marching Cubes:
     /// its crossings' normals are those of `at` too).
+    ///
+    /// `owned`, for a part of the lattice (a tile): `cells` are the part's own cells
+    /// and those within [`Self::halo_cells`] of them, and only the triangles of the
+    /// cells `owned` says are its own are kept (the vertices that only the others' used
+    /// stay, unused). Marching Cubes needs no halo: with it, `cells` are the part's own
+    /// and `owned` is not read.
     pub fn extract(
         self,
         field: &CornerField,
         cells: &[[i32; 3]],
         params: &ExtractorParams,
+        owned: Option<&OwnedCells<'_>>,
         at: &VertexField<'_>,
     ) -> Extraction {
         let (mut mesh, keys) = marching_cubes_keyed(field, cells);
@@ -101,8 +130,15 @@ impl Extractor {
             Extractor::Extended => {
                 let mut quality = std::mem::take(&mut mesh.quality);
                 let normals = std::mem::take(&mut mesh.normals);
-                let e =
-                    extended_marching_cubes_from(field, cells, mesh, keys, normals, &params.emc);
+                let e = extended_marching_cubes_part(
+                    field,
+                    cells,
+                    mesh,
+                    keys,
+                    normals,
+                    &params.emc,
+                    owned,
+                );
                 let counts = FeatureCounts {
                     features: e.num_features(),
                     corners: e.corners,

@@ -9,7 +9,10 @@ pub mod marching_cubes;
 pub mod tables;
 pub mod tangent_plane;
 
-pub use emc::{extended_marching_cubes, extended_marching_cubes_from, EmcMesh, EmcParams};
+pub use emc::{
+    extended_marching_cubes, extended_marching_cubes_from, extended_marching_cubes_part,
+    is_feature_key, EmcMesh, EmcParams, OwnedCells,
+};
 pub use extractor::{Extraction, Extractor, ExtractorParams, FeatureCounts, VertexField};
 pub use marching_cubes::{
     lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues, VertexKey,

@@ -50,9 +50,10 @@ pub enum ReconstructError {
     NoColor(&'static [Piece]),
 }
 
-/// Why the tiled path refuses Extended Marching Cubes.
-pub const SHARP_REFUSED: &[Piece] = &[
-    Piece::Text("the emc extractor is not available in the tiled path yet (its feature vertices and edge flips do not weld across tile seams); run without "),
+/// Why the tiled path refuses an operator or an extractor that it cannot run
+/// ([`crate::pipeline::scale`]'s check; every operator and extractor runs there today).
+pub const UNTILED_REFUSED: &[Piece] = &[
+    Piece::Text("this operator or extractor is not available in the tiled path; run without "),
     Piece::Param(Setting::given("memory_limit")),
 ];
 
@@ -138,7 +139,7 @@ mod tests {
         assert!(e
             .describe(&Flags)
             .contains("keep --memory-limit and drop --adaptive"));
-        let e = ReconstructError::Unsupported(SHARP_REFUSED);
+        let e = ReconstructError::Unsupported(UNTILED_REFUSED);
         assert!(e.to_string().ends_with("run without memory_limit"), "{e}");
         let e = OutOfCoreError::RangeMapTooLarge {
             path: "a.ply".into(),

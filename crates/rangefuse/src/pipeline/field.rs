@@ -11,7 +11,7 @@
 
 use std::time::Instant;
 
-use crate::extract::{CornerField, Extractor, ExtractorParams, VertexKey};
+use crate::extract::{CornerField, Extractor, ExtractorParams, OwnedCells, VertexKey};
 use crate::mesh::TriMesh;
 use crate::mls::{
     BlockSource, FieldWork, MlsSamples, Operator, OperatorKind, OperatorParams, SupportParams,
@@ -95,6 +95,27 @@ impl FieldSetup {
         extractors: &ExtractorParams,
         progress: &dyn Progress,
     ) -> Extracted {
+        self.extract_part(
+            samples, cells, corners, extractor, extractors, None, progress,
+        )
+    }
+
+    /// [`Self::extract_with`] for a part of the lattice (a tile), with `owned`: `cells`
+    /// (and `corners`, theirs) are the part's own cells and those within the
+    /// extractor's [`Extractor::halo_cells`] of them, `owned` says which are its own;
+    /// the mesh keeps the triangles of its own cells and the vertices they use, which
+    /// are those of the whole lattice there, bit for bit ([`Extractor::extract`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn extract_part(
+        &self,
+        samples: &MlsSamples,
+        cells: &[[i32; 3]],
+        corners: &[[i32; 3]],
+        extractor: Extractor,
+        extractors: &ExtractorParams,
+        owned: Option<&OwnedCells<'_>>,
+        progress: &dyn Progress,
+    ) -> Extracted {
         let (origin, voxel) = (self.origin, self.voxel);
         let op = Operator::new(self.operator, samples, self.support, &self.operators);
         let t = Instant::now();
@@ -149,11 +170,15 @@ impl FieldSetup {
             near.extend(got.iter().map(|g| self.support.near_data(g.2)));
             got.into_iter().map(|(n, q, _)| (n, q)).collect()
         };
-        let ex = extractor.extract(&field, cells, extractors, &at);
+        let ex = extractor.extract(&field, cells, extractors, owned, &at);
         drop(field);
         let near = near.into_inner().unwrap_or_else(|e| e.into_inner());
         let (mut mesh, mut keys, mut features) = (ex.mesh, ex.keys, ex.counts.features);
         let off_data = drop_off_data(&mut mesh, &mut keys, &mut features, &near);
+        if owned.is_some() {
+            // The halo's vertices that no own triangle uses.
+            remove_unused(&mut mesh, &mut keys, &mut features);
+        }
         Extracted {
             mesh,
             keys,
@@ -191,12 +216,18 @@ fn drop_off_data(
     if dropped == 0 {
         return 0;
     }
+    remove_unused(mesh, keys, features);
+    dropped
+}
+
+/// Removes the vertices no triangle uses from `mesh`, `keys` and the count of feature
+/// vertices at the end (`features`).
+fn remove_unused(mesh: &mut TriMesh, keys: &mut Vec<VertexKey>, features: &mut usize) {
     let first_feature = mesh.vertices.len() - *features;
     let kept = crate::mesh::remove_unused_vertices(mesh);
     let mut it = kept.iter();
     keys.retain(|_| *it.next().unwrap_or(&true));
     *features = kept[first_feature..].iter().filter(|&&k| k).count();
-    dropped
 }
 
 /// Points are evaluated in groups of two lattice steps along each axis (the eight

@@ -7,6 +7,7 @@
 use super::error::ReconstructError;
 use super::field::{group_reach, FieldSetup};
 use super::params::{ReconstructParams, VoxelSize};
+use crate::extract::Extractor;
 use crate::memory::available_memory;
 use crate::mls::{MlsSamples, OperatorKind, OperatorParams, SupportParams, SurfelParams, CUTOFF};
 use crate::scan::Aabb;
@@ -54,7 +55,8 @@ pub struct Scale {
     pub max_travel: f64,
     /// Where the surface is defined.
     pub support: SupportParams,
-    /// The halo a tile needs around its region ([`tile_halo`]).
+    /// The halo a tile needs around its region ([`tile_halo`], grown by the
+    /// extractor's halo cells, [`extraction_halo`]).
     pub halo: f64,
 }
 
@@ -110,7 +112,11 @@ impl Scale {
             far,
             max_travel,
             support: SupportParams::for_spacing(spacing, h, params.support_fraction),
-            halo: tile_halo(params.operator, max_travel, h_max, dilate, voxel),
+            halo: extraction_halo(
+                tile_halo(params.operator, max_travel, h_max, dilate, voxel),
+                params.extractor,
+                voxel,
+            ),
         })
     }
 
@@ -180,6 +186,15 @@ pub fn tile_halo(
     (kernel + travel.max(group_reach(voxel, h_max))).max(active) + voxel
 }
 
+/// The halo a tile needs with `extractor` (world units): `field_halo` ([`tile_halo`],
+/// what a corner or a vertex of the tile's own cells needs) plus the extractor's halo
+/// cells ([`Extractor::halo_cells`]: Extended Marching Cubes runs over the cells that
+/// far around the tile's own, whose corners, crossings and feature vertices need as
+/// much again, and whose activity needs the band around them), along each axis.
+pub fn extraction_halo(field_halo: f64, extractor: Extractor, voxel: f64) -> f64 {
+    field_halo + f64::from(extractor.halo_cells()) * voxel
+}
+
 /// Guard before allocating: the surface area is at most #samples x spacing^2 (less
 /// where scans overlap), so the band holds at most about area / voxel^2 x
 /// (2 dilate + 1) cells; the limit is the cell budget, or what the memory available
@@ -218,14 +233,14 @@ fn check_cells(
     Ok(())
 }
 
-/// The tiled and out-of-core paths weld tiles by lattice vertex ids, which the feature
-/// vertices and edge flips of Extended Marching Cubes do not have across tile seams,
-/// and their halo is sized for the surfel and one-pass operators.
+/// Refuses an operator or an extractor the tiled and out-of-core paths cannot run
+/// ([`OperatorKind::tiles`], [`Extractor::tiles`]): none today, since every operator's
+/// reach is bounded and every extractor's cells depend on a bounded halo of cells.
 pub(crate) fn refuse_sharp(params: &ReconstructParams) -> Result<(), ReconstructError> {
     if params.operator.tiles() && params.extractor.tiles() {
         Ok(())
     } else {
-        Err(ReconstructError::Unsupported(super::error::SHARP_REFUSED))
+        Err(ReconstructError::Unsupported(super::error::UNTILED_REFUSED))
     }
 }
 

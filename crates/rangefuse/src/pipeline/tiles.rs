@@ -17,6 +17,12 @@
 //! candidate tile size, the number of samples (with halo) and of cells of the largest
 //! tile, and the largest tile size whose estimate fits is taken.
 //!
+//! Extended Marching Cubes runs too: its feature vertices (one per cell, keyed by the
+//! cell) and edge flips depend on the cells within [`crate::extract::emc::PART_HALO`]
+//! of a cell only, so each tile runs it over its own cells and that many cells around
+//! them (the halo grown to match, [`super::scale::Scale`]), keeps its own cells'
+//! triangles, and the tiles weld by vertex id into the in-core mesh.
+//!
 //! Adaptive support is not supported here yet (its misalignment measure is global).
 
 use std::collections::HashMap;
@@ -27,7 +33,7 @@ use super::reconstruct::prepare;
 use super::report::ColorReport;
 use super::scale::Scale;
 use super::{ReconstructError, ReconstructParams};
-use crate::extract::VertexKey;
+use crate::extract::{is_feature_key, Extractor, ExtractorParams, OwnedCells, VertexKey};
 use crate::mesh::TriMesh;
 use crate::mesh::{
     split_non_manifold, trim_by_percentile, trim_by_quality_kept, ManifoldSplit, PercentileTrim,
@@ -38,7 +44,7 @@ use crate::mls::MlsSamples;
 use crate::parallel;
 use crate::progress::Progress;
 use crate::scan::ScanSet;
-use crate::spatial::brick_grid::BRICK;
+use crate::spatial::brick_grid::{corners_of_cells, BRICK};
 use crate::spatial::BrickGrid;
 use crate::spatial::LatticeBuildHasher;
 
@@ -162,6 +168,11 @@ pub struct TilePlan {
     /// The percentile trim at the merge (`trim`, percent): the same rule at the
     /// threshold of the welded mesh's own support ([`crate::mesh::trim_by_percentile`]).
     pub trim: Option<f64>,
+    /// The surface extraction; Extended Marching Cubes runs over a tile's cells and
+    /// [`Extractor::halo_cells`] cells around them.
+    pub extractor: Extractor,
+    /// The extractors' parameters.
+    pub extractors: ExtractorParams,
 }
 
 impl TilePlan {
@@ -252,19 +263,20 @@ impl BrickCounts {
 }
 
 /// Chooses the tiles for samples counted per brick (`bricks`, from [`BrickCounts`]),
-/// with the scales of the reconstruction (`scale`: spacing, dilation, halo) and its
-/// field set-up:
-/// the largest tile edge whose largest tile fits `params.memory_limit` (or
-/// `params.tile_bricks` when set).
+/// with the scales of the reconstruction (`scale`: spacing, dilation, halo), its
+/// field set-up and its parameters `reconstruct` (the merge's quality trims, the
+/// extractor): the largest tile edge whose largest tile fits `params.memory_limit`
+/// (or `params.tile_bricks` when set).
 pub fn plan_tiles(
     bricks: &[([i32; 3], u64)],
     scale: &Scale,
     setup: FieldSetup,
     params: &TileParams,
-    min_quality: Option<f32>,
-    trim: Option<f64>,
+    reconstruct: &ReconstructParams,
 ) -> Result<TilePlan, ReconstructError> {
     let (spacing, dilate, halo) = (scale.spacing, scale.dilate, scale.halo);
+    let (min_quality, trim) = (reconstruct.min_quality, reconstruct.cleanup.trim);
+    let extra = reconstruct.extractor.halo_cells();
     let brick = f64::from(BRICK) * setup.voxel;
     // Cells per sample: what the in-core guard assumes (area / voxel^2 x band width).
     // Cells per sample, as the in-core guard assumes (area / voxel^2 x band width, each
@@ -286,7 +298,12 @@ pub fn plan_tiles(
                 estimated_bytes: 0,
                 min_quality,
                 trim,
+                extractor: reconstruct.extractor,
+                extractors: reconstruct.extractors,
             };
+            // The extractor's halo cells, about a surface's worth more per face.
+            let side = f64::from(t * BRICK);
+            let grown = ((side + f64::from(2 * extra)) / side).powi(2);
             let mut tiles: HashMap<[i32; 3], TileSpec, LatticeBuildHasher> = HashMap::default();
             let hb = (halo / brick).ceil() as i32;
             for &(b, n) in bricks {
@@ -324,7 +341,7 @@ pub fn plan_tiles(
                 .iter()
                 .map(|s| {
                     s.samples * BYTES_PER_SAMPLE
-                        + (s.own_samples as f64 * cells_per_sample) as u64 * BYTES_PER_CELL
+                        + (s.own_samples as f64 * cells_per_sample * grown) as u64 * BYTES_PER_CELL
                 })
                 .max()
                 .unwrap_or(0);
@@ -363,6 +380,35 @@ pub struct TileMesh {
     pub cells: usize,
 }
 
+/// The active cells a tile runs the extractor over, their corners, and the box of
+/// its own cells (`[lo, hi)` by lattice index) when the cells reach beyond them.
+type TileCells = (Vec<[i32; 3]>, Vec<[i32; 3]>, Option<([i32; 3], [i32; 3])>);
+
+/// The active cells tile `key` of `plan` runs the extractor over, from the grid of
+/// its samples (`grid`, which it trims): its own (the bricks it owns) and, with
+/// Extended Marching Cubes, those within [`Extractor::halo_cells`] of them.
+fn tile_cells(plan: &TilePlan, key: [i32; 3], mut grid: BrickGrid) -> TileCells {
+    let t = plan.tile_bricks;
+    let extra = plan.extractor.halo_cells();
+    if extra == 0 {
+        grid.retain_bricks(|b| b.map(|v| v.div_euclid(t)) == key);
+        return (grid.cells(), grid.corners(), None);
+    }
+    let lo = key.map(|k| k * t * BRICK);
+    let hi = lo.map(|v| v + t * BRICK);
+    let within =
+        |c: &[i32; 3], lo: [i32; 3], hi: [i32; 3]| (0..3).all(|a| c[a] >= lo[a] && c[a] < hi[a]);
+    let (glo, ghi) = (lo.map(|v| v - extra), hi.map(|v| v + extra));
+    grid.retain_bricks(|b| (0..3).all(|a| (b[a] + 1) * BRICK > glo[a] && b[a] * BRICK < ghi[a]));
+    let cells: Vec<[i32; 3]> = grid
+        .cells()
+        .into_iter()
+        .filter(|c| within(c, glo, ghi))
+        .collect();
+    let corners = corners_of_cells(&cells);
+    (cells, corners, Some((lo, hi)))
+}
+
 /// Reconstructs tile `key` of `plan` from `samples`, which must hold every sample in
 /// the tile's region grown by the halo, in global sample order; with `colors` (one per
 /// sample) the vertices' colours too. The halo that holds every sample a vertex's
@@ -379,13 +425,23 @@ pub fn reconstruct_tile(
         return TileMesh::default();
     }
     let setup = &plan.setup;
-    let mut grid =
-        BrickGrid::around_points(&samples.points, setup.origin, setup.voxel, plan.dilate);
-    let t = plan.tile_bricks;
-    grid.retain_bricks(|b| b.map(|v| v.div_euclid(t)) == key);
-    let cells = grid.cells();
-    let corners = grid.corners();
-    let ex = setup.extract(samples, &cells, &corners, progress);
+    let grid = BrickGrid::around_points(&samples.points, setup.origin, setup.voxel, plan.dilate);
+    let (cells, corners, own) = tile_cells(plan, key, grid);
+    let owned =
+        own.map(|(lo, hi)| move |c: [i32; 3]| (0..3).all(|a| c[a] >= lo[a] && c[a] < hi[a]));
+    let ex = setup.extract_part(
+        samples,
+        &cells,
+        &corners,
+        plan.extractor,
+        &plan.extractors,
+        owned.as_ref().map(|f| f as &OwnedCells<'_>),
+        progress,
+    );
+    let owned_cells = match &owned {
+        Some(f) => cells.iter().filter(|&&c| f(c)).count(),
+        None => cells.len(),
+    };
     let colors = match colors {
         Some(c) => {
             assert_eq!(c.colors.len(), samples.len(), "one colour entry per sample");
@@ -399,7 +455,7 @@ pub fn reconstruct_tile(
         colors,
         corners: corners.len(),
         undefined_corners: ex.undefined,
-        cells: cells.len(),
+        cells: owned_cells,
     }
 }
 
@@ -413,6 +469,11 @@ pub struct MergeReport {
     /// Seam vertices whose position, normal or quality differed between tiles (0 when
     /// the tiles are consistent; the first tile's copy is kept).
     pub mismatched: usize,
+    /// Welded vertices that are Extended Marching Cubes' feature vertices (by their
+    /// ids, [`is_feature_key`]; before the trim); 0 with Marching Cubes.
+    pub features: usize,
+    /// Of those, the ones found in more than one tile (a flip across a seam).
+    pub seam_features: usize,
     /// Vertices of the final mesh (after the quality trim, which drops the vertices no
     /// kept triangle uses, and the manifold split, which adds copies).
     pub mesh_vertices: usize,
@@ -486,6 +547,10 @@ pub fn merge_tiles(
         }
         if j - i > 1 {
             report.seam_vertices += 1;
+        }
+        if is_feature_key(k) {
+            report.features += 1;
+            report.seam_features += usize::from(j - i > 1);
         }
         i = j;
     }
@@ -602,8 +667,7 @@ pub fn reconstruct_tiled(
         &prep.scale,
         prep.setup.clone(),
         tiles,
-        params.min_quality,
-        params.cleanup.trim,
+        params,
     )?;
     // The samples of each tile's halo region, in global order.
     let mut members: HashMap<[i32; 3], Vec<u32>, LatticeBuildHasher> = HashMap::default();

@@ -214,3 +214,129 @@ fn a_rotated_box_keeps_its_edges_and_is_independent_of_threads() {
         assert_eq!(again.keys, emc.keys);
     }
 }
+
+/// The faces of `m` as triples of vertex ids, each rotated to start at its least id
+/// (the winding kept), sorted; and each used vertex's position bits by id.
+fn welded_view(m: &EmcMesh) -> (Vec<[VertexKey; 3]>, HashMap<VertexKey, [u32; 3]>) {
+    let mut faces: Vec<[VertexKey; 3]> = m
+        .mesh
+        .faces
+        .iter()
+        .map(|f| {
+            let k = f.map(|v| m.keys[v as usize]);
+            let i = (0..3).min_by_key(|&i| k[i]).unwrap_or(0);
+            [k[i], k[(i + 1) % 3], k[(i + 2) % 3]]
+        })
+        .collect();
+    faces.sort_unstable();
+    let mut at = HashMap::new();
+    for f in &m.mesh.faces {
+        for &v in f {
+            at.insert(
+                m.keys[v as usize],
+                m.mesh.vertices[v as usize].map(f32::to_bits),
+            );
+        }
+    }
+    (faces, at)
+}
+
+/// The lattice cut into cubes of `size` cells (shifted by `shift`), each part run over
+/// its own cells and those within `halo` of them and keeping its own cells' triangles:
+/// the parts' faces (by vertex id) and vertex positions (by id), with the number of
+/// feature vertices in more than one part and the position disagreements.
+fn by_parts(
+    field: &CornerField,
+    cells: &[[i32; 3]],
+    normals: &NormalsAt<'_>,
+    params: &EmcParams,
+    size: i32,
+    shift: i32,
+    halo: i32,
+) -> (
+    Vec<[VertexKey; 3]>,
+    HashMap<VertexKey, [u32; 3]>,
+    usize,
+    usize,
+) {
+    let part = |c: [i32; 3]| c.map(|v| (v - shift).div_euclid(size));
+    let mut keys: Vec<[i32; 3]> = cells.iter().map(|&c| part(c)).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let (mut faces, mut at) = (Vec::new(), HashMap::new());
+    let mut seen: HashMap<VertexKey, usize> = HashMap::new();
+    let mut disagree = 0;
+    for p in keys {
+        let lo = p.map(|v| v * size + shift);
+        let hi = lo.map(|v| v + size);
+        let mine: Vec<[i32; 3]> = cells
+            .iter()
+            .copied()
+            .filter(|c| (0..3).all(|a| c[a] >= lo[a] - halo && c[a] < hi[a] + halo))
+            .collect();
+        let (mc, k) = marching_cubes_keyed(field, &mine);
+        let n = normals(&mc.vertices);
+        let owned = |c: [i32; 3]| part(c) == p;
+        let m = extended_marching_cubes_part(field, &mine, mc, k, n, params, Some(&owned));
+        let (f, a) = welded_view(&m);
+        faces.extend(f);
+        for (key, bits) in a {
+            *seen.entry(key).or_default() += 1;
+            if *at.entry(key).or_insert(bits) != bits {
+                disagree += 1;
+            }
+        }
+    }
+    faces.sort_unstable();
+    let seam_features = seen
+        .iter()
+        .filter(|(k, n)| is_feature_key(**k) && **n > 1)
+        .count();
+    (faces, at, seam_features, disagree)
+}
+
+/// Parts of the lattice (cubes of 6 cells, at every shift, so that seams cut the box's
+/// edges and corners everywhere), each run over its own cells and the cells within
+/// [`PART_HALO`] of them, weld by vertex id into the mesh of the whole lattice: the same
+/// triangles on the same vertices, feature vertices, block corners and edge flips
+/// across seams included. Without the halo they do not.
+#[test]
+fn parts_with_their_halo_weld_into_the_whole_mesh() {
+    let shape = rotated_box();
+    let (field, cells) = sampled(&shape, 0.1, 11);
+    let normals = |v: &[[f32; 3]]| -> Vec<[f32; 3]> {
+        v.iter()
+            .map(|p| shape.normal(p.map(f64::from)).map(|c| c as f32))
+            .collect()
+    };
+    let params = EmcParams::default();
+    let whole = extended_marching_cubes(&field, &cells, &normals, &params);
+    assert!(
+        whole.corners >= 8 && whole.flips > 30,
+        "{} {}",
+        whole.corners,
+        whole.flips
+    );
+    let (faces, at) = welded_view(&whole);
+    for shift in 0..6 {
+        let (f, a, seam_features, disagree) =
+            by_parts(&field, &cells, &normals, &params, 6, shift, PART_HALO);
+        println!(
+            "shift {shift}: {} faces, {} feature vertices in two parts or more",
+            f.len(),
+            seam_features
+        );
+        assert_eq!(disagree, 0, "shift {shift}");
+        assert!(seam_features > 0, "shift {shift}");
+        assert!(
+            f == faces,
+            "shift {shift}: the parts' faces are not the whole's"
+        );
+        assert!(
+            a == at,
+            "shift {shift}: the parts' vertices are not the whole's"
+        );
+    }
+    let (f, _, _, _) = by_parts(&field, &cells, &normals, &params, 6, 0, 0);
+    assert!(f != faces, "without a halo the seams should differ");
+}

@@ -707,8 +707,7 @@ fn choose_tiles(
         &scale,
         setup,
         &params.tiles,
-        rp.min_quality,
-        rp.cleanup.trim,
+        rp,
     )?)
 }
 

@@ -17,7 +17,7 @@ use crate::io::AtomicFile;
 use crate::mls::{OperatorKind, OperatorParams, SupportParams, SurfelParams};
 use crate::options::OptionError;
 use crate::pipeline::report::ColorReport;
-use crate::pipeline::scale::refuse_sharp;
+use crate::pipeline::scale::{extraction_halo, refuse_sharp, tile_halo};
 use crate::pipeline::tiles::refused_cleanup;
 use crate::pipeline::{
     AlignMode, BuiltParams, ColorSource, FieldSetup, ReconstructError, ReconstructOptions,
@@ -473,9 +473,37 @@ impl<'a> Fields<'a> {
     }
 
     /// Checks that the derived setup that follows from the options (the operator, the
-    /// quality trim) is what the options rebuild.
-    fn agrees(&self, plan: &TilePlan, built: &BuiltParams) -> Result<(), OutOfCoreError> {
+    /// quality trim) is what the options rebuild, and that the halo holds what the
+    /// operator and the extractor need (from the plan's own lines and `h_max`).
+    fn agrees(
+        &self,
+        plan: &TilePlan,
+        built: &BuiltParams,
+        h_max: f32,
+    ) -> Result<(), OutOfCoreError> {
         let p = &built.params;
+        let f = &plan.setup;
+        let needed = extraction_halo(
+            tile_halo(
+                f.operator,
+                f.operators.surfel.max_travel,
+                f64::from(h_max),
+                plan.dilate,
+                f.voxel,
+            ),
+            p.extractor,
+            f.voxel,
+        );
+        if plan.halo < needed {
+            let (n, _) = self.word("halo")?;
+            let message = format!(
+                "halo {}, less than the {needed} that the options need (operator {}, extractor {})",
+                plan.halo,
+                p.operator.name(),
+                p.extractor.name()
+            );
+            return Err(self.bad(n, message));
+        }
         if plan.setup.operator != p.operator {
             let (n, _) = self.word("operator")?;
             let message = format!(
@@ -645,9 +673,11 @@ impl<'a> Fields<'a> {
             estimated_bytes: self.one("estimated_bytes")?,
             min_quality: self.min_quality()?,
             trim: built.params.cleanup.trim,
+            extractor: built.params.extractor,
+            extractors: built.params.extractors,
             tiles: Vec::new(),
         };
-        self.agrees(&plan, built)?;
+        self.agrees(&plan, built, self.one("h_max")?)?;
         Ok(TilePlan {
             tiles: self.tiles,
             ..plan

@@ -39,6 +39,8 @@ fn every_tile_whose_halo_holds_a_point_is_visited() {
         estimated_bytes: 0,
         min_quality: None,
         trim: None,
+        extractor: Default::default(),
+        extractors: Default::default(),
     };
     for i in 0..2000u64 {
         let p = [0, 1, 2].map(|a| (crate::random::Stream::new(3, &[a]).unit(i) - 0.5) as f32);

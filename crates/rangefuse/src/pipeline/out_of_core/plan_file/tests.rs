@@ -77,6 +77,8 @@ fn stored() -> StoredPlan {
             estimated_bytes: u64::MAX - 1,
             min_quality: Some(0.25),
             trim: None,
+            extractor: Default::default(),
+            extractors: Default::default(),
         },
     }
 }
@@ -276,11 +278,11 @@ fn a_bad_option_line_is_the_builders_error_naming_the_line() {
         e.contains("line 19: operator imls, but the options give operator rimls"),
         "{e}"
     );
+    // Extended Marching Cubes runs in tiles, over a wider halo than the one this plan
+    // was made with: the halo line names what the options need.
     let e = damaged("option weights geodesic", "option extractor emc");
-    assert!(
-        e.contains("line 6: not an option of a plan: the emc extractor"),
-        "{e}"
-    );
+    assert!(e.contains("line 23: halo 0.00824, less than the "), "{e}");
+    assert!(e.ends_with("(operator imls, extractor emc)"), "{e}");
     // The registration's record agrees with the options' mode, and is well formed.
     let e = damaged("option weights geodesic", "option align on");
     assert!(

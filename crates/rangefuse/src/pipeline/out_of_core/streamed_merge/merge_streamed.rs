@@ -11,7 +11,7 @@ use super::ply_header::header;
 use super::used::Used;
 use super::vertex_cursor::Cursor;
 use super::vertex_map::{tile_faces, MapEntry, MapWriter};
-use crate::extract::VertexKey;
+use crate::extract::{is_feature_key, VertexKey};
 use crate::io::atomic::TemporaryFolder;
 use crate::io::AtomicFile;
 use crate::linalg::{cross, sub_widened, unit_f32};
@@ -314,6 +314,10 @@ fn weld_vertices(
         if copies > 1 {
             report.seam_vertices += 1;
             seams.push(g);
+        }
+        if is_feature_key(key) {
+            report.features += 1;
+            report.seam_features += usize::from(copies > 1);
         }
     }
     welded
