@@ -500,8 +500,22 @@ fn chamfered_block_keeps_its_dihedral_angles() {
     assert_eq!(self_intersections(&best.mesh), 0);
 }
 
+/// Faces rotated to start at their least index (keeps the winding), sorted.
+fn sorted_faces(m: &TriMesh) -> Vec<[u32; 3]> {
+    let mut f: Vec<[u32; 3]> = m
+        .faces
+        .iter()
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    f.sort_unstable();
+    f
+}
+
 #[test]
-fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
+fn sharp_options_are_checked_and_run_by_the_tiled_path() {
     let truth = cuboid([0.5; 3], 2);
     let set = campaign(&truth, 3, 0.001);
     let mut p = sharp(Extractor::Extended, true);
@@ -514,25 +528,45 @@ fn sharp_options_are_checked_and_refused_by_the_tiled_path() {
     assert!(
         matches!(reconstruct(&set, &p, &NoProgress), Err(ReconstructError::Param(e)) if e.name == "sigma_n")
     );
-    // Extended Marching Cubes is refused by the tiled path; the robust operator runs
-    // there and gives the in-core mesh.
+    // Extended Marching Cubes and the robust operator run in the tiled path and give
+    // the in-core mesh: tiles of four bricks put seams through the cube's faces, edges
+    // and corners, whose feature vertices, block corners and flips cross them.
+    let tiles = TileParams {
+        tile_bricks: Some(4),
+        ..Default::default()
+    };
     for p in [
         sharp(Extractor::Extended, false),
         sharp(Extractor::Extended, true),
+        sharp(Extractor::MarchingCubes, true),
     ] {
-        let r = reconstruct_tiled(&set, &p, &TileParams::default(), &NoProgress);
-        assert!(
-            matches!(r, Err(ReconstructError::Unsupported(_))),
-            "{:?}",
-            r.err()
+        let (tiled, rt) = reconstruct_tiled(&set, &p, &tiles, &NoProgress).unwrap();
+        let (core, rc) = reconstruct(&set, &p, &NoProgress).unwrap();
+        println!(
+            "{:?} + {:?}: {} faces, {} feature vertices ({} corners, {} flips); {} tiles, {} seam vertices, {} feature vertices on seams",
+            p.extractor,
+            p.operator,
+            core.num_faces(),
+            rc.features,
+            rc.feature_corners,
+            rc.flips,
+            rt.tiles,
+            rt.merge.seam_vertices,
+            rt.merge.seam_features
         );
+        assert!(core.num_faces() > 1000);
+        assert!(rt.tiles_with_faces >= 8, "{} tiles", rt.tiles_with_faces);
+        assert_eq!(rt.merge.mismatched, 0);
+        assert_eq!(tiled.vertices, core.vertices);
+        assert_eq!(tiled.normals, core.normals);
+        assert_eq!(tiled.quality, core.quality);
+        assert_eq!(sorted_faces(&tiled), sorted_faces(&core));
+        assert_eq!(rt.merge.features, rc.features);
+        if p.extractor == Extractor::Extended {
+            assert!(rt.merge.seam_features > 0);
+            assert!(rc.flips > 0);
+        }
     }
-    let p = sharp(Extractor::MarchingCubes, true);
-    let (tiled, _) = reconstruct_tiled(&set, &p, &TileParams::default(), &NoProgress).unwrap();
-    let (core, _) = reconstruct(&set, &p, &NoProgress).unwrap();
-    assert!(core.num_faces() > 1000);
-    assert_eq!(tiled.vertices, core.vertices);
-    assert_eq!(tiled.normals, core.normals);
     // The in-core result does not depend on the thread count.
     let p = sharp(Extractor::Extended, true);
     let one = parallel::with_threads(1, || reconstruct(&set, &p, &NoProgress).unwrap());
