@@ -420,7 +420,7 @@ pub enum ExtractorArg {
     /// Marching Cubes.
     Mc,
     /// Extended Marching Cubes (Kobbelt et al. 2001): a vertex on sharp edges and
-    /// corners (in-core only).
+    /// corners.
     Emc,
 }
 

@@ -183,6 +183,7 @@ pub fn run_reconstruct(
         thousands(r.max_tile_samples),
         thousands(r.merge.seam_vertices)
     )?;
+    features_line(&r.merge, out)?;
     for line in cleanup_lines(&r.cleanup) {
         writeln!(out, "{line}")?;
     }
@@ -283,6 +284,20 @@ pub fn run_tile(a: &TileArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Writ
     print_footer(cli, &timings, err)
 }
 
+/// The feature vertices of Extended Marching Cubes the merge welded, when there are
+/// any: how many, and how many a seam shares (a flip across it).
+fn features_line(m: &rangefuse::pipeline::MergeReport, out: &mut dyn Write) -> Result<()> {
+    if m.features > 0 {
+        writeln!(
+            out,
+            "extended marching cubes: {} feature vertices ({} on tile seams)",
+            thousands(m.features),
+            thousands(m.seam_features)
+        )?;
+    }
+    Ok(())
+}
+
 /// `rangefuse merge`.
 pub fn run_merge(a: &MergeArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     let format = MeshFormat::from_path(&a.output, a.ascii)?;
@@ -300,6 +315,7 @@ pub fn run_merge(a: &MergeArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         thousands(stored.plan.tiles.len()),
         thousands(r.seam_vertices)
     )?;
+    features_line(&r, out)?;
     let cleanup = rangefuse::mesh::CleanupReport {
         trim: r.trim,
         ..Default::default()

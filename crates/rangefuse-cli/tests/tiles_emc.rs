@@ -1,0 +1,153 @@
+//! Extended Marching Cubes through the tiled commands: `reconstruct --extractor emc
+//! --memory-limit` and `plan` / `tile` / `merge` give the in-core mesh (the same
+//! vertices bit for bit, the same triangles), and say how many feature vertices they
+//! welded.
+
+use std::path::Path;
+
+mod common;
+use common::{repo, run};
+
+/// Two bunny scans (taken as aligned, which they are not: it does not matter here).
+fn scans() -> Vec<String> {
+    ["bun000.ply", "bun045.ply"]
+        .iter()
+        .map(|f| {
+            repo()
+                .join("data/bunny")
+                .join(f)
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect()
+}
+
+/// Positions (bits) and faces (rotated to their least index, sorted) of a PLY mesh.
+fn mesh_of(p: &Path) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
+    let d = rangefuse::io::read_mesh(p).unwrap();
+    let v = d
+        .vertices
+        .iter()
+        .map(|x| x.map(|c| (c as f32).to_bits()))
+        .collect();
+    let mut f: Vec<[u32; 3]> = d
+        .faces
+        .iter()
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    f.sort_unstable();
+    (v, f)
+}
+
+/// The number before `word` on the line of `out` that starts with `start`.
+fn count_before(out: &str, start: &str, word: &str) -> usize {
+    let l = out.lines().find(|l| l.starts_with(start)).unwrap_or("");
+    let head = l.split(word).next().unwrap_or("");
+    head.split_whitespace()
+        .last()
+        .unwrap_or("")
+        .trim_start_matches('(')
+        .replace(',', "")
+        .parse()
+        .unwrap_or_else(|_| panic!("no count before '{word}' in {out}"))
+}
+
+#[test]
+fn emc_through_the_tiles_is_the_in_core_emc_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scans();
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let mut base: Vec<&str> = vec![
+        "reconstruct",
+        "--voxel",
+        "0.001",
+        "--extractor",
+        "emc",
+        "--operator",
+        "rimls",
+        "--threads",
+        "2",
+    ];
+    base.extend(s.iter().map(|x| x.as_str()));
+
+    let incore = path("incore.ply");
+    let mut a = base.clone();
+    a.extend(["-o", &incore]);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let features = count_before(&out, "extended marching cubes:", "feature vertices");
+    assert!(features > 100, "{out}");
+    let reference = mesh_of(Path::new(&incore));
+    common::assert_manifold(Path::new(&incore));
+
+    let tiled = path("tiled.ply");
+    let mut a = base.clone();
+    a.extend(["-o", &tiled, "--memory-limit", "64MB", "--tile-bricks", "4"]);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    println!("{out}");
+    assert_eq!(
+        count_before(&out, "extended marching cubes:", "feature vertices"),
+        features,
+        "{out}"
+    );
+    assert!(
+        count_before(&out, "extended marching cubes:", "on tile seams") > 0,
+        "{out}"
+    );
+    assert!(
+        mesh_of(Path::new(&tiled)) == reference,
+        "tiled mesh differs"
+    );
+
+    // plan / tile / merge.
+    let work = path("work");
+    let mut a = vec![
+        "plan",
+        "-w",
+        &work,
+        "--voxel",
+        "0.001",
+        "--extractor",
+        "emc",
+        "--operator",
+        "rimls",
+        "--memory-limit",
+        "64MB",
+        "--tile-bricks",
+        "4",
+        "-q",
+    ];
+    a.extend(s.iter().map(|x| x.as_str()));
+    let (code, _, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let plan = format!("{work}/plan.txt");
+    let text = std::fs::read_to_string(&plan).unwrap();
+    assert!(text.contains("\noption extractor emc\n"), "{text}");
+    let tiles: usize = text
+        .lines()
+        .find_map(|l| l.strip_prefix("tiles "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    for i in 0..tiles {
+        let (code, _, err) = run(&["tile", &plan, &i.to_string(), "-q"]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let merged = path("merged.ply");
+    let (code, out, err) = run(&["merge", &plan, "-o", &merged]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        count_before(&out, "extended marching cubes:", "feature vertices"),
+        features,
+        "{out}"
+    );
+    assert!(
+        mesh_of(Path::new(&merged)) == reference,
+        "merged mesh differs"
+    );
+    common::assert_manifold(Path::new(&merged));
+}
