@@ -232,7 +232,7 @@ def reconstruct(
     ``voxel`` (world units, default one median sample spacing) or ``resolution`` (cells
     along the longest side); ``smoothing``: support h in sample spacings (1.5);
     ``adaptive``: per-sample radii ``clamp(kappa * m, h, max_support * h)`` from the
-    misalignment measure m (kappa 6, max_support 2). Sharp features (in-core only):
+    misalignment measure m (kappa 6, max_support 2). Sharp features (in core and tiled):
     ``operator="rimls"`` (robust implicit MLS; ``sigma_r`` 0.5 support radii,
     ``sigma_n`` 0.75, ``rimls_iterations`` 4) and ``extractor="emc"`` (Extended Marching
     Cubes; ``feature_angle`` 30 degrees). Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
@@ -704,6 +704,8 @@ class _MergeResult(TypedDict):
     tiles: int
     seam_vertices: int
     mismatched: int
+    features: int
+    seam_features: int
     seconds: float
 
 def plan_tiles(
@@ -724,9 +726,8 @@ def plan_tiles(
     in bricks of 8 cells instead of the largest that fits; ``threads``: worker threads.
     ``**options``: the reconstruction's options by the names :func:`reconstruct` takes
     (``align`` runs the registration step in the plan, on the spooled range maps);
-    those the tiled path does not run (``adaptive``, ``min_component``,
-    ``target_faces``, ``extractor="emc"``) raise
-    :class:`ParameterError` before any work. Warnings are returned and emitted as
+    those the tiled path does not run (``adaptive``, ``min_component`` and
+    ``target_faces``) raise :class:`ParameterError` before any work. Warnings are returned and emitted as
     :class:`RangefuseWarning`. The GIL is released.
     """
 

@@ -93,7 +93,7 @@ def reconstruct(
     ``align`` (``"auto"``, ``"on"``, ``"off"``) and the registration's options run the
     registration step in the plan's finish task (module docs). Those the tiled path
     does not run (``adaptive``, the clean-up's ``min_component`` and
-    ``target_faces``, ``extractor="emc"``) raise :class:`rangefuse.ParameterError`
+    ``target_faces``) raise :class:`rangefuse.ParameterError`
     naming them, as does any option error; a bad output raises
     :class:`rangefuse.UnsupportedOutputError`. Both before any task is submitted.
 

@@ -160,12 +160,26 @@ def test_options_pass_through_by_name_and_change_the_mesh(
     assert rangefuse.plan_tiles(TWO, work, **TILED_KW)["reused"]
 
 
+def test_emc_runs_in_the_tiles_as_on_the_command_line(tmp_path: Path, command: str) -> None:
+    # Extended Marching Cubes (each tile over its own cells and a halo of cells, its
+    # feature vertices welded by cell): the steps in this process give the bytes of the
+    # command's tiled run, which is the in-core mesh (tests/tiles_emc.rs).
+    flags = ["--extractor", "emc", "--operator", "rimls"]
+    cli = _cli(command, TWO, tmp_path / "cli.ply", *flags)
+    work = tmp_path / "w"
+    plan = rangefuse.plan_tiles(TWO, work, extractor="emc", operator="rimls", **TILED_KW)
+    for i in plan["tile_ids"]:
+        rangefuse.run_tile(plan["plan"], i)
+    merged = rangefuse.merge_tiles(work, tmp_path / "steps.ply")
+    assert (tmp_path / "steps.ply").read_bytes() == cli
+    assert merged["mismatched"] == 0 and merged["features"] > 0
+
+
 @pytest.mark.parametrize("options, match", [
     ({"adaptive": True}, "adaptive support is not available in the tiled path"),
     ({"align": "off", "align_rounds": 2}, "align_rounds cannot be used with align"),
     ({"min_component": 0.01}, "its pieces cross tiles"),
     ({"target_faces": 1000}, "the simplification orders its collapses over the whole mesh"),
-    ({"extractor": "emc"}, "the emc extractor is not available in the tiled path"),
     ({"kappa": 3.0}, "kappa needs adaptive=True"),
     ({"voxel": "fine"}, "parameter voxel = 'fine': expected a number"),
     ({"memory_limit": "2XB"}, "memory_limit: unknown size unit 'xb'"),

@@ -40,7 +40,8 @@ use crate::scan_set::PyScanSet;
 /// Sharp features: `operator = "rimls"` (robust implicit MLS, Oztireli et al. 2009)
 /// with `sigma_r` (0.5, multiples of the support radius), `sigma_n` (0.75) and
 /// `rimls_iterations` (4); `extractor` (`"mc"` or `"emc"`, Extended Marching Cubes,
-/// Kobbelt et al. 2001) with `feature_angle` (30 degrees). Both in-core only.
+/// Kobbelt et al. 2001) with `feature_angle` (30 degrees). Both run in the tiled path
+/// too.
 /// `align` (`"auto"`: the registration checked against the range maps' own noise and
 /// refined when overlapping range maps disagree clearly beyond it, as the CLI's
 /// `--align auto`; `"on"`: always refined; `"off"`); the scanset itself is never

@@ -241,8 +241,8 @@ fn registration_dict<'py>(py: Python<'py>, s: &PlanSummary) -> PyResult<Bound<'p
 /// (None: the shared pool). `**options`: the reconstruction's options, by the names
 /// `rangefuse.reconstruct` takes (`voxel`, `operator`, `weights`, ...; `None` leaves
 /// one unset; `align` runs the registration step in the plan, on the spooled range
-/// maps); those the tiled path does not run (`adaptive`, the clean-up,
-/// `extractor="emc"`) raise `ParameterError` before any work.
+/// maps); those the tiled path does not run (`adaptive`, the clean-up's
+/// `min_component` and `target_faces`) raise `ParameterError` before any work.
 ///
 /// Returns a dict: `plan` (the path of plan.txt), `work_dir`, `tiles` (count),
 /// `tile_ids` (the indices `run_tile` takes), `tile_samples` (each tile's estimated
@@ -544,7 +544,9 @@ pub fn run_tile<'py>(
 ///
 /// Returns a dict: `output`, `vertices` and `triangles` (of the mesh written),
 /// `tiles`, `seam_vertices` (welded across tiles), `mismatched` (seam vertices whose
-/// copies differed; 0 for a consistent plan), `seconds`.
+/// copies differed; 0 for a consistent plan), `features` (Extended Marching Cubes'
+/// feature vertices welded; 0 with Marching Cubes), `seam_features` (those on a seam),
+/// `seconds`.
 #[pyfunction]
 #[pyo3(signature = (plan, output, *, ascii = false, threads = None))]
 pub fn merge_tiles<'py>(
@@ -574,6 +576,8 @@ pub fn merge_tiles<'py>(
     d.set_item("tiles", tiles)?;
     d.set_item("seam_vertices", r.seam_vertices)?;
     d.set_item("mismatched", r.mismatched)?;
+    d.set_item("features", r.features)?;
+    d.set_item("seam_features", r.seam_features)?;
     d.set_item("seconds", t.elapsed().as_secs_f64())?;
     Ok(d)
 }

@@ -209,7 +209,9 @@ fn tiled_emc_bunny_is_the_in_core_emc_bunny() {
 }
 
 /// Extended Marching Cubes with the robust operator, whose gradient gives the
-/// crossings' normals (the pairing the sharp campaigns use), in memory and out of core.
+/// crossings' normals (the pairing the sharp campaigns use), in memory (the plan file
+/// carries the extractor as the test above shows, the operator as
+/// `tests/tiles_bunny.rs` does).
 #[test]
 fn tiled_emc_bunny_with_rimls_is_the_in_core_emc_bunny() {
     let set = bunny();
@@ -217,6 +219,6 @@ fn tiled_emc_bunny_with_rimls_is_the_in_core_emc_bunny() {
         &set,
         &[("extractor", "emc"), ("operator", "rimls")],
         2.0,
-        true,
+        false,
     );
 }

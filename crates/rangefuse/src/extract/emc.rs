@@ -183,8 +183,9 @@ const CORNER_REACH: f64 = 0.1;
 
 /// A corner point of a block fit is taken only in a cell at most this many cells
 /// (along each axis) from the cell whose own planes met in a corner and proposed it:
-/// it keeps the corners' pass local ([`PART_HALO`]). Measured on the simulated cubes
-/// of `tests/sharp.rs` and the bunny: every point taken lies within one cell.
+/// it keeps the corners' pass local ([`PART_HALO`]). On the bunny (surfel and rimls,
+/// voxel 1 mm and the default) block points landed up to 3 cells from their proposing
+/// cell, and the bound changed no mesh (byte-identical to the meshes before it).
 pub const CORNER_FROM: i32 = 2;
 
 /// The cells around a part's own cells over which [`extended_marching_cubes_part`] must

@@ -217,7 +217,10 @@ fn a_rotated_box_keeps_its_edges_and_is_independent_of_threads() {
 
 /// The faces of `m` as triples of vertex ids, each rotated to start at its least id
 /// (the winding kept), sorted; and each used vertex's position bits by id.
-fn welded_view(m: &EmcMesh) -> (Vec<[VertexKey; 3]>, HashMap<VertexKey, [u32; 3]>) {
+/// Faces as vertex-id triples, and vertex position bits by id.
+type Welded = (Vec<[VertexKey; 3]>, HashMap<VertexKey, [u32; 3]>);
+
+fn welded_view(m: &EmcMesh) -> Welded {
     let mut faces: Vec<[VertexKey; 3]> = m
         .mesh
         .faces
@@ -253,12 +256,7 @@ fn by_parts(
     size: i32,
     shift: i32,
     halo: i32,
-) -> (
-    Vec<[VertexKey; 3]>,
-    HashMap<VertexKey, [u32; 3]>,
-    usize,
-    usize,
-) {
+) -> (Welded, usize, usize) {
     let part = |c: [i32; 3]| c.map(|v| (v - shift).div_euclid(size));
     let mut keys: Vec<[i32; 3]> = cells.iter().map(|&c| part(c)).collect();
     keys.sort_unstable();
@@ -292,7 +290,7 @@ fn by_parts(
         .iter()
         .filter(|(k, n)| is_feature_key(**k) && **n > 1)
         .count();
-    (faces, at, seam_features, disagree)
+    ((faces, at), seam_features, disagree)
 }
 
 /// Parts of the lattice (cubes of 6 cells, at every shift, so that seams cut the box's
@@ -319,7 +317,7 @@ fn parts_with_their_halo_weld_into_the_whole_mesh() {
     );
     let (faces, at) = welded_view(&whole);
     for shift in 0..6 {
-        let (f, a, seam_features, disagree) =
+        let ((f, a), seam_features, disagree) =
             by_parts(&field, &cells, &normals, &params, 6, shift, PART_HALO);
         println!(
             "shift {shift}: {} faces, {} feature vertices in two parts or more",
@@ -337,6 +335,6 @@ fn parts_with_their_halo_weld_into_the_whole_mesh() {
             "shift {shift}: the parts' vertices are not the whole's"
         );
     }
-    let (f, _, _, _) = by_parts(&field, &cells, &normals, &params, 6, 0, 0);
+    let ((f, _), _, _) = by_parts(&field, &cells, &normals, &params, 6, 0, 0);
     assert!(f != faces, "without a halo the seams should differ");
 }
