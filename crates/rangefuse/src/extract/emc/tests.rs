@@ -337,4 +337,15 @@ fn parts_with_their_halo_weld_into_the_whole_mesh() {
     }
     let ((f, _), _, _) = by_parts(&field, &cells, &normals, &params, 6, 0, 0);
     assert!(f != faces, "without a halo the seams should differ");
+    // How much of the halo this box needs (printed): the shifts whose weld is exact
+    // with each narrower halo.
+    for halo in 1..PART_HALO {
+        let exact = (0..6)
+            .filter(|&shift| {
+                let ((f, a), _, d) = by_parts(&field, &cells, &normals, &params, 6, shift, halo);
+                f == faces && a == at && d == 0
+            })
+            .count();
+        println!("halo {halo}: {exact} of 6 shifts exact");
+    }
 }
