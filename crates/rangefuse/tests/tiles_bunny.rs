@@ -181,16 +181,11 @@ fn tiled_bunny_is_the_in_core_bunny() {
 }
 
 #[test]
-fn tiled_path_refuses_adaptive_support_and_tiny_limits() {
+fn tiled_path_refuses_tiny_limits() {
     let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
     set.range_maps.truncate(1);
     estimate_all(&mut set, &NormalParams::default(), &NoProgress);
-    let adaptive = ReconstructParams {
-        adaptive: Some(Default::default()),
-        ..Default::default()
-    };
-    let e = reconstruct_tiled(&set, &adaptive, &TileParams::default(), &NoProgress).unwrap_err();
-    assert!(e.to_string().contains("adaptive"), "{e}");
+    // (Adaptive support runs in the tiled path: tests/tiles_adaptive.rs.)
     let tiny = TileParams {
         memory_limit: 1000,
         tile_bricks: None,

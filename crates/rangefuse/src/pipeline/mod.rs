@@ -19,8 +19,8 @@ pub use options::{BuiltParams, ReconstructOptions};
 pub use out_of_core::streamed_merge;
 pub use out_of_core::{
     merge, merge_streamed, plan, read_plan, reconstruct_out_of_core, run_tile, OutOfCoreError,
-    OutOfCoreParams, OutOfCoreReport, PlanRegistration, PlanRegistrationRun, PlanSummary,
-    StoredPlan, TileOutcome, WorkDir,
+    OutOfCoreParams, OutOfCoreReport, PlanMisalignment, PlanRegistration, PlanRegistrationRun,
+    PlanSummary, StoredPlan, TileOutcome, WorkDir,
 };
 pub use params::{
     AdaptiveSupport, AlignMode, ColorSource, ReconstructParams, VoxelSize, WeightUse,

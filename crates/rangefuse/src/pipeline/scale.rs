@@ -100,6 +100,9 @@ impl Scale {
         // surface; the bound also fixes the halo a tile needs.
         let far = params.operators.surfel.far.min(2.0 * voxel);
         let max_travel = params.operators.surfel.max_travel.min(far + 3.0 * h_max);
+        // With wide radii the band reaches farther around the widest samples.
+        let band = WideBand::for_radii(h, spacing, voxel, h_max)
+            .map_or(dilate, |w| w.dilation_of(h_max).max(dilate));
         Ok(Scale {
             spacing,
             voxel,
@@ -110,7 +113,7 @@ impl Scale {
             far,
             max_travel,
             support: SupportParams::for_spacing(spacing, h, params.support_fraction),
-            halo: tile_halo(params.operator, max_travel, h_max, dilate, voxel),
+            halo: tile_halo(params.operator, max_travel, h_max, band, voxel),
         })
     }
 
@@ -137,28 +140,85 @@ impl Scale {
         r > WIDE * self.h
     }
 
+    /// The band's rule for wide radii, when some radius is wide ([`WideBand`]).
+    pub fn wide_band(&self) -> Option<WideBand> {
+        WideBand::for_radii(self.h, self.spacing, self.voxel, self.h_max)
+    }
+
     /// The dilation (cells) around a sample of radius `r`: where the support is wider
     /// the surface may lie farther from the samples (between misaligned sheets), so
     /// the band reaches farther there.
     pub fn dilation_of(&self, r: f64) -> i32 {
-        (((r - self.h).max(0.0) + self.spacing) / self.voxel)
-            .ceil()
-            .clamp(1.0, 8.0) as i32
+        WideBand {
+            h: self.h,
+            spacing: self.spacing,
+            voxel: self.voxel,
+        }
+        .dilation_of(r)
     }
 
     /// The sparse grid of active cells around `samples`: [`Self::dilate`] cells around
     /// each, or [`Self::dilation_of`] its radius when some radius is wide.
     pub fn grid(&self, samples: &MlsSamples) -> BrickGrid {
-        if self.is_wide(self.h_max) {
+        band_grid(
+            samples,
+            self.origin,
+            self.voxel,
+            self.dilate,
+            self.wide_band(),
+        )
+    }
+}
+
+/// The band of active cells around samples of which some have a support radius wider
+/// than h (adaptive support): each sample's own dilation, from its radius. What the
+/// tiles need of [`Scale`] to make the in-core band.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WideBand {
+    /// Support radius h, world units.
+    pub h: f64,
+    /// Median sample spacing, world units.
+    pub spacing: f64,
+    /// Cell edge, world units.
+    pub voxel: f64,
+}
+
+impl WideBand {
+    /// The rule when the largest radius `h_max` is wide (more than h by more than
+    /// the factor `f32` radii round to), else `None`: every sample then takes the
+    /// set's dilation.
+    pub fn for_radii(h: f64, spacing: f64, voxel: f64, h_max: f64) -> Option<Self> {
+        (h_max > WIDE * h).then_some(WideBand { h, spacing, voxel })
+    }
+
+    /// The dilation (cells) around a sample of radius `r`: one spacing plus what `r`
+    /// exceeds h by, in cells, 1 to 8.
+    pub fn dilation_of(&self, r: f64) -> i32 {
+        (((r - self.h).max(0.0) + self.spacing) / self.voxel)
+            .ceil()
+            .clamp(1.0, 8.0) as i32
+    }
+}
+
+/// The active cells around `samples` on the lattice `origin + voxel * ijk`: `dilate`
+/// cells around each, or with `wide` each sample's own dilation.
+pub fn band_grid(
+    samples: &MlsSamples,
+    origin: [f64; 3],
+    voxel: f64,
+    dilate: i32,
+    wide: Option<WideBand>,
+) -> BrickGrid {
+    match wide {
+        Some(w) => {
             let per: Vec<i32> = samples
                 .radii
                 .iter()
-                .map(|&r| self.dilation_of(r as f64))
+                .map(|&r| w.dilation_of(r as f64))
                 .collect();
-            BrickGrid::around_points_dilated(&samples.points, self.origin, self.voxel, &per)
-        } else {
-            BrickGrid::around_points(&samples.points, self.origin, self.voxel, self.dilate)
+            BrickGrid::around_points_dilated(&samples.points, origin, voxel, &per)
         }
+        None => BrickGrid::around_points(&samples.points, origin, voxel, dilate),
     }
 }
 
@@ -166,7 +226,8 @@ impl Scale {
 /// be from a corner of the region and still change the corner's value (the kernel
 /// reach `CUTOFF h_max` plus how far `operator` travels, [`OperatorKind::travel`], with
 /// the surfel bound `max_travel`), the mesh vertices' normals, or whether a cell is
-/// active (`dilate + 1` cells of `voxel`), plus one cell against rounding.
+/// active (`dilate + 1` cells of `voxel`, `dilate` the widest sample's dilation),
+/// plus one cell against rounding.
 pub fn tile_halo(
     operator: OperatorKind,
     max_travel: f64,

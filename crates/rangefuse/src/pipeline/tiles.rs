@@ -17,7 +17,10 @@
 //! candidate tile size, the number of samples (with halo) and of cells of the largest
 //! tile, and the largest tile size whose estimate fits is taken.
 //!
-//! Adaptive support is not supported here yet (its misalignment measure is global).
+//! Adaptive support runs here: the samples' radii come with them (computed in core
+//! by [`prepare`], or block by block in the out-of-core plan), the halo covers the
+//! widest kernel and the widest sample's band ([`super::scale::tile_halo`]), and each
+//! tile makes the in-core band of active cells ([`TilePlan::wide`]).
 
 use std::collections::HashMap;
 use std::time::Instant;
@@ -25,7 +28,7 @@ use std::time::Instant;
 use super::field::FieldSetup;
 use super::reconstruct::prepare;
 use super::report::ColorReport;
-use super::scale::Scale;
+use super::scale::{band_grid, Scale, WideBand};
 use super::{ReconstructError, ReconstructParams};
 use crate::extract::VertexKey;
 use crate::mesh::TriMesh;
@@ -41,24 +44,6 @@ use crate::scan::ScanSet;
 use crate::spatial::brick_grid::BRICK;
 use crate::spatial::BrickGrid;
 use crate::spatial::LatticeBuildHasher;
-
-/// Why the tiled path refuses adaptive support, and what to use instead: the
-/// misalignment measure spreads its values over the whole scan set (max-spreading
-/// sweeps), so a tile cannot compute its samples' radii from its halo alone.
-pub const ADAPTIVE_REFUSED: &[crate::options::Piece] = {
-    use crate::options::{Piece::*, Setting};
-    &[
-        Text("adaptive support is not available in the tiled path: its misalignment measure needs every sample at once; reconstruct in core (without "),
-        Param(Setting::given("memory_limit")),
-        Text(") to use "),
-        Param(Setting::to("adaptive", "true")),
-        Text(", or keep "),
-        Param(Setting::given("memory_limit")),
-        Text(" and drop "),
-        Param(Setting::to("adaptive", "true")),
-        Text(" (fixed support)"),
-    ]
-};
 
 /// Why the tiled path refuses `min_component`: its pieces cross tiles, and the area
 /// of a piece is summed in f64 over its triangles in the mesh's triangle order, which
@@ -149,6 +134,9 @@ pub struct TilePlan {
     pub setup: FieldSetup,
     /// Cell dilation around the samples (cells).
     pub dilate: i32,
+    /// With radii wider than h (adaptive support), each sample's own dilation: the
+    /// in-core band ([`super::scale::Scale::grid`]).
+    pub wide: Option<WideBand>,
     /// Tile edge in bricks.
     pub tile_bricks: i32,
     /// Halo around a tile's region, world units.
@@ -280,6 +268,7 @@ pub fn plan_tiles(
             let mut plan = TilePlan {
                 setup: setup.clone(),
                 dilate,
+                wide: scale.wide_band(),
                 tile_bricks: t,
                 halo,
                 tiles: Vec::new(),
@@ -379,8 +368,7 @@ pub fn reconstruct_tile(
         return TileMesh::default();
     }
     let setup = &plan.setup;
-    let mut grid =
-        BrickGrid::around_points(&samples.points, setup.origin, setup.voxel, plan.dilate);
+    let mut grid = band_grid(samples, setup.origin, setup.voxel, plan.dilate, plan.wide);
     let t = plan.tile_bricks;
     grid.retain_bricks(|b| b.map(|v| v.div_euclid(t)) == key);
     let cells = grid.cells();
@@ -586,9 +574,6 @@ pub fn reconstruct_tiled(
     tiles: &TileParams,
     progress: &dyn Progress,
 ) -> Result<(TriMesh, TiledReport), ReconstructError> {
-    if params.adaptive.is_some() {
-        return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
-    }
     if let Some((_, why)) = refused_cleanup(&params.cleanup) {
         return Err(ReconstructError::Unsupported(why));
     }

@@ -163,54 +163,16 @@ pub(crate) fn measure_misalignment(
     }
     let n = points.len();
     let mut out = Misalignment::default();
-    let mut value = vec![f32::NAN; n];
+    let mut value = Vec::new();
     if n > 0 {
         progress.start("misalignment", 4);
-        let tree = KdTree::new(&points);
-        let draws = Stream::new(params.seed, &[SUBSET_STREAM]);
-        let chosen: Vec<u32> = (0..n as u32)
-            .filter(|&i| draws.unit(i as u64) < params.fraction)
-            .collect();
-        let shifts = parallel::map_slice(&chosen, |&i| {
-            let x = points[i as usize];
-            let nb = tree.nearest(&x, params.neighbors);
-            mls_shift(x, &nb, &points, &normals)
-        });
-        for (&i, s) in chosen.iter().zip(shifts) {
-            value[i as usize] = s;
-        }
-        out.measured = chosen.len();
-        progress.advance(1);
-
-        if params.iterations > 0 && out.measured > 0 {
-            let k = params.spread_k;
-            let (knn, _) = tree.knn_of_indexed(&points, k);
-            for _ in 0..params.iterations {
-                value = parallel::map_indexed(n, |i| {
-                    let mut m = value[i];
-                    for &j in &knn[i * k..(i + 1) * k] {
-                        if j != u32::MAX {
-                            let v = value[j as usize];
-                            // NaN (no value yet) never wins: f32::max ignores it.
-                            m = m.max(v);
-                        }
-                    }
-                    m
-                });
-            }
-        }
-        let valued = value.iter().filter(|v| !v.is_nan()).count();
-        out.spread = valued - out.measured;
-        progress.advance(1);
-
-        if valued > 0 && valued < n {
-            let (leaf, near) = fill(&points, &mut value, params.leaf * spacing.max(0.0));
-            out.from_leaf = leaf;
-            out.from_nearest = near;
-        } else if valued == 0 {
-            value.iter_mut().for_each(|v| *v = 0.0);
-        }
-        progress.advance(2);
+        let any = any_chosen(n as u64, params);
+        let m = measure_samples(&points, &normals, None, None, any, spacing, params);
+        let c = m.counts();
+        (out.measured, out.spread, out.from_leaf, out.from_nearest) =
+            (c.measured, c.spread, c.from_leaf, c.from_nearest);
+        value = m.values;
+        progress.advance(4);
         progress.finish();
     }
     let mut at = 0;
@@ -226,6 +188,323 @@ pub(crate) fn measure_misalignment(
     out
 }
 
+/// True when the subset of the measure (the samples `0..n` of the set whose draw
+/// falls below the fraction) is not empty: whether the set has values to spread.
+pub fn any_chosen(n: u64, params: &MisalignParams) -> bool {
+    let draws = Stream::new(params.seed, &[SUBSET_STREAM]);
+    (0..n).any(|i| draws.unit(i) < params.fraction)
+}
+
+/// A part of the scan set's frame (world units): a union of boxes (inclusive) and
+/// balls, standing for the samples of a set that lie in it. [`measure_samples`] over
+/// those samples alone gives a sample the whole set's value when every query its value
+/// rests on stays inside one of the shapes.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Region {
+    /// Boxes, `(least corner, greatest corner)`.
+    pub boxes: Vec<([f64; 3], [f64; 3])>,
+    /// Balls, `(centre, radius)`.
+    pub balls: Vec<([f64; 3], f64)>,
+}
+
+/// Relative margin between a query's reach, from an `f32` squared distance, and the
+/// distance to the region's faces: covers the rounding of the squared distances (a few
+/// `f32` ulps), so that no sample outside the region could be found at that distance.
+const REACH_MARGIN: f64 = 1e-5;
+
+impl Region {
+    /// The box `lo` to `hi`.
+    pub fn cube(lo: [f64; 3], hi: [f64; 3]) -> Self {
+        Region {
+            boxes: vec![(lo, hi)],
+            balls: Vec::new(),
+        }
+    }
+
+    /// True when `p` lies in the region.
+    pub fn contains(&self, p: [f32; 3]) -> bool {
+        let q = p.map(f64::from);
+        self.boxes
+            .iter()
+            .any(|(lo, hi)| (0..3).all(|a| q[a] >= lo[a] && q[a] <= hi[a]))
+            || self.balls.iter().any(|(c, r)| dist(q, *c) <= *r)
+    }
+
+    /// The bounds of the region, `None` when it is empty.
+    pub fn bounds(&self) -> Option<([f64; 3], [f64; 3])> {
+        let shapes = self.boxes.iter().copied().chain(
+            self.balls
+                .iter()
+                .map(|(c, r)| (c.map(|v| v - r), c.map(|v| v + r))),
+        );
+        shapes.reduce(|(a, b), (c, d)| {
+            (
+                [0, 1, 2].map(|k| a[k].min(c[k])),
+                [0, 1, 2].map(|k| b[k].max(d[k])),
+            )
+        })
+    }
+
+    /// True when the ball of squared radius `r2` about `x` lies inside one shape with a
+    /// margin: no sample outside the region is within that distance of `x`.
+    fn holds_ball(&self, x: [f32; 3], r2: f32) -> bool {
+        let r = f64::from(r2).sqrt() * (1.0 + REACH_MARGIN);
+        let q = x.map(f64::from);
+        self.boxes
+            .iter()
+            .any(|(lo, hi)| (0..3).all(|a| q[a] - lo[a] > r && hi[a] - q[a] > r))
+            || self
+                .balls
+                .iter()
+                .any(|(c, big)| dist(q, *c) + r * (1.0 + REACH_MARGIN) < *big)
+    }
+
+    /// True when the box `lo..hi` lies inside one shape with a margin of `pad`.
+    fn holds_box(&self, lo: [f64; 3], hi: [f64; 3], pad: f64) -> bool {
+        self.boxes
+            .iter()
+            .any(|(a, b)| (0..3).all(|k| lo[k] - pad > a[k] && hi[k] + pad < b[k]))
+            || self.balls.iter().any(|(c, r)| {
+                // The box's corner farthest from the centre.
+                let far = [0, 1, 2].map(|k| {
+                    if (c[k] - lo[k]).abs() > (hi[k] - c[k]).abs() {
+                        lo[k]
+                    } else {
+                        hi[k]
+                    }
+                });
+                dist(far, *c) + pad < *r
+            })
+    }
+}
+
+/// Euclidean distance in `f64`.
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// How a sample got its value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum ValueSource {
+    /// Projected (a sample of the random subset).
+    Measured,
+    /// Spread from graph neighbours.
+    Spread,
+    /// The mean of its octree leaf.
+    Leaf,
+    /// The value of the nearest valued sample.
+    Nearest,
+    /// Zero: no sample of the set has a value.
+    Zero,
+}
+
+/// The measure of the samples of a region ([`measure_samples`]).
+#[derive(Debug, Clone, Default)]
+pub struct RegionMeasure {
+    /// One value per sample (world units).
+    pub values: Vec<f32>,
+    /// True where the value is the whole set's, bit for bit: every query it rests on
+    /// (the projection's and the spreading's nearest samples, the octree leaf, the
+    /// nearest valued sample) lies inside the region.
+    pub exact: Vec<bool>,
+    /// How each sample got its value.
+    pub source: Vec<ValueSource>,
+    /// The farthest any of the sample's own queries reached (world units): an upper
+    /// bound of the whole set's when the samples are a part of it (fewer samples are
+    /// as near or farther), which sizes the next region to try for an inexact value.
+    pub reach: Vec<f32>,
+}
+
+/// How many samples got their value which way ([`Misalignment`]'s figures).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SourceCounts {
+    /// Projected.
+    pub measured: usize,
+    /// Spread.
+    pub spread: usize,
+    /// From the octree leaf.
+    pub from_leaf: usize,
+    /// From the nearest valued sample.
+    pub from_nearest: usize,
+}
+
+impl SourceCounts {
+    /// Counts one sample of source `s`.
+    pub fn add(&mut self, s: ValueSource) {
+        match s {
+            ValueSource::Measured => self.measured += 1,
+            ValueSource::Spread => self.spread += 1,
+            ValueSource::Leaf => self.from_leaf += 1,
+            ValueSource::Nearest => self.from_nearest += 1,
+            ValueSource::Zero => {}
+        }
+    }
+}
+
+impl RegionMeasure {
+    /// The figures over every sample.
+    pub fn counts(&self) -> SourceCounts {
+        let mut c = SourceCounts::default();
+        self.source.iter().for_each(|&s| c.add(s));
+        c
+    }
+}
+
+/// The measure of `points` with `normals` (`#P by 3` each; the samples of every range
+/// map with normals, or those of them that lie in `region`), step by step as the
+/// module docs describe. `ids` (`#P`, increasing) are the samples' indices in the
+/// whole set, which the random subset is drawn by (`None`: `0..#P`, the whole set);
+/// `any` says whether the whole set's subset is not empty ([`any_chosen`]).
+///
+/// Every neighbour query is ordered by (squared distance, index), so that the result
+/// is a function of the samples and their order alone, not of the tree's order on
+/// ties; a region whose samples keep the set's order then finds the same neighbours
+/// wherever a query stays inside it ([`RegionMeasure::exact`]). With `region` `None`
+/// every value is exact (the samples are the whole set).
+pub fn measure_samples(
+    points: &[[f32; 3]],
+    normals: &[[f32; 3]],
+    ids: Option<&[u64]>,
+    region: Option<&Region>,
+    any: bool,
+    spacing: f64,
+    params: &MisalignParams,
+) -> RegionMeasure {
+    let n = points.len();
+    let holds = |x: [f32; 3], r2: f32| region.is_none_or(|r| r.holds_ball(x, r2));
+    let tree = KdTree::new(points);
+    let draws = Stream::new(params.seed, &[SUBSET_STREAM]);
+    let id = |i: usize| ids.map_or(i as u64, |v| v[i]);
+    let mut value = vec![f32::NAN; n];
+    let mut source = vec![ValueSource::Zero; n];
+    let mut exact = vec![true; n];
+    let mut reach = vec![0.0f32; n];
+    if !any {
+        // No sample of the set is projected: every value is zero (and exact).
+        return RegionMeasure {
+            values: vec![0.0; n],
+            exact,
+            source,
+            reach: vec![0.0; n],
+        };
+    }
+
+    // 1. The subset, projected over its n nearest samples of the set.
+    let chosen: Vec<u32> = (0..n as u32)
+        .filter(|&i| draws.unit(id(i as usize)) < params.fraction)
+        .collect();
+    let shifts = parallel::map_slice(&chosen, |&i| {
+        let x = points[i as usize];
+        let nb = nearest_ordered(&tree, &x, params.neighbors, None);
+        let full = nb.len() == params.neighbors;
+        let ok = region.is_none() || (full && holds(x, nb.last().map_or(0.0, |e| e.dist2)));
+        let r = nb.last().map_or(0.0, |e| e.dist2.sqrt());
+        (
+            mls_shift(x, &nb, points, normals),
+            ok,
+            if full { r } else { f32::INFINITY },
+        )
+    });
+    for (&i, (s, ok, r)) in chosen.iter().zip(shifts) {
+        value[i as usize] = s;
+        source[i as usize] = ValueSource::Measured;
+        exact[i as usize] = ok;
+        reach[i as usize] = r;
+    }
+
+    // 2. Spread by maximum over the nearest other samples, Jacobi sweeps.
+    if params.iterations > 0 {
+        let k = params.spread_k;
+        let mut knn = vec![u32::MAX; n * k];
+        let mut knn_d2 = vec![f32::INFINITY; n * k];
+        parallel::for_each_row_pair(&mut knn, &mut knn_d2, k, |i, row, row_d2| {
+            let nb = nearest_ordered(&tree, &points[i], k, Some(i as u32));
+            for (m, e) in nb.iter().enumerate() {
+                row[m] = e.index;
+                row_d2[m] = e.dist2;
+            }
+        });
+        // The rows found within the region are the whole set's.
+        let rows_exact: Vec<bool> = (0..n)
+            .map(|i| {
+                let last = i * k + k - 1;
+                let r = if knn[last] == u32::MAX {
+                    f32::INFINITY
+                } else {
+                    knn_d2[last].sqrt()
+                };
+                reach[i] = reach[i].max(r);
+                region.is_none() || (knn[last] != u32::MAX && holds(points[i], knn_d2[last]))
+            })
+            .collect();
+        drop(knn_d2);
+        for _ in 0..params.iterations {
+            let next = parallel::map_indexed(n, |i| {
+                let mut m = value[i];
+                let mut e = exact[i] && rows_exact[i];
+                for &j in &knn[i * k..(i + 1) * k] {
+                    if j != u32::MAX {
+                        // NaN (no value yet) never wins: f32::max ignores it.
+                        m = m.max(value[j as usize]);
+                        e &= exact[j as usize];
+                    }
+                }
+                (m, e)
+            });
+            for (i, (m, e)) in next.into_iter().enumerate() {
+                value[i] = m;
+                exact[i] = e;
+            }
+        }
+        for i in 0..n {
+            if !value[i].is_nan() && source[i] == ValueSource::Zero {
+                source[i] = ValueSource::Spread;
+            }
+        }
+    }
+
+    // 3. Fill from the octree leaf, else from the nearest valued sample.
+    if value.iter().any(|v| v.is_nan()) {
+        let leaf = params.leaf * spacing.max(0.0);
+        let mut state = FillState {
+            value: &mut value,
+            source: &mut source,
+            exact: &mut exact,
+            reach: &mut reach,
+        };
+        fill(points, &tree, &mut state, leaf, region);
+    }
+    RegionMeasure {
+        values: value,
+        exact,
+        source,
+        reach,
+    }
+}
+
+/// The `k` samples nearest to `q` other than `skip`, nearest first, ordered by
+/// (squared distance, index): the tree's own order on ties (which samples make the
+/// `k` and in which order) depends on its build, this one only on the samples.
+fn nearest_ordered(tree: &KdTree, q: &[f32; 3], k: usize, skip: Option<u32>) -> Vec<Neighbor> {
+    if k == 0 {
+        return Vec::new();
+    }
+    let by_order =
+        |a: &Neighbor, b: &Neighbor| a.dist2.total_cmp(&b.dist2).then(a.index.cmp(&b.index));
+    let mut nb = tree.nearest(q, k + 2);
+    nb.sort_by(by_order);
+    nb.retain(|e| Some(e.index) != skip);
+    if nb.len() > k && nb[k].dist2 == nb[k - 1].dist2 {
+        // A tie across the k-th place: every sample at most that far, in order.
+        let d2 = nb[k - 1].dist2;
+        let r = f64::from(d2).sqrt() * (1.0 + REACH_MARGIN);
+        nb = tree.within(q, r as f32);
+        nb.retain(|e| e.dist2 <= d2 && Some(e.index) != skip);
+    }
+    nb.truncate(k);
+    nb
+}
 /// Distance from `x` to the tangent plane of its projection with the unweighted surfel
 /// operator over `nb` (its nearest samples, sorted by distance).
 fn mls_shift(x: [f32; 3], nb: &[Neighbor], points: &[[f32; 3]], normals: &[[f32; 3]]) -> f32 {
@@ -289,10 +568,33 @@ fn mls_shift(x: [f32; 3], nb: &[Neighbor], points: &[[f32; 3]], normals: &[[f32;
     }
 }
 
+/// The per-sample arrays [`fill`] completes.
+struct FillState<'a> {
+    value: &'a mut [f32],
+    source: &'a mut [ValueSource],
+    exact: &'a mut [bool],
+    reach: &'a mut [f32],
+}
+
 /// Gives every sample without a value (NaN) the mean of the valued samples of its leaf
-/// (a cube of edge `leaf`), or the value of the nearest valued sample. Returns how many
-/// came from leaves and how many from the nearest sample.
-fn fill(points: &[[f32; 3]], value: &mut [f32], leaf: f64) -> (usize, usize) {
+/// (a cube of edge `leaf`), or the value of the nearest valued sample, recording the
+/// source; with a `region`, a value is exact when its own sample's state is, its
+/// leaf lies inside the region and every sample there is exact (the leaf's mean is
+/// the whole set's), or, from the nearest valued sample, when every sample within
+/// that distance lies inside the region and is exact.
+fn fill(
+    points: &[[f32; 3]],
+    tree: &KdTree,
+    state: &mut FillState,
+    leaf: f64,
+    region: Option<&Region>,
+) {
+    let FillState {
+        value,
+        source,
+        exact,
+        reach,
+    } = state;
     let leaf = if leaf.is_finite() && leaf > 0.0 {
         leaf
     } else {
@@ -308,15 +610,30 @@ fn fill(points: &[[f32; 3]], value: &mut [f32], leaf: f64) -> (usize, usize) {
                 .clamp(i32::MIN as f64, i32::MAX as f64) as i32
         })
     };
-    // Summed in index order, so the means are the same for any thread count.
-    let mut leaves: HashMap<[i32; 3], (f64, u32), LatticeBuildHasher> = HashMap::default();
-    for (p, v) in points.iter().zip(value.iter()) {
-        if !v.is_nan() {
-            let e = leaves.entry(key(p)).or_insert((0.0, 0));
-            e.0 += *v as f64;
+    // Summed in index order, so the means are the same for any thread count; with
+    // whether every sample of the leaf (valued or not) is exact.
+    let mut leaves: HashMap<[i32; 3], (f64, u32, bool), LatticeBuildHasher> = HashMap::default();
+    for (i, p) in points.iter().enumerate() {
+        let e = leaves.entry(key(p)).or_insert((0.0, 0, true));
+        e.2 &= exact[i];
+        if !value[i].is_nan() {
+            e.0 += value[i] as f64;
             e.1 += 1;
         }
     }
+    // The leaf lies inside the region (the cube of its key, padded against the
+    // rounding of `v / leaf`).
+    let leaf_inside = |k: [i32; 3]| {
+        region.is_none_or(|r| {
+            if leaf.is_infinite() {
+                return false;
+            }
+            let lo = k.map(|v| f64::from(v) * leaf);
+            let hi = k.map(|v| f64::from(v + 1) * leaf);
+            let far = lo.iter().chain(&hi).fold(0.0f64, |m, v| m.max(v.abs()));
+            r.holds_box(lo, hi, (leaf + far) * 1e-6)
+        })
+    };
     let mut valued_idx = Vec::new();
     let mut valued_pts = Vec::new();
     for (i, v) in value.iter().enumerate() {
@@ -325,31 +642,51 @@ fn fill(points: &[[f32; 3]], value: &mut [f32], leaf: f64) -> (usize, usize) {
             valued_pts.push(points[i]);
         }
     }
-    let mut from_leaf = 0;
     let mut orphans = Vec::new();
     for i in 0..points.len() {
         if value[i].is_nan() {
-            match leaves.get(&key(&points[i])) {
-                Some(&(sum, count)) if count > 0 => {
-                    value[i] = (sum / count as f64) as f32;
-                    from_leaf += 1;
-                }
-                _ => orphans.push(i),
+            let k = key(&points[i]);
+            let &(sum, count, all_exact) = leaves.get(&k).expect("every sample's leaf");
+            exact[i] &= all_exact && leaf_inside(k);
+            // The leaf reaches at most its diagonal from the sample.
+            reach[i] = reach[i].max((leaf * 3f64.sqrt()) as f32);
+            if count > 0 {
+                value[i] = (sum / count as f64) as f32;
+                source[i] = ValueSource::Leaf;
+            } else {
+                orphans.push(i);
             }
         }
     }
     if !orphans.is_empty() {
-        let tree = KdTree::new(&valued_pts);
+        let valued = KdTree::new(&valued_pts);
         let found = parallel::map_slice(&orphans, |&i| {
-            tree.nearest(&points[i], 1)
-                .first()
-                .map(|nb| valued_idx[nb.index as usize])
+            let nb = nearest_ordered(&valued, &points[i], 1, None);
+            let ok = match (region, nb.first()) {
+                (None, _) => true,
+                (Some(_), None) => false,
+                (Some(r), Some(e)) => {
+                    // Every sample as near as the valued one is known to be unvalued.
+                    r.holds_ball(points[i], e.dist2)
+                        && tree
+                            .within(
+                                &points[i],
+                                (f64::from(e.dist2).sqrt() * (1.0 + REACH_MARGIN)) as f32,
+                            )
+                            .iter()
+                            .all(|s| exact[s.index as usize])
+                }
+            };
+            let r = nb.first().map_or(f32::INFINITY, |e| e.dist2.sqrt());
+            (nb.first().map(|e| valued_idx[e.index as usize]), ok, r)
         });
-        for (&i, j) in orphans.iter().zip(found) {
+        for (&i, (j, ok, r)) in orphans.iter().zip(found) {
             value[i] = j.map(|j| value[j]).unwrap_or(0.0);
+            source[i] = ValueSource::Nearest;
+            exact[i] &= ok;
+            reach[i] = reach[i].max(r);
         }
     }
-    (from_leaf, orphans.len())
 }
 
 /// Per-sample support radii `h_i = clamp(kappa * m_i, h, h_max)` (docs/design.md section 5).

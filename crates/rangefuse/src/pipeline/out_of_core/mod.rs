@@ -25,8 +25,11 @@
 //! pass and the sample filter, on the spooled range maps a pair at a time
 //! ([`registration`]): the in-core poses, byte for byte.
 //!
-//! Not available here: adaptive support (its misalignment measure is global),
-//! `min_component` and `target_faces` are refused, one line each
+//! Adaptive support's misalignment measure runs in the plan too, after the
+//! registration, block by block over the spools within the memory limit
+//! ([`misalignment`](mod@misalignment)): the in-core values, bit for bit.
+//!
+//! Not available here: `min_component` and `target_faces` are refused, one line each
 //! ([`crate::pipeline::tiles::refused_cleanup`]); the percentile `trim` runs in the merge.
 //! Vertex colours travel in the sample and tile files ([`tile_file::ColorField`]).
 //! The triangles come tile after tile, not in the in-core order.
@@ -34,6 +37,7 @@
 pub mod error;
 mod le_bytes;
 pub mod merge;
+mod misalignment;
 pub mod params;
 pub mod plan;
 pub mod plan_file;
@@ -52,7 +56,7 @@ pub use plan::{
     plan, plan_finish, plan_range_map, plan_start, MapPass, PlanStart, PlanSummary,
     BYTES_PER_MAP_SAMPLE,
 };
-pub use plan_file::{read_plan, PlanRegistration, StoredPlan};
+pub use plan_file::{read_plan, PlanMisalignment, PlanRegistration, StoredPlan};
 pub use reconstruct::{reconstruct_out_of_core, OutOfCoreReport};
 pub use registration::PlanRegistrationRun;
 pub use streamed_merge::merge_streamed;

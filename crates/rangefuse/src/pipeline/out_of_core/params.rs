@@ -6,14 +6,14 @@
 use super::OutOfCoreError;
 use crate::normals::NormalParams;
 use crate::pipeline::scale::refuse_sharp;
-use crate::pipeline::tiles::{refused_cleanup, ADAPTIVE_REFUSED};
+use crate::pipeline::tiles::refused_cleanup;
 use crate::pipeline::TileParams;
 use crate::pipeline::{BuiltParams, ReconstructError, ReconstructOptions, ReconstructParams};
 
 /// Everything that decides the result.
 #[derive(Debug, Clone, Default)]
 pub struct OutOfCoreParams {
-    /// Reconstruction options, by name (`adaptive` is refused); the parameters are
+    /// Reconstruction options, by name; the parameters are
     /// built from them ([`Self::reconstruct_params`]), the registration's too
     /// ([`Self::built`]: the plan runs it on its spools, `registration.rs`).
     pub options: ReconstructOptions,
@@ -26,7 +26,7 @@ pub struct OutOfCoreParams {
 impl OutOfCoreParams {
     /// The reconstruction parameters of [`Self::options`], through the options builder
     /// (its cross-option rules and validation); refuses the options the out-of-core
-    /// path cannot run (adaptive support, the clean-up, the sharp extractor), before
+    /// path cannot run (the clean-up other than the trim, the sharp extractor), before
     /// any work.
     pub fn reconstruct_params(&self) -> Result<ReconstructParams, OutOfCoreError> {
         Ok(self.built()?.params)
@@ -43,14 +43,11 @@ impl OutOfCoreParams {
     }
 }
 
-/// Refuses built parameters the out-of-core path cannot run: adaptive support, whose
-/// misalignment measure needs every range map at once, and the clean-up steps other
+/// Refuses built parameters the out-of-core path cannot run: the clean-up steps other
 /// than the percentile trim ([`refused_cleanup`]). The registration runs (on the
-/// plan's spools, pair by pair: `registration.rs`).
+/// plan's spools, pair by pair: `registration.rs`), and so does adaptive support (its
+/// measure block by block in the plan: `misalignment.rs`).
 pub(super) fn supported(built: &BuiltParams) -> Result<(), ReconstructError> {
-    if built.params.adaptive.is_some() {
-        return Err(ReconstructError::Unsupported(ADAPTIVE_REFUSED));
-    }
     if let Some((_, why)) = refused_cleanup(&built.params.cleanup) {
         return Err(ReconstructError::Unsupported(why));
     }

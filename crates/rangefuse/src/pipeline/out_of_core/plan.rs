@@ -32,7 +32,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use super::error::io_err;
-use super::plan_file::{write_plan, PlanColor};
+use super::misalignment::{measure_spooled, SpooledMeasure};
+use super::plan_file::{write_plan, PlanColor, PlanMisalignment};
 use super::registration::{register_spooled, PlanRegistrationRun};
 use super::tile_file::{
     push_sample, read_all, read_samples, sample_point, set_sample_color, ColorField, SampleWriters,
@@ -49,14 +50,15 @@ use crate::pipeline::reconstruct::resolve_color;
 use crate::pipeline::scale::{refuse_sharp, Scale};
 use crate::pipeline::tiles::{plan_tiles, BrickCounts};
 use crate::pipeline::{
-    AlignMode, ColorSource, ReconstructError, ReconstructParams, TilePlan, WeightUse,
+    AdaptiveSupport, AlignMode, ColorSource, ReconstructError, ReconstructParams, TilePlan,
+    WeightUse,
 };
 use crate::progress::Progress;
 use crate::scan::{Aabb, RangeMap, ScanSet};
 use crate::spatial::LatticeBuildHasher;
 use crate::weights::{
-    combine, confidence_factors, density_median, density_weight, map_spacing, map_weights,
-    DensityMode, WeightParams,
+    adaptive_radii, combine, confidence_factors, density_median, density_weight, map_spacing,
+    map_weights, DensityMode, WeightParams,
 };
 
 /// Estimated bytes per sample of one range map while its weights are computed: the
@@ -285,7 +287,24 @@ pub fn plan_finish(
         |name: &str, t: Instant| stages.push((name.to_string(), t.elapsed().as_secs_f64()));
 
     let t = Instant::now();
-    let mut filtered = filter_samples(work, &weights, h, rp)?;
+    let measure = match &rp.adaptive {
+        Some(a) => Some(measure_spooled(
+            work,
+            &weights.spooled,
+            weights.spacing,
+            &a.measure,
+            params.tiles.memory_limit,
+            progress,
+        )?),
+        None => None,
+    };
+    if measure.is_some() {
+        timed("misalignment", t);
+    }
+
+    let t = Instant::now();
+    let radii = measure.as_ref().zip(rp.adaptive.as_ref());
+    let mut filtered = filter_samples(work, &weights, h, radii, rp)?;
     timed("filter", t);
 
     let t = Instant::now();
@@ -309,6 +328,15 @@ pub fn plan_finish(
         range_maps: start.range_maps,
         color,
         registration: run.record.clone(),
+        misalignment: measure.map(|m| PlanMisalignment {
+            measured: m.counts.measured,
+            spread: m.counts.spread,
+            from_leaf: m.counts.from_leaf,
+            from_nearest: m.counts.from_nearest,
+            blocks: m.blocks,
+            retried: m.retried,
+            largest: m.largest,
+        }),
         plan: tile_plan,
     };
     write_plan(work, &stored)?;
@@ -623,11 +651,13 @@ fn kept_colors(
 }
 
 /// Pass (3): the final weights and the sample filter, each spooled range map rewritten
-/// as sample records (`maps/NNNNNN.kept`).
+/// as sample records (`maps/NNNNNN.kept`), with radius `h` or, with adaptive support,
+/// the in-core radii of the measure `radii` ([`adaptive_radii`]).
 fn filter_samples(
     work: &WorkDir,
     set: &SpooledSet,
     h: f64,
+    radii: Option<(&SpooledMeasure, &AdaptiveSupport)>,
     rp: &ReconstructParams,
 ) -> Result<Filtered, OutOfCoreError> {
     let mut bounds: Option<Aabb> = None;
@@ -635,12 +665,16 @@ fn filter_samples(
     let (mut h_min, mut h_max) = (f32::INFINITY, 0.0f32);
     let (mut rgb_samples, mut intensities) = (0u64, Vec::new());
     let source = set.color.map(|c| c.0);
-    for &i in &set.spooled {
+    for (slot, &i) in set.spooled.iter().enumerate() {
         let raw_path = work.map_spool(i, "raw");
         let s = read_spool(&raw_path)?;
         let n = s.points.len();
         let weights = final_weights(&s, set, rp);
-        let r = vec![h as f32; n];
+        let r = match radii {
+            Some((m, a)) => adaptive_radii(&m.values[slot], a.kappa, h, a.max_factor * h),
+            None => vec![h as f32; n],
+        };
+        debug_assert_eq!(r.len(), n);
         let (p, nn, w, r) = usable_samples(&s.points, &s.normals, &weights, &r);
         let c = match source {
             Some(_) => kept_colors(s.points, s.normals, &weights, h as f32, &s.colors),

@@ -17,7 +17,7 @@ use crate::io::AtomicFile;
 use crate::mls::{OperatorKind, OperatorParams, SupportParams, SurfelParams};
 use crate::options::OptionError;
 use crate::pipeline::report::ColorReport;
-use crate::pipeline::scale::refuse_sharp;
+use crate::pipeline::scale::{refuse_sharp, WideBand};
 use crate::pipeline::tiles::refused_cleanup;
 use crate::pipeline::{
     AlignMode, BuiltParams, ColorSource, FieldSetup, ReconstructError, ReconstructOptions,
@@ -51,6 +51,8 @@ pub struct StoredPlan {
     pub color: Option<PlanColor>,
     /// What the registration step did (the refined poses, the decision).
     pub registration: PlanRegistration,
+    /// What the misalignment measure found, with adaptive support.
+    pub misalignment: Option<PlanMisalignment>,
     /// The tiles.
     pub plan: TilePlan,
 }
@@ -108,6 +110,29 @@ impl StoredPlan {
     }
 }
 
+/// What the plan's misalignment measure did (adaptive support, docs/design.md section
+/// 9), on the plan's `misalignment` line: `misalignment none` without adaptive support,
+/// else `misalignment MEASURED SPREAD LEAF NEAREST BLOCKS RETRIED LARGEST`. The samples'
+/// radii are in the sample files; the figures are the in-core measure's
+/// ([`crate::weights::Misalignment`]) and how the plan computed it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PlanMisalignment {
+    /// Samples projected.
+    pub measured: usize,
+    /// Samples valued by spreading.
+    pub spread: usize,
+    /// Samples valued from their octree leaf.
+    pub from_leaf: usize,
+    /// Samples valued from the nearest valued sample.
+    pub from_nearest: usize,
+    /// Boxes computed (1: the whole set at once).
+    pub blocks: usize,
+    /// Samples computed again in a larger box.
+    pub retried: usize,
+    /// Most samples one box held.
+    pub largest: usize,
+}
+
 /// Where the samples' colours came from: what the plan found, recorded on its `color`
 /// line (`color none`, `color rgb MAPS SAMPLES`, `color intensity MAPS SAMPLES LO HI`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -123,12 +148,23 @@ pub struct PlanColor {
 }
 
 /// The plan file's version: 2 records the reconstruction options; 3 the colour; 4 the
-/// registration (and goes with the sample and tile files of
-/// [`super::tile_file::FORMAT_VERSION`] 4).
-const VERSION: &str = "4";
+/// registration; 5 the misalignment measure (adaptive support). It goes with the
+/// sample and tile files of [`super::tile_file::FORMAT_VERSION`] 4.
+const VERSION: &str = "5";
 
 /// The first line of a plan file.
-const FIRST_LINE: &str = "rangefuse-plan 4";
+const FIRST_LINE: &str = "rangefuse-plan 5";
+
+/// The `misalignment` line's values.
+fn misalignment_text(m: &Option<PlanMisalignment>) -> String {
+    match m {
+        None => "none".to_string(),
+        Some(m) => format!(
+            "{} {} {} {} {} {} {}",
+            m.measured, m.spread, m.from_leaf, m.from_nearest, m.blocks, m.retried, m.largest
+        ),
+    }
+}
 
 /// The `color` line's values.
 fn color_text(c: &Option<PlanColor>) -> String {
@@ -217,6 +253,11 @@ fn plan_text(s: &StoredPlan) -> String {
             t.key[0], t.key[1], t.key[2], t.samples, t.own_samples
         ));
     }
+    // Last, so that the line numbers above are those of plans before it.
+    lines.push(format!(
+        "misalignment {}",
+        misalignment_text(&s.misalignment)
+    ));
     let mut text = lines.join("\n");
     text.push('\n');
     text
@@ -403,11 +444,7 @@ impl<'a> Fields<'a> {
         supported(&built).map_err(|e| {
             refused(
                 e,
-                if built.params.adaptive.is_some() {
-                    "adaptive"
-                } else {
-                    refused_cleanup(&built.params.cleanup).map_or("", |r| r.0)
-                },
+                refused_cleanup(&built.params.cleanup).map_or("", |r| r.0),
             )
         })?;
         refuse_sharp(&built.params).map_err(|e| {
@@ -470,6 +507,46 @@ impl<'a> Fields<'a> {
             samples: self.number(v[2], n, "color")?,
             intensity_range,
         }))
+    }
+
+    /// The `misalignment` line, present exactly when the options ask for adaptive
+    /// support.
+    fn misalignment(
+        &self,
+        built: &BuiltParams,
+    ) -> Result<Option<PlanMisalignment>, OutOfCoreError> {
+        let (n, v) = match self.lines.get("misalignment") {
+            Some((n, v)) => (*n, v),
+            None => return Err(self.bad(0, "missing line 'misalignment'".into())),
+        };
+        let adaptive = built.params.adaptive.is_some();
+        let m = match v[..] {
+            ["none"] => None,
+            _ if v.len() == 7 => {
+                let f = |i: usize| self.number::<usize>(v[i], n, "misalignment");
+                Some(PlanMisalignment {
+                    measured: f(0)?,
+                    spread: f(1)?,
+                    from_leaf: f(2)?,
+                    from_nearest: f(3)?,
+                    blocks: f(4)?,
+                    retried: f(5)?,
+                    largest: f(6)?,
+                })
+            }
+            _ => {
+                let message = "misalignment needs 'none' or 'MEASURED SPREAD LEAF NEAREST BLOCKS RETRIED LARGEST'";
+                return Err(self.bad(n, message.into()));
+            }
+        };
+        if m.is_some() != adaptive {
+            let message = format!(
+                "misalignment {}, but the options give adaptive {adaptive}",
+                v.join(" ")
+            );
+            return Err(self.bad(n, message));
+        }
+        Ok(m)
     }
 
     /// Checks that the derived setup that follows from the options (the operator, the
@@ -637,8 +714,12 @@ impl<'a> Fields<'a> {
             let message = format!("{} tile lines for 'tiles {count}'", self.tiles.len());
             return Err(self.bad(0, message));
         }
+        let setup = self.setup(built)?;
+        let (h, spacing, h_max): (f64, f64, f32) =
+            (self.one("h")?, self.one("spacing")?, self.one("h_max")?);
         let plan = TilePlan {
-            setup: self.setup(built)?,
+            wide: WideBand::for_radii(h, spacing, setup.voxel, f64::from(h_max)),
+            setup,
             dilate: self.one("dilate")?,
             tile_bricks: self.one("tile_bricks")?,
             halo: self.one("halo")?,
@@ -664,6 +745,7 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
     let range_maps = f.one("range_maps")?;
     Ok(StoredPlan {
         registration: f.registration(&built, range_maps)?,
+        misalignment: f.misalignment(&built)?,
         fingerprint: f.fingerprint()?,
         options,
         scan_origin: f.v3("scan_origin")?,

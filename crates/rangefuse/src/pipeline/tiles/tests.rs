@@ -33,6 +33,7 @@ fn every_tile_whose_halo_holds_a_point_is_visited() {
     let plan = TilePlan {
         setup,
         dilate: 1,
+        wide: None,
         tile_bricks: 2,
         halo: h,
         tiles: Vec::new(),

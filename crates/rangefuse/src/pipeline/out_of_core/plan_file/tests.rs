@@ -38,6 +38,7 @@ fn stored() -> StoredPlan {
             mode: AlignMode::Auto,
             ..Default::default()
         },
+        misalignment: None,
         plan: TilePlan {
             setup: FieldSetup {
                 origin: [-0.1 / 3.0, 1e-17, 12_345.678_901_234_5],
@@ -60,6 +61,7 @@ fn stored() -> StoredPlan {
                 },
             },
             dilate: 2,
+            wide: None,
             tile_bricks: 3,
             halo: 0.008_24,
             tiles: vec![
@@ -167,6 +169,29 @@ fn plan_file_round_trips_every_field() {
         text.contains("\ndropped 2 3\ndropped 0 9\ntiles 0\n"),
         "{text}"
     );
+    // Adaptive support: the measure's figures.
+    s.options = options(&[
+        ("align", "on"),
+        ("color", "intensity"),
+        ("adaptive", "true"),
+    ]);
+    s.misalignment = Some(PlanMisalignment {
+        measured: 36_000,
+        spread: 320_000,
+        from_leaf: 5,
+        from_nearest: 1,
+        blocks: 8,
+        retried: 12,
+        largest: 90_001,
+    });
+    write_plan(&work, &s).unwrap();
+    assert_same(&read_plan(&work).unwrap(), &s);
+    let text = std::fs::read_to_string(work.plan()).unwrap();
+    assert!(
+        text.ends_with("\nmisalignment 36000 320000 5 1 8 12 90001\n"),
+        "{text}"
+    );
+    s.misalignment = None;
     s.options = options(&[("color", "intensity")]);
     s.registration = PlanRegistration {
         mode: AlignMode::Auto,
@@ -224,11 +249,11 @@ fn a_damaged_plan_is_one_error_naming_the_line() {
     assert!(e.contains("line 0: missing line 'h_max'"), "{e}");
     let e = damaged("tiles 2", "tiles 3");
     assert!(e.contains("line 0: 2 tile lines for 'tiles 3'"), "{e}");
-    let e = damaged("rangefuse-plan 4", "something else");
+    let e = damaged("rangefuse-plan 5", "something else");
     assert!(e.contains("line 1: not a rangefuse plan"), "{e}");
-    let e = damaged("rangefuse-plan 4", "rangefuse-plan 1");
+    let e = damaged("rangefuse-plan 5", "rangefuse-plan 1");
     assert!(
-        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 4'"),
+        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 5'"),
         "{e}"
     );
 }
@@ -264,12 +289,19 @@ fn a_bad_option_line_is_the_builders_error_naming_the_line() {
         e.ends_with("line 6: option smoothing is given on line 4 already"),
         "{e}"
     );
-    // Options a plan cannot have been made with.
+    // Adaptive support needs the measure's line, and the line needs the option.
     let e = damaged("option weights geodesic", "option adaptive true");
     assert!(
-        e.contains("line 6: not an option of a plan: adaptive support is not available"),
+        e.ends_with("line 31: misalignment none, but the options give adaptive true"),
         "{e}"
     );
+    let e = damaged("misalignment none", "misalignment 1 2 3 4 5 6 7");
+    assert!(
+        e.ends_with("line 31: misalignment 1 2 3 4 5 6 7, but the options give adaptive false"),
+        "{e}"
+    );
+    let e = damaged("misalignment none", "misalignment 1 2");
+    assert!(e.contains("line 31: misalignment needs 'none' or"), "{e}");
     // An operator the tiled path runs, but not the one the set-up was derived with.
     let e = damaged("option operator imls", "option operator rimls");
     assert!(

@@ -1,0 +1,175 @@
+//! Adaptive support in the tiled path on the real bunny: the misalignment measure
+//! computed block by block in the plan (out of core) and the tiles' halo and band
+//! widened for the per-sample radii give the in-core mesh.
+
+mod common;
+
+use std::collections::HashMap;
+
+use rangefuse::io::ply::{write_mesh, Positions};
+use rangefuse::mesh::TriMesh;
+use rangefuse::normals::{estimate_all, NormalParams};
+use rangefuse::pipeline::{
+    plan, reconstruct, reconstruct_out_of_core, reconstruct_tiled, OutOfCoreParams,
+    ReconstructOptions, ReconstructParams, TileParams, VoxelSize, WorkDir,
+};
+use rangefuse::{load, LoadOptions, NoProgress};
+
+/// Faces rotated to start at their least index (keeps the winding), sorted.
+fn sorted_faces(m: &TriMesh) -> Vec<[u32; 3]> {
+    let mut f: Vec<[u32; 3]> = m
+        .faces
+        .iter()
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    f.sort_unstable();
+    f
+}
+
+/// Edges of one triangle only.
+fn boundary_edges(m: &TriMesh) -> usize {
+    let mut uses: HashMap<[u32; 2], usize> = HashMap::new();
+    for f in &m.faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *uses.entry([a.min(b), a.max(b)]).or_default() += 1;
+        }
+    }
+    uses.values().filter(|&&n| n == 1).count()
+}
+
+#[test]
+fn tiled_bunny_with_adaptive_support_is_the_in_core_bunny() {
+    let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
+    estimate_all(&mut set, &NormalParams::default(), &NoProgress);
+    let mut options = ReconstructOptions::new();
+    options.set("adaptive", "true").unwrap();
+    let mut params = options.build().unwrap().params;
+    // A coarser voxel than the default keeps the test short; the seams do not care.
+    params.voxel = VoxelSize::Spacings(2.0);
+    let t = std::time::Instant::now();
+    let (a, ra) = reconstruct(&set, &params, &NoProgress).unwrap();
+    let in_core = t.elapsed().as_secs_f64();
+    let m = ra.misalignment.as_ref().expect("adaptive support measures");
+    let wide = ra.h_max > 1.0001 * ra.h;
+    assert!(wide, "some sample has a radius wider than h");
+    let tiles = TileParams {
+        memory_limit: 12_000_000,
+        tile_bricks: Some(4),
+    };
+    let t = std::time::Instant::now();
+    let (b, rb) = reconstruct_tiled(&set, &params, &tiles, &NoProgress).unwrap();
+    println!(
+        "adaptive: in-core {} vertices, {} faces ({in_core:.1} s; h {:.4e}, h_max {:.4e}, measured {}, spread {}, leaf {}, nearest {}); \
+         tiled {} tiles ({} with faces), {} seam vertices, {} mismatched, halo {:.4e}, largest tile {} samples, estimate {} bytes ({:.1} s)",
+        a.num_vertices(),
+        a.num_faces(),
+        ra.h,
+        ra.h_max,
+        m.measured,
+        m.spread,
+        m.from_leaf,
+        m.from_nearest,
+        rb.tiles,
+        rb.tiles_with_faces,
+        rb.merge.seam_vertices,
+        rb.merge.mismatched,
+        rb.halo,
+        rb.max_tile_samples,
+        rb.estimated_bytes,
+        t.elapsed().as_secs_f64()
+    );
+    assert!(a.num_faces() > 50_000);
+    assert!(rb.tiles_with_faces >= 8, "{} tiles", rb.tiles_with_faces);
+    assert!(rb.merge.seam_vertices > 1000);
+    assert_eq!(rb.merge.mismatched, 0);
+    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
+    assert_eq!(a.normals, b.normals);
+    assert_eq!(a.quality, b.quality);
+    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    assert_eq!(boundary_edges(&a), boundary_edges(&b));
+    assert_eq!(ra.split, rb.merge.split);
+
+    // Out of core: the measure block by block over the plan's spools (a memory limit
+    // that makes several blocks), through the plan file.
+    options.set("voxel", &ra.voxel.to_string()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let work = WorkDir::new(&dir.path().join("work"));
+    let out = dir.path().join("bunny.ply");
+    let ooc = OutOfCoreParams {
+        options,
+        tiles: TileParams {
+            memory_limit: 20_000_000,
+            tile_bricks: Some(4),
+        },
+        ..Default::default()
+    };
+    let t = std::time::Instant::now();
+    let rc = reconstruct_out_of_core(
+        &[common::demo_conf()],
+        &ooc,
+        &work,
+        &out,
+        Default::default(),
+        &NoProgress,
+    )
+    .unwrap();
+    let p = &rc.plan;
+    println!(
+        "out of core: {} tiles, {} vertices, {} faces, seam vertices {}, h_max {:e} ({:.1} s); stages {:?}",
+        p.stored.plan.tiles.len(),
+        rc.merge.mesh_vertices,
+        rc.merge.mesh_faces,
+        rc.merge.seam_vertices,
+        p.stored.h_max,
+        t.elapsed().as_secs_f64(),
+        p.stages
+    );
+    let mis = p.stored.misalignment.expect("the plan records the measure");
+    println!("plan measure: {mis:?}");
+    assert!(mis.blocks > 1, "several blocks: {mis:?}");
+    assert_eq!(
+        (mis.measured, mis.spread, mis.from_leaf, mis.from_nearest),
+        (m.measured, m.spread, m.from_leaf, m.from_nearest),
+        "the in-core figures"
+    );
+    assert_eq!(p.stored.h_max, ra.h_max as f32);
+    assert_eq!(p.stored.plan.halo, rb.halo);
+    assert!(rc.merge.seam_vertices > 1000);
+    assert_eq!(
+        (rc.merge.mesh_vertices, rc.merge.mesh_faces),
+        (b.num_vertices(), b.num_faces())
+    );
+    let expected = dir.path().join("expected.ply");
+    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
+    let positions = if set.origin == [0.0; 3] {
+        Positions::F32(&b.vertices)
+    } else {
+        Positions::F64(&world)
+    };
+    write_mesh(
+        &expected,
+        positions,
+        Some(&b.normals),
+        Some(&b.quality),
+        None,
+        &b.faces,
+    )
+    .unwrap();
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(&expected).unwrap(),
+        "streamed merge differs from the in-memory tiles"
+    );
+    // A plan of other measure parameters is another plan.
+    let mut other = ooc.clone();
+    other.options.set("misalign_seed", "3").unwrap();
+    let again = plan(&[common::demo_conf()], &ooc, &work, &NoProgress).unwrap();
+    assert!(again.reused);
+    let fp = |o: &OutOfCoreParams| {
+        rangefuse::pipeline::out_of_core::fingerprint(&[common::demo_conf()], o).unwrap()
+    };
+    assert_ne!(fp(&ooc), fp(&other));
+}
