@@ -112,7 +112,7 @@ impl OutOfCoreError {
 mod tests {
     use super::*;
     use crate::options::Flags;
-    use crate::pipeline::tiles::ADAPTIVE_REFUSED;
+    use crate::pipeline::tiles::MIN_COMPONENT_REFUSED;
 
     #[test]
     fn messages_name_parameters_not_flags() {
@@ -128,16 +128,14 @@ mod tests {
         assert!(e
             .describe(&Flags)
             .ends_with("raise --memory-limit or use a coarser --voxel"));
-        let e = ReconstructError::Unsupported(ADAPTIVE_REFUSED);
+        let e = ReconstructError::Unsupported(MIN_COMPONENT_REFUSED);
         let m = e.to_string();
-        assert!(
-            m.contains("(without memory_limit) to use adaptive=true"),
-            "{m}"
-        );
+        assert!(m.starts_with("min_component is not available"), "{m}");
+        assert!(m.contains("(without memory_limit) to use it"), "{m}");
         assert!(!m.contains("--"), "{m}");
-        assert!(e
-            .describe(&Flags)
-            .contains("keep --memory-limit and drop --adaptive"));
+        let f = e.describe(&Flags);
+        assert!(f.starts_with("--min-component is not"), "{f}");
+        assert!(f.contains("(without --memory-limit) to use it"), "{f}");
         let e = ReconstructError::Unsupported(SHARP_REFUSED);
         assert!(e.to_string().ends_with("run without memory_limit"), "{e}");
         let e = OutOfCoreError::RangeMapTooLarge {

@@ -784,6 +784,151 @@ mod tests {
         }
     }
 
+    /// On a lattice (exact distances, ties everywhere) the ordered query is the naive
+    /// reference's (distance, index) order, with and without the query point.
+    #[test]
+    fn ordered_neighbours_are_the_naive_references() {
+        let mut pts = Vec::new();
+        for k in 0..5 {
+            for j in 0..6 {
+                for i in 0..7 {
+                    pts.push([i as f32 * 0.25, j as f32 * 0.25, k as f32 * 0.5]);
+                }
+            }
+        }
+        // Exact duplicates too.
+        pts.push(pts[17]);
+        pts.push(pts[40]);
+        let tree = KdTree::new(&pts);
+        for (q, p) in pts.iter().enumerate() {
+            for k in [1, 4, 8, 13, 32] {
+                let got = nearest_ordered(&tree, p, k, None);
+                assert_eq!(got, crate::spatial::brute::nearest(&pts, p, k), "{q} {k}");
+                let got = nearest_ordered(&tree, p, k, Some(q as u32));
+                let mut want = crate::spatial::brute::nearest(&pts, p, k + 1);
+                want.retain(|e| e.index != q as u32);
+                want.truncate(k);
+                assert_eq!(got, want, "{q} {k} without itself");
+            }
+        }
+    }
+
+    /// Two overlapping sheets a little apart, a third one tilted, and stray samples far
+    /// from them: every value a region calls exact is the whole set's, bit for bit,
+    /// most are exact with a margin of a few spacings, and a ball around an inexact one
+    /// sized by its reach (plus the margin) proves it.
+    #[test]
+    fn a_region_gives_the_whole_sets_values_where_it_says_so() {
+        let s = 0.01f32;
+        let mut a = sheet(0.0, 0.6, 0.0, s);
+        let b = sheet(0.3, 1.0, 0.004, 0.012);
+        let mut c = sheet(0.1, 0.5, 0.1, 0.011);
+        for (k, p) in c.points.iter_mut().enumerate() {
+            p[2] += 0.3 * p[0] + 0.001 * (k % 3) as f32;
+        }
+        a.points.push([0.3, 0.2, 0.25]);
+        a.normals.push([0.0, 0.0, 1.0]);
+        a.points.push([2.0, -1.0, 0.0]);
+        a.normals.push([0.0, 1.0, 0.0]);
+        let set = ScanSet {
+            range_maps: vec![a, b, c],
+            ..Default::default()
+        };
+        let p = MisalignParams {
+            fraction: 0.2,
+            ..Default::default()
+        };
+        let whole = misalignment(&set, s as f64, &p, &NoProgress)
+            .unwrap()
+            .flat();
+        let points: Vec<[f32; 3]> = set
+            .range_maps
+            .iter()
+            .flat_map(|r| r.points.clone())
+            .collect();
+        let normals: Vec<[f32; 3]> = set
+            .range_maps
+            .iter()
+            .flat_map(|r| r.normals.clone())
+            .collect();
+        let any = any_chosen(points.len() as u64, &p);
+        let margin = 16.0 * s as f64;
+        let edge = 0.25;
+        let (mut exact, mut inexact) = (0, Vec::new());
+        let cell = |v: f32| (v as f64 / edge).floor() as i64;
+        let mut keys: Vec<[i64; 3]> = points.iter().map(|q| q.map(cell)).collect();
+        keys.sort_unstable();
+        keys.dedup();
+        for key in keys {
+            let lo = key.map(|v| v as f64 * edge - margin);
+            let hi = key.map(|v| (v + 1) as f64 * edge + margin);
+            let region = Region::cube(lo, hi);
+            let idx: Vec<usize> = (0..points.len())
+                .filter(|&i| region.contains(points[i]))
+                .collect();
+            let m = measure_samples(
+                &idx.iter().map(|&i| points[i]).collect::<Vec<_>>(),
+                &idx.iter().map(|&i| normals[i]).collect::<Vec<_>>(),
+                Some(&idx.iter().map(|&i| i as u64).collect::<Vec<_>>()),
+                Some(&region),
+                any,
+                s as f64,
+                &p,
+            );
+            for (k, &i) in idx.iter().enumerate() {
+                if points[i].map(cell) != key {
+                    continue;
+                }
+                if m.exact[k] {
+                    assert_eq!(m.values[k].to_bits(), whole[i].to_bits(), "sample {i}");
+                    exact += 1;
+                } else {
+                    inexact.push((i, m.reach[k]));
+                }
+            }
+        }
+        assert_eq!(exact + inexact.len(), points.len());
+        assert!(
+            inexact.len() < points.len() / 50,
+            "{} inexact",
+            inexact.len()
+        );
+        assert!(
+            inexact
+                .iter()
+                .any(|&(i, _)| i == set.range_maps[0].len() - 1),
+            "the stray sample"
+        );
+        for (i, reach) in inexact {
+            let mut grow = margin;
+            loop {
+                let region = Region {
+                    boxes: Vec::new(),
+                    balls: vec![(points[i].map(f64::from), reach as f64 + grow)],
+                };
+                let idx: Vec<usize> = (0..points.len())
+                    .filter(|&j| region.contains(points[j]))
+                    .collect();
+                let m = measure_samples(
+                    &idx.iter().map(|&j| points[j]).collect::<Vec<_>>(),
+                    &idx.iter().map(|&j| normals[j]).collect::<Vec<_>>(),
+                    Some(&idx.iter().map(|&j| j as u64).collect::<Vec<_>>()),
+                    Some(&region),
+                    any,
+                    s as f64,
+                    &p,
+                );
+                let k = idx.binary_search(&i).unwrap();
+                if m.exact[k] {
+                    assert_eq!(m.values[k].to_bits(), whole[i].to_bits(), "sample {i}");
+                    break;
+                }
+                grow *= 2.0;
+                assert!(grow < 100.0, "sample {i} never proved");
+            }
+        }
+    }
+
     #[test]
     fn radii_are_clamped() {
         let r = adaptive_radii(&[0.0, 0.1, 1.0, f32::NAN], 4.0, 0.5, 2.0);

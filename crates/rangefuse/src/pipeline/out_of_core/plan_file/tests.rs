@@ -292,16 +292,16 @@ fn a_bad_option_line_is_the_builders_error_naming_the_line() {
     // Adaptive support needs the measure's line, and the line needs the option.
     let e = damaged("option weights geodesic", "option adaptive true");
     assert!(
-        e.ends_with("line 31: misalignment none, but the options give adaptive true"),
+        e.ends_with("line 30: misalignment none, but the options give adaptive true"),
         "{e}"
     );
     let e = damaged("misalignment none", "misalignment 1 2 3 4 5 6 7");
     assert!(
-        e.ends_with("line 31: misalignment 1 2 3 4 5 6 7, but the options give adaptive false"),
+        e.ends_with("line 30: misalignment 1 2 3 4 5 6 7, but the options give adaptive false"),
         "{e}"
     );
     let e = damaged("misalignment none", "misalignment 1 2");
-    assert!(e.contains("line 31: misalignment needs 'none' or"), "{e}");
+    assert!(e.contains("line 30: misalignment needs 'none' or"), "{e}");
     // An operator the tiled path runs, but not the one the set-up was derived with.
     let e = damaged("option operator imls", "option operator rimls");
     assert!(
