@@ -683,6 +683,10 @@ class _TilePlan(TypedDict):
     # The registration step: mode, decision, motions, dropped pairs, and "run" (the
     # check's and the refinement's reports) when the plan ran it now.
     registration: dict[str, Any]
+    # With adaptive=True, the misalignment measure's figures (measured, spread,
+    # from_leaf, from_nearest; blocks, retried, largest: the boxes the plan computed
+    # it in; h_max, the largest radius); else None.
+    misalignment: Union[dict[str, Any], None]
 
 class _TileResult(TypedDict):
     """What :func:`run_tile` returns."""
@@ -723,9 +727,9 @@ def plan_tiles(
     (``"2GB"``, ``"512MiB"`` or bytes; default ``"2GB"``); ``tile_bricks``: the tile edge
     in bricks of 8 cells instead of the largest that fits; ``threads``: worker threads.
     ``**options``: the reconstruction's options by the names :func:`reconstruct` takes
-    (``align`` runs the registration step in the plan, on the spooled range maps);
-    those the tiled path does not run (``adaptive``, ``min_component``,
-    ``target_faces``, ``extractor="emc"``) raise
+    (``align`` runs the registration step in the plan, on the spooled range maps,
+    ``adaptive`` its misalignment measure); those the tiled path does not run
+    (``min_component``, ``target_faces``, ``extractor="emc"``) raise
     :class:`ParameterError` before any work. Warnings are returned and emitted as
     :class:`RangefuseWarning`. The GIL is released.
     """

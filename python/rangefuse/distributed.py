@@ -91,9 +91,11 @@ def reconstruct(
     weights' ``border``, ``k``, ``density``, ...; ``None`` leaves one at its default),
     given to the library's options builder as the command line gives its flags;
     ``align`` (``"auto"``, ``"on"``, ``"off"``) and the registration's options run the
-    registration step in the plan's finish task (module docs). Those the tiled path
-    does not run (``adaptive``, the clean-up's ``min_component`` and
-    ``target_faces``, ``extractor="emc"``) raise :class:`rangefuse.ParameterError`
+    registration step in the plan's finish task (module docs), and ``adaptive=True``
+    the misalignment measure there too (block by block within ``memory_limit``, the
+    in-core values). Those the tiled path does not run (the clean-up's
+    ``min_component`` and ``target_faces``, ``extractor="emc"``) raise
+    :class:`rangefuse.ParameterError`
     naming them, as does any option error; a bad output raises
     :class:`rangefuse.UnsupportedOutputError`. Both before any task is submitted.
 

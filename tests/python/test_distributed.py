@@ -124,6 +124,25 @@ def test_the_registration_runs_in_the_plan_as_on_the_command_line(
     assert auto["decision"] == "kept" and auto["run"]["check"]["needed"] is False
 
 
+def test_adaptive_support_runs_in_the_plan_as_on_the_command_line(
+    tmp_path: Path, command: str, client: Any
+) -> None:
+    # adaptive=True: the misalignment measure in the plan's finish task, the samples'
+    # radii in the tile files; the command line's tiled bytes, and the plan's dict
+    # reports the measure.
+    cli = _cli(command, TWO, tmp_path / "cli.ply", "--adaptive")
+    out = tmp_path / "dask.ply"
+    info = rangefuse.distributed.reconstruct(
+        TWO, out, client, work_dir=tmp_path / "w", adaptive=True, **TILED_KW
+    )
+    assert out.read_bytes() == cli
+    plan = rangefuse.plan_tiles(TWO, tmp_path / "w", adaptive=True, **TILED_KW)
+    assert plan["reused"]
+    m = plan["misalignment"]
+    assert m["measured"] > 0 and m["blocks"] >= 1 and m["h_max"] > plan["h"]
+    assert rangefuse.plan_tiles(TWO, tmp_path / "f", **TILED_KW)["misalignment"] is None
+
+
 def test_options_pass_through_by_name_and_change_the_mesh(
     tmp_path: Path, command: str, client: Any
 ) -> None:
@@ -161,7 +180,6 @@ def test_options_pass_through_by_name_and_change_the_mesh(
 
 
 @pytest.mark.parametrize("options, match", [
-    ({"adaptive": True}, "adaptive support is not available in the tiled path"),
     ({"align": "off", "align_rounds": 2}, "align_rounds cannot be used with align"),
     ({"min_component": 0.01}, "its pieces cross tiles"),
     ({"target_faces": 1000}, "the simplification orders its collapses over the whole mesh"),

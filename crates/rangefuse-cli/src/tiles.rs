@@ -61,6 +61,17 @@ fn print_plan(s: &PlanSummary, limit: u64, out: &mut dyn Write) -> Result<()> {
         mib(limit),
         if s.reused { "; reused the existing plan" } else { "" }
     )?;
+    if let Some(m) = &s.stored.misalignment {
+        writeln!(
+            out,
+            "adaptive support: misalignment measured in {} boxes of at most {} samples ({} samples proved in a second box), largest radius {:.6} ({:.2} h)",
+            thousands(m.blocks),
+            thousands(m.largest),
+            thousands(m.retried),
+            s.stored.h_max,
+            f64::from(s.stored.h_max) / s.stored.h.max(f64::MIN_POSITIVE)
+        )?;
+    }
     Ok(())
 }
 

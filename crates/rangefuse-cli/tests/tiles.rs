@@ -469,27 +469,6 @@ fn tiled_commands_reject_bad_input_in_one_line() {
     );
     assert_eq!(err.matches("'most'").count(), 1, "{err}");
     std::fs::write(&plan_file, text).unwrap();
-    // Adaptive support is refused in the tiled path.
-    let (code, _, err) = run(&[
-        "reconstruct",
-        &s[0],
-        "-o",
-        o,
-        "--memory-limit",
-        "1GB",
-        "--adaptive",
-        "-q",
-    ]);
-    assert_eq!(code, 1);
-    assert!(
-        err.contains("adaptive support is not available in the tiled path"),
-        "{err}"
-    );
-    assert!(
-        err.contains("without --memory-limit") && err.contains("drop --adaptive"),
-        "{err}"
-    );
-    assert_eq!(err.lines().count(), 1, "{err}");
     // A range map larger than the budget: one line naming it, its estimate, the
     // budget and what to do; nothing written.
     for cmd in [
@@ -896,4 +875,59 @@ fn a_registration_within_a_small_memory_limit_gives_the_in_core_mesh() {
     assert!(numbers[0] < numbers[1], "{held}");
     assert!(numbers[2] > 40, "{held}");
     assert_eq!(mesh_of(Path::new(&tiled)), mesh_of(Path::new(&incore)));
+}
+
+/// Adaptive support with tiles (`--adaptive --memory-limit`): the misalignment measure
+/// in the plan, the samples' radii in the tile files, the in-core mesh; the plan
+/// records the measure and the summary reports it.
+#[test]
+fn tiled_adaptive_support_is_the_in_core_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scans();
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let (core, tiled, work) = (path("core.ply"), path("tiled.ply"), path("work"));
+    let base = [
+        "reconstruct",
+        &s[0],
+        &s[1],
+        "--voxel",
+        VOXEL,
+        "--adaptive",
+        "--kappa",
+        "8",
+        "-q",
+    ];
+    let mut a = base.to_vec();
+    a.extend(["-o", &core]);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("adaptive support: "), "{out}");
+    let mut a = base.to_vec();
+    a.extend([
+        "-o",
+        &tiled,
+        "--memory-limit",
+        LIMIT,
+        "--tile-bricks",
+        TILE_BRICKS,
+        "--work-dir",
+        &work,
+    ]);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert!(tiles_in(&out) > 4, "{out}");
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("adaptive support: misalignment measured in 1 boxes")),
+        "{out}"
+    );
+    let plan = std::fs::read_to_string(Path::new(&work).join("plan.txt")).unwrap();
+    assert!(
+        plan.contains("\noption adaptive true\noption kappa 8\n"),
+        "{plan}"
+    );
+    assert!(!plan.contains("\nmisalignment none\n"), "{plan}");
+    let (v, f) = mesh_of(Path::new(&tiled));
+    assert!(f.len() > 10_000);
+    assert_eq!((v, f), mesh_of(Path::new(&core)));
 }

@@ -22,7 +22,7 @@
 //! | `WriteError::AsciiNotPly` (`ascii=True` with another format than PLY) | `ParameterError` | `RangefuseError`, `ValueError` |
 //! | `WriteError::Io`, `WriteError::Invalid` | `OSError` | |
 //! | `ReconstructError::Param`, `TooManyCells`, `MemoryLimit`, `NoColor` | `ParameterError` | `RangefuseError`, `ValueError` |
-//! | `ReconstructError::Unsupported` (an option the tiled path does not run: `align`, `adaptive`, the clean-up, an explicit `color`, `rimls`, `emc`) | `ParameterError` | `RangefuseError`, `ValueError` |
+//! | `ReconstructError::Unsupported` (an option the tiled path does not run: `min_component`, `target_faces`, `emc`) | `ParameterError` | `RangefuseError`, `ValueError` |
 //! | `ReconstructError::NoSamples` | `RangefuseError` | `Exception` |
 //! | `OutOfCoreError::Load`, `Reconstruct`, `Options`, `Write` | as the error it wraps | |
 //! | `OutOfCoreError::RangeMapTooLarge`, `NoTile`, `NoRangeMap`, `MapPasses` | `ParameterError` | `RangefuseError`, `ValueError` |

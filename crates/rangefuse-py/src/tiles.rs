@@ -187,6 +187,22 @@ fn plan_dict<'py>(
     d.set_item("warnings", &s.warnings)?;
     d.set_item("stages", stages_dict(py, &s.stages)?)?;
     d.set_item("registration", registration_dict(py, s)?)?;
+    let m = match &s.stored.misalignment {
+        Some(m) => {
+            let md = PyDict::new(py);
+            md.set_item("measured", m.measured)?;
+            md.set_item("spread", m.spread)?;
+            md.set_item("from_leaf", m.from_leaf)?;
+            md.set_item("from_nearest", m.from_nearest)?;
+            md.set_item("blocks", m.blocks)?;
+            md.set_item("retried", m.retried)?;
+            md.set_item("largest", m.largest)?;
+            md.set_item("h_max", s.stored.h_max)?;
+            Some(md)
+        }
+        None => None,
+    };
+    d.set_item("misalignment", m)?;
     Ok(d)
 }
 
@@ -241,8 +257,9 @@ fn registration_dict<'py>(py: Python<'py>, s: &PlanSummary) -> PyResult<Bound<'p
 /// (None: the shared pool). `**options`: the reconstruction's options, by the names
 /// `rangefuse.reconstruct` takes (`voxel`, `operator`, `weights`, ...; `None` leaves
 /// one unset; `align` runs the registration step in the plan, on the spooled range
-/// maps); those the tiled path does not run (`adaptive`, the clean-up,
-/// `extractor="emc"`) raise `ParameterError` before any work.
+/// maps, `adaptive` its misalignment measure); those the tiled path does not run
+/// (`min_component`, `target_faces`, `extractor="emc"`) raise `ParameterError` before
+/// any work.
 ///
 /// Returns a dict: `plan` (the path of plan.txt), `work_dir`, `tiles` (count),
 /// `tile_ids` (the indices `run_tile` takes), `tile_samples` (each tile's estimated
@@ -250,7 +267,10 @@ fn registration_dict<'py>(py: Python<'py>, s: &PlanSummary) -> PyResult<Bound<'p
 /// `tile_bricks`, `tile_size`, `halo`, `estimated_bytes` (of the largest tile),
 /// `warnings` (also emitted as `RangefuseWarning`), `stages` (seconds per pass) and
 /// `registration` (the registration step: its decision, the refined motions, the pairs
-/// dropped from the pose graph; [`registration_dict`]).
+/// dropped from the pose graph; [`registration_dict`]) and `misalignment` (with
+/// `adaptive`: the measure's figures `measured`, `spread`, `from_leaf`, `from_nearest`,
+/// the boxes it was computed in `blocks`, `retried`, `largest`, and the largest radius
+/// `h_max`; else None).
 #[pyfunction]
 #[pyo3(signature = (inputs, work_dir, *, memory_limit = None, tile_bricks = None, threads = None, **options))]
 pub fn plan_tiles<'py>(

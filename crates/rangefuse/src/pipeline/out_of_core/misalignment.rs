@@ -13,9 +13,11 @@
 //! queries are ordered by distance and then by the sample's index in the set, and a
 //! block's samples keep the set's order, so a query inside the box finds the whole
 //! set's answer). The samples of a block whose value is not proved are computed
-//! again from a box around them grown by twice the margin, and so on, until it holds
-//! every sample of the set (which proves every value). The spools are read once per
-//! block, each keeping only its samples inside the box.
+//! again from a region of balls, one around each, of the reach its queries had (an
+//! upper bound of the whole set's) plus a margin that doubles each round, until every
+//! value is proved (a ball wider than the set is the whole set, which proves them all).
+//! The spools whose bounds meet a region are read once per region, each keeping only
+//! its samples inside it.
 //!
 //! The radii follow from the values and `h` alone (`adaptive_radii`), so the largest
 //! radius, which the tiles' halo and the surfel's travel bound need, is known before

@@ -7,11 +7,13 @@
 //! and the per-range-map weights (with the paper's sampling quality, which needs the
 //! set spacing, a cheaper spacing-only pass comes first), spooled to `maps/`, keeping
 //! only the density measures in memory (4 bytes per sample) for their median
-//! ([`weigh_map`]); (3) the final weights and the sample filter, spooled again,
+//! ([`weigh_map`]); with adaptive support, the misalignment measure box by box over
+//! the spools ([`measure_spooled`], 4 bytes per sample kept until the filter turns them
+//! into radii); (3) the final weights and the sample filter, spooled again,
 //! with the bounds of the kept samples, the lattice origin ([`filter_samples`]); (4)
 //! samples per brick, which choose the tile size ([`choose_tiles`]); (5) binning into
 //! tile files ([`bin_samples`]). Peak memory is one range map with its neighbourhood
-//! graph, the density measures, and the tile writers' buffers.
+//! graph, the density measures, one box of the measure, and the tile writers' buffers.
 //!
 //! Pass (2), the costly one, is each range map's alone once pass (1) has set the frame
 //! origin, so the plan is also three steps that a distributed engine runs as tasks:
