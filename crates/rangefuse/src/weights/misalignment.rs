@@ -20,6 +20,13 @@
 //!
 //! The result is a length (world units) per sample. The adaptive support of the MLS
 //! surface turns it into per-sample radii ([`adaptive_radii`]).
+//!
+//! Every neighbour query is ordered by (squared distance, index in the set), ties
+//! included, so that the measure is a function of the samples and their order alone
+//! (the k-d tree's own order on ties follows its build). [`measure_samples`] computes it
+//! over the samples of a [`Region`] of the set and says which values are provably the
+//! whole set's: the out-of-core plan computes the measure region by region that way
+//! (`pipeline/out_of_core/misalignment.rs`).
 
 use std::collections::HashMap;
 use std::time::Instant;
@@ -373,7 +380,6 @@ pub fn measure_samples(
 ) -> RegionMeasure {
     let n = points.len();
     let holds = |x: [f32; 3], r2: f32| region.is_none_or(|r| r.holds_ball(x, r2));
-    let tree = KdTree::new(points);
     let draws = Stream::new(params.seed, &[SUBSET_STREAM]);
     let id = |i: usize| ids.map_or(i as u64, |v| v[i]);
     let mut value = vec![f32::NAN; n];
@@ -390,6 +396,7 @@ pub fn measure_samples(
         };
     }
 
+    let tree = KdTree::new(points);
     // 1. The subset, projected over its n nearest samples of the set.
     let chosen: Vec<u32> = (0..n as u32)
         .filter(|&i| draws.unit(id(i as usize)) < params.fraction)
