@@ -11,7 +11,7 @@ use rangefuse::mesh::TriMesh;
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
     plan, reconstruct, reconstruct_out_of_core, reconstruct_tiled, OutOfCoreParams,
-    ReconstructOptions, ReconstructParams, TileParams, VoxelSize, WorkDir,
+    ReconstructOptions, TileParams, VoxelSize, WorkDir,
 };
 use rangefuse::{load, LoadOptions, NoProgress};
 
