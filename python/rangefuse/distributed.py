@@ -94,8 +94,7 @@ def reconstruct(
     registration step in the plan's finish task (module docs), and ``adaptive=True``
     the misalignment measure there too (block by block within ``memory_limit``, the
     in-core values). Those the tiled path does not run (the clean-up's
-    ``min_component`` and ``target_faces``, ``extractor="emc"``) raise
-    :class:`rangefuse.ParameterError`
+    ``min_component`` and ``target_faces``) raise :class:`rangefuse.ParameterError`
     naming them, as does any option error; a bad output raises
     :class:`rangefuse.UnsupportedOutputError`. Both before any task is submitted.
 

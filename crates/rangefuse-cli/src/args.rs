@@ -399,8 +399,9 @@ pub struct CompareArgs {
     #[arg(long, requires = "distances")]
     pub ascii: bool,
     /// Score the mesh after moving it rigidly onto the reference (robust point-to-plane
-    /// ICP), and report that motion: the gauge-free score of a registered result, whose
-    /// frame is that of the range map the registration held fixed.
+    /// ICP of the mesh's vertices onto points drawn on the reference's faces), and
+    /// report that motion: the gauge-free score of a registered result, whose frame is
+    /// that of the range map the registration held fixed.
     #[arg(long)]
     pub rigid: bool,
 }
@@ -420,7 +421,7 @@ pub enum ExtractorArg {
     /// Marching Cubes.
     Mc,
     /// Extended Marching Cubes (Kobbelt et al. 2001): a vertex on sharp edges and
-    /// corners (in-core only).
+    /// corners.
     Emc,
 }
 
