@@ -3,7 +3,7 @@
 use std::path::Path;
 
 mod common;
-use common::run;
+use common::{mesh_of, run};
 
 /// A bumpy sphere as OBJ (no symmetry for the ICP to slide along).
 fn bumpy_obj(path: &Path) {
@@ -246,26 +246,6 @@ fn align_refuses_bad_input_in_one_line() {
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(!out.exists());
-}
-
-/// Positions (bits) and faces (rotated to their least index, sorted) of a PLY.
-fn mesh_of(p: &Path) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
-    let d = rangefuse::io::read_mesh(p).unwrap();
-    let v = d
-        .vertices
-        .iter()
-        .map(|x| x.map(|c| (c as f32).to_bits()))
-        .collect();
-    let mut f: Vec<[u32; 3]> = d
-        .faces
-        .iter()
-        .map(|t| {
-            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
-            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
-        })
-        .collect();
-    f.sort_unstable();
-    (v, f)
 }
 
 /// The line of `out` that starts with `prefix`.

@@ -5,42 +5,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{repo, run};
-
-/// Two bunny scans (taken as aligned, which they are not: it does not matter here).
-fn scans() -> Vec<String> {
-    ["bun000.ply", "bun045.ply"]
-        .iter()
-        .map(|f| {
-            repo()
-                .join("data/bunny")
-                .join(f)
-                .to_string_lossy()
-                .into_owned()
-        })
-        .collect()
-}
-
-/// Positions and faces (rotated to their least index, sorted) of a mesh (PLY, OBJ or
-/// OFF, by extension).
-fn mesh_of(p: &Path) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
-    let d = rangefuse::io::read_mesh(p).unwrap();
-    let v = d
-        .vertices
-        .iter()
-        .map(|x| x.map(|c| (c as f32).to_bits()))
-        .collect();
-    let mut f: Vec<[u32; 3]> = d
-        .faces
-        .iter()
-        .map(|t| {
-            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
-            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
-        })
-        .collect();
-    f.sort_unstable();
-    (v, f)
-}
+use common::{mesh_of, repo, run, scans};
 
 fn tiles_in(out: &str) -> usize {
     let l = out.lines().find(|l| l.starts_with("plan: ")).unwrap();

@@ -3,43 +3,16 @@
 //! widened for the per-sample radii give the in-core mesh.
 
 mod common;
+#[path = "common/tiled.rs"]
+mod tiled;
 
-use std::collections::HashMap;
-
-use rangefuse::io::ply::{write_mesh, Positions};
-use rangefuse::mesh::TriMesh;
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
     plan, reconstruct, reconstruct_out_of_core, reconstruct_tiled, OutOfCoreParams,
     ReconstructOptions, TileParams, VoxelSize, WorkDir,
 };
 use rangefuse::{load, LoadOptions, NoProgress};
-
-/// Faces rotated to start at their least index (keeps the winding), sorted.
-fn sorted_faces(m: &TriMesh) -> Vec<[u32; 3]> {
-    let mut f: Vec<[u32; 3]> = m
-        .faces
-        .iter()
-        .map(|t| {
-            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
-            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
-        })
-        .collect();
-    f.sort_unstable();
-    f
-}
-
-/// Edges of one triangle only.
-fn boundary_edges(m: &TriMesh) -> usize {
-    let mut uses: HashMap<[u32; 2], usize> = HashMap::new();
-    for f in &m.faces {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            *uses.entry([a.min(b), a.max(b)]).or_default() += 1;
-        }
-    }
-    uses.values().filter(|&&n| n == 1).count()
-}
+use tiled::{boundary_edges, sorted_faces};
 
 #[test]
 fn tiled_bunny_with_adaptive_support_is_the_in_core_bunny() {
@@ -143,26 +116,7 @@ fn tiled_bunny_with_adaptive_support_is_the_in_core_bunny() {
         (rc.merge.mesh_vertices, rc.merge.mesh_faces),
         (b.num_vertices(), b.num_faces())
     );
-    let expected = dir.path().join("expected.ply");
-    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
-    let positions = if set.origin == [0.0; 3] {
-        Positions::F32(&b.vertices)
-    } else {
-        Positions::F64(&world)
-    };
-    write_mesh(
-        &expected,
-        positions,
-        Some(&b.normals),
-        Some(&b.quality),
-        None,
-        &b.faces,
-    )
-    .unwrap();
-    assert!(
-        std::fs::read(&out).unwrap() == std::fs::read(&expected).unwrap(),
-        "streamed merge differs from the in-memory tiles"
-    );
+    tiled::assert_streamed_is(&set, &b, &out);
     // A plan of other measure parameters is another plan.
     let mut other = ooc.clone();
     other.options.set("misalign_seed", "3").unwrap();

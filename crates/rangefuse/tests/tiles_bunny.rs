@@ -2,10 +2,9 @@
 //! the in-core mesh (issue 7's first acceptance point).
 
 mod common;
+#[path = "common/tiled.rs"]
+mod tiled;
 
-use std::collections::HashMap;
-
-use rangefuse::io::ply::{write_mesh, Positions};
 use rangefuse::mesh::TriMesh;
 use rangefuse::metrics::{check_mesh, MeshView};
 use rangefuse::normals::{estimate_all, NormalParams};
@@ -14,34 +13,7 @@ use rangefuse::pipeline::{
     ReconstructParams, TileParams, VoxelSize, WorkDir,
 };
 use rangefuse::{load, LoadOptions, NoProgress};
-
-/// Undirected edges used by one triangle only, as sorted vertex pairs.
-fn boundary_edges(m: &TriMesh) -> Vec<[u32; 2]> {
-    let mut uses: HashMap<[u32; 2], usize> = HashMap::new();
-    for f in &m.faces {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            *uses.entry([a.min(b), a.max(b)]).or_default() += 1;
-        }
-    }
-    let mut out: Vec<[u32; 2]> = uses.into_iter().filter(|e| e.1 == 1).map(|e| e.0).collect();
-    out.sort_unstable();
-    out
-}
-
-/// Faces rotated to start at their least index (keeps the winding), sorted.
-fn sorted_faces(m: &TriMesh) -> Vec<[u32; 3]> {
-    let mut f: Vec<[u32; 3]> = m
-        .faces
-        .iter()
-        .map(|t| {
-            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
-            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
-        })
-        .collect();
-    f.sort_unstable();
-    f
-}
+use tiled::{boundary_edges, out_of_core_is_the_tiled_mesh, sorted_faces};
 
 #[test]
 fn tiled_bunny_is_the_in_core_bunny() {
@@ -140,27 +112,8 @@ fn tiled_bunny_is_the_in_core_bunny() {
     // The streamed merge writes the bytes of the in-memory tiled mesh, whose vertices
     // are the in-core ones.
     assert_eq!(set.origin, rc.plan.stored.scan_origin);
-    let expected = dir.path().join("expected.ply");
-    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
-    let positions = if set.origin == [0.0; 3] {
-        Positions::F32(&b.vertices)
-    } else {
-        Positions::F64(&world)
-    };
-    write_mesh(
-        &expected,
-        positions,
-        Some(&b.normals),
-        Some(&b.quality),
-        None,
-        &b.faces,
-    )
-    .unwrap();
+    tiled::assert_streamed_is(&set, &b, &out);
     let bytes = std::fs::read(&out).unwrap();
-    assert!(
-        bytes == std::fs::read(&expected).unwrap(),
-        "streamed merge differs"
-    );
     let c = rangefuse::io::ply::read_ply(&out).unwrap();
     assert_eq!(c.points.len(), a.num_vertices());
     assert_eq!(c.faces.len(), a.num_faces());
@@ -311,7 +264,7 @@ fn tiled_bunny_with_imls_and_the_trim_is_the_in_core_bunny() {
     assert_eq!(ra.split, rb.merge.split);
 
     options.set("voxel", &ra.voxel.to_string()).unwrap();
-    let rc = out_of_core_is_the_tiled_mesh(&set, options, &b);
+    let rc = out_of_core_is_the_tiled_mesh(&set, options, &b, 4);
     assert_eq!(rc.cleanup.trim, Some(trim));
 }
 
@@ -350,59 +303,5 @@ fn tiled_bunny_with_rimls_is_the_in_core_bunny() {
 
     // Out of core, the operator and its parameter through the plan file.
     options.set("voxel", &ra.voxel.to_string()).unwrap();
-    out_of_core_is_the_tiled_mesh(&set, options, &b);
-}
-
-/// The out-of-core run of the bunny with `options` (tiles of 4 bricks) writes the bytes
-/// of the in-memory tiled mesh `b` and as many vertices and faces; its report.
-fn out_of_core_is_the_tiled_mesh(
-    set: &rangefuse::ScanSet,
-    options: ReconstructOptions,
-    b: &TriMesh,
-) -> rangefuse::pipeline::OutOfCoreReport {
-    let dir = tempfile::tempdir().unwrap();
-    let work = WorkDir::new(&dir.path().join("work"));
-    let out = dir.path().join("bunny.ply");
-    let ooc = OutOfCoreParams {
-        options,
-        tiles: TileParams {
-            memory_limit: 64_000_000,
-            tile_bricks: Some(4),
-        },
-        ..Default::default()
-    };
-    let rc = reconstruct_out_of_core(
-        &[common::demo_conf()],
-        &ooc,
-        &work,
-        &out,
-        Default::default(),
-        &NoProgress,
-    )
-    .unwrap();
-    assert_eq!(
-        (rc.merge.mesh_vertices, rc.merge.mesh_faces),
-        (b.num_vertices(), b.num_faces())
-    );
-    let expected = dir.path().join("expected.ply");
-    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
-    let positions = if set.origin == [0.0; 3] {
-        Positions::F32(&b.vertices)
-    } else {
-        Positions::F64(&world)
-    };
-    write_mesh(
-        &expected,
-        positions,
-        Some(&b.normals),
-        Some(&b.quality),
-        None,
-        &b.faces,
-    )
-    .unwrap();
-    assert!(
-        std::fs::read(&out).unwrap() == std::fs::read(&expected).unwrap(),
-        "streamed merge differs"
-    );
-    rc
+    out_of_core_is_the_tiled_mesh(&set, options, &b, 4);
 }

@@ -6,30 +6,16 @@
 //! bytes of the in-memory weld.
 
 mod common;
+#[path = "common/tiled.rs"]
+mod tiled;
 
-use rangefuse::io::ply::{write_mesh, Positions};
-use rangefuse::mesh::TriMesh;
 use rangefuse::metrics::{check_mesh, MeshView};
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
-    reconstruct, reconstruct_out_of_core, reconstruct_tiled, OutOfCoreParams, ReconstructOptions,
-    TileParams, VoxelSize, WorkDir,
+    reconstruct, reconstruct_tiled, ReconstructOptions, TileParams, VoxelSize,
 };
 use rangefuse::{load, LoadOptions, NoProgress, ScanSet};
-
-/// Faces rotated to start at their least index (keeps the winding), sorted.
-fn sorted_faces(m: &TriMesh) -> Vec<[u32; 3]> {
-    let mut f: Vec<[u32; 3]> = m
-        .faces
-        .iter()
-        .map(|t| {
-            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
-            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
-        })
-        .collect();
-    f.sort_unstable();
-    f
-}
+use tiled::{out_of_core_is_the_tiled_mesh, sorted_faces};
 
 /// The tile edge of these tests, in bricks: small, so that many seams cross the
 /// bunny.
@@ -137,67 +123,13 @@ fn tiled_emc_is_in_core_emc(
     if out_of_core {
         let mut opts = opts.clone();
         opts.set("voxel", &ra.voxel.to_string()).unwrap();
-        let rc = out_of_core_is_the_tiled_mesh(set, opts, &b);
+        let rc = out_of_core_is_the_tiled_mesh(set, opts, &b, TILE_BRICKS);
         assert_eq!(rc.plan.stored.plan.tiles.len(), rb.tiles);
         assert_eq!(rc.merge.seam_vertices, rb.merge.seam_vertices);
         assert_eq!(rc.merge.features, rb.merge.features);
         assert_eq!(rc.merge.seam_features, rb.merge.seam_features);
         assert_eq!(rc.merge.mismatched, 0);
     }
-}
-
-/// The out-of-core run of the bunny with `options` (tiles of [`TILE_BRICKS`]) writes
-/// the bytes of the in-memory tiled mesh `b` and as many vertices and faces; its report.
-fn out_of_core_is_the_tiled_mesh(
-    set: &ScanSet,
-    options: ReconstructOptions,
-    b: &TriMesh,
-) -> rangefuse::pipeline::OutOfCoreReport {
-    let dir = tempfile::tempdir().unwrap();
-    let work = WorkDir::new(&dir.path().join("work"));
-    let out = dir.path().join("bunny.ply");
-    let ooc = OutOfCoreParams {
-        options,
-        tiles: TileParams {
-            memory_limit: 64_000_000,
-            tile_bricks: Some(TILE_BRICKS),
-        },
-        ..Default::default()
-    };
-    let rc = reconstruct_out_of_core(
-        &[common::demo_conf()],
-        &ooc,
-        &work,
-        &out,
-        Default::default(),
-        &NoProgress,
-    )
-    .unwrap();
-    assert_eq!(
-        (rc.merge.mesh_vertices, rc.merge.mesh_faces),
-        (b.num_vertices(), b.num_faces())
-    );
-    let expected = dir.path().join("expected.ply");
-    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
-    let positions = if set.origin == [0.0; 3] {
-        Positions::F32(&b.vertices)
-    } else {
-        Positions::F64(&world)
-    };
-    write_mesh(
-        &expected,
-        positions,
-        Some(&b.normals),
-        Some(&b.quality),
-        None,
-        &b.faces,
-    )
-    .unwrap();
-    assert!(
-        std::fs::read(&out).unwrap() == std::fs::read(&expected).unwrap(),
-        "streamed merge differs"
-    );
-    rc
 }
 
 /// Extended Marching Cubes with the default operator (surfel), in memory and out of

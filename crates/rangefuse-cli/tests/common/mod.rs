@@ -35,3 +35,39 @@ pub fn assert_manifold(path: &std::path::Path) -> rangefuse::metrics::MeshReport
     assert!(r.is_manifold(), "{}: {r:?}", path.display());
     r
 }
+
+/// Two bunny scans, as paths (taken as aligned, which they are not: the tiled-path
+/// tests compare a mesh with itself, so it does not matter).
+pub fn scans() -> Vec<String> {
+    ["bun000.ply", "bun045.ply"]
+        .iter()
+        .map(|f| {
+            repo()
+                .join("data/bunny")
+                .join(f)
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect()
+}
+
+/// Positions (f32 bits) and faces (rotated to their least index, sorted) of a mesh
+/// (PLY, OBJ or OFF, by extension): two meshes are one when these are equal.
+pub fn mesh_of(p: &std::path::Path) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
+    let d = rangefuse::io::read_mesh(p).unwrap();
+    let v = d
+        .vertices
+        .iter()
+        .map(|x| x.map(|c| (c as f32).to_bits()))
+        .collect();
+    let mut f: Vec<[u32; 3]> = d
+        .faces
+        .iter()
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    f.sort_unstable();
+    (v, f)
+}
