@@ -3,7 +3,9 @@
 //! Chen and Medioni, "Object modelling by registration of multiple range images"
 //! (1992): minimise the distances of one range map's samples to the tangent planes of
 //! their nearest samples on the other, linearised for small rotations and solved as a
-//! 6 x 6 least-squares system per iteration. Robustness: only samples away from both
+//! 6 x 6 least-squares system per iteration. The samples and normals are those of the
+//! range maps' matching surfaces ([`ScanSurface`]: a noisy range map's samples on the
+//! surface fitted to their neighbours). Robustness: only samples away from both
 //! scans' borders are matched (geodesic weight), matches with disagreeing normals are
 //! dropped, the distance gate narrows to four times the median match distance, and the
 //! residuals are weighted by Tukey's biweight with a scale of 1.4826 times their

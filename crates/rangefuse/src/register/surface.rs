@@ -1,12 +1,219 @@
-//! One range map prepared for matching: its kd-tree, normals, the samples usable for
-//! matching, and a seeded subset of them; and the rigid motions that move it.
+//! One range map prepared for matching: its matching surface (each sample on the quadric
+//! fitted to its nearest samples), its kd-tree, the samples usable for matching, and a seeded
+//! subset of them; and the rigid motions that move it.
+//!
+//! **The matching surface.** The ICP matches a sample to the nearest sample of the other
+//! range map and measures its distance to that sample's tangent plane. With raw samples
+//! both the point and the plane carry the scanner's noise, and the plane's tilt does
+//! worse than add variance: where a surface is nearly flat, the noise's tilts are the
+//! only rows of the ICP's system along the surface, and they pull the pair along it (on
+//! the facade campaign of `bench/big.sh`, at 1.5 mm noise over an 8 mm spacing, a pair
+//! started at its true poses slid 2 mm in one iteration and up to 12 mm in all, and
+//! drawing four times as many samples made the registration worse, not better: a bias,
+//! not a variance). So each sample is replaced, for matching only, by its position and
+//! normal on the quadric height field fitted by least squares to its [`MATCH_NEIGHBOURS`]
+//! nearest samples of the same range map whose normals lie within 45 degrees of its own
+//! ([`fit_at`]), which averages the noise of the point along the normal and of the
+//! normal over the neighbourhood while keeping the relief at the scale of two spacings
+//! (a plane fit would average more, but puts curved surfaces inside by an amount that
+//! depends on the range map's density: on the simulated bunny that cost the refined mesh
+//! 40 % of its Chamfer distance). A sample with fewer than [`MATCH_MIN_NEIGHBOURS`] such
+//! neighbours, or whose neighbours do not span a surface,
+//! keeps its own position and normal. The range maps themselves are never changed: the
+//! registration's output is motions.
 
-use crate::linalg::distance;
+use crate::linalg::{distance, dot, solve_truncated, sub, symmetric_eigen3};
 use crate::random::Stream;
 use crate::scan::{Aabb, RangeMap, Transform};
 use crate::spatial::KdTree;
 
 const SUBSET_STREAM: u64 = 0x7265_6773_7562_7365;
+
+/// Nearest samples (the sample itself among them) whose plane gives a sample's matching
+/// position and normal: the weights' neighbourhood size (`k`, section 4 of the design).
+pub const MATCH_NEIGHBOURS: usize = 16;
+
+/// Fewest neighbours within 45 degrees of a sample's normal for its surface to be fitted
+/// (the quadric's six unknowns and at least six degrees of freedom for its test).
+pub const MATCH_MIN_NEIGHBOURS: usize = 12;
+
+/// A range map is matched on its fitted surface when its noise (the median over its
+/// drawn samples of the residual about their neighbours' quadric, relative to the
+/// neighbourhood's radius) reaches this; below it, on its own samples. Measured: 0.02
+/// on the simulated bunny campaigns and the bumpy sphere of the tests (noise 1e-4 of the
+/// diagonal), 0.04 on the real bunny scans, 0.10 on the facade of `bench/big.sh` (1.5 mm
+/// over 8 mm). Fitting costs precision where the noise is small (on the bumpy sphere it
+/// smooths the bumps that hold the rotations: 1.4e-3 RMS offset instead of 1.0e-3) and
+/// is what removes the sliding where it is large (facade: mean pose error 3.5 to 1.5 mm),
+/// so the threshold sits between the two figures measured.
+pub const NOISY_MATCH: f64 = 0.06;
+
+/// The matching surface of a range map (module docs): the samples themselves when the
+/// range map's noise is below [`NOISY_MATCH`] of its neighbourhoods' radius (measured on
+/// the drawn `subset`), else per sample its position and normal on the surface fitted to
+/// its neighbours ([`fit_at`]). In sample order; the same for any thread count.
+fn matching_surface(
+    tree: &KdTree,
+    points: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    subset: &[u32],
+) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Option<f64>) {
+    let noise: Vec<f64> = crate::parallel::map_slice(subset, |&i| {
+        fit_at(tree, &points, &normals, i as usize).map(|f| f.noise)
+    })
+    .into_iter()
+    .flatten()
+    .collect();
+    let Some(noise) = median(noise) else {
+        return (points, normals, None);
+    };
+    if noise < NOISY_MATCH {
+        return (points, normals, Some(noise));
+    }
+    let fitted = crate::parallel::map_indexed(points.len(), |i| {
+        fit_at(tree, &points, &normals, i).map_or((points[i], normals[i]), |f| (f.point, f.normal))
+    });
+    let (p, n) = fitted.into_iter().unzip();
+    (p, n, Some(noise))
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(v[mid])
+}
+
+/// A sample on the surface fitted to its neighbours.
+struct Fit {
+    point: [f32; 3],
+    normal: [f32; 3],
+    /// The residual's standard deviation about the quadric, in multiples of the
+    /// neighbourhood's RMS radius.
+    noise: f64,
+}
+
+/// 95th percentile of Fisher's F distribution with 3 and `d` degrees of freedom
+/// (`d` from 6 to 10 and beyond: 4.76, 4.35, 4.07, 3.86, 3.71; the neighbourhood holds at
+/// most 16 samples, so `d <= 10`).
+fn f_crit_3(d: usize) -> f64 {
+    match d {
+        0..=5 => f64::INFINITY,
+        6 => 4.76,
+        7 => 4.35,
+        8 => 4.07,
+        9 => 3.86,
+        _ => 3.71,
+    }
+}
+
+/// Least squares of the heights `w` over the rows `[1, u, v, u^2, u v, v^2]` truncated to
+/// their first `n` terms: the coefficients and the residual sum of squares.
+fn height_fit(uvw: &[[f64; 3]], rho: f64, n: usize) -> Option<(Vec<f64>, f64)> {
+    let mut a = vec![0.0f64; n * n];
+    let mut b = vec![0.0f64; n];
+    let row = |p: &[f64; 3]| {
+        let (u, v) = (p[0] / rho, p[1] / rho);
+        [1.0, u, v, u * u, u * v, v * v]
+    };
+    for p in uvw {
+        let r = row(p);
+        for i in 0..n {
+            b[i] += r[i] * p[2];
+            for j in 0..n {
+                a[i * n + j] += r[i] * r[j];
+            }
+        }
+    }
+    let (k, kept) = solve_truncated(&a, &b, 1e-9)?;
+    if kept < n {
+        return None;
+    }
+    let rss = uvw
+        .iter()
+        .map(|p| {
+            let r = row(p);
+            (p[2] - (0..n).map(|i| k[i] * r[i]).sum::<f64>()).powi(2)
+        })
+        .sum();
+    Some((k, rss))
+}
+
+/// Sample `i` moved onto the surface fitted by least squares to its neighbours within
+/// 45 degrees, as a height field `w(u, v)` in the frame of their principal axes centred
+/// at the sample (`w` along the axis of least spread, oriented as the sample's normal):
+/// the point `x + w(0, 0) n` and the normal of the height field there. The height field
+/// is the plane `a + b u + c v` unless the quadric `+ d u^2 + e u v + f v^2` lowers the
+/// residual significantly (Fisher's F test of the three terms at 95 %): a plane averages
+/// the noise best, but on a curved surface it lies `rho^2 / 4R` inside (neighbours
+/// within `rho`, curvature radius `R`), an offset that differs between range maps of
+/// different densities; where the curvature shows above the noise, the quadric has no
+/// such bias. `None` (the sample kept) with too few neighbours, a degenerate frame, or a
+/// fit that moves the point farther than the neighbourhood's radius.
+fn fit_at(tree: &KdTree, points: &[[f32; 3]], normals: &[[f32; 3]], i: usize) -> Option<Fit> {
+    let own = normals[i].map(f64::from);
+    let x = points[i].map(f64::from);
+    let near: Vec<[f64; 3]> = tree
+        .nearest(&points[i], MATCH_NEIGHBOURS)
+        .into_iter()
+        .map(|n| n.index as usize)
+        .filter(|&j| dot(normals[j].map(f64::from), own) >= std::f64::consts::FRAC_1_SQRT_2)
+        .map(|j| sub(points[j].map(f64::from), x))
+        .collect();
+    if near.len() < MATCH_MIN_NEIGHBOURS {
+        return None;
+    }
+    let m = near.len() as f64;
+    let c = [0, 1, 2].map(|a| near.iter().map(|d| d[a]).sum::<f64>() / m);
+    let mut cov = [[0.0f64; 3]; 3];
+    for d in &near {
+        for a in 0..3 {
+            for b in 0..3 {
+                cov[a][b] += (d[a] - c[a]) * (d[b] - c[b]);
+            }
+        }
+    }
+    let (vals, vecs) = symmetric_eigen3(cov);
+    // Neighbours on a line (or one point) leave the frame undetermined.
+    if !(vals[1] > 1e-6 * vals[2]) {
+        return None;
+    }
+    let (e1, e2) = (vecs[2], vecs[1]);
+    let n = if dot(vecs[0], own) < 0.0 {
+        vecs[0].map(|v| -v)
+    } else {
+        vecs[0]
+    };
+    let uvw: Vec<[f64; 3]> = near
+        .iter()
+        .map(|d| [dot(*d, e1), dot(*d, e2), dot(*d, n)])
+        .collect();
+    // Lengths in units of the neighbourhood's RMS radius keep the systems well scaled.
+    let rho = (uvw.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum::<f64>() / m).sqrt();
+    if !(rho > 0.0) {
+        return None;
+    }
+    let (plane, rss_plane) = height_fit(&uvw, rho, 3)?;
+    let (quad, rss_quad) = height_fit(&uvw, rho, 6)?;
+    let dof = near.len() - 6;
+    let curved = (rss_plane - rss_quad) / 3.0 > f_crit_3(dof) * rss_quad / dof as f64;
+    let k = if curved { quad } else { plane };
+    if !(k[0].abs() <= rho) {
+        return None;
+    }
+    let q = [0, 1, 2].map(|t| (x[t] + k[0] * n[t]) as f32);
+    let g = [0, 1, 2].map(|t| n[t] - k[1] / rho * e1[t] - k[2] / rho * e2[t]);
+    let l = dot(g, g).sqrt();
+    let g = g.map(|v| (v / l) as f32);
+    let noise = (rss_quad / dof as f64).sqrt() / rho;
+    (q.iter().chain(&g).all(|v| v.is_finite()) && noise.is_finite()).then_some(Fit {
+        point: q,
+        normal: g,
+        noise,
+    })
+}
 
 /// A rigid motion of the scan set's stored frame (world minus origin):
 /// `x -> r x + t`, `r` row-major.
@@ -111,9 +318,9 @@ fn mul(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
 
 /// One range map prepared for matching (stored frame, f64 where it is computed with).
 pub struct ScanSurface {
-    /// `#P by 3` sample positions.
+    /// `#P by 3` positions of the matching surface (module docs).
     pub points: Vec<[f32; 3]>,
-    /// `#P by 3` unit normals.
+    /// `#P by 3` unit normals of the matching surface.
     pub normals: Vec<[f32; 3]>,
     /// Per sample: usable for matching (geodesic weight at least the threshold).
     pub usable: Vec<bool>,
@@ -121,6 +328,10 @@ pub struct ScanSurface {
     pub subset: Vec<u32>,
     /// Bounding box of the samples.
     pub bounds: Option<Aabb>,
+    /// The range map's noise relative to its neighbourhoods ([`NOISY_MATCH`]), when its
+    /// drawn samples could be fitted; matched on its fitted surface when at least
+    /// [`NOISY_MATCH`].
+    pub noise: Option<f64>,
     tree: KdTree,
 }
 
@@ -173,7 +384,10 @@ impl ScanSurface {
             .filter(|&i| usable[i] && stream.unit(i as u64) < keep)
             .map(|i| i as u32)
             .collect();
+        let (points, normals, noise) =
+            matching_surface(&KdTree::new(&points), points, normals, &subset);
         ScanSurface {
+            noise,
             bounds: Aabb::of_f32(&points),
             tree: KdTree::new(&points),
             points,
@@ -264,5 +478,68 @@ mod tests {
             ..Motion::identity()
         };
         assert!((shift.displacement(&b) - 0.5).abs() < 1e-15);
+    }
+
+    /// A noisy grid on the plane z = 0 (spacing 1, Gaussian noise 0.2 along z, normals
+    /// tilted by Gaussian 0.15 rad per axis): its noise is measured above
+    /// [`NOISY_MATCH`], and on the matching surface the points' heights and the normals'
+    /// tilts are several times smaller; a sample whose neighbours all face away keeps its
+    /// own position and normal; with a twentieth of the noise the samples are kept.
+    #[test]
+    fn the_matching_surface_is_the_quadric_of_the_neighbours() {
+        let s = Stream::new(7, &[1]);
+        let (mut points, mut normals) = (Vec::new(), Vec::new());
+        for y in 0..40 {
+            for x in 0..40 {
+                let i = (y * 40 + x) as u64;
+                points.push([x as f32, y as f32, (0.2 * s.normal(3 * i)) as f32]);
+                let (a, b) = (0.15 * s.normal(3 * i + 1), 0.15 * s.normal(3 * i + 2));
+                let l = (1.0 + a * a + b * b).sqrt();
+                normals.push([(a / l) as f32, (b / l) as f32, (1.0 / l) as f32]);
+            }
+        }
+        // One sample facing down among neighbours facing up.
+        normals[820] = [0.0, 0.0, -1.0];
+        let rms = |v: &[[f32; 3]], f: &dyn Fn(&[f32; 3]) -> f64| {
+            // interior samples only: the border's neighbourhoods are one-sided
+            let mut sum = 0.0;
+            let mut n = 0;
+            for y in 4..36 {
+                for x in 4..36 {
+                    if y * 40 + x != 820 {
+                        sum += f(&v[y * 40 + x]).powi(2);
+                        n += 1;
+                    }
+                }
+            }
+            (sum / n as f64).sqrt()
+        };
+        let height = |p: &[f32; 3]| p[2] as f64;
+        let tilt = |n: &[f32; 3]| (n[0] as f64).hypot(n[1] as f64);
+        let w = vec![1.0; points.len()];
+        let m = ScanSurface::from_parts(points.clone(), normals.clone(), 0, &w, 0.5, 100, 1);
+        let noise = m.noise.unwrap();
+        println!("noise {noise}");
+        assert!(noise > NOISY_MATCH && noise < 0.2, "{noise}");
+        let (h0, h1) = (rms(&points, &height), rms(&m.points, &height));
+        let (t0, t1) = (rms(&normals, &tilt), rms(&m.normals, &tilt));
+        println!("heights {h0} -> {h1}, tilts {t0} -> {t1}");
+        assert!(h1 < 0.35 * h0, "heights {h0} -> {h1}");
+        assert!(t1 < 0.3 * t0, "tilts {t0} -> {t1}");
+        assert_eq!((m.points[820], m.normals[820]), (points[820], normals[820]));
+        // In-plane positions move only by the projection along the fitted normal.
+        for (a, b) in points.iter().zip(&m.points) {
+            assert!(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt() < 0.1);
+        }
+        // The same surface for any thread count.
+        let one = crate::parallel::with_threads(1, || {
+            ScanSurface::from_parts(points.clone(), normals.clone(), 0, &w, 0.5, 100, 1)
+        });
+        assert_eq!((one.points, one.normals), (m.points, m.normals));
+        // A twentieth of the noise: matched on its own samples, unchanged.
+        let quiet: Vec<[f32; 3]> = points.iter().map(|p| [p[0], p[1], p[2] / 20.0]).collect();
+        let q = ScanSurface::from_parts(quiet.clone(), normals.clone(), 0, &w, 0.5, 100, 1);
+        assert!(q.noise.unwrap() < 0.5 * NOISY_MATCH, "{:?}", q.noise);
+        assert_eq!((q.points, q.normals), (quiet, normals));
     }
 }
