@@ -48,9 +48,12 @@ pub const MATCH_MIN_NEIGHBOURS: usize = 12;
 /// so the threshold sits between the two figures measured.
 pub const NOISY_MATCH: f64 = 0.06;
 
+/// Drawn samples at most whose fits measure a range map's noise.
+const NOISE_SAMPLES: usize = 512;
+
 /// The matching surface of a range map (module docs): the samples themselves when the
 /// range map's noise is below [`NOISY_MATCH`] of its neighbourhoods' radius (measured on
-/// the drawn `subset`), else per sample its position and normal on the surface fitted to
+/// at most [`NOISE_SAMPLES`] of the drawn `subset`), else per sample its position and normal on the surface fitted to
 /// its neighbours ([`fit_at`]). In sample order; the same for any thread count.
 fn matching_surface(
     tree: &KdTree,
@@ -58,7 +61,11 @@ fn matching_surface(
     normals: Vec<[f32; 3]>,
     subset: &[u32],
 ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Option<f64>) {
-    let noise: Vec<f64> = crate::parallel::map_slice(subset, |&i| {
+    // Every so many of the drawn samples: a median of a few hundred is precise to a few
+    // per cent, and the estimate costs a millisecond or two per range map.
+    let step = subset.len().div_ceil(NOISE_SAMPLES).max(1);
+    let probe: Vec<u32> = subset.iter().step_by(step).copied().collect();
+    let noise: Vec<f64> = crate::parallel::map_slice(&probe, |&i| {
         fit_at(tree, &points, &normals, i as usize).map(|f| f.noise)
     })
     .into_iter()
