@@ -493,7 +493,7 @@ mod tests {
     /// tilts are several times smaller; a sample whose neighbours all face away keeps its
     /// own position and normal; with a twentieth of the noise the samples are kept.
     #[test]
-    fn the_matching_surface_is_the_quadric_of_the_neighbours() {
+    fn the_matching_surface_is_fitted_to_the_neighbours() {
         let s = Stream::new(7, &[1]);
         let (mut points, mut normals) = (Vec::new(), Vec::new());
         for y in 0..40 {
