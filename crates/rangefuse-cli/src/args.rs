@@ -423,6 +423,9 @@ pub enum ExtractorArg {
     /// Extended Marching Cubes (Kobbelt et al. 2001): a vertex on sharp edges and
     /// corners.
     Emc,
+    /// Extended Marching Cubes' feature vertices only where the samples' normals say
+    /// there is a sharp edge or corner (their spread), Marching Cubes elsewhere.
+    Auto,
 }
 
 /// Which weights the MLS kernel uses.
@@ -645,6 +648,26 @@ pub struct ParamArgs {
     /// Robust MLS: largest number of refits [default: 4].
     #[arg(long)]
     pub rimls_iterations: Option<usize>,
+    /// `--operator auto`, `--extractor auto`: a lattice corner is a feature where the
+    /// samples' normals spread by more than this, `1 - |sum phi n| / sum phi`
+    /// [default: 0.03].
+    #[arg(long)]
+    pub feature_spread: Option<f64>,
+    /// `--operator auto`, `--extractor auto`: a corner above the spread threshold is a
+    /// feature only when splitting its normals into two planes leaves at most this
+    /// share of the spread within them (an edge leaves the noise only, a curved part
+    /// a quarter or more) [default: 0.15].
+    #[arg(long)]
+    pub feature_split: Option<f64>,
+    /// `--operator auto`, `--extractor auto`: ... and when each plane's samples lie on
+    /// it, within this RMS residual in support radii (stray normals on a smooth part
+    /// do not) [default: 0.2].
+    #[arg(long)]
+    pub feature_residual: Option<f64>,
+    /// `--operator auto`, `--extractor auto`: the feature corners are dilated by this
+    /// many cells [default: 2].
+    #[arg(long)]
+    pub feature_dilation: Option<usize>,
     /// Parameters of the per-sample weights (those of `rangefuse weights`).
     #[command(flatten)]
     pub weight_args: WeightParamArgs,

@@ -19,7 +19,7 @@ pub fn options(
 ) -> Result<ReconstructOptions, OptionError> {
     let mut o = ReconstructOptions::new();
     let m = &a.misalign;
-    let given: [(&str, Option<String>); 19] = [
+    let given: [(&str, Option<String>); 23] = [
         ("voxel", a.voxel.map(|v| v.to_string())),
         ("resolution", a.resolution.map(|v| v.to_string())),
         ("smoothing", a.smoothing.map(|v| v.to_string())),
@@ -50,6 +50,16 @@ pub fn options(
         (
             "rimls_iterations",
             a.rimls_iterations.map(|v| v.to_string()),
+        ),
+        ("feature_spread", a.feature_spread.map(|v| v.to_string())),
+        ("feature_split", a.feature_split.map(|v| v.to_string())),
+        (
+            "feature_residual",
+            a.feature_residual.map(|v| v.to_string()),
+        ),
+        (
+            "feature_dilation",
+            a.feature_dilation.map(|v| v.to_string()),
         ),
     ];
     let w = &a.weight_args;

@@ -8,7 +8,9 @@ use anyhow::Result;
 use rangefuse::io::ply::Positions;
 use rangefuse::io::{save_mesh, MeshFormat, MeshOutput};
 use rangefuse::mesh::TriMesh;
-use rangefuse::pipeline::{reconstruct_with_weights, register, AlignMode, Extractor};
+use rangefuse::pipeline::{
+    reconstruct_with_weights, register, AlignMode, Extractor, ReconstructReport,
+};
 use rangefuse::WriteError;
 
 use crate::args::{Cli, ReconstructArgs};
@@ -29,6 +31,18 @@ pub fn write_mesh(
     path: &Path,
     format: MeshFormat,
 ) -> Result<(), WriteError> {
+    write_mesh_with(mesh, origin, path, format, &[])
+}
+
+/// [`write_mesh`] with more per-vertex scalars (`#V` each, after `quality`), such as
+/// `feature` (1 where the feature marking marked the vertex, [`feature_scalar`]).
+pub fn write_mesh_with(
+    mesh: &TriMesh,
+    origin: [f64; 3],
+    path: &Path,
+    format: MeshFormat,
+    scalars: &[(&str, &[f32])],
+) -> Result<(), WriteError> {
     let world: Vec<[f64; 3]>;
     let positions = if origin == [0.0; 3] {
         Positions::F32(&mesh.vertices)
@@ -43,6 +57,7 @@ pub fn write_mesh(
     let mut output = MeshOutput::new(positions, &mesh.faces);
     output.normals = Some(&mesh.normals);
     output.scalars.push(("quality", &mesh.quality));
+    output.scalars.extend_from_slice(scalars);
     if !mesh.colors.is_empty() {
         output.colors = Some(&mesh.colors);
     }
@@ -100,7 +115,9 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         timings.push(name, std::time::Duration::from_secs_f64(*s));
     }
     let t = Instant::now();
-    write_mesh(&mesh, set.origin, &a.output, format)?;
+    let feature = feature_scalar(&mesh, &report);
+    let scalars: Vec<(&str, &[f32])> = feature.iter().map(|f| ("feature", &f[..])).collect();
+    write_mesh_with(&mesh, set.origin, &a.output, format, &scalars)?;
     timings.push("write", t.elapsed());
     writeln!(
         out,
@@ -156,7 +173,10 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
             report.h_max / report.h.max(f64::MIN_POSITIVE)
         )?;
     }
-    if let Extractor::Extended = params.extractor {
+    if let Some(f) = &report.feature_marks {
+        writeln!(out, "{}", feature_summary(f, params.operator))?;
+    }
+    if params.extractor != Extractor::MarchingCubes {
         writeln!(
             out,
             "extended marching cubes: {} feature vertices ({} corners), {} edges flipped",
@@ -201,4 +221,60 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         }
     }
     Ok(())
+}
+
+/// The feature marking's line of the summary (`operator auto`, `extractor auto`).
+pub(crate) fn feature_summary(
+    f: &rangefuse::mls::FeatureReport,
+    operator: rangefuse::mls::OperatorKind,
+) -> String {
+    let p = f.spread_percentiles;
+    let robust = if operator == rangefuse::mls::OperatorKind::Auto {
+        format!(
+            "; rimls at {} corners, surfel at the others; step where they meet {:.3} voxels median, {:.3} largest ({} corners)",
+            thousands(f.robust_corners),
+            f.seam_step.0,
+            f.seam_step.1,
+            thousands(f.seam_step.2)
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "features: {} corners with normal spread > {} and a two-plane split leaving <= {} of it and plane residuals <= {} h (of {} above the spread; split share p10 {:.3}, p50 {:.3}, p90 {:.3}; residual p10 {:.3}, p50 {:.3}, p90 {:.3}), dilated by {} cells: {} corners, {} cells, {} vertices{robust}; spread near the surface p50 {:.4}, p90 {:.4}, p99 {:.4}, p99.9 {:.4}, max {:.4} ({} corners)",
+        thousands(f.seeds),
+        f.spread,
+        f.split,
+        f.residual,
+        thousands(f.above),
+        f.split_percentiles[0],
+        f.split_percentiles[1],
+        f.split_percentiles[2],
+        f.residual_percentiles[0],
+        f.residual_percentiles[1],
+        f.residual_percentiles[2],
+        f.dilation,
+        thousands(f.marked),
+        thousands(f.feature_cells),
+        thousands(f.marked_vertices),
+        p[0],
+        p[1],
+        p[2],
+        p[3],
+        p[4],
+        thousands(f.near_corners)
+    )
+}
+
+/// With the feature marking (`operator auto`, `extractor auto`): per vertex of `mesh`,
+/// 1 where its nearest lattice point is marked (the robust operator's and Extended
+/// Marching Cubes' region), else 0: the PLY property `feature`.
+pub fn feature_scalar(mesh: &TriMesh, report: &ReconstructReport) -> Option<Vec<f32>> {
+    let f = report.feature_marks.as_ref()?;
+    Some(
+        f.marked(report.voxel, &mesh.vertices)
+            .into_iter()
+            .map(|m| if m { 1.0 } else { 0.0 })
+            .collect(),
+    )
 }

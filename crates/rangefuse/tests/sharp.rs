@@ -100,15 +100,41 @@ struct Run {
     rms: f64,
 }
 
+/// `operator auto`, `extractor auto`.
+fn auto() -> ReconstructParams {
+    let mut p = ReconstructParams {
+        operator: OperatorKind::Auto,
+        extractor: Extractor::Auto,
+        ..Default::default()
+    };
+    if let Ok(v) = std::env::var("RF_DIL") {
+        p.operators.features.dilation = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("RF_SPLIT") {
+        p.operators.features.split = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("RF_SPREAD") {
+        p.operators.features.spread = v.parse().unwrap();
+    }
+    p
+}
+
 fn run_all(set: &ScanSet, truth: &MeshData) -> Vec<Run> {
     let mut out = Vec::new();
-    for (name, ex, robust) in [
-        ("mc + surfel", Extractor::MarchingCubes, false),
-        ("emc + surfel", Extractor::Extended, false),
-        ("mc + rimls", Extractor::MarchingCubes, true),
-        ("emc + rimls", Extractor::Extended, true),
+    for (name, params) in [
+        ("mc + surfel", sharp(Extractor::MarchingCubes, false)),
+        ("emc + surfel", sharp(Extractor::Extended, false)),
+        ("mc + rimls", sharp(Extractor::MarchingCubes, true)),
+        ("emc + rimls", sharp(Extractor::Extended, true)),
+        ("auto", auto()),
     ] {
-        let (mesh, report) = reconstruct(set, &sharp(ex, robust), &NoProgress).unwrap();
+        let (mesh, report) = reconstruct(set, &params, &NoProgress).unwrap();
+        if let Some(f) = &report.feature_marks {
+            println!(
+                "{name:>13}: {} seeds ({} above the spread, split share p10/50/90 {:?}), {} marked corners of {}, {} robust, {} feature cells of {}, {} marked vertices; spread near the surface {:?} ({} corners); seam step {:?}",
+                f.seeds, f.above, f.split_percentiles, f.marked, report.corners, f.robust_corners, f.feature_cells, report.cells, f.marked_vertices, f.spread_percentiles, f.near_corners, f.seam_step
+            );
+        }
         let mesh = world(set, &mesh);
         let cmp = score(&mesh, truth);
         let rms = rms_to_truth(&mesh, truth);

@@ -241,7 +241,7 @@ pub fn extended_marching_cubes_from(
     vertex_normals: Vec<[f32; 3]>,
     params: &EmcParams,
 ) -> EmcMesh {
-    extended_marching_cubes_part(field, cells, mc, keys, vertex_normals, params, None)
+    extended_marching_cubes_part(field, cells, mc, keys, vertex_normals, params, None, None)
 }
 
 /// Which cells are a part's own (`true`), by lattice index.
@@ -253,6 +253,12 @@ pub type OwnedCells<'a> = dyn Fn([i32; 3]) -> bool + Sync + 'a;
 /// after the flips: the triangles the whole lattice has there (see the module docs).
 /// The vertices stay as they are (those only the halo's triangles used included,
 /// unused); `None` keeps every triangle.
+///
+/// `only`: the cells that may hold a feature vertex (their own or a block corner),
+/// the others keeping Marching Cubes' triangles (`extractor auto`, the cells the
+/// feature marking marks); `None`: every cell. A local predicate (a function of the
+/// lattice near the cell) keeps the decisions local.
+#[allow(clippy::too_many_arguments)]
 pub fn extended_marching_cubes_part(
     field: &CornerField,
     cells: &[[i32; 3]],
@@ -261,6 +267,7 @@ pub fn extended_marching_cubes_part(
     vertex_normals: Vec<[f32; 3]>,
     params: &EmcParams,
     owned: Option<&OwnedCells<'_>>,
+    only: Option<&OwnedCells<'_>>,
 ) -> EmcMesh {
     let mut cells = cells.to_vec();
     cells.sort_unstable();
@@ -274,6 +281,7 @@ pub fn extended_marching_cubes_part(
         cos_feature: params.feature_angle.to_radians().cos(),
         params,
         corners: HashMap::new(),
+        only,
     };
     let mut parts = parallel::map_slice(&runs, |run| ctx.run(run));
     // Corners from the tangent planes of a block of cells (see the module docs): the
@@ -393,6 +401,8 @@ struct Context<'a> {
     /// Corner points from [`Context::block_corners`], by cell (empty on the first
     /// pass).
     corners: HashMap<[i32; 3], [f64; 3]>,
+    /// The cells that may hold a feature vertex (`None`: all).
+    only: Option<&'a OwnedCells<'a>>,
 }
 
 impl Context<'_> {
@@ -468,7 +478,7 @@ impl Context<'_> {
         }
         let patches = &case_patches()[case];
         let complete = !vertex.contains(&NO_VERTEX);
-        if patches.len() == 1 && complete {
+        if patches.len() == 1 && complete && self.may_hold(cell) {
             let block = self
                 .corners
                 .get(&cell)
@@ -688,10 +698,17 @@ impl Context<'_> {
                 *v = self.index(crossing(field, cell, e, &vals).0);
             }
         }
-        !vertex.contains(&NO_VERTEX)
+        self.may_hold(cell)
+            && !vertex.contains(&NO_VERTEX)
             && self
                 .corner_fan(cell, &patches[0].ring, &vertex, x)
                 .is_some()
+    }
+
+    /// True when `cell` may hold a feature vertex ([`extended_marching_cubes_part`]'s
+    /// `only`).
+    fn may_hold(&self, cell: [i32; 3]) -> bool {
+        self.only.is_none_or(|f| f(cell))
     }
 
     /// The cell of the lattice holding `x`.

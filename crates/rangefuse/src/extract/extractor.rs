@@ -18,6 +18,10 @@ pub enum Extractor {
     /// Extended Marching Cubes (Kobbelt et al. 2001): an extra vertex on sharp edges
     /// and corners ([`crate::extract::emc`]).
     Extended,
+    /// Extended Marching Cubes' feature vertices only in the cells the feature marking
+    /// marks (a corner of the cell marked, [`crate::mls::feature_marks`]), Marching
+    /// Cubes' triangles elsewhere.
+    Auto,
 }
 
 /// What an extractor did besides the mesh: the Extended Marching Cubes figures (all 0
@@ -67,7 +71,7 @@ impl Extractor {
     /// normals at its vertices should keep the two sides of an edge apart (the robust
     /// operator's gradient rather than the MLS vector field).
     pub fn sharp(self) -> bool {
-        self == Extractor::Extended
+        self != Extractor::MarchingCubes
     }
 
     /// True when the tiled and out-of-core paths can use this extractor: both, since
@@ -79,11 +83,12 @@ impl Extractor {
         true
     }
 
-    /// The option's word for the extractor: `mc` or `emc`.
+    /// The option's word for the extractor: `mc`, `emc` or `auto`.
     pub fn name(self) -> &'static str {
         match self {
             Extractor::MarchingCubes => "mc",
             Extractor::Extended => "emc",
+            Extractor::Auto => "auto",
         }
     }
 
@@ -95,7 +100,7 @@ impl Extractor {
     pub fn halo_cells(self) -> i32 {
         match self {
             Extractor::MarchingCubes => 0,
-            Extractor::Extended => PART_HALO,
+            Extractor::Extended | Extractor::Auto => PART_HALO,
         }
     }
 
@@ -108,12 +113,17 @@ impl Extractor {
     /// cells `owned` says are its own are kept (the vertices that only the others' used
     /// stay, unused). Marching Cubes needs no halo: with it, `cells` are the part's own
     /// and `owned` is not read.
+    ///
+    /// `feature_cells`, with [`Extractor::Auto`]: the cells where Extended Marching
+    /// Cubes may place feature vertices (Marching Cubes' triangles in the others);
+    /// without it, none.
     pub fn extract(
         self,
         field: &CornerField,
         cells: &[[i32; 3]],
         params: &ExtractorParams,
         owned: Option<&OwnedCells<'_>>,
+        feature_cells: Option<&OwnedCells<'_>>,
         at: &VertexField<'_>,
     ) -> Extraction {
         let (mut mesh, keys) = marching_cubes_keyed(field, cells);
@@ -127,7 +137,12 @@ impl Extractor {
                 keys,
                 counts: FeatureCounts::default(),
             },
-            Extractor::Extended => {
+            Extractor::Extended | Extractor::Auto => {
+                let none = |_: [i32; 3]| false;
+                let only: Option<&OwnedCells<'_>> = match self {
+                    Extractor::Auto => Some(feature_cells.unwrap_or(&none)),
+                    _ => None,
+                };
                 let mut quality = std::mem::take(&mut mesh.quality);
                 let normals = std::mem::take(&mut mesh.normals);
                 let e = extended_marching_cubes_part(
@@ -138,6 +153,7 @@ impl Extractor {
                     normals,
                     &params.emc,
                     owned,
+                    only,
                 );
                 let counts = FeatureCounts {
                     features: e.num_features(),

@@ -8,6 +8,7 @@
 //! a sample nearby).
 
 pub mod block;
+pub mod feature_marks;
 pub mod imls;
 pub mod kernel;
 pub mod operator;
@@ -19,6 +20,7 @@ pub mod vertex_colors;
 pub mod vertex_normals;
 
 pub use block::{KernelSums, SampleBlock};
+pub use feature_marks::{normal_spread, FeatureMarks, FeatureParams, FeatureReport};
 pub use imls::Imls;
 pub use kernel::{candidates, neighborhood, neighborhood_among, Neighborhood, CUTOFF};
 pub use operator::{Operator, OperatorKind, OperatorParams};

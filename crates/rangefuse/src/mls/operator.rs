@@ -3,6 +3,8 @@
 //! plan files all go through [`Operator`] and [`OperatorKind`], so that adding an
 //! operator means adding a variant here (and its own file).
 
+use super::feature_marks::{normal_spread, two_planes, FeatureParams, TwoPlanes};
+use super::kernel::neighborhood_among;
 use super::source::KernelSource;
 use super::vertex_normals::field_normal;
 use super::{Evaluation, Imls, MlsOperator, MlsSamples, Rimls, RimlsParams, SupportParams};
@@ -19,14 +21,20 @@ pub enum OperatorKind {
     /// Robust implicit MLS (Oztireli et al. 2009, [`super::rimls`]), with
     /// [`RimlsParams`]: keeps sharp edges and corners.
     Rimls,
+    /// The robust operator where the samples' normals say there is a sharp edge or
+    /// corner, the surfel projection elsewhere ([`super::feature_marks`]: the lattice
+    /// corners whose normal spread is above [`FeatureParams::spread`], dilated by
+    /// [`FeatureParams::dilation`] cells, take the robust operator's value).
+    Auto,
 }
 
 impl OperatorKind {
     /// Every kind, in the order of the command line's choices.
-    pub const ALL: [OperatorKind; 3] = [
+    pub const ALL: [OperatorKind; 4] = [
         OperatorKind::Surfel,
         OperatorKind::Imls,
         OperatorKind::Rimls,
+        OperatorKind::Auto,
     ];
 
     /// The name on the command line and in plan files (`surfel`, `imls`, `rimls`).
@@ -35,6 +43,7 @@ impl OperatorKind {
             OperatorKind::Surfel => "surfel",
             OperatorKind::Imls => "imls",
             OperatorKind::Rimls => "rimls",
+            OperatorKind::Auto => "auto",
         }
     }
 
@@ -46,7 +55,10 @@ impl OperatorKind {
                 "One-pass implicit MLS (Kolluri 2005): faster, sits outward on curved parts"
             }
             OperatorKind::Rimls => {
-                "Robust implicit MLS (Oztireli, Guennebaud, Gross 2009): keeps sharp edges (in-core only)"
+                "Robust implicit MLS (Oztireli, Guennebaud, Gross 2009): keeps sharp edges"
+            }
+            OperatorKind::Auto => {
+                "rimls where the samples' normals spread (sharp edges and corners), surfel elsewhere"
             }
         }
     }
@@ -64,7 +76,9 @@ impl OperatorKind {
     /// Sizes a tile's halo.
     pub fn travel(self, max_travel: f64, kernel: f64, h_max: f64) -> f64 {
         match self {
-            OperatorKind::Surfel => max_travel + super::surfel::REACH * h_max,
+            OperatorKind::Surfel | OperatorKind::Auto => {
+                (max_travel + super::surfel::REACH * h_max).max(kernel)
+            }
             OperatorKind::Imls | OperatorKind::Rimls => kernel,
         }
     }
@@ -87,8 +101,11 @@ pub struct OperatorParams {
     /// Surfel projection parameters (with [`OperatorKind::Surfel`]; their `far` and
     /// `max_travel` bound the lattice for every kind).
     pub surfel: SurfelParams,
-    /// Robust implicit MLS parameters (with [`OperatorKind::Rimls`]).
+    /// Robust implicit MLS parameters (with [`OperatorKind::Rimls`] and
+    /// [`OperatorKind::Auto`]).
     pub rimls: RimlsParams,
+    /// Where [`OperatorKind::Auto`] (and the extractor's `auto`) finds features.
+    pub features: FeatureParams,
 }
 
 impl OperatorParams {
@@ -98,6 +115,10 @@ impl OperatorParams {
         self.surfel.validate()?;
         match kind {
             OperatorKind::Rimls => self.rimls.validate(),
+            OperatorKind::Auto => {
+                self.rimls.validate()?;
+                self.features.validate()
+            }
             OperatorKind::Surfel | OperatorKind::Imls => Ok(()),
         }
     }
@@ -111,6 +132,8 @@ pub enum Operator<'a> {
     Imls(Imls<'a>),
     /// Robust implicit MLS.
     Rimls(Rimls<'a>),
+    /// The robust operator at features, the surfel projection elsewhere.
+    Auto(Surfel<'a>, Rimls<'a>, FeatureParams),
 }
 
 impl<'a> Operator<'a> {
@@ -126,15 +149,79 @@ impl<'a> Operator<'a> {
             OperatorKind::Surfel => Operator::Surfel(Surfel::new(samples, support, params.surfel)),
             OperatorKind::Imls => Operator::Imls(Imls::new(samples, support)),
             OperatorKind::Rimls => Operator::Rimls(Rimls::new(samples, support, params.rimls)),
+            OperatorKind::Auto => Operator::Auto(
+                Surfel::new(samples, support, params.surfel),
+                Rimls::new(samples, support, params.rimls),
+                params.features,
+            ),
         }
     }
 
-    /// The signed distance and normal at `q` with the kernel sums from `src`.
+    /// The signed distance and normal at `q` with the kernel sums from `src`. With
+    /// [`Operator::Auto`] at a single point: the robust operator when the normal
+    /// spread at `q` is above the threshold, the surfel projection otherwise (the field
+    /// stage dilates the marks over the lattice instead, [`Self::evaluate_marking`]).
     pub fn evaluate_with(&self, src: &mut impl KernelSource, q: [f64; 3]) -> Option<Evaluation> {
         match self {
             Operator::Surfel(o) => o.evaluate_with(src, q),
             Operator::Imls(o) => o.evaluate_with(src, q),
             Operator::Rimls(o) => o.evaluate_with(src, q),
+            Operator::Auto(s, r, f) => {
+                let mut at_q = None;
+                let e = s.evaluate_recording(src, q, &mut at_q);
+                let spread = at_q.map_or(0.0, |k| normal_spread(&k));
+                let seed = spread > f.spread && {
+                    src.gather(q, 0.0);
+                    let nb = neighborhood_among(s.samples(), q, src.candidates());
+                    f.seed(spread, &two_planes(s.samples(), &nb))
+                };
+                if seed {
+                    r.evaluate_with(src, q)
+                } else {
+                    e
+                }
+            }
+        }
+    }
+
+    /// The smooth value at `q`, the normal spread there ([`normal_spread`] of the
+    /// kernel sums at `q`) and, where the spread is above `features`' threshold, the
+    /// normals' split into two planes ([`two_planes`]; `None` below the threshold), for the field stage's first pass: the surfel projection's value
+    /// with [`Operator::Auto`] (its first kernel sums give the spread at no cost), the
+    /// operator's own value otherwise (the spread then costs one more kernel sum).
+    pub fn evaluate_marking(
+        &self,
+        src: &mut impl KernelSource,
+        q: [f64; 3],
+        features: &FeatureParams,
+    ) -> (Option<Evaluation>, f32, Option<TwoPlanes>) {
+        let (e, spread) = match self {
+            Operator::Surfel(s) | Operator::Auto(s, _, _) => {
+                let mut at_q = None;
+                let e = s.evaluate_recording(src, q, &mut at_q);
+                (e, at_q.map_or(0.0, |k| normal_spread(&k)))
+            }
+            _ => {
+                let e = self.evaluate_with(src, q);
+                src.gather(q, 0.0);
+                let k = src.sums(q);
+                (e, normal_spread(&k))
+            }
+        };
+        if spread <= features.spread {
+            return (e, spread as f32, None);
+        }
+        src.gather(q, 0.0);
+        let nb = neighborhood_among(src.samples(), q, src.candidates());
+        (e, spread as f32, Some(two_planes(src.samples(), &nb)))
+    }
+
+    /// The robust operator's value at `q` ([`Operator::Auto`]'s at marked corners;
+    /// the operator's own for the other kinds).
+    pub fn evaluate_robust(&self, src: &mut impl KernelSource, q: [f64; 3]) -> Option<Evaluation> {
+        match self {
+            Operator::Auto(_, r, _) => r.evaluate_with(src, q),
+            o => o.evaluate_with(src, q),
         }
     }
 
@@ -155,6 +242,23 @@ impl<'a> Operator<'a> {
             _ => field_normal(src, v),
         }
     }
+
+    /// [`Self::vertex_normal`] at a vertex whose nearest lattice point is `marked`
+    /// ([`super::FeatureMarks::near`]): [`Operator::Auto`] takes the robust operator's
+    /// normal there (with `sharp`) and the smooth field's elsewhere; the other kinds
+    /// ignore the mark.
+    pub fn vertex_normal_marked(
+        &self,
+        src: &mut impl KernelSource,
+        v: [f32; 3],
+        sharp: bool,
+        marked: bool,
+    ) -> ([f32; 3], f32, f64) {
+        match self {
+            Operator::Auto(_, r, _) if sharp && marked => r.normal_with(src, v.map(f64::from)),
+            _ => self.vertex_normal(src, v, sharp),
+        }
+    }
 }
 
 impl MlsOperator for Operator<'_> {
@@ -163,6 +267,9 @@ impl MlsOperator for Operator<'_> {
             Operator::Surfel(o) => o.evaluate(q),
             Operator::Imls(o) => o.evaluate(q),
             Operator::Rimls(o) => o.evaluate(q),
+            Operator::Auto(s, _, _) => {
+                self.evaluate_with(&mut super::ScalarSource::new(s.samples()), q)
+            }
         }
     }
 }

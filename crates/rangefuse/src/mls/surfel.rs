@@ -23,6 +23,7 @@
 //! zero set is Kolluri's IMLS) is outward by `h^2 / 2R`, `c = 1` (the centroid) inward
 //! by as much, and `c = 1/2` is unbiased. The default is 1/2; a test checks it.
 
+use super::block::KernelSums;
 use super::samples::MlsSamples;
 use super::source::{KernelSource, ScalarSource};
 use super::{Evaluation, MlsOperator, SupportParams};
@@ -101,6 +102,11 @@ impl<'a> Surfel<'a> {
         }
     }
 
+    /// The samples.
+    pub fn samples(&self) -> &'a MlsSamples {
+        self.samples
+    }
+
     /// Projects `q` on the surface: `(p*, n*, sum of kernel weights at q)`, `None`
     /// where no sample reaches or where the surface at `p*` has too little support.
     pub fn project(&self, q: [f64; 3]) -> Option<([f64; 3], [f64; 3], f64)> {
@@ -112,6 +118,18 @@ impl<'a> Surfel<'a> {
         &self,
         src: &mut impl KernelSource,
         q: [f64; 3],
+    ) -> Option<([f64; 3], [f64; 3], f64)> {
+        self.project_recording(src, q, &mut None)
+    }
+
+    /// [`Self::project_with`], keeping the kernel sums at `q` itself (the first
+    /// iterate's, taken whatever the outcome when some are) in `at_q`: what the
+    /// feature marking reads (its normal spread, [`super::feature_marks`]) at no cost.
+    pub fn project_recording(
+        &self,
+        src: &mut impl KernelSource,
+        q: [f64; 3],
+        at_q: &mut Option<KernelSums>,
     ) -> Option<([f64; 3], [f64; 3], f64)> {
         let s = self.samples;
         let c = self.params.c;
@@ -130,6 +148,9 @@ impl<'a> Surfel<'a> {
                 return None;
             }
             let k = src.sums(p);
+            if it == 0 {
+                *at_q = Some(k);
+            }
             // Iterate wherever some sample reaches; the support test is made where the
             // point lands on the surface (below), so that a corner a voxel or two away
             // from a well-sampled surface still gets its distance.
@@ -183,7 +204,18 @@ impl<'a> Surfel<'a> {
 
     /// The signed distance and normal at `q` with the kernel sums from `src`.
     pub fn evaluate_with(&self, src: &mut impl KernelSource, q: [f64; 3]) -> Option<Evaluation> {
-        let (p, n, sum) = self.project_with(src, q)?;
+        self.evaluate_recording(src, q, &mut None)
+    }
+
+    /// [`Self::evaluate_with`], keeping the kernel sums at `q` in `at_q`
+    /// ([`Self::project_recording`]).
+    pub fn evaluate_recording(
+        &self,
+        src: &mut impl KernelSource,
+        q: [f64; 3],
+        at_q: &mut Option<KernelSums>,
+    ) -> Option<Evaluation> {
+        let (p, n, sum) = self.project_recording(src, q, at_q)?;
         let d = (q[0] - p[0]) * n[0] + (q[1] - p[1]) * n[1] + (q[2] - p[2]) * n[2];
         Some(Evaluation {
             distance: d,

@@ -13,8 +13,10 @@ use std::time::Instant;
 
 use crate::extract::{CornerField, Extractor, ExtractorParams, OwnedCells, VertexKey};
 use crate::mesh::TriMesh;
+use crate::mls::feature_marks::spread_percentiles;
 use crate::mls::{
-    BlockSource, FieldWork, MlsSamples, Operator, OperatorKind, OperatorParams, SupportParams,
+    feature_marks::TwoPlanes, BlockSource, FeatureMarks, FeatureReport, FieldWork, MlsSamples,
+    Operator, OperatorKind, OperatorParams, SupportParams,
 };
 use crate::parallel;
 use crate::progress::Progress;
@@ -60,6 +62,8 @@ pub struct Extracted {
     pub feature_corners: usize,
     /// Extended Marching Cubes: edges flipped onto feature lines.
     pub flips: usize,
+    /// What the feature marking did, with `operator auto` or `extractor auto`.
+    pub feature_marks: Option<FeatureReport>,
 }
 
 impl FieldSetup {
@@ -124,15 +128,65 @@ impl FieldSetup {
             .iter()
             .map(|k| lattice_at(origin, voxel, *k))
             .collect();
-        let (values, work) = self.by_brick(
-            samples,
-            &points,
-            0.5,
-            1.0,
-            |src, q| op.evaluate_with(src, q).map(|e| e.distance as f32),
-            &|n| progress.advance(n as u64),
-        );
+        let marking = self.marks_features(extractor);
+        let features = &self.operators.features;
+        let (mut values, mut work, spreads) = if marking {
+            let (got, work) = self.by_brick(
+                samples,
+                &points,
+                0.5,
+                1.0,
+                |src, q| {
+                    let (e, spread, planes) = op.evaluate_marking(src, q, features);
+                    (e.map(|e| e.distance as f32), (spread, planes))
+                },
+                &|n| progress.advance(n as u64),
+            );
+            let (values, spreads) = got.into_iter().unzip();
+            (values, work, spreads)
+        } else {
+            let (values, work) = self.by_brick(
+                samples,
+                &points,
+                0.5,
+                1.0,
+                |src, q| op.evaluate_with(src, q).map(|e| e.distance as f32),
+                &|n| progress.advance(n as u64),
+            );
+            (values, work, Vec::new())
+        };
         progress.finish();
+        let (marks, mut report) = if marking {
+            let (marks, mut report) = self.mark(corners, &values, &spreads);
+            if self.operator == OperatorKind::Auto && !marks.is_empty() {
+                // The robust operator at the marked corners (evaluated by the smooth one
+                // first: the marks need every corner's spread).
+                let which: Vec<usize> = (0..corners.len())
+                    .filter(|&i| marks.contains(corners[i]))
+                    .collect();
+                let at: Vec<[f64; 3]> = which.iter().map(|&i| points[i]).collect();
+                progress.start("robust field", at.len() as u64);
+                let (robust, w) = self.by_brick(
+                    samples,
+                    &at,
+                    0.5,
+                    1.0,
+                    |src, q| op.evaluate_robust(src, q).map(|e| e.distance as f32),
+                    &|n| progress.advance(n as u64),
+                );
+                progress.finish();
+                work = work + w;
+                report.robust_corners = which.len();
+                report.seam_step = seam_step(corners, &which, &values, &robust, &marks, voxel);
+                for (&i, r) in which.iter().zip(robust) {
+                    values[i] = r;
+                }
+            }
+            (marks, Some(report))
+        } else {
+            (FeatureMarks::default(), None)
+        };
+        drop(spreads);
         drop(points);
         let mut field = CornerField::new(origin, voxel);
         field.values.reserve(corners.len());
@@ -153,6 +207,7 @@ impl FieldSetup {
         // the same sums, whether each vertex is near enough to the data to be emitted
         // (in the order the extractor asks: its crossings, then the feature vertices).
         let sharp = extractor.sharp();
+        let marks = &marks;
         let near = std::sync::Mutex::new(Vec::new());
         let at = |vs: &[[f32; 3]]| {
             let points: Vec<[f64; 3]> = vs.iter().map(|v| v.map(f64::from)).collect();
@@ -162,7 +217,10 @@ impl FieldSetup {
                     &points,
                     1.0,
                     0.0,
-                    |src, q| op.vertex_normal(src, q.map(|x| x as f32), sharp),
+                    |src, q| {
+                        let marked = marks.near(origin, voxel, q);
+                        op.vertex_normal_marked(src, q.map(|x| x as f32), sharp, marked)
+                    },
                     &|_| {},
                 )
                 .0;
@@ -170,7 +228,19 @@ impl FieldSetup {
             near.extend(got.iter().map(|g| self.support.near_data(g.2)));
             got.into_iter().map(|(n, q, _)| (n, q)).collect()
         };
-        let ex = extractor.extract(&field, cells, extractors, owned, &at);
+        // A tile with the feature marking holds the cells within its marks' halo too
+        // (their corners' spreads), which Marching Cubes, whose cells need no halo,
+        // does not extract.
+        let own_cells: Vec<[i32; 3]>;
+        let cells = match owned {
+            Some(own) if marking && extractor.halo_cells() == 0 => {
+                own_cells = cells.iter().copied().filter(|&c| own(c)).collect();
+                &own_cells[..]
+            }
+            _ => cells,
+        };
+        let feature_cell = |c: [i32; 3]| marks.cell(c);
+        let ex = extractor.extract(&field, cells, extractors, owned, Some(&feature_cell), &at);
         drop(field);
         let near = near.into_inner().unwrap_or_else(|e| e.into_inner());
         let (mut mesh, mut keys, mut features) = (ex.mesh, ex.keys, ex.counts.features);
@@ -178,6 +248,17 @@ impl FieldSetup {
         if owned.is_some() {
             // The halo's vertices that no own triangle uses.
             remove_unused(&mut mesh, &mut keys, &mut features);
+        }
+        if let Some(r) = report.as_mut() {
+            let mine = |c: [i32; 3]| owned.is_none_or(|f| f(c));
+            r.feature_cells = cells.iter().filter(|&&c| mine(c) && marks.cell(c)).count();
+            r.marked_vertices = mesh
+                .vertices
+                .iter()
+                .filter(|v| marks.near(origin, voxel, v.map(f64::from)))
+                .count();
+            r.origin = origin;
+            r.marks = marks.clone();
         }
         Extracted {
             mesh,
@@ -189,8 +270,125 @@ impl FieldSetup {
             features,
             feature_corners: ex.counts.corners,
             flips: ex.counts.flips,
+            feature_marks: report,
         }
     }
+
+    /// True when the field stage marks features: with `operator auto`, or with
+    /// `extractor` `auto` (whose feature vertices go only to marked cells).
+    pub fn marks_features(&self, extractor: Extractor) -> bool {
+        self.operator == OperatorKind::Auto || extractor == Extractor::Auto
+    }
+
+    /// The cells beyond the extractor's halo a part of the lattice (a tile) must hold
+    /// so that its marks are the whole lattice's
+    /// ([`crate::mls::FeatureParams::halo_cells`]; 0 without the marking).
+    pub fn mark_halo_cells(&self, extractor: Extractor) -> i32 {
+        if self.marks_features(extractor) {
+            self.operators.features.halo_cells()
+        } else {
+            0
+        }
+    }
+
+    /// The marks of the corners (`#K` lattice points, their smooth `values` and normal
+    /// `spreads`): the seeds above the threshold dilated, with the figures of the
+    /// report (the spread's distribution over the corners within one cell of the
+    /// surface).
+    fn mark(
+        &self,
+        corners: &[[i32; 3]],
+        values: &[Option<f32>],
+        spreads: &[(f32, Option<TwoPlanes>)],
+    ) -> (FeatureMarks, FeatureReport) {
+        let f = self.operators.features;
+        let seeds: Vec<[i32; 3]> = corners
+            .iter()
+            .zip(spreads)
+            .filter(|(_, (s, t))| t.is_some_and(|t| f.seed(f64::from(*s), &t)))
+            .map(|(k, _)| *k)
+            .collect();
+        let planes: Vec<TwoPlanes> = spreads.iter().filter_map(|x| x.1).collect();
+        let above = planes.len();
+        let deciles = |mut v: Vec<f64>| {
+            v.sort_unstable_by(f64::total_cmp);
+            if v.is_empty() {
+                [0.0; 3]
+            } else {
+                let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+                [at(0.1), at(0.5), at(0.9)]
+            }
+        };
+        let split_percentiles = deciles(
+            planes
+                .iter()
+                .map(|t| {
+                    if t.spread > 0.0 {
+                        t.within / t.spread
+                    } else {
+                        1.0
+                    }
+                })
+                .collect(),
+        );
+        let residual_percentiles = deciles(planes.iter().map(|t| t.residual).collect());
+        let marks = FeatureMarks::dilate(&seeds, f.dilation);
+        let voxel = self.voxel as f32;
+        let mut near: Vec<f64> = values
+            .iter()
+            .zip(spreads)
+            .filter(|(v, _)| v.is_some_and(|d| d.abs() < voxel))
+            .map(|(_, &(s, _))| f64::from(s))
+            .collect();
+        let report = FeatureReport {
+            spread: f.spread,
+            dilation: f.dilation,
+            split: f.split,
+            seeds: seeds.len(),
+            marked: corners.iter().filter(|&&k| marks.contains(k)).count(),
+            near_corners: near.len(),
+            spread_percentiles: spread_percentiles(&mut near),
+            above,
+            split_percentiles,
+            residual_percentiles,
+            residual: f.residual,
+            ..Default::default()
+        };
+        (marks, report)
+    }
+}
+
+/// The step between the smooth and the robust field where they meet: over the marked
+/// corners `which` (indices into `corners`, their robust values `robust`) within one
+/// cell of the surface that have an unmarked lattice point next to them along an axis,
+/// `|robust - smooth|` in cells of `voxel`: the median, the largest, and how many.
+fn seam_step(
+    corners: &[[i32; 3]],
+    which: &[usize],
+    smooth: &[Option<f32>],
+    robust: &[Option<f32>],
+    marks: &FeatureMarks,
+    voxel: f64,
+) -> (f64, f64, usize) {
+    let mut steps: Vec<f64> = which
+        .iter()
+        .zip(robust)
+        .filter_map(|(&i, r)| {
+            let (s, r) = (smooth[i]?, (*r)?);
+            let k = corners[i];
+            let edge = (0..6).any(|n| {
+                let mut o = k;
+                o[n / 2] += if n % 2 == 0 { 1 } else { -1 };
+                !marks.contains(o)
+            });
+            (edge && f64::from(s.abs()) < voxel).then(|| f64::from((r - s).abs()) / voxel)
+        })
+        .collect();
+    if steps.is_empty() {
+        return (0.0, 0.0, 0);
+    }
+    steps.sort_unstable_by(f64::total_cmp);
+    (steps[steps.len() / 2], steps[steps.len() - 1], steps.len())
 }
 
 /// Drops the triangles with a vertex that `near` (`#V`, one per vertex of `mesh`) says

@@ -43,14 +43,14 @@ enum Kind {
 }
 
 const OPERATORS: Kind = Kind::Choice(
-    &["surfel", "imls", "rimls"],
-    "expected 'surfel', 'imls' or 'rimls'",
+    &["surfel", "imls", "rimls", "auto"],
+    "expected 'surfel', 'imls', 'rimls' or 'auto'",
 );
 const WEIGHTS: Kind = Kind::Choice(
     &["all", "geodesic", "sampling", "none"],
     "expected 'all', 'geodesic', 'sampling' or 'none'",
 );
-const EXTRACTORS: Kind = Kind::Choice(&["mc", "emc"], "expected 'mc' or 'emc'");
+const EXTRACTORS: Kind = Kind::Choice(&["mc", "emc", "auto"], "expected 'mc', 'emc' or 'auto'");
 const ALIGN: Kind = Kind::Choice(&["off", "auto", "on"], "expected 'off', 'auto' or 'on'");
 const COLORS: Kind = Kind::Choice(
     &["auto", "rgb", "intensity", "none"],
@@ -84,7 +84,7 @@ const WEIGHT_OPTIONS: [&str; 12] = [
 ];
 
 /// Every option, in the canonical order.
-const OPTIONS: [(&str, Kind); 44] = [
+const OPTIONS: [(&str, Kind); 48] = [
     ("voxel", Kind::Real),
     ("resolution", Kind::Count),
     ("smoothing", Kind::Real),
@@ -120,6 +120,10 @@ const OPTIONS: [(&str, Kind); 44] = [
     ("sigma_r", Kind::Real),
     ("sigma_n", Kind::Real),
     ("rimls_iterations", Kind::Count),
+    ("feature_spread", Kind::Real),
+    ("feature_dilation", Kind::Count),
+    ("feature_split", Kind::Real),
+    ("feature_residual", Kind::Real),
     ("align", ALIGN),
     ("align_rounds", Kind::Count),
     ("align_samples", Kind::Count),
@@ -132,7 +136,7 @@ const OPTIONS: [(&str, Kind); 44] = [
 ];
 
 /// Options that have an effect only with another set: (option, the setting it needs).
-const NEEDS: [(&str, Setting); 10] = [
+const NEEDS: [(&str, Setting); 14] = [
     ("kappa", Setting::to("adaptive", "true")),
     ("max_support", Setting::to("adaptive", "true")),
     ("misalign_fraction", Setting::to("adaptive", "true")),
@@ -143,6 +147,11 @@ const NEEDS: [(&str, Setting); 10] = [
     ("sigma_r", Setting::to("operator", "rimls")),
     ("sigma_n", Setting::to("operator", "rimls")),
     ("rimls_iterations", Setting::to("operator", "rimls")),
+    // Or `extractor auto` (the check below).
+    ("feature_spread", Setting::to("operator", "auto")),
+    ("feature_dilation", Setting::to("operator", "auto")),
+    ("feature_split", Setting::to("operator", "auto")),
+    ("feature_residual", Setting::to("operator", "auto")),
 ];
 
 /// The registration's options, which have no effect with `align off`.
@@ -315,7 +324,14 @@ impl ReconstructOptions {
             }
             let have = match (needs.name, needs.value) {
                 (n, Some("true")) => self.flag(n)?,
-                (n, Some(v)) => self.get(n) == Some(v),
+                // `auto` runs the robust operator and Extended Marching Cubes where it
+                // finds features, so their parameters have an effect with it too.
+                (n, Some(v)) => {
+                    self.get(n) == Some(v)
+                        || (self.get(n) == Some("auto")
+                            && matches!((n, v), ("operator", "rimls") | ("extractor", "emc")))
+                        || ((n, v) == ("operator", "auto") && self.get("extractor") == Some("auto"))
+                }
                 (n, None) => self.get(n).is_some(),
             };
             if !have {
@@ -392,6 +408,7 @@ impl ReconstructOptions {
         }
         p.extractor = match self.get("extractor") {
             Some("emc") => Extractor::Extended,
+            Some("auto") => Extractor::Auto,
             _ => Extractor::MarchingCubes,
         };
         if let Some(f) = self.value("feature_angle")? {
@@ -405,6 +422,18 @@ impl ReconstructOptions {
         }
         if let Some(n) = self.value("rimls_iterations")? {
             p.operators.rimls.iterations = n;
+        }
+        if let Some(s) = self.value("feature_spread")? {
+            p.operators.features.spread = s;
+        }
+        if let Some(s) = self.value("feature_split")? {
+            p.operators.features.split = s;
+        }
+        if let Some(r) = self.value("feature_residual")? {
+            p.operators.features.residual = r;
+        }
+        if let Some(d) = self.value::<usize>("feature_dilation")? {
+            p.operators.features.dilation = d.min(i32::MAX as usize) as i32;
         }
         p.validate()?;
         let align_mode = match self.get("align") {

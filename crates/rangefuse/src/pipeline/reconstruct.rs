@@ -149,6 +149,7 @@ pub fn reconstruct_with_weights(
         features,
         feature_corners: ex.feature_corners,
         flips: ex.flips,
+        feature_marks: ex.feature_marks,
         split,
         cleanup,
         weights,

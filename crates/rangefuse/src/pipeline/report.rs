@@ -38,6 +38,10 @@ pub struct ReconstructReport {
     pub feature_corners: usize,
     /// Extended Marching Cubes: edges flipped onto feature lines.
     pub flips: usize,
+    /// What the feature marking did (`operator auto` or `extractor auto`): the
+    /// threshold, the corners and cells marked, the spread's distribution, the step
+    /// between the fields, the marked lattice points.
+    pub feature_marks: Option<crate::mls::FeatureReport>,
     /// The non-manifold vertices split into one vertex per fan, and the copies that
     /// made, the last vertices of the mesh ([`crate::mesh::split_non_manifold`]). With
     /// `min_component` or `target_faces` those steps run after it (some copies may go

@@ -9,7 +9,9 @@ use super::field::{group_reach, FieldSetup};
 use super::params::{ReconstructParams, VoxelSize};
 use crate::extract::Extractor;
 use crate::memory::available_memory;
-use crate::mls::{MlsSamples, OperatorKind, OperatorParams, SupportParams, SurfelParams, CUTOFF};
+use crate::mls::{
+    FeatureParams, MlsSamples, OperatorKind, OperatorParams, SupportParams, SurfelParams, CUTOFF,
+};
 use crate::scan::Aabb;
 use crate::spatial::BrickGrid;
 
@@ -117,7 +119,11 @@ impl Scale {
             support: SupportParams::for_spacing(spacing, h, params.support_fraction),
             halo: extraction_halo(
                 tile_halo(params.operator, max_travel, h_max, band, voxel),
-                params.extractor,
+                halo_cells(
+                    params.operator,
+                    params.extractor,
+                    &params.operators.features,
+                ),
                 voxel,
             ),
         })
@@ -247,13 +253,22 @@ pub fn tile_halo(
     (kernel + travel.max(group_reach(voxel, h_max))).max(active) + voxel
 }
 
-/// The halo a tile needs with `extractor` (world units): `field_halo` ([`tile_halo`],
-/// what a corner or a vertex of the tile's own cells needs) plus the extractor's halo
-/// cells ([`Extractor::halo_cells`]: Extended Marching Cubes runs over the cells that
-/// far around the tile's own, whose corners, crossings and feature vertices need as
-/// much again, and whose activity needs the band around them), along each axis.
-pub fn extraction_halo(field_halo: f64, extractor: Extractor, voxel: f64) -> f64 {
-    field_halo + f64::from(extractor.halo_cells()) * voxel
+/// The halo a tile needs with `cells` halo cells ([`halo_cells`]; world units):
+/// `field_halo` ([`tile_halo`], what a corner or a vertex of the tile's own cells
+/// needs) plus those cells (Extended Marching Cubes runs over the cells that far
+/// around the tile's own, and the feature marking reads the spreads of the corners
+/// around those, whose values need as much again, and whose activity needs the band
+/// around them), along each axis.
+pub fn extraction_halo(field_halo: f64, cells: i32, voxel: f64) -> f64 {
+    field_halo + f64::from(cells) * voxel
+}
+
+/// The cells around a tile's own that it runs the field stage over: the extractor's
+/// halo ([`Extractor::halo_cells`]) and, with the feature marking (`operator auto` or
+/// `extractor auto`), the marks' halo beyond it ([`FeatureParams::halo_cells`]).
+pub fn halo_cells(operator: OperatorKind, extractor: Extractor, features: &FeatureParams) -> i32 {
+    let marking = operator == OperatorKind::Auto || extractor == Extractor::Auto;
+    extractor.halo_cells() + if marking { features.halo_cells() } else { 0 }
 }
 
 /// Guard before allocating: the surface area is at most #samples x spacing^2 (less

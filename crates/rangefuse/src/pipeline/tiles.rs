@@ -264,7 +264,11 @@ pub fn plan_tiles(
 ) -> Result<TilePlan, ReconstructError> {
     let (spacing, dilate, halo) = (scale.spacing, scale.dilate, scale.halo);
     let (min_quality, trim) = (reconstruct.min_quality, reconstruct.cleanup.trim);
-    let extra = reconstruct.extractor.halo_cells();
+    let extra = super::scale::halo_cells(
+        reconstruct.operator,
+        reconstruct.extractor,
+        &reconstruct.operators.features,
+    );
     let brick = f64::from(BRICK) * setup.voxel;
     // Cells per sample: what the in-core guard assumes (area / voxel^2 x band width).
     // Cells per sample, as the in-core guard assumes (area / voxel^2 x band width, each
@@ -375,10 +379,15 @@ type TileCells = (Vec<[i32; 3]>, Vec<[i32; 3]>, Option<([i32; 3], [i32; 3])>);
 
 /// The active cells tile `key` of `plan` runs the extractor over, from the grid of
 /// its samples (`grid`, which it trims): its own (the bricks it owns) and, with
-/// Extended Marching Cubes, those within [`Extractor::halo_cells`] of them.
+/// Extended Marching Cubes or the feature marking, those within
+/// [`super::scale::halo_cells`] of them.
 fn tile_cells(plan: &TilePlan, key: [i32; 3], mut grid: BrickGrid) -> TileCells {
     let t = plan.tile_bricks;
-    let extra = plan.extractor.halo_cells();
+    let extra = super::scale::halo_cells(
+        plan.setup.operator,
+        plan.extractor,
+        &plan.setup.operators.features,
+    );
     if extra == 0 {
         grid.retain_bricks(|b| b.map(|v| v.div_euclid(t)) == key);
         return (grid.cells(), grid.corners(), None);

@@ -275,7 +275,7 @@ fn by_parts(
         let (mc, k) = marching_cubes_keyed(field, &mine);
         let n = normals(&mc.vertices);
         let owned = |c: [i32; 3]| part(c) == p;
-        let m = extended_marching_cubes_part(field, &mine, mc, k, n, params, Some(&owned));
+        let m = extended_marching_cubes_part(field, &mine, mc, k, n, params, Some(&owned), None);
         let (f, a) = welded_view(&m);
         faces.extend(f);
         for (key, bits) in a {

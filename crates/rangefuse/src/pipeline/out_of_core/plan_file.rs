@@ -17,7 +17,7 @@ use crate::io::AtomicFile;
 use crate::mls::{OperatorKind, OperatorParams, SupportParams, SurfelParams};
 use crate::options::OptionError;
 use crate::pipeline::report::ColorReport;
-use crate::pipeline::scale::{extraction_halo, refuse_sharp, tile_halo, WideBand};
+use crate::pipeline::scale::{extraction_halo, halo_cells, refuse_sharp, tile_halo, WideBand};
 use crate::pipeline::tiles::refused_cleanup;
 use crate::pipeline::{
     AlignMode, BuiltParams, ColorSource, FieldSetup, ReconstructError, ReconstructOptions,
@@ -571,7 +571,7 @@ impl<'a> Fields<'a> {
                 }),
                 f.voxel,
             ),
-            p.extractor,
+            halo_cells(f.operator, p.extractor, &f.operators.features),
             f.voxel,
         );
         if plan.halo < needed {
@@ -698,7 +698,12 @@ impl<'a> Fields<'a> {
         let (n, o) = self.word("operator")?;
         OperatorKind::from_name(o)
             .filter(|k| k.tiles())
-            .ok_or_else(|| self.bad(n, format!("operator '{o}': expected surfel, imls or rimls")))
+            .ok_or_else(|| {
+                self.bad(
+                    n,
+                    format!("operator '{o}': expected surfel, imls, rimls or auto"),
+                )
+            })
     }
 
     fn min_quality(&self) -> Result<Option<f32>, OutOfCoreError> {
@@ -734,6 +739,7 @@ impl<'a> Fields<'a> {
                 // Not a line of their own: the options give them (the set-up copies
                 // them unscaled, `Scale::field_setup`).
                 rimls: built.params.operators.rimls,
+                features: built.params.operators.features,
             },
         })
     }
