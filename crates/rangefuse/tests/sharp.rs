@@ -102,20 +102,11 @@ struct Run {
 
 /// `operator auto`, `extractor auto`.
 fn auto() -> ReconstructParams {
-    let mut p = ReconstructParams {
+    let p = ReconstructParams {
         operator: OperatorKind::Auto,
         extractor: Extractor::Auto,
         ..Default::default()
     };
-    if let Ok(v) = std::env::var("RF_DIL") {
-        p.operators.features.dilation = v.parse().unwrap();
-    }
-    if let Ok(v) = std::env::var("RF_SPLIT") {
-        p.operators.features.split = v.parse().unwrap();
-    }
-    if let Ok(v) = std::env::var("RF_SPREAD") {
-        p.operators.features.spread = v.parse().unwrap();
-    }
     p
 }
 
@@ -392,6 +383,26 @@ fn cube_edges_stay_sharp() {
     assert_eq!(crossings, 0);
     assert!(best.rms < base.rms, "rms {} vs {}", best.rms, base.rms);
     assert!(ratio <= 1.0 / 3.0, "{ratio}");
+    // `operator auto` + `extractor auto` within 1.1 times rimls + emc. Measured
+    // 2026-12-25: Hausdorff 0.00993 = 0.00993, rms 0.000476 against 0.000528, chamfer
+    // 0.000310 against 0.000357; 8,945 seed corners, 38,225 of 174,456 corners robust.
+    let auto = find(&runs, "auto");
+    let f = auto.report.feature_marks.as_ref().unwrap();
+    println!(
+        "cube: auto / (emc + rimls): hausdorff {:.3}, rms {:.3}",
+        auto.cmp.comparison.hausdorff / best.cmp.comparison.hausdorff,
+        auto.rms / best.rms
+    );
+    assert!(auto.cmp.comparison.hausdorff <= 1.1 * best.cmp.comparison.hausdorff);
+    assert!(auto.rms <= 1.1 * best.rms);
+    assert!(f.seeds > 0 && f.robust_corners == f.marked && f.feature_cells > 0);
+    assert!(auto.report.features > 0);
+    assert!(
+        f.marked < auto.report.corners / 3,
+        "{} of {}",
+        f.marked,
+        auto.report.corners
+    );
 }
 
 /// A prism over the convex polygon `poly` (counter-clockwise in xy), `z` in
@@ -521,6 +532,22 @@ fn chamfered_block_keeps_its_dihedral_angles() {
     assert!(e("emc + rimls") < 20.0, "{}", e("emc + rimls"));
     assert!(e("emc + rimls") < 0.6 * e("mc + surfel"));
     assert!(best.rms < base.rms, "rms {} vs {}", best.rms, base.rms);
+    // `operator auto` + `extractor auto` within 1.1 times rimls + emc. Measured
+    // 2026-12-25: worst dihedral error 15.5 = 15.5 degrees (the 135 degree edges 7.6
+    // and 8.7 against 5.5 and 4.6), Hausdorff 0.00503 = 0.00503, rms 0.000525 against
+    // 0.000608.
+    let auto = find(&runs, "auto");
+    println!(
+        "block: auto / (emc + rimls): dihedral {:.3}, hausdorff {:.3}, rms {:.3}",
+        e("auto") / e("emc + rimls"),
+        auto.cmp.comparison.hausdorff / best.cmp.comparison.hausdorff,
+        auto.rms / best.rms
+    );
+    assert!(e("auto") <= 1.1 * e("emc + rimls"));
+    assert!(auto.cmp.comparison.hausdorff <= 1.1 * best.cmp.comparison.hausdorff);
+    assert!(auto.rms <= 1.1 * best.rms);
+    let t = &auto.cmp.topology;
+    assert_eq!((t.non_manifold_edges, t.non_manifold_vertices), (0, 0));
     assert_eq!(best.cmp.topology.non_manifold_edges, 0);
     assert_eq!(best.cmp.topology.non_manifold_vertices, 0);
     assert_eq!(self_intersections(&best.mesh), 0);
@@ -561,10 +588,17 @@ fn sharp_options_are_checked_and_run_by_the_tiled_path() {
         tile_bricks: Some(4),
         ..Default::default()
     };
+    let mut surfel_auto = sharp(Extractor::Auto, false);
+    surfel_auto.operator = OperatorKind::Surfel;
+    let mut auto_mc = auto();
+    auto_mc.extractor = Extractor::MarchingCubes;
     for p in [
         sharp(Extractor::Extended, false),
         sharp(Extractor::Extended, true),
         sharp(Extractor::MarchingCubes, true),
+        auto(),
+        surfel_auto,
+        auto_mc,
     ] {
         let (tiled, rt) = reconstruct_tiled(&set, &p, &tiles, &NoProgress).unwrap();
         let (core, rc) = reconstruct(&set, &p, &NoProgress).unwrap();
@@ -588,17 +622,38 @@ fn sharp_options_are_checked_and_run_by_the_tiled_path() {
         assert_eq!(tiled.quality, core.quality);
         assert_eq!(sorted_faces(&tiled), sorted_faces(&core));
         assert_eq!(rt.merge.features, rc.features);
-        if p.extractor == Extractor::Extended {
+        if let Some(f) = &rc.feature_marks {
+            assert!(f.seeds > 0 && f.marked > 0, "{f:?}");
+        }
+        if p.extractor != Extractor::MarchingCubes {
             assert!(rt.merge.seam_features > 0);
             assert!(rc.flips > 0);
         }
     }
     // The in-core result does not depend on the thread count.
-    let p = sharp(Extractor::Extended, true);
-    let one = parallel::with_threads(1, || reconstruct(&set, &p, &NoProgress).unwrap());
-    let two = parallel::with_threads(2, || reconstruct(&set, &p, &NoProgress).unwrap());
-    assert_eq!(one.0, two.0);
-    assert!(one.1.features > 0);
+    for p in [sharp(Extractor::Extended, true), auto()] {
+        let one = parallel::with_threads(1, || reconstruct(&set, &p, &NoProgress).unwrap());
+        let two = parallel::with_threads(2, || reconstruct(&set, &p, &NoProgress).unwrap());
+        assert_eq!(one.0, two.0);
+        assert_eq!(one.1.feature_marks, two.1.feature_marks);
+        assert!(one.1.features > 0);
+    }
+    // Bad values of the feature marking's parameters.
+    for (name, f) in [
+        ("feature_spread", (0.0, 0.15, 0.2, 2)),
+        ("feature_spread", (f64::NAN, 0.15, 0.2, 2)),
+        ("feature_split", (0.03, 0.0, 0.2, 2)),
+        ("feature_residual", (0.03, 0.15, -1.0, 2)),
+        ("feature_dilation", (0.03, 0.15, 0.2, 9)),
+    ] {
+        let mut p = auto();
+        let m = &mut p.operators.features;
+        (m.spread, m.split, m.residual, m.dilation) = f;
+        assert!(
+            matches!(reconstruct(&set, &p, &NoProgress), Err(ReconstructError::Param(e)) if e.name == name),
+            "{name}"
+        );
+    }
 }
 
 /// The cube's acceptance ratio (Hausdorff emc + rimls / mc + surfel) on other seeds of
@@ -750,4 +805,25 @@ fn simplification_keeps_the_feature_vertices() {
     let t = &cs.topology;
     assert_eq!((t.non_manifold_edges, t.non_manifold_vertices), (0, 0));
     assert_eq!(t.boundary_loops, cf.topology.boundary_loops);
+}
+
+/// On a smooth part (a sphere of radius 0.5, 6 views, noise 1e-3 of the diagonal) the
+/// feature marking finds nothing, so `operator auto` + `extractor auto` is the surfel
+/// projection with Marching Cubes: the same vertices and triangles. Measured
+/// 2026-12-25: see the printed spread percentiles (no corner passes the two-plane test).
+#[test]
+fn auto_is_surfel_on_a_smooth_part() {
+    let truth = rangefuse::shapes::icosphere(4, 0.5);
+    let set = campaign(&truth, 6, 0.001);
+    let (a, ra) = reconstruct(&set, &auto(), &NoProgress).unwrap();
+    let (s, _) = reconstruct(&set, &ReconstructParams::default(), &NoProgress).unwrap();
+    let f = ra.feature_marks.as_ref().unwrap();
+    println!(
+        "sphere: {} seeds of {} above the spread, {} marked; spread near the surface {:?}; split share {:?}, residual {:?}",
+        f.seeds, f.above, f.marked, f.spread_percentiles, f.split_percentiles, f.residual_percentiles
+    );
+    assert_eq!((f.seeds, f.marked, f.robust_corners), (0, 0, 0));
+    assert_eq!(a.vertices, s.vertices);
+    assert_eq!(a.normals, s.normals);
+    assert_eq!(sorted_faces(&a), sorted_faces(&s));
 }
