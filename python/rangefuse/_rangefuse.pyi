@@ -177,7 +177,7 @@ def reconstruct(
     voxel: Union[float, None] = None,
     resolution: Union[int, None] = None,
     smoothing: Union[float, None] = None,
-    operator: Literal["surfel", "imls", "rimls"] = "surfel",
+    operator: Literal["surfel", "imls", "rimls", "auto"] = "surfel",
     weights: Literal["all", "geodesic", "sampling", "none"] = "all",
     min_quality: Union[float, None] = None,
     support: Union[float, None] = None,
@@ -189,11 +189,15 @@ def reconstruct(
     misalign_neighbors: Union[int, None] = None,
     misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
-    extractor: Literal["mc", "emc"] = "mc",
+    extractor: Literal["mc", "emc", "auto"] = "mc",
     feature_angle: Union[float, None] = None,
     sigma_r: Union[float, None] = None,
     sigma_n: Union[float, None] = None,
     rimls_iterations: Union[int, None] = None,
+    feature_spread: Union[float, None] = None,
+    feature_split: Union[float, None] = None,
+    feature_residual: Union[float, None] = None,
+    feature_dilation: Union[int, None] = None,
     align: Literal["off", "auto", "on"] = "auto",
     border: Union[Literal["auto", "topology", "points"], None] = None,
     k: Union[int, None] = None,
@@ -235,7 +239,13 @@ def reconstruct(
     misalignment measure m (kappa 6, max_support 2). Sharp features (in core and tiled):
     ``operator="rimls"`` (robust implicit MLS; ``sigma_r`` 0.5 support radii,
     ``sigma_n`` 0.75, ``rimls_iterations`` 4) and ``extractor="emc"`` (Extended Marching
-    Cubes; ``feature_angle`` 30 degrees). Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
+    Cubes; ``feature_angle`` 30 degrees); ``operator="auto"`` and ``extractor="auto"``:
+    those only where the samples' normals say there is an edge or a corner (their
+    spread above ``feature_spread`` 0.03, a two-plane split leaving at most
+    ``feature_split`` 0.15 of it within planes whose samples lie on them within
+    ``feature_residual`` 0.2 support radii, dilated by ``feature_dilation`` 2 cells),
+    surfel and Marching Cubes elsewhere; the report dict's ``"features"`` holds the
+    counts. Raises ``ParameterError`` for out-of-range parameters. The GIL is released.
     ``align``: ``"auto"`` checks the registration against the range maps' own noise and
     refines it (on a copy) when overlapping range maps disagree clearly beyond it;
     ``"on"`` always refines, ``"off"`` never checks. ``return_report=True`` returns
@@ -265,7 +275,7 @@ def reconstruct(
     voxel: Union[float, None] = None,
     resolution: Union[int, None] = None,
     smoothing: Union[float, None] = None,
-    operator: Literal["surfel", "imls", "rimls"] = "surfel",
+    operator: Literal["surfel", "imls", "rimls", "auto"] = "surfel",
     weights: Literal["all", "geodesic", "sampling", "none"] = "all",
     min_quality: Union[float, None] = None,
     support: Union[float, None] = None,
@@ -277,11 +287,15 @@ def reconstruct(
     misalign_neighbors: Union[int, None] = None,
     misalign_iterations: Union[int, None] = None,
     threads: Union[int, None] = None,
-    extractor: Literal["mc", "emc"] = "mc",
+    extractor: Literal["mc", "emc", "auto"] = "mc",
     feature_angle: Union[float, None] = None,
     sigma_r: Union[float, None] = None,
     sigma_n: Union[float, None] = None,
     rimls_iterations: Union[int, None] = None,
+    feature_spread: Union[float, None] = None,
+    feature_split: Union[float, None] = None,
+    feature_residual: Union[float, None] = None,
+    feature_dilation: Union[int, None] = None,
     align: Literal["off", "auto", "on"] = "auto",
     border: Union[Literal["auto", "topology", "points"], None] = None,
     k: Union[int, None] = None,

@@ -62,3 +62,37 @@ def test_sharp_options_are_checked(scans: rangefuse.ScanSet) -> None:
         rangefuse.reconstruct(scans, operator="rimls", sigma_n=-1.0)
     with pytest.raises(rangefuse.ParameterError, match="parameter feature_angle"):
         rangefuse.reconstruct(scans, extractor="emc", feature_angle=200.0)
+
+
+def test_auto_finds_the_cube_edges_and_reports_them(scans: rangefuse.ScanSet, tmp_path: Path) -> None:
+    """operator="auto", extractor="auto": the robust operator and Extended Marching
+    Cubes where the normals say there is an edge, the counts in the report dict, the
+    per-vertex ``feature`` property in the PLY; as close to the cube as rimls + emc."""
+    truth = cube()
+    sharp = rangefuse.reconstruct(scans, operator="rimls", extractor="emc")
+    out = tmp_path / "auto.ply"
+    auto, report = rangefuse.reconstruct(scans, operator="auto", extractor="auto", output=out, return_report=True)
+    f = report["features"]
+    print(f)
+    assert f["seeds"] > 0 and f["marked_corners"] >= f["seeds"] and f["feature_cells"] > 0
+    assert f["operator_corners"]["rimls"] == f["marked_corners"]
+    assert f["operator_corners"]["surfel"] > f["operator_corners"]["rimls"]
+    assert len(f["spread_percentiles"]) == 5 and f["spread"] == 0.03
+    s = rangefuse.compare(sharp, truth, samples=20_000)
+    a = rangefuse.compare(auto, truth, samples=20_000)
+    print(f"cube: hausdorff rimls + emc {s['hausdorff']:.5f}, auto {a['hausdorff']:.5f}")
+    assert a["hausdorff"] <= 1.1 * s["hausdorff"]
+    assert a["topology"]["non_manifold_edges"] == 0
+    assert b"property float feature" in out.read_bytes()[:2000]
+    # Without auto, no feature figures.
+    _, plain = rangefuse.reconstruct(scans, return_report=True)
+    assert plain["features"] is None
+    # The same option values and checks as the command line.
+    with pytest.raises(rangefuse.ParameterError, match="feature_spread"):
+        rangefuse.reconstruct(scans, feature_spread=0.05)
+    with pytest.raises(rangefuse.ParameterError, match="parameter feature_spread"):
+        rangefuse.reconstruct(scans, operator="auto", feature_spread=2.0)
+    with pytest.raises(rangefuse.ParameterError, match="parameter feature_dilation"):
+        rangefuse.reconstruct(scans, extractor="auto", feature_dilation=20)
+    tuned = rangefuse.reconstruct(scans, extractor="auto", feature_split=0.1, feature_residual=0.1, feature_dilation=1)
+    assert len(tuned.faces) > 0

@@ -224,7 +224,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
 }
 
 /// The feature marking's line of the summary (`operator auto`, `extractor auto`).
-pub(crate) fn feature_summary(
+pub fn feature_summary(
     f: &rangefuse::mls::FeatureReport,
     operator: rangefuse::mls::OperatorKind,
 ) -> String {

@@ -23,6 +23,18 @@ fn count_before(out: &str, start: &str, word: &str) -> usize {
 
 #[test]
 fn emc_through_the_tiles_is_the_in_core_emc_mesh() {
+    through_the_tiles("emc", "rimls");
+}
+
+/// `--operator auto --extractor auto`: the feature marking's halo (the dilation and
+/// one cell beyond the extractor's) makes the tiles mark their corners as the whole
+/// lattice does.
+#[test]
+fn auto_through_the_tiles_is_the_in_core_auto_mesh() {
+    through_the_tiles("auto", "auto");
+}
+
+fn through_the_tiles(extractor: &str, operator: &str) {
     let dir = tempfile::tempdir().unwrap();
     let s = scans();
     let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
@@ -31,9 +43,9 @@ fn emc_through_the_tiles_is_the_in_core_emc_mesh() {
         "--voxel",
         "0.001",
         "--extractor",
-        "emc",
+        extractor,
         "--operator",
-        "rimls",
+        operator,
         "--threads",
         "2",
     ];
@@ -46,6 +58,9 @@ fn emc_through_the_tiles_is_the_in_core_emc_mesh() {
     assert_eq!(code, 0, "{err}");
     let features = count_before(&out, "extended marching cubes:", "feature vertices");
     assert!(features > 100, "{out}");
+    if operator == "auto" {
+        assert!(out.contains("\nfeatures: "), "{out}");
+    }
     let reference = mesh_of(Path::new(&incore));
     common::assert_manifold(Path::new(&incore));
 
@@ -78,9 +93,9 @@ fn emc_through_the_tiles_is_the_in_core_emc_mesh() {
         "--voxel",
         "0.001",
         "--extractor",
-        "emc",
+        extractor,
         "--operator",
-        "rimls",
+        operator,
         "--memory-limit",
         "64MB",
         "--tile-bricks",
@@ -92,7 +107,10 @@ fn emc_through_the_tiles_is_the_in_core_emc_mesh() {
     assert_eq!(code, 0, "{err}");
     let plan = format!("{work}/plan.txt");
     let text = std::fs::read_to_string(&plan).unwrap();
-    assert!(text.contains("\noption extractor emc\n"), "{text}");
+    assert!(
+        text.contains(&format!("\noption extractor {extractor}\n")),
+        "{text}"
+    );
     let tiles: usize = text
         .lines()
         .find_map(|l| l.strip_prefix("tiles "))

@@ -10,6 +10,7 @@ use pyo3::IntoPyObjectExt;
 use rangefuse::io::json::Json;
 use rangefuse::io::{read_mesh, MeshData, MeshFormat};
 use rangefuse::mesh::{CleanupReport, TriMesh};
+use rangefuse::mls::{FeatureReport, OperatorKind};
 use rangefuse::pipeline::{
     check_registration, reconstruct_with_weights, refine_registration, register, AlignMode,
     BuiltParams, ReconstructError, ReconstructOptions, ReconstructReport, Registration,
@@ -40,8 +41,13 @@ use crate::scan_set::PyScanSet;
 /// Sharp features: `operator = "rimls"` (robust implicit MLS, Oztireli et al. 2009)
 /// with `sigma_r` (0.5, multiples of the support radius), `sigma_n` (0.75) and
 /// `rimls_iterations` (4); `extractor` (`"mc"` or `"emc"`, Extended Marching Cubes,
-/// Kobbelt et al. 2001) with `feature_angle` (30 degrees). Both run in the tiled path
-/// too.
+/// Kobbelt et al. 2001) with `feature_angle` (30 degrees). `operator="auto"` and
+/// `extractor="auto"`: rimls and Extended Marching Cubes' feature vertices only where
+/// the samples' normals say there is an edge or a corner (docs/design.md section
+/// 6.2), surfel and Marching Cubes elsewhere, with `feature_spread` (0.03),
+/// `feature_split` (0.15), `feature_residual` (0.2 support radii) and
+/// `feature_dilation` (2 cells); the report dict's `"features"` holds the counts.
+/// All run in the tiled path too.
 /// `align` (`"auto"`: the registration checked against the range maps' own noise and
 /// refined when overlapping range maps disagree clearly beyond it, as the CLI's
 /// `--align auto`; `"on"`: always refined; `"off"`); the scanset itself is never
@@ -78,7 +84,8 @@ use crate::scan_set::PyScanSet;
     weights = "all", min_quality = None, support = None, adaptive = false, kappa = None,
     max_support = None, misalign_fraction = None, misalign_seed = None, misalign_neighbors = None,
     misalign_iterations = None, threads = None, extractor = "mc", feature_angle = None,
-    sigma_r = None, sigma_n = None, rimls_iterations = None, align = "auto", border = None, k = None,
+    sigma_r = None, sigma_n = None, rimls_iterations = None, feature_spread = None,
+    feature_split = None, feature_residual = None, feature_dilation = None, align = "auto", border = None, k = None,
     epsilon = None, border_threshold = None, coherence = None, depth_jump = None, blend = None,
     blend_world = None, floor = None, density = None, density_h = None, confidence = None,
     trim = None, min_component = None, target_faces = None, align_rounds = None,
@@ -111,6 +118,10 @@ pub fn reconstruct<'py>(
     sigma_r: Option<f64>,
     sigma_n: Option<f64>,
     rimls_iterations: Option<usize>,
+    feature_spread: Option<f64>,
+    feature_split: Option<f64>,
+    feature_residual: Option<f64>,
+    feature_dilation: Option<usize>,
     align: &str,
     border: Option<&str>,
     k: Option<usize>,
@@ -144,7 +155,7 @@ pub fn reconstruct<'py>(
     return_report: bool,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let given: [(&str, Option<String>); 20] = [
+    let given: [(&str, Option<String>); 24] = [
         ("voxel", voxel.map(|v| v.to_string())),
         ("resolution", resolution.map(|v| v.to_string())),
         ("smoothing", smoothing.map(|v| v.to_string())),
@@ -173,6 +184,10 @@ pub fn reconstruct<'py>(
         ("sigma_r", sigma_r.map(|v| v.to_string())),
         ("sigma_n", sigma_n.map(|v| v.to_string())),
         ("rimls_iterations", rimls_iterations.map(|v| v.to_string())),
+        ("feature_spread", feature_spread.map(|v| v.to_string())),
+        ("feature_split", feature_split.map(|v| v.to_string())),
+        ("feature_residual", feature_residual.map(|v| v.to_string())),
+        ("feature_dilation", feature_dilation.map(|v| v.to_string())),
         ("align", Some(align.to_string())),
     ];
     let more: [(&str, Option<String>); 16] = [
@@ -378,7 +393,10 @@ impl Outputs {
         }
         if let Some((path, format)) = &self.mesh {
             let t = Instant::now();
-            rangefuse_cli::reconstruct::write_mesh(&mesh, set.origin, path, *format)
+            let feature = rangefuse_cli::reconstruct::feature_scalar(&mesh, &report);
+            let scalars: Vec<(&str, &[f32])> =
+                feature.iter().map(|f| ("feature", &f[..])).collect();
+            rangefuse_cli::reconstruct::write_mesh_with(&mesh, set.origin, path, *format, &scalars)
                 .map_err(Failure::Write)?;
             stages.push(("write".into(), t.elapsed()));
         }
@@ -407,7 +425,15 @@ impl Outputs {
         let json = Json::object()
             .with("registration", reg)
             .with("cleanup", cleanup_json(&report.cleanup))
-            .with("color", color_json(report.color.as_ref()));
+            .with("color", color_json(report.color.as_ref()))
+            .with(
+                "features",
+                features_json(
+                    report.feature_marks.as_ref(),
+                    built.params.operator,
+                    report.corners,
+                ),
+            );
         Ok((mesh, json))
     }
 }
@@ -545,6 +571,43 @@ fn color_json(c: Option<&rangefuse::pipeline::report::ColorReport>) -> Json {
 }
 
 /// What the clean-up did, step by step (`null`: the step was off).
+/// The feature marking's figures (`operator="auto"`, `extractor="auto"`; `None`
+/// otherwise), as the CLI's summary prints them.
+fn features_json(f: Option<&FeatureReport>, operator: OperatorKind, corners: usize) -> Json {
+    let Some(f) = f else { return Json::Null };
+    let list = |v: &[f64]| Json::Array(v.iter().map(|&x| Json::from(x)).collect());
+    // How many corners each operator evaluated.
+    let operators = if operator == OperatorKind::Auto {
+        Json::object()
+            .with("surfel", corners - f.robust_corners)
+            .with("rimls", f.robust_corners)
+    } else {
+        Json::object().with(operator.name(), corners)
+    };
+    Json::object()
+        .with("spread", f.spread)
+        .with("split", f.split)
+        .with("residual", f.residual)
+        .with("dilation", f.dilation as i64)
+        .with("above", f.above)
+        .with("seeds", f.seeds)
+        .with("marked_corners", f.marked)
+        .with("operator_corners", operators)
+        .with("feature_cells", f.feature_cells)
+        .with("marked_vertices", f.marked_vertices)
+        .with("near_corners", f.near_corners)
+        .with("spread_percentiles", list(&f.spread_percentiles))
+        .with("split_percentiles", list(&f.split_percentiles))
+        .with("residual_percentiles", list(&f.residual_percentiles))
+        .with(
+            "seam_step",
+            Json::object()
+                .with("median", f.seam_step.0)
+                .with("max", f.seam_step.1)
+                .with("corners", f.seam_step.2),
+        )
+}
+
 fn cleanup_json(c: &CleanupReport) -> Json {
     let trim = c.trim.map_or(Json::Null, |t| {
         Json::object()

@@ -144,6 +144,9 @@ pub fn write_report(
     } else {
         doc.html.push_str("<p>The mesh is empty: no picture.</p>");
     }
+    if let Some(f) = &r.feature_marks {
+        feature_section(&mut doc, m, r, f, input.params.operator)?;
+    }
 
     // Inputs.
     doc.html.push_str("<h2>Inputs</h2>\n");
@@ -434,6 +437,64 @@ fn weight_pictures(
                 escape(&rm.name)
             )?;
         }
+    }
+    Ok(())
+}
+
+/// The feature marking's section (`operator auto`, `extractor auto`): the summary's
+/// figures and the mesh coloured by which region each vertex is in (1: marked, the
+/// robust operator's and Extended Marching Cubes' region; 0: surfel and Marching Cubes).
+fn feature_section(
+    doc: &mut Doc,
+    m: &rangefuse::mesh::TriMesh,
+    r: &rangefuse::pipeline::ReconstructReport,
+    f: &rangefuse::mls::FeatureReport,
+    operator: rangefuse::mls::OperatorKind,
+) -> anyhow::Result<()> {
+    writeln!(
+        doc.html,
+        "<h3>Features found</h3><p>{}</p>",
+        escape(&crate::reconstruct::feature_summary(f, operator))
+    )?;
+    let marked: Vec<f32> = f
+        .marked(r.voxel, &m.vertices)
+        .into_iter()
+        .map(|b| if b { 1.0 } else { 0.0 })
+        .collect();
+    if m.num_faces() > 0 {
+        let img = render(
+            &Scene {
+                positions: &m.vertices,
+                normals: (m.normals.len() == m.vertices.len()).then_some(&m.normals[..]),
+                faces: &m.faces,
+                values: Some(&marked),
+                colors: None,
+            },
+            &RenderParams {
+                width: 1000,
+                height: 860,
+                views: View::grid(4, View::Front),
+                ..Default::default()
+            },
+        )?;
+        writeln!(
+            doc.html,
+            "<p>The mesh coloured by region: 1 where the vertex's nearest lattice corner is \
+             marked ({} of {} vertices: {}), 0 elsewhere (surfel{}).</p>",
+            thousands(marked.iter().filter(|&&x| x > 0.5).count()),
+            thousands(m.num_vertices()),
+            if operator == rangefuse::mls::OperatorKind::Auto {
+                "rimls and Extended Marching Cubes' feature vertices"
+            } else {
+                "Extended Marching Cubes' feature vertices"
+            },
+            if operator == rangefuse::mls::OperatorKind::Auto {
+                " and Marching Cubes"
+            } else {
+                " field, Marching Cubes"
+            }
+        )?;
+        doc.png(&img, "the mesh coloured by feature region")?;
     }
     Ok(())
 }

@@ -109,16 +109,16 @@ pub struct OperatorParams {
 }
 
 impl OperatorParams {
-    /// Checks the parameters `kind` uses (the surfel bounds are checked for every kind:
-    /// they bound the lattice whatever the operator).
+    /// Checks the parameters `kind` uses (the surfel bounds and the feature marking's
+    /// are checked for every kind: they bound the lattice, and serve `extractor auto`,
+    /// whatever the operator).
     pub fn validate(&self, kind: OperatorKind) -> Result<(), ParamError> {
         self.surfel.validate()?;
+        // The feature marking serves `extractor auto` too, whatever the operator (its
+        // defaults are valid).
+        self.features.validate()?;
         match kind {
-            OperatorKind::Rimls => self.rimls.validate(),
-            OperatorKind::Auto => {
-                self.rimls.validate()?;
-                self.features.validate()
-            }
+            OperatorKind::Rimls | OperatorKind::Auto => self.rimls.validate(),
             OperatorKind::Surfel | OperatorKind::Imls => Ok(()),
         }
     }
