@@ -423,14 +423,22 @@ mod tests {
                 // The surfel's iterates gather their candidates 0.75 h around them;
                 // the field's groups of corners read up to group_reach beyond the
                 // kernel.
-                let travel = if operator == OperatorKind::Surfel {
-                    s.max_travel + 0.75 * h_max
-                } else {
-                    kernel
+                // `auto` runs both (the surfel's bound and the kernel reach), and
+                // its feature marking's dilation + 1 cells on top.
+                let (travel, marks) = match operator {
+                    OperatorKind::Surfel => (s.max_travel + 0.75 * h_max, 0.0),
+                    OperatorKind::Auto => (
+                        (s.max_travel + 0.75 * h_max).max(kernel),
+                        f64::from(params.operators.features.dilation + 1) * s.voxel,
+                    ),
+                    _ => (kernel, 0.0),
                 };
                 let group = 2.0 * 3f64.sqrt() * s.voxel + h_max;
                 let band = f64::from(s.dilate + 1) * s.voxel;
-                assert_eq!(s.halo, (kernel + travel.max(group)).max(band) + s.voxel);
+                assert_eq!(
+                    s.halo,
+                    (kernel + travel.max(group)).max(band) + s.voxel + marks
+                );
                 assert_eq!(s.far, 2.0 * s.voxel);
                 assert_eq!(s.max_travel, s.far + 3.0 * h_max);
             }

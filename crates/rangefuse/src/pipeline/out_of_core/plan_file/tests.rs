@@ -58,6 +58,7 @@ fn stored() -> StoredPlan {
                         max_travel: 0.003_3,
                     },
                     rimls: crate::mls::RimlsParams::default(),
+                    features: crate::mls::FeatureParams::default(),
                 },
             },
             dilate: 2,
@@ -238,7 +239,7 @@ fn a_damaged_plan_is_one_error_naming_the_line() {
     );
     let e = damaged("\noperator imls", "\noperator apss");
     assert!(
-        e.contains("line 19: operator 'apss': expected surfel, imls or rimls"),
+        e.contains("line 19: operator 'apss': expected surfel, imls, rimls or auto"),
         "{e}"
     );
     let e = damaged("tile 2 -3 0 5 0", "tile 2 -3 0 5");
