@@ -242,5 +242,5 @@ def test_weights_keyword_without_effect_names_both(plane_scan, kwargs, message):
 def test_unknown_choice_is_a_parameter_error_naming_it(plane_scan):
     _refused(
         lambda: rangefuse.reconstruct(plane_scan, operator="poisson"),
-        "parameter operator = 'poisson': expected 'surfel', 'imls' or 'rimls'",
+        "parameter operator = 'poisson': expected 'surfel', 'imls', 'rimls' or 'auto'",
     )
