@@ -174,7 +174,11 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         )?;
     }
     if let Some(f) = &report.feature_marks {
-        writeln!(out, "{}", feature_summary(f, params.operator))?;
+        writeln!(
+            out,
+            "{}",
+            crate::report::feature_summary(f, params.operator)
+        )?;
     }
     if params.extractor != Extractor::MarchingCubes {
         writeln!(
@@ -221,49 +225,6 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         }
     }
     Ok(())
-}
-
-/// The feature marking's line of the summary (`operator auto`, `extractor auto`).
-pub fn feature_summary(
-    f: &rangefuse::mls::FeatureReport,
-    operator: rangefuse::mls::OperatorKind,
-) -> String {
-    let p = f.spread_percentiles;
-    let robust = if operator == rangefuse::mls::OperatorKind::Auto {
-        format!(
-            "; rimls at {} corners, surfel at the others; step where they meet {:.3} voxels median, {:.3} largest ({} corners)",
-            thousands(f.robust_corners),
-            f.seam_step.0,
-            f.seam_step.1,
-            thousands(f.seam_step.2)
-        )
-    } else {
-        String::new()
-    };
-    format!(
-        "features: {} corners with normal spread > {} and a two-plane split leaving <= {} of it and plane residuals <= {} h (of {} above the spread; split share p10 {:.3}, p50 {:.3}, p90 {:.3}; residual p10 {:.3}, p50 {:.3}, p90 {:.3}), dilated by {} cells: {} corners, {} cells, {} vertices{robust}; spread near the surface p50 {:.4}, p90 {:.4}, p99 {:.4}, p99.9 {:.4}, max {:.4} ({} corners)",
-        thousands(f.seeds),
-        f.spread,
-        f.split,
-        f.residual,
-        thousands(f.above),
-        f.split_percentiles[0],
-        f.split_percentiles[1],
-        f.split_percentiles[2],
-        f.residual_percentiles[0],
-        f.residual_percentiles[1],
-        f.residual_percentiles[2],
-        f.dilation,
-        thousands(f.marked),
-        thousands(f.feature_cells),
-        thousands(f.marked_vertices),
-        p[0],
-        p[1],
-        p[2],
-        p[3],
-        p[4],
-        thousands(f.near_corners)
-    )
 }
 
 /// With the feature marking (`operator auto`, `extractor auto`): per vertex of `mesh`,

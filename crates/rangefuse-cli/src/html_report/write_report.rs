@@ -454,7 +454,7 @@ fn feature_section(
     writeln!(
         doc.html,
         "<h3>Features found</h3><p>{}</p>",
-        escape(&crate::reconstruct::feature_summary(f, operator))
+        escape(&crate::report::feature_summary(f, operator))
     )?;
     let marked: Vec<f32> = f
         .marked(r.voxel, &m.vertices)
