@@ -163,19 +163,6 @@ pub fn triple(v: [f64; 3]) -> String {
     format!("{:.6} {:.6} {:.6}", v[0], v[1], v[2])
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn thousands_separators() {
-        assert_eq!(thousands(0), "0");
-        assert_eq!(thousands(999), "999");
-        assert_eq!(thousands(362272), "362,272");
-        assert_eq!(thousands(1234567), "1,234,567");
-    }
-}
-
 /// The feature marking's line of the summary (`operator auto`, `extractor auto`).
 pub fn feature_summary(
     f: &rangefuse::mls::FeatureReport,
@@ -217,4 +204,17 @@ pub fn feature_summary(
         p[4],
         thousands(f.near_corners)
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thousands_separators() {
+        assert_eq!(thousands(0), "0");
+        assert_eq!(thousands(999), "999");
+        assert_eq!(thousands(362272), "362,272");
+        assert_eq!(thousands(1234567), "1,234,567");
+    }
 }

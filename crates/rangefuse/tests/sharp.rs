@@ -102,12 +102,11 @@ struct Run {
 
 /// `operator auto`, `extractor auto`.
 fn auto() -> ReconstructParams {
-    let p = ReconstructParams {
+    ReconstructParams {
         operator: OperatorKind::Auto,
         extractor: Extractor::Auto,
         ..Default::default()
-    };
-    p
+    }
 }
 
 fn run_all(set: &ScanSet, truth: &MeshData) -> Vec<Run> {
