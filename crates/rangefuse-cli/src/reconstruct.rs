@@ -8,7 +8,9 @@ use anyhow::Result;
 use rangefuse::io::ply::Positions;
 use rangefuse::io::{save_mesh, MeshFormat, MeshOutput};
 use rangefuse::mesh::TriMesh;
-use rangefuse::pipeline::{reconstruct_with_weights, register, AlignMode, Extractor};
+use rangefuse::pipeline::{
+    reconstruct_with_weights, register, AlignMode, Extractor, ReconstructReport,
+};
 use rangefuse::WriteError;
 
 use crate::args::{Cli, ReconstructArgs};
@@ -29,6 +31,18 @@ pub fn write_mesh(
     path: &Path,
     format: MeshFormat,
 ) -> Result<(), WriteError> {
+    write_mesh_with(mesh, origin, path, format, &[])
+}
+
+/// [`write_mesh`] with more per-vertex scalars (`#V` each, after `quality`), such as
+/// `feature` (1 where the feature marking marked the vertex, [`feature_scalar`]).
+pub fn write_mesh_with(
+    mesh: &TriMesh,
+    origin: [f64; 3],
+    path: &Path,
+    format: MeshFormat,
+    scalars: &[(&str, &[f32])],
+) -> Result<(), WriteError> {
     let world: Vec<[f64; 3]>;
     let positions = if origin == [0.0; 3] {
         Positions::F32(&mesh.vertices)
@@ -43,6 +57,7 @@ pub fn write_mesh(
     let mut output = MeshOutput::new(positions, &mesh.faces);
     output.normals = Some(&mesh.normals);
     output.scalars.push(("quality", &mesh.quality));
+    output.scalars.extend_from_slice(scalars);
     if !mesh.colors.is_empty() {
         output.colors = Some(&mesh.colors);
     }
@@ -100,7 +115,9 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         timings.push(name, std::time::Duration::from_secs_f64(*s));
     }
     let t = Instant::now();
-    write_mesh(&mesh, set.origin, &a.output, format)?;
+    let feature = feature_scalar(&mesh, &report);
+    let scalars: Vec<(&str, &[f32])> = feature.iter().map(|f| ("feature", &f[..])).collect();
+    write_mesh_with(&mesh, set.origin, &a.output, format, &scalars)?;
     timings.push("write", t.elapsed());
     writeln!(
         out,
@@ -156,7 +173,14 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
             report.h_max / report.h.max(f64::MIN_POSITIVE)
         )?;
     }
-    if let Extractor::Extended = params.extractor {
+    if let Some(f) = &report.feature_marks {
+        writeln!(
+            out,
+            "{}",
+            crate::report::feature_summary(f, params.operator)
+        )?;
+    }
+    if params.extractor != Extractor::MarchingCubes {
         writeln!(
             out,
             "extended marching cubes: {} feature vertices ({} corners), {} edges flipped",
@@ -201,4 +225,17 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
         }
     }
     Ok(())
+}
+
+/// With the feature marking (`operator auto`, `extractor auto`): per vertex of `mesh`,
+/// 1 where its nearest lattice point is marked (the robust operator's and Extended
+/// Marching Cubes' region), else 0: the PLY property `feature`.
+pub fn feature_scalar(mesh: &TriMesh, report: &ReconstructReport) -> Option<Vec<f32>> {
+    let f = report.feature_marks.as_ref()?;
+    Some(
+        f.marked(report.voxel, &mesh.vertices)
+            .into_iter()
+            .map(|m| if m { 1.0 } else { 0.0 })
+            .collect(),
+    )
 }
