@@ -176,7 +176,7 @@ def reconstruct(
     *,
     voxel: Union[float, None] = None,
     resolution: Union[int, None] = None,
-    smoothing: Union[float, None] = None,
+    smoothing: Union[float, Literal["auto"], None] = None,
     operator: Literal["surfel", "imls", "rimls"] = "surfel",
     weights: Literal["all", "geodesic", "sampling", "none"] = "all",
     min_quality: Union[float, None] = None,
@@ -230,7 +230,10 @@ def reconstruct(
     """One mesh from the range maps through the weighted MLS surface and Marching Cubes.
 
     ``voxel`` (world units, default one median sample spacing) or ``resolution`` (cells
-    along the longest side); ``smoothing``: support h in sample spacings (1.5);
+    along the longest side); ``smoothing``: support h in sample spacings (1.5), or
+    ``"auto"``: from the scanner noise that overlapping range maps show once each pair
+    is aligned on its own (the registration check, run with ``align="off"`` too; the
+    report's ``"support"`` gives the estimated noise and the h chosen);
     ``adaptive``: per-sample radii ``clamp(kappa * m, h, max_support * h)`` from the
     misalignment measure m (kappa 6, max_support 2). Sharp features (in core and tiled):
     ``operator="rimls"`` (robust implicit MLS; ``sigma_r`` 0.5 support radii,
@@ -240,7 +243,8 @@ def reconstruct(
     refines it (on a copy) when overlapping range maps disagree clearly beyond it;
     ``"on"`` always refines, ``"off"`` never checks. ``return_report=True`` returns
     ``(Mesh, dict)``, the dict's ``"registration"`` holding the mode, the check's
-    evidence and decision and the refinement's report.
+    evidence and decision and the refinement's report, its ``"support"`` what
+    ``smoothing="auto"`` measured and chose (``None`` otherwise).
     ``progress``: True draws a tqdm bar per stage; a callable receives ``(stage, done, total)``.
     The weights' parameters are those of :func:`compute_weights` (``None``: its default).
     The registration's are those of :func:`align` (``align_rounds``, ``align_samples``,
@@ -264,7 +268,7 @@ def reconstruct(
     *,
     voxel: Union[float, None] = None,
     resolution: Union[int, None] = None,
-    smoothing: Union[float, None] = None,
+    smoothing: Union[float, Literal["auto"], None] = None,
     operator: Literal["surfel", "imls", "rimls"] = "surfel",
     weights: Literal["all", "geodesic", "sampling", "none"] = "all",
     min_quality: Union[float, None] = None,

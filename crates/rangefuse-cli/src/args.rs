@@ -600,10 +600,12 @@ pub struct ParamArgs {
     /// Cells along the longest side of the bounding box (instead of --voxel).
     #[arg(long)]
     pub resolution: Option<usize>,
-    /// Support radius h as a multiple of the sample spacing [default: 1.5]; h is at
+    /// Support radius h as a multiple of the sample spacing [default: 1.5], or `auto`:
+    /// from the scanner noise that overlapping range maps show once each pair is
+    /// aligned on its own (the registration check, run with --align off too); h is at
     /// least 0.75 voxel when the voxel is coarser.
-    #[arg(long)]
-    pub smoothing: Option<f64>,
+    #[arg(long, allow_negative_numbers = true)]
+    pub smoothing: Option<String>,
     /// MLS operator.
     #[arg(long, default_value = "surfel", value_parser = operator_names())]
     pub operator: String,

@@ -22,7 +22,7 @@ pub fn options(
     let given: [(&str, Option<String>); 19] = [
         ("voxel", a.voxel.map(|v| v.to_string())),
         ("resolution", a.resolution.map(|v| v.to_string())),
-        ("smoothing", a.smoothing.map(|v| v.to_string())),
+        ("smoothing", a.smoothing.clone()),
         ("operator", Some(a.operator.clone())),
         ("weights", Some(word(&a.weights))),
         ("min_quality", a.min_quality.map(|v| v.to_string())),

@@ -8,7 +8,7 @@ use anyhow::Result;
 use rangefuse::io::ply::Positions;
 use rangefuse::io::{save_mesh, MeshFormat, MeshOutput};
 use rangefuse::mesh::TriMesh;
-use rangefuse::pipeline::{reconstruct_with_weights, register, AlignMode, Extractor};
+use rangefuse::pipeline::{reconstruct_with_weights, register_step, AlignMode, Extractor};
 use rangefuse::WriteError;
 
 use crate::args::{Cli, ReconstructArgs};
@@ -55,7 +55,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     let format = MeshFormat::from_path(&a.output, a.ascii)?;
     let options = options(&a.params, a.align.as_deref(), Some(&a.align_options))?;
     let built = options.build()?;
-    let params = built.params.clone();
+    let params = &built.params;
     if a.aligned_poses.is_some() && built.align_mode == AlignMode::Off {
         anyhow::bail!("--aligned-poses needs the registration step (--align auto or on)");
     }
@@ -80,9 +80,10 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     let mut set = crate::inputs::load_scans(&a.inputs, cli, &bars, &mut timings, err, true)?;
     // A colour the range maps do not have fails now, not after the registration.
     rangefuse::pipeline::reconstruct::color_source(&set, params.color)?;
-    let (registration, weights) = register(
+    let (registration, weights) = register_step(
         &mut set,
         built.align_mode,
+        built.measures_noise(),
         &built.align.clone().unwrap_or_default(),
         &params.weight_params,
         &bars,
@@ -94,6 +95,11 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
     if let Some(p) = &a.aligned_poses {
         let (aln, conf) = crate::align::write_poses(&set, p)?;
         crate::align::print_poses_written(out, &aln, &conf)?;
+    }
+    // `smoothing auto`: h from the pairs' residuals of the check.
+    let (params, support) = built.resolved(registration.evidence());
+    if let Some(s) = &support {
+        writeln!(out, "support: {}", s.reason)?;
     }
     let (mesh, report) = reconstruct_with_weights(&set, &params, weights, &bars)?;
     for (name, s) in &report.stages {
@@ -180,6 +186,7 @@ pub fn run(a: &ReconstructArgs, cli: &Cli, out: &mut dyn Write, err: &mut dyn Wr
                 peak_mib: peak,
                 reference: a.reference.as_deref().zip(reference.as_ref()),
                 registration: (built.align_mode, &registration),
+                support: support.as_ref(),
             },
             &bars,
         )?;

@@ -61,6 +61,9 @@ fn print_plan(s: &PlanSummary, limit: u64, out: &mut dyn Write) -> Result<()> {
         mib(limit),
         if s.reused { "; reused the existing plan" } else { "" }
     )?;
+    if let Some(support) = &s.stored.support {
+        writeln!(out, "support: {}", support.reason)?;
+    }
     if let Some(m) = &s.stored.misalignment {
         writeln!(
             out,
@@ -163,7 +166,11 @@ pub fn run_reconstruct(
     let p = ooc_params(options, limit, a.tile_bricks);
     let result = reconstruct_out_of_core(&a.inputs, &p, &work, &a.output, format, &bars);
     let r = result?;
-    let params = p.reconstruct_params()?;
+    let mut params = p.reconstruct_params()?;
+    // `smoothing auto`: the h the plan chose.
+    if let Some(s) = &r.plan.stored.support {
+        params.smoothing = s.smoothing;
+    }
     if !cli.quiet {
         for w in &r.plan.warnings {
             writeln!(err, "warning: {w}")?;

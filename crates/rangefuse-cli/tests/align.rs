@@ -299,7 +299,7 @@ fn the_tiled_path_registers_as_the_in_core_path() {
     );
     assert!(!out.contains("dropped from the pose graph"), "{out}");
     let plan = std::fs::read_to_string(Path::new(&work).join("plan.txt")).unwrap();
-    assert!(plan.starts_with("rangefuse-plan 5\n"), "{plan}");
+    assert!(plan.starts_with("rangefuse-plan 6\n"), "{plan}");
     assert!(plan.contains("\nregistration auto refined\n"), "{plan}");
     // Every range map but the fixed one moved.
     assert_eq!(plan.matches("\nmotion ").count(), 5, "{plan}");

@@ -11,8 +11,9 @@ use rangefuse::io::json::Json;
 use rangefuse::io::{read_mesh, MeshData, MeshFormat};
 use rangefuse::mesh::{CleanupReport, TriMesh};
 use rangefuse::pipeline::{
-    check_registration, reconstruct_with_weights, refine_registration, register, AlignMode,
-    BuiltParams, ReconstructError, ReconstructOptions, ReconstructReport, Registration,
+    check_registration, reconstruct_with_weights, refine_registration, register_step, AlignMode,
+    BuiltParams, NoiseSupport, ReconstructError, ReconstructOptions, ReconstructParams,
+    ReconstructReport, Registration,
 };
 use rangefuse::weights::Weights;
 use rangefuse::{ScanSet, WriteError};
@@ -30,7 +31,10 @@ use crate::scan_set::PyScanSet;
 /// surface and Marching Cubes.
 ///
 /// `voxel` (world units; default one median sample spacing) or `resolution` (cells
-/// along the longest side); `smoothing` (support h in spacings, 1.5); `operator`
+/// along the longest side); `smoothing` (support h in spacings, 1.5; `"auto"`: from
+/// the scanner noise overlapping range maps show once each pair is aligned on its
+/// own, docs/design.md section 6, the check run with `align="off"` too; the report's
+/// `"support"` says what it measured and chose); `operator`
 /// (`"surfel"` or `"imls"`); `weights` (`"all"`, `"geodesic"`, `"sampling"`,
 /// `"none"`); `min_quality` (drop triangles with a vertex below it); `support`
 /// (coverage fraction below which the surface is undefined, 0.2); `adaptive` (False:
@@ -93,7 +97,7 @@ pub fn reconstruct<'py>(
     scanset: &PyScanSet,
     voxel: Option<f64>,
     resolution: Option<usize>,
-    smoothing: Option<f64>,
+    smoothing: Option<&Bound<'py, PyAny>>,
     operator: &str,
     weights: &str,
     min_quality: Option<f32>,
@@ -144,10 +148,18 @@ pub fn reconstruct<'py>(
     return_report: bool,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    // A number, or the word `auto` (the builder checks either).
+    let smoothing = match smoothing {
+        None => None,
+        Some(v) => Some(match v.extract::<f64>() {
+            Ok(x) => x.to_string(),
+            Err(_) => v.str()?.to_string(),
+        }),
+    };
     let given: [(&str, Option<String>); 20] = [
         ("voxel", voxel.map(|v| v.to_string())),
         ("resolution", resolution.map(|v| v.to_string())),
-        ("smoothing", smoothing.map(|v| v.to_string())),
+        ("smoothing", smoothing),
         ("operator", Some(operator.to_string())),
         ("weights", Some(weights.to_string())),
         ("min_quality", min_quality.map(|v| v.to_string())),
@@ -368,6 +380,8 @@ impl Outputs {
             report,
             registration,
             moved,
+            params,
+            support,
         } = merged;
         let set = moved.as_ref().unwrap_or(input);
         if let Some(p) = &self.aligned_poses {
@@ -391,13 +405,14 @@ impl Outputs {
                     inputs: &inputs,
                     output: self.mesh.as_ref().map_or(written, |m| m.0.as_path()),
                     set,
-                    params: &built.params,
+                    params: &params,
                     mesh: &mesh,
                     report: &report,
                     stages: &stages,
                     peak_mib: rangefuse_cli::report::peak_memory_mib(),
                     reference: reference.as_ref().map(|m| (self.reference_name(), m)),
                     registration: (built.align_mode, &registration),
+                    support: support.as_ref(),
                 },
                 bar,
             )
@@ -406,6 +421,10 @@ impl Outputs {
         let reg = registration.to_json(built.align_mode);
         let json = Json::object()
             .with("registration", reg)
+            .with(
+                "support",
+                support.as_ref().map_or(Json::Null, NoiseSupport::to_json),
+            )
             .with("cleanup", cleanup_json(&report.cleanup))
             .with("color", color_json(report.color.as_ref()));
         Ok((mesh, json))
@@ -442,9 +461,14 @@ struct Merged {
     report: ReconstructReport,
     registration: Registration,
     moved: Option<ScanSet>,
+    /// The parameters merged with (`smoothing auto` resolved) and that choice.
+    params: ReconstructParams,
+    support: Option<NoiseSupport>,
 }
 
-/// The registration step (on a copy of `set` when the poses move) and the merge.
+/// The registration step (on a copy of `set` when the poses move) and the merge, with
+/// h from the check's pairs when `smoothing` is `auto` (the check runs with
+/// `align="off"` too then, as the CLI's).
 fn merge(
     set: &ScanSet,
     built: &BuiltParams,
@@ -454,6 +478,7 @@ fn merge(
     // A colour the range maps do not have fails now, not after the registration.
     rangefuse::pipeline::reconstruct::color_source(set, p.color).map_err(Failure::Reconstruct)?;
     let ap = built.align.clone().unwrap_or_default();
+    let measure = built.measures_noise();
     // The weights of `auto`'s check (or, with `on`, of the registration step) are the
     // merge's: a rigid motion does not change them (pipeline/registration.rs).
     let refine =
@@ -466,33 +491,58 @@ fn merge(
                     w
                 }
                 None => {
-                    let (r, w) = register(&mut moved, AlignMode::On, &ap, &p.weight_params, bar)
-                        .map_err(Failure::Register)?;
+                    let (r, w) = register_step(
+                        &mut moved,
+                        AlignMode::On,
+                        measure,
+                        &ap,
+                        &p.weight_params,
+                        bar,
+                    )
+                    .map_err(Failure::Register)?;
                     reg.refined = r.refined;
+                    reg.noise_check = r.noise_check;
                     reg.stages.extend(r.stages);
                     w.expect("the registration step hands on its weights")
                 }
             };
-            let (mesh, report) = reconstruct_with_weights(&moved, p, Some(weights), bar)
+            let (params, support) = built.resolved(reg.evidence());
+            let (mesh, report) = reconstruct_with_weights(&moved, &params, Some(weights), bar)
                 .map_err(Failure::Reconstruct)?;
             Ok(Merged {
                 mesh,
                 report,
                 registration: reg,
                 moved: Some(moved),
+                params,
+                support,
             })
         };
-    let kept = |weights, registration| -> Result<Merged, Failure> {
+    let kept = |weights, registration: Registration| -> Result<Merged, Failure> {
+        let (params, support) = built.resolved(registration.evidence());
         let (mesh, report) =
-            reconstruct_with_weights(set, p, weights, bar).map_err(Failure::Reconstruct)?;
+            reconstruct_with_weights(set, &params, weights, bar).map_err(Failure::Reconstruct)?;
         Ok(Merged {
             mesh,
             report,
             registration,
             moved: None,
+            params,
+            support,
         })
     };
     match built.align_mode {
+        AlignMode::Off if measure => {
+            // The check for its pairs' residuals alone: the poses stay.
+            let (a, w, stages) =
+                check_registration(set, &ap, &p.weight_params, bar).map_err(Failure::Register)?;
+            let reg = Registration {
+                noise_check: Some(a),
+                stages,
+                ..Default::default()
+            };
+            kept(Some(w), reg)
+        }
         AlignMode::Off => kept(None, Registration::default()),
         AlignMode::On => refine(Registration::default(), None),
         AlignMode::Auto => {
@@ -502,6 +552,7 @@ fn merge(
             let reg = Registration {
                 assessment: Some(a),
                 refined: None,
+                noise_check: None,
                 stages,
             };
             if needed {

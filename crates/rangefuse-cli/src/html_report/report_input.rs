@@ -6,7 +6,9 @@ use std::time::Duration;
 
 use rangefuse::io::MeshData;
 use rangefuse::mesh::TriMesh;
-use rangefuse::pipeline::{AlignMode, ReconstructParams, ReconstructReport, Registration};
+use rangefuse::pipeline::{
+    AlignMode, NoiseSupport, ReconstructParams, ReconstructReport, Registration,
+};
 use rangefuse::ScanSet;
 
 /// What the report is made of.
@@ -31,4 +33,6 @@ pub struct ReportInput<'a> {
     pub reference: Option<(&'a Path, &'a MeshData)>,
     /// The registration step's mode and what it found and did.
     pub registration: (AlignMode, &'a Registration),
+    /// What `smoothing auto` measured and chose (`None` with a fixed smoothing).
+    pub support: Option<&'a NoiseSupport>,
 }

@@ -201,7 +201,10 @@ pub fn write_report(
         prow("voxel", format!("{:?} = {}", p.voxel, fmt_len(r.voxel))),
         prow(
             "smoothing (h in spacings)",
-            format!("{} = {}", p.smoothing, fmt_len(r.h)),
+            match input.support {
+                Some(s) => format!("auto: {} = {}; {}", p.smoothing, fmt_len(r.h), s.reason),
+                None => format!("{} = {}", p.smoothing, fmt_len(r.h)),
+            },
         ),
         prow("operator", format!("{:?}", p.operator)),
         prow("weights", format!("{:?}", p.weights)),

@@ -10,6 +10,7 @@ pub mod registration;
 pub mod report;
 pub mod scale;
 pub mod summary;
+pub mod support_rule;
 pub mod tiles;
 
 pub use crate::extract::Extractor;
@@ -27,9 +28,10 @@ pub use params::{
 };
 pub use reconstruct::{reconstruct, reconstruct_with_weights};
 pub use registration::{
-    check_registration, refine_registration, register, register_maps, Registration,
+    check_registration, refine_registration, register, register_maps, register_step, Registration,
 };
 pub use report::ReconstructReport;
+pub use support_rule::{support_from_evidence, NoiseSupport, SmoothingMode};
 pub use tiles::{
     merge_tiles, plan_tiles, reconstruct_tile, reconstruct_tiled, BrickCounts, MergeReport,
     TileMesh, TileParams, TilePlan, TileSpec, TiledReport,

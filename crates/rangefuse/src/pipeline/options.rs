@@ -18,18 +18,21 @@ use std::str::FromStr;
 use crate::extract::Extractor;
 use crate::mls::OperatorKind;
 use crate::options::{check_weight_options, OptionError, Setting};
-use crate::register::AlignParams;
+use crate::register::{AlignAssessment, AlignParams};
 use crate::weights::{BorderMode, DensityMode, MisalignParams};
 
 use super::params::{
     AdaptiveSupport, AlignMode, ColorSource, ReconstructParams, VoxelSize, WeightUse,
 };
+use super::support_rule::{support_from_evidence, NoiseSupport, SmoothingMode};
 
 /// The type of an option's value.
 #[derive(Debug, Clone, Copy)]
 enum Kind {
     /// A 64-bit float.
     Real,
+    /// A 64-bit float or `auto`.
+    RealOrAuto,
     /// A 32-bit float.
     Real32,
     /// A count or an index.
@@ -87,7 +90,7 @@ const WEIGHT_OPTIONS: [&str; 12] = [
 const OPTIONS: [(&str, Kind); 44] = [
     ("voxel", Kind::Real),
     ("resolution", Kind::Count),
-    ("smoothing", Kind::Real),
+    ("smoothing", Kind::RealOrAuto),
     ("operator", OPERATORS),
     ("weights", WEIGHTS),
     ("border", BORDERS),
@@ -180,9 +183,35 @@ pub struct BuiltParams {
     /// True when `align` was given (not the default): the out-of-core path, which
     /// cannot register, refuses a request but runs the default as `off`.
     pub align_given: bool,
+    /// How h is chosen: `smoothing` spacings (given or the default), or from the
+    /// measured noise (`smoothing auto`, [`super::support_rule`]; `params.smoothing` is
+    /// then the fallback until [`Self::resolved`]).
+    pub smoothing: SmoothingMode,
 }
 
 impl BuiltParams {
+    /// True when the registration step must run the check for the noise
+    /// (`smoothing auto`), whatever the registration's mode.
+    pub fn measures_noise(&self) -> bool {
+        self.smoothing == SmoothingMode::Auto
+    }
+
+    /// The reconstruction's parameters with h chosen: with `smoothing auto`, from the
+    /// pairs' residuals of the registration check `evidence`
+    /// ([`support_from_evidence`]), and that choice; else the parameters as built.
+    pub fn resolved(
+        &self,
+        evidence: Option<&AlignAssessment>,
+    ) -> (ReconstructParams, Option<NoiseSupport>) {
+        let mut p = self.params.clone();
+        if self.smoothing != SmoothingMode::Auto {
+            return (p, None);
+        }
+        let s = support_from_evidence(evidence);
+        p.smoothing = s.smoothing;
+        (p, Some(s))
+    }
+
     /// True when a registration was requested explicitly (`align` `auto` or `on`).
     pub fn align_requested(&self) -> bool {
         self.align_given && self.align_mode != AlignMode::Off
@@ -219,6 +248,9 @@ fn check_value(name: &'static str, kind: Kind, value: &str) -> Result<(), Option
     };
     match kind {
         Kind::Real if value.parse::<f64>().is_err() => bad("expected a number"),
+        Kind::RealOrAuto if value != "auto" && value.parse::<f64>().is_err() => {
+            bad("expected a number or 'auto'")
+        }
         Kind::Real32 if value.parse::<f32>().is_err() => bad("expected a number"),
         Kind::Count if value.parse::<usize>().is_err() => bad("expected a whole number >= 0"),
         Kind::Seed if value.parse::<u64>().is_err() => bad("expected a whole number >= 0"),
@@ -337,9 +369,14 @@ impl ReconstructOptions {
         if let Some(n) = self.value("resolution")? {
             p.voxel = VoxelSize::Resolution(n);
         }
-        if let Some(s) = self.value("smoothing")? {
-            p.smoothing = s;
-        }
+        let smoothing = match self.get("smoothing") {
+            Some("auto") => SmoothingMode::Auto,
+            Some(_) => {
+                p.smoothing = self.value("smoothing")?.expect("given");
+                SmoothingMode::Fixed
+            }
+            None => SmoothingMode::Fixed,
+        };
         // The word was checked against OPERATORS, which names every OperatorKind.
         p.operator = self
             .get("operator")
@@ -424,6 +461,7 @@ impl ReconstructOptions {
             align,
             align_mode,
             align_given: self.get("align").is_some(),
+            smoothing,
         })
     }
 

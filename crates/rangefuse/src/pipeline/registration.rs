@@ -28,6 +28,9 @@ pub struct Registration {
     pub assessment: Option<AlignAssessment>,
     /// The refinement's report, when the poses were refined.
     pub refined: Option<AlignReport>,
+    /// The check run for the noise alone (`align off` with `smoothing auto`,
+    /// [`super::support_rule`]): its pairs' residuals; its decision is not used.
+    pub noise_check: Option<AlignAssessment>,
     /// Stages run.
     pub stages: Stages,
 }
@@ -77,7 +80,20 @@ pub fn register(
     weight_params: &WeightParams,
     progress: &dyn Progress,
 ) -> Result<(Registration, Option<Vec<Weights>>), RegisterError> {
-    if mode == AlignMode::Off {
+    register_step(set, mode, false, params, weight_params, progress)
+}
+
+/// [`register`], and with `measure_noise` the check run with `align off` too, for its
+/// pairs' residuals alone (`smoothing auto`: [`Registration::noise_check`]).
+pub fn register_step(
+    set: &mut ScanSet,
+    mode: AlignMode,
+    measure_noise: bool,
+    params: &AlignParams,
+    weight_params: &WeightParams,
+    progress: &dyn Progress,
+) -> Result<(Registration, Option<Vec<Weights>>), RegisterError> {
+    if mode == AlignMode::Off && !measure_noise {
         return Ok((Registration::default(), None));
     }
     let t = Instant::now();
@@ -93,6 +109,7 @@ pub fn register(
             weights: &weights,
         },
         mode,
+        measure_noise,
         params,
         progress,
     )?;
@@ -102,17 +119,27 @@ pub fn register(
 }
 
 /// The registration step on the range maps of any source (the weights already
-/// computed): nothing with `off`; with `auto` the check ([`assess_maps`]) and, when it
-/// asks for it, the refinement ([`align_maps`]); with `on` the refinement. The poses
-/// are the same, bit for bit, whatever the source holds at once (the out-of-core plan
-/// runs it on its spools, `out_of_core/registration.rs`).
+/// computed): nothing with `off` (but the check, for its residuals alone, when
+/// `measure_noise`); with `auto` the check ([`assess_maps`]) and, when it asks for
+/// it, the refinement ([`align_maps`]); with `on` the refinement (and the check first
+/// when `measure_noise`). The poses are the same, bit for bit, whatever the source
+/// holds at once (the out-of-core plan runs it on its spools,
+/// `out_of_core/registration.rs`).
 pub fn register_maps<S: MovableMaps>(
     maps: &mut S,
     mode: AlignMode,
+    measure_noise: bool,
     params: &AlignParams,
     progress: &dyn Progress,
 ) -> Result<Registration, S::Error> {
     let mut r = Registration::default();
+    if measure_noise && mode != AlignMode::Auto {
+        // At the poses given, before any refinement: each pair's residual after its
+        // own alignment does not depend on them.
+        let a = assess_maps(maps, params, progress)?;
+        r.stages.push(("noise check".to_string(), a.seconds));
+        r.noise_check = Some(a);
+    }
     match mode {
         AlignMode::Off => return Ok(r),
         AlignMode::On => {}
@@ -170,6 +197,12 @@ impl Registration {
                     .map_or(Json::Null, |a| a.to_json(&names)),
             )
             .with("dropped", Json::Array(dropped))
+    }
+
+    /// The evidence of the pairs' residuals: the check of `auto`, or the one run for
+    /// the noise alone.
+    pub fn evidence(&self) -> Option<&AlignAssessment> {
+        self.assessment.as_ref().or(self.noise_check.as_ref())
     }
 
     /// True when the poses were refined.

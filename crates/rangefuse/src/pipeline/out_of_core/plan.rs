@@ -258,7 +258,6 @@ pub fn plan_finish(
         });
     }
     let built = params.built()?;
-    let rp = &built.params;
     let fp = start.fingerprint;
     let mut warnings = start.warnings.clone();
     let mut stages = start.stages.clone();
@@ -266,7 +265,7 @@ pub fn plan_finish(
     let t = Instant::now();
     let names: Vec<String> = maps.iter().map(|m| m.name.clone()).collect();
     let spooled: Vec<bool> = maps.iter().map(|m| m.spooled).collect();
-    let weights = spooled_set(maps, &mut warnings, rp)?;
+    let weights = spooled_set(maps, &mut warnings, &built.params)?;
     let mut seconds = t.elapsed().as_secs_f64();
     let run = register_spooled(
         work,
@@ -275,10 +274,14 @@ pub fn plan_finish(
         weights.spacing,
         start.scan_origin,
         built.align_mode,
+        built.measures_noise(),
         &built.align.clone().unwrap_or_default(),
         params.tiles.memory_limit,
         progress,
     )?;
+    // `smoothing auto`: h from the pairs' residuals the registration check measured.
+    let (rp, support) = built.resolved(run.registration.evidence());
+    let rp = &rp;
     let t = Instant::now();
     let h = plan_support(work, &weights, rp)?;
     seconds += t.elapsed().as_secs_f64();
@@ -341,6 +344,7 @@ pub fn plan_finish(
             retried: m.retried,
             largest: m.largest,
         }),
+        support,
         plan: tile_plan,
     };
     write_plan(work, &stored)?;
@@ -349,7 +353,7 @@ pub fn plan_finish(
         reused: false,
         warnings,
         stages,
-        registration: (built.align_mode != AlignMode::Off).then_some(run),
+        registration: (built.align_mode != AlignMode::Off || built.measures_noise()).then_some(run),
     })
 }
 

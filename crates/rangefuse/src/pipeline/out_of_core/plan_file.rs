@@ -20,8 +20,8 @@ use crate::pipeline::report::ColorReport;
 use crate::pipeline::scale::{extraction_halo, refuse_sharp, tile_halo, WideBand};
 use crate::pipeline::tiles::refused_cleanup;
 use crate::pipeline::{
-    AlignMode, BuiltParams, ColorSource, FieldSetup, ReconstructError, ReconstructOptions,
-    TilePlan, TileSpec,
+    AlignMode, BuiltParams, ColorSource, FieldSetup, NoiseSupport, ReconstructError,
+    ReconstructOptions, TilePlan, TileSpec,
 };
 use crate::register::Motion;
 
@@ -53,6 +53,10 @@ pub struct StoredPlan {
     pub registration: PlanRegistration,
     /// What the misalignment measure found, with adaptive support.
     pub misalignment: Option<PlanMisalignment>,
+    /// What `smoothing auto` measured and chose (`None` with a fixed smoothing), on the
+    /// `smoothing` line (`smoothing fixed`, or `smoothing auto SMOOTHING PAIRS
+    /// RESIDUAL`, the residual `none` when no pair was measured); `h` follows from it.
+    pub support: Option<NoiseSupport>,
     /// The tiles.
     pub plan: TilePlan,
 }
@@ -148,12 +152,26 @@ pub struct PlanColor {
 }
 
 /// The plan file's version: 2 records the reconstruction options; 3 the colour; 4 the
-/// registration; 5 the misalignment measure (adaptive support). It goes with the
-/// sample and tile files of [`super::tile_file::FORMAT_VERSION`] 4.
-const VERSION: &str = "5";
+/// registration; 5 the misalignment measure (adaptive support); 6 the support's choice
+/// (`smoothing auto`). It goes with the sample and tile files of
+/// [`super::tile_file::FORMAT_VERSION`] 4.
+const VERSION: &str = "6";
 
 /// The first line of a plan file.
-const FIRST_LINE: &str = "rangefuse-plan 5";
+const FIRST_LINE: &str = "rangefuse-plan 6";
+
+/// The `smoothing` line's values.
+fn smoothing_text(s: &Option<NoiseSupport>) -> String {
+    match s {
+        None => "fixed".to_string(),
+        Some(s) => format!(
+            "auto {} {} {}",
+            s.smoothing,
+            s.pairs,
+            s.residual.map_or("none".to_string(), |r| r.to_string())
+        ),
+    }
+}
 
 /// The `misalignment` line's values.
 fn misalignment_text(m: &Option<PlanMisalignment>) -> String {
@@ -258,6 +276,7 @@ fn plan_text(s: &StoredPlan) -> String {
         "misalignment {}",
         misalignment_text(&s.misalignment)
     ));
+    lines.push(format!("smoothing {}", smoothing_text(&s.support)));
     let mut text = lines.join("\n");
     text.push('\n');
     text
@@ -507,6 +526,46 @@ impl<'a> Fields<'a> {
             samples: self.number(v[2], n, "color")?,
             intensity_range,
         }))
+    }
+
+    /// The `smoothing` line, `auto` exactly when the options ask for it.
+    fn support(
+        &self,
+        built: &BuiltParams,
+        spacing: f64,
+    ) -> Result<Option<NoiseSupport>, OutOfCoreError> {
+        let (n, v) = match self.lines.get("smoothing") {
+            Some((n, v)) => (*n, v),
+            None => return Err(self.bad(0, "missing line 'smoothing'".into())),
+        };
+        let s = match v[..] {
+            ["fixed"] => None,
+            ["auto", smoothing, pairs, residual] => {
+                let residual = match residual {
+                    "none" => None,
+                    r => Some(self.number::<f64>(r, n, "smoothing")?),
+                };
+                Some(NoiseSupport::new(
+                    self.number(smoothing, n, "smoothing")?,
+                    residual,
+                    spacing,
+                    self.number(pairs, n, "smoothing")?,
+                ))
+            }
+            _ => {
+                let message = "smoothing needs 'fixed' or 'auto SMOOTHING PAIRS RESIDUAL'";
+                return Err(self.bad(n, message.into()));
+            }
+        };
+        if s.is_some() != built.measures_noise() {
+            let message = format!(
+                "smoothing {}, but the options give smoothing {}",
+                v[0],
+                built.smoothing.name()
+            );
+            return Err(self.bad(n, message));
+        }
+        Ok(s)
     }
 
     /// The `misalignment` line, present exactly when the options ask for adaptive
@@ -776,13 +835,15 @@ pub fn read_plan(work: &WorkDir) -> Result<StoredPlan, OutOfCoreError> {
     let f = Fields::parse(&path, &text)?;
     let (options, built) = f.options()?;
     let range_maps = f.one("range_maps")?;
+    let spacing = f.one("spacing")?;
     Ok(StoredPlan {
+        support: f.support(&built, spacing)?,
         registration: f.registration(&built, range_maps)?,
         misalignment: f.misalignment(&built)?,
         fingerprint: f.fingerprint()?,
         options,
         scan_origin: f.v3("scan_origin")?,
-        spacing: f.one("spacing")?,
+        spacing,
         h: f.one("h")?,
         h_min: f.one("h_min")?,
         h_max: f.one("h_max")?,

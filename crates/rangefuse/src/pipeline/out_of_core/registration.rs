@@ -227,9 +227,10 @@ pub struct PlanRegistrationRun {
     pub surface_loads: usize,
 }
 
-/// Runs the registration step (`mode`, `params`) on the spooled range maps of `work`
-/// (`names` and `spooled` per range map; the set's `spacing`, frame `origin`), within
-/// `limit` bytes; the spools are moved to the refined poses.
+/// Runs the registration step (`mode`, `params`; the check for the noise too when
+/// `measure_noise`, `smoothing auto`) on the spooled range maps of `work` (`names` and
+/// `spooled` per range map; the set's `spacing`, frame `origin`), within `limit`
+/// bytes; the spools are moved to the refined poses.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn register_spooled(
     work: &WorkDir,
@@ -238,11 +239,12 @@ pub(super) fn register_spooled(
     spacing: f64,
     origin: [f64; 3],
     mode: AlignMode,
+    measure_noise: bool,
     params: &AlignParams,
     limit: u64,
     progress: &dyn Progress,
 ) -> Result<PlanRegistrationRun, OutOfCoreError> {
-    if mode == AlignMode::Off {
+    if mode == AlignMode::Off && !measure_noise {
         return Ok(PlanRegistrationRun {
             record: PlanRegistration::off(),
             ..Default::default()
@@ -251,7 +253,7 @@ pub(super) fn register_spooled(
     let t = Instant::now();
     let mut maps = SpooledMaps::new(work, names, spooled, spacing, origin, limit)?;
     let read = t.elapsed().as_secs_f64();
-    let mut registration = register_maps(&mut maps, mode, params, progress)?;
+    let mut registration = register_maps(&mut maps, mode, measure_noise, params, progress)?;
     if let Some(s) = registration.stages.first_mut() {
         s.1 += read;
     }

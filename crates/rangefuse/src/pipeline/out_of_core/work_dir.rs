@@ -83,6 +83,11 @@ pub fn fingerprint(inputs: &[PathBuf], params: &OutOfCoreParams) -> Result<u64, 
         params.normals,
         params.tiles
     );
+    // `smoothing auto` builds the fallback's parameters until the plan measures the
+    // noise; the mode tells the runs apart (the fixed runs keep their fingerprints).
+    if built.smoothing == crate::pipeline::SmoothingMode::Auto {
+        text.push_str("|smoothing auto");
+    }
     for i in 0..list.len() {
         let p = list.path(i);
         let m = std::fs::metadata(p).map_err(io_err(p))?;

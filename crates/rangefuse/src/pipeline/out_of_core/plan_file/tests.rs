@@ -39,6 +39,7 @@ fn stored() -> StoredPlan {
             ..Default::default()
         },
         misalignment: None,
+        support: None,
         plan: TilePlan {
             setup: FieldSetup {
                 origin: [-0.1 / 3.0, 1e-17, 12_345.678_901_234_5],
@@ -136,6 +137,42 @@ fn plan_file_round_trips_every_field() {
     });
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
+    // `smoothing auto`: what it measured and chose, bit for bit, and the fallback.
+    s.options.set("smoothing", "auto").unwrap();
+    for support in [
+        NoiseSupport::new(1.0 / 3.0 + 1.0, Some(0.1 + 0.2), s.spacing, 23),
+        NoiseSupport::new(1.5, None, s.spacing, 0),
+    ] {
+        s.support = Some(support);
+        write_plan(&work, &s).unwrap();
+        assert_same(&read_plan(&work).unwrap(), &s);
+    }
+    // A fixed smoothing with an `auto` line, and the other way round, are refused.
+    let text = std::fs::read_to_string(work.plan()).unwrap();
+    std::fs::write(work.plan(), text.replace("\noption smoothing auto", "")).unwrap();
+    let e = read_plan(&work).unwrap_err().to_string();
+    assert!(
+        e.contains("smoothing auto, but the options give smoothing fixed"),
+        "{e}"
+    );
+    std::fs::write(
+        work.plan(),
+        text.replace("\nsmoothing auto 1.5 0 none", "\nsmoothing fixed"),
+    )
+    .unwrap();
+    let e = read_plan(&work).unwrap_err().to_string();
+    assert!(
+        e.contains("smoothing fixed, but the options give smoothing auto"),
+        "{e}"
+    );
+    s.options = options(&[
+        ("operator", "surfel"),
+        ("weights", "all"),
+        ("extractor", "mc"),
+        ("color", "intensity"),
+        ("trim", "2.5"),
+    ]);
+    s.support = None;
     // A refined registration: the motions (of the range maps moved) and the dropped
     // pairs, bit for bit.
     s.options = options(&[("align", "on"), ("color", "intensity")]);
@@ -251,11 +288,11 @@ fn a_damaged_plan_is_one_error_naming_the_line() {
     assert!(e.contains("line 0: missing line 'h_max'"), "{e}");
     let e = damaged("tiles 2", "tiles 3");
     assert!(e.contains("line 0: 2 tile lines for 'tiles 3'"), "{e}");
-    let e = damaged("rangefuse-plan 5", "something else");
+    let e = damaged("rangefuse-plan 6", "something else");
     assert!(e.contains("line 1: not a rangefuse plan"), "{e}");
-    let e = damaged("rangefuse-plan 5", "rangefuse-plan 1");
+    let e = damaged("rangefuse-plan 6", "rangefuse-plan 1");
     assert!(
-        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 5'"),
+        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 6'"),
         "{e}"
     );
 }
@@ -271,7 +308,7 @@ fn a_bad_option_line_is_the_builders_error_naming_the_line() {
     assert_eq!(e.lines().count(), 1, "{e}");
     let e = damaged("option smoothing 2", "option smoothing wide");
     assert!(
-        e.ends_with("line 4: parameter smoothing = 'wide': expected a number"),
+        e.ends_with("line 4: parameter smoothing = 'wide': expected a number or 'auto'"),
         "{e}"
     );
     let e = damaged("option weights geodesic", "option weights most");
