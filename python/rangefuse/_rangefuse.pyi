@@ -398,6 +398,7 @@ def simulate(
     translation: Union[float, None] = None,
     anchor: bool = True,
     resolution_spread: Union[float, None] = None,
+    noise_spread: Union[float, None] = None,
     outliers: Union[float, None] = None,
     outlier_range: Union[float, None] = None,
     scale: Union[float, None] = None,
@@ -418,7 +419,8 @@ def simulate(
     60, up "y", 640 x 480, fov 40 degrees, distance: the mesh just fits, noise 1e-4 D,
     noise_distance_power 0, noise_grazing 0, max_angle 75, discontinuity 8,
     discontinuity_width 1, rotation 0.02 degrees, translation 1e-4 D, resolution_spread
-    0, outliers 0, outlier_range 0.02 D, scale 1, seed 0; ``anchor=False`` misaligns the
+    0, noise_spread 1 (each view's noise times ``F ** (u - 0.5)``, u uniform per view),
+    outliers 0, outlier_range 0.02 D, scale 1, seed 0; ``anchor=False`` misaligns the
     first view too (``--no-anchor``). ``viewpoints``: a file or rows
     of 3, 6 or 9 numbers (position [target [up]]), overriding ``layout`` and ``views``.
 

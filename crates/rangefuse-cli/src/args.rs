@@ -344,6 +344,10 @@ pub struct SimulateArgs {
     /// [default: 0].
     #[arg(long)]
     pub resolution_spread: Option<f64>,
+    /// Per-view noise: multiply each view's noise by F^(u - 1/2), u uniform per view
+    /// (seeded), so the views' noises differ by up to the factor F [default: 1].
+    #[arg(long)]
+    pub noise_spread: Option<f64>,
     /// Fraction of samples replaced by outliers along their ray [default: 0].
     #[arg(long)]
     pub outliers: Option<f64>,

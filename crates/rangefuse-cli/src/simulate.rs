@@ -91,6 +91,7 @@ pub fn params(a: &SimulateArgs) -> Result<SimulateParams> {
         translation: a.translation,
         anchor_first: !a.no_anchor,
         resolution_spread: a.resolution_spread.unwrap_or(d.resolution_spread),
+        noise_spread: a.noise_spread.unwrap_or(d.noise_spread),
         outliers: a.outliers.unwrap_or(d.outliers),
         outlier_range: a.outlier_range,
         scale: a.scale.unwrap_or(d.scale),

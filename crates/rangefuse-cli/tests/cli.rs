@@ -880,6 +880,13 @@ fn absurd_sizes_are_refused_before_any_work() {
         ("--voxel", "NaN", "voxel"),
         ("--voxel", "1e-9", "use a voxel of at least"),
         ("--smoothing", "inf", "smoothing"),
+        ("--smoothing", "-1", "parameter smoothing = -1: must be"),
+        (
+            "--smoothing",
+            "foo",
+            "parameter smoothing = 'foo': expected a number or 'auto'",
+        ),
+        ("--smoothing", "Auto", "expected a number or 'auto'"),
         ("--support", "-1", "support"),
     ] {
         let (code, _, err) = run(&[
@@ -896,6 +903,9 @@ fn absurd_sizes_are_refused_before_any_work() {
             last.starts_with("error: ") && last.contains(want),
             "{flag} {value}: {err}"
         );
+        if flag == "--smoothing" {
+            assert_eq!(err.lines().count(), 1, "{flag} {value}: {err}");
+        }
         assert!(!out.exists());
     }
 }

@@ -896,3 +896,64 @@ fn tiled_adaptive_support_is_the_in_core_mesh() {
     assert!(f.len() > 10_000);
     assert_eq!((v, f), mesh_of(Path::new(&core)));
 }
+
+/// `--smoothing auto` through the tiles: the plan runs the registration check on its
+/// spools, records the h it chose (the `smoothing` line), and the tiled mesh is the
+/// in-core one; the summary reports the same choice.
+#[test]
+fn smoothing_auto_through_the_tiles_is_the_in_core_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let conf = repo().join("data/bunny/bun.conf");
+    let conf = conf.to_str().unwrap();
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let (core, tiled, work) = (path("core.ply"), path("tiled.ply"), path("work"));
+    let base = [
+        "reconstruct",
+        conf,
+        "--voxel",
+        "0.002",
+        "--smoothing",
+        "auto",
+        "-q",
+    ];
+    let mut a = base.to_vec();
+    a.extend(["-o", &core]);
+    let (code, inc, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let mut a = base.to_vec();
+    a.extend([
+        "-o",
+        &tiled,
+        "--memory-limit",
+        LIMIT,
+        "--tile-bricks",
+        "2",
+        "--work-dir",
+        &work,
+    ]);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    let support = |o: &str| {
+        o.lines()
+            .find(|l| l.starts_with("support: "))
+            .map(str::to_string)
+    };
+    println!("{:?}", support(&inc));
+    assert!(
+        support(&inc).is_some_and(|l| l.contains("from the measured noise")),
+        "{inc}"
+    );
+    assert_eq!(support(&out), support(&inc));
+    assert!(tiles_in(&out) > 4, "{out}");
+    let plan = std::fs::read_to_string(Path::new(&work).join("plan.txt")).unwrap();
+    assert!(plan.contains("\noption smoothing auto\n"), "{plan}");
+    assert!(plan.contains("\nsmoothing auto "), "{plan}");
+    let (v, f) = mesh_of(Path::new(&tiled));
+    assert!(f.len() > 10_000);
+    assert_eq!((v, f), mesh_of(Path::new(&core)));
+    // Planned again from the same folder: reused, the same choice reported.
+    let (code, again, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    assert!(again.contains("reused the existing plan"), "{again}");
+    assert_eq!(support(&again), support(&inc));
+}

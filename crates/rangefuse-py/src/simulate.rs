@@ -31,7 +31,8 @@ use crate::progress::{with_progress, PyProgress};
 /// `max_angle` (75), `discontinuity` (8), `discontinuity_width` (1), `rotation` (0.02
 /// degrees), `translation` (1e-4 of the diagonal), `anchor` (True: the first view keeps its
 /// true pose; False: `--no-anchor`),
-/// `resolution_spread` (0), `outliers` (0), `outlier_range` (0.02 of the diagonal),
+/// `resolution_spread` (0), `noise_spread` (1: each view's noise times `F^(u - 1/2)`,
+/// `u` uniform per view), `outliers` (0), `outlier_range` (0.02 of the diagonal),
 /// `scale` (1), `seed` (0), `threads`.
 ///
 /// Raises `ParameterError` for out-of-range parameters, `FormatError` /
@@ -44,7 +45,7 @@ use crate::progress::{with_progress, PyProgress};
     elevation = None, top = None, top_elevation = None, up = None, width = None, height = None,
     fov = None, distance = None, noise = None, noise_distance_power = None, noise_grazing = None,
     max_angle = None, discontinuity = None, discontinuity_width = None, rotation = None,
-    translation = None, anchor = true, resolution_spread = None, outliers = None,
+    translation = None, anchor = true, resolution_spread = None, noise_spread = None, outliers = None,
     outlier_range = None, scale = None, seed = None, threads = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
@@ -72,6 +73,7 @@ pub fn simulate<'py>(
     translation: Option<f64>,
     anchor: bool,
     resolution_spread: Option<f64>,
+    noise_spread: Option<f64>,
     outliers: Option<f64>,
     outlier_range: Option<f64>,
     scale: Option<f64>,
@@ -135,6 +137,7 @@ pub fn simulate<'py>(
         translation,
         anchor_first: anchor,
         resolution_spread: resolution_spread.unwrap_or(d.resolution_spread),
+        noise_spread: noise_spread.unwrap_or(d.noise_spread),
         outliers: outliers.unwrap_or(d.outliers),
         outlier_range,
         scale: scale.unwrap_or(d.scale),

@@ -121,6 +121,55 @@ fn noisy_samples_stay_within_the_noise_model() {
     assert!(rms > 0.6 * sigma && rms < 1.02 * sigma, "{rms}");
 }
 
+/// `noise_spread F`: each view's noise is `noise F^(u - 1/2)`, within `[noise /
+/// sqrt(F), noise sqrt(F)]`, drawn from the seed (the same campaign again), and the
+/// samples' spread follows each view's own noise.
+#[test]
+fn noise_spread_varies_the_noise_between_views_by_up_to_its_factor() {
+    let mesh = icosphere(5, 1.0);
+    let sigma = 2e-3;
+    let p = SimulateParams {
+        noise: Some(sigma),
+        noise_spread: 10.0,
+        seed: 4,
+        ..exact(6)
+    };
+    let sim = simulate(&mesh, &p, &NoProgress).unwrap();
+    let again = simulate(&mesh, &p, &NoProgress).unwrap();
+    let md = MeshDistance::new(&mesh).unwrap();
+    let sigmas: Vec<f64> = sim.scans.iter().map(|s| s.noise_sigma).collect();
+    println!("per-view noise: {sigmas:?}");
+    let lo = sigma / 10f64.sqrt();
+    assert!(
+        sigmas.iter().all(|&s| s >= lo && s <= sigma * 10f64.sqrt()),
+        "{sigmas:?}"
+    );
+    let (min, max) = sigmas
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(a, b), &s| (a.min(s), b.max(s)));
+    assert!(max / min > 2.0, "{sigmas:?}");
+    for (s, t) in sim.scans.iter().zip(&again.scans) {
+        assert_eq!(s.noise_sigma, t.noise_sigma);
+        assert_eq!(s.points, t.points);
+        let rms = (s
+            .points
+            .iter()
+            .map(|q| {
+                md.distance(&s.camera.pose.apply_point(q.map(f64::from)))
+                    .powi(2)
+            })
+            .sum::<f64>()
+            / s.points.len() as f64)
+            .sqrt();
+        // As above, between about 0.6 and 1 times the view's own sigma.
+        assert!(
+            rms > 0.6 * s.noise_sigma && rms < 1.02 * s.noise_sigma,
+            "{rms} {}",
+            s.noise_sigma
+        );
+    }
+}
+
 #[test]
 fn json_matches_the_files_and_the_poses_put_the_samples_back() {
     let mesh = icosphere(4, 0.5);

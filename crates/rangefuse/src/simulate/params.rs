@@ -120,6 +120,11 @@ pub struct SimulateParams {
     /// Per-view resolution: each view's width and height are scaled by a factor drawn
     /// uniformly from `[1 - s, 1 + s]` (same field of view). Default 0.
     pub resolution_spread: f64,
+    /// Per-view noise: each view's noise (`noise`, at its target distance) is
+    /// multiplied by `F^(u - 1/2)` with `u` drawn uniformly from `[0, 1)` per view, so
+    /// that the views' noises lie between `noise / sqrt(F)` and `noise sqrt(F)` and
+    /// differ by up to the factor `F`. Default 1 (every view the same).
+    pub noise_spread: f64,
     /// Fraction of the samples replaced by outliers (0 to 1). Default 0.
     pub outliers: f64,
     /// Outliers lie on their pixel's ray, uniformly within this distance of the
@@ -153,6 +158,7 @@ impl Default for SimulateParams {
             translation: None,
             anchor_first: true,
             resolution_spread: 0.0,
+            noise_spread: 1.0,
             outliers: 0.0,
             outlier_range: None,
             scale: 1.0,
@@ -246,6 +252,13 @@ impl SimulateParams {
                 "discontinuity_width",
                 self.discontinuity_width.to_string(),
                 "must be between 0 and 64 pixels",
+            );
+        }
+        if !(self.noise_spread.is_finite() && (1.0..=1e6).contains(&self.noise_spread)) {
+            return bad(
+                "noise_spread",
+                self.noise_spread.to_string(),
+                "must be between 1 and 1e6 (a factor)",
             );
         }
         if !(0.0..1.0).contains(&self.resolution_spread) {
@@ -404,6 +417,13 @@ mod tests {
                     ..Default::default()
                 },
                 "parameter views = 0",
+            ),
+            (
+                SimulateParams {
+                    noise_spread: 0.5,
+                    ..Default::default()
+                },
+                "parameter noise_spread = 0.5",
             ),
         ];
         for (p, want) in cases {

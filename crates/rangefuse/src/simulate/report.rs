@@ -136,6 +136,7 @@ pub fn params_json(p: &SimulateParams) -> Json {
         .with("translation", p.translation)
         .with("anchor_first", p.anchor_first)
         .with("resolution_spread", p.resolution_spread)
+        .with("noise_spread", p.noise_spread)
         .with("outliers", p.outliers)
         .with("outlier_range", p.outlier_range)
         .with("scale", p.scale)

@@ -300,7 +300,9 @@ impl Scanner {
         );
 
         // 4. Noise and outliers along each ray; samples in the scan frame.
-        let sigma0 = p.noise.unwrap_or(0.0);
+        let sigma0 = p.noise.unwrap_or(0.0)
+            * p.noise_spread
+                .powf(Stream::new(p.seed, &[v as u64, NOISE_SPREAD]).unit(0) - 0.5);
         let ref_distance = {
             let d = [0, 1, 2].map(|k| target[k] - origin[k]);
             dot(d, d).sqrt().max(f64::MIN_POSITIVE)
@@ -422,6 +424,7 @@ const NOISE: u64 = 1;
 const OUTLIER: u64 = 2;
 const MISALIGN: u64 = 3;
 const RESOLUTION: u64 = 4;
+const NOISE_SPREAD: u64 = 5;
 
 /// What one ray found: the range `t` (world units, NaN for a miss) and `|cos|` of the
 /// angle between the ray and the surface normal.

@@ -227,7 +227,7 @@ fn plan_file_round_trips_every_field() {
     assert_same(&read_plan(&work).unwrap(), &s);
     let text = std::fs::read_to_string(work.plan()).unwrap();
     assert!(
-        text.ends_with("\nmisalignment 36000 320000 5 1 8 12 90001\n"),
+        text.ends_with("\nmisalignment 36000 320000 5 1 8 12 90001\nsmoothing fixed\n"),
         "{text}"
     );
     s.misalignment = None;
