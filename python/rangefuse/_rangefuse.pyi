@@ -230,8 +230,8 @@ def reconstruct(
     """One mesh from the range maps through the weighted MLS surface and Marching Cubes.
 
     ``voxel`` (world units, default one median sample spacing) or ``resolution`` (cells
-    along the longest side); ``smoothing``: support h in sample spacings (1.5), or
-    ``"auto"``: from the scanner noise that overlapping range maps show once each pair
+    along the longest side); ``smoothing``: support h in sample spacings, or
+    ``"auto"`` (the default; 1.5 without an overlapping pair): from the scanner noise that overlapping range maps show once each pair
     is aligned on its own (the registration check, run with ``align="off"`` too; the
     report's ``"support"`` gives the estimated noise and the h chosen);
     ``adaptive``: per-sample radii ``clamp(kappa * m, h, max_support * h)`` from the

@@ -604,10 +604,11 @@ pub struct ParamArgs {
     /// Cells along the longest side of the bounding box (instead of --voxel).
     #[arg(long)]
     pub resolution: Option<usize>,
-    /// Support radius h as a multiple of the sample spacing [default: 1.5], or `auto`:
-    /// from the scanner noise that overlapping range maps show once each pair is
-    /// aligned on its own (the registration check, run with --align off too); h is at
-    /// least 0.75 voxel when the voxel is coarser.
+    /// Support radius h as a multiple of the sample spacing, or `auto`: from the
+    /// scanner noise that overlapping range maps show once each pair is aligned on its
+    /// own (the registration check, run with --align off too; 1.5 without an
+    /// overlapping pair) [default: auto]; h is at least 0.75 voxel when the voxel is
+    /// coarser.
     #[arg(long, allow_negative_numbers = true)]
     pub smoothing: Option<String>,
     /// MLS operator.

@@ -88,6 +88,11 @@ fn print_plan_registration(
     err: &mut dyn Write,
 ) -> Result<()> {
     if let Some(run) = &s.registration {
+        // `align off`: the check ran for the noise alone (`smoothing auto`), which the
+        // `support:` line reports; there is no registration to report.
+        if run.record.mode == rangefuse::pipeline::AlignMode::Off {
+            return Ok(());
+        }
         crate::align::print_registration(out, err, cli.quiet, &run.registration)?;
         writeln!(
             out,

@@ -704,7 +704,7 @@ fn the_tiled_path_writes_a_report() {
     let html = std::fs::read_to_string(&report).unwrap();
     for section in [
         "<h2>Result</h2>",
-        "1,404 vertices, 2,658 triangles from 1,800 samples of 2 range maps",
+        "1,296 vertices, 2,446 triangles from 1,800 samples of 2 range maps",
         "colour: the scanner&#39;s RGB of 1,800 samples",
         "<h2>Tiles</h2>",
         "<td>144 of 1^3 bricks",

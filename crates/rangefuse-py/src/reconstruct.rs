@@ -31,7 +31,7 @@ use crate::scan_set::PyScanSet;
 /// surface and Marching Cubes.
 ///
 /// `voxel` (world units; default one median sample spacing) or `resolution` (cells
-/// along the longest side); `smoothing` (support h in spacings, 1.5; `"auto"`: from
+/// along the longest side); `smoothing` (support h in spacings; `"auto"`, the default: from
 /// the scanner noise overlapping range maps show once each pair is aligned on its
 /// own, docs/design.md section 6, the check run with `align="off"` too; the report's
 /// `"support"` says what it measured and chose); `operator`

@@ -19,6 +19,8 @@ fn tiled_bunny_with_adaptive_support_is_the_in_core_bunny() {
     let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
     estimate_all(&mut set, &NormalParams::default(), &NoProgress);
     let mut options = ReconstructOptions::new();
+    // The library's fixed h, as the in-core run's (the options' default is auto).
+    options.set("smoothing", "1.5").unwrap();
     options.set("adaptive", "true").unwrap();
     let mut params = options.build().unwrap().params;
     // A coarser voxel than the default keeps the test short; the seams do not care.

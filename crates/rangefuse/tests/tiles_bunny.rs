@@ -80,6 +80,8 @@ fn tiled_bunny_is_the_in_core_bunny() {
     // out-of-core path takes options: the in-core voxel in world units (written in
     // the shortest round-trip form, so the same bits) is the voxel of 2 spacings.
     let mut options = ReconstructOptions::new();
+    // The library's fixed h, as the in-core run's (the options' default is auto).
+    options.set("smoothing", "1.5").unwrap();
     options.set("voxel", &ra.voxel.to_string()).unwrap();
     let ooc = OutOfCoreParams {
         options,
@@ -186,6 +188,8 @@ fn tiled_bunny_at_a_coarse_resolution_is_the_in_core_bunny() {
     let work = WorkDir::new(&dir.path().join("work"));
     let out = dir.path().join("bunny.ply");
     let mut options = ReconstructOptions::new();
+    // The library's fixed h, as the in-core run's (the options' default is auto).
+    options.set("smoothing", "1.5").unwrap();
     options.set("resolution", "100").unwrap();
     let ooc = OutOfCoreParams {
         options,
@@ -232,6 +236,8 @@ fn tiled_bunny_with_imls_and_the_trim_is_the_in_core_bunny() {
     let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
     estimate_all(&mut set, &NormalParams::default(), &NoProgress);
     let mut options = ReconstructOptions::new();
+    // The library's fixed h, as the in-core run's (the options' default is auto).
+    options.set("smoothing", "1.5").unwrap();
     for (k, v) in [("operator", "imls"), ("trim", "5")] {
         options.set(k, v).unwrap();
     }
@@ -273,6 +279,8 @@ fn tiled_bunny_with_rimls_is_the_in_core_bunny() {
     let mut set = load(&[common::demo_conf()], &LoadOptions::default(), &NoProgress).unwrap();
     estimate_all(&mut set, &NormalParams::default(), &NoProgress);
     let mut options = ReconstructOptions::new();
+    // The library's fixed h, as the in-core run's (the options' default is auto).
+    options.set("smoothing", "1.5").unwrap();
     for (k, v) in [("operator", "rimls"), ("sigma_r", "0.8")] {
         options.set(k, v).unwrap();
     }

@@ -183,8 +183,8 @@ pub struct BuiltParams {
     /// True when `align` was given (not the default): the out-of-core path, which
     /// cannot register, refuses a request but runs the default as `off`.
     pub align_given: bool,
-    /// How h is chosen: `smoothing` spacings (given or the default), or from the
-    /// measured noise (`smoothing auto`, [`super::support_rule`]; `params.smoothing` is
+    /// How h is chosen: `smoothing` spacings (given), or from the measured noise
+    /// (`smoothing auto`, the default, [`super::support_rule`]; `params.smoothing` is
     /// then the fallback until [`Self::resolved`]).
     pub smoothing: SmoothingMode,
 }
@@ -375,7 +375,8 @@ impl ReconstructOptions {
                 p.smoothing = self.value("smoothing")?.expect("given");
                 SmoothingMode::Fixed
             }
-            None => SmoothingMode::Fixed,
+            // The default: h from the measured noise (docs/design.md section 6).
+            None => SmoothingMode::Auto,
         };
         // The word was checked against OPERATORS, which names every OperatorKind.
         p.operator = self
@@ -586,6 +587,8 @@ mod tests {
         assert_eq!(b.params.extractor, d.extractor);
         assert!(b.params.adaptive.is_none());
         assert_eq!((b.align_mode, b.align_given), (AlignMode::Auto, false));
+        assert_eq!(b.smoothing, SmoothingMode::Auto);
+        assert_eq!(b.params.smoothing, d.smoothing);
         assert_eq!(b.align, Some(AlignParams::default()));
     }
 

@@ -182,7 +182,10 @@ impl ColorSource {
 pub struct ReconstructParams {
     /// Cell size. Default one median sample spacing.
     pub voxel: VoxelSize,
-    /// Support radius h, in median sample spacings. Default 1.5 (docs/design.md section 12).
+    /// Support radius h, in median sample spacings. Default 1.5 (docs/design.md section
+    /// 12): the library's fixed h, and the fallback of `smoothing auto`, the default of
+    /// the options builder (the CLI, Python), which sets it from the measured noise
+    /// ([`super::BuiltParams::resolved`], docs/design.md section 6).
     /// h is at least `SUPPORT_PER_VOXEL` (0.75) voxel when the voxel is coarser
     /// (docs/design.md section 8).
     pub smoothing: f64,

@@ -81,6 +81,12 @@ pub fn out_of_core_is_the_tiled_mesh(
     let dir = tempfile::tempdir().unwrap();
     let work = WorkDir::new(&dir.path().join("work"));
     let out = dir.path().join("bunny.ply");
+    // The in-memory tiles `b` were made with the library's parameters (a fixed h of
+    // 1.5 spacings); the options' default is `smoothing auto`, so the same h is given.
+    let mut options = options;
+    if options.get("smoothing").is_none() {
+        options.set("smoothing", "1.5").unwrap();
+    }
     let ooc = OutOfCoreParams {
         options,
         tiles: TileParams {

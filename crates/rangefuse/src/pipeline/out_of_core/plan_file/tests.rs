@@ -1,4 +1,5 @@
 use super::*;
+use crate::pipeline::SmoothingMode;
 
 /// Options from `(name, value)` pairs.
 fn options(pairs: &[(&str, &str)]) -> ReconstructOptions {
@@ -86,6 +87,18 @@ fn stored() -> StoredPlan {
     }
 }
 
+/// The `smoothing` record the options of `s` call for: a measured choice for
+/// `smoothing auto` (the default) when it has none, none for a fixed smoothing.
+fn fit_support(s: &mut StoredPlan) {
+    if s.options.build().unwrap().smoothing == SmoothingMode::Auto {
+        if s.support.is_none() {
+            s.support = Some(NoiseSupport::new(1.25, Some(1e-4), s.spacing, 7));
+        }
+    } else {
+        s.support = None;
+    }
+}
+
 /// Every field of `a` equals the one of `b`, bit for bit: `Debug` prints every field,
 /// floats in their shortest round-trip form, so that equal texts are equal bits (and a
 /// field added to the plan is compared without a change here).
@@ -98,6 +111,7 @@ fn plan_file_round_trips_every_field() {
     let dir = tempfile::tempdir().unwrap();
     let work = WorkDir::new(dir.path());
     let mut s = stored();
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
     // One bit off is seen.
@@ -135,6 +149,7 @@ fn plan_file_round_trips_every_field() {
         samples: 12,
         intensity_range: Some((0.1 + 0.2, 4095.0)),
     });
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
     // `smoothing auto`: what it measured and chose, bit for bit, and the fallback.
@@ -144,12 +159,17 @@ fn plan_file_round_trips_every_field() {
         NoiseSupport::new(1.5, None, s.spacing, 0),
     ] {
         s.support = Some(support);
+        fit_support(&mut s);
         write_plan(&work, &s).unwrap();
         assert_same(&read_plan(&work).unwrap(), &s);
     }
     // A fixed smoothing with an `auto` line, and the other way round, are refused.
     let text = std::fs::read_to_string(work.plan()).unwrap();
-    std::fs::write(work.plan(), text.replace("\noption smoothing auto", "")).unwrap();
+    std::fs::write(
+        work.plan(),
+        text.replace("\noption smoothing auto", "\noption smoothing 2"),
+    )
+    .unwrap();
     let e = read_plan(&work).unwrap_err().to_string();
     assert!(
         e.contains("smoothing auto, but the options give smoothing fixed"),
@@ -193,6 +213,7 @@ fn plan_file_round_trips_every_field() {
             .collect(),
         dropped: vec![(2, 3), (0, 9)],
     };
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
     let text = std::fs::read_to_string(work.plan()).unwrap();
@@ -223,11 +244,14 @@ fn plan_file_round_trips_every_field() {
         retried: 12,
         largest: 90_001,
     });
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
     let text = std::fs::read_to_string(work.plan()).unwrap();
     assert!(
-        text.ends_with("\nmisalignment 36000 320000 5 1 8 12 90001\nsmoothing fixed\n"),
+        text.ends_with(
+            "\nmisalignment 36000 320000 5 1 8 12 90001\nsmoothing auto 1.25 7 0.0001\n"
+        ),
         "{text}"
     );
     s.misalignment = None;
@@ -238,12 +262,14 @@ fn plan_file_round_trips_every_field() {
         motions: Vec::new(),
         dropped: Vec::new(),
     };
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
     // No option at all: the library's defaults; no colour.
     s.options = ReconstructOptions::new();
     s.color = None;
     s.plan.trim = None;
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     let back = read_plan(&work).unwrap();
     assert_same(&back, &s);
