@@ -176,7 +176,7 @@ def reconstruct(
     *,
     voxel: Union[float, None] = None,
     resolution: Union[int, None] = None,
-    smoothing: Union[float, None] = None,
+    smoothing: Union[float, Literal["auto"], None] = None,
     operator: Literal["surfel", "imls", "rimls", "auto"] = "surfel",
     weights: Literal["all", "geodesic", "sampling", "none"] = "all",
     min_quality: Union[float, None] = None,
@@ -234,7 +234,10 @@ def reconstruct(
     """One mesh from the range maps through the weighted MLS surface and Marching Cubes.
 
     ``voxel`` (world units, default one median sample spacing) or ``resolution`` (cells
-    along the longest side); ``smoothing``: support h in sample spacings (1.5);
+    along the longest side); ``smoothing``: support h in sample spacings, or
+    ``"auto"`` (the default; 1.5 without an overlapping pair): from the scanner noise that overlapping range maps show once each pair
+    is aligned on its own (the registration check, run with ``align="off"`` too; the
+    report's ``"support"`` gives the estimated noise and the h chosen);
     ``adaptive``: per-sample radii ``clamp(kappa * m, h, max_support * h)`` from the
     misalignment measure m (kappa 6, max_support 2). Sharp features (in core and tiled):
     ``operator="rimls"`` (robust implicit MLS; ``sigma_r`` 0.5 support radii,
@@ -250,7 +253,8 @@ def reconstruct(
     refines it (on a copy) when overlapping range maps disagree clearly beyond it;
     ``"on"`` always refines, ``"off"`` never checks. ``return_report=True`` returns
     ``(Mesh, dict)``, the dict's ``"registration"`` holding the mode, the check's
-    evidence and decision and the refinement's report.
+    evidence and decision and the refinement's report, its ``"support"`` what
+    ``smoothing="auto"`` measured and chose (``None`` otherwise).
     ``progress``: True draws a tqdm bar per stage; a callable receives ``(stage, done, total)``.
     The weights' parameters are those of :func:`compute_weights` (``None``: its default).
     The registration's are those of :func:`align` (``align_rounds``, ``align_samples``,
@@ -274,7 +278,7 @@ def reconstruct(
     *,
     voxel: Union[float, None] = None,
     resolution: Union[int, None] = None,
-    smoothing: Union[float, None] = None,
+    smoothing: Union[float, Literal["auto"], None] = None,
     operator: Literal["surfel", "imls", "rimls", "auto"] = "surfel",
     weights: Literal["all", "geodesic", "sampling", "none"] = "all",
     min_quality: Union[float, None] = None,
@@ -408,6 +412,7 @@ def simulate(
     translation: Union[float, None] = None,
     anchor: bool = True,
     resolution_spread: Union[float, None] = None,
+    noise_spread: Union[float, None] = None,
     outliers: Union[float, None] = None,
     outlier_range: Union[float, None] = None,
     scale: Union[float, None] = None,
@@ -428,7 +433,8 @@ def simulate(
     60, up "y", 640 x 480, fov 40 degrees, distance: the mesh just fits, noise 1e-4 D,
     noise_distance_power 0, noise_grazing 0, max_angle 75, discontinuity 8,
     discontinuity_width 1, rotation 0.02 degrees, translation 1e-4 D, resolution_spread
-    0, outliers 0, outlier_range 0.02 D, scale 1, seed 0; ``anchor=False`` misaligns the
+    0, noise_spread 1 (each view's noise times ``F ** (u - 0.5)``, u uniform per view),
+    outliers 0, outlier_range 0.02 D, scale 1, seed 0; ``anchor=False`` misaligns the
     first view too (``--no-anchor``). ``viewpoints``: a file or rows
     of 3, 6 or 9 numbers (position [target [up]]), overriding ``layout`` and ``views``.
 

@@ -344,6 +344,10 @@ pub struct SimulateArgs {
     /// [default: 0].
     #[arg(long)]
     pub resolution_spread: Option<f64>,
+    /// Per-view noise: multiply each view's noise by F^(u - 1/2), u uniform per view
+    /// (seeded), so the views' noises differ by up to the factor F [default: 1].
+    #[arg(long)]
+    pub noise_spread: Option<f64>,
     /// Fraction of samples replaced by outliers along their ray [default: 0].
     #[arg(long)]
     pub outliers: Option<f64>,
@@ -603,10 +607,13 @@ pub struct ParamArgs {
     /// Cells along the longest side of the bounding box (instead of --voxel).
     #[arg(long)]
     pub resolution: Option<usize>,
-    /// Support radius h as a multiple of the sample spacing [default: 1.5]; h is at
-    /// least 0.75 voxel when the voxel is coarser.
-    #[arg(long)]
-    pub smoothing: Option<f64>,
+    /// Support radius h as a multiple of the sample spacing, or `auto`: from the
+    /// scanner noise that overlapping range maps show once each pair is aligned on its
+    /// own (the registration check, run with --align off too; 1.5 without an
+    /// overlapping pair) [default: auto]; h is at least 0.75 voxel when the voxel is
+    /// coarser.
+    #[arg(long, allow_negative_numbers = true)]
+    pub smoothing: Option<String>,
     /// MLS operator.
     #[arg(long, default_value = "surfel", value_parser = operator_names())]
     pub operator: String,

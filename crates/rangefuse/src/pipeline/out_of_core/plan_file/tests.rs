@@ -1,4 +1,5 @@
 use super::*;
+use crate::pipeline::SmoothingMode;
 
 /// Options from `(name, value)` pairs.
 fn options(pairs: &[(&str, &str)]) -> ReconstructOptions {
@@ -39,6 +40,7 @@ fn stored() -> StoredPlan {
             ..Default::default()
         },
         misalignment: None,
+        support: None,
         plan: TilePlan {
             setup: FieldSetup {
                 origin: [-0.1 / 3.0, 1e-17, 12_345.678_901_234_5],
@@ -86,6 +88,18 @@ fn stored() -> StoredPlan {
     }
 }
 
+/// The `smoothing` record the options of `s` call for: a measured choice for
+/// `smoothing auto` (the default) when it has none, none for a fixed smoothing.
+fn fit_support(s: &mut StoredPlan) {
+    if s.options.build().unwrap().smoothing == SmoothingMode::Auto {
+        if s.support.is_none() {
+            s.support = Some(NoiseSupport::new(1.25, Some(1e-4), s.spacing, 7));
+        }
+    } else {
+        s.support = None;
+    }
+}
+
 /// Every field of `a` equals the one of `b`, bit for bit: `Debug` prints every field,
 /// floats in their shortest round-trip form, so that equal texts are equal bits (and a
 /// field added to the plan is compared without a change here).
@@ -98,6 +112,7 @@ fn plan_file_round_trips_every_field() {
     let dir = tempfile::tempdir().unwrap();
     let work = WorkDir::new(dir.path());
     let mut s = stored();
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
     // One bit off is seen.
@@ -135,8 +150,50 @@ fn plan_file_round_trips_every_field() {
         samples: 12,
         intensity_range: Some((0.1 + 0.2, 4095.0)),
     });
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
+    // `smoothing auto`: what it measured and chose, bit for bit, and the fallback.
+    s.options.set("smoothing", "auto").unwrap();
+    for support in [
+        NoiseSupport::new(1.0 / 3.0 + 1.0, Some(0.1 + 0.2), s.spacing, 23),
+        NoiseSupport::new(1.5, None, s.spacing, 0),
+    ] {
+        s.support = Some(support);
+        fit_support(&mut s);
+        write_plan(&work, &s).unwrap();
+        assert_same(&read_plan(&work).unwrap(), &s);
+    }
+    // A fixed smoothing with an `auto` line, and the other way round, are refused.
+    let text = std::fs::read_to_string(work.plan()).unwrap();
+    std::fs::write(
+        work.plan(),
+        text.replace("\noption smoothing auto", "\noption smoothing 2"),
+    )
+    .unwrap();
+    let e = read_plan(&work).unwrap_err().to_string();
+    assert!(
+        e.contains("smoothing auto, but the options give smoothing fixed"),
+        "{e}"
+    );
+    std::fs::write(
+        work.plan(),
+        text.replace("\nsmoothing auto 1.5 0 none", "\nsmoothing fixed"),
+    )
+    .unwrap();
+    let e = read_plan(&work).unwrap_err().to_string();
+    assert!(
+        e.contains("smoothing fixed, but the options give smoothing auto"),
+        "{e}"
+    );
+    s.options = options(&[
+        ("operator", "surfel"),
+        ("weights", "all"),
+        ("extractor", "mc"),
+        ("color", "intensity"),
+        ("trim", "2.5"),
+    ]);
+    s.support = None;
     // A refined registration: the motions (of the range maps moved) and the dropped
     // pairs, bit for bit.
     s.options = options(&[("align", "on"), ("color", "intensity")]);
@@ -157,6 +214,7 @@ fn plan_file_round_trips_every_field() {
             .collect(),
         dropped: vec![(2, 3), (0, 9)],
     };
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
     let text = std::fs::read_to_string(work.plan()).unwrap();
@@ -187,11 +245,14 @@ fn plan_file_round_trips_every_field() {
         retried: 12,
         largest: 90_001,
     });
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
     let text = std::fs::read_to_string(work.plan()).unwrap();
     assert!(
-        text.ends_with("\nmisalignment 36000 320000 5 1 8 12 90001\n"),
+        text.ends_with(
+            "\nmisalignment 36000 320000 5 1 8 12 90001\nsmoothing auto 1.25 7 0.0001\n"
+        ),
         "{text}"
     );
     s.misalignment = None;
@@ -202,12 +263,14 @@ fn plan_file_round_trips_every_field() {
         motions: Vec::new(),
         dropped: Vec::new(),
     };
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     assert_same(&read_plan(&work).unwrap(), &s);
     // No option at all: the library's defaults; no colour.
     s.options = ReconstructOptions::new();
     s.color = None;
     s.plan.trim = None;
+    fit_support(&mut s);
     write_plan(&work, &s).unwrap();
     let back = read_plan(&work).unwrap();
     assert_same(&back, &s);
@@ -252,11 +315,11 @@ fn a_damaged_plan_is_one_error_naming_the_line() {
     assert!(e.contains("line 0: missing line 'h_max'"), "{e}");
     let e = damaged("tiles 2", "tiles 3");
     assert!(e.contains("line 0: 2 tile lines for 'tiles 3'"), "{e}");
-    let e = damaged("rangefuse-plan 5", "something else");
+    let e = damaged("rangefuse-plan 6", "something else");
     assert!(e.contains("line 1: not a rangefuse plan"), "{e}");
-    let e = damaged("rangefuse-plan 5", "rangefuse-plan 1");
+    let e = damaged("rangefuse-plan 6", "rangefuse-plan 1");
     assert!(
-        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 5'"),
+        e.contains("line 1: a plan of version 1, this version reads 'rangefuse-plan 6'"),
         "{e}"
     );
 }
@@ -272,7 +335,7 @@ fn a_bad_option_line_is_the_builders_error_naming_the_line() {
     assert_eq!(e.lines().count(), 1, "{e}");
     let e = damaged("option smoothing 2", "option smoothing wide");
     assert!(
-        e.ends_with("line 4: parameter smoothing = 'wide': expected a number"),
+        e.ends_with("line 4: parameter smoothing = 'wide': expected a number or 'auto'"),
         "{e}"
     );
     let e = damaged("option weights geodesic", "option weights most");
