@@ -69,7 +69,7 @@ fn surface_of(m: &MeshData, origin: [f64; 3], index: usize, samples: usize) -> S
         })
         .collect();
     let ones = vec![1.0f32; rm.points.len()];
-    ScanSurface::new(&rm, index, &ones, 0.0, samples, 1)
+    ScanSurface::new(&rm, index, &ones, 0.0, samples, 1, false)
 }
 
 /// At most this many points are drawn on the reference (module docs): 96 MiB of
@@ -118,7 +118,7 @@ fn sampled_surface_of(
         normals.push(n.map(|c| (c / l) as f32));
     }
     let ones = vec![1.0f32; points.len()];
-    ScanSurface::from_parts(points, normals, index, &ones, 0.0, samples, 1)
+    ScanSurface::from_parts(points, normals, index, &ones, 0.0, samples, 1, false)
 }
 
 /// The median edge length of `m`'s faces (0 without faces).

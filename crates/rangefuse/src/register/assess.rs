@@ -143,6 +143,7 @@ pub fn assess_maps<S: MapSource>(
     let check = AlignParams {
         iterations: params.iterations.min(CHECK_ITERATIONS),
         samples: params.samples.min(CHECK_SAMPLES),
+        match_fitted: false,
         ..params.clone()
     };
     let bounds: Vec<Option<Aabb>> = (0..n).map(|k| maps.bounds(k)).collect();

@@ -131,6 +131,7 @@ impl<M: Deref<Target = ScanSet>> MapSource for InMemoryMaps<'_, M> {
                 draw.min_weight,
                 draw.samples,
                 draw.seed,
+                draw.match_fitted,
             )
         });
         Ok(parallel::map_slice(pairs, |&(a, b)| {

@@ -43,6 +43,11 @@ pub struct AlignParams {
     pub fixed: usize,
     /// Seed of the sample subsets. Default 1.
     pub seed: u64,
+    /// Match a noisy range map on the surface fitted to its samples' neighbours
+    /// ([`super::surface`]'s module docs) rather than on its samples. Default true; the
+    /// registration check ([`super::assess_alignment`]) measures the samples themselves,
+    /// since its threshold and the support rule's noise estimate are calibrated on them.
+    pub match_fitted: bool,
 }
 
 impl Default for AlignParams {
@@ -61,6 +66,7 @@ impl Default for AlignParams {
             pair_points: 400,
             fixed: 0,
             seed: 1,
+            match_fitted: true,
         }
     }
 }

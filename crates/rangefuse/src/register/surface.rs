@@ -345,7 +345,7 @@ pub struct ScanSurface {
 impl ScanSurface {
     /// Prepares range map number `index` (normals required) with its geodesic weights
     /// (`#P`): the samples of weight at least `min_weight` are usable, and about
-    /// `samples` of them are drawn from `(seed, index)`.
+    /// `samples` of them are drawn from `(seed, index)`; with `fit`, see [`Self::from_parts`].
     pub fn new(
         rm: &RangeMap,
         index: usize,
@@ -353,6 +353,7 @@ impl ScanSurface {
         min_weight: f32,
         samples: usize,
         seed: u64,
+        fit: bool,
     ) -> Self {
         Self::from_parts(
             rm.points.clone(),
@@ -362,11 +363,14 @@ impl ScanSurface {
             min_weight,
             samples,
             seed,
+            fit,
         )
     }
 
     /// [`Self::new`] of a range map given as its `#P by 3` positions and normals
-    /// (stored frame), taken over.
+    /// (stored frame), taken over. With `fit`, a noisy range map is matched on its fitted
+    /// surface (module docs); without, always on its samples (`noise` is then `None`).
+    #[allow(clippy::too_many_arguments)]
     pub fn from_parts(
         points: Vec<[f32; 3]>,
         normals: Vec<[f32; 3]>,
@@ -375,6 +379,7 @@ impl ScanSurface {
         min_weight: f32,
         samples: usize,
         seed: u64,
+        fit: bool,
     ) -> Self {
         let n = points.len();
         let usable: Vec<bool> = (0..n)
@@ -391,8 +396,11 @@ impl ScanSurface {
             .filter(|&i| usable[i] && stream.unit(i as u64) < keep)
             .map(|i| i as u32)
             .collect();
-        let (points, normals, noise) =
-            matching_surface(&KdTree::new(&points), points, normals, &subset);
+        let (points, normals, noise) = if fit {
+            matching_surface(&KdTree::new(&points), points, normals, &subset)
+        } else {
+            (points, normals, None)
+        };
         ScanSurface {
             noise,
             bounds: Aabb::of_f32(&points),
@@ -524,7 +532,7 @@ mod tests {
         let height = |p: &[f32; 3]| p[2] as f64;
         let tilt = |n: &[f32; 3]| (n[0] as f64).hypot(n[1] as f64);
         let w = vec![1.0; points.len()];
-        let m = ScanSurface::from_parts(points.clone(), normals.clone(), 0, &w, 0.5, 100, 1);
+        let m = ScanSurface::from_parts(points.clone(), normals.clone(), 0, &w, 0.5, 100, 1, true);
         let noise = m.noise.unwrap();
         println!("noise {noise}");
         assert!(noise > NOISY_MATCH && noise < 0.2, "{noise}");
@@ -540,12 +548,12 @@ mod tests {
         }
         // The same surface for any thread count.
         let one = crate::parallel::with_threads(1, || {
-            ScanSurface::from_parts(points.clone(), normals.clone(), 0, &w, 0.5, 100, 1)
+            ScanSurface::from_parts(points.clone(), normals.clone(), 0, &w, 0.5, 100, 1, true)
         });
         assert_eq!((one.points, one.normals), (m.points, m.normals));
         // A twentieth of the noise: matched on its own samples, unchanged.
         let quiet: Vec<[f32; 3]> = points.iter().map(|p| [p[0], p[1], p[2] / 20.0]).collect();
-        let q = ScanSurface::from_parts(quiet.clone(), normals.clone(), 0, &w, 0.5, 100, 1);
+        let q = ScanSurface::from_parts(quiet.clone(), normals.clone(), 0, &w, 0.5, 100, 1, true);
         assert!(q.noise.unwrap() < 0.5 * NOISY_MATCH, "{:?}", q.noise);
         assert_eq!((q.points, q.normals), (quiet, normals));
     }

@@ -105,6 +105,7 @@ impl<'a> SpooledMaps<'a> {
             draw.min_weight,
             draw.samples,
             draw.seed,
+            draw.match_fitted,
         ))
     }
 
