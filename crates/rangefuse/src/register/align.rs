@@ -2,11 +2,11 @@
 
 use std::time::Instant;
 
-use super::icp::icp_pair;
+use super::icp::icp_pair_from;
 use super::map_source::{InMemoryMaps, MapSource, MovableMaps};
 use super::pair_screen::{screen_pairs, PairFit};
 use super::pairs::{
-    candidates, overlap, pair_residual, residual_summary, Overlap, ResidualSummary,
+    candidates, overlap_of, pair_residual, residual_summary, AtRest, Overlap, ResidualSummary,
 };
 use super::params::AlignParams;
 use super::pose_graph::{solve_poses, PointPairs};
@@ -156,17 +156,14 @@ fn round_pair(
     let max_motion = params.max_motion * spacing;
     let angle = params.max_normal_angle;
     let cos_max = angle.to_radians().cos();
-    let overlap = overlap((a, b), sa, sb, radius, cos_max);
+    let mut rest = AtRest::of(sa, sb, radius, cos_max);
+    let overlap = overlap_of((a, b), sa, sb, &rest);
     if !overlap.is_pair(params.min_overlap, params.min_matches) {
         return None;
     }
-    let before = if first {
-        pair_residual(sa, sb, radius, angle)
-    } else {
-        None
-    };
+    let before = if first { rest.residual() } else { None };
     // The larger side of a pair is the target: more of the source lies on it.
-    let r = icp_pair(sa, sb, spacing, params);
+    let r = icp_pair_from(sa, sb, spacing, params, Some(rest.take_first()));
     let verdict = if let Some(f) = &r.failure {
         Err(f.clone())
     } else if let Some(bb) = &sa.bounds {

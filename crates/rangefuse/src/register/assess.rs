@@ -31,9 +31,9 @@
 
 use std::time::Instant;
 
-use super::icp::icp_pair;
+use super::icp::icp_pair_from;
 use super::map_source::{InMemoryMaps, MapSource};
-use super::pairs::{candidates, matches, overlap, summary, ResidualSummary};
+use super::pairs::{candidates, matches, overlap_of, summary, AtRest, ResidualSummary};
 use super::params::AlignParams;
 use super::surface::Motion;
 use super::RegisterError;
@@ -154,10 +154,10 @@ pub fn assess_maps<S: MapSource>(
         candidates(&bounds, radius)
     };
     progress.advance(1);
-    let id = Motion::identity();
     let pairs: Vec<PairEvidence> = maps
         .pairwise(&candidates, &check, |pair, a, b| {
-            let o = overlap(pair, a, b, radius, cos_max);
+            let mut rest = AtRest::of(a, b, radius, cos_max);
+            let o = overlap_of(pair, a, b, &rest);
             if !o.is_pair(params.min_overlap, params.min_matches) {
                 return None;
             }
@@ -169,8 +169,8 @@ pub fn assess_maps<S: MapSource>(
                         .collect(),
                 )
             };
-            let before = residual(&id)?;
-            let icp = icp_pair(a, b, spacing, &check);
+            let before = rest.residual_ab()?;
+            let icp = icp_pair_from(a, b, spacing, &check, Some(rest.take_first()));
             let after = if icp.failure.is_some() {
                 before
             } else {

@@ -12,7 +12,7 @@
 //! median absolute value (an M-estimator; Zhang 1994 and Rusinkiewicz and Levoy 2001
 //! discuss these choices).
 
-use super::pairs::matches_among;
+use super::pairs::{matches_among, Match};
 use super::params::AlignParams;
 use super::surface::{Motion, ScanSurface};
 use crate::linalg::{cross, distance, rotation_from_vector, solve_truncated};
@@ -72,6 +72,22 @@ pub fn icp_pair(
     spacing: f64,
     params: &AlignParams,
 ) -> IcpResult {
+    icp_pair_from(src, dst, spacing, params, None)
+}
+
+/// [`icp_pair`], with the first iteration's matches given when the caller has them:
+/// `first`, `src`'s drawn samples matched on `dst` as they lie within
+/// `params.max_distance` spacings (normals within `params.max_normal_angle`) and
+/// those whose nearest sample on `dst` lies that near
+/// ([`super::pairs::AtRest::take_first`]), which are what the first iteration
+/// computes; the result is the same, bit for bit.
+pub(crate) fn icp_pair_from(
+    src: &ScanSurface,
+    dst: &ScanSurface,
+    spacing: f64,
+    params: &AlignParams,
+    mut first: Option<(Vec<Match>, Vec<u32>)>,
+) -> IcpResult {
     let cos_max = params.max_normal_angle.to_radians().cos();
     let (gate_min, gate_max) = (params.min_distance * spacing, params.max_distance * spacing);
     let mut gate = gate_max;
@@ -94,7 +110,9 @@ pub fn icp_pair(
         out.iterations = it + 1;
         let found = match &near {
             None => {
-                let (found, n) = matches_among(src, dst, &m, gate, cos_max, &src.subset);
+                let (found, n) = first
+                    .take()
+                    .unwrap_or_else(|| matches_among(src, dst, &m, gate, cos_max, &src.subset));
                 near = Some(n);
                 found
             }

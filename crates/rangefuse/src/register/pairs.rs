@@ -99,18 +99,70 @@ pub(crate) fn candidates(bounds: &[Option<Aabb>], radius: f64) -> Vec<(usize, us
     out
 }
 
+/// The matches of a pair as it lies (no motion), both ways, within `radius` with
+/// normals within `cos_max` (cosine), and the samples of `a` whose nearest sample on
+/// `b` lies within `radius`: what the pair's overlap ([`overlap_of`]), its residual
+/// ([`AtRest::residual`]) and the first iteration of its ICP
+/// ([`super::icp::icp_pair_from`]) read, computed once for the three (each would
+/// otherwise repeat the same nearest-sample queries).
+pub(crate) struct AtRest {
+    /// `a`'s drawn samples matched on `b`.
+    pub ab: Vec<Match>,
+    /// `a`'s drawn samples whose nearest sample on `b` lies within `radius`.
+    pub near_ab: Vec<u32>,
+    /// `b`'s drawn samples matched on `a`.
+    pub ba: Vec<Match>,
+}
+
+impl AtRest {
+    /// The matches of `sa` on `sb` and of `sb` on `sa` as they lie.
+    pub(crate) fn of(sa: &ScanSurface, sb: &ScanSurface, radius: f64, cos_max: f64) -> Self {
+        let id = Motion::identity();
+        let (ab, near_ab) = matches_among(sa, sb, &id, radius, cos_max, &sa.subset);
+        let ba = matches(sb, sa, &id, radius, cos_max);
+        AtRest { ab, near_ab, ba }
+    }
+
+    /// [`pair_residual`] of the pair: both ways pooled, `a`'s first.
+    pub(crate) fn residual(&self) -> Option<ResidualSummary> {
+        summary(self.ab.iter().chain(&self.ba).map(|m| m.2.abs()).collect())
+    }
+
+    /// The residual of `a`'s matches on `b` alone.
+    pub(crate) fn residual_ab(&self) -> Option<ResidualSummary> {
+        summary(self.ab.iter().map(|m| m.2.abs()).collect())
+    }
+
+    /// What the first ICP iteration of `a` onto `b` reads (its matches and the samples
+    /// near `b`), taken out of `self`.
+    pub(crate) fn take_first(&mut self) -> (Vec<Match>, Vec<u32>) {
+        (
+            std::mem::take(&mut self.ab),
+            std::mem::take(&mut self.near_ab),
+        )
+    }
+}
+
 /// How much range maps `a` and `b` (surfaces `sa`, `sb`) overlap as they lie: their
 /// drawn samples matched within `radius`, normals within `cos_max` (cosine), both ways.
 pub(crate) fn overlap(
-    (a, b): (usize, usize),
+    pair: (usize, usize),
     sa: &ScanSurface,
     sb: &ScanSurface,
     radius: f64,
     cos_max: f64,
 ) -> Overlap {
-    let id = Motion::identity();
-    let ma = matches(sa, sb, &id, radius, cos_max).len();
-    let mb = matches(sb, sa, &id, radius, cos_max).len();
+    overlap_of(pair, sa, sb, &AtRest::of(sa, sb, radius, cos_max))
+}
+
+/// [`overlap`] from the pair's matches as it lies.
+pub(crate) fn overlap_of(
+    (a, b): (usize, usize),
+    sa: &ScanSurface,
+    sb: &ScanSurface,
+    rest: &AtRest,
+) -> Overlap {
+    let (ma, mb) = (rest.ab.len(), rest.ba.len());
     let frac = |m: usize, s: &ScanSurface| {
         if s.subset.is_empty() {
             0.0
