@@ -1,9 +1,10 @@
 """Side-by-side benchmark of rangefuse against the tools a scanning practitioner would
-pick instead (pymeshlab, Open3D, PCL), on five cases, every tool run as its own process.
+pick instead (pymeshlab, Open3D, PCL), on seven cases (the last at three resolutions),
+every tool run as its own process.
 
 Run through bench/peers/run.sh (which sets up the environment); see bench/README.md.
 
-  run.sh [--cases a,b,c,d,e] [--tools rangefuse,poisson8,...] [--timeout 120] [--save]
+  run.sh [--cases a,b,c,d,e,f,g50,g100,g200] [--tools rangefuse,poisson8,...] [--timeout 120] [--save]
 """
 
 from __future__ import annotations
@@ -26,12 +27,24 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 
 # rangefuse configurations, one row each: (label, extra `rangefuse reconstruct` arguments).
 # Add a row with one line, e.g. ("rangefuse rimls+emc", ["--operator", "rimls", "--extractor", "emc"]).
+# The first row is plain `rangefuse reconstruct`: the defaults (`--align auto`, `--smoothing
+# auto`). `--align off` and `--align on` show what the registration check decides;
+# `--smoothing 1.5` is the support of the defaults before `--smoothing auto`.
 RANGEFUSE_CONFIGS = [
     ("rangefuse", []),
+    ("rangefuse --align off", ["--align", "off"]),
+    ("rangefuse --align on", ["--align", "on"]),
+    ("rangefuse --smoothing 1.5", ["--smoothing", "1.5"]),
     ("rangefuse --adaptive", ["--adaptive"]),
-    ("rangefuse --align", ["--align"]),
     ("rangefuse --operator rimls --extractor emc", ["--operator", "rimls", "--extractor", "emc"]),
 ]
+
+# Case (g): the real bunny scans of (a) at these `--resolution`s (cells along the longest
+# side of the samples' bounds), one case each (g50, g100, g200) so that each has its own
+# voxel, matched peers and table. Only the default rangefuse row runs there (with the
+# resolution), and ball pivoting is left out: its automatic radius does not depend on the
+# voxel, so its result is that of (a).
+RESOLUTIONS = (50, 100, 200)
 
 # Peers, in table order. Each is selected by its name or its group with --tools.
 PEERS = [
@@ -60,7 +73,19 @@ CASES = {
          "right plane 1/3 denser, overlap x in [0.6, 1.0]; truth = ideal merge (linear ramp "
          "across the overlap)",
     "e": "`rangefuse simulate` of a cube (edge 0.1), 6 views of 320 x 240, default noise, true poses: sharp edges",
+    "f": "`rangefuse simulate` of bun_zipper.ply as (b), with per-view noise spread over a factor 10 "
+         "(`--noise-spread 10`: each view's noise 1e-4 of the diagonal times 10^(u - 1/2), u uniform) and "
+         "per-view resolution spread (`--resolution-spread 0.9`: grids drawn from 262 x 197 to 503 x 377 "
+         "with seed 1, 1.9x in spacing and 3.7x in samples per area between views), at the true poses",
+    **{f"g{r}": f"the real bunny scans of (a) at `--resolution {r}` (rangefuse's voxel = largest extent / {r}; "
+                "every peer matched to it)" for r in RESOLUTIONS},
 }
+
+# Noise and resolution spread of case (f).
+# The grid scale is drawn uniformly from [1 - s, 1 + s]; with seed 1 the ten draws span
+# 0.66 to 1.26 at s = 0.9 (0.875 to 1.095 at s = 0.33): 0.9 gives the factor-4 spread in
+# samples per unit area the issue asks for.
+NOISE_SPREAD, RESOLUTION_SPREAD = 10, 0.9
 
 
 def log(msg):
@@ -131,12 +156,15 @@ def prepare(case, work, py):
             return json.load(f)
     os.makedirs(d, exist_ok=True)
     rf = rf_bin()
-    if case in "abc" and not os.path.exists(ZIPPER):
+    if case[0] in "abcfg" and not os.path.exists(ZIPPER):
         raise FileNotFoundError(f"{ZIPPER} not found (the shared data is not beside this checkout)")
-    if case == "a":
+    resolution = None
+    if case == "a" or case in (f"g{r}" for r in RESOLUTIONS):
         if not os.path.exists(BUNNY_CONF):
             raise FileNotFoundError(f"{BUNNY_CONF} not found")
         scans, truth, threshold = BUNNY_CONF, ZIPPER, 2e-4
+        if case != "a":
+            resolution = int(case[1:])
     elif case in "bc":
         sim = os.path.join(work, "sim-bunny")
         if not os.path.exists(os.path.join(sim, "simulation.json")):
@@ -149,6 +177,13 @@ def prepare(case, work, py):
         truth = os.path.join(sim, "truth.ply")
         # (b): the injected misalignment (0.4 mm per axis) dwarfs the noise (21 um).
         threshold = 5e-4 if case == "b" else 1e-4
+    elif case == "f":
+        sim = os.path.join(d, "sim")
+        check([rf, "simulate", ZIPPER, "-o", sim, "--views", "10", "--seed", "1",
+               "--width", "400", "--height", "300",
+               "--noise-spread", str(NOISE_SPREAD), "--resolution-spread", str(RESOLUTION_SPREAD), "-q"])
+        # At the true poses, so that the case isolates the spread; threshold as (c).
+        scans, truth, threshold = os.path.join(sim, "true_poses.conf"), os.path.join(sim, "truth.ply"), 1e-4
     elif case == "d":
         check([py, os.path.join(HERE, "peer.py"), "planes", d])
         scans, truth, threshold = os.path.join(d, "planes.conf"), os.path.join(d, "truth.ply"), 0.0025
@@ -168,8 +203,15 @@ def prepare(case, work, py):
     voxel = float(re.findall(r"spacing\s+([0-9.eE+-]+)", info)[-1])
     with open(os.path.join(d, "meta.json")) as f:
         meta = json.load(f)
+    spacing = voxel
+    if resolution:
+        # `--resolution R`: R cells along the longest side of the usable samples' bounds
+        # (docs/design.md section 8); every sample of these scans has a normal and a
+        # weight > 0, so those are the bounds of the exported union (0.1756 / 100 =
+        # 0.001756, the voxel `rangefuse reconstruct --resolution 100` prints).
+        voxel = meta["max_extent"] / resolution
     c = {"case": case, "dir": d, "scans": scans, "truth": truth, "threshold": threshold,
-         "voxel": voxel, **meta}
+         "voxel": voxel, "spacing": spacing, "resolution": resolution, **meta}
     with open(done, "w") as f:
         json.dump(c, f, indent=1)
     return c
@@ -198,16 +240,22 @@ def jobs(c, tools, py):
     cell = m["poisson_cell"]
     res = m["res"]
     J = []
-    for i, (label, extra) in enumerate(RANGEFUSE_CONFIGS):
+    configs = RANGEFUSE_CONFIGS
+    if c.get("resolution"):
+        configs = [(f"rangefuse --resolution {c['resolution']}", ["--resolution", str(c["resolution"])])]
+    for i, (label, extra) in enumerate(configs):
         o = os.path.join(out, f"rangefuse{i}.ply")
-        J.append((label, "rangefuse", f"voxel {v:.3g} (default){' ' + ' '.join(extra) if extra else ''}",
+        vtext = f"voxel {v:.3g}" + ("" if c.get("resolution") else " (default)")
+        J.append((label, "rangefuse", f"{vtext}{' ' + ' '.join(extra) if extra else ''}",
                   [[rf_bin(), "reconstruct", c["scans"], "-o", o, "-q"] + extra], o))
 
     def pml(name, filt, params, src, text):
         o = os.path.join(out, f"{name}.ply")
         J.append((name, "pymeshlab", text, [peer + ["pymeshlab", filt, src, o] + params], o))
 
-    for dd in (8, 10):
+    # Fixed depths 8 and 10 (what a practitioner picks), or at a `--resolution` (g) the
+    # depth matched to the voxel.
+    for dd in ((m["depth"],) if c.get("resolution") else (8, 10)):
         pml(f"poisson{dd}", "generate_surface_reconstruction_screened_poisson", [f"depth={dd}"], cloud,
             f"pymeshlab screened Poisson depth {dd} (cell {cell(dd) / v:.2f} v)")
     pml("apss", "generate_marching_cubes_apss", [f"resolution={res}"], cloud,
@@ -216,8 +264,9 @@ def jobs(c, tools, py):
         f"pymeshlab MC RIMLS resolution {res} (cell ~v), filterscale 2, sigmaN 0.75")
     pml("vcg", "generate_surface_reconstruction_vcg", [f"voxsize=abs:{v:.6g}"], ranges,
         f"pymeshlab VCG voxsize {v:.3g} (= v), triangulated range maps")
-    pml("bpa", "generate_surface_reconstruction_ball_pivoting", ["ballradius=pct:0"], cloud,
-        "pymeshlab ball pivoting, automatic radius")
+    if not c.get("resolution"):
+        pml("bpa", "generate_surface_reconstruction_ball_pivoting", ["ballradius=pct:0"], cloud,
+            "pymeshlab ball pivoting, automatic radius")
     o = os.path.join(out, "o3d-poisson.ply")
     J.append(("o3d-poisson", "open3d", f"Open3D Poisson depth {m['depth']} (cell {cell(m['depth']) / v:.2f} v)",
               [peer + ["open3d-poisson", cloud, o, m["depth"]]], o))
@@ -237,7 +286,10 @@ def jobs(c, tools, py):
               [["pcl_poisson_reconstruction", pcd, os.path.join(out, "pcl-poisson.vtk"), "-depth", str(m["depth"])],
                ["pcl_vtk2ply", os.path.join(out, "pcl-poisson.vtk"), o]], o))
     if tools:
-        J = [j for j in J if j[0] in tools or j[1] in tools]
+        # A Poisson row at a matched depth (g) counts as poisson8 / poisson10 for --tools.
+        J = [j for j in J if j[0] in tools or j[1] in tools
+             or (c.get("resolution") and j[1] == "pymeshlab" and j[0].startswith("poisson")
+                 and tools & {"poisson8", "poisson10"})]
     return J
 
 
@@ -272,14 +324,31 @@ def run_job(job, c, timeout, have_pcl):
         with open(side) as f:
             r.update(json.load(f))
     # --vertices: measured from the vertices too, as the recorded tables were.
-    cmp = subprocess.run([rf_bin(), "compare", out, c["truth"], "--vertices", "--json", "-q",
-                          "--threshold", str(c["threshold"])], capture_output=True, text=True)
+    base = [rf_bin(), "compare", out, c["truth"], "--vertices", "--json", "-q", "--threshold", str(c["threshold"])]
+    cmp = subprocess.run(base, capture_output=True, text=True)
     if cmp.returncode != 0:
         r["status"] = f"compare failed: {cmp.stderr.strip()[-200:]}"
         return r
     r["status"] = "ok"
     r["compare"] = json.loads(cmp.stdout)
+    if group == "rangefuse":
+        # Did the registration move the range maps? (`--align auto` decides; the
+        # "registration refined" line is on stdout even with -q.)
+        with open(logs) as f:
+            r["registered"] = "registration refined" in f.read()
+        # Gauge-free score of every rangefuse mesh: moved rigidly onto the truth first. A
+        # registered result's frame is the one of the range map held fixed; the peers
+        # keep the input frame and are scored plain only.
+        rig = subprocess.run(base + ["--rigid"], capture_output=True, text=True)
+        if rig.returncode == 0:
+            r["compare_rigid"] = json.loads(rig.stdout)
     return r
+
+
+def score(r):
+    """The score a row is ranked by: the gauge-free one for a registered result, the plain
+    one otherwise (issue 21)."""
+    return r["compare_rigid"] if r.get("registered") and "compare_rigid" in r else r["compare"]
 
 
 # ------------------------------------------------------------------------- reports
@@ -287,9 +356,9 @@ def run_job(job, c, timeout, have_pcl):
 
 def unit(c):
     """(scale, name) of the distance unit of a case: the power of 1000 that puts the
-    voxel between 1 and 1000 (micrometres for the bunny, which is in metres)."""
+    median sample spacing between 1 and 1000 (micrometres for the bunny, which is in metres)."""
     e = 0
-    while c["voxel"] * 10 ** e < 1.0 and e < 12:
+    while c.get("spacing", c["voxel"]) * 10 ** e < 1.0 and e < 12:
         e += 3
     return 10 ** e, {0: "1", 3: "1e-3", 6: "1e-6 (um for metres)"}.get(e, f"1e-{e}")
 
@@ -312,29 +381,46 @@ def table(c, rows):
         f"### Case ({c['case']}): {CASES[c['case']]}",
         "",
         f"{c['samples']:,} samples in {c['range_maps']} range maps; rangefuse's voxel v = {v:.4g} "
-        f"(median sample spacing); largest extent {c['max_extent']:.4g}; F-score threshold "
+        + (f"(largest extent / {c['resolution']}, {v / c['spacing']:.2f} x the median sample spacing {c['spacing']:.4g})"
+           if c.get("resolution") else "(median sample spacing)") + f"; largest extent {c['max_extent']:.4g}; F-score threshold "
         f"{c['threshold']:.3g}. Distances (accuracy = mesh to truth, completeness = truth to mesh, "
         f"Chamfer = mean of their means) in units of {unit(c)[1]}.",
         "",
+        "Rows marked *registered* had their poses refined (`--align auto` decided so, or `--align on`); "
+        "the gauge-free columns score rangefuse's meshes after a rigid fit onto the truth (`rangefuse "
+        "compare --rigid`), the peers keep the input frame and are scored plain only. Registered rows "
+        "are ranked by the gauge-free figures, the others by the plain ones.",
+        "",
         "| method | parameters | time s | peak MiB | acc. med / 95th | compl. med / 95th | Chamfer | "
-        "normal cons. | F-score | triangles | boundary loops | non-manifold edges |",
-        "|---|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|",
+        "gauge-free acc. med / Chamfer | normal cons. | F-score | triangles | components | boundary loops | "
+        "non-manifold vertices / edges |",
+        "|---|---|---:|---:|---|---|---:|---|---:|---:|---:|---:|---:|---|",
     ]
     for r in rows:
         t = "-" if r.get("time_s") is None else f"{r['time_s']:.1f}"
         mem = "-" if not r.get("peak_mib") else f"{r['peak_mib']:.0f}"
         if r["status"] != "ok":
             lines.append(f"| {r['method']} | {r['parameters']} | {t} | {mem} | **{r['status']}** "
-                         "| | | | | | | |")
+                         "| | | | | | | | | |")
             continue
         k = r["compare"]
         a, b, topo = k["accuracy"], k["completeness"], k["topology"]
         extra = f" ({r['nonfinite_removed']} NaN vertices removed)" if r.get("nonfinite_removed") else ""
+        if r.get("registered"):
+            extra += " *registered*"
+        g = r.get("compare_rigid")
+        gf = f"{fmt(g['accuracy']['median'], sc)} / {fmt(g['chamfer'], sc)}" if g else ""
         lines.append(
             f"| {r['method']} | {r['parameters']}{extra} | {t} | {mem} | {fmt(a['median'], sc)} / {fmt(a['p95'], sc)} | "
-            f"{fmt(b['median'], sc)} / {fmt(b['p95'], sc)} | {fmt(k['chamfer'], sc)} | {k['normal_consistency']:.4f} | "
-            f"{k['fscore']['fscore']:.4f} | {topo['faces']:,} | {topo['boundary_loops']:,} | "
-            f"{topo['non_manifold_edges']:,} |")
+            f"{fmt(b['median'], sc)} / {fmt(b['p95'], sc)} | {fmt(k['chamfer'], sc)} | {gf} | {k['normal_consistency']:.4f} | "
+            f"{k['fscore']['fscore']:.4f} | {topo['faces']:,} | {topo['components']:,} | {topo['boundary_loops']:,} | "
+            f"{topo['non_manifold_vertices']:,} / {topo['non_manifold_edges']:,} |")
+    ok = [r for r in rows if r["status"] == "ok"]
+    if ok:
+        bc = min(ok, key=lambda r: score(r)["chamfer"])
+        ba = min(ok, key=lambda r: score(r)["accuracy"]["median"])
+        lines += ["", f"Best Chamfer: {bc['method']} ({fmt(score(bc)['chamfer'], sc)}); best accuracy median: "
+                      f"{ba['method']} ({fmt(score(ba)['accuracy']['median'], sc)}) (gauge-free figures for registered rows)."]
     return "\n".join(lines)
 
 
@@ -380,7 +466,7 @@ def loadavg():
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--cases", default="a,b,c,d,e")
+    ap.add_argument("--cases", default="a,b,c,d,e,f," + ",".join(f"g{r}" for r in RESOLUTIONS))
     ap.add_argument("--tools", default="", help="names or groups (rangefuse, pymeshlab, open3d, pcl, poisson8, ...)")
     ap.add_argument("--timeout", type=float, default=120.0, help="per method and case, seconds")
     ap.add_argument("--work", default=os.path.join(REPO, "out", "peers"))

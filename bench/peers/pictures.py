@@ -24,7 +24,7 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 
 # The view of each case: the bunny from the front, the planes face on (the step
 # between the two sheets shows in the colours), the cube from a corner.
-VIEWS = {"a": "front", "b": "front", "c": "front", "d": "front", "e": "35,30"}
+VIEWS = {"a": "front", "b": "front", "c": "front", "d": "front", "e": "35,30", "f": "front"}
 
 
 def rf_bin():

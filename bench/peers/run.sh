@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Side-by-side benchmark of rangefuse against pymeshlab (screened Poisson, APSS, RIMLS,
-# VCG, ball pivoting), Open3D Poisson and PCL (MLS + marching cubes, Poisson) on five
-# cases. One command on a fresh machine:
+# VCG, ball pivoting), Open3D Poisson and PCL (MLS + marching cubes, Poisson) on seven
+# cases, (a) to (f) and (g) at three resolutions (g50, g100, g200). One command on a
+# fresh machine:
 #
 #   bash bench/peers/run.sh                          # every case and tool, report on stdout
 #   bash bench/peers/run.sh --save                   # also bench/results/peers.md/.json
 #                                                    # and the error maps in bench/results/peers-images/
-#   bash bench/peers/run.sh --cases b,e --tools rangefuse,poisson8 --timeout 120
+#   bash bench/peers/run.sh --cases b,e,g100 --tools rangefuse,poisson8 --timeout 120
 #
 # Sets up bench/.venv-peers (pymeshlab, open3d, scipy from PyPI, and this repository's
 # rangefuse Python package), installs Debian's pcl-tools with apt-get when run as root
