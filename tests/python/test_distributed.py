@@ -3,7 +3,7 @@ calling process, and ``rangefuse.distributed.reconstruct`` running them (the pla
 range-map passes and the tiles as separate tasks) on a LocalCluster of two worker
 processes, give the bytes of ``rangefuse reconstruct --memory-limit``, run by the
 command that ``pip install`` put beside the interpreter, the only ``rangefuse`` on
-PATH. Options pass through by their names; refused ones raise ``ParameterError``
+PATH, which are the bytes of its in-core run. Options pass through by their names; refused ones raise ``ParameterError``
 before any task; a rerun reuses the plan and the finished tiles."""
 
 from __future__ import annotations
@@ -69,6 +69,14 @@ def _cli(command: str, inputs: List[Path], out: Path, *flags: str) -> bytes:
     return out.read_bytes()
 
 
+def _in_core(command: str, inputs: List[Path], out: Path, *flags: str) -> bytes:
+    """The command's in-core run (no memory limit) at the voxel of ``TILED``: the bytes
+    every tiled run writes (the triangles merged by cell into the in-core order)."""
+    subprocess.run([command, "reconstruct", *map(str, inputs), "-o", str(out),
+                    "--voxel", "0.002", *flags, "-q"], check=True)
+    return out.read_bytes()
+
+
 def test_dask_run_is_the_command_lines_mesh_and_a_rerun_reuses_tiles(
     tmp_path: Path, command: str, client: Any
 ) -> None:
@@ -128,14 +136,15 @@ def test_adaptive_support_runs_in_the_plan_as_on_the_command_line(
     tmp_path: Path, command: str, client: Any
 ) -> None:
     # adaptive=True: the misalignment measure in the plan's finish task, the samples'
-    # radii in the tile files; the command line's tiled bytes, and the plan's dict
-    # reports the measure.
+    # radii in the tile files; the command line's tiled bytes, which are the in-core
+    # bytes, and the plan's dict reports the measure.
     cli = _cli(command, TWO, tmp_path / "cli.ply", "--adaptive")
     out = tmp_path / "dask.ply"
     info = rangefuse.distributed.reconstruct(
         TWO, out, client, work_dir=tmp_path / "w", adaptive=True, **TILED_KW
     )
     assert out.read_bytes() == cli
+    assert cli == _in_core(command, TWO, tmp_path / "core.ply", "--adaptive")
     plan = rangefuse.plan_tiles(TWO, tmp_path / "w", adaptive=True, **TILED_KW)
     assert plan["reused"]
     m = plan["misalignment"]
@@ -154,7 +163,7 @@ def test_options_pass_through_by_name_and_change_the_mesh(
         TWO, out, client, work_dir=tmp_path / "w1", operator="imls", weights="geodesic",
         extractor="mc", confidence=False, support=0.3, **TILED_KW,
     )
-    assert out.read_bytes() == cli
+    assert out.read_bytes() == cli == _in_core(command, TWO, tmp_path / "core.ply", *flags)
     # The defaults, in this process with the steps themselves: the command's mesh of
     # the defaults, another than the options'.
     default = _cli(command, TWO, tmp_path / "cli-default.ply")
@@ -191,6 +200,7 @@ def test_emc_runs_in_the_tiles_as_on_the_command_line(tmp_path: Path, command: s
         rangefuse.run_tile(plan["plan"], i)
     merged = rangefuse.merge_tiles(work, tmp_path / "steps.ply")
     assert (tmp_path / "steps.ply").read_bytes() == cli
+    assert cli == _in_core(command, TWO, tmp_path / "core.ply", *flags)
     assert merged["mismatched"] == 0 and merged["features"] > 0
 
 

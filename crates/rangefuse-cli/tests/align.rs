@@ -304,6 +304,7 @@ fn the_tiled_path_registers_as_the_in_core_path() {
     // Every range map but the fixed one moved.
     assert_eq!(plan.matches("\nmotion ").count(), 5, "{plan}");
     assert_eq!(mesh_of(Path::new(&t)), reference);
+    common::assert_same_bytes(Path::new(&t), Path::new(&incore));
 
     // A rerun: the plan and its record reused.
     let (code, out, err) = run(&a);
@@ -343,6 +344,7 @@ fn the_tiled_path_registers_as_the_in_core_path() {
     let (code, _, err) = run(&["merge", &work2, "-o", &merged, "-q"]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(mesh_of(Path::new(&merged)), reference);
+    common::assert_same_bytes(Path::new(&merged), Path::new(&incore));
 
     // Without the registration the tiled mesh is another one.
     let off = path("off.ply");

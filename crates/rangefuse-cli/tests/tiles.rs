@@ -58,6 +58,7 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
     assert!(tiles >= 8, "{out}");
     assert!(out.contains("0 reused from an earlier run"), "{out}");
     assert_eq!(mesh_of(Path::new(&tiled)), reference);
+    common::assert_same_bytes(Path::new(&tiled), Path::new(&incore));
 
     // plan / tile / merge, as a scheduler would run them.
     let work = path("work");
@@ -92,6 +93,7 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("seam vertices welded"), "{out}");
     assert_eq!(mesh_of(Path::new(&merged)), reference);
+    common::assert_same_bytes(Path::new(&merged), Path::new(&incore));
     common::assert_manifold(Path::new(&merged));
     // The same tiles merged into the other formats the project reads back, and into
     // ASCII PLY: the same mesh. The in-core path writes OBJ as well.
@@ -178,7 +180,7 @@ fn memory_limit_plan_tile_merge_and_restart_give_the_in_core_mesh() {
         .parse()
         .unwrap();
     assert!(reused >= finished.min(tiles) && reused >= 3, "{out}");
-    assert_eq!(mesh_of(Path::new(&killed)), reference);
+    common::assert_same_bytes(Path::new(&killed), Path::new(&incore));
 }
 
 /// The mesh files of the work folder `work`, in tile order.
@@ -517,8 +519,7 @@ fn coloured_ptx(dir: &Path, name: &str, dx: f64, rgb: [u8; 3]) -> String {
 }
 
 /// A mesh as the PLY holds it: the vertex bytes in order (position, normal, quality,
-/// colour) and the faces rotated to their least index and sorted (the tiled merge
-/// writes them tile after tile).
+/// colour) and the faces in order.
 fn ply_of(p: &Path) -> (Vec<u8>, Vec<[u32; 3]>, bool) {
     let d = rangefuse::io::ply::read_ply(p).unwrap();
     let mut v = Vec::new();
@@ -536,16 +537,7 @@ fn ply_of(p: &Path) -> (Vec<u8>, Vec<[u32; 3]>, bool) {
             v.extend_from_slice(&c[i]);
         }
     }
-    let mut f: Vec<[u32; 3]> = d
-        .faces
-        .iter()
-        .map(|t| {
-            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
-            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
-        })
-        .collect();
-    f.sort_unstable();
-    (v, f, d.colors.is_some())
+    (v, d.faces, d.colors.is_some())
 }
 
 /// The colour line of a summary.
@@ -591,6 +583,7 @@ fn colour_through_the_tiles_is_the_in_core_colour() {
         assert!(tiles_in(&out) >= 8, "{out}");
         assert!(!err.contains("warning"), "{err}");
         assert_eq!(ply_of(Path::new(&tiled)), reference, "{color}");
+        common::assert_same_bytes(Path::new(&tiled), Path::new(&incore));
         assert_eq!(colour_line(&out), colour_line(&incore_out), "{color}");
         if color != "none" {
             assert!(colour_line(&out).is_some(), "{out}");
@@ -629,6 +622,7 @@ fn colour_through_the_tiles_is_the_in_core_colour() {
         let (code, out, err) = run(&["merge", &work, "-o", &merged, "-q"]);
         assert_eq!(code, 0, "{err}");
         assert_eq!(ply_of(Path::new(&merged)), reference, "{color}");
+        common::assert_same_bytes(Path::new(&merged), Path::new(&incore));
         assert_eq!(colour_line(&out), colour_line(&incore_out), "{color}");
         // Merged into OBJ, the colours stay.
         if color == "rgb" {
@@ -839,7 +833,7 @@ fn a_registration_within_a_small_memory_limit_gives_the_in_core_mesh() {
     assert_eq!(numbers.len(), 3, "{held}");
     assert!(numbers[0] < numbers[1], "{held}");
     assert!(numbers[2] > 40, "{held}");
-    assert_eq!(mesh_of(Path::new(&tiled)), mesh_of(Path::new(&incore)));
+    common::assert_same_bytes(Path::new(&tiled), Path::new(&incore));
 }
 
 /// Adaptive support with tiles (`--adaptive --memory-limit`): the misalignment measure
@@ -895,6 +889,7 @@ fn tiled_adaptive_support_is_the_in_core_mesh() {
     let (v, f) = mesh_of(Path::new(&tiled));
     assert!(f.len() > 10_000);
     assert_eq!((v, f), mesh_of(Path::new(&core)));
+    common::assert_same_bytes(Path::new(&tiled), Path::new(&core));
 }
 
 /// `--smoothing auto` through the tiles: the plan runs the registration check on its
@@ -951,6 +946,7 @@ fn smoothing_auto_through_the_tiles_is_the_in_core_mesh() {
     let (v, f) = mesh_of(Path::new(&tiled));
     assert!(f.len() > 10_000);
     assert_eq!((v, f), mesh_of(Path::new(&core)));
+    common::assert_same_bytes(Path::new(&tiled), Path::new(&core));
     // Planned again from the same folder: reused, the same choice reported.
     let (code, again, err) = run(&a);
     assert_eq!(code, 0, "{err}");

@@ -1,7 +1,7 @@
 //! Extended Marching Cubes through the tiled commands: `reconstruct --extractor emc
 //! --memory-limit` and `plan` / `tile` / `merge` give the in-core mesh (the same
-//! vertices bit for bit, the same triangles), and say how many feature vertices they
-//! welded.
+//! vertices bit for bit, the same triangles in the same order: the in-core file, byte
+//! for byte), and say how many feature vertices they welded.
 
 use std::path::Path;
 
@@ -83,6 +83,11 @@ fn through_the_tiles(extractor: &str, operator: &str) {
         mesh_of(Path::new(&tiled)) == reference,
         "tiled mesh differs"
     );
+    if operator != "auto" && extractor != "auto" {
+        // (With the feature marking the in-core file has a vertex property `feature`
+        // the tiled path does not write yet.)
+        common::assert_same_bytes(Path::new(&tiled), Path::new(&incore));
+    }
 
     // plan / tile / merge.
     let work = path("work");
@@ -133,5 +138,8 @@ fn through_the_tiles(extractor: &str, operator: &str) {
         mesh_of(Path::new(&merged)) == reference,
         "merged mesh differs"
     );
+    if operator != "auto" && extractor != "auto" {
+        common::assert_same_bytes(Path::new(&merged), Path::new(&incore));
+    }
     common::assert_manifold(Path::new(&merged));
 }

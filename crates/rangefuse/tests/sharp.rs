@@ -552,20 +552,6 @@ fn chamfered_block_keeps_its_dihedral_angles() {
     assert_eq!(self_intersections(&best.mesh), 0);
 }
 
-/// Faces rotated to start at their least index (keeps the winding), sorted.
-fn sorted_faces(m: &TriMesh) -> Vec<[u32; 3]> {
-    let mut f: Vec<[u32; 3]> = m
-        .faces
-        .iter()
-        .map(|t| {
-            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
-            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
-        })
-        .collect();
-    f.sort_unstable();
-    f
-}
-
 #[test]
 fn sharp_options_are_checked_and_run_by_the_tiled_path() {
     let truth = cuboid([0.5; 3], 2);
@@ -616,10 +602,15 @@ fn sharp_options_are_checked_and_run_by_the_tiled_path() {
         assert!(core.num_faces() > 1000);
         assert!(rt.tiles_with_faces >= 8, "{} tiles", rt.tiles_with_faces);
         assert_eq!(rt.merge.mismatched, 0);
+        // The in-core mesh whole: vertices and triangles in the same order, so the
+        // same file.
         assert_eq!(tiled.vertices, core.vertices);
         assert_eq!(tiled.normals, core.normals);
         assert_eq!(tiled.quality, core.quality);
-        assert_eq!(sorted_faces(&tiled), sorted_faces(&core));
+        assert!(
+            tiled.faces == core.faces,
+            "the in-core triangles in their order"
+        );
         assert_eq!(rt.merge.features, rc.features);
         if let Some(f) = &rc.feature_marks {
             assert!(f.seeds > 0 && f.marked > 0, "{f:?}");
@@ -824,5 +815,5 @@ fn auto_is_surfel_on_a_smooth_part() {
     assert_eq!((f.seeds, f.marked, f.robust_corners), (0, 0, 0));
     assert_eq!(a.vertices, s.vertices);
     assert_eq!(a.normals, s.normals);
-    assert_eq!(sorted_faces(&a), sorted_faces(&s));
+    assert!(a.faces == s.faces, "the same triangles in the same order");
 }

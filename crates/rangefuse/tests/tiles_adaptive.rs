@@ -1,6 +1,7 @@
 //! Adaptive support in the tiled path on the real bunny: the misalignment measure
 //! computed block by block in the plan (out of core) and the tiles' halo and band
-//! widened for the per-sample radii give the in-core mesh.
+//! widened for the per-sample radii give the in-core mesh, and the in-core file byte
+//! for byte.
 
 mod common;
 #[path = "common/tiled.rs"]
@@ -12,7 +13,7 @@ use rangefuse::pipeline::{
     ReconstructOptions, TileParams, VoxelSize, WorkDir,
 };
 use rangefuse::{load, LoadOptions, NoProgress};
-use tiled::{boundary_edges, sorted_faces};
+use tiled::{assert_same_file, boundary_edges};
 
 #[test]
 fn tiled_bunny_with_adaptive_support_is_the_in_core_bunny() {
@@ -61,10 +62,7 @@ fn tiled_bunny_with_adaptive_support_is_the_in_core_bunny() {
     assert!(rb.tiles_with_faces >= 8, "{} tiles", rb.tiles_with_faces);
     assert!(rb.merge.seam_vertices > 1000);
     assert_eq!(rb.merge.mismatched, 0);
-    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
-    assert_eq!(a.normals, b.normals);
-    assert_eq!(a.quality, b.quality);
-    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    assert_same_file(&set, &a, &b);
     assert_eq!(boundary_edges(&a), boundary_edges(&b));
     assert_eq!(ra.split, rb.merge.split);
 
@@ -118,7 +116,8 @@ fn tiled_bunny_with_adaptive_support_is_the_in_core_bunny() {
         (rc.merge.mesh_vertices, rc.merge.mesh_faces),
         (b.num_vertices(), b.num_faces())
     );
-    tiled::assert_streamed_is(&set, &b, &out);
+    // The bytes of the in-core file.
+    tiled::assert_streamed_is(&set, &a, &out);
     // A plan of other measure parameters is another plan.
     let mut other = ooc.clone();
     other.options.set("misalign_seed", "3").unwrap();

@@ -5,7 +5,6 @@ mod common;
 #[path = "common/tiled.rs"]
 mod tiled;
 
-use rangefuse::mesh::TriMesh;
 use rangefuse::metrics::{check_mesh, MeshView};
 use rangefuse::normals::{estimate_all, NormalParams};
 use rangefuse::pipeline::{
@@ -13,7 +12,7 @@ use rangefuse::pipeline::{
     ReconstructParams, TileParams, VoxelSize, WorkDir,
 };
 use rangefuse::{load, LoadOptions, NoProgress};
-use tiled::{boundary_edges, out_of_core_is_the_tiled_mesh, sorted_faces};
+use tiled::{assert_same_file, boundary_edges, out_of_core_writes_the_bytes_of};
 
 #[test]
 fn tiled_bunny_is_the_in_core_bunny() {
@@ -58,10 +57,7 @@ fn tiled_bunny_is_the_in_core_bunny() {
         }
     }
     assert!(worst <= 1e-6, "worst relative difference {worst}");
-    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
-    assert_eq!(a.normals, b.normals);
-    assert_eq!(a.quality, b.quality);
-    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    assert_same_file(&set, &a, &b);
     // Both split the same non-manifold vertices, into the same copies.
     assert_eq!(ra.split, rb.merge.split);
     for m in [&a, &b] {
@@ -111,10 +107,9 @@ fn tiled_bunny_is_the_in_core_bunny() {
         (rc.merge.mesh_vertices, rc.merge.mesh_faces),
         (a.num_vertices(), a.num_faces())
     );
-    // The streamed merge writes the bytes of the in-memory tiled mesh, whose vertices
-    // are the in-core ones.
+    // The streamed merge writes the bytes of the in-core mesh.
     assert_eq!(set.origin, rc.plan.stored.scan_origin);
-    tiled::assert_streamed_is(&set, &b, &out);
+    tiled::assert_streamed_is(&set, &a, &out);
     let bytes = std::fs::read(&out).unwrap();
     let c = rangefuse::io::ply::read_ply(&out).unwrap();
     assert_eq!(c.points.len(), a.num_vertices());
@@ -179,10 +174,7 @@ fn tiled_bunny_at_a_coarse_resolution_is_the_in_core_bunny() {
     );
     assert!(rb.tiles_with_faces >= 8, "{} tiles", rb.tiles_with_faces);
     assert_eq!(rb.merge.mismatched, 0);
-    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
-    assert_eq!(a.normals, b.normals);
-    assert_eq!(a.quality, b.quality);
-    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    assert_same_file(&set, &a, &b);
 
     let dir = tempfile::tempdir().unwrap();
     let work = WorkDir::new(&dir.path().join("work"));
@@ -220,11 +212,8 @@ fn tiled_bunny_at_a_coarse_resolution_is_the_in_core_bunny() {
         .collect();
     let expected: Vec<[f64; 3]> = world.iter().map(|p| p.map(|x| x as f32 as f64)).collect();
     assert_eq!(read, expected, "positions");
-    let faces = TriMesh {
-        faces: c.faces.clone(),
-        ..Default::default()
-    };
-    assert_eq!(sorted_faces(&faces), sorted_faces(&a));
+    assert_eq!(c.faces, a.faces, "the in-core triangles, in order");
+    tiled::assert_streamed_is(&set, &a, &out);
 }
 
 /// The one-pass operator (IMLS) with the percentile trim, in memory and out of core:
@@ -263,14 +252,11 @@ fn tiled_bunny_with_imls_and_the_trim_is_the_in_core_bunny() {
     assert!(rb.tiles_with_faces >= 8, "{} tiles", rb.tiles_with_faces);
     assert_eq!(rb.merge.mismatched, 0);
     assert_eq!(rb.merge.trim, Some(trim));
-    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
-    assert_eq!(a.normals, b.normals);
-    assert_eq!(a.quality, b.quality);
-    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    assert_same_file(&set, &a, &b);
     assert_eq!(ra.split, rb.merge.split);
 
     options.set("voxel", &ra.voxel.to_string()).unwrap();
-    let rc = out_of_core_is_the_tiled_mesh(&set, options, &b, 4);
+    let rc = out_of_core_writes_the_bytes_of(&set, options, &a, 4);
     assert_eq!(rc.cleanup.trim, Some(trim));
 }
 
@@ -303,13 +289,10 @@ fn tiled_bunny_with_rimls_is_the_in_core_bunny() {
     assert!(rb.tiles_with_faces >= 8, "{} tiles", rb.tiles_with_faces);
     assert!(rb.merge.seam_vertices > 1000);
     assert_eq!(rb.merge.mismatched, 0);
-    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
-    assert_eq!(a.normals, b.normals);
-    assert_eq!(a.quality, b.quality);
-    assert_eq!(sorted_faces(&a), sorted_faces(&b));
+    assert_same_file(&set, &a, &b);
     assert_eq!(ra.split, rb.merge.split);
 
     // Out of core, the operator and its parameter through the plan file.
     options.set("voxel", &ra.voxel.to_string()).unwrap();
-    out_of_core_is_the_tiled_mesh(&set, options, &b, 4);
+    out_of_core_writes_the_bytes_of(&set, options, &a, 4);
 }

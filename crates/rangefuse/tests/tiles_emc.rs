@@ -2,8 +2,8 @@
 //! running the extractor over its own cells and a halo of `extract::emc::PART_HALO`
 //! cells, keeping its own cells' triangles) weld into the in-core mesh, feature
 //! vertices, edge flips and all: the same vertices bit for bit and in order (positions,
-//! normals, quality), the same triangles; the streamed out-of-core merge writes the
-//! bytes of the in-memory weld.
+//! normals, quality), the same triangles in the same order, so the bytes of the
+//! in-core file, in memory and from the streamed out-of-core merge.
 
 mod common;
 #[path = "common/tiled.rs"]
@@ -15,7 +15,7 @@ use rangefuse::pipeline::{
     reconstruct, reconstruct_tiled, ReconstructOptions, TileParams, VoxelSize,
 };
 use rangefuse::{load, LoadOptions, NoProgress, ScanSet};
-use tiled::{out_of_core_is_the_tiled_mesh, sorted_faces};
+use tiled::{assert_same_file, out_of_core_writes_the_bytes_of};
 
 /// The tile edge of these tests, in bricks: small, so that many seams cross the
 /// bunny.
@@ -56,33 +56,9 @@ fn tiled_emc_is_in_core_emc(
                 || a.quality[i].to_bits() != b.quality[i].to_bits()
         })
         .count();
-    let (fa, fb) = (sorted_faces(&a), sorted_faces(&b));
-    let mut only_one = 0;
-    {
-        let (mut i, mut j) = (0, 0);
-        while i < fa.len() || j < fb.len() {
-            match (fa.get(i), fb.get(j)) {
-                (Some(x), Some(y)) if x == y => {
-                    i += 1;
-                    j += 1;
-                }
-                (Some(x), Some(y)) if x < y => {
-                    only_one += 1;
-                    i += 1;
-                }
-                (Some(_), None) => {
-                    only_one += 1;
-                    i += 1;
-                }
-                _ => {
-                    only_one += 1;
-                    j += 1;
-                }
-            }
-        }
-    }
+    let out_of_order = a.faces.iter().zip(&b.faces).filter(|(p, q)| p != q).count();
     println!(
-        "{options:?} at {spacings} spacings: in core {} vertices ({} feature vertices, {} corners, {} flips), {} faces; tiled {} tiles ({} with faces) of {} bricks, halo {:.5}, {} seam vertices ({} feature vertices, {} of them on seams), {} mismatched; {} vertices differ, {} faces in one mesh only",
+        "{options:?} at {spacings} spacings: in core {} vertices ({} feature vertices, {} corners, {} flips), {} faces; tiled {} tiles ({} with faces) of {} bricks, halo {:.5}, {} seam vertices ({} feature vertices, {} of them on seams), {} mismatched; {} vertices differ, {} faces differ in place",
         a.num_vertices(),
         ra.features,
         ra.feature_corners,
@@ -97,7 +73,7 @@ fn tiled_emc_is_in_core_emc(
         rb.merge.seam_features,
         rb.merge.mismatched,
         mismatched_vertices,
-        only_one
+        out_of_order
     );
     assert!(a.num_faces() > 50_000, "{}", a.num_faces());
     assert!(ra.features > 100, "{} feature vertices", ra.features);
@@ -108,12 +84,9 @@ fn tiled_emc_is_in_core_emc(
     assert_eq!(rb.merge.features, ra.features);
     assert_eq!(rb.merge.mismatched, 0);
     assert_eq!(mismatched_vertices, 0);
-    assert_eq!(only_one, 0);
+    assert_eq!(out_of_order, 0);
     assert_eq!(a.num_vertices(), b.num_vertices());
-    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
-    assert_eq!(a.normals, b.normals);
-    assert_eq!(a.quality, b.quality);
-    assert_eq!(fa, fb);
+    assert_same_file(set, &a, &b);
     assert_eq!(ra.split, rb.merge.split);
     assert!(first_feature < a.num_vertices());
     for m in [&a, &b] {
@@ -123,7 +96,7 @@ fn tiled_emc_is_in_core_emc(
     if out_of_core {
         let mut opts = opts.clone();
         opts.set("voxel", &ra.voxel.to_string()).unwrap();
-        let rc = out_of_core_is_the_tiled_mesh(set, opts, &b, TILE_BRICKS);
+        let rc = out_of_core_writes_the_bytes_of(set, opts, &a, TILE_BRICKS);
         assert_eq!(rc.plan.stored.plan.tiles.len(), rb.tiles);
         assert_eq!(rc.merge.seam_vertices, rb.merge.seam_vertices);
         assert_eq!(rc.merge.features, rb.merge.features);

@@ -235,8 +235,8 @@ pub fn write_tiled_report(path: &Path, input: &TiledReportInput<'_>) -> Result<R
     doc.html.push_str(
         "<p>Each tile is reconstructed from its own samples and a halo of the kernel's \
          reach, and the tiles are welded by global lattice edge id: the vertices are the \
-         in-core ones, bit for bit, in the same order; the triangles are the same, written \
-         tile after tile.</p>\n",
+         in-core ones, bit for bit, in the same order, and so are the triangles (merged by \
+         cell into the in-core order): the in-core file, byte for byte.</p>\n",
     );
 
     // The registration step, run in the plan.

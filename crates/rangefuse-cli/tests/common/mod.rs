@@ -51,8 +51,9 @@ pub fn scans() -> Vec<String> {
         .collect()
 }
 
-/// Positions (f32 bits) and faces (rotated to their least index, sorted) of a mesh
-/// (PLY, OBJ or OFF, by extension): two meshes are one when these are equal.
+/// Positions (f32 bits) and faces, in order, of a mesh (PLY, OBJ or OFF, by
+/// extension): two meshes are one when these are equal (the tiled path writes the
+/// in-core triangles in the in-core order).
 pub fn mesh_of(p: &std::path::Path) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
     let d = rangefuse::io::read_mesh(p).unwrap();
     let v = d
@@ -60,14 +61,16 @@ pub fn mesh_of(p: &std::path::Path) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
         .iter()
         .map(|x| x.map(|c| (c as f32).to_bits()))
         .collect();
-    let mut f: Vec<[u32; 3]> = d
-        .faces
-        .iter()
-        .map(|t| {
-            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
-            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
-        })
-        .collect();
-    f.sort_unstable();
-    (v, f)
+    (v, d.faces)
+}
+
+/// Asserts that the files `a` and `b` hold the same bytes (the tiled path's PLY is the
+/// in-core one, byte for byte).
+pub fn assert_same_bytes(a: &std::path::Path, b: &std::path::Path) {
+    assert!(
+        std::fs::read(a).unwrap() == std::fs::read(b).unwrap(),
+        "{} and {} differ",
+        a.display(),
+        b.display()
+    );
 }

@@ -156,6 +156,9 @@ pub struct EmcMesh {
     pub corners: usize,
     /// Edges flipped.
     pub flips: usize,
+    /// `#F by 3`: the cell of each triangle (ascending: the triangles follow the
+    /// sorted cells, and a flip keeps each of its two triangles in its cell's place).
+    pub face_cells: Vec<[i32; 3]>,
 }
 
 impl EmcMesh {
@@ -308,8 +311,7 @@ pub fn extended_marching_cubes_part(
     let mut out_normals = vertex_normals;
     out_normals.resize(base, [0.0; 3]);
     let mut faces = Vec::with_capacity(mc.faces.len() + mc.faces.len() / 8);
-    // With `owned`, whether each face is of an owned cell.
-    let mut own_faces: Vec<bool> = Vec::new();
+    let mut face_cells: Vec<[i32; 3]> = Vec::with_capacity(faces.capacity());
     let mut corners = 0;
     for (p, run) in parts.iter().zip(&runs) {
         let first = vertices.len() as u32;
@@ -325,11 +327,9 @@ pub fn extended_marching_cubes_part(
                 Ref::Feature(k) => first + k,
             })
         }));
-        if let Some(owned) = owned {
-            for (i, &cell) in run.iter().enumerate() {
-                let n = p.starts[i + 1].0 - p.starts[i].0;
-                own_faces.extend(std::iter::repeat_n(owned(cell), n as usize));
-            }
+        for (i, &cell) in run.iter().enumerate() {
+            let n = p.starts[i + 1].0 - p.starts[i].0;
+            face_cells.extend(std::iter::repeat_n(cell, n as usize));
         }
     }
     let mut mesh = TriMesh {
@@ -344,9 +344,10 @@ pub fn extended_marching_cubes_part(
     } else {
         0
     };
-    if owned.is_some() {
-        let mut own = own_faces.into_iter();
+    if let Some(owned) = owned {
+        let mut own = face_cells.iter().map(|&c| owned(c));
         mesh.faces.retain(|_| own.next().unwrap_or(false));
+        face_cells.retain(|&c| owned(c));
     }
     EmcMesh {
         mesh,
@@ -354,6 +355,7 @@ pub fn extended_marching_cubes_part(
         feature_start: base,
         corners,
         flips,
+        face_cells,
     }
 }
 

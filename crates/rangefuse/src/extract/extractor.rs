@@ -5,7 +5,7 @@
 //! so that adding an extractor means adding a variant here (and its own file).
 
 use super::emc::{extended_marching_cubes_part, EmcParams, OwnedCells, PART_HALO};
-use super::marching_cubes::{marching_cubes_keyed, CornerField, VertexKey};
+use super::marching_cubes::{marching_cubes_cells, CornerField, VertexKey};
 use crate::mesh::TriMesh;
 use crate::params::ParamError;
 
@@ -40,8 +40,11 @@ pub struct FeatureCounts {
 pub struct Extraction {
     /// Mesh with per-vertex normals and quality from the caller's field (`#V` each).
     pub mesh: TriMesh,
-    /// `#V` global vertex ids ([`marching_cubes_keyed`]; feature vertices after them).
+    /// `#V` global vertex ids ([`crate::extract::marching_cubes_keyed`]; feature vertices after them).
     pub keys: Vec<VertexKey>,
+    /// `#F by 3`: the cell of each triangle, ascending (the triangles follow the
+    /// sorted cells, as [`crate::extract::marching_cubes_cells`] gives them).
+    pub face_cells: Vec<[i32; 3]>,
     /// What the extractor did besides the mesh.
     pub counts: FeatureCounts,
 }
@@ -126,7 +129,7 @@ impl Extractor {
         feature_cells: Option<&OwnedCells<'_>>,
         at: &VertexField<'_>,
     ) -> Extraction {
-        let (mut mesh, keys) = marching_cubes_keyed(field, cells);
+        let (mut mesh, keys, face_cells) = marching_cubes_cells(field, cells);
         let at_vertices = at(&mesh.vertices);
         mesh.normals = at_vertices.iter().map(|e| e.0).collect();
         mesh.quality = at_vertices.iter().map(|e| e.1).collect();
@@ -135,6 +138,7 @@ impl Extractor {
             Extractor::MarchingCubes => Extraction {
                 mesh,
                 keys,
+                face_cells,
                 counts: FeatureCounts::default(),
             },
             Extractor::Extended | Extractor::Auto => {
@@ -143,6 +147,7 @@ impl Extractor {
                     Extractor::Auto => Some(feature_cells.unwrap_or(&none)),
                     _ => None,
                 };
+                drop(face_cells);
                 let mut quality = std::mem::take(&mut mesh.quality);
                 let normals = std::mem::take(&mut mesh.normals);
                 let e = extended_marching_cubes_part(
@@ -170,6 +175,7 @@ impl Extractor {
                 Extraction {
                     mesh,
                     keys: e.keys,
+                    face_cells: e.face_cells,
                     counts,
                 }
             }

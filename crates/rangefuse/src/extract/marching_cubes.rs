@@ -116,6 +116,18 @@ pub fn marching_cubes(field: &CornerField, cells: &[[i32; 3]]) -> TriMesh {
 /// weld into the mesh of their union by these ids (the tiled path,
 /// [`crate::pipeline::tiles`]).
 pub fn marching_cubes_keyed(field: &CornerField, cells: &[[i32; 3]]) -> (TriMesh, Vec<VertexKey>) {
+    let (mesh, keys, _) = marching_cubes_cells(field, cells);
+    (mesh, keys)
+}
+
+/// [`marching_cubes_keyed`], with the cell of each triangle (`#F by 3` lattice
+/// indices, ascending: the triangles follow the sorted cells). Meshes of disjoint
+/// sets of cells merge into the mesh of their union, triangles in its order, by a
+/// merge of their triangles by cell (the tiled path, docs/design.md section 7.1).
+pub fn marching_cubes_cells(
+    field: &CornerField,
+    cells: &[[i32; 3]],
+) -> (TriMesh, Vec<VertexKey>, Vec<[i32; 3]>) {
     let mut cells = cells.to_vec();
     parallel::sort_unstable(&mut cells);
     cells.dedup();
@@ -132,6 +144,7 @@ pub fn marching_cubes_keyed(field: &CornerField, cells: &[[i32; 3]]) -> (TriMesh
     parallel::sort_by_key(&mut vertices, |v| v.0);
     vertices.dedup_by_key(|v| v.0);
     let faces = parallel::map_slice(&parts, |p| p.faces_in(&vertices)).concat();
+    let face_cells = parts.iter().flat_map(|p| p.cells.iter().copied()).collect();
     let keys = vertices.iter().map(|v| v.0).collect();
     let mesh = TriMesh {
         vertices: vertices.into_iter().map(|v| v.1).collect(),
@@ -140,7 +153,7 @@ pub fn marching_cubes_keyed(field: &CornerField, cells: &[[i32; 3]]) -> (TriMesh
         quality: Vec::new(),
         colors: Vec::new(),
     };
-    (mesh, keys)
+    (mesh, keys, face_cells)
 }
 
 /// Cells per parallel task; fixed, so that nothing depends on the thread count.
@@ -248,12 +261,15 @@ struct Part {
     vertices: Vec<(VertexKey, [f32; 3])>,
     /// `#F_part by 3` indices into `vertices`.
     faces: Vec<[u32; 3]>,
+    /// `#F_part by 3`: the cell of each face.
+    cells: Vec<[i32; 3]>,
 }
 
 impl Part {
     fn extract(field: &CornerField, dense: &BrickValues, cells: &[[i32; 3]]) -> Self {
         let mut tris = Vec::new();
         let mut vertices = Vec::new();
+        let mut face_cells = Vec::new();
         let mut prev: Option<([i32; 3], [f32; 8])> = None;
         for &cell in cells {
             let corner = |c: usize| dense.value(offset(cell, CORNER_OFFSETS[c]));
@@ -280,6 +296,7 @@ impl Part {
             };
             prev = Some((cell, vals));
             cell_triangles(field, cell, &vals, &mut tris, &mut vertices);
+            face_cells.resize(tris.len(), cell);
         }
         vertices.sort_unstable_by_key(|v: &(VertexKey, [f32; 3])| v.0);
         vertices.dedup_by_key(|v| v.0);
@@ -290,7 +307,11 @@ impl Part {
                 .unwrap_or_default() as u32
         };
         let faces = tris.iter().map(|t| t.map(local)).collect();
-        Self { vertices, faces }
+        Self {
+            vertices,
+            faces,
+            cells: face_cells,
+        }
     }
 
     /// The faces renumbered into `all`, the sorted union of every part's vertices.

@@ -15,6 +15,7 @@ pub use emc::{
 };
 pub use extractor::{Extraction, Extractor, ExtractorParams, FeatureCounts, VertexField};
 pub use marching_cubes::{
-    lattice_point, marching_cubes, marching_cubes_keyed, CornerField, CornerValues, VertexKey,
+    lattice_point, marching_cubes, marching_cubes_cells, marching_cubes_keyed, CornerField,
+    CornerValues, VertexKey,
 };
 pub use tangent_plane::tangent_plane_point;

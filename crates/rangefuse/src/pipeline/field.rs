@@ -46,6 +46,10 @@ pub struct Extracted {
     pub mesh: TriMesh,
     /// `#V` global vertex ids.
     pub keys: Vec<VertexKey>,
+    /// `#F by 3`: the cell of each triangle, ascending: the in-core triangle order is
+    /// the cells' order, so the tiles' triangles merge into it by cell
+    /// (docs/design.md section 7.1, the triangles' order).
+    pub face_cells: Vec<[i32; 3]>,
     /// Corners where the surface is undefined.
     pub undefined: usize,
     /// Triangles dropped for a vertex farther from every sample than the support
@@ -244,7 +248,8 @@ impl FieldSetup {
         drop(field);
         let near = near.into_inner().unwrap_or_else(|e| e.into_inner());
         let (mut mesh, mut keys, mut features) = (ex.mesh, ex.keys, ex.counts.features);
-        let off_data = drop_off_data(&mut mesh, &mut keys, &mut features, &near);
+        let mut face_cells = ex.face_cells;
+        let off_data = drop_off_data(&mut mesh, &mut keys, &mut face_cells, &mut features, &near);
         if owned.is_some() {
             // The halo's vertices that no own triangle uses.
             remove_unused(&mut mesh, &mut keys, &mut features);
@@ -263,6 +268,7 @@ impl FieldSetup {
         Extracted {
             mesh,
             keys,
+            face_cells,
             undefined,
             off_data,
             work,
@@ -395,12 +401,14 @@ fn seam_step(
 /// lies farther from every sample than a supported point may
 /// ([`SupportParams::near_data`], docs/design.md section 6), then the vertices no
 /// triangle uses, from `mesh`, `keys` and the count of feature vertices at the end
-/// (`features`). The decision is the vertex's own, from the samples within its
+/// (`features`); `face_cells` (`#F`, each triangle's cell) keeps the kept triangles'
+/// and their order. The decision is the vertex's own, from the samples within its
 /// kernel's reach, so a tile with its halo drops what the whole set drops. Returns the
 /// triangles dropped; the mesh is untouched when there are none.
 fn drop_off_data(
     mesh: &mut TriMesh,
     keys: &mut Vec<VertexKey>,
+    face_cells: &mut Vec<[i32; 3]>,
     features: &mut usize,
     near: &[bool],
 ) -> usize {
@@ -409,7 +417,12 @@ fn drop_off_data(
     if near.len() != mesh.vertices.len() || near.iter().all(|&n| n) {
         return 0;
     }
-    mesh.faces.retain(|f| f.iter().all(|&i| near[i as usize]));
+    let keep = |f: &[u32; 3]| f.iter().all(|&i| near[i as usize]);
+    if face_cells.len() == mesh.faces.len() {
+        let mut kept = mesh.faces.iter().map(keep);
+        face_cells.retain(|_| kept.next().unwrap_or(false));
+    }
+    mesh.faces.retain(keep);
     let dropped = before - mesh.faces.len();
     if dropped == 0 {
         return 0;
@@ -571,14 +584,17 @@ mod tests {
     fn triangles_of_vertices_off_the_data_are_dropped_with_their_vertices() {
         let (mut m, mut keys) = mesh();
         let mut features = 1;
+        let mut cells = vec![[0, 0, 0], [0, 0, 1], [2, 0, 0]];
         let dropped = drop_off_data(
             &mut m,
             &mut keys,
+            &mut cells,
             &mut features,
             &[true, true, true, false, true],
         );
         assert_eq!(dropped, 2);
         assert_eq!(m.faces, vec![[0, 1, 2]]);
+        assert_eq!(cells, vec![[0, 0, 0]], "the kept triangle's cell");
         assert_eq!(m.vertices.len(), 3);
         assert_eq!(m.quality, vec![1.0, 2.0, 3.0]);
         assert_eq!(keys, vec![10, 11, 12]);
@@ -588,7 +604,13 @@ mod tests {
         let before = m.clone();
         let mut features = 1;
         assert_eq!(
-            drop_off_data(&mut m, &mut keys, &mut features, &[true; 5]),
+            drop_off_data(
+                &mut m,
+                &mut keys,
+                &mut Vec::new(),
+                &mut features,
+                &[true; 5]
+            ),
             0
         );
         assert_eq!((m, features), (before, 1));

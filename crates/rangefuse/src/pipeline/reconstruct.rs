@@ -71,6 +71,8 @@ pub fn reconstruct_with_weights(
     stages.push(("field".to_string(), ex.seconds.0));
     let t = Instant::now();
     let mut mesh = ex.mesh;
+    // The triangles' cells order the tiles' triangles only.
+    drop(ex.face_cells);
     fill_missing_normals(&mut mesh);
     let first_feature = mesh.vertices.len() - ex.features;
     let mut features = ex.features;

@@ -51,16 +51,16 @@ use crate::spatial::brick_grid::{corners_of_cells, BRICK};
 use crate::spatial::BrickGrid;
 use crate::spatial::LatticeBuildHasher;
 
-/// Why the tiled path refuses `min_component`: its pieces cross tiles, and the area
-/// of a piece is summed in f64 over its triangles in the mesh's triangle order, which
-/// the tiled merge (tile after tile) does not share with the in-core path, so a piece
-/// whose area lies within rounding of the threshold could go one way in core and the
-/// other in tiles. (The percentile `trim` runs in the merge, exactly.)
+/// Why the tiled path refuses `min_component`: its pieces cross tiles, so the merge
+/// would have to find them over the whole welded mesh (a union-find over the output
+/// vertices and one more face pass, summing each piece's area in f64 in the output's
+/// triangle order, which is the in-core order since the merges write it), which it
+/// does not do yet. (The percentile `trim` runs in the merge, exactly.)
 pub const MIN_COMPONENT_REFUSED: &[crate::options::Piece] = {
     use crate::options::{Piece::*, Setting};
     &[
         Param(Setting::given("min_component")),
-        Text(" is not available in the tiled path: its pieces cross tiles and their areas are summed in the triangle order, which the tiled merge does not share with the in-core path, so it could not promise the in-core mesh; reconstruct in core (without "),
+        Text(" is not available in the tiled path: its pieces cross tiles and the merge does not gather them over the whole mesh; reconstruct in core (without "),
         Param(Setting::given("memory_limit")),
         Text(") to use it"),
     ]
@@ -365,6 +365,10 @@ pub struct TileMesh {
     /// `#V` vertex colours blended from the samples' ([`color_at`]; `None` where no
     /// coloured sample reaches), or empty when the reconstruction has no colour.
     pub colors: Vec<Option<[u8; 3]>>,
+    /// `#F by 3`: the cell of each triangle (lattice index), ascending, each cell the
+    /// tile's own: the merges interleave the tiles' triangles by cell into the in-core
+    /// order ([`merge_tiles`]).
+    pub face_cells: Vec<[i32; 3]>,
     /// Corners evaluated and corners where the field is undefined.
     pub corners: usize,
     /// Corners without a value.
@@ -450,6 +454,7 @@ pub fn reconstruct_tile(
     TileMesh {
         keys: ex.keys,
         mesh: ex.mesh,
+        face_cells: ex.face_cells,
         colors,
         corners: corners.len(),
         undefined_corners: ex.undefined,
@@ -487,7 +492,10 @@ pub struct MergeReport {
 }
 
 /// Welds tile meshes by global vertex id into one mesh, vertices in id order (as
-/// [`crate::extract::marching_cubes()`] numbers them), faces tile after tile. Then fills
+/// [`crate::extract::marching_cubes()`] numbers them), faces in cell order (each
+/// tile's faces, in their order, interleaved by [`TileMesh::face_cells`]; the order of
+/// the in-core extraction, whose triangles follow the sorted cells, when each cell is
+/// one tile's: ties go to the earlier tile). Then fills
 /// missing normals, drops triangles below `min_quality` or below the `trim` percentile
 /// of the welded mesh's support ([`trim_by_percentile`]; the two are exclusive) and
 /// splits the non-manifold vertices, as the in-core path does. When the tiles have
@@ -552,11 +560,13 @@ pub fn merge_tiles(
         }
         i = j;
     }
-    for (t, m) in tiles.iter().enumerate() {
-        let map = &local[t];
-        mesh.faces
-            .extend(m.mesh.faces.iter().map(|f| f.map(|v| map[v as usize])));
-    }
+    mesh.faces = faces_in_cell_order(tiles)
+        .into_iter()
+        .map(|(t, f)| {
+            let map = &local[t as usize];
+            tiles[t as usize].mesh.faces[f as usize].map(|v| map[v as usize])
+        })
+        .collect();
     report.vertices = mesh.vertices.len();
     fill_missing_normals(&mut mesh);
     // Which vertices no coloured sample reaches, followed through the trim and the
@@ -601,6 +611,31 @@ pub fn merge_tiles(
     (mesh, report)
 }
 
+/// The faces of `tiles` as (tile, face) in cell order: sorted by
+/// [`TileMesh::face_cells`], ties in tile order and then in each tile's order (a stable
+/// sort, which on the tiles' own, sorted, cells is a k-way merge).
+///
+/// # Panics
+/// When a tile's `face_cells` is not one per face.
+fn faces_in_cell_order(tiles: &[TileMesh]) -> Vec<(u32, u32)> {
+    let mut order: Vec<([i32; 3], u32, u32)> = Vec::new();
+    for (t, m) in tiles.iter().enumerate() {
+        assert_eq!(
+            m.face_cells.len(),
+            m.mesh.faces.len(),
+            "one cell per face of tile {t}"
+        );
+        order.extend(
+            m.face_cells
+                .iter()
+                .enumerate()
+                .map(|(f, &c)| (c, t as u32, f as u32)),
+        );
+    }
+    parallel::sort_unstable(&mut order);
+    order.into_iter().map(|(_, t, f)| (t, f)).collect()
+}
+
 /// What a tiled reconstruction did.
 #[derive(Debug, Clone, Default)]
 pub struct TiledReport {
@@ -642,7 +677,7 @@ pub struct TiledReport {
 /// Reconstructs `set` tile by tile, with the samples in memory (the tiles bound the
 /// memory of the grid, the field and the mesh buffers, not of the samples). The result
 /// is the mesh of [`super::reconstruct()`] with the same parameters: the same vertices
-/// in the same order and the same faces up to their order.
+/// and faces, in the same order.
 pub fn reconstruct_tiled(
     set: &ScanSet,
     params: &ReconstructParams,

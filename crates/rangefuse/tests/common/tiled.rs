@@ -1,6 +1,7 @@
 //! Shared checks of the tiled-path tests (`tiles_bunny.rs`, `tiles_emc.rs`,
-//! `tiles_adaptive.rs`): meshes compared as triangle sets, and the streamed
-//! out-of-core file compared with the bytes of the in-memory tiled mesh.
+//! `tiles_adaptive.rs`): the tiled mesh compared with the in-core one whole (vertices
+//! and triangles in order), and the streamed out-of-core file compared with the bytes
+//! the in-core mesh writes.
 
 #![allow(dead_code)]
 
@@ -29,23 +30,54 @@ pub fn boundary_edges(m: &TriMesh) -> Vec<[u32; 2]> {
     out
 }
 
-/// Faces rotated to start at their least index (keeps the winding), sorted.
-pub fn sorted_faces(m: &TriMesh) -> Vec<[u32; 3]> {
-    let mut f: Vec<[u32; 3]> = m
-        .faces
-        .iter()
-        .map(|t| {
-            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
-            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
-        })
-        .collect();
-    f.sort_unstable();
-    f
+/// Asserts that the tiled mesh `b` is the in-core mesh `a`: positions, normals,
+/// quality and colours bit for bit and in order, and the triangles, with their
+/// windings, in the same order (docs/design.md section 7.1, the triangles' order).
+pub fn assert_same_mesh(a: &TriMesh, b: &TriMesh) {
+    assert_eq!(a.vertices, b.vertices, "positions bit-identical");
+    assert_eq!(a.normals, b.normals);
+    assert_eq!(a.quality, b.quality);
+    assert_eq!(a.colors, b.colors);
+    assert_eq!(a.faces.len(), b.faces.len());
+    let first = a.faces.iter().zip(&b.faces).position(|(p, q)| p != q);
+    assert!(
+        first.is_none(),
+        "triangle {first:?} differs: {:?} in core, {:?} tiled",
+        first.map(|i| a.faces[i]),
+        first.map(|i| b.faces[i])
+    );
 }
 
-/// Asserts that the file `out` written by the streamed merge holds the bytes of the
-/// in-memory tiled mesh `b` of `set` (world positions, as f64 when the set has an
-/// origin), written beside it as `expected.ply`.
+/// Asserts that the tiled mesh `b` of `set` writes the bytes of the in-core mesh `a`
+/// (PLY, as `rangefuse reconstruct` writes it): [`assert_same_mesh`], then the two
+/// files compared byte for byte.
+pub fn assert_same_file(set: &ScanSet, a: &TriMesh, b: &TriMesh) {
+    assert_same_mesh(a, b);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tiled.ply");
+    let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
+    let positions = if set.origin == [0.0; 3] {
+        Positions::F32(&b.vertices)
+    } else {
+        Positions::F64(&world)
+    };
+    let colors = (!b.colors.is_empty()).then_some(&b.colors[..]);
+    write_mesh(
+        &out,
+        positions,
+        Some(&b.normals),
+        Some(&b.quality),
+        colors,
+        &b.faces,
+    )
+    .unwrap();
+    assert_streamed_is(set, a, &out);
+}
+
+/// Asserts that the file `out` written by the streamed merge holds the bytes that the
+/// mesh `b` of `set` writes (world positions, as f64 when the set has an origin;
+/// written beside it as `expected.ply`): with `b` the in-core mesh, the bytes of the
+/// in-core file.
 pub fn assert_streamed_is(set: &ScanSet, b: &TriMesh, out: &Path) {
     let expected = out.with_file_name("expected.ply");
     let world: Vec<[f64; 3]> = b.vertices.iter().map(|v| set.to_world(*v)).collect();
@@ -59,20 +91,20 @@ pub fn assert_streamed_is(set: &ScanSet, b: &TriMesh, out: &Path) {
         positions,
         Some(&b.normals),
         Some(&b.quality),
-        None,
+        (!b.colors.is_empty()).then_some(&b.colors[..]),
         &b.faces,
     )
     .unwrap();
     assert!(
         std::fs::read(out).unwrap() == std::fs::read(&expected).unwrap(),
-        "streamed merge differs from the in-memory tiles"
+        "the streamed merge's file differs from the expected bytes"
     );
 }
 
 /// The out-of-core run of the demo bunny with `options` (a 64 MB limit, tiles of
-/// `tile_bricks` bricks) writes the bytes of the in-memory tiled mesh `b` and as many
+/// `tile_bricks` bricks) writes the bytes of the mesh `b` (the in-core one) and as many
 /// vertices and faces; its report.
-pub fn out_of_core_is_the_tiled_mesh(
+pub fn out_of_core_writes_the_bytes_of(
     set: &ScanSet,
     options: ReconstructOptions,
     b: &TriMesh,
@@ -81,7 +113,7 @@ pub fn out_of_core_is_the_tiled_mesh(
     let dir = tempfile::tempdir().unwrap();
     let work = WorkDir::new(&dir.path().join("work"));
     let out = dir.path().join("bunny.ply");
-    // The in-memory tiles `b` were made with the library's parameters (a fixed h of
+    // The mesh `b` was made with the library's parameters (a fixed h of
     // 1.5 spacings); the options' default is `smoothing auto`, so the same h is given.
     let mut options = options;
     if options.get("smoothing").is_none() {

@@ -32,7 +32,8 @@
 //! Not available here: `min_component` and `target_faces` are refused, one line each
 //! ([`crate::pipeline::tiles::refused_cleanup`]); the percentile `trim` runs in the merge.
 //! Vertex colours travel in the sample and tile files ([`tile_file::ColorField`]).
-//! The triangles come tile after tile, not in the in-core order.
+//! The triangles come in the in-core order (merged by cell, docs/design.md section
+//! 7.1), so the output is the in-core file, byte for byte.
 
 pub mod error;
 mod le_bytes;

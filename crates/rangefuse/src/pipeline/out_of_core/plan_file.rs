@@ -154,7 +154,7 @@ pub struct PlanColor {
 /// The plan file's version: 2 records the reconstruction options; 3 the colour; 4 the
 /// registration; 5 the misalignment measure (adaptive support); 6 the support's choice
 /// (`smoothing auto`). It goes with the sample and tile files of
-/// [`super::tile_file::FORMAT_VERSION`] 4.
+/// [`super::tile_file::FORMAT_VERSION`] 5.
 const VERSION: &str = "6";
 
 /// The first line of a plan file.

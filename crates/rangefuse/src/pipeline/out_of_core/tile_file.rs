@@ -13,8 +13,11 @@
 //!   undefined corners, cells; u64), flags (u64: bit 0 when the vertices are
 //!   coloured), the fingerprint of the plan that made it (u64), vertex ids (u128,
 //!   sorted), positions, normals (3 f32), quality (f32), colours (4 bytes, a
-//!   [`ColorField`]), faces (3 u32), and last the CRC-32C of every byte before it
-//!   (u32), all little endian.
+//!   [`ColorField`]), faces (3 u32), the cell of each face (3 i32, ascending: the
+//!   streamed merge interleaves the tiles' faces by cell into the in-core order), and
+//!   last the CRC-32C of every byte before it (u32), all little endian. A file of
+//!   another version (another magic `RFTILEn`) is refused with one line naming both
+//!   versions.
 //!   A restart reuses a tile only when its file [`verify_tile`]s: the size its counts
 //!   give, the plan's fingerprint (not a tile of another plan left in the folder), the
 //!   checksum (not cut short or damaged by a crash or a full disk); the merge verifies
@@ -40,11 +43,12 @@ pub(super) const SAMPLE_RECORD: usize = 36;
 /// The version of the work folder's binary formats (sample records, tile mesh files),
 /// part of every plan's fingerprint ([`super::fingerprint`]): a work folder written
 /// by another version is planned again, not misread. 3: the colour field; 4: the plan
-/// records the registration (the sample records and tile meshes are those of 3).
-pub const FORMAT_VERSION: u32 = 4;
+/// records the registration (the sample records and tile meshes are those of 3); 5:
+/// the tile meshes carry each face's cell.
+pub const FORMAT_VERSION: u32 = 5;
 
-/// First bytes of a tile mesh file.
-pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE4\n";
+/// First bytes of a tile mesh file: `RFTILE`, the version, a newline.
+pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE5\n";
 /// Bytes of a tile mesh file's header: magic, five counts, the flags and the plan's
 /// fingerprint.
 const HEADER: u64 = 64;
@@ -52,6 +56,8 @@ const HEADER: u64 = 64;
 const TRAILER: u64 = 4;
 /// Bytes of one vertex of a tile mesh file: key, position, normal, quality, colour.
 pub(super) const TILE_VERTEX: u64 = 16 + 12 + 12 + 4 + 4;
+/// Bytes of one face of a tile mesh file: three vertex indices and its cell.
+const FACE: u64 = 12 + 12;
 /// The header flag of a tile whose vertices are coloured.
 const COLORED: u64 = 1;
 
@@ -315,6 +321,12 @@ pub(super) fn encode_tile(m: &TileMesh, fingerprint: u64) -> Vec<u8> {
             b.extend_from_slice(&i.to_le_bytes());
         }
     }
+    assert_eq!(m.face_cells.len(), m.mesh.faces.len(), "one cell per face");
+    for c in &m.face_cells {
+        for i in c {
+            b.extend_from_slice(&i.to_le_bytes());
+        }
+    }
     let crc = crc32c(&b);
     b.extend_from_slice(&crc.to_le_bytes());
     b
@@ -364,6 +376,16 @@ impl TileLayout {
     /// The layout of the file `path` of `len` bytes whose header is `h` (at least
     /// [`HEADER`] bytes when `len` is), checking that the sizes agree.
     fn of_header(path: &Path, h: &[u8], len: u64) -> Result<TileLayout, OutOfCoreError> {
+        if len >= HEADER && h[..6] == MESH_MAGIC[..6] && h[..8] != MESH_MAGIC[..] {
+            let v = String::from_utf8_lossy(&h[6..7]).into_owned();
+            return Err(bad_tile(
+                path,
+                &format!(
+                    "a tile mesh of format {v}, this rangefuse reads format {}; run the tile again",
+                    FORMAT_VERSION
+                ),
+            ));
+        }
         if len < HEADER || &h[..8] != MESH_MAGIC {
             return Err(bad_tile(path, "not a rangefuse tile mesh"));
         }
@@ -376,7 +398,7 @@ impl TileLayout {
         let need = l
             .vertices
             .checked_mul(TILE_VERTEX)
-            .and_then(|v| l.faces.checked_mul(12).and_then(|f| v.checked_add(f)))
+            .and_then(|v| l.faces.checked_mul(FACE).and_then(|f| v.checked_add(f)))
             .and_then(|b| b.checked_add(HEADER + TRAILER));
         if need != Some(len) {
             return Err(bad_tile(path, "truncated"));
@@ -413,6 +435,10 @@ impl TileLayout {
     fn face_data(&self) -> u64 {
         self.colors() + 4 * self.vertices
     }
+    /// Byte offset of the face cells.
+    pub(super) fn face_cells(&self) -> u64 {
+        self.face_data() + 12 * self.faces
+    }
 
     /// The five vertex parts (ids, positions, normals, quality, colours): byte offset
     /// and bytes per vertex.
@@ -446,7 +472,7 @@ pub(super) fn verify_tile(path: &Path, fingerprint: u64) -> Result<TileLayout, O
         ));
     }
     let mut f = BufReader::with_capacity(1 << 20, File::open(path).map_err(io_err(path))?);
-    let mut left = l.face_data() + 12 * l.faces;
+    let mut left = l.face_data() + FACE * l.faces;
     let mut crc = 0;
     let mut buf = vec![0u8; 1 << 20];
     while left > 0 {
@@ -488,6 +514,27 @@ fn decode_faces(path: &Path, b: &[u8], vertices: u64) -> Result<Vec<[u32; 3]>, O
         return Err(bad_tile(path, "face index out of range"));
     }
     Ok(faces)
+}
+
+/// Face cells from their bytes (3 i32 each).
+fn decode_cells(b: &[u8]) -> Vec<[i32; 3]> {
+    b.chunks_exact(12)
+        .map(|c| [0, 1, 2].map(|k| u32_at(c, k) as i32))
+        .collect()
+}
+
+/// The cells of `n` faces from face `first` of the tile mesh file `path` (opened for
+/// this read only, as [`read_vertices`]).
+pub(super) fn read_face_cells(
+    path: &Path,
+    layout: &TileLayout,
+    first: u64,
+    n: u64,
+) -> Result<Vec<[i32; 3]>, OutOfCoreError> {
+    let mut f = File::open(path).map_err(io_err(path))?;
+    let mut b = vec![0u8; (12 * n) as usize];
+    read_at(path, &mut f, layout.face_cells() + 12 * first, &mut b)?;
+    Ok(decode_cells(&b))
 }
 
 /// `n` vertices from vertex `first` of the tile mesh file `path` (opened for this read
@@ -533,7 +580,12 @@ pub(super) fn decode_tile(path: &Path) -> Result<TileMesh, OutOfCoreError> {
         .vertex_parts()
         .map(|(at, size)| &b[at as usize..(at + size * l.vertices) as usize]);
     let vertices = decode_vertices(parts, nv);
-    let faces = decode_faces(path, &b[l.face_data() as usize..], l.vertices)?;
+    let faces = decode_faces(
+        path,
+        &b[l.face_data() as usize..l.face_cells() as usize],
+        l.vertices,
+    )?;
+    let face_cells = decode_cells(&b[l.face_cells() as usize..end]);
     let count = |k: usize| u64_at(&b[8..], k) as usize;
     Ok(TileMesh {
         keys: vertices.iter().map(|v| v.key).collect(),
@@ -544,6 +596,7 @@ pub(super) fn decode_tile(path: &Path) -> Result<TileMesh, OutOfCoreError> {
             quality: vertices.iter().map(|v| v.q).collect(),
             colors: Vec::new(),
         },
+        face_cells,
         colors: if l.colored {
             vertices.iter().map(|v| v.c.get()).collect()
         } else {
@@ -572,6 +625,7 @@ mod tests {
                 colors: Vec::new(),
             },
             colors: vec![Some([1, 2, 3]), None, Some([255, 0, 9])],
+            face_cells: vec![[-1, 2, i32::MAX]],
             corners: 27,
             undefined_corners: 2,
             cells: 8,
@@ -610,6 +664,28 @@ mod tests {
         std::fs::write(&path, &b[..20]).unwrap();
         let e = TileLayout::read(&path).unwrap_err().to_string();
         assert!(e.contains("not a rangefuse tile mesh"), "{e}");
+        assert_eq!(
+            read_face_cells(&path_of(&dir, &m, fp), &l, 0, 1).unwrap(),
+            m.face_cells
+        );
+        // A tile of the version before (no face cells) is refused in one line.
+        let mut old = encode_tile(&m, fp);
+        old[6] = b'4';
+        std::fs::write(&path, &old).unwrap();
+        let e = verify_tile(&path, fp).unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "a tile mesh of format 4, this rangefuse reads format 5; run the tile again"
+            ) && !e.contains('\n'),
+            "{e}"
+        );
+    }
+
+    /// `m` written to a file of `dir` (`u.mesh`).
+    fn path_of(dir: &tempfile::TempDir, m: &TileMesh, fp: u64) -> PathBuf {
+        let p = dir.path().join("u.mesh");
+        std::fs::write(&p, encode_tile(m, fp)).unwrap();
+        p
     }
 
     #[test]
@@ -625,6 +701,7 @@ mod tests {
                 colors: Vec::new(),
             },
             colors: (0..40).map(|i| Some([i as u8, 7, 200])).collect(),
+            face_cells: (0..38).map(|i| [i / 4, -2, 7]).collect(),
             corners: 100,
             undefined_corners: 3,
             cells: 20,

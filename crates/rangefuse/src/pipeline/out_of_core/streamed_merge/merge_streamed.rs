@@ -7,6 +7,7 @@ use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
+use super::face_order::{rank_faces, read_ranks, Appender, FaceCursor, KEPT_FACE};
 use super::ply_header::header;
 use super::used::Used;
 use super::vertex_cursor::Cursor;
@@ -55,7 +56,14 @@ pub fn merge_streamed(
         (None, Some(p)) => percentile_threshold(tiles, &scratch, &welded, p)?,
         _ => None,
     };
-    let faces = FacePass::run(tiles, &scratch, &welded, min_quality.or(threshold))?;
+    rank_faces(tiles, |t| scratch.ranks(t), per_tile)?;
+    let faces = FacePass::run(
+        tiles,
+        &scratch,
+        &welded,
+        min_quality.or(threshold),
+        per_tile,
+    )?;
     let wide = origin != [0.0; 3];
     let mut out = Output {
         file: AtomicFile::create(output)?,
@@ -74,7 +82,7 @@ pub fn merge_streamed(
         wide.then_some(origin),
         colors,
     )?;
-    write_faces(&mut out, tiles, &scratch, &faces)?;
+    write_faces(&mut out, &scratch, &faces, per_tile)?;
     out.file.write_all(&out.buf)?;
     out.file.commit()?;
     let mut report = welded.report;
@@ -186,6 +194,14 @@ impl Scratch {
     /// The vertex map of tile `t`.
     fn map(&self, t: usize) -> PathBuf {
         self.root.join(format!("{t:06}.map"))
+    }
+    /// The output ranks of tile `t`'s faces ([`rank_faces`]).
+    fn ranks(&self, t: usize) -> PathBuf {
+        self.root.join(format!("{t:06}.rank"))
+    }
+    /// Tile `t`'s kept faces, rank and welded ids ([`KEPT_FACE`] bytes each).
+    fn kept(&self, t: usize) -> PathBuf {
+        self.root.join(format!("{t:06}.faces"))
     }
 }
 
@@ -355,6 +371,8 @@ struct FacePass {
     faces: usize,
     /// Triangles of the tiles (before the trim).
     all_faces: usize,
+    /// Kept triangles of each tile (in its face scratch file).
+    kept: Vec<u64>,
     /// The manifold split.
     split: Split,
 }
@@ -368,7 +386,8 @@ struct FacePass {
 #[derive(Default)]
 struct Split {
     /// Corners of kept triangles at seam vertices: (welded id, corner), the corner's id
-    /// `3 * output face + slot`.
+    /// `3 * rank + slot` (the face's rank in the output order before the trim, which
+    /// orders the corners as the output faces do).
     seam_corners: Vec<(u32, Corner)>,
     /// Vertices with more than one fan: (welded id, fans), sorted at the end.
     vertices: Vec<(u32, u32)>,
@@ -436,16 +455,20 @@ impl Split {
 }
 
 impl FacePass {
-    /// Pass (2), the faces: missing normals (before the trim, as in the in-core path),
-    /// the trim.
+    /// Pass (2), the faces, tile by tile: missing normals (before the trim, as in the
+    /// in-core path; each triangle's part summed in the output order), the trim, the
+    /// fans; each tile's kept faces, with their ranks and welded ids, to its face
+    /// scratch file for pass (4).
     fn run(
         tiles: &[PathBuf],
         scratch: &Scratch,
         welded: &Welded,
         min_quality: Option<f32>,
+        per_tile: usize,
     ) -> Result<FacePass, OutOfCoreError> {
         let unnormalled = &welded.unnormalled;
-        let mut acc = vec![[0.0f64; 3]; unnormalled.len()];
+        // (vertex without a normal, face rank, the face's area normal).
+        let mut parts: Vec<(u32, u64, [f64; 3])> = Vec::new();
         let mut pass = FacePass {
             min_quality,
             filled: Vec::new(),
@@ -453,33 +476,45 @@ impl FacePass {
             vertices: welded.count,
             faces: 0,
             all_faces: 0,
+            kept: Vec::with_capacity(tiles.len()),
             split: Split::default(),
         };
+        let mut record = Vec::with_capacity(KEPT_FACE);
         let mut local: Vec<(u32, Corner)> = Vec::new();
         for (t, path) in tiles.iter().enumerate() {
             let (faces, map) = tile_faces(path, &scratch.map(t))?;
+            let ranks = read_ranks(&scratch.ranks(t), faces.len())?;
+            // Read once: the disk it takes is given back tile by tile.
+            let _ = std::fs::remove_file(scratch.ranks(t));
+            let mut kept = Appender::create(scratch.kept(t), per_tile)?;
             pass.all_faces += faces.len();
             local.clear();
-            for f in &faces {
+            let mut tile_kept = 0u64;
+            for (f, &rank) in faces.iter().zip(&ranks) {
                 if !unnormalled.is_empty() {
                     let [a, b, c] = f.map(|i| map[i as usize].2);
                     let nr = cross(sub_widened(b, a), sub_widened(c, a));
                     for &i in f {
                         if let Ok(s) = unnormalled.binary_search(&map[i as usize].0) {
-                            for k in 0..3 {
-                                acc[s][k] += nr[k];
-                            }
+                            parts.push((s as u32, rank, nr));
                         }
                     }
                 }
                 if pass.keeps(f, &map) {
                     let g = f.map(|i| map[i as usize].0);
+                    record.clear();
+                    record.extend_from_slice(&rank.to_le_bytes());
+                    for i in g {
+                        record.extend_from_slice(&i.to_le_bytes());
+                    }
+                    kept.push(&record)?;
+                    tile_kept += 1;
                     if g[0] != g[1] && g[1] != g[2] && g[0] != g[2] {
                         for k in 0..3 {
                             let c = Corner {
                                 a: g[(k + 1) % 3],
                                 b: g[(k + 2) % 3],
-                                id: 3 * pass.faces as u64 + k as u64,
+                                id: 3 * rank + k as u64,
                             };
                             if welded.seams.get(g[k]) {
                                 pass.split.seam_corners.push((g[k], c));
@@ -496,8 +531,19 @@ impl FacePass {
                     }
                 }
             }
+            kept.flush()?;
+            pass.kept.push(tile_kept);
             crate::parallel::sort_unstable(&mut local);
             pass.split.add_fans(&local);
+        }
+        // Summed in the output order, as the in-core path sums them (a stable sort:
+        // a triangle that uses the vertex twice adds twice, as there).
+        parts.sort_by_key(|p| (p.0, p.1));
+        let mut acc = vec![[0.0f64; 3]; unnormalled.len()];
+        for (s, _, nr) in parts {
+            for k in 0..3 {
+                acc[s as usize][k] += nr[k];
+            }
         }
         pass.filled = acc
             .into_iter()
@@ -599,31 +645,45 @@ fn write_vertices(
     Ok(uncoloured)
 }
 
-/// Pass (4): the kept faces, tile by tile, renumbered, the corners of the split
-/// vertices' other fans on their copies.
+/// Pass (4): the kept faces in the output order (a k-way merge of the tiles' face
+/// scratch files by rank, one chunk of each in memory), renumbered, the corners of the
+/// split vertices' other fans on their copies.
 fn write_faces(
     out: &mut Output,
-    tiles: &[PathBuf],
     scratch: &Scratch,
     pass: &FacePass,
+    per_tile: usize,
 ) -> Result<(), OutOfCoreError> {
     let moved = &pass.split.moved;
     let mut next_moved = 0usize;
-    let mut corner = 0u64;
-    for (t, path) in tiles.iter().enumerate() {
-        let (faces, map) = tile_faces(path, &scratch.map(t))?;
-        for f in faces.iter().filter(|f| pass.keeps(f, &map)) {
-            out.buf.push(3);
-            for &i in f {
-                let mut id = pass.index(map[i as usize].0);
-                if moved.get(next_moved).is_some_and(|m| m.0 == corner) {
-                    id = moved[next_moved].1;
-                    next_moved += 1;
-                }
-                out.buf.extend_from_slice(&(id as i32).to_le_bytes());
-                corner += 1;
+    let chunk = (per_tile / KEPT_FACE) as u64;
+    let mut cursors: Vec<FaceCursor> = Vec::with_capacity(pass.kept.len());
+    let mut heads: Vec<[u32; 3]> = Vec::with_capacity(pass.kept.len());
+    let mut heap = BinaryHeap::with_capacity(pass.kept.len());
+    for (t, &n) in pass.kept.iter().enumerate() {
+        let mut c = FaceCursor::open(scratch.kept(t), n, chunk);
+        let head = c.next()?;
+        if let Some((rank, _)) = head {
+            heap.push(Reverse((rank, t)));
+        }
+        heads.push(head.map_or([0; 3], |h| h.1));
+        cursors.push(c);
+    }
+    while let Some(Reverse((rank, t))) = heap.pop() {
+        out.buf.push(3);
+        for (k, g) in heads[t].into_iter().enumerate() {
+            let corner = 3 * rank + k as u64;
+            let mut id = pass.index(g);
+            if moved.get(next_moved).is_some_and(|m| m.0 == corner) {
+                id = moved[next_moved].1;
+                next_moved += 1;
             }
-            out.flush_full()?;
+            out.buf.extend_from_slice(&(id as i32).to_le_bytes());
+        }
+        out.flush_full()?;
+        if let Some((rank, ids)) = cursors[t].next()? {
+            heads[t] = ids;
+            heap.push(Reverse((rank, t)));
         }
     }
     Ok(())

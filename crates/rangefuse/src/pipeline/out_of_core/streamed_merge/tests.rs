@@ -47,9 +47,13 @@ fn tiles(seed: u64, count: usize, colored: bool) -> Vec<TileMesh> {
             ids.dedup();
             let nv = ids.len() as u32;
             let mut faces = Vec::new();
+            let mut face_cells = Vec::new();
             for k in 0..(nv as usize) {
                 let a = k as u32;
                 faces.push([a, (a + 1) % nv, (a + 7) % nv]);
+                // Each tile's own cells, ascending, two or three faces each: the merges
+                // interleave the tiles' faces.
+                face_cells.push([(k / (2 + t % 2)) as i32 - 3, t as i32, -1]);
             }
             let v = |f: fn(&PoolVertex) -> [f32; 3]| ids.iter().map(|&i| f(&pool[i])).collect();
             TileMesh {
@@ -66,6 +70,7 @@ fn tiles(seed: u64, count: usize, colored: bool) -> Vec<TileMesh> {
                 } else {
                     Vec::new()
                 },
+                face_cells,
                 corners: 0,
                 undefined_corners: 0,
                 cells: 0,
