@@ -83,11 +83,8 @@ fn through_the_tiles(extractor: &str, operator: &str) {
         mesh_of(Path::new(&tiled)) == reference,
         "tiled mesh differs"
     );
-    if operator != "auto" && extractor != "auto" {
-        // (With the feature marking the in-core file has a vertex property `feature`
-        // the tiled path does not write yet.)
-        common::assert_same_bytes(Path::new(&tiled), Path::new(&incore));
-    }
+    // With the feature marking, the vertex property `feature` too.
+    common::assert_same_bytes(Path::new(&tiled), Path::new(&incore));
 
     // plan / tile / merge.
     let work = path("work");
@@ -138,8 +135,45 @@ fn through_the_tiles(extractor: &str, operator: &str) {
         mesh_of(Path::new(&merged)) == reference,
         "merged mesh differs"
     );
-    if operator != "auto" && extractor != "auto" {
-        common::assert_same_bytes(Path::new(&merged), Path::new(&incore));
-    }
+    common::assert_same_bytes(Path::new(&merged), Path::new(&incore));
     common::assert_manifold(Path::new(&merged));
+}
+
+/// `--operator auto` with Marching Cubes and `--extractor auto` with the surfel
+/// operator, through `reconstruct --memory-limit` (a coarse voxel keeps it short): the
+/// in-core file byte for byte, the vertex property `feature` included.
+#[test]
+fn one_automatic_half_through_the_tiles_is_the_in_core_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scans();
+    let path = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    for (operator, extractor) in [("auto", "mc"), ("surfel", "auto")] {
+        let mut base: Vec<&str> = vec![
+            "reconstruct",
+            "--voxel",
+            "0.002",
+            "--operator",
+            operator,
+            "--extractor",
+            extractor,
+            "-q",
+        ];
+        base.extend(s.iter().map(|x| x.as_str()));
+        let (incore, tiled) = (path("incore.ply"), path("tiled.ply"));
+        let mut a = base.clone();
+        a.extend(["-o", &incore]);
+        let (code, _, err) = run(&a);
+        assert_eq!(code, 0, "{err}");
+        let head = std::fs::read(&incore).unwrap();
+        assert!(
+            head.windows(23).any(|w| w == b"property float feature\n"),
+            "{operator} + {extractor}: the in-core file has the feature marks"
+        );
+        let mut a = base.clone();
+        a.extend(["-o", &tiled, "--memory-limit", "64MB", "--tile-bricks", "4"]);
+        let (code, out, err) = run(&a);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains(" tiles"), "{out}");
+        common::assert_same_bytes(Path::new(&tiled), Path::new(&incore));
+    }
 }

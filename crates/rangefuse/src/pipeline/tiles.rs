@@ -365,6 +365,10 @@ pub struct TileMesh {
     /// `#V` vertex colours blended from the samples' ([`color_at`]; `None` where no
     /// coloured sample reaches), or empty when the reconstruction has no colour.
     pub colors: Vec<Option<[u8; 3]>>,
+    /// `#V` feature marks (the vertex's nearest lattice point marked by the feature
+    /// marking, [`crate::mls::FeatureReport::marked`]: the in-core PLY's `feature`
+    /// property), or empty without the marking.
+    pub marked: Vec<bool>,
     /// `#F by 3`: the cell of each triangle (lattice index), ascending, each cell the
     /// tile's own: the merges interleave the tiles' triangles by cell into the in-core
     /// order ([`merge_tiles`]).
@@ -451,9 +455,15 @@ pub fn reconstruct_tile(
         }
         None => Vec::new(),
     };
+    let marked = ex
+        .feature_marks
+        .as_ref()
+        .map(|f| f.marked(setup.voxel, &ex.mesh.vertices))
+        .unwrap_or_default();
     TileMesh {
         keys: ex.keys,
         mesh: ex.mesh,
+        marked,
         face_cells: ex.face_cells,
         colors,
         corners: corners.len(),
@@ -534,6 +544,7 @@ pub fn merge_tiles(
                 m.normals[i].map(f32::to_bits),
                 m.quality[i].to_bits(),
                 color(t, v),
+                t.marked.get(i).copied(),
             )
         };
         mesh.vertices.push(first.vertices[v0 as usize]);

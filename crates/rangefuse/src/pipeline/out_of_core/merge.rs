@@ -73,6 +73,7 @@ fn merge_ply(
     stored: &StoredPlan,
     output: &Path,
 ) -> Result<MergeReport, OutOfCoreError> {
+    let marks = stored.plan.setup.marks_features(stored.plan.extractor);
     let mut paths = Vec::with_capacity(stored.plan.tiles.len());
     for i in 0..stored.plan.tiles.len() {
         let path = work.mesh(i);
@@ -88,6 +89,14 @@ fn merge_ply(
             };
             return Err(bad_tile(&path, why));
         }
+        if l.vertices > 0 && l.marked != marks {
+            let why = if l.marked {
+                "has feature marks, but the plan marks no features"
+            } else {
+                "has no feature marks, but the plan marks features"
+            };
+            return Err(bad_tile(&path, why));
+        }
         paths.push(path);
     }
     merge_streamed(
@@ -97,6 +106,7 @@ fn merge_ply(
         stored.plan.min_quality,
         stored.plan.trim,
         stored.color.is_some(),
+        marks,
         output,
     )
 }

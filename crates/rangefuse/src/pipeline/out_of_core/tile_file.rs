@@ -13,7 +13,8 @@
 //!   undefined corners, cells; u64), flags (u64: bit 0 when the vertices are
 //!   coloured), the fingerprint of the plan that made it (u64), vertex ids (u128,
 //!   sorted), positions, normals (3 f32), quality (f32), colours (4 bytes, a
-//!   [`ColorField`]), faces (3 u32), the cell of each face (3 i32, ascending: the
+//!   [`ColorField`]), feature marks (1 byte: 1 where the feature marking marks the
+//!   vertex's nearest lattice point, 0 otherwise or without the marking), faces (3 u32), the cell of each face (3 i32, ascending: the
 //!   streamed merge interleaves the tiles' faces by cell into the in-core order), and
 //!   last the CRC-32C of every byte before it (u32), all little endian. A file of
 //!   another version (another magic `RFTILEn`) is refused with one line naming both
@@ -44,7 +45,7 @@ pub(super) const SAMPLE_RECORD: usize = 36;
 /// part of every plan's fingerprint ([`super::fingerprint`]): a work folder written
 /// by another version is planned again, not misread. 3: the colour field; 4: the plan
 /// records the registration (the sample records and tile meshes are those of 3); 5:
-/// the tile meshes carry each face's cell.
+/// the tile meshes carry each face's cell and each vertex's feature mark.
 pub const FORMAT_VERSION: u32 = 5;
 
 /// First bytes of a tile mesh file: `RFTILE`, the version, a newline.
@@ -54,12 +55,16 @@ pub(super) const MESH_MAGIC: &[u8; 8] = b"RFTILE5\n";
 const HEADER: u64 = 64;
 /// Bytes after the data: the checksum.
 const TRAILER: u64 = 4;
-/// Bytes of one vertex of a tile mesh file: key, position, normal, quality, colour.
-pub(super) const TILE_VERTEX: u64 = 16 + 12 + 12 + 4 + 4;
+/// Bytes of one vertex of a tile mesh file: key, position, normal, quality, colour,
+/// feature mark.
+pub(super) const TILE_VERTEX: u64 = 16 + 12 + 12 + 4 + 4 + 1;
 /// Bytes of one face of a tile mesh file: three vertex indices and its cell.
 const FACE: u64 = 12 + 12;
 /// The header flag of a tile whose vertices are coloured.
 const COLORED: u64 = 1;
+/// The header flag of a tile whose reconstruction marked features (its vertices have
+/// feature marks).
+const MARKED: u64 = 2;
 
 /// A sample's or a vertex's colour in 4 bytes: `[r, g, b, 1]`, or `[0, 0, 0, 0]` for
 /// none. In the plan's spools of a `color intensity` run it holds the raw intensity
@@ -302,7 +307,12 @@ pub(super) fn encode_tile(m: &TileMesh, fingerprint: u64) -> Vec<u8> {
     ] {
         b.extend_from_slice(&(n as u64).to_le_bytes());
     }
-    let flags = if colored { COLORED } else { 0 };
+    let marked = !m.marked.is_empty();
+    assert!(
+        !marked || m.marked.len() == m.keys.len(),
+        "one feature mark per vertex"
+    );
+    let flags = if colored { COLORED } else { 0 } | if marked { MARKED } else { 0 };
     b.extend_from_slice(&flags.to_le_bytes());
     b.extend_from_slice(&fingerprint.to_le_bytes());
     for k in &m.keys {
@@ -315,6 +325,9 @@ pub(super) fn encode_tile(m: &TileMesh, fingerprint: u64) -> Vec<u8> {
     for i in 0..m.keys.len() {
         let c = m.colors.get(i).copied().flatten();
         b.extend_from_slice(&ColorField::color(c).0);
+    }
+    for i in 0..m.keys.len() {
+        b.push(u8::from(m.marked.get(i).copied().unwrap_or(false)));
     }
     for f in &m.mesh.faces {
         for i in f {
@@ -345,16 +358,19 @@ pub(super) struct TileVertex {
     pub(super) q: f32,
     /// Colour (none in a tile without colours).
     pub(super) c: ColorField,
+    /// Feature mark (false in a tile without the feature marking).
+    pub(super) f: bool,
 }
 
 impl TileVertex {
     /// The bits of position, normal, quality and colour (what seam copies must share).
-    pub(super) fn bits(&self) -> ([u32; 3], [u32; 3], u32, [u8; 4]) {
+    pub(super) fn bits(&self) -> ([u32; 3], [u32; 3], u32, [u8; 4], bool) {
         (
             self.p.map(f32::to_bits),
             self.n.map(f32::to_bits),
             self.q.to_bits(),
             self.c.0,
+            self.f,
         )
     }
 }
@@ -368,6 +384,8 @@ pub(super) struct TileLayout {
     pub(super) faces: u64,
     /// True when the vertices are coloured.
     pub(super) colored: bool,
+    /// True when the vertices have feature marks.
+    pub(super) marked: bool,
     /// Fingerprint of the plan that made the tile.
     pub(super) fingerprint: u64,
 }
@@ -393,6 +411,7 @@ impl TileLayout {
             vertices: u64_at(&h[8..], 0),
             faces: u64_at(&h[8..], 1),
             colored: u64_at(&h[8..], 5) & COLORED != 0,
+            marked: u64_at(&h[8..], 5) & MARKED != 0,
             fingerprint: u64_at(&h[8..], 6),
         };
         let need = l
@@ -432,23 +451,27 @@ impl TileLayout {
     fn colors(&self) -> u64 {
         self.quality() + 4 * self.vertices
     }
-    fn face_data(&self) -> u64 {
+    fn marks(&self) -> u64 {
         self.colors() + 4 * self.vertices
+    }
+    fn face_data(&self) -> u64 {
+        self.marks() + self.vertices
     }
     /// Byte offset of the face cells.
     pub(super) fn face_cells(&self) -> u64 {
         self.face_data() + 12 * self.faces
     }
 
-    /// The five vertex parts (ids, positions, normals, quality, colours): byte offset
-    /// and bytes per vertex.
-    fn vertex_parts(&self) -> [(u64, u64); 5] {
+    /// The six vertex parts (ids, positions, normals, quality, colours, feature
+    /// marks): byte offset and bytes per vertex.
+    fn vertex_parts(&self) -> [(u64, u64); 6] {
         [
             (self.keys(), 16),
             (self.positions(), 12),
             (self.normals(), 12),
             (self.quality(), 4),
             (self.colors(), 4),
+            (self.marks(), 1),
         ]
     }
 }
@@ -490,9 +513,9 @@ pub(super) fn verify_tile(path: &Path, fingerprint: u64) -> Result<TileLayout, O
 }
 
 /// `n` vertices from the vertex parts `parts` (ids, positions, normals, quality,
-/// colours).
-fn decode_vertices(parts: [&[u8]; 5], n: usize) -> Vec<TileVertex> {
-    let [k, p, nr, q, c] = parts;
+/// colours, feature marks).
+fn decode_vertices(parts: [&[u8]; 6], n: usize) -> Vec<TileVertex> {
+    let [k, p, nr, q, c, f] = parts;
     (0..n)
         .map(|i| TileVertex {
             key: u128_at(k, i),
@@ -500,6 +523,7 @@ fn decode_vertices(parts: [&[u8]; 5], n: usize) -> Vec<TileVertex> {
             n: f32s(&nr[12 * i..]),
             q: f32_at(q, i),
             c: ColorField(c[4 * i..4 * i + 4].try_into().expect("4 bytes")),
+            f: f[i] != 0,
         })
         .collect()
 }
@@ -546,7 +570,7 @@ pub(super) fn read_vertices(
     n: u64,
 ) -> Result<Vec<TileVertex>, OutOfCoreError> {
     let mut f = File::open(path).map_err(io_err(path))?;
-    let mut parts: [Vec<u8>; 5] = Default::default();
+    let mut parts: [Vec<u8>; 6] = Default::default();
     for (part, (at, size)) in parts.iter_mut().zip(layout.vertex_parts()) {
         *part = vec![0u8; (n * size) as usize];
         read_at(path, &mut f, at + first * size, part)?;
@@ -597,6 +621,11 @@ pub(super) fn decode_tile(path: &Path) -> Result<TileMesh, OutOfCoreError> {
             colors: Vec::new(),
         },
         face_cells,
+        marked: if l.marked {
+            vertices.iter().map(|v| v.f).collect()
+        } else {
+            Vec::new()
+        },
         colors: if l.colored {
             vertices.iter().map(|v| v.c.get()).collect()
         } else {
@@ -626,6 +655,7 @@ mod tests {
             },
             colors: vec![Some([1, 2, 3]), None, Some([255, 0, 9])],
             face_cells: vec![[-1, 2, i32::MAX]],
+            marked: vec![false, true, false],
             corners: 27,
             undefined_corners: 2,
             cells: 8,
@@ -646,6 +676,7 @@ mod tests {
             v.iter().map(|v| v.c.get()).collect::<Vec<_>>(),
             m.colors[1..]
         );
+        assert_eq!(v.iter().map(|v| v.f).collect::<Vec<_>>(), m.marked[1..]);
         // Without colours: none stored, none read back.
         let plain = TileMesh {
             colors: Vec::new(),
@@ -702,6 +733,7 @@ mod tests {
             },
             colors: (0..40).map(|i| Some([i as u8, 7, 200])).collect(),
             face_cells: (0..38).map(|i| [i / 4, -2, 7]).collect(),
+            marked: Vec::new(),
             corners: 100,
             undefined_corners: 3,
             cells: 20,

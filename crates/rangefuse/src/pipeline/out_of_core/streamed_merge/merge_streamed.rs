@@ -23,8 +23,9 @@ use crate::pipeline::out_of_core::le_bytes::{f32s, push_f32s};
 use crate::pipeline::out_of_core::tile_file::{ColorField, TileVertex, TILE_VERTEX};
 use crate::pipeline::{MergeReport, OutOfCoreError};
 
-/// Bytes of one welded vertex in the scratch file: position, normal, quality, colour.
-const WELDED: usize = 32;
+/// Bytes of one welded vertex in the scratch file: position, normal, quality, colour,
+/// feature mark.
+const WELDED: usize = 33;
 /// Read and write buffers of all tiles together, bytes.
 const BUFFER_BUDGET: usize = 32 << 20;
 /// The output is written in pieces of about this many bytes.
@@ -37,7 +38,9 @@ const OUTPUT_CHUNK: usize = 1 << 16;
 /// rule of [`crate::mesh::trim_by_percentile`], its threshold found by
 /// [`percentile_threshold`]), and splitting the non-manifold vertices
 /// ([`crate::mesh::split_non_manifold`]); with `colors` each vertex's colour too (grey
-/// where none reached, counted in [`MergeReport::uncoloured`]). `scratch` is a folder
+/// where none reached, counted in [`MergeReport::uncoloured`]); with `features` (the
+/// plan marks features) each vertex's feature mark as the property `feature` (1
+/// marked, 0 not), as `rangefuse reconstruct` writes it in core. `scratch` is a folder
 /// for the intermediate files (created, then removed). The output appears only when
 /// complete.
 pub fn merge_streamed(
@@ -47,6 +50,7 @@ pub fn merge_streamed(
     min_quality: Option<f32>,
     trim: Option<f64>,
     colors: bool,
+    features: bool,
     output: &Path,
 ) -> Result<MergeReport, OutOfCoreError> {
     let scratch = Scratch::create(scratch)?;
@@ -73,14 +77,14 @@ pub fn merge_streamed(
     // An empty mesh has no colours to write (as the in-core writer does).
     let colors = colors && vertices > 0;
     out.file
-        .write_all(header(vertices, faces.faces, wide, colors).as_bytes())?;
+        .write_all(header(vertices, faces.faces, wide, features, colors).as_bytes())?;
     let uncoloured = write_vertices(
         &mut out,
         &scratch,
         &welded,
         &faces,
         wide.then_some(origin),
-        colors,
+        (features, colors),
     )?;
     write_faces(&mut out, &scratch, &faces, per_tile)?;
     out.file.write_all(&out.buf)?;
@@ -310,6 +314,7 @@ fn weld_vertices(
         push_f32s(&mut record, &first.n);
         push_f32s(&mut record, &[first.q]);
         record.extend_from_slice(&first.c.0);
+        record.push(u8::from(first.f));
         welded.write_all(&record).map_err(io_err(&welded_path))?;
         if first.n == [0.0; 3] {
             unnormalled.push(g);
@@ -577,15 +582,16 @@ impl FacePass {
 
 /// Pass (3): the vertices, read back in order, with the filled normals, without the
 /// trimmed ones, then the copies of the split ones; positions plus `origin` as f64
-/// when there is one, the colour when `colors`. Returns the vertices written (copies
-/// included) that no coloured sample reaches (0 without `colors`).
+/// when there is one, the feature mark (as an f32) when `features`, the colour when
+/// `colors`. Returns the vertices written (copies included) that no coloured sample
+/// reaches (0 without `colors`).
 fn write_vertices(
     out: &mut Output,
     scratch: &Scratch,
     welded: &Welded,
     faces: &FacePass,
     origin: Option<[f64; 3]>,
-    colors: bool,
+    (features, colors): (bool, bool),
 ) -> Result<usize, OutOfCoreError> {
     let mut uncoloured = 0;
     let welded_path = scratch.vertices();
@@ -623,6 +629,9 @@ fn write_vertices(
         }
         push_f32s(&mut out.buf, &normal);
         push_f32s(&mut out.buf, &[q]);
+        if features {
+            push_f32s(&mut out.buf, &[if record[32] != 0 { 1.0 } else { 0.0 }]);
+        }
         let mut copied = 1;
         if colors {
             out.buf.extend_from_slice(&color.unwrap_or(NO_COLOR));

@@ -3,6 +3,7 @@ use std::path::{Path, PathBuf};
 use super::merge_streamed;
 use crate::extract::VertexKey;
 use crate::io::ply::{write_mesh, Positions};
+use crate::io::{save_mesh, MeshFormat, MeshOutput};
 use crate::mesh::TriMesh;
 use crate::metrics::surface::MeshView;
 use crate::metrics::MeshReport;
@@ -13,10 +14,16 @@ use crate::random::Stream;
 /// Id, position, normal, quality, colour.
 type PoolVertex = (VertexKey, [f32; 3], [f32; 3], f32, Option<[u8; 3]>);
 
+/// The feature mark of a pool vertex at `p` (a function of its position, so that the
+/// copies the split makes share it).
+fn mark_at(p: [f32; 3]) -> bool {
+    p[0] < 0.3
+}
+
 /// Tiles over a shared id range, so that some vertices are in several tiles
 /// (seams); some vertices have no normal and some a low quality; with `colored`,
 /// colours, some vertices without.
-fn tiles(seed: u64, count: usize, colored: bool) -> Vec<TileMesh> {
+fn tiles(seed: u64, count: usize, colored: bool, marked: bool) -> Vec<TileMesh> {
     let s = Stream::new(seed, &[]);
     let mut draw = 0u64;
     let mut u = || {
@@ -71,6 +78,11 @@ fn tiles(seed: u64, count: usize, colored: bool) -> Vec<TileMesh> {
                     Vec::new()
                 },
                 face_cells,
+                marked: if marked {
+                    ids.iter().map(|&i| mark_at(pool[i].1)).collect()
+                } else {
+                    Vec::new()
+                },
                 corners: 0,
                 undefined_corners: 0,
                 cells: 0,
@@ -79,6 +91,8 @@ fn tiles(seed: u64, count: usize, colored: bool) -> Vec<TileMesh> {
         .collect()
 }
 
+/// The in-memory merge written as `rangefuse reconstruct` writes a mesh (with the
+/// vertex property `feature` when the tiles have marks).
 fn in_memory(
     parts: &[TileMesh],
     origin: [f64; 3],
@@ -97,6 +111,19 @@ fn in_memory(
         Positions::F64(&world)
     };
     let colors = (!mesh.colors.is_empty()).then_some(&mesh.colors[..]);
+    if parts.iter().any(|t| !t.marked.is_empty()) {
+        let marks: Vec<f32> = mesh
+            .vertices
+            .iter()
+            .map(|&p| if mark_at(p) { 1.0 } else { 0.0 })
+            .collect();
+        let mut out = MeshOutput::new(positions, &mesh.faces);
+        out.normals = Some(&mesh.normals);
+        out.scalars = vec![("quality", &mesh.quality), ("feature", &marks)];
+        out.colors = colors;
+        save_mesh(path, &out, MeshFormat::default()).unwrap();
+        return report;
+    }
     write_mesh(
         path,
         positions,
@@ -124,7 +151,9 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
         (9, 4, [0.0; 3], (None, Some(99.9)), true),
         (10, 6, [0.0; 3], (None, Some(37.5)), false),
     ] {
-        let mut parts = tiles(seed, count, colored);
+        // Feature marks on every other seed.
+        let marked = seed % 2 == 0;
+        let mut parts = tiles(seed, count, colored, marked);
         // An empty tile, as a plan has where the halo holds no surface.
         parts.insert(count / 2, TileMesh::default());
         let paths: Vec<PathBuf> = parts
@@ -139,7 +168,7 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
         let (a, b) = (dir.path().join("a.ply"), dir.path().join("b.ply"));
         let ra = in_memory(&parts, origin, (q, trim), &a);
         let scratch = dir.path().join("scratch");
-        let rb = merge_streamed(&paths, &scratch, origin, q, trim, colored, &b).unwrap();
+        let rb = merge_streamed(&paths, &scratch, origin, q, trim, colored, marked, &b).unwrap();
         assert_eq!(rb.trim, ra.trim, "seed {seed}");
         assert_eq!(ra.trim.is_some(), trim.is_some());
         if let Some(t) = ra.trim.filter(|t| t.percent > 1.0) {
@@ -187,7 +216,7 @@ fn streamed_merge_writes_the_bytes_of_the_in_memory_merge() {
 #[test]
 fn damaged_tiles_are_errors_and_leave_no_output() {
     let dir = tempfile::tempdir().unwrap();
-    let parts = tiles(5, 2, true);
+    let parts = tiles(5, 2, true, false);
     let p = dir.path().join("t.mesh");
     let mut b = encode_tile(&parts[0], 0);
     let out = dir.path().join("out.ply");
@@ -201,6 +230,7 @@ fn damaged_tiles_are_errors_and_leave_no_output() {
         None,
         None,
         true,
+        false,
         &out,
     )
     .unwrap_err();
@@ -216,6 +246,7 @@ fn damaged_tiles_are_errors_and_leave_no_output() {
         None,
         None,
         true,
+        false,
         &out,
     )
     .unwrap_err();
