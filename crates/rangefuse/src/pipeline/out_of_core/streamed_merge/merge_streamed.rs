@@ -43,6 +43,7 @@ const OUTPUT_CHUNK: usize = 1 << 16;
 /// marked, 0 not), as `rangefuse reconstruct` writes it in core. `scratch` is a folder
 /// for the intermediate files (created, then removed). The output appears only when
 /// complete.
+#[allow(clippy::too_many_arguments)]
 pub fn merge_streamed(
     tiles: &[PathBuf],
     scratch: &Path,
