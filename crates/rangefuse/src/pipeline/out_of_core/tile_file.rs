@@ -399,7 +399,7 @@ impl TileLayout {
             return Err(bad_tile(
                 path,
                 &format!(
-                    "a tile mesh of format {v}, this rangefuse reads format {}; run the tile again",
+                    "a tile mesh of format {v}, this rangefuse reads format {}",
                     FORMAT_VERSION
                 ),
             ));
@@ -706,7 +706,7 @@ mod tests {
         let e = verify_tile(&path, fp).unwrap_err().to_string();
         assert!(
             e.contains(
-                "a tile mesh of format 4, this rangefuse reads format 5; run the tile again"
+                "a tile mesh of format 4, this rangefuse reads format 5; delete it and run the tile again"
             ) && !e.contains('\n'),
             "{e}"
         );

@@ -1,4 +1,4 @@
-//! [`merge_streamed`], its four passes (see the module docs of
+//! [`merge_streamed`], its passes (see the module docs of
 //! [`super`]) each a function, and the scratch folder they share.
 
 use std::cmp::Reverse;
@@ -461,10 +461,10 @@ impl Split {
 }
 
 impl FacePass {
-    /// Pass (2), the faces, tile by tile: missing normals (before the trim, as in the
+    /// Pass (4), the faces, tile by tile: missing normals (before the trim, as in the
     /// in-core path; each triangle's part summed in the output order), the trim, the
     /// fans; each tile's kept faces, with their ranks and welded ids, to its face
-    /// scratch file for pass (4).
+    /// scratch file for pass (6).
     fn run(
         tiles: &[PathBuf],
         scratch: &Scratch,
@@ -581,7 +581,7 @@ impl FacePass {
     }
 }
 
-/// Pass (3): the vertices, read back in order, with the filled normals, without the
+/// Pass (5): the vertices, read back in order, with the filled normals, without the
 /// trimmed ones, then the copies of the split ones; positions plus `origin` as f64
 /// when there is one, the feature mark (as an f32) when `features`, the colour when
 /// `colors`. Returns the vertices written (copies included) that no coloured sample
@@ -655,7 +655,7 @@ fn write_vertices(
     Ok(uncoloured)
 }
 
-/// Pass (4): the kept faces in the output order (a k-way merge of the tiles' face
+/// Pass (6): the kept faces in the output order (a k-way merge of the tiles' face
 /// scratch files by rank, one chunk of each in memory), renumbered, the corners of the
 /// split vertices' other fans on their copies.
 fn write_faces(
