@@ -114,6 +114,10 @@ pub fn vertex_fans(corners: &[Corner]) -> (Vec<u32>, usize) {
     (ranks, fans.len())
 }
 
+/// Vertices per parallel task of [`split_non_manifold`] (fixed: nothing depends on the
+/// thread count).
+const RUNS_PER_TASK: usize = 4096;
+
 /// Splits every non-manifold vertex of `mesh` into one vertex per fan ([`vertex_fans`]
 /// over the faces with three distinct indices): the fan of least rank keeps the
 /// vertex, each other fan gets a copy (position, normal and quality when present)
@@ -138,29 +142,45 @@ pub fn split_non_manifold(mesh: &mut TriMesh) -> ManifoldSplit {
         }
     }
     crate::parallel::sort_unstable(&mut corners);
-    let mut split = ManifoldSplit::default();
-    let mut copies: Vec<u32> = Vec::new();
+    // Each vertex's corners are one run; the fans of every run are found in parallel
+    // (fixed chunks of runs), the copies then numbered in vertex order.
+    let mut runs: Vec<std::ops::Range<usize>> = Vec::new();
     let mut start = 0;
     while start < corners.len() {
-        let v = corners[start].0;
         let mut end = start + 1;
-        while end < corners.len() && corners[end].0 == v {
+        while end < corners.len() && corners[end].0 == corners[start].0 {
             end += 1;
         }
-        let run: Vec<Corner> = corners[start..end].iter().map(|c| c.1).collect();
-        let (ranks, fans) = vertex_fans(&run);
-        if fans > 1 {
-            split.vertices += 1;
-            let first = (mesh.vertices.len() + copies.len()) as u32;
-            copies.extend(std::iter::repeat_n(v, fans - 1));
-            for (c, &r) in run.iter().zip(&ranks) {
-                if r > 0 {
-                    let (f, k) = ((c.id / 3) as usize, (c.id % 3) as usize);
-                    mesh.faces[f][k] = first + r - 1;
-                }
+        runs.push(start..end);
+        start = end;
+    }
+    let chunks: Vec<&[std::ops::Range<usize>]> = runs.chunks(RUNS_PER_TASK).collect();
+    let pinched: Vec<Vec<(std::ops::Range<usize>, Vec<u32>, usize)>> =
+        crate::parallel::map_slice(&chunks, |chunk| {
+            let mut run = Vec::new();
+            chunk
+                .iter()
+                .filter_map(|r| {
+                    run.clear();
+                    run.extend(corners[r.clone()].iter().map(|c| c.1));
+                    let (ranks, fans) = vertex_fans(&run);
+                    (fans > 1).then(|| (r.clone(), ranks, fans))
+                })
+                .collect()
+        });
+    let mut split = ManifoldSplit::default();
+    let mut copies: Vec<u32> = Vec::new();
+    for (r, ranks, fans) in pinched.into_iter().flatten() {
+        let v = corners[r.start].0;
+        split.vertices += 1;
+        let first = (mesh.vertices.len() + copies.len()) as u32;
+        copies.extend(std::iter::repeat_n(v, fans - 1));
+        for ((_, c), &k) in corners[r].iter().zip(&ranks) {
+            if k > 0 {
+                let (f, slot) = ((c.id / 3) as usize, (c.id % 3) as usize);
+                mesh.faces[f][slot] = first + k - 1;
             }
         }
-        start = end;
     }
     split.copies = copies.len();
     for &v in &copies {
